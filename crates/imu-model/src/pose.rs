@@ -1,0 +1,233 @@
+//! Static poses: the samples of one still attitude, and the six reference faces of table 2.
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::ModelError;
+
+/// The samples one sensor delivered while the device sat still in one attitude.
+///
+/// ```
+/// use imu_model::StaticPose;
+/// use nalgebra::Vector3;
+/// let pose = StaticPose::new("face 1", vec![Vector3::new(1.0, 0.0, 9.8), Vector3::new(3.0, 0.0, 9.8)]);
+/// let st = pose.statistics().unwrap();
+/// assert_eq!(st.mean, Vector3::new(2.0, 0.0, 9.8));
+/// assert_eq!(st.covariance[(0, 0)], 2.0);          // sample covariance, n - 1
+/// assert_eq!(st.covariance_of_mean[(0, 0)], 1.0);  // divided by n
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticPose {
+    /// A name to report the pose by (a segment number, a face, a time span).
+    pub label: String,
+    /// The sensor's samples, in its own units.
+    pub samples: Vec<Vector3<f64>>,
+}
+
+/// Mean and spread of a pose's samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseStatistics {
+    /// Number of samples.
+    pub count: usize,
+    /// Sample mean.
+    pub mean: Vector3<f64>,
+    /// Sample covariance (divisor `n - 1`; zero for a single sample).
+    pub covariance: Matrix3<f64>,
+    /// Covariance of the mean: `covariance / n` (method.md section 3, MD input).
+    pub covariance_of_mean: Matrix3<f64>,
+}
+
+impl StaticPose {
+    /// A pose from its label and samples.
+    pub fn new(label: impl Into<String>, samples: Vec<Vector3<f64>>) -> Self {
+        Self {
+            label: label.into(),
+            samples,
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// True when the pose holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Mean and covariance, by two passes (stable for raw counts with a large offset).
+    pub fn statistics(&self) -> Result<PoseStatistics, ModelError> {
+        let n = self.samples.len();
+        if n == 0 {
+            return Err(ModelError::EmptyPose(self.label.clone()));
+        }
+        let mean = self.samples.iter().sum::<Vector3<f64>>() / n as f64;
+        let mut cov = Matrix3::zeros();
+        for s in &self.samples {
+            let d = s - mean;
+            cov += d * d.transpose();
+        }
+        let covariance = if n > 1 {
+            cov / (n - 1) as f64
+        } else {
+            Matrix3::zeros()
+        };
+        Ok(PoseStatistics {
+            count: n,
+            mean,
+            covariance,
+            covariance_of_mean: covariance / n as f64,
+        })
+    }
+}
+
+/// One of the six attitudes of the six-position static test (method.md table 2).
+///
+/// The reference specific force is `+g` along the axis that points up (an accelerometer at
+/// rest measures the reaction to gravity).
+///
+/// ```
+/// use imu_model::SpsFace;
+/// use nalgebra::Vector3;
+/// assert_eq!(SpsFace::XUp.reference(9.8), Vector3::new(9.8, 0.0, 0.0));
+/// assert_eq!(SpsFace::ZDown.table_index(), 6);
+/// let f = SpsFace::from_direction(&Vector3::new(0.1, -9.7, 0.2), 15.0);
+/// assert_eq!(f, Some(SpsFace::YDown));
+/// // A corner of the cube matches no face.
+/// assert_eq!(SpsFace::from_direction(&Vector3::new(1.0, 1.0, 1.0), 15.0), None);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum SpsFace {
+    /// Pose 1: X up, Y east, Z north.
+    XUp,
+    /// Pose 2: X down, Y west, Z north.
+    XDown,
+    /// Pose 3: X west, Y up, Z north.
+    YUp,
+    /// Pose 4: X east, Y down, Z north.
+    YDown,
+    /// Pose 5: X east, Y north, Z up.
+    ZUp,
+    /// Pose 6: X west, Y north, Z down.
+    ZDown,
+}
+
+impl SpsFace {
+    /// The six faces in table-2 order.
+    pub const ALL: [SpsFace; 6] = [
+        Self::XUp,
+        Self::XDown,
+        Self::YUp,
+        Self::YDown,
+        Self::ZUp,
+        Self::ZDown,
+    ];
+
+    /// The pose number in table 2 (1 to 6).
+    pub const fn table_index(self) -> usize {
+        self as usize + 1
+    }
+
+    /// The axis that points up or down (0 = X, 1 = Y, 2 = Z).
+    pub const fn axis(self) -> usize {
+        self as usize / 2
+    }
+
+    /// +1 when the axis points up, -1 when down.
+    pub const fn sign(self) -> f64 {
+        if (self as usize).is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+
+    /// The unit direction of the reference specific force in the sensor frame.
+    pub fn direction(self) -> Vector3<f64> {
+        let mut v = Vector3::zeros();
+        v[self.axis()] = self.sign();
+        v
+    }
+
+    /// The reference specific force for a gravity magnitude (table 2's last column).
+    pub fn reference(self, magnitude: f64) -> Vector3<f64> {
+        self.direction() * magnitude
+    }
+
+    /// The face whose direction lies within `tolerance_deg` of `v`, if any.
+    pub fn from_direction(v: &Vector3<f64>, tolerance_deg: f64) -> Option<SpsFace> {
+        let n = v.norm();
+        if !(n > 0.0 && n.is_finite()) {
+            return None;
+        }
+        let cos_tol = tolerance_deg.to_radians().cos();
+        Self::ALL
+            .into_iter()
+            .find(|f| f.direction().dot(v) / n >= cos_tol)
+    }
+}
+
+impl fmt::Display for SpsFace {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self {
+            Self::XUp => "pose 1 (X up)",
+            Self::XDown => "pose 2 (X down)",
+            Self::YUp => "pose 3 (Y up)",
+            Self::YDown => "pose 4 (Y down)",
+            Self::ZUp => "pose 5 (Z up)",
+            Self::ZDown => "pose 6 (Z down)",
+        };
+        f.write_str(s)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp, reason = "exact, representable closed-form values")]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_against_closed_form() {
+        // Samples 33000 + {-1, 0, 1} on x: mean 33000, variance 1 exactly.
+        let samples = [-1.0, 0.0, 1.0]
+            .iter()
+            .map(|&d| Vector3::new(33_000.0 + d, 7.0, -2.0 * d))
+            .collect();
+        let st = StaticPose::new("p", samples).statistics().unwrap();
+        assert_eq!(st.mean, Vector3::new(33_000.0, 7.0, 0.0));
+        assert_eq!(st.covariance[(0, 0)], 1.0);
+        assert_eq!(st.covariance[(0, 2)], -2.0);
+        assert_eq!(st.covariance[(2, 2)], 4.0);
+        assert_eq!(st.covariance[(1, 1)], 0.0);
+        assert!((st.covariance_of_mean[(2, 2)] - 4.0 / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn empty_pose_is_an_error() {
+        let err = StaticPose::new("seg 4", vec![]).statistics().unwrap_err();
+        assert_eq!(err.to_string(), "pose `seg 4` has no samples");
+    }
+
+    #[test]
+    fn faces_are_table_two() {
+        let expected = [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(-1.0, 0.0, 0.0),
+            Vector3::new(0.0, 1.0, 0.0),
+            Vector3::new(0.0, -1.0, 0.0),
+            Vector3::new(0.0, 0.0, 1.0),
+            Vector3::new(0.0, 0.0, -1.0),
+        ];
+        for (f, e) in SpsFace::ALL.iter().zip(expected) {
+            assert_eq!(f.direction(), e);
+        }
+        // An edge (45 deg) matches nothing at 15 deg, the nearest face at 50.
+        let edge = Vector3::new(1.0, 1.0, 0.0);
+        assert_eq!(SpsFace::from_direction(&edge, 15.0), None);
+        assert!(SpsFace::from_direction(&edge, 50.0).is_some());
+        assert_eq!(SpsFace::from_direction(&Vector3::zeros(), 15.0), None);
+    }
+}

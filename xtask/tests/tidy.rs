@@ -1,0 +1,98 @@
+//! Tidy checks over the whole workspace, run by `cargo test`.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the workspace root")
+        .to_path_buf()
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if p.is_dir() {
+            if name != "target" && !name.starts_with('.') {
+                rust_files(&p, out);
+            }
+        } else if name.ends_with(".rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// Every `.rs` file opens with a `//!` module doc that says what it is for.
+#[test]
+fn every_rust_file_opens_with_a_module_doc() {
+    let root = workspace_root();
+    let mut files = Vec::new();
+    for top in ["crates", "xtask"] {
+        rust_files(&root.join(top), &mut files);
+    }
+    assert!(
+        files.len() > 5,
+        "tidy found only {} files: wrong root {}",
+        files.len(),
+        root.display()
+    );
+    let offenders: Vec<String> = files
+        .iter()
+        .filter(|p| {
+            let text = fs::read_to_string(p).unwrap_or_default();
+            !text.trim_start().starts_with("//!")
+        })
+        .map(|p| p.strip_prefix(&root).unwrap_or(p).display().to_string())
+        .collect();
+    assert!(
+        offenders.is_empty(),
+        "these files do not open with a `//!` doc: {offenders:?}"
+    );
+}
+
+/// Library crates never print or exit: that is the command line's job.
+#[test]
+fn library_crates_do_not_print_or_exit() {
+    let root = workspace_root();
+    let mut offenders = Vec::new();
+    for krate in ["imu-model", "imu-wavelet", "imu-lsq", "imu-io-oars"] {
+        let mut files = Vec::new();
+        rust_files(&root.join("crates").join(krate).join("src"), &mut files);
+        for f in files {
+            let text = fs::read_to_string(&f).unwrap_or_default();
+            for (i, line) in text.lines().enumerate() {
+                let code = line.trim_start();
+                if code.starts_with("//") {
+                    continue;
+                }
+                if [
+                    "println!(",
+                    "eprintln!(",
+                    "print!(",
+                    "eprint!(",
+                    "std::process::exit",
+                    "dbg!(",
+                ]
+                .iter()
+                .any(|bad| code.contains(bad))
+                {
+                    offenders.push(format!(
+                        "{}:{}",
+                        f.strip_prefix(&root).unwrap_or(&f).display(),
+                        i + 1
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        offenders.is_empty(),
+        "library code prints or exits at {offenders:?}"
+    );
+}
