@@ -1,1 +1,61 @@
-//! placeholder
+//! # imu-lsq
+//!
+//! The estimators of imu-calib and the calibration methods built on them
+//! (`../shared/method.md` sections 2, 3, 5 and 6).
+//!
+//! General estimators, each documented with its equations:
+//! - [`gauss_markov`]: linear parametric weighted least squares `x = (A^T P A)^-1 A^T P l`,
+//!   with `sigma0^2 = v^T P v / (n - u)` and `C_xx = sigma0^2 (A^T P A)^-1`;
+//! - [`RecursiveLeastSquares`]: eq. 14-16, with a forgetting factor;
+//! - [`GaussHelmert`]: the iterated combined adjustment of conditions `f(x, l) = 0`.
+//!
+//! All of them accumulate [`NormalEquations`] observation by observation: nothing the size of
+//! the number of samples squared is ever built, so raw-data inputs scale to millions of
+//! samples. Rank deficiency is found by an eigen-decomposition of the scaled normal matrix
+//! and named ([`LsqError::RankDeficient`], or a weak prior with [`RankPolicy::WeakPrior`]).
+//!
+//! Calibration methods: [`sps`], [`rls`] and [`mp`], for every [`imu_model::ErrorModel`] and
+//! [`InputKind`], each returning a [`CalibrationResult`].
+//!
+//! ```
+//! use imu_lsq::{mp, MpOptions, Setup, InputKind};
+//! use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
+//! use nalgebra::Vector3;
+//!
+//! // A phone-sized truth and 14 noise-free attitudes.
+//! let truth = Calibration::from_params(ErrorModel::NineParam,
+//!     &[0.0695, 0.0338, 0.0078, 0.9816, 0.9793, 0.9917, 0.0014, 0.0150, -0.0239])?;
+//! let g = 9.7943;
+//! let dirs = [[1.,0.,0.],[-1.,0.,0.],[0.,1.,0.],[0.,-1.,0.],[0.,0.,1.],[0.,0.,-1.],
+//!     [1.,1.,1.],[1.,-1.,1.],[-1.,1.,1.],[-1.,-1.,1.],[1.,1.,-1.],[1.,-1.,-1.],[-1.,1.,-1.],[-1.,-1.,-1.]];
+//! let poses: Vec<StaticPose> = dirs.iter().enumerate().map(|(i, d)| {
+//!     let l = truth.forward(&(Vector3::from(*d).normalize() * g));
+//!     let e = Vector3::new(1e-3, -1e-3, 5e-4);
+//!     StaticPose::new(format!("pose {i}"), vec![l + e, l - e])
+//! }).collect();
+//! let mut setup = Setup::new(SensorKind::Accelerometer, g);
+//! setup.input = InputKind::Raw;
+//! let res = mp(&poses, &setup, &MpOptions::default())?;
+//! assert!((res.calibration.m - truth.m).norm() < 1e-3);
+//! assert!(res.rmse_fit < 1e-3);
+//! # Ok::<(), imu_lsq::LsqError>(())
+//! ```
+
+mod calib;
+mod error;
+mod gauss_helmert;
+mod gauss_markov;
+mod normal;
+mod rls;
+
+pub use calib::{
+    CalibrationResult, FaceMatch, InputKind, Method, MpOptions, RlsOptions, Setup, SpsOptions,
+    Warning, ellipsoid_start, match_faces, mp, rls, sps,
+};
+pub use error::LsqError;
+pub use gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions, GaussHelmertSolution};
+pub use gauss_markov::{Adjustment, LinearObservations, ObservationBlock, Weight, gauss_markov};
+pub use normal::{
+    NormalEquations, NormalSolution, RANK_TOLERANCE, RankPolicy, correlation, describe_combination,
+};
+pub use rls::RecursiveLeastSquares;

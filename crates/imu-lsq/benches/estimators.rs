@@ -1,0 +1,106 @@
+//! Criterion benchmarks of the calibration methods: MP, SPS and RLS on raw data at
+//! 1e4, 1e5 and 1e6 samples, and MP on 23 pose means.
+//!
+//! `cargo bench -p imu-lsq --bench estimators`
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use imu_lsq::{InputKind, MpOptions, RlsOptions, Setup, SpsOptions, mp, rls, sps};
+use imu_model::{Calibration, ErrorModel, SensorKind, SpsFace, StaticPose};
+use nalgebra::Vector3;
+use std::hint::black_box;
+
+const G: f64 = 9.794263;
+
+/// Deterministic pseudo-noise (a 64-bit LCG), so the benchmark needs no RNG crate.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    }
+}
+
+fn truth() -> Calibration {
+    Calibration::from_params(
+        ErrorModel::NineParam,
+        &[
+            0.0957, -0.0638, 0.1122, 0.9816, 0.9722, 1.0074, 0.0114, 0.0298, -0.0239,
+        ],
+    )
+    .unwrap()
+}
+
+fn poses(dirs: &[Vector3<f64>], per_pose: usize, rng: &mut Lcg) -> Vec<StaticPose> {
+    let t = truth();
+    dirs.iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let l = t.forward(&(d.normalize() * G));
+            let s = (0..per_pose)
+                .map(|_| l + Vector3::new(rng.next(), rng.next(), rng.next()) * 0.035)
+                .collect();
+            StaticPose::new(format!("pose {i}"), s)
+        })
+        .collect()
+}
+
+fn mp_directions(rng: &mut Lcg) -> Vec<Vector3<f64>> {
+    (0..23)
+        .map(|_| Vector3::new(rng.next(), rng.next(), rng.next()))
+        .collect()
+}
+
+fn bench_mp(c: &mut Criterion) {
+    let mut group = c.benchmark_group("mp_rd");
+    group.sample_size(10);
+    for n in [10_000usize, 100_000, 1_000_000] {
+        let mut rng = Lcg(1);
+        let dirs = mp_directions(&mut rng);
+        let p = poses(&dirs, n / 23, &mut rng);
+        let mut setup = Setup::new(SensorKind::Accelerometer, G);
+        setup.input = InputKind::Raw;
+        group.throughput(Throughput::Elements((n / 23 * 23) as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| {
+            b.iter(|| mp(black_box(p), &setup, &MpOptions::default()).unwrap())
+        });
+    }
+    group.finish();
+    let mut rng = Lcg(2);
+    let dirs = mp_directions(&mut rng);
+    let p = poses(&dirs, 1000, &mut rng);
+    let setup = Setup::new(SensorKind::Accelerometer, G);
+    c.bench_function("mp_md_23_poses", |b| {
+        b.iter(|| mp(black_box(&p), &setup, &MpOptions::default()).unwrap())
+    });
+}
+
+fn bench_linear(c: &mut Criterion) {
+    let faces: Vec<Vector3<f64>> = SpsFace::ALL.iter().map(|f| f.direction()).collect();
+    for (name, is_rls) in [("sps_rd", false), ("rls_rd", true)] {
+        let mut group = c.benchmark_group(name);
+        group.sample_size(10);
+        for n in [10_000usize, 100_000, 1_000_000] {
+            let mut rng = Lcg(3);
+            let p = poses(&faces, n / 6, &mut rng);
+            let mut setup = Setup::new(SensorKind::Accelerometer, G);
+            setup.input = InputKind::Raw;
+            group.throughput(Throughput::Elements((n / 6 * 6) as u64));
+            group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| {
+                b.iter(|| {
+                    if is_rls {
+                        rls(black_box(p), &setup, &RlsOptions::default()).unwrap()
+                    } else {
+                        sps(black_box(p), &setup, &SpsOptions::default()).unwrap()
+                    }
+                })
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench_mp, bench_linear);
+criterion_main!(benches);

@@ -1,0 +1,148 @@
+//! Matching poses to the six faces of table 2.
+
+use imu_model::{SpsFace, StaticPose};
+use nalgebra::Vector3;
+
+use super::Warning;
+use crate::LsqError;
+
+/// The outcome of matching poses to the table-2 faces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaceMatch {
+    /// For each face in table-2 order, the index of the pose that represents it.
+    pub pose_of_face: [usize; 6],
+    /// Poses left out and duplicate faces.
+    pub warnings: Vec<Warning>,
+}
+
+/// Matches each pose to the table-2 face whose direction is within `tolerance_deg` of the
+/// pose's mean (after removing the offset of raw-count data).
+///
+/// The offset: when the pose means are about `r` long (SI data with small biases), the
+/// directions are taken as they are; otherwise (raw counts around a large offset) relative
+/// to the per-axis mid-range of the means, which is the bias when both faces of each axis
+/// are present. Poses matching no face (edges, corners) are left out with a warning; two
+/// poses of one face keep the one with more samples; a face with no pose is an error.
+///
+/// ```
+/// use imu_lsq::match_faces;
+/// use imu_model::{SpsFace, StaticPose};
+/// use nalgebra::Vector3;
+/// let g = 9.8;
+/// let mut poses: Vec<StaticPose> = SpsFace::ALL.iter().rev()
+///     .map(|f| StaticPose::new(f.to_string(), vec![f.reference(g)])).collect();
+/// poses.push(StaticPose::new("corner", vec![Vector3::new(1.0, 1.0, 1.0).normalize() * g]));
+/// let m = match_faces(&poses, g, 15.0).unwrap();
+/// assert_eq!(m.pose_of_face[0], 5); // X up was given last of the six
+/// assert_eq!(m.warnings.len(), 1);  // the corner is left out
+/// ```
+pub fn match_faces(
+    poses: &[StaticPose],
+    reference_magnitude: f64,
+    tolerance_deg: f64,
+) -> Result<FaceMatch, LsqError> {
+    let means: Vec<(Vector3<f64>, usize)> = poses
+        .iter()
+        .map(|p| Ok((p.statistics()?.mean, p.len())))
+        .collect::<Result<_, LsqError>>()?;
+    let mut norms: Vec<f64> = means.iter().map(|(m, _)| m.norm()).collect();
+    norms.sort_by(f64::total_cmp);
+    let median = norms.get(norms.len() / 2).copied().unwrap_or(0.0);
+    let center = if (0.5 * reference_magnitude..=1.5 * reference_magnitude).contains(&median) {
+        Vector3::zeros()
+    } else {
+        let lo = means
+            .iter()
+            .fold(Vector3::repeat(f64::INFINITY), |a, (m, _)| a.inf(m));
+        let hi = means
+            .iter()
+            .fold(Vector3::repeat(f64::NEG_INFINITY), |a, (m, _)| a.sup(m));
+        (lo + hi) / 2.0
+    };
+    let mut chosen: [Option<usize>; 6] = [None; 6];
+    let mut warnings = Vec::new();
+    for (i, (m, n)) in means.iter().enumerate() {
+        let d = m - center;
+        match SpsFace::from_direction(&d, tolerance_deg) {
+            None => warnings.push(Warning::PoseLeftOut {
+                label: poses[i].label.clone(),
+                reason: format!("its mean direction matches no table-2 face within {tolerance_deg} deg (an edge or corner?)"),
+            }),
+            Some(face) => {
+                let slot = &mut chosen[face as usize];
+                match *slot {
+                    None => *slot = Some(i),
+                    Some(j) => {
+                        let (keep, drop) = if *n > means[j].1 { (i, j) } else { (j, i) };
+                        *slot = Some(keep);
+                        warnings.push(Warning::DuplicateFace {
+                            face,
+                            kept: poses[keep].label.clone(),
+                            dropped: poses[drop].label.clone(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let missing: Vec<SpsFace> = SpsFace::ALL
+        .into_iter()
+        .filter(|f| chosen[*f as usize].is_none())
+        .collect();
+    if !missing.is_empty() {
+        return Err(LsqError::MissingFaces { missing });
+    }
+    let pose_of_face = chosen.map(|c| c.unwrap_or(usize::MAX));
+    Ok(FaceMatch {
+        pose_of_face,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raw_counts_match_after_offset_removal() {
+        // 33000 counts of offset, 415 counts per m/s^2.
+        let off = Vector3::new(33_124.0, 33_275.0, 32_364.0);
+        let poses: Vec<StaticPose> = SpsFace::ALL
+            .iter()
+            .map(|f| StaticPose::new(format!("{f}"), vec![off + f.reference(9.81) * 415.0]))
+            .collect();
+        let m = match_faces(&poses, 9.81, 15.0).unwrap();
+        assert_eq!(m.pose_of_face, [0, 1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn missing_face_is_named() {
+        let poses: Vec<StaticPose> = SpsFace::ALL[..5]
+            .iter()
+            .map(|f| StaticPose::new(format!("{f}"), vec![f.reference(9.81)]))
+            .collect();
+        let err = match_faces(&poses, 9.81, 15.0).unwrap_err();
+        assert_eq!(
+            err,
+            LsqError::MissingFaces {
+                missing: vec![SpsFace::ZDown]
+            }
+        );
+        assert!(err.to_string().contains("pose 6 (Z down)"), "{err}");
+    }
+
+    #[test]
+    fn duplicate_keeps_longer() {
+        let mut poses: Vec<StaticPose> = SpsFace::ALL
+            .iter()
+            .map(|f| StaticPose::new(format!("{f}"), vec![f.reference(9.81); 2]))
+            .collect();
+        poses.push(StaticPose::new(
+            "again",
+            vec![SpsFace::XUp.reference(9.81); 5],
+        ));
+        let m = match_faces(&poses, 9.81, 15.0).unwrap();
+        assert_eq!(m.pose_of_face[0], 6);
+        assert!(matches!(&m.warnings[0], Warning::DuplicateFace { kept, .. } if kept == "again"));
+    }
+}

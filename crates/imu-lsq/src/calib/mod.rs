@@ -1,0 +1,455 @@
+//! The calibration methods of method.md section 5, built on the general estimators:
+//! [`sps`] (six-position static, Gauss-Markov), [`rls`] (recursive least squares on the
+//! inverse model) and [`mp`] (multi-position, Gauss-Helmert on `|M^-1 (l - B)| = r`).
+//!
+//! Each takes the poses of one sensor and a [`Setup`] (sensor, model, input kind, reference
+//! magnitude, check poses) and returns a [`CalibrationResult`].
+
+mod faces;
+mod mp;
+mod rls;
+mod sps;
+mod start;
+
+use std::fmt;
+use std::str::FromStr;
+
+use imu_model::{Calibration, Corrector, ErrorModel, SensorKind, SpsFace, StaticPose};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+use crate::LsqError;
+
+pub use faces::{FaceMatch, match_faces};
+pub use mp::{MpOptions, mp};
+pub use rls::{RlsOptions, rls};
+pub use sps::{SpsOptions, sps};
+pub use start::ellipsoid_start;
+
+/// How the poses' samples enter an adjustment (method.md section 3).
+///
+/// ```
+/// use imu_lsq::InputKind;
+/// assert_eq!("md".parse::<InputKind>().unwrap(), InputKind::Mean);
+/// assert_eq!(InputKind::Denoised.to_string(), "dd");
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum InputKind {
+    /// RD: every sample an observation, unit weight.
+    Raw,
+    /// MD: each pose's mean, weighted by the inverse covariance of the mean.
+    #[default]
+    Mean,
+    /// DD: samples that were wavelet-denoised before they came here; treated as RD.
+    Denoised,
+}
+
+impl InputKind {
+    /// All kinds, in the order of the paper's table 3.
+    pub const ALL: [InputKind; 3] = [Self::Raw, Self::Denoised, Self::Mean];
+
+    /// The short name (`rd`, `md`, `dd`).
+    pub const fn short_name(self) -> &'static str {
+        match self {
+            Self::Raw => "rd",
+            Self::Mean => "md",
+            Self::Denoised => "dd",
+        }
+    }
+}
+
+impl fmt::Display for InputKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.short_name())
+    }
+}
+
+impl FromStr for InputKind {
+    type Err = LsqError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "rd" | "raw" => Ok(Self::Raw),
+            "md" | "mean" => Ok(Self::Mean),
+            "dd" | "denoised" => Ok(Self::Denoised),
+            _ => Err(LsqError::InvalidOption(format!(
+                "unknown input `{s}`; use rd, md or dd"
+            ))),
+        }
+    }
+}
+
+/// The three calibration methods.
+///
+/// ```
+/// use imu_lsq::Method;
+/// assert_eq!("mp".parse::<Method>().unwrap(), Method::Mp);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Six-position static.
+    Sps,
+    /// Recursive least squares.
+    Rls,
+    /// Multi-position.
+    Mp,
+}
+
+impl Method {
+    /// All methods, in the order of the paper's table 4.
+    pub const ALL: [Method; 3] = [Self::Sps, Self::Rls, Self::Mp];
+
+    /// The short name (`sps`, `rls`, `mp`).
+    pub const fn short_name(self) -> &'static str {
+        match self {
+            Self::Sps => "sps",
+            Self::Rls => "rls",
+            Self::Mp => "mp",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.short_name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = LsqError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "sps" => Ok(Self::Sps),
+            "rls" => Ok(Self::Rls),
+            "mp" => Ok(Self::Mp),
+            _ => Err(LsqError::InvalidOption(format!(
+                "unknown method `{s}`; use sps, rls or mp"
+            ))),
+        }
+    }
+}
+
+/// What every method needs to know besides the poses.
+#[derive(Clone, Copy, Debug)]
+pub struct Setup<'a> {
+    /// The sensor the poses belong to.
+    pub sensor: SensorKind,
+    /// The error model to estimate.
+    pub model: ErrorModel,
+    /// How the samples enter the adjustment.
+    pub input: InputKind,
+    /// `r`: local gravity (accelerometer) or Earth rate or a table rate (gyroscope), in the
+    /// true-value units (m/s^2 or rad/s).
+    pub reference_magnitude: f64,
+    /// Poses kept out of the estimate to judge it (RMSE on check data).
+    pub check_poses: &'a [StaticPose],
+}
+
+impl<'a> Setup<'a> {
+    /// A setup with the sensor's default model, MD input and no check poses.
+    ///
+    /// ```
+    /// use imu_lsq::{InputKind, Setup};
+    /// use imu_model::{ErrorModel, SensorKind};
+    /// let s = Setup::new(SensorKind::Accelerometer, 9.80665);
+    /// assert_eq!((s.model, s.input), (ErrorModel::NineParam, InputKind::Mean));
+    /// ```
+    pub fn new(sensor: SensorKind, reference_magnitude: f64) -> Self {
+        Self {
+            sensor,
+            model: sensor.default_model(),
+            input: InputKind::Mean,
+            reference_magnitude,
+            check_poses: &[],
+        }
+    }
+
+    fn validate(&self) -> Result<(), LsqError> {
+        if !(self.reference_magnitude > 0.0 && self.reference_magnitude.is_finite()) {
+            return Err(LsqError::InvalidOption(format!(
+                "reference magnitude must be positive and finite, got {}",
+                self.reference_magnitude
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Something the caller should know about a result that is still valid.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Warning {
+    /// A pose was not used.
+    PoseLeftOut {
+        /// The pose's label.
+        label: String,
+        /// Why.
+        reason: String,
+    },
+    /// Two poses matched one table-2 face; the longer was kept.
+    DuplicateFace {
+        /// The face.
+        face: SpsFace,
+        /// The pose kept.
+        kept: String,
+        /// The pose dropped.
+        dropped: String,
+    },
+    /// A parameter combination the data cannot determine (held by a weak prior).
+    Unobservable {
+        /// The combination, e.g. `0.707 mxy - 0.707 myx`.
+        combination: String,
+    },
+    /// Scale and misalignment of a gyroscope asked for from Earth rate alone.
+    GyroScaleUnobservable {
+        /// The model asked for.
+        model: ErrorModel,
+    },
+    /// A pose's mean covariance was singular and was regularised.
+    CovarianceRegularised {
+        /// The pose's label.
+        label: String,
+    },
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::PoseLeftOut { label, reason } => write!(f, "pose `{label}` left out: {reason}"),
+            Self::DuplicateFace {
+                face,
+                kept,
+                dropped,
+            } => write!(
+                f,
+                "poses `{kept}` and `{dropped}` both match {face}; kept `{kept}` (more samples)"
+            ),
+            Self::Unobservable { combination } => write!(
+                f,
+                "unobservable from magnitudes: {combination} (held at its start value by a weak prior; its std is the prior's)"
+            ),
+            Self::GyroScaleUnobservable { model } => write!(
+                f,
+                "the {model} gyroscope model from Earth rate: scale and misalignment are not observable under MEMS noise (method.md 5.3); use the bias-only model or a rate table"
+            ),
+            Self::CovarianceRegularised { label } => write!(
+                f,
+                "pose `{label}`: the covariance of its mean was singular (quantised or stuck axis) and was regularised"
+            ),
+        }
+    }
+}
+
+/// One calibration with everything needed to judge it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrationResult {
+    /// The method.
+    pub method: Method,
+    /// The input kind.
+    pub input: InputKind,
+    /// The sensor.
+    pub sensor: SensorKind,
+    /// The model.
+    pub model: ErrorModel,
+    /// The reference magnitude `r` used.
+    pub reference_magnitude: f64,
+    /// The estimated calibration.
+    pub calibration: Calibration,
+    /// Parameters in the model's layout ([`ErrorModel::param_names`]).
+    pub params: Vec<f64>,
+    /// Their standard deviations.
+    pub std: Vec<f64>,
+    /// Their covariance.
+    pub covariance: DMatrix<f64>,
+    /// Their correlation matrix (eq. 19).
+    pub correlation: DMatrix<f64>,
+    /// A posteriori standard deviation of unit weight.
+    pub sigma0: f64,
+    /// Redundancy (observations minus determined unknowns).
+    pub redundancy: usize,
+    /// Iterations (1 for the linear methods, the number of samples for RLS updates).
+    pub iterations: usize,
+    /// Whether the estimate converged.
+    pub converged: bool,
+    /// Condition number of the scaled normal matrix.
+    pub condition_number: f64,
+    /// Poses used in the estimate.
+    pub poses_used: usize,
+    /// Samples behind the observations (for MD, the samples behind the means).
+    pub samples_used: usize,
+    /// RMS of `|corrected| - r` over every sample of the poses used.
+    pub rmse_fit: f64,
+    /// RMS of `|corrected| - r` over every check sample, when check poses were given.
+    pub rmse_check: Option<f64>,
+    /// `|corrected| - r` of every check sample (for histograms).
+    pub check_residuals: Vec<f64>,
+    /// Which pose matched which face (SPS and RLS).
+    pub faces: Vec<(SpsFace, String)>,
+    /// Warnings.
+    pub warnings: Vec<Warning>,
+}
+
+impl CalibrationResult {
+    /// `(name, value, std)` for every parameter.
+    pub fn named(&self) -> Vec<(&'static str, f64, f64)> {
+        self.model
+            .param_names()
+            .iter()
+            .zip(self.params.iter().zip(&self.std))
+            .map(|(n, (v, s))| (*n, *v, *s))
+            .collect()
+    }
+}
+
+/// The three design rows (row-major `3 x u`) of a model linear in `M`-shaped and bias-shaped
+/// unknowns: row `r` has `bias` at bias slot `r` and `v_c` at the slot of entry `(r, c)`.
+/// SPS uses it for `l = M a + B` (`v = a`, `bias = 1`), RLS for `a = Q l - B'`
+/// (`v = l`, `bias = -1`).
+pub(crate) fn design_rows(model: ErrorModel, v: &Vector3<f64>, bias: f64, out: &mut [f64]) {
+    let u = model.param_count();
+    out[..3 * u].fill(0.0);
+    for r in 0..3 {
+        out[r * u + r] = bias;
+    }
+    for i in 3..u {
+        if let Some((r, c)) = ErrorModel::m_position(i) {
+            out[r * u + i] = v[c];
+        }
+    }
+}
+
+/// Checks that every pose is non-empty and finite.
+pub(crate) fn validate_poses(poses: &[StaticPose]) -> Result<(), LsqError> {
+    for p in poses {
+        if p.is_empty() {
+            return Err(imu_model::ModelError::EmptyPose(p.label.clone()).into());
+        }
+        if let Some((index, s)) = p
+            .samples
+            .iter()
+            .enumerate()
+            .find(|(_, s)| !s.iter().all(|v| v.is_finite()))
+        {
+            return Err(LsqError::NonFiniteSample {
+                label: p.label.clone(),
+                index,
+                value: [s.x, s.y, s.z],
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A pose reduced to its mean, with the covariance of that mean (MD input).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MeanObservation {
+    pub mean: Vector3<f64>,
+    pub cofactor: Matrix3<f64>,
+}
+
+/// Reduces poses to means; a singular covariance is regularised with a warning, a zero one
+/// is an error.
+pub(crate) fn mean_observations(
+    poses: &[&StaticPose],
+    warnings: &mut Vec<Warning>,
+) -> Result<Vec<MeanObservation>, LsqError> {
+    poses
+        .iter()
+        .map(|p| {
+            let st = p.statistics()?;
+            let mut c = st.covariance_of_mean;
+            let trace = c.trace();
+            // Below this the spread is rounding of identical samples, not noise.
+            let floor = 3.0 * (1e-10 * st.mean.norm()).powi(2);
+            if trace.is_nan() || trace <= floor {
+                return Err(LsqError::DegeneratePose {
+                    label: p.label.clone(),
+                });
+            }
+            let eig = c.symmetric_eigenvalues();
+            let (lo, hi) = (eig.min(), eig.max());
+            if lo <= 1e-10 * hi {
+                c += Matrix3::identity() * (1e-6 * trace / 3.0).max(hi * 1e-10);
+                warnings.push(Warning::CovarianceRegularised {
+                    label: p.label.clone(),
+                });
+            }
+            Ok(MeanObservation {
+                mean: st.mean,
+                cofactor: c,
+            })
+        })
+        .collect()
+}
+
+/// `|corrected| - r` of every sample of the poses.
+pub(crate) fn magnitude_residuals(c: &Corrector, poses: &[&StaticPose], r: f64) -> Vec<f64> {
+    poses
+        .iter()
+        .flat_map(|p| p.samples.iter().map(move |s| c.correct(s).norm() - r))
+        .collect()
+}
+
+/// Root mean square; NaN for an empty slice.
+pub(crate) fn rms(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// Fills in the quality figures common to every method.
+pub(crate) struct Finish<'a> {
+    pub setup: &'a Setup<'a>,
+    pub method: Method,
+    pub used: Vec<&'a StaticPose>,
+}
+
+impl Finish<'_> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn result(
+        self,
+        calibration: Calibration,
+        covariance: DMatrix<f64>,
+        sigma0: f64,
+        redundancy: usize,
+        iterations: usize,
+        condition_number: f64,
+        faces: Vec<(SpsFace, String)>,
+        warnings: Vec<Warning>,
+    ) -> Result<CalibrationResult, LsqError> {
+        let setup = self.setup;
+        let params = calibration.params(setup.model)?;
+        let corrector = calibration.corrector()?;
+        let r = setup.reference_magnitude;
+        let fit = magnitude_residuals(&corrector, &self.used, r);
+        let check_refs: Vec<&StaticPose> = setup.check_poses.iter().collect();
+        validate_poses(setup.check_poses)?;
+        let check_residuals = magnitude_residuals(&corrector, &check_refs, r);
+        let std = (0..params.len())
+            .map(|i| covariance[(i, i)].max(0.0).sqrt())
+            .collect();
+        Ok(CalibrationResult {
+            method: self.method,
+            input: setup.input,
+            sensor: setup.sensor,
+            model: setup.model,
+            reference_magnitude: r,
+            calibration,
+            params,
+            std,
+            correlation: crate::correlation(&covariance),
+            covariance,
+            sigma0,
+            redundancy,
+            iterations,
+            converged: true,
+            condition_number,
+            poses_used: self.used.len(),
+            samples_used: self.used.iter().map(|p| p.len()).sum(),
+            rmse_fit: rms(&fit),
+            rmse_check: (!check_residuals.is_empty()).then(|| rms(&check_residuals)),
+            check_residuals,
+            faces,
+            warnings,
+        })
+    }
+}

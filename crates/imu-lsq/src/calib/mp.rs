@@ -1,0 +1,220 @@
+//! Multi-position calibration (method.md 5.3, eq. 17-18): the Gauss-Helmert adjustment of
+//! `f = |M^-1 (l - B)| - r = 0`, one condition per observation.
+//!
+//! With `y = l - B`, `a = Q y` (`Q = M^-1`), `s = |a|` and `g = Q^T a / s`:
+//!
+//! ```text
+//! df/dl = g,   df/dB_r = -g_r,   df/dM_rc = -g_r a_c      (from dQ = -Q dM Q)
+//! ```
+//!
+//! Start values come from a closed-form ellipsoid fit ([`super::ellipsoid_start`]), so the
+//! iteration converges from raw ADC counts as from SI units.
+
+use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use super::start::rough_center;
+use super::{
+    Finish, InputKind, Method, Setup, Warning, ellipsoid_start, mean_observations, validate_poses,
+};
+use crate::gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions};
+use crate::normal::{RankPolicy, describe_combination};
+use crate::{CalibrationResult, LsqError};
+
+/// Options of the multi-position method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpOptions {
+    /// Iteration control. The rank policy defaults to a weak prior (sigma 1 in parameter
+    /// units) so that the 12-parameter model's unobservable rotation is reported rather than
+    /// fatal; use [`RankPolicy::Error`] to refuse it.
+    pub iteration: GaussHelmertOptions,
+    /// Accelerometer poses whose corrected mean directions are within this angle count as
+    /// one attitude in the "as many distinct poses as unknowns" rule.
+    pub distinct_tolerance_deg: f64,
+}
+
+impl Default for MpOptions {
+    fn default() -> Self {
+        Self {
+            iteration: GaussHelmertOptions {
+                rank_policy: RankPolicy::WeakPrior { sigma: 1.0 },
+                ..GaussHelmertOptions::default()
+            },
+            distinct_tolerance_deg: 5.0,
+        }
+    }
+}
+
+enum Source<'a> {
+    Samples(&'a [&'a StaticPose]),
+    Means(Vec<(Vector3<f64>, Matrix3<f64>)>),
+}
+
+struct Magnitude<'a> {
+    model: ErrorModel,
+    r: f64,
+    source: Source<'a>,
+}
+
+impl Conditions<3> for Magnitude<'_> {
+    type Linearization = (Matrix3<f64>, Vector3<f64>);
+
+    fn unknowns(&self) -> usize {
+        self.model.param_count()
+    }
+
+    fn prepare(&self, x: &[f64]) -> Result<Self::Linearization, LsqError> {
+        let cal = Calibration::from_params(self.model, x)?;
+        let c = cal.corrector()?;
+        Ok((*c.m_inverse(), cal.b))
+    }
+
+    fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 3>, &SMatrix<f64, 3, 3>)) {
+        match &self.source {
+            Source::Samples(poses) => {
+                let id = Matrix3::identity();
+                for p in poses.iter() {
+                    for s in &p.samples {
+                        f(s, &id);
+                    }
+                }
+            }
+            Source::Means(m) => {
+                for (l, q) in m {
+                    f(l, q);
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn evaluate(
+        &self,
+        lin: &Self::Linearization,
+        l: &Vector3<f64>,
+        dfdx: &mut [f64],
+    ) -> (f64, Vector3<f64>) {
+        let (q, b) = lin;
+        let a = q * (l - b);
+        let s = a.norm();
+        let g = q.transpose() * a / s;
+        for (i, d) in dfdx.iter_mut().enumerate() {
+            *d = match ErrorModel::m_position(i) {
+                None => -g[i],
+                Some((r, c)) => -g[r] * a[c],
+            };
+        }
+        (s - self.r, g)
+    }
+}
+
+/// Multi-position calibration from poses in many attitudes.
+///
+/// ```
+/// use imu_lsq::{mp, MpOptions, Setup};
+/// use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
+/// use nalgebra::Vector3;
+/// let g = 9.8;
+/// let truth = Calibration::from_params(ErrorModel::NineParam,
+///     &[0.07, 0.03, 0.008, 0.982, 0.979, 0.992, 0.0014, 0.015, -0.024]).unwrap();
+/// // Twelve attitudes, three samples each with +-2 mm/s^2 of noise along one axis.
+/// let dirs = [[1.,0.,0.],[-1.,0.,0.],[0.,1.,0.],[0.,-1.,0.],[0.,0.,1.],[0.,0.,-1.],
+///             [1.,1.,0.],[1.,0.,1.],[0.,1.,1.],[-1.,-1.,1.],[1.,-1.,-1.],[-1.,1.,-1.]];
+/// let poses: Vec<StaticPose> = dirs.iter().enumerate().map(|(i, d)| {
+///     let l = truth.forward(&(Vector3::from(*d).normalize() * g));
+///     let e = Vector3::new(0.0, 0.0, 2e-3);
+///     StaticPose::new(format!("pose {i}"), vec![l + e, l, l - e])
+/// }).collect();
+/// let res = mp(&poses, &Setup::new(SensorKind::Accelerometer, g), &MpOptions::default()).unwrap();
+/// assert!(res.converged);
+/// assert!((res.calibration.b - truth.b).norm() < 1e-3);
+/// ```
+pub fn mp(
+    poses: &[StaticPose],
+    setup: &Setup<'_>,
+    options: &MpOptions,
+) -> Result<CalibrationResult, LsqError> {
+    setup.validate()?;
+    validate_poses(poses)?;
+    let model = setup.model;
+    let u = model.param_count();
+    let r = setup.reference_magnitude;
+    if poses.len() < u {
+        return Err(LsqError::TooFewPoses {
+            needed: u,
+            got: poses.len(),
+            distinct: false,
+        });
+    }
+    let used: Vec<&StaticPose> = poses.iter().collect();
+    let mut warnings = Vec::new();
+    let mean_vectors: Vec<Vector3<f64>> = used
+        .iter()
+        .map(|p| p.statistics().map(|s| s.mean))
+        .collect::<Result<_, _>>()?;
+    let is_gyro = setup.sensor == SensorKind::Gyroscope;
+    if !is_gyro {
+        let distinct = count_distinct(&mean_vectors, options.distinct_tolerance_deg);
+        if distinct < u {
+            return Err(LsqError::TooFewPoses {
+                needed: u,
+                got: distinct,
+                distinct: true,
+            });
+        }
+    } else if model != ErrorModel::BiasOnly {
+        warnings.push(Warning::GyroScaleUnobservable { model });
+    }
+    let start = ellipsoid_start(model, &mean_vectors, r, !is_gyro)?;
+    let source = match setup.input {
+        InputKind::Mean => Source::Means(
+            mean_observations(&used, &mut warnings)?
+                .iter()
+                .map(|m| (m.mean, m.cofactor))
+                .collect(),
+        ),
+        InputKind::Raw | InputKind::Denoised => Source::Samples(&used),
+    };
+    let conditions = Magnitude { model, r, source };
+    let x0 = start.params(model)?;
+    let sol =
+        GaussHelmert::new(options.iteration).solve_named(&conditions, &x0, model.param_names())?;
+    let adj = &sol.adjustment;
+    for c in &adj.unobservable {
+        warnings.push(Warning::Unobservable {
+            combination: describe_combination(c, model.param_names()),
+        });
+    }
+    let calibration = Calibration::from_params(model, adj.x.as_slice())?;
+    Finish {
+        setup,
+        method: Method::Mp,
+        used,
+    }
+    .result(
+        calibration,
+        adj.covariance(),
+        adj.sigma0_squared.sqrt(),
+        adj.redundancy,
+        sol.iterations,
+        adj.condition_number,
+        Vec::new(),
+        warnings,
+    )
+}
+
+/// Number of distinct attitudes: mean directions, seen from a rough centre (a sphere fit),
+/// more than `tol_deg` apart. Scale errors of a few percent move directions by well under a
+/// degree, so the count does not depend on the calibration.
+fn count_distinct(means: &[Vector3<f64>], tol_deg: f64) -> usize {
+    let center = rough_center(means);
+    let cos_tol = tol_deg.to_radians().cos();
+    let mut reps: Vec<Vector3<f64>> = Vec::new();
+    for m in means {
+        let d = (m - center).normalize();
+        if !reps.iter().any(|r| r.dot(&d) >= cos_tol) {
+            reps.push(d);
+        }
+    }
+    reps.len()
+}

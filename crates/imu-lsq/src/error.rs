@@ -1,0 +1,100 @@
+//! The error type of `imu-lsq`.
+
+use imu_model::{ModelError, SpsFace};
+
+/// What can go wrong in an adjustment or a calibration.
+///
+/// ```
+/// use imu_lsq::LsqError;
+/// let e = LsqError::TooFewPoses { needed: 9, got: 8, distinct: true };
+/// assert_eq!(e.to_string(), "8 distinct poses given, but 9 are needed for this model: record more attitudes (a cube has 26: faces, edges and corners)");
+/// ```
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LsqError {
+    /// The normal matrix is singular: some parameter combinations are not determined by the data.
+    #[error(
+        "the data do not determine every parameter: normal matrix rank {rank} of {unknowns}; \
+         unobservable: {}. Use more distinct poses or a smaller model", combinations.join("; ")
+    )]
+    RankDeficient {
+        /// Numerical rank.
+        rank: usize,
+        /// Number of unknowns.
+        unknowns: usize,
+        /// The unobservable parameter combinations, described.
+        combinations: Vec<String>,
+    },
+    /// Not enough observations for the unknowns.
+    #[error(
+        "{observations} observations for {unknowns} unknowns: at least {unknowns} are needed, and more to estimate precision"
+    )]
+    TooFewObservations {
+        /// Number of scalar observations (or conditions).
+        observations: usize,
+        /// Number of unknowns.
+        unknowns: usize,
+    },
+    /// Too few (distinct) poses for the model.
+    #[error("{got} {} poses given, but {needed} are needed for this model: record more attitudes (a cube has 26: faces, edges and corners)", if *distinct { "distinct" } else { "static" })]
+    TooFewPoses {
+        /// How many the model needs.
+        needed: usize,
+        /// How many there were.
+        got: usize,
+        /// Whether the count is of distinct attitudes.
+        distinct: bool,
+    },
+    /// The six-position test lacks one or more table-2 faces.
+    #[error("the six-position test needs all six faces of table 2, but no pose matches {}: record the missing faces or use the multi-position method", missing.iter().map(|f| f.to_string()).collect::<Vec<_>>().join(", "))]
+    MissingFaces {
+        /// The faces no pose matched.
+        missing: Vec<SpsFace>,
+    },
+    /// The iteration did not converge.
+    #[error(
+        "the Gauss-Helmert iteration did not converge in {iterations} iterations (last scaled correction {last_correction:.3e}); check that the poses are static and the reference magnitude is right"
+    )]
+    NotConverged {
+        /// Iterations run.
+        iterations: usize,
+        /// Largest correction relative to its standard error at the last iteration.
+        last_correction: f64,
+    },
+    /// A number became NaN or infinite during the computation.
+    #[error(
+        "the adjustment produced a non-finite value ({0}); the input holds NaN/inf samples or the start values are far off"
+    )]
+    NonFinite(&'static str),
+    /// A pose whose mean has no usable covariance (MD input).
+    #[error(
+        "pose `{label}` has constant samples (a stuck sensor or a single sample): its mean has no covariance to weigh it by; drop the pose or use raw-data (RD) input"
+    )]
+    DegeneratePose {
+        /// The pose's label.
+        label: String,
+    },
+    /// A pose holds a non-finite sample.
+    #[error(
+        "pose `{label}` sample {index} is not finite ({value:?}); clean the log before calibrating"
+    )]
+    NonFiniteSample {
+        /// The pose's label.
+        label: String,
+        /// Sample index within the pose.
+        index: usize,
+        /// The sample.
+        value: [f64; 3],
+    },
+    /// The closed-form start (ellipsoid fit) failed.
+    #[error(
+        "no start values: the poses do not outline an ellipsoid ({0}); use poses spread over all attitudes"
+    )]
+    NoStartValues(String),
+    /// An invalid option.
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// An error from the model crate (a singular calibration, a bad parameter vector).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}

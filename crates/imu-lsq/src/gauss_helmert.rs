@@ -1,0 +1,239 @@
+//! The combined (Gauss-Helmert) adjustment of condition equations `f(x, l) = 0`
+//! (method.md section 5.3, fig. 5).
+//!
+//! Each observation `l_i` (a `D`-vector with cofactor `Q_i`) enters one scalar condition
+//! `f(x, l_i + v_i) = 0`. Linearised at the current `x` and the current adjusted observation
+//! `l_i + v_i` (Pope's rigorous iteration):
+//!
+//! ```text
+//! a_i = df/dx,  b_i = df/dl,  w_i = f(x, l_i + v_i) - b_i . v_i
+//! m_i = b_i^T Q_i b_i                       (B Q B^T is diagonal: one m_i per condition)
+//! N   = sum a_i a_i^T / m_i,   n = sum a_i w_i / m_i
+//! dx  = -N^-1 n,   k_i = -(a_i . dx + w_i) / m_i,   v_i = Q_i b_i k_i
+//! ```
+//!
+//! iterated until the correction `dx` is negligible against its standard error. Then
+//! `sigma0^2 = v^T P v / (n - u)` with `v^T P v = sum k_i^2 m_i`, and `C_xx = sigma0^2 N^-1`.
+//! Memory: the `u x u` normal matrix and one `D`-vector `v_i` per observation; no `n x n`
+//! matrix is ever formed.
+
+use nalgebra::{DVector, SMatrix, SVector};
+
+use crate::LsqError;
+use crate::gauss_markov::Adjustment;
+use crate::normal::{NormalEquations, RankPolicy, solve_normal};
+
+/// Condition equations `f(x, l) = 0`, one scalar condition per `D`-dimensional observation.
+pub trait Conditions<const D: usize> {
+    /// What `x` is turned into once per iteration so that each evaluation is cheap (for the
+    /// magnitude condition: `M^-1` and `B`).
+    type Linearization;
+
+    /// Number of unknowns `u`.
+    fn unknowns(&self) -> usize;
+
+    /// Prepares an evaluation at `x`.
+    fn prepare(&self, x: &[f64]) -> Result<Self::Linearization, LsqError>;
+
+    /// Visits every observation and its cofactor, always in the same order.
+    fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, D>, &SMatrix<f64, D, D>));
+
+    /// Evaluates `f(x, l)`, writes `df/dx` into `dfdx` (length `u`) and returns
+    /// `(f, df/dl)`.
+    fn evaluate(
+        &self,
+        lin: &Self::Linearization,
+        l: &SVector<f64, D>,
+        dfdx: &mut [f64],
+    ) -> (f64, SVector<f64, D>);
+}
+
+/// Options of the Gauss-Helmert iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaussHelmertOptions {
+    /// Stop after this many iterations with [`LsqError::NotConverged`].
+    pub max_iterations: usize,
+    /// Converged when every correction is below `tolerance` times its standard error (or
+    /// below `1e-12 (1 + |x|)`).
+    pub tolerance: f64,
+    /// What to do with unobservable directions.
+    pub rank_policy: RankPolicy,
+}
+
+impl Default for GaussHelmertOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 50,
+            tolerance: 1e-8,
+            rank_policy: RankPolicy::Error,
+        }
+    }
+}
+
+/// The outcome of a Gauss-Helmert adjustment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaussHelmertSolution {
+    /// Unknowns, covariance and variance factor, as for a linear adjustment.
+    pub adjustment: Adjustment,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Largest scaled correction of each iteration.
+    pub corrections: Vec<f64>,
+}
+
+/// The combined adjustment (fig. 5): linearise, solve, iterate.
+///
+/// ```
+/// use imu_lsq::{GaussHelmert, GaussHelmertOptions, Conditions, LsqError};
+/// use nalgebra::{SMatrix, SVector};
+/// // Fit a circle's radius r to points that should satisfy |p| - r = 0.
+/// struct Circle(Vec<SVector<f64, 2>>);
+/// impl Conditions<2> for Circle {
+///     type Linearization = f64;
+///     fn unknowns(&self) -> usize { 1 }
+///     fn prepare(&self, x: &[f64]) -> Result<f64, LsqError> { Ok(x[0]) }
+///     fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 2>, &SMatrix<f64, 2, 2>)) {
+///         for p in &self.0 { f(p, &SMatrix::identity()) }
+///     }
+///     fn evaluate(&self, r: &f64, l: &SVector<f64, 2>, dfdx: &mut [f64]) -> (f64, SVector<f64, 2>) {
+///         dfdx[0] = -1.0;
+///         (l.norm() - r, l / l.norm())
+///     }
+/// }
+/// let pts = Circle(vec![SVector::from([2.1, 0.0]), SVector::from([0.0, -1.9]), SVector::from([-2.0, 0.05])]);
+/// let sol = GaussHelmert::new(GaussHelmertOptions::default()).solve(&pts, &[1.0]).unwrap();
+/// assert!((sol.adjustment.x[0] - 2.0).abs() < 0.05);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GaussHelmert {
+    options: GaussHelmertOptions,
+}
+
+impl GaussHelmert {
+    /// A solver with these options.
+    pub fn new(options: GaussHelmertOptions) -> Self {
+        Self { options }
+    }
+
+    /// Runs the iteration from `x0`; `names` label unobservable combinations in errors.
+    pub fn solve<const D: usize, C: Conditions<D>>(
+        &self,
+        conditions: &C,
+        x0: &[f64],
+    ) -> Result<GaussHelmertSolution, LsqError> {
+        self.solve_named(conditions, x0, &[])
+    }
+
+    /// As [`GaussHelmert::solve`], naming the parameters for error messages.
+    pub fn solve_named<const D: usize, C: Conditions<D>>(
+        &self,
+        conditions: &C,
+        x0: &[f64],
+        names: &[&str],
+    ) -> Result<GaussHelmertSolution, LsqError> {
+        let u = conditions.unknowns();
+        if x0.len() != u {
+            return Err(LsqError::InvalidOption(format!(
+                "{} start values for {u} unknowns",
+                x0.len()
+            )));
+        }
+        let opts = self.options;
+        let mut x = DVector::from_column_slice(x0);
+        let mut n_obs = 0usize;
+        conditions.for_each_observation(&mut |_, _| n_obs += 1);
+        if n_obs < u {
+            return Err(LsqError::TooFewObservations {
+                observations: n_obs,
+                unknowns: u,
+            });
+        }
+        let mut v: Vec<SVector<f64, D>> = vec![SVector::zeros(); n_obs];
+        let mut a = vec![0.0; u];
+        let mut corrections = Vec::new();
+        for iteration in 1..=opts.max_iterations {
+            let lin = conditions.prepare(x.as_slice())?;
+            // Pass 1: normal equations at the current point.
+            let mut ne = NormalEquations::new(u);
+            let mut i = 0;
+            let mut bad = false;
+            conditions.for_each_observation(&mut |l, q| {
+                let vi = v[i];
+                let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
+                let w = f - b.dot(&vi);
+                let m = (b.transpose() * q * b)[(0, 0)];
+                if m > 0.0 && m.is_finite() && w.is_finite() {
+                    ne.add(&a, -w, 1.0 / m);
+                } else {
+                    bad = true;
+                }
+                i += 1;
+            });
+            if bad {
+                return Err(LsqError::NonFinite(
+                    "condition weight b^T Q b (zero or non-finite)",
+                ));
+            }
+            let sol = solve_normal(&ne.matrix(), &ne.rhs(), opts.rank_policy, names)?;
+            let dx = sol.x;
+            // Pass 2: corrections to the observations, and v^T P v.
+            let mut vtpv = 0.0;
+            let mut i = 0;
+            conditions.for_each_observation(&mut |l, q| {
+                let vi = v[i];
+                let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
+                let w = f - b.dot(&vi);
+                let m = (b.transpose() * q * b)[(0, 0)];
+                let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
+                let k = -(adx + w) / m;
+                v[i] = q * b * k;
+                vtpv += k * k * m;
+                i += 1;
+            });
+            if !vtpv.is_finite() || dx.iter().any(|d| !d.is_finite()) {
+                return Err(LsqError::NonFinite("Gauss-Helmert correction"));
+            }
+            let rank = u - sol.unobservable.len();
+            let redundancy = n_obs.saturating_sub(rank);
+            let s0sq = if redundancy > 0 {
+                vtpv / redundancy as f64
+            } else {
+                f64::NAN
+            };
+            let scaled = (0..u)
+                .map(|j| {
+                    let se = (sol.cofactor[(j, j)] * s0sq).sqrt();
+                    if dx[j].abs() <= 1e-12 * (1.0 + x[j].abs()) {
+                        0.0
+                    } else if se > 0.0 && se.is_finite() {
+                        dx[j].abs() / se
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(0.0_f64, f64::max);
+            x += &dx;
+            corrections.push(scaled);
+            if scaled <= opts.tolerance {
+                return Ok(GaussHelmertSolution {
+                    adjustment: Adjustment {
+                        x,
+                        cofactor: sol.cofactor,
+                        sigma0_squared: s0sq,
+                        vtpv,
+                        redundancy,
+                        observations: n_obs,
+                        condition_number: sol.condition_number,
+                        unobservable: sol.unobservable,
+                    },
+                    iterations: iteration,
+                    corrections,
+                });
+            }
+        }
+        Err(LsqError::NotConverged {
+            iterations: opts.max_iterations,
+            last_correction: corrections.last().copied().unwrap_or(f64::NAN),
+        })
+    }
+}

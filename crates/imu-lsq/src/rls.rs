@@ -1,0 +1,178 @@
+//! Recursive least squares (method.md eq. 14-16), with an optional forgetting factor.
+//!
+//! For observations `z_n = H_n x + e_n`, `Cov(e_n) = R_n`, starting from `x_0`, `P_0`:
+//!
+//! ```text
+//! P~      = P_{n-1} / lambda                        (lambda = 1: no forgetting)
+//! K_n     = P~ H_n^T (H_n P~ H_n^T + R_n)^-1        (eq. 15)
+//! x_n     = x_{n-1} + K_n (z_n - H_n x_{n-1})       (eq. 14)
+//! P_n     = (I - K_n H_n) P~ (I - K_n H_n)^T + K_n R_n K_n^T
+//! ```
+//!
+//! The last line is the Joseph form of eq. 16, `(I - K H) P`: the same in exact arithmetic,
+//! but it keeps `P` symmetric and positive definite over millions of updates. With
+//! `lambda = 1` the final state is the batch least-squares solution of all observations
+//! together with the prior `x_0 ~ N(x_0, P_0)`.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::LsqError;
+
+/// A recursive least-squares estimator of `U` unknowns. All state is fixed-size: an update
+/// allocates nothing.
+///
+/// ```
+/// use imu_lsq::RecursiveLeastSquares;
+/// use nalgebra::{SMatrix, SVector};
+/// // Estimate a constant 2-vector observed directly with unit noise.
+/// let mut rls = RecursiveLeastSquares::<2>::new(SVector::zeros(), 1e6, 1.0).unwrap();
+/// for z in [[1.0, 2.0], [1.2, 1.8], [0.8, 2.2]] {
+///     rls.update(&SMatrix::<f64, 2, 2>::identity(), &SVector::from(z), &SMatrix::identity()).unwrap();
+/// }
+/// assert!((rls.x()[0] - 1.0).abs() < 1e-5 && (rls.x()[1] - 2.0).abs() < 1e-5);
+/// assert!((rls.p()[(0, 0)] - 1.0 / 3.0).abs() < 1e-5);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecursiveLeastSquares<const U: usize> {
+    x: SVector<f64, U>,
+    p: SMatrix<f64, U, U>,
+    lambda: f64,
+    updates: usize,
+}
+
+impl<const U: usize> RecursiveLeastSquares<U> {
+    /// Starts at `x0` with `P_0 = p0 I` (a large `p0` is a vague start) and forgetting
+    /// factor `lambda` in `(0, 1]` (1 keeps every observation's full weight).
+    pub fn new(x0: SVector<f64, U>, p0: f64, lambda: f64) -> Result<Self, LsqError> {
+        if !(p0 > 0.0 && p0.is_finite()) {
+            return Err(LsqError::InvalidOption(format!(
+                "P0 scale must be positive and finite, got {p0}"
+            )));
+        }
+        Self::with_covariance(x0, SMatrix::identity() * p0, lambda)
+    }
+
+    /// Starts at `x0` with a full start covariance `p0`.
+    pub fn with_covariance(
+        x0: SVector<f64, U>,
+        p0: SMatrix<f64, U, U>,
+        lambda: f64,
+    ) -> Result<Self, LsqError> {
+        if !(lambda > 0.0 && lambda <= 1.0) {
+            return Err(LsqError::InvalidOption(format!(
+                "forgetting factor must be in (0, 1], got {lambda}"
+            )));
+        }
+        Ok(Self {
+            x: x0,
+            p: p0,
+            lambda,
+            updates: 0,
+        })
+    }
+
+    /// The current estimate.
+    pub fn x(&self) -> &SVector<f64, U> {
+        &self.x
+    }
+
+    /// The current covariance (cofactor when the `R_n` are cofactors).
+    pub fn p(&self) -> &SMatrix<f64, U, U> {
+        &self.p
+    }
+
+    /// Number of updates so far.
+    pub fn updates(&self) -> usize {
+        self.updates
+    }
+
+    /// Takes in `K` observations `z = H x + e`, `Cov(e) = r`.
+    pub fn update<const K: usize>(
+        &mut self,
+        h: &SMatrix<f64, K, U>,
+        z: &SVector<f64, K>,
+        r: &SMatrix<f64, K, K>,
+    ) -> Result<(), LsqError> {
+        let p = self.p / self.lambda;
+        let pht = p * h.transpose();
+        let s = h * pht + r;
+        let chol = nalgebra::linalg::Cholesky::new(s).ok_or(LsqError::NonFinite(
+            "RLS innovation covariance is not positive definite",
+        ))?;
+        // K = P H^T S^-1  <=>  S K^T = H P (S symmetric).
+        let gain = chol.solve(&pht.transpose()).transpose();
+        let innovation = z - h * self.x;
+        let x = self.x + gain * innovation;
+        let ikh = SMatrix::<f64, U, U>::identity() - gain * h;
+        let p_new = ikh * p * ikh.transpose() + gain * r * gain.transpose();
+        if x.iter().chain(p_new.iter()).any(|v| !v.is_finite()) {
+            return Err(LsqError::NonFinite("RLS state"));
+        }
+        self.x = x;
+        self.p = (p_new + p_new.transpose()) * 0.5;
+        self.updates += 1;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// Final state equals the batch solution with the same prior, to 1e-8 relative.
+    #[test]
+    fn final_state_is_the_batch_solution() {
+        let x0 = SVector::<f64, 4>::new(0.5, -1.0, 0.0, 2.0);
+        let p0 = 100.0;
+        let mut rls = RecursiveLeastSquares::<4>::new(x0, p0, 1.0).unwrap();
+        let mut n = DMatrix::<f64>::identity(4, 4) / p0;
+        let mut b = DVector::from_column_slice(x0.as_slice()) / p0;
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for _ in 0..500 {
+            let h = SMatrix::<f64, 3, 4>::from_fn(|_, _| rnd() * 4.0);
+            let z = SVector::<f64, 3>::from_fn(|_, _| rnd() * 10.0);
+            let q = SMatrix::<f64, 3, 3>::from_fn(|_, _| rnd());
+            let r = q * q.transpose() + SMatrix::identity() * 0.3;
+            rls.update(&h, &z, &r).unwrap();
+            let hd = DMatrix::from_column_slice(3, 4, h.as_slice());
+            let w = DMatrix::from_column_slice(3, 3, r.try_inverse().unwrap().as_slice());
+            n += hd.transpose() * &w * &hd;
+            b += hd.transpose() * &w * DVector::from_column_slice(z.as_slice());
+        }
+        let xb = n.clone().lu().solve(&b).unwrap();
+        let pb = n.try_inverse().unwrap();
+        for i in 0..4 {
+            assert!(
+                (rls.x()[i] - xb[i]).abs() <= 1e-8 * xb.norm(),
+                "{i}: {} vs {}",
+                rls.x()[i],
+                xb[i]
+            );
+            for j in 0..4 {
+                assert!((rls.p()[(i, j)] - pb[(i, j)]).abs() <= 1e-8 * pb.norm());
+            }
+        }
+    }
+
+    #[test]
+    fn forgetting_factor_weights_recent_data() {
+        // With lambda < 1 an estimate of a constant tracks a step change.
+        let mut rls = RecursiveLeastSquares::<1>::new(SVector::zeros(), 1e3, 0.9).unwrap();
+        let h = SMatrix::<f64, 1, 1>::identity();
+        for k in 0..200 {
+            let z = if k < 100 { 1.0 } else { 5.0 };
+            rls.update(&h, &SVector::<f64, 1>::new(z), &SMatrix::identity())
+                .unwrap();
+        }
+        assert!((rls.x()[0] - 5.0).abs() < 1e-3, "{}", rls.x()[0]);
+        assert!(RecursiveLeastSquares::<1>::new(SVector::zeros(), 1.0, 1.5).is_err());
+        assert!(RecursiveLeastSquares::<1>::new(SVector::zeros(), -1.0, 1.0).is_err());
+    }
+}

@@ -1,0 +1,136 @@
+//! Bad input gives typed errors with clear messages, never a panic or a NaN.
+
+mod common;
+
+use common::*;
+use imu_lsq::{
+    InputKind, LsqError, MpOptions, RlsOptions, Setup, SpsOptions, Warning, mp, rls, sps,
+};
+use imu_model::{ErrorModel, SensorKind, SpsFace, StaticPose};
+use nalgebra::Vector3;
+
+#[test]
+fn nan_sample_is_reported_with_pose_and_index() {
+    let mut rng = rng(1);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut p = poses(&mut rng, &truth, &cube_attitudes(), G, 10, 0.01);
+    p[4].samples[7] = Vector3::new(0.0, f64::NAN, 9.8);
+    let err = mp(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, G),
+        &MpOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, LsqError::NonFiniteSample { label, index: 7, .. } if label == "pose 4"),
+        "{err}"
+    );
+    assert!(err.to_string().contains("pose `pose 4` sample 7"));
+}
+
+#[test]
+fn constant_pose_in_md_is_an_error_not_an_infinite_weight() {
+    let mut rng = rng(2);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut p = poses(&mut rng, &truth, &cube_attitudes(), G, 10, 0.01);
+    let stuck = p[3].samples[0];
+    p[3].samples = vec![stuck; 10];
+    let err = mp(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, G),
+        &MpOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, LsqError::DegeneratePose { label } if label == "pose 3"),
+        "{err}"
+    );
+    // RD does not need the covariance and runs.
+    let mut s = Setup::new(SensorKind::Accelerometer, G);
+    s.input = InputKind::Raw;
+    assert!(mp(&p, &s, &MpOptions::default()).is_ok());
+}
+
+#[test]
+fn one_stuck_axis_is_regularised_with_a_warning() {
+    let mut rng = rng(3);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut p = poses(&mut rng, &truth, &cube_attitudes(), G, 10, 0.01);
+    let z = p[5].samples[0].z;
+    for s in &mut p[5].samples {
+        s.z = z;
+    }
+    let res = mp(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, G),
+        &MpOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        res.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::CovarianceRegularised { label } if label == "pose 5"))
+    );
+    assert!(res.std.iter().all(|s| s.is_finite()));
+}
+
+#[test]
+fn empty_pose_and_bad_reference() {
+    let p = vec![StaticPose::new("empty", vec![])];
+    let err = sps(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, G),
+        &SpsOptions::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("`empty` has no samples"), "{err}");
+    let p = vec![StaticPose::new("a", vec![Vector3::x()])];
+    let err = mp(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, -1.0),
+        &MpOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, LsqError::InvalidOption(_)), "{err}");
+}
+
+#[test]
+fn sps_leaves_out_corners_and_names_missing_faces() {
+    let mut rng = rng(4);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut p = sps_poses(&mut rng, &truth, 0.0, 20, 0.01);
+    p.push(pose(
+        &mut rng,
+        "corner".into(),
+        &truth,
+        &Vector3::new(1.0, 1.0, 1.0).normalize(),
+        G,
+        20,
+        0.01,
+    ));
+    let res = sps(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, G),
+        &SpsOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        res.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::PoseLeftOut { label, .. } if label == "corner"))
+    );
+    assert_eq!(res.poses_used, 6);
+    p.remove(SpsFace::YDown as usize);
+    let err = rls(
+        &p,
+        &Setup::new(SensorKind::Accelerometer, G),
+        &RlsOptions::default(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        LsqError::MissingFaces {
+            missing: vec![SpsFace::YDown]
+        }
+    );
+}

@@ -1,0 +1,152 @@
+//! Against independent references: an independent numpy Gauss-Helmert (fixture with its
+//! generator), and imu_tk's published calibration of a real Xsens session (raw counts).
+
+use std::path::PathBuf;
+
+use imu_lsq::{InputKind, MpOptions, Setup, mp};
+use imu_model::{ErrorModel, SensorKind, StaticPose};
+use nalgebra::{Matrix3, Vector3};
+use serde_json::Value;
+
+fn fixture(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(rel)
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// `fixtures/gauss_helmert/generate.py` solves the same problem with vectorised numpy.
+#[test]
+fn mp_matches_the_numpy_gauss_helmert() {
+    let text = std::fs::read_to_string(fixture("gauss_helmert/mp_reference.json")).unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let g = fx["gravity"].as_f64().unwrap();
+    let poses: Vec<StaticPose> = fx["poses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let s = p
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| Vector3::from_vec(floats(r)))
+                .collect();
+            StaticPose::new(format!("pose {i}"), s)
+        })
+        .collect();
+    for (key, input) in [("rd", InputKind::Raw), ("md", InputKind::Mean)] {
+        let mut setup = Setup::new(SensorKind::Accelerometer, g);
+        setup.input = input;
+        let res = mp(&poses, &setup, &MpOptions::default()).unwrap();
+        let x = floats(&fx[key]["x"]);
+        let std = floats(&fx[key]["std"]);
+        for i in 0..9 {
+            // Agreement far inside the parameters' own precision, and to 1e-9 relative.
+            assert!(
+                (res.params[i] - x[i]).abs() <= 1e-9 * (1.0 + x[i].abs()),
+                "{key} x[{i}]: {} vs {}",
+                res.params[i],
+                x[i]
+            );
+            assert!(
+                (res.std[i] - std[i]).abs() <= 1e-6 * std[i],
+                "{key} std[{i}]: {} vs {}",
+                res.std[i],
+                std[i]
+            );
+        }
+        let s0 = fx[key]["sigma0"].as_f64().unwrap();
+        assert!(
+            (res.sigma0 - s0).abs() <= 1e-8 * s0,
+            "{key} sigma0 {} vs {s0}",
+            res.sigma0
+        );
+    }
+    // scipy's least_squares (a different algorithm on the same MD problem) agrees to far
+    // below the standard deviations.
+    let mut setup = Setup::new(SensorKind::Accelerometer, g);
+    setup.input = InputKind::Mean;
+    let res = mp(&poses, &setup, &MpOptions::default()).unwrap();
+    let ls = floats(&fx["md_scipy_least_squares"]["x"]);
+    for (i, (x, l)) in res.params.iter().zip(&ls).enumerate() {
+        assert!(
+            (x - l).abs() < 0.01 * res.std[i],
+            "scipy x[{i}]: {x} vs {l}"
+        );
+    }
+}
+
+fn read_intervals(rel: &str) -> Vec<StaticPose> {
+    let text = std::fs::read_to_string(fixture(rel)).unwrap();
+    let mut poses: Vec<StaticPose> = Vec::new();
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+    {
+        let f: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let k = f[0] as usize;
+        if poses.len() <= k {
+            poses.push(StaticPose::new(format!("interval {k}"), Vec::new()));
+        }
+        poses[k].samples.push(Vector3::new(f[2], f[3], f[4]));
+    }
+    poses
+}
+
+/// The real imu_tk Xsens session, raw counts: the lower-triangular reference of
+/// `../shared/data/README.md` (inverse scale 414.478 / 412.102 / 414.538 counts per m/s^2,
+/// misalignment [[1,0,0], [-0.00354989,1,0], [-0.00890444,-0.0213032,1]]) from the same
+/// 38 intervals x 100 samples imu_tk used.
+#[test]
+fn xsens_raw_counts_reach_the_imu_tk_reference() {
+    let poses = read_intervals("imu_tk_xsens/acc_static_100.txt");
+    assert_eq!(poses.len(), 38);
+    let mut setup = Setup::new(SensorKind::Accelerometer, 9.81744);
+    setup.input = InputKind::Raw;
+    setup.model = ErrorModel::NineParam;
+    let res = mp(&poses, &setup, &MpOptions::default()).unwrap();
+    let m = res.calibration.m;
+    for (i, reference) in [414.478, 412.102, 414.538].into_iter().enumerate() {
+        let rel = (m[(i, i)] - reference).abs() / reference;
+        assert!(
+            rel < 1e-3,
+            "scale {i}: {} vs {reference} ({:.4} %)",
+            m[(i, i)],
+            rel * 100.0
+        );
+    }
+    // imu_tk: a = T K (l - b); here a = M^-1 (l - B), so T = M^-1 diag(M).
+    let t = m.try_inverse().unwrap() * Matrix3::from_diagonal(&m.diagonal());
+    let t_ref = Matrix3::new(
+        1.0,
+        0.0,
+        0.0,
+        -0.00354989,
+        1.0,
+        0.0,
+        -0.00890444,
+        -0.0213032,
+        1.0,
+    );
+    assert!(
+        (t - t_ref).abs().max() < 0.002,
+        "misalignment {t} vs {t_ref}"
+    );
+    for (i, b) in [33124.18, 33275.18, 32364.42].into_iter().enumerate() {
+        assert!((res.calibration.b[i] - b).abs() < 0.001 * b, "bias {i}");
+    }
+    // RMS of |a| - g over the still samples: about 0.0082 m/s^2 in imu_tk's run.
+    assert!(res.rmse_fit < 0.0095, "rmse {}", res.rmse_fit);
+}

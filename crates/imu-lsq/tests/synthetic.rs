@@ -1,0 +1,338 @@
+//! Each method recovers a known synthetic truth within a few reported standard deviations,
+//! and the reported standard deviations match the scatter over many seeds.
+
+mod common;
+
+use common::*;
+use imu_lsq::{
+    InputKind, LsqError, MpOptions, RlsOptions, Setup, SpsOptions, Warning, mp, rls, sps,
+};
+use imu_model::{EARTH_RATE_RADPS, ErrorModel, SensorKind};
+
+fn setup(model: ErrorModel, input: InputKind) -> Setup<'static> {
+    let mut s = Setup::new(SensorKind::Accelerometer, G);
+    s.model = model;
+    s.input = input;
+    s
+}
+
+/// Each estimate within the t-quantile (two-sided 1e-5) of its a-posteriori std; for MD,
+/// whose weights are absolute (inverse covariances of the means), also within the normal
+/// quantile of its a-priori std (`sigma0 = 1`).
+fn assert_within(res: &imu_lsq::CalibrationResult, truth: &[f64]) {
+    let k = t_quantile_1e5(res.redundancy);
+    for (i, ((name, est, std), tru)) in res.named().into_iter().zip(truth).enumerate() {
+        assert!(std > 0.0 && std.is_finite(), "{name}: std {std}");
+        assert!(
+            (est - tru).abs() <= k * std,
+            "{} {} {name}: {est} vs truth {tru} ({:.2} std, limit {k})",
+            res.method,
+            res.input,
+            (est - tru) / std
+        );
+        if res.input == InputKind::Mean {
+            let prior_std = (res.covariance[(i, i)] / (res.sigma0 * res.sigma0)).sqrt();
+            assert!(
+                (est - tru).abs() <= Z_1E5 * prior_std,
+                "{} md {name}: {est} vs truth {tru} ({:.2} a-priori std)",
+                res.method,
+                (est - tru) / prior_std
+            );
+        }
+    }
+}
+
+#[test]
+fn mp_recovers_truth_for_every_model_and_input() {
+    for model in [ErrorModel::BiasOnly, ErrorModel::NineParam] {
+        for input in [InputKind::Raw, InputKind::Mean] {
+            let mut rng = rng(11);
+            let truth = phone_truth(model);
+            let mut dirs = random_directions(&mut rng, 23);
+            dirs.extend(cube_attitudes().into_iter().take(6));
+            let p = poses(&mut rng, &truth, &dirs, G, 200, 0.01);
+            let check_dirs = random_directions(&mut rng, 5);
+            let check = poses(&mut rng, &truth, &check_dirs, G, 200, 0.01);
+            let mut s = setup(model, input);
+            s.check_poses = &check;
+            let res = mp(&p, &s, &MpOptions::default()).unwrap();
+            assert!(
+                res.converged && res.iterations < 15,
+                "{} iterations",
+                res.iterations
+            );
+            assert_within(&res, &truth.params(model).unwrap());
+            assert_eq!(res.poses_used, 29);
+            assert_eq!(res.samples_used, 29 * 200);
+            // |a| - g for white noise of 0.01 per axis has an RMS of about 0.01.
+            let rc = res.rmse_check.unwrap();
+            assert!((rc - 0.01).abs() < 0.0015, "rmse_check {rc}");
+            assert!(
+                (res.rmse_fit - 0.01).abs() < 0.0015,
+                "rmse_fit {}",
+                res.rmse_fit
+            );
+            if input == InputKind::Raw {
+                assert!(
+                    (res.sigma0 - 0.01).abs() < 0.001,
+                    "RD sigma0 {} should be the noise",
+                    res.sigma0
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn sps_and_rls_recover_truth_when_levelled() {
+    for model in [ErrorModel::NineParam, ErrorModel::TwelveParam] {
+        for input in [InputKind::Raw, InputKind::Mean] {
+            let mut rng = rng(5);
+            let truth = phone_truth(model);
+            let p = sps_poses(&mut rng, &truth, 0.0, 300, 0.01);
+            let s = setup(model, input);
+            let res = sps(&p, &s, &SpsOptions::default()).unwrap();
+            assert_within(&res, &truth.params(model).unwrap());
+            assert_eq!(res.faces.len(), 6);
+            let res = rls(&p, &s, &RlsOptions::default()).unwrap();
+            assert_within(&res, &truth.params(model).unwrap());
+        }
+    }
+}
+
+#[test]
+fn levelling_error_hurts_sps_but_not_mp() {
+    // The study's finding: SPS depends on levelling, MP does not.
+    let mut rng = rng(99);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let tilted = sps_poses(&mut rng, &truth, 2.0, 300, 0.01);
+    let s = setup(ErrorModel::NineParam, InputKind::Mean);
+    let res_sps = sps(&tilted, &s, &SpsOptions::default()).unwrap();
+    let err_sps = (res_sps.calibration.m - truth.m).abs().max();
+    let mut dirs = cube_attitudes();
+    dirs.truncate(18);
+    let p = poses(&mut rng, &truth, &dirs, G, 300, 0.01);
+    let res_mp = mp(&p, &s, &MpOptions::default()).unwrap();
+    let err_mp = (res_mp.calibration.m - truth.m).abs().max();
+    assert!(err_sps > 5.0 * err_mp, "SPS error {err_sps} vs MP {err_mp}");
+}
+
+/// Monte Carlo: observed scatter / reported std within 0.7-1.4 for every parameter.
+fn monte_carlo(method: &str, input: InputKind, seeds: u64, samples: usize) {
+    let model = ErrorModel::NineParam;
+    let truth = phone_truth(model);
+    let u = model.param_count();
+    let mut est: Vec<Vec<f64>> = vec![Vec::new(); u];
+    let mut rep: Vec<Vec<f64>> = vec![Vec::new(); u];
+    for seed in 0..seeds {
+        let mut rng = rng(1000 + seed);
+        let s = setup(model, input);
+        let res = match method {
+            "mp" => {
+                let dirs = random_directions(&mut rng, 23);
+                let p = poses(&mut rng, &truth, &dirs, G, samples, 0.01);
+                mp(&p, &s, &MpOptions::default()).unwrap()
+            }
+            "sps" => sps(
+                &sps_poses(&mut rng, &truth, 0.0, samples, 0.01),
+                &s,
+                &SpsOptions::default(),
+            )
+            .unwrap(),
+            _ => rls(
+                &sps_poses(&mut rng, &truth, 0.0, samples, 0.01),
+                &s,
+                &RlsOptions::default(),
+            )
+            .unwrap(),
+        };
+        for i in 0..u {
+            est[i].push(res.params[i]);
+            rep[i].push(res.std[i]);
+        }
+    }
+    for i in 0..u {
+        let n = est[i].len() as f64;
+        let mean = est[i].iter().sum::<f64>() / n;
+        let sd = (est[i].iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let reported = (rep[i].iter().map(|s| s * s).sum::<f64>() / n).sqrt();
+        let ratio = sd / reported;
+        assert!(
+            (0.7..=1.4).contains(&ratio),
+            "{method} {input} {}: observed {sd:.3e} vs reported {reported:.3e} (ratio {ratio:.2})",
+            model.param_names()[i]
+        );
+    }
+}
+
+#[test]
+fn monte_carlo_mp_md() {
+    monte_carlo("mp", InputKind::Mean, 200, 100);
+}
+
+#[test]
+fn monte_carlo_mp_rd() {
+    monte_carlo("mp", InputKind::Raw, 100, 50);
+}
+
+#[test]
+fn monte_carlo_sps_md() {
+    monte_carlo("sps", InputKind::Mean, 200, 100);
+}
+
+#[test]
+fn monte_carlo_rls_rd() {
+    monte_carlo("rls", InputKind::Raw, 150, 50);
+}
+
+#[test]
+fn twelve_parameter_mp_shows_the_unobservable_rotation() {
+    let mut rng = rng(3);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let dirs = random_directions(&mut rng, 23);
+    let p = poses(&mut rng, &truth, &dirs, G, 200, 0.01);
+    let s = setup(ErrorModel::TwelveParam, InputKind::Mean);
+    let res = mp(&p, &s, &MpOptions::default()).unwrap();
+    let unobs: Vec<&Warning> = res
+        .warnings
+        .iter()
+        .filter(|w| matches!(w, Warning::Unobservable { .. }))
+        .collect();
+    assert_eq!(unobs.len(), 3, "{:?}", res.warnings);
+    let names = ErrorModel::TwelveParam.param_names();
+    let idx = |n: &str| names.iter().position(|x| *x == n).unwrap();
+    for (a, b) in [("mxy", "myx"), ("mxz", "mzx"), ("myz", "mzy")] {
+        let rho = res.correlation[(idx(a), idx(b))];
+        assert!(rho.abs() > 0.99, "{a}/{b}: rho {rho}");
+    }
+    // The magnitudes are still fitted as well as by the nine-parameter model.
+    let s9 = setup(ErrorModel::NineParam, InputKind::Mean);
+    let res9 = mp(&p, &s9, &MpOptions::default()).unwrap();
+    assert!(
+        (res.rmse_fit - res9.rmse_fit).abs() < 1e-4,
+        "{} vs {}",
+        res.rmse_fit,
+        res9.rmse_fit
+    );
+    // Refusing the prior gives the rank error with the combinations named.
+    let mut strict = MpOptions::default();
+    strict.iteration.rank_policy = imu_lsq::RankPolicy::Error;
+    match mp(&p, &s, &strict).unwrap_err() {
+        LsqError::RankDeficient {
+            rank,
+            unknowns,
+            combinations,
+        } => {
+            assert_eq!((rank, unknowns), (9, 12));
+            assert_eq!(combinations.len(), 3);
+        }
+        e => panic!("unexpected {e}"),
+    }
+}
+
+#[test]
+fn eight_poses_are_too_few_for_nine_parameters() {
+    let mut rng = rng(8);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let dirs = random_directions(&mut rng, 8);
+    let p = poses(&mut rng, &truth, &dirs, G, 50, 0.01);
+    let err = mp(
+        &p,
+        &setup(ErrorModel::NineParam, InputKind::Mean),
+        &MpOptions::default(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        LsqError::TooFewPoses {
+            needed: 9,
+            got: 8,
+            distinct: false
+        }
+    );
+    // Twelve poses but only six distinct attitudes (each recorded twice).
+    let mut dirs: Vec<_> = cube_attitudes().into_iter().take(6).collect();
+    dirs.extend(dirs.clone());
+    let p = poses(&mut rng, &truth, &dirs, G, 50, 0.01);
+    let err = mp(
+        &p,
+        &setup(ErrorModel::NineParam, InputKind::Raw),
+        &MpOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LsqError::TooFewPoses {
+                needed: 9,
+                distinct: true,
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn mp_converges_from_raw_counts() {
+    // Xsens-like raw counts: 33000 counts of bias, 415 counts per m/s^2, 3 counts of noise.
+    let mut rng = rng(21);
+    let truth = imu_model::Calibration::from_params(
+        ErrorModel::NineParam,
+        &[
+            33124.2, 33275.2, 32364.4, 414.48, 412.10, 414.54, 1.463, 3.723, 8.831,
+        ],
+    )
+    .unwrap();
+    let dirs = random_directions(&mut rng, 30);
+    let p = poses(&mut rng, &truth, &dirs, 9.81744, 100, 3.0);
+    for input in [InputKind::Raw, InputKind::Mean] {
+        let mut s = setup(ErrorModel::NineParam, input);
+        s.reference_magnitude = 9.81744;
+        let res = mp(&p, &s, &MpOptions::default()).unwrap();
+        assert_within(&res, &truth.params(ErrorModel::NineParam).unwrap());
+    }
+}
+
+#[test]
+fn gyroscope_bias_from_earth_rate() {
+    let mut rng = rng(77);
+    let truth =
+        imu_model::Calibration::from_params(ErrorModel::BiasOnly, &[1.066e-4, -1.33e-4, 5.49e-5])
+            .unwrap();
+    let dirs = random_directions(&mut rng, 23);
+    // A good MEMS gyro: 2e-5 rad/s noise per sample; MD averages it down.
+    let p = poses(&mut rng, &truth, &dirs, EARTH_RATE_RADPS, 2000, 2e-5);
+    let mut s = Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS);
+    s.input = InputKind::Mean;
+    let res = mp(&p, &s, &MpOptions::default()).unwrap();
+    assert_within(&res, &truth.params(ErrorModel::BiasOnly).unwrap());
+    // Asking for nine parameters is allowed, but warned about.
+    s.model = ErrorModel::NineParam;
+    let p9 = poses(
+        &mut rng,
+        &phone_truth(ErrorModel::NineParam).map_bias(|_| 1e-4),
+        &dirs,
+        EARTH_RATE_RADPS,
+        2000,
+        2e-5,
+    );
+    if let Ok(res) = mp(&p9, &s, &MpOptions::default()) {
+        assert!(
+            res.warnings
+                .iter()
+                .any(|w| matches!(w, Warning::GyroScaleUnobservable { .. }))
+        );
+    }
+}
+
+trait MapBias {
+    fn map_bias(self, f: impl Fn(f64) -> f64) -> Self;
+}
+
+impl MapBias for imu_model::Calibration {
+    fn map_bias(mut self, f: impl Fn(f64) -> f64) -> Self {
+        self.b = self.b.map(f);
+        self
+    }
+}
