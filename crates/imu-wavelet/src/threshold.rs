@@ -1,0 +1,262 @@
+//! Thresholding rules and wavelet denoising (method.md section 4).
+
+use std::fmt;
+use std::str::FromStr;
+
+use imu_model::nalgebra::Vector3;
+
+use crate::{Mode, Wavelet, WaveletError, dwt_max_level, wavedec};
+
+/// `median(|d|) / 0.6744897501960817` estimates the noise std from the finest details
+/// (0.6744897501960817 is the 0.75 quantile of the standard normal).
+pub const MAD_NORMAL: f64 = 0.674_489_750_196_081_7;
+
+/// How coefficients below the threshold are treated (`pywt.threshold` modes).
+///
+/// ```
+/// use imu_wavelet::ThresholdRule;
+/// assert_eq!(ThresholdRule::Soft.apply(3.0, 1.0), 2.0);
+/// assert_eq!(ThresholdRule::Hard.apply(1.0, 1.0), 1.0);   // |x| = t is kept
+/// assert_eq!(ThresholdRule::Hard.apply(0.99, 1.0), 0.0);
+/// assert_eq!(ThresholdRule::Garrote.apply(2.0, 1.0), 1.5); // x - t^2 / x
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ThresholdRule {
+    /// `sign(x) max(|x| - t, 0)`.
+    #[default]
+    Soft,
+    /// `x` where `|x| >= t`, else 0.
+    Hard,
+    /// Non-negative garrote: `x (1 - t^2 / x^2)` where `|x| > t`, else 0.
+    Garrote,
+}
+
+impl ThresholdRule {
+    /// The rule's name (`soft`, `hard`, `garrote`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Soft => "soft",
+            Self::Hard => "hard",
+            Self::Garrote => "garrote",
+        }
+    }
+
+    /// Applies the rule with threshold `t` to one coefficient.
+    #[inline]
+    pub fn apply(self, x: f64, t: f64) -> f64 {
+        let m = x.abs();
+        match self {
+            Self::Soft => {
+                if m > t {
+                    x * (1.0 - t / m)
+                } else {
+                    0.0
+                }
+            }
+            Self::Hard => {
+                if m >= t {
+                    x
+                } else {
+                    0.0
+                }
+            }
+            Self::Garrote => {
+                if m > t {
+                    x * (1.0 - (t * t) / (m * m))
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+impl fmt::Display for ThresholdRule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ThresholdRule {
+    type Err = WaveletError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "soft" => Ok(Self::Soft),
+            "hard" => Ok(Self::Hard),
+            "garrote" | "garotte" => Ok(Self::Garrote),
+            _ => Err(WaveletError::UnknownThreshold(s.to_string())),
+        }
+    }
+}
+
+/// The level `denoise` uses when none is given: the maximum for the length, capped here.
+pub const DEFAULT_MAX_LEVEL: usize = 6;
+
+/// Options of [`denoise`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DenoiseOptions {
+    /// The wavelet (default db4).
+    pub wavelet: Wavelet,
+    /// Extension mode (default symmetric).
+    pub mode: Mode,
+    /// Decomposition level; `None`: `min(dwt_max_level, DEFAULT_MAX_LEVEL)`.
+    pub level: Option<usize>,
+    /// Threshold rule (default soft).
+    pub rule: ThresholdRule,
+    /// Estimate sigma on every detail level from that level's own coefficients, instead of
+    /// once from the finest.
+    pub per_level_sigma: bool,
+}
+
+impl Default for DenoiseOptions {
+    fn default() -> Self {
+        Self {
+            wavelet: Wavelet::from_name("db4").unwrap_or_else(|_| unreachable!("db4 is generated")),
+            mode: Mode::Symmetric,
+            level: None,
+            rule: ThresholdRule::Soft,
+            per_level_sigma: false,
+        }
+    }
+}
+
+/// What a denoising did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenoiseReport {
+    /// Levels decomposed.
+    pub level: usize,
+    /// Noise std estimate per detail level, finest (level 1) first.
+    pub sigma: Vec<f64>,
+    /// Threshold applied per detail level, finest first.
+    pub thresholds: Vec<f64>,
+}
+
+/// Median of `|v|` (the mean of the two middle values for an even count, as numpy).
+fn median_abs(v: &[f64]) -> f64 {
+    let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+    let n = a.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let k = n / 2;
+    let (lower, mid, _) = a.select_nth_unstable_by(k, f64::total_cmp);
+    let mid = *mid;
+    if n % 2 == 1 {
+        mid
+    } else {
+        let below = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (below + mid)
+    }
+}
+
+/// Wavelet denoising with the universal threshold:
+/// decompose, estimate `sigma = median(|d1|) / 0.6745` from the finest details, threshold
+/// every detail level with `t = sigma sqrt(2 ln N)`, keep the approximation, reconstruct to
+/// the input length.
+///
+/// ```
+/// use imu_wavelet::{denoise, DenoiseOptions};
+/// // A slow sine with alternating +-0.1 "noise".
+/// let x: Vec<f64> = (0..512).map(|i| (i as f64 / 80.0).sin() + if i % 2 == 0 { 0.1 } else { -0.1 }).collect();
+/// let (y, report) = denoise(&x, &DenoiseOptions::default()).unwrap();
+/// assert_eq!(y.len(), 512);
+/// assert_eq!(report.level, 6);
+/// let err: f64 = y.iter().enumerate().map(|(i, v)| (v - (i as f64 / 80.0).sin()).powi(2)).sum::<f64>() / 512.0;
+/// assert!(err.sqrt() < 0.05);
+/// ```
+pub fn denoise(
+    x: &[f64],
+    opts: &DenoiseOptions,
+) -> Result<(Vec<f64>, DenoiseReport), WaveletError> {
+    let level = match opts.level {
+        Some(l) => l,
+        None => dwt_max_level(x.len(), opts.wavelet.filter_len()).min(DEFAULT_MAX_LEVEL),
+    };
+    if level == 0 {
+        return Err(WaveletError::LevelTooHigh {
+            level: 1,
+            max: 0,
+            len: x.len(),
+            wavelet: opts.wavelet.name(),
+            filter_len: opts.wavelet.filter_len(),
+        });
+    }
+    let mut dec = wavedec(x, &opts.wavelet, opts.mode, Some(level))?;
+    let n = x.len() as f64;
+    let factor = (2.0 * n.ln()).sqrt();
+    let finest = dec
+        .details
+        .last()
+        .map(|d| median_abs(d) / MAD_NORMAL)
+        .unwrap_or(0.0);
+    // details are deepest first; report finest first.
+    let mut sigma = Vec::with_capacity(level);
+    let mut thresholds = Vec::with_capacity(level);
+    for d in dec.details.iter_mut().rev() {
+        let s = if opts.per_level_sigma {
+            median_abs(d) / MAD_NORMAL
+        } else {
+            finest
+        };
+        let t = s * factor;
+        for c in d.iter_mut() {
+            *c = opts.rule.apply(*c, t);
+        }
+        sigma.push(s);
+        thresholds.push(t);
+    }
+    let y = dec.reconstruct()?;
+    Ok((
+        y,
+        DenoiseReport {
+            level,
+            sigma,
+            thresholds,
+        },
+    ))
+}
+
+/// Denoises each axis of a 3-axis stream on its own.
+///
+/// ```
+/// use imu_wavelet::{denoise_xyz, DenoiseOptions};
+/// use imu_model::nalgebra::Vector3;
+/// let s: Vec<Vector3<f64>> = (0..256).map(|i| Vector3::new(0.0, 1.0, 9.8 + if i % 2 == 0 { 0.01 } else { -0.01 })).collect();
+/// let (y, reports) = denoise_xyz(&s, &DenoiseOptions::default()).unwrap();
+/// assert!((y[100].z - 9.8).abs() < 1e-3);
+/// assert_eq!(reports.len(), 3);
+/// ```
+pub fn denoise_xyz(
+    samples: &[Vector3<f64>],
+    opts: &DenoiseOptions,
+) -> Result<(Vec<Vector3<f64>>, [DenoiseReport; 3]), WaveletError> {
+    let mut out = vec![Vector3::zeros(); samples.len()];
+    let mut reports = Vec::with_capacity(3);
+    let mut axis = Vec::with_capacity(samples.len());
+    for k in 0..3 {
+        axis.clear();
+        axis.extend(samples.iter().map(|s| s[k]));
+        let (y, r) = denoise(&axis, opts)?;
+        for (o, v) in out.iter_mut().zip(y) {
+            o[k] = v;
+        }
+        reports.push(r);
+    }
+    let reports: [DenoiseReport; 3] = reports
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("three axes"));
+    Ok((out, reports))
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp, reason = "exact medians of small integers")]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_like_numpy() {
+        assert_eq!(median_abs(&[3.0, -1.0, 2.0]), 2.0);
+        assert_eq!(median_abs(&[4.0, -1.0, 2.0, -3.0]), 2.5);
+        assert_eq!(median_abs(&[-7.0]), 7.0);
+    }
+}

@@ -1,0 +1,373 @@
+//! One-level and multi-level discrete wavelet transforms (Mallat's algorithm), with the
+//! coefficient lengths, extension modes and edge handling of PyWavelets.
+//!
+//! Analysis, per level, for filter `f` of length `L` and signal `x` of length `N`:
+//!
+//! ```text
+//! c[o] = sum_j f[j] x~(2o + 1 - j),          o = 0 .. floor((N + L - 1) / 2)
+//! ```
+//!
+//! with `x~` the extended signal ([`Mode`]). Periodization instead uses
+//! `c[o] = sum_j f[j] x(L/2 + 2o - j mod N')`, `N' = N` rounded up to even (an odd signal
+//! repeats its last sample), `ceil(N / 2)` coefficients. Synthesis is the transpose:
+//!
+//! ```text
+//! y[2k + j - (L - 2)] += cA[k] rec_lo[j] + cD[k] rec_hi[j],   2M - L + 2 outputs
+//! ```
+//!
+//! (periodization: `y[(2k + j - L/2 + 1) mod 2M]`, `2M` outputs).
+
+use crate::{Mode, Wavelet, WaveletError};
+
+/// Longest filter any wavelet here has (db20, sym20: 40; coif5: 30).
+const MAX_FILTER: usize = 64;
+
+/// The deepest useful level, `floor(log2(N / (L - 1)))` (0 when `N < L - 1`), as
+/// `pywt.dwt_max_level`.
+///
+/// ```
+/// use imu_wavelet::dwt_max_level;
+/// assert_eq!(dwt_max_level(1000, 8), 7);
+/// assert_eq!(dwt_max_level(5, 8), 0);
+/// ```
+pub fn dwt_max_level(len: usize, filter_len: usize) -> usize {
+    if filter_len < 2 || len < filter_len - 1 {
+        return 0;
+    }
+    let ratio = len / (filter_len - 1);
+    (usize::BITS - 1 - ratio.leading_zeros()) as usize
+}
+
+/// The number of coefficients one level produces, as `pywt.dwt_coeff_len`.
+///
+/// ```
+/// use imu_wavelet::{dwt_coeff_len, Mode};
+/// assert_eq!(dwt_coeff_len(33, 8, Mode::Symmetric), 20);
+/// assert_eq!(dwt_coeff_len(33, 8, Mode::Periodization), 17);
+/// ```
+pub fn dwt_coeff_len(len: usize, filter_len: usize, mode: Mode) -> usize {
+    match mode {
+        Mode::Periodization => len.div_ceil(2),
+        _ => (len + filter_len - 1) / 2,
+    }
+}
+
+fn check_signal(x: &[f64], mode: Mode) -> Result<(), WaveletError> {
+    if x.is_empty() {
+        return Err(WaveletError::Empty);
+    }
+    if x.len() < 2 && matches!(mode, Mode::Reflect | Mode::Antireflect) {
+        return Err(WaveletError::TooShortForMode {
+            mode: mode.name(),
+            len: x.len(),
+        });
+    }
+    if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(WaveletError::NonFinite { index, value });
+    }
+    Ok(())
+}
+
+fn reversed(f: &[f64]) -> [f64; MAX_FILTER] {
+    let mut r = [0.0; MAX_FILTER];
+    for (k, v) in f.iter().rev().enumerate() {
+        r[k] = *v;
+    }
+    r
+}
+
+/// `(sum lo[k] w[k], sum hi[k] w[k])` with four partial sums each.
+#[inline(always)]
+fn dot2(lo: &[f64], hi: &[f64], w: &[f64]) -> (f64, f64) {
+    let n = w.len();
+    let (mut a, mut d) = ([0.0; 4], [0.0; 4]);
+    let chunks = n / 4 * 4;
+    let mut k = 0;
+    while k < chunks {
+        for t in 0..4 {
+            a[t] += lo[k + t] * w[k + t];
+            d[t] += hi[k + t] * w[k + t];
+        }
+        k += 4;
+    }
+    let (mut sa, mut sd) = ((a[0] + a[1]) + (a[2] + a[3]), (d[0] + d[1]) + (d[2] + d[3]));
+    while k < n {
+        sa += lo[k] * w[k];
+        sd += hi[k] * w[k];
+        k += 1;
+    }
+    (sa, sd)
+}
+
+/// One analysis step into reused buffers (cleared and filled).
+pub(crate) fn dwt_into(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut Vec<f64>, cd: &mut Vec<f64>) {
+    let (lo, hi) = (w.dec_lo(), w.dec_hi());
+    let f = lo.len();
+    let (lo_r, hi_r) = (reversed(lo), reversed(hi));
+    let (lo_r, hi_r) = (&lo_r[..f], &hi_r[..f]);
+    let n = x.len();
+    let out = dwt_coeff_len(n, f, mode);
+    ca.clear();
+    cd.clear();
+    ca.resize(out, 0.0);
+    cd.resize(out, 0.0);
+    // Output o reads x at indices first(o) - (f - 1) ..= first(o).
+    let (first0, period) = match mode {
+        Mode::Periodization => (f / 2, n + n % 2),
+        _ => (1, 0),
+    };
+    let at = |idx: isize| -> f64 {
+        if mode == Mode::Periodization {
+            let r = idx.rem_euclid(period as isize) as usize;
+            if r < n { x[r] } else { x[n - 1] }
+        } else {
+            mode.extend(x, idx)
+        }
+    };
+    for o in 0..out {
+        let i = first0 + 2 * o;
+        if i + 1 >= f && i < n {
+            let (a, d) = dot2(lo_r, hi_r, &x[i + 1 - f..=i]);
+            ca[o] = a;
+            cd[o] = d;
+        } else {
+            let (mut a, mut d) = (0.0, 0.0);
+            for j in 0..f {
+                let v = at(i as isize - j as isize);
+                a += lo[j] * v;
+                d += hi[j] * v;
+            }
+            ca[o] = a;
+            cd[o] = d;
+        }
+    }
+}
+
+/// One level of analysis: `(cA, cD)`, as `pywt.dwt`.
+///
+/// ```
+/// use imu_wavelet::{dwt, Mode, Wavelet};
+/// let haar = Wavelet::from_name("haar").unwrap();
+/// let (a, d) = dwt(&[1.0, 3.0, 5.0, 7.0], &haar, Mode::Symmetric).unwrap();
+/// let s = 2f64.sqrt();
+/// assert!((a[0] - 4.0 / s).abs() < 1e-12 && (d[0] + 2.0 / s).abs() < 1e-12);
+/// ```
+pub fn dwt(x: &[f64], w: &Wavelet, mode: Mode) -> Result<(Vec<f64>, Vec<f64>), WaveletError> {
+    check_signal(x, mode)?;
+    let (mut a, mut d) = (Vec::new(), Vec::new());
+    dwt_into(x, w, mode, &mut a, &mut d);
+    Ok((a, d))
+}
+
+/// The synthesis output length for `m` coefficients, or an error when they are too few.
+fn idwt_len(m: usize, f: usize, mode: Mode) -> Result<usize, WaveletError> {
+    let len = match mode {
+        Mode::Periodization => 2 * m,
+        _ => (2 * m + 2).saturating_sub(f),
+    };
+    if len == 0 {
+        return Err(WaveletError::CoefficientShape(format!(
+            "{m} coefficients are too few for a filter of length {f}"
+        )));
+    }
+    Ok(len)
+}
+
+/// One synthesis step into a reused buffer.
+pub(crate) fn idwt_into(
+    ca: &[f64],
+    cd: &[f64],
+    w: &Wavelet,
+    mode: Mode,
+    y: &mut Vec<f64>,
+) -> Result<(), WaveletError> {
+    if ca.len() != cd.len() {
+        return Err(WaveletError::CoefficientShape(format!(
+            "approximation has {} coefficients, detail {}",
+            ca.len(),
+            cd.len()
+        )));
+    }
+    let (lo, hi) = (w.rec_lo(), w.rec_hi());
+    let f = lo.len();
+    let m = ca.len();
+    let len = idwt_len(m, f, mode)?;
+    y.clear();
+    y.resize(len, 0.0);
+    let shift: isize = match mode {
+        Mode::Periodization => f as isize / 2 - 1,
+        _ => f as isize - 2,
+    };
+    for k in 0..m {
+        let (a, d) = (ca[k], cd[k]);
+        let base = 2 * k as isize - shift;
+        if base >= 0 && base as usize + f <= len {
+            let dst = &mut y[base as usize..base as usize + f];
+            for j in 0..f {
+                dst[j] += a * lo[j] + d * hi[j];
+            }
+        } else {
+            for j in 0..f {
+                let t = base + j as isize;
+                let t = match mode {
+                    Mode::Periodization => t.rem_euclid(len as isize),
+                    _ if (0..len as isize).contains(&t) => t,
+                    _ => continue,
+                };
+                y[t as usize] += a * lo[j] + d * hi[j];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One level of synthesis, as `pywt.idwt`.
+///
+/// ```
+/// use imu_wavelet::{dwt, idwt, Mode, Wavelet};
+/// let w = Wavelet::from_name("db2").unwrap();
+/// let x = [1.0, -2.0, 0.5, 4.0, 3.0, 3.5];
+/// let (a, d) = dwt(&x, &w, Mode::Symmetric).unwrap();
+/// let y = idwt(&a, &d, &w, Mode::Symmetric).unwrap();
+/// assert!(x.iter().zip(&y).all(|(p, q)| (p - q).abs() < 1e-12));
+/// ```
+pub fn idwt(ca: &[f64], cd: &[f64], w: &Wavelet, mode: Mode) -> Result<Vec<f64>, WaveletError> {
+    let mut y = Vec::new();
+    idwt_into(ca, cd, w, mode, &mut y)?;
+    Ok(y)
+}
+
+/// A multi-level decomposition, as `pywt.wavedec`, with the original length kept so that
+/// the reconstruction can be trimmed to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decomposition {
+    /// The wavelet.
+    pub wavelet: Wavelet,
+    /// The extension mode.
+    pub mode: Mode,
+    /// Length of the decomposed signal.
+    pub signal_len: usize,
+    /// Approximation coefficients of the deepest level.
+    pub approximation: Vec<f64>,
+    /// Detail coefficients, deepest level first (`cD_n, ..., cD_1`), as PyWavelets orders them.
+    pub details: Vec<Vec<f64>>,
+}
+
+impl Decomposition {
+    /// Number of levels.
+    pub fn level(&self) -> usize {
+        self.details.len()
+    }
+
+    /// The coefficients in PyWavelets' list order, `[cA_n, cD_n, ..., cD_1]`.
+    pub fn to_list(&self) -> Vec<Vec<f64>> {
+        std::iter::once(self.approximation.clone())
+            .chain(self.details.iter().cloned())
+            .collect()
+    }
+
+    /// Reconstructs the signal (`pywt.waverec`), trimmed to the decomposed length.
+    pub fn reconstruct(&self) -> Result<Vec<f64>, WaveletError> {
+        let mut y = reconstruct(&self.approximation, &self.details, &self.wavelet, self.mode)?;
+        y.truncate(self.signal_len);
+        Ok(y)
+    }
+}
+
+/// Multi-level decomposition, as `pywt.wavedec(x, wavelet, mode, level)`; `level: None`
+/// goes to [`dwt_max_level`]. A level above the maximum is an error (PyWavelets only warns:
+/// every coefficient would then be dominated by the edges).
+///
+/// ```
+/// use imu_wavelet::{wavedec, Mode, Wavelet};
+/// let x: Vec<f64> = (0..100).map(|i| (i as f64 * 0.3).sin()).collect();
+/// let dec = wavedec(&x, &Wavelet::from_name("db4").unwrap(), Mode::Symmetric, None).unwrap();
+/// assert_eq!(dec.level(), 3);
+/// let lens: Vec<usize> = dec.to_list().iter().map(Vec::len).collect();
+/// assert_eq!(lens, vec![18, 18, 30, 53]); // floor((N + 7) / 2) per level
+/// let y = dec.reconstruct().unwrap();
+/// assert!(x.iter().zip(&y).all(|(a, b)| (a - b).abs() < 1e-10));
+/// ```
+pub fn wavedec(
+    x: &[f64],
+    w: &Wavelet,
+    mode: Mode,
+    level: Option<usize>,
+) -> Result<Decomposition, WaveletError> {
+    check_signal(x, mode)?;
+    let max = dwt_max_level(x.len(), w.filter_len());
+    let level = match level {
+        None => max,
+        Some(l) if l > max => {
+            return Err(WaveletError::LevelTooHigh {
+                level: l,
+                max,
+                len: x.len(),
+                wavelet: w.name(),
+                filter_len: w.filter_len(),
+            });
+        }
+        Some(l) => l,
+    };
+    let mut details = Vec::with_capacity(level);
+    let mut a = x.to_vec();
+    let mut next = Vec::new();
+    for _ in 0..level {
+        let mut d = Vec::new();
+        dwt_into(&a, w, mode, &mut next, &mut d);
+        details.push(d);
+        std::mem::swap(&mut a, &mut next);
+    }
+    details.reverse();
+    Ok(Decomposition {
+        wavelet: *w,
+        mode,
+        signal_len: x.len(),
+        approximation: a,
+        details,
+    })
+}
+
+fn reconstruct(
+    approximation: &[f64],
+    details: &[Vec<f64>],
+    w: &Wavelet,
+    mode: Mode,
+) -> Result<Vec<f64>, WaveletError> {
+    let mut a = approximation.to_vec();
+    let mut next = Vec::new();
+    for d in details {
+        // pywt.waverec: an approximation one longer than the next detail is trimmed.
+        if a.len() == d.len() + 1 {
+            a.pop();
+        } else if a.len() != d.len() {
+            return Err(WaveletError::CoefficientShape(format!(
+                "approximation of {} coefficients does not fit detail of {}",
+                a.len(),
+                d.len()
+            )));
+        }
+        idwt_into(&a, d, w, mode, &mut next)?;
+        std::mem::swap(&mut a, &mut next);
+    }
+    Ok(a)
+}
+
+/// Multi-level reconstruction from PyWavelets' list `[cA_n, cD_n, ..., cD_1]`, as
+/// `pywt.waverec` (not trimmed: an odd-length signal comes back one sample longer in some
+/// modes; [`Decomposition::reconstruct`] trims).
+///
+/// ```
+/// use imu_wavelet::{waverec, wavedec, Mode, Wavelet};
+/// let w = Wavelet::from_name("sym4").unwrap();
+/// let x: Vec<f64> = (0..31).map(|i| i as f64).collect();
+/// let dec = wavedec(&x, &w, Mode::Periodization, Some(2)).unwrap();
+/// let y = waverec(&dec.to_list(), &w, Mode::Periodization).unwrap();
+/// assert_eq!(y.len(), 32);
+/// ```
+pub fn waverec(coeffs: &[Vec<f64>], w: &Wavelet, mode: Mode) -> Result<Vec<f64>, WaveletError> {
+    let (first, rest) = coeffs
+        .split_first()
+        .ok_or_else(|| WaveletError::CoefficientShape("no coefficient arrays".into()))?;
+    reconstruct(first, rest, w, mode)
+}

@@ -1,0 +1,67 @@
+//! Perfect reconstruction and error handling.
+
+use imu_wavelet::{DenoiseOptions, Mode, Wavelet, WaveletError, denoise, wavedec};
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// waverec(wavedec(x)) == x for every wavelet and mode (all of them invertible for
+    /// orthogonal wavelets), odd and even lengths, to 1e-10 of the signal's scale. (The
+    /// error grows with max |x|, not with each sample: PyWavelets' filters are orthonormal
+    /// to about 1e-11, see `every_filter_bank_is_orthonormal`.)
+    #[test]
+    fn perfect_reconstruction(
+        x in proptest::collection::vec(-1e3f64..1e3, 2..300),
+        wi in 0usize..45,
+        mi in 0usize..9,
+        lvl in 1usize..8,
+    ) {
+        let name = Wavelet::names().nth(wi).unwrap();
+        let w = Wavelet::from_name(name).unwrap();
+        let mode = Mode::ALL[mi];
+        let max = imu_wavelet::dwt_max_level(x.len(), w.filter_len());
+        let level = lvl.min(max.max(1));
+        let dec = match wavedec(&x, &w, mode, Some(level)) {
+            Ok(d) => d,
+            Err(WaveletError::LevelTooHigh { .. }) => wavedec(&x, &w, mode, Some(0)).unwrap(),
+            Err(e) => panic!("{e}"),
+        };
+        let y = dec.reconstruct().unwrap();
+        prop_assert_eq!(y.len(), x.len());
+        let scale = x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+        for (a, b) in x.iter().zip(&y) {
+            prop_assert!((a - b).abs() <= 1e-10 * scale, "{} {}: {} vs {}", name, mode, a, b);
+        }
+    }
+}
+
+#[test]
+fn bad_input_gives_typed_errors() {
+    let w = Wavelet::from_name("db4").unwrap();
+    assert_eq!(
+        wavedec(&[], &w, Mode::Symmetric, None).unwrap_err(),
+        WaveletError::Empty
+    );
+    let err = wavedec(&[1.0; 20], &w, Mode::Symmetric, Some(3)).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            WaveletError::LevelTooHigh {
+                level: 3,
+                max: 1,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("at most 1"));
+    let err = wavedec(&[1.0, f64::NAN], &w, Mode::Symmetric, None).unwrap_err();
+    assert!(matches!(err, WaveletError::NonFinite { index: 1, .. }));
+    assert!(Wavelet::from_name("bior2.2").is_err());
+    assert!("wrap".parse::<Mode>().is_err());
+    let err = wavedec(&[1.0], &w, Mode::Reflect, None).unwrap_err();
+    assert!(matches!(err, WaveletError::TooShortForMode { .. }));
+    let err = denoise(&[1.0; 5], &DenoiseOptions::default()).unwrap_err();
+    assert!(matches!(err, WaveletError::LevelTooHigh { .. }), "{err}");
+}

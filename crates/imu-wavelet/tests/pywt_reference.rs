@@ -1,0 +1,95 @@
+//! Agreement with PyWavelets: golden fixtures from `fixtures/wavelet/generate.py`.
+
+use std::path::PathBuf;
+
+use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet, denoise, dwt, wavedec, waverec};
+use serde_json::Value;
+
+fn load() -> Value {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/wavelet/pywt_reference.json");
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn assert_close(ours: &[f64], theirs: &[f64], what: &str) {
+    assert_eq!(ours.len(), theirs.len(), "{what}: length");
+    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
+        assert!((a - b).abs() <= 1e-10, "{what}[{i}]: {a} vs {b}");
+    }
+}
+
+#[test]
+fn wavedec_and_waverec_match_pywavelets() {
+    let fx = load();
+    let cases = fx["cases"].as_array().unwrap();
+    assert!(cases.len() > 500, "fixture holds {} cases", cases.len());
+    let mut seen_modes = std::collections::HashSet::new();
+    let mut short = 0;
+    for c in cases {
+        let w = Wavelet::from_name(c["wavelet"].as_str().unwrap()).unwrap();
+        let mode: Mode = c["mode"].as_str().unwrap().parse().unwrap();
+        seen_modes.insert(mode);
+        let x = floats(&c["x"]);
+        if x.len() < w.filter_len() {
+            short += 1;
+        }
+        let level = c["level"].as_u64().unwrap() as usize;
+        let expected: Vec<Vec<f64>> = c["coeffs"].as_array().unwrap().iter().map(floats).collect();
+        let what = format!("{} {} N={} level {}", w, mode, x.len(), level);
+        let ours: Vec<Vec<f64>> = if c["kind"] == "dwt" {
+            let (a, d) = dwt(&x, &w, mode).unwrap();
+            vec![a, d]
+        } else {
+            wavedec(&x, &w, mode, Some(level)).unwrap().to_list()
+        };
+        assert_eq!(ours.len(), expected.len(), "{what}");
+        for (k, (o, e)) in ours.iter().zip(&expected).enumerate() {
+            assert_close(o, e, &format!("{what} coeff {k}"));
+        }
+        if let Some(rec) = c["waverec"].as_array() {
+            let rec: Vec<f64> = rec.iter().map(|v| v.as_f64().unwrap()).collect();
+            let y = waverec(&expected, &w, mode).unwrap();
+            assert_close(&y, &rec, &format!("{what} waverec"));
+        }
+    }
+    assert_eq!(seen_modes.len(), 9);
+    assert!(short > 50, "only {short} cases shorter than the filter");
+}
+
+#[test]
+fn denoise_matches_pywavelets() {
+    let fx = load();
+    for c in fx["denoise"].as_array().unwrap() {
+        let opts = DenoiseOptions {
+            wavelet: Wavelet::from_name(c["wavelet"].as_str().unwrap()).unwrap(),
+            mode: c["mode"].as_str().unwrap().parse().unwrap(),
+            level: Some(c["level"].as_u64().unwrap() as usize),
+            rule: c["rule"]
+                .as_str()
+                .unwrap()
+                .parse::<ThresholdRule>()
+                .unwrap(),
+            per_level_sigma: false,
+        };
+        let x = floats(&c["x"]);
+        let (y, report) = denoise(&x, &opts).unwrap();
+        let what = format!("denoise {} {} {}", opts.wavelet, opts.mode, opts.rule);
+        assert!(
+            (report.sigma[0] - c["sigma"].as_f64().unwrap()).abs() < 1e-12,
+            "{what} sigma"
+        );
+        assert!(
+            (report.thresholds[0] - c["threshold"].as_f64().unwrap()).abs() < 1e-12,
+            "{what} t"
+        );
+        assert_close(&y, &floats(&c["y"]), &what);
+    }
+}
