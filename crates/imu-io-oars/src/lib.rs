@@ -1,7 +1,214 @@
 //! # imu-io-oars
 //!
-//! From a log file to calibration-ready static poses: the OARS SQLite layout of
-//! `../shared/oars-format.md` and other loggers' formats, cleaning (duplicates, gaps, NaN rows,
-//! screen-off stretches), static segmentation and local gravity from location fixes.
+//! From a log file on disk to calibration-ready static poses (`../shared/oars-format.md`):
 //!
-//! Not built yet (issue 5): this crate holds no code so far.
+//! 1. [`read_log`]: an OARS SQLite log (read-only, columns found by name, unknown tables and
+//!    columns ignored) or plain text columns; each sensor a [`Stream`] with its own clock.
+//!    Rows with NaN values, repeated or backward timestamps are dropped and reported as
+//!    [`Finding`]s.
+//! 2. [`analyse`]: actual rates, gaps, the stretches to keep out ([`Excluded`]: screen off
+//!    and pauses from the events; gaps, noise bursts and rate drops from the data), and the
+//!    still segments ([`find_static_segments`]); [`poses_for`] then gives the samples of a
+//!    sensor inside each segment, matched by time.
+//! 3. [`local_gravity`]: WGS84 normal gravity at the site of the location fixes.
+//!
+//! Writing: [`write_oars`] (synthetic logs) and [`write_corrected_copy`] (a calibrated copy
+//! that leaves everything else as it was).
+//!
+//! ```
+//! use imu_io_oars::{analyse, read_log, write_oars, AnalysisOptions, Format, Log, ReadOptions, Stream, StreamKind};
+//! use imu_model::nalgebra::Vector3;
+//!
+//! // A 100 Hz accelerometer: 5 s still, 2 s turning, 5 s still on another face.
+//! let mut t = Vec::new();
+//! let mut v = Vec::new();
+//! for i in 0..1200i64 {
+//!     let a = ((i - 500) as f64 / 200.0).clamp(0.0, 1.0) * std::f64::consts::FRAC_PI_2;
+//!     let noise = if i % 2 == 0 { 0.01 } else { -0.01 };
+//!     t.push(i * 10_000_000);
+//!     v.push(Vector3::new(9.8 * a.sin() + noise, noise, 9.8 * a.cos()));
+//! }
+//! let mut log = Log::default();
+//! log.streams.insert(StreamKind::Accelerometer, Stream::new(StreamKind::Accelerometer, t, v));
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("two-poses.sqlite");
+//! write_oars(&path, &log)?;
+//!
+//! let log = read_log(&path, Format::Auto, &ReadOptions::default())?;
+//! let a = analyse(&log, &AnalysisOptions::default());
+//! assert_eq!(a.segmentation.segments.len(), 2);
+//! # Ok::<(), imu_io_oars::IoError>(())
+//! ```
+
+mod clean;
+mod error;
+mod gravity;
+mod log;
+mod oars;
+mod segment;
+mod text;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+pub use clean::{
+    CleanOptions, StreamStats, detect_trouble, event_exclusions, find_gaps, merged_spans, sanitize,
+    stream_stats,
+};
+pub use error::IoError;
+pub use gravity::{LocalGravity, local_gravity};
+pub use log::{
+    Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
+};
+pub use oars::{Correction, write_corrected_copy, write_oars};
+pub use segment::{
+    SegmentOptions, Segmentation, StaticSegment, distinct_attitudes, find_static_segments,
+    moving_variance_norm, poses_for,
+};
+pub use text::{Column, ColumnSpec};
+
+/// Which reader to use.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Format {
+    /// Decide from the file: SQLite files are read as OARS.
+    #[default]
+    Auto,
+    /// The OARS SQLite layout.
+    Oars,
+    /// Text columns.
+    Text {
+        /// What each column holds.
+        spec: ColumnSpec,
+        /// Sample rate, Hz, when there is no time column.
+        rate_hz: Option<f64>,
+    },
+}
+
+/// Called during long reads with `(table, rows read, rows in all)`.
+pub type Progress<'a> = &'a dyn Fn(&str, u64, u64);
+
+/// What to read.
+#[derive(Clone, Copy)]
+pub struct ReadOptions<'a> {
+    /// The streams to load (tables not named are not read at all).
+    pub streams: &'a [StreamKind],
+    /// Fail when the log has no accelerometer stream.
+    pub require_accelerometer: bool,
+    /// Progress callback.
+    pub progress: Option<Progress<'a>>,
+}
+
+impl Default for ReadOptions<'_> {
+    fn default() -> Self {
+        Self {
+            streams: &[
+                StreamKind::Accelerometer,
+                StreamKind::Gyroscope,
+                StreamKind::AccelerometerUncalibrated,
+                StreamKind::GyroscopeUncalibrated,
+            ],
+            require_accelerometer: true,
+            progress: None,
+        }
+    }
+}
+
+impl std::fmt::Debug for ReadOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReadOptions")
+            .field("streams", &self.streams)
+            .field("require_accelerometer", &self.require_accelerometer)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Reads a log.
+pub fn read_log(
+    path: impl AsRef<Path>,
+    format: Format,
+    opts: &ReadOptions<'_>,
+) -> Result<Log, IoError> {
+    let path = path.as_ref();
+    match format {
+        Format::Oars => oars::read_oars(path, opts),
+        Format::Text { spec, rate_hz } => {
+            oars::probe(path)?;
+            text::read_text(path, &spec, rate_hz)
+        }
+        Format::Auto => {
+            if oars::probe(path)? {
+                oars::read_oars(path, opts)
+            } else {
+                Err(IoError::NotSqlite(path.to_path_buf()))
+            }
+        }
+    }
+}
+
+/// Options of [`analyse`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AnalysisOptions {
+    /// Data-driven checks.
+    pub clean: CleanOptions,
+    /// Segmentation.
+    pub segment: SegmentOptions,
+}
+
+/// Everything `inspect` shows and `calibrate` needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// Timing of every stream.
+    pub stats: BTreeMap<StreamKind, StreamStats>,
+    /// Findings: those made while reading, and the gaps.
+    pub findings: Vec<Finding>,
+    /// Stretches kept out of calibration.
+    pub excluded: Vec<Excluded>,
+    /// The still segments.
+    pub segmentation: Segmentation,
+}
+
+/// Times, gaps, exclusions and static segments of a log.
+pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
+    let mut stats = BTreeMap::new();
+    let mut findings = log.findings.clone();
+    let end = log
+        .streams
+        .values()
+        .filter_map(|s| s.span_ns())
+        .map(|s| s.1)
+        .max()
+        .unwrap_or(0);
+    let mut excluded = event_exclusions(&log.events, end);
+    for (k, s) in &log.streams {
+        if let Some(st) = stream_stats(s) {
+            stats.insert(*k, st);
+        }
+        if k.sensor().is_some() {
+            let (f, e) = find_gaps(s, &opts.clean);
+            findings.extend(f);
+            excluded.extend(e);
+            excluded.extend(detect_trouble(s, &opts.clean));
+        }
+    }
+    excluded.sort_by_key(|e| (e.start_ns, e.end_ns));
+    let spans = merged_spans(&excluded);
+    let segmentation = match log.stream_for(imu_model::SensorKind::Accelerometer) {
+        Some(a) => find_static_segments(
+            a,
+            log.stream_for(imu_model::SensorKind::Gyroscope),
+            &spans,
+            &opts.segment,
+        ),
+        None => Segmentation {
+            segments: Vec::new(),
+            accel_level: f64::NAN,
+            accel_threshold: f64::NAN,
+        },
+    };
+    Analysis {
+        stats,
+        findings,
+        excluded,
+        segmentation,
+    }
+}

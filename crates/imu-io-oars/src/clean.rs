@@ -1,0 +1,402 @@
+//! Cleaning: bad rows out (reported), stream statistics, gaps, and the stretches that must
+//! be kept out of a calibration (screen off, paused, noise bursts, rate drops).
+
+use imu_model::nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::log::{Event, EventKind, Excluded, ExclusionReason, Finding, Stream, StreamKind};
+
+/// Builds a stream from raw rows in log order, dropping (and reporting) rows with a
+/// non-finite value, a repeated timestamp or a timestamp that steps backwards.
+///
+/// ```
+/// use imu_io_oars::{sanitize, Finding, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// let ts = vec![0, 10, 10, 5, 20, 30];
+/// let v = vec![Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros(),
+///              Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros()];
+/// let (s, findings) = sanitize(StreamKind::Gyroscope, ts, v, Vec::new());
+/// assert_eq!(s.timestamps_ns, vec![0, 10, 30]);
+/// assert_eq!(findings.len(), 3); // one duplicate, one backward, one NaN row
+/// ```
+pub fn sanitize(
+    kind: StreamKind,
+    timestamps_ns: Vec<i64>,
+    samples: Vec<Vector3<f64>>,
+    row_ids: Vec<i64>,
+) -> (Stream, Vec<Finding>) {
+    let keep_rows = !row_ids.is_empty();
+    let n = timestamps_ns.len();
+    let mut out = Stream {
+        kind,
+        timestamps_ns: Vec::with_capacity(n),
+        samples: Vec::with_capacity(n),
+        row_ids: Vec::with_capacity(if keep_rows { n } else { 0 }),
+    };
+    let (mut nan, mut dup, mut back) = ((0usize, 0i64), (0usize, 0i64), (0usize, 0i64));
+    let mut last: Option<i64> = None;
+    for i in 0..n {
+        let t = timestamps_ns[i];
+        let s = samples[i];
+        if !s.iter().all(|v| v.is_finite()) {
+            if nan.0 == 0 {
+                nan.1 = t;
+            }
+            nan.0 += 1;
+            continue;
+        }
+        if let Some(l) = last {
+            if t == l {
+                if dup.0 == 0 {
+                    dup.1 = t;
+                }
+                dup.0 += 1;
+                continue;
+            }
+            if t < l {
+                if back.0 == 0 {
+                    back.1 = t;
+                }
+                back.0 += 1;
+                continue;
+            }
+        }
+        last = Some(t);
+        out.timestamps_ns.push(t);
+        out.samples.push(s);
+        if keep_rows {
+            out.row_ids.push(row_ids[i]);
+        }
+    }
+    let mut findings = Vec::new();
+    if nan.0 > 0 {
+        findings.push(Finding::NonFiniteRows {
+            stream: kind,
+            count: nan.0,
+            first_ns: nan.1,
+        });
+    }
+    if dup.0 > 0 {
+        findings.push(Finding::DuplicateTimestamps {
+            stream: kind,
+            count: dup.0,
+            first_ns: dup.1,
+        });
+    }
+    if back.0 > 0 {
+        findings.push(Finding::BackwardTimestamps {
+            stream: kind,
+            count: back.0,
+            first_ns: back.1,
+        });
+    }
+    (out, findings)
+}
+
+/// A stream's actual timing.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct StreamStats {
+    /// Samples.
+    pub samples: usize,
+    /// First timestamp, ns.
+    pub start_ns: i64,
+    /// Last timestamp, ns.
+    pub end_ns: i64,
+    /// Rate from the median sample period, Hz.
+    pub rate_hz: f64,
+    /// Median sample period, ns.
+    pub median_period_ns: f64,
+    /// Interquartile range of the sample periods, ns (the spread, jitter included).
+    pub period_iqr_ns: f64,
+}
+
+/// Timing statistics of a stream (`None` for fewer than two samples).
+pub fn stream_stats(s: &Stream) -> Option<StreamStats> {
+    if s.len() < 2 {
+        return None;
+    }
+    let mut dt: Vec<i64> = s.timestamps_ns.windows(2).map(|w| w[1] - w[0]).collect();
+    dt.sort_unstable();
+    let q = |p: f64| dt[((dt.len() - 1) as f64 * p).round() as usize] as f64;
+    let median = q(0.5);
+    Some(StreamStats {
+        samples: s.len(),
+        start_ns: s.timestamps_ns[0],
+        end_ns: s.timestamps_ns[s.len() - 1],
+        rate_hz: if median > 0.0 { 1e9 / median } else { f64::NAN },
+        median_period_ns: median,
+        period_iqr_ns: q(0.75) - q(0.25),
+    })
+}
+
+/// Options of the data-driven checks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CleanOptions {
+    /// A gap is a sample period longer than this many median periods.
+    pub gap_factor: f64,
+    /// Window for the burst and rate checks, s.
+    pub window_s: f64,
+    /// A noise burst: the RMS of second differences in a window above this many times the
+    /// stream's median window RMS. (Second differences are small for the smooth motion
+    /// between poses, and sqrt(6) sigma for white noise.)
+    pub burst_factor: f64,
+    /// A rate drop: a window holding fewer than this fraction of the expected samples.
+    pub rate_drop_fraction: f64,
+}
+
+impl Default for CleanOptions {
+    fn default() -> Self {
+        Self {
+            gap_factor: 5.0,
+            window_s: 0.5,
+            burst_factor: 20.0,
+            rate_drop_fraction: 0.5,
+        }
+    }
+}
+
+/// Gaps of a stream, as findings and as exclusions.
+pub fn find_gaps(s: &Stream, opts: &CleanOptions) -> (Vec<Finding>, Vec<Excluded>) {
+    let Some(st) = stream_stats(s) else {
+        return (Vec::new(), Vec::new());
+    };
+    let limit = opts.gap_factor * st.median_period_ns;
+    let mut f = Vec::new();
+    let mut e = Vec::new();
+    for w in s.timestamps_ns.windows(2) {
+        if (w[1] - w[0]) as f64 > limit {
+            f.push(Finding::Gap {
+                stream: s.kind,
+                start_ns: w[0],
+                end_ns: w[1],
+            });
+            e.push(Excluded {
+                start_ns: w[0],
+                end_ns: w[1],
+                reason: ExclusionReason::Gap,
+                stream: Some(s.kind),
+            });
+        }
+    }
+    (f, e)
+}
+
+/// Stretches the events mark as untrustworthy: `screen_off` to the next `screen_on`, and
+/// `pause` to the next `resume` (to the end of the log, `end_ns`, when the closing event
+/// never comes).
+pub fn event_exclusions(events: &[Event], end_ns: i64) -> Vec<Excluded> {
+    let mut ev: Vec<&Event> = events.iter().collect();
+    ev.sort_by_key(|e| e.timestamp_ns);
+    let mut out = Vec::new();
+    let mut screen: Option<i64> = None;
+    let mut pause: Option<i64> = None;
+    for e in ev {
+        match e.kind {
+            EventKind::ScreenOff => screen = screen.or(Some(e.timestamp_ns)),
+            EventKind::ScreenOn => {
+                if let Some(s) = screen.take() {
+                    out.push(Excluded {
+                        start_ns: s,
+                        end_ns: e.timestamp_ns,
+                        reason: ExclusionReason::ScreenOff,
+                        stream: None,
+                    });
+                }
+            }
+            EventKind::Pause => pause = pause.or(Some(e.timestamp_ns)),
+            EventKind::Resume => {
+                if let Some(s) = pause.take() {
+                    out.push(Excluded {
+                        start_ns: s,
+                        end_ns: e.timestamp_ns,
+                        reason: ExclusionReason::Paused,
+                        stream: None,
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = screen {
+        out.push(Excluded {
+            start_ns: s,
+            end_ns: end_ns.max(s),
+            reason: ExclusionReason::ScreenOff,
+            stream: None,
+        });
+    }
+    if let Some(s) = pause {
+        out.push(Excluded {
+            start_ns: s,
+            end_ns: end_ns.max(s),
+            reason: ExclusionReason::Paused,
+            stream: None,
+        });
+    }
+    out
+}
+
+/// Finds noise bursts and rate drops in a stream from the data alone (for logs whose
+/// events do not mark the screen-off stretches).
+pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
+    let Some(st) = stream_stats(s) else {
+        return Vec::new();
+    };
+    let win_ns = (opts.window_s * 1e9) as i64;
+    if win_ns <= 0 || s.len() < 8 {
+        return Vec::new();
+    }
+    let expected = opts.window_s * 1e9 / st.median_period_ns;
+    // Windows on the time axis: [t0 + k w, t0 + (k + 1) w).
+    let t0 = st.start_ns;
+    let n_win = ((st.end_ns - t0) / win_ns + 1) as usize;
+    let mut count = vec![0usize; n_win];
+    let mut ss = vec![0.0f64; n_win];
+    let mut nd = vec![0usize; n_win];
+    for i in 0..s.len() {
+        let k = ((s.timestamps_ns[i] - t0) / win_ns) as usize;
+        count[k] += 1;
+        if i >= 2 {
+            let d2 = s.samples[i] - 2.0 * s.samples[i - 1] + s.samples[i - 2];
+            ss[k] += d2.norm_squared();
+            nd[k] += 1;
+        }
+    }
+    let rms: Vec<f64> = ss
+        .iter()
+        .zip(&nd)
+        .map(|(s, n)| {
+            if *n > 0 {
+                (s / *n as f64).sqrt()
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let mut sorted: Vec<f64> = rms.iter().copied().filter(|v| v.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    let mut out: Vec<Excluded> = Vec::new();
+    let mut push = |k: usize, reason: ExclusionReason| {
+        let (a, b) = (t0 + k as i64 * win_ns, t0 + (k as i64 + 1) * win_ns);
+        if let Some(last) = out
+            .last_mut()
+            .filter(|l| l.reason == reason && l.end_ns >= a)
+        {
+            last.end_ns = b;
+            return;
+        }
+        out.push(Excluded {
+            start_ns: a,
+            end_ns: b,
+            reason,
+            stream: Some(s.kind),
+        });
+    };
+    let last_full = n_win.saturating_sub(1); // the last window is partial
+    for k in 0..n_win {
+        if typical > 0.0 && rms[k] > opts.burst_factor * typical {
+            push(k, ExclusionReason::NoiseBurst);
+        } else if k < last_full && k > 0 && (count[k] as f64) < opts.rate_drop_fraction * expected {
+            push(k, ExclusionReason::RateDrop);
+        }
+    }
+    out
+}
+
+/// Merges overlapping exclusions of any reason into disjoint sorted time spans.
+pub fn merged_spans(ex: &[Excluded]) -> Vec<(i64, i64)> {
+    let mut v: Vec<(i64, i64)> = ex.iter().map(|e| (e.start_ns, e.end_ns)).collect();
+    v.sort_unstable();
+    let mut out: Vec<(i64, i64)> = Vec::new();
+    for (a, b) in v {
+        match out.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => out.push((a, b)),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stream(n: usize, period: i64) -> Stream {
+        Stream::new(
+            StreamKind::Accelerometer,
+            (0..n as i64).map(|i| i * period).collect(),
+            (0..n)
+                .map(|i| Vector3::new(0.0, 0.0, 9.8 + if i % 2 == 0 { 0.01 } else { -0.01 }))
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn gaps_and_rate() {
+        let mut s = stream(1000, 10_000_000);
+        for t in s.timestamps_ns[500..].iter_mut() {
+            *t += 200_000_000; // a 0.2 s hole
+        }
+        let st = stream_stats(&s).unwrap();
+        assert!((st.rate_hz - 100.0).abs() < 1e-9);
+        let (f, e) = find_gaps(&s, &CleanOptions::default());
+        assert_eq!(
+            f,
+            vec![Finding::Gap {
+                stream: StreamKind::Accelerometer,
+                start_ns: 4_990_000_000,
+                end_ns: 5_200_000_000
+            }]
+        );
+        assert_eq!(e.len(), 1);
+    }
+
+    #[test]
+    fn screen_off_until_on_or_end() {
+        let ev = vec![
+            Event {
+                timestamp_ns: 100,
+                kind: EventKind::ScreenOff,
+            },
+            Event {
+                timestamp_ns: 200,
+                kind: EventKind::ScreenOn,
+            },
+            Event {
+                timestamp_ns: 300,
+                kind: EventKind::Pause,
+            },
+        ];
+        let ex = event_exclusions(&ev, 1000);
+        assert_eq!(ex.len(), 2);
+        assert_eq!(
+            (ex[0].start_ns, ex[0].end_ns, &ex[0].reason),
+            (100, 200, &ExclusionReason::ScreenOff)
+        );
+        assert_eq!(
+            (ex[1].start_ns, ex[1].end_ns, &ex[1].reason),
+            (300, 1000, &ExclusionReason::Paused)
+        );
+    }
+
+    #[test]
+    fn burst_is_found_and_smooth_motion_is_not() {
+        let mut s = stream(3000, 10_000_000);
+        // Smooth motion: a slow rotation of gravity over 10 s, then still on the new face.
+        for i in 1000..3000 {
+            let a = ((i - 1000) as f64 / 1000.0).min(1.0) * std::f64::consts::FRAC_PI_2;
+            let noise = s.samples[i].z - 9.8;
+            s.samples[i] = Vector3::new(9.8 * a.sin() + noise, 0.0, 9.8 * a.cos());
+        }
+        assert!(detect_trouble(&s, &CleanOptions::default()).is_empty());
+        // A burst of +-1 m/s^2 noise for 1 s.
+        for i in 2400..2500 {
+            s.samples[i].x += if i % 3 == 0 { 1.0 } else { -0.5 };
+        }
+        let ex = detect_trouble(&s, &CleanOptions::default());
+        assert_eq!(ex.len(), 1, "{ex:?}");
+        assert_eq!(ex[0].reason, ExclusionReason::NoiseBurst);
+        assert!(ex[0].start_ns <= 24_000_000_000 && ex[0].end_ns >= 25_000_000_000);
+    }
+}

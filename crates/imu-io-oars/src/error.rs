@@ -1,0 +1,150 @@
+//! The error type of `imu-io-oars`.
+
+use std::path::PathBuf;
+
+/// What can go wrong reading or writing a log.
+///
+/// ```
+/// use imu_io_oars::{read_log, Format, IoError, ReadOptions};
+/// let err = read_log("/no/such/file.sqlite", Format::Auto, &ReadOptions::default()).unwrap_err();
+/// assert!(matches!(err, IoError::NotFound(_)));
+/// ```
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IoError {
+    /// The path does not exist.
+    #[error("{0}: no such file or folder")]
+    NotFound(PathBuf),
+    /// The file exists but cannot be opened or read (permissions, a lock, a folder).
+    #[error(
+        "{path}: cannot read it ({source}); check permissions and that no other program holds it locked"
+    )]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The file is not an SQLite database.
+    #[error(
+        "{0}: not an SQLite database; name the format with --format (oars, sensor-logger, gnsslogger, text)"
+    )]
+    NotSqlite(PathBuf),
+    /// The database file is damaged.
+    #[error(
+        "{path}: the SQLite database is corrupt or truncated ({detail}); copy the log from the phone again"
+    )]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// SQLite's message.
+        detail: String,
+    },
+    /// A required table is missing.
+    #[error(
+        "{path}: no `{table}` table; found tables: {found}. Is this an OARS log? A logger with other names can be read through a mapping file"
+    )]
+    MissingTable {
+        /// The file.
+        path: PathBuf,
+        /// The table.
+        table: String,
+        /// The tables that are there.
+        found: String,
+    },
+    /// A table lacks required columns.
+    #[error("{path}: table `{table}` lacks column(s) {missing}; it has {found}")]
+    MissingColumns {
+        /// The file.
+        path: PathBuf,
+        /// The table.
+        table: String,
+        /// The missing columns.
+        missing: String,
+        /// The columns it has.
+        found: String,
+    },
+    /// A table with no usable rows.
+    #[error("{path}: table `{table}` has no rows with finite values")]
+    EmptyTable {
+        /// The file.
+        path: PathBuf,
+        /// The table.
+        table: String,
+    },
+    /// A value of the wrong type.
+    #[error("{path}: table `{table}` row {row} column `{column}`: {detail}")]
+    BadValue {
+        /// The file.
+        path: PathBuf,
+        /// The table.
+        table: String,
+        /// 1-based row number.
+        row: usize,
+        /// The column.
+        column: String,
+        /// What was wrong.
+        detail: String,
+    },
+    /// A malformed number or line in a text file.
+    #[error("{path}:{line}: column {column}: {detail}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// 1-based column number (or a name).
+        column: String,
+        /// What was wrong.
+        detail: String,
+    },
+    /// A column specification or mapping that cannot be used.
+    #[error("invalid column specification or mapping: {0}")]
+    Spec(String),
+    /// The output file exists already.
+    #[error("{0}: exists already; choose another output or remove it first")]
+    OutputExists(PathBuf),
+    /// Any other SQLite error.
+    #[error("{path}: SQLite: {source}")]
+    Sqlite {
+        /// The file.
+        path: PathBuf,
+        /// rusqlite's error.
+        source: rusqlite::Error,
+    },
+    /// Any other I/O error while writing.
+    #[error("{path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+impl IoError {
+    pub(crate) fn sqlite(path: &std::path::Path, e: rusqlite::Error) -> Self {
+        use rusqlite::ErrorCode;
+        let p = path.to_path_buf();
+        match &e {
+            rusqlite::Error::SqliteFailure(f, msg) => match f.code {
+                ErrorCode::NotADatabase => IoError::NotSqlite(p),
+                ErrorCode::DatabaseCorrupt => IoError::Corrupt {
+                    path: p,
+                    detail: msg
+                        .clone()
+                        .unwrap_or_else(|| "database disk image is malformed".into()),
+                },
+                ErrorCode::CannotOpen
+                | ErrorCode::PermissionDenied
+                | ErrorCode::DatabaseBusy
+                | ErrorCode::DatabaseLocked => IoError::Unreadable {
+                    path: p,
+                    source: std::io::Error::other(e.to_string()),
+                },
+                _ => IoError::Sqlite { path: p, source: e },
+            },
+            _ => IoError::Sqlite { path: p, source: e },
+        }
+    }
+}

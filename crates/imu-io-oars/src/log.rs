@@ -1,0 +1,302 @@
+//! What a log holds once read: streams with their own clocks, location fixes, events, and
+//! every finding about the data.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use imu_model::SensorKind;
+use imu_model::nalgebra::Vector3;
+use serde::Serialize;
+
+/// The kinds of 3-axis stream a log can hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StreamKind {
+    /// Accelerometer, gravity included, m/s^2 (or counts).
+    Accelerometer,
+    /// Gyroscope, rad/s (or counts).
+    Gyroscope,
+    /// Magnetometer, microtesla.
+    Magnetometer,
+    /// Uncalibrated accelerometer.
+    AccelerometerUncalibrated,
+    /// Uncalibrated gyroscope.
+    GyroscopeUncalibrated,
+}
+
+impl StreamKind {
+    /// Every kind.
+    pub const ALL: [StreamKind; 5] = [
+        Self::Accelerometer,
+        Self::Gyroscope,
+        Self::Magnetometer,
+        Self::AccelerometerUncalibrated,
+        Self::GyroscopeUncalibrated,
+    ];
+
+    /// The OARS table name.
+    pub const fn table(self) -> &'static str {
+        match self {
+            Self::Accelerometer => "accelerometer",
+            Self::Gyroscope => "gyroscope",
+            Self::Magnetometer => "magnetometer",
+            Self::AccelerometerUncalibrated => "accelerometer_uncalibrated",
+            Self::GyroscopeUncalibrated => "gyroscope_uncalibrated",
+        }
+    }
+
+    /// The inertial sensor this stream measures, if any.
+    pub const fn sensor(self) -> Option<SensorKind> {
+        match self {
+            Self::Accelerometer | Self::AccelerometerUncalibrated => {
+                Some(SensorKind::Accelerometer)
+            }
+            Self::Gyroscope | Self::GyroscopeUncalibrated => Some(SensorKind::Gyroscope),
+            Self::Magnetometer => None,
+        }
+    }
+
+    /// Whether this is an `*_uncalibrated` stream.
+    pub const fn is_uncalibrated(self) -> bool {
+        matches!(
+            self,
+            Self::AccelerometerUncalibrated | Self::GyroscopeUncalibrated
+        )
+    }
+}
+
+impl fmt::Display for StreamKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.table())
+    }
+}
+
+/// One sensor's samples with its own timestamps (integer nanoseconds, the log's clock).
+///
+/// Invariant after reading: timestamps strictly increase and every sample is finite (rows
+/// that broke this were dropped and reported as [`Finding`]s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stream {
+    /// What the stream measures.
+    pub kind: StreamKind,
+    /// Timestamps, ns.
+    pub timestamps_ns: Vec<i64>,
+    /// Samples.
+    pub samples: Vec<Vector3<f64>>,
+    /// For SQLite logs, the rowid each sample came from (so a corrected log can be written
+    /// back row by row); empty otherwise.
+    pub row_ids: Vec<i64>,
+}
+
+impl Stream {
+    /// A stream from timestamps and samples.
+    pub fn new(kind: StreamKind, timestamps_ns: Vec<i64>, samples: Vec<Vector3<f64>>) -> Self {
+        Self {
+            kind,
+            timestamps_ns,
+            samples,
+            row_ids: Vec::new(),
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// True when there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// First and last timestamp.
+    pub fn span_ns(&self) -> Option<(i64, i64)> {
+        Some((*self.timestamps_ns.first()?, *self.timestamps_ns.last()?))
+    }
+
+    /// Index range of the samples with `start_ns <= t <= end_ns`.
+    pub fn range(&self, start_ns: i64, end_ns: i64) -> std::ops::Range<usize> {
+        let a = self.timestamps_ns.partition_point(|&t| t < start_ns);
+        let b = self.timestamps_ns.partition_point(|&t| t <= end_ns);
+        a..b.max(a)
+    }
+}
+
+/// A GNSS fix.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LocationFix {
+    /// Timestamp, ns (the sensors' clock).
+    pub timestamp_ns: i64,
+    /// Geodetic latitude, degrees.
+    pub latitude_deg: f64,
+    /// Longitude, degrees.
+    pub longitude_deg: f64,
+    /// Height above the WGS84 ellipsoid, m.
+    pub altitude_m: Option<f64>,
+    /// Horizontal accuracy, m.
+    pub horizontal_accuracy_m: Option<f64>,
+}
+
+/// What happened to the recording.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// Recording started.
+    Start,
+    /// Recording stopped.
+    Stop,
+    /// Paused.
+    Pause,
+    /// Resumed.
+    Resume,
+    /// Screen switched off: samples until `ScreenOn` are not trusted.
+    ScreenOff,
+    /// Screen switched on.
+    ScreenOn,
+    /// A discontinuity in the data.
+    Discontinuity,
+    /// Anything else (kept, not interpreted).
+    Other(String),
+}
+
+impl EventKind {
+    /// Parses the `kind` column.
+    pub fn parse(s: &str) -> Self {
+        match s.trim() {
+            "start" => Self::Start,
+            "stop" => Self::Stop,
+            "pause" => Self::Pause,
+            "resume" => Self::Resume,
+            "screen_off" => Self::ScreenOff,
+            "screen_on" => Self::ScreenOn,
+            "discontinuity" => Self::Discontinuity,
+            other => Self::Other(other.to_string()),
+        }
+    }
+
+    /// The `kind` column's text.
+    pub fn as_str(&self) -> &str {
+        match self {
+            Self::Start => "start",
+            Self::Stop => "stop",
+            Self::Pause => "pause",
+            Self::Resume => "resume",
+            Self::ScreenOff => "screen_off",
+            Self::ScreenOn => "screen_on",
+            Self::Discontinuity => "discontinuity",
+            Self::Other(s) => s,
+        }
+    }
+}
+
+/// An event.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Event {
+    /// Timestamp, ns.
+    pub timestamp_ns: i64,
+    /// What happened.
+    pub kind: EventKind,
+}
+
+/// Something found in the data and handled: reported, never silently averaged in.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Finding {
+    /// Rows with NaN/inf/NULL values, dropped.
+    NonFiniteRows {
+        /// The stream.
+        stream: StreamKind,
+        /// How many.
+        count: usize,
+        /// Timestamp of the first.
+        first_ns: i64,
+    },
+    /// Rows repeating the previous timestamp, dropped.
+    DuplicateTimestamps {
+        /// The stream.
+        stream: StreamKind,
+        /// How many.
+        count: usize,
+        /// Timestamp of the first.
+        first_ns: i64,
+    },
+    /// Rows whose timestamp steps backwards, dropped.
+    BackwardTimestamps {
+        /// The stream.
+        stream: StreamKind,
+        /// How many.
+        count: usize,
+        /// Timestamp of the first.
+        first_ns: i64,
+    },
+    /// A gap: no sample for more than a few median periods.
+    Gap {
+        /// The stream.
+        stream: StreamKind,
+        /// Last sample before.
+        start_ns: i64,
+        /// First sample after.
+        end_ns: i64,
+    },
+}
+
+/// Why a stretch of time is excluded from calibration.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum ExclusionReason {
+    /// Between `screen_off` and `screen_on` events.
+    ScreenOff,
+    /// Between `pause` and `resume` events.
+    Paused,
+    /// A gap in a stream.
+    Gap,
+    /// Sample-to-sample noise far above the stream's typical level.
+    NoiseBurst,
+    /// The sample rate fell far below the stream's median.
+    RateDrop,
+}
+
+/// A stretch of time kept out of calibration.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Excluded {
+    /// Start, ns.
+    pub start_ns: i64,
+    /// End, ns.
+    pub end_ns: i64,
+    /// Why.
+    pub reason: ExclusionReason,
+    /// Which stream showed it (`None` for events).
+    pub stream: Option<StreamKind>,
+}
+
+/// A log as read.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Log {
+    /// The 3-axis streams, by kind.
+    pub streams: BTreeMap<StreamKind, Stream>,
+    /// Location fixes.
+    pub location: Vec<LocationFix>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// `meta` key/value pairs.
+    pub meta: BTreeMap<String, String>,
+    /// Findings made while reading.
+    pub findings: Vec<Finding>,
+}
+
+impl Log {
+    /// The stream to calibrate a sensor from: the calibrated stream if there is one, else
+    /// the uncalibrated one.
+    pub fn stream_for(&self, sensor: SensorKind) -> Option<&Stream> {
+        let (a, b) = match sensor {
+            SensorKind::Accelerometer => (
+                StreamKind::Accelerometer,
+                StreamKind::AccelerometerUncalibrated,
+            ),
+            SensorKind::Gyroscope => (StreamKind::Gyroscope, StreamKind::GyroscopeUncalibrated),
+        };
+        self.streams.get(&a).or_else(|| self.streams.get(&b))
+    }
+}

@@ -1,0 +1,407 @@
+//! The OARS SQLite layout (`../shared/oars-format.md`): reading (read-only, columns found by
+//! name, unknown tables and columns ignored), writing in one transaction, and writing a
+//! corrected copy.
+
+use std::io::Read;
+use std::path::Path;
+
+use imu_model::nalgebra::Vector3;
+use rusqlite::types::ValueRef;
+use rusqlite::{Connection, OpenFlags};
+
+use crate::clean::sanitize;
+use crate::log::{Event, EventKind, LocationFix, Log, StreamKind};
+use crate::{IoError, ReadOptions};
+
+const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
+
+/// Checks that `path` exists and is readable, and whether it starts like an SQLite file.
+pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
+    if !path.exists() {
+        return Err(IoError::NotFound(path.to_path_buf()));
+    }
+    if path.is_dir() {
+        return Ok(false);
+    }
+    let mut f = std::fs::File::open(path).map_err(|e| IoError::Unreadable {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let mut head = [0u8; 16];
+    let n = f.read(&mut head).map_err(|e| IoError::Unreadable {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    Ok(n == 16 && &head == SQLITE_MAGIC)
+}
+
+fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IoError> {
+    let mut st = conn
+        .prepare(&format!("PRAGMA table_info(\"{table}\")"))
+        .map_err(|e| IoError::sqlite(path, e))?;
+    let names = st
+        .query_map([], |r| r.get::<_, String>(1))
+        .map_err(|e| IoError::sqlite(path, e))?
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| IoError::sqlite(path, e))?;
+    Ok(names)
+}
+
+fn require(path: &Path, table: &str, have: &[String], need: &[&str]) -> Result<(), IoError> {
+    let missing: Vec<&str> = need
+        .iter()
+        .copied()
+        .filter(|n| !have.iter().any(|h| h == n))
+        .collect();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(IoError::MissingColumns {
+            path: path.to_path_buf(),
+            table: table.to_string(),
+            missing: missing.join(", "),
+            found: have.join(", "),
+        })
+    }
+}
+
+fn real(v: ValueRef<'_>) -> Result<f64, String> {
+    match v {
+        ValueRef::Real(x) => Ok(x),
+        ValueRef::Integer(i) => Ok(i as f64),
+        ValueRef::Null => Ok(f64::NAN),
+        ValueRef::Text(t) => {
+            let s = String::from_utf8_lossy(t);
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("text `{s}` where a number belongs"))
+        }
+        ValueRef::Blob(_) => Err("a blob where a number belongs".into()),
+    }
+}
+
+fn integer(v: ValueRef<'_>) -> Result<i64, String> {
+    match v {
+        ValueRef::Integer(i) => Ok(i),
+        ValueRef::Real(x) if x.is_finite() && x.fract() == 0.0 && x.abs() < 9.2e18 => Ok(x as i64),
+        ValueRef::Null => Err("NULL timestamp".into()),
+        other => Err(format!(
+            "{:?} is not an integer nanosecond timestamp",
+            other.data_type()
+        )),
+    }
+}
+
+fn optional(v: ValueRef<'_>) -> Option<f64> {
+    real(v).ok().filter(|x| x.is_finite())
+}
+
+/// Opens an OARS log read-only and reads what `opts` asks for.
+pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    if !probe(path)? {
+        return Err(IoError::NotSqlite(path.to_path_buf()));
+    }
+    let conn = Connection::open_with_flags(
+        path,
+        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )
+    .map_err(|e| IoError::sqlite(path, e))?;
+    let tables: Vec<String> = {
+        let mut st = conn
+            .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
+            .map_err(|e| IoError::sqlite(path, e))?;
+        st.query_map([], |r| r.get::<_, String>(0))
+            .map_err(|e| IoError::sqlite(path, e))?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| IoError::sqlite(path, e))?
+    };
+    let has = |t: &str| tables.iter().any(|x| x == t);
+    let mut log = Log::default();
+    for kind in opts.streams.iter().copied() {
+        let table = kind.table();
+        if !has(table) {
+            continue;
+        }
+        let cols = columns(&conn, path, table)?;
+        require(path, table, &cols, &["timestamp_ns", "x", "y", "z"])?;
+        let total: i64 = conn
+            .query_row(&format!("SELECT count(*) FROM \"{table}\""), [], |r| {
+                r.get(0)
+            })
+            .map_err(|e| IoError::sqlite(path, e))?;
+        let with_rowid = conn
+            .prepare(&format!("SELECT rowid FROM \"{table}\" LIMIT 1"))
+            .is_ok();
+        let sql = if with_rowid {
+            format!("SELECT timestamp_ns, x, y, z, rowid FROM \"{table}\"")
+        } else {
+            format!("SELECT timestamp_ns, x, y, z FROM \"{table}\"")
+        };
+        let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
+        let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
+        let cap = usize::try_from(total).unwrap_or(0);
+        let (mut ts, mut v, mut ids) =
+            (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::new());
+        if with_rowid {
+            ids.reserve(cap);
+        }
+        let mut row_no = 0usize;
+        while let Some(r) = rows.next().map_err(|e| IoError::sqlite(path, e))? {
+            row_no += 1;
+            let bad = |column: &str, detail: String| IoError::BadValue {
+                path: path.to_path_buf(),
+                table: table.to_string(),
+                row: row_no,
+                column: column.to_string(),
+                detail,
+            };
+            let get = |i: usize| r.get_ref(i).map_err(|e| IoError::sqlite(path, e));
+            let t = integer(get(0)?).map_err(|d| bad("timestamp_ns", d))?;
+            let x = real(get(1)?).map_err(|d| bad("x", d))?;
+            let y = real(get(2)?).map_err(|d| bad("y", d))?;
+            let z = real(get(3)?).map_err(|d| bad("z", d))?;
+            ts.push(t);
+            v.push(Vector3::new(x, y, z));
+            if with_rowid {
+                ids.push(r.get::<_, i64>(4).map_err(|e| IoError::sqlite(path, e))?);
+            }
+            if let Some(p) = opts.progress.filter(|_| row_no.is_multiple_of(65_536)) {
+                p(table, row_no as u64, total as u64);
+            }
+        }
+        if let Some(p) = opts.progress {
+            p(table, row_no as u64, total as u64);
+        }
+        let (stream, findings) = sanitize(kind, ts, v, ids);
+        log.findings.extend(findings);
+        if !stream.is_empty() {
+            log.streams.insert(kind, stream);
+        } else if kind == StreamKind::Accelerometer {
+            return Err(IoError::EmptyTable {
+                path: path.to_path_buf(),
+                table: table.to_string(),
+            });
+        }
+    }
+    if opts.require_accelerometer
+        && !log.streams.contains_key(&StreamKind::Accelerometer)
+        && !log
+            .streams
+            .contains_key(&StreamKind::AccelerometerUncalibrated)
+    {
+        return Err(IoError::MissingTable {
+            path: path.to_path_buf(),
+            table: "accelerometer".into(),
+            found: if tables.is_empty() {
+                "(none)".into()
+            } else {
+                tables.join(", ")
+            },
+        });
+    }
+    if has("location") {
+        let cols = columns(&conn, path, "location")?;
+        require(
+            path,
+            "location",
+            &cols,
+            &["timestamp_ns", "latitude_deg", "longitude_deg"],
+        )?;
+        let opt = |c: &str| {
+            if cols.iter().any(|h| h == c) {
+                c.to_string()
+            } else {
+                "NULL".to_string()
+            }
+        };
+        let sql = format!(
+            "SELECT timestamp_ns, latitude_deg, longitude_deg, {}, {} FROM location",
+            opt("altitude_m"),
+            opt("horizontal_accuracy_m")
+        );
+        let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
+        let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
+        while let Some(r) = rows.next().map_err(|e| IoError::sqlite(path, e))? {
+            let g = |i: usize| r.get_ref(i).map_err(|e| IoError::sqlite(path, e));
+            let (Ok(t), Some(lat), Some(lon)) = (integer(g(0)?), optional(g(1)?), optional(g(2)?))
+            else {
+                continue;
+            };
+            log.location.push(LocationFix {
+                timestamp_ns: t,
+                latitude_deg: lat,
+                longitude_deg: lon,
+                altitude_m: optional(g(3)?),
+                horizontal_accuracy_m: optional(g(4)?),
+            });
+        }
+    }
+    if has("events") {
+        let cols = columns(&conn, path, "events")?;
+        require(path, "events", &cols, &["timestamp_ns", "kind"])?;
+        let mut st = conn
+            .prepare("SELECT timestamp_ns, kind FROM events")
+            .map_err(|e| IoError::sqlite(path, e))?;
+        let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
+        while let Some(r) = rows.next().map_err(|e| IoError::sqlite(path, e))? {
+            let t = integer(r.get_ref(0).map_err(|e| IoError::sqlite(path, e))?);
+            let k: Option<String> = r.get(1).ok();
+            if let (Ok(t), Some(k)) = (t, k) {
+                log.events.push(Event {
+                    timestamp_ns: t,
+                    kind: EventKind::parse(&k),
+                });
+            }
+        }
+    }
+    if has("meta") {
+        let cols = columns(&conn, path, "meta")?;
+        if cols.iter().any(|c| c == "key") && cols.iter().any(|c| c == "value") {
+            let mut st = conn
+                .prepare("SELECT key, value FROM meta")
+                .map_err(|e| IoError::sqlite(path, e))?;
+            let pairs = st
+                .query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?)))
+                .map_err(|e| IoError::sqlite(path, e))?;
+            for (k, v) in pairs.flatten() {
+                log.meta.insert(k, v);
+            }
+        }
+    }
+    Ok(log)
+}
+
+const SCHEMA: &str = "
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE location (timestamp_ns INTEGER NOT NULL,
+    latitude_deg REAL NOT NULL, longitude_deg REAL NOT NULL, altitude_m REAL,
+    horizontal_accuracy_m REAL, vertical_accuracy_m REAL);
+CREATE TABLE events (timestamp_ns INTEGER NOT NULL, kind TEXT NOT NULL);
+";
+
+/// Writes a log as a new OARS SQLite file, in one transaction. Refuses to overwrite.
+///
+/// Streams are written as they are (NaN samples as NULL, which the reader reports).
+///
+/// ```
+/// use imu_io_oars::{read_log, write_oars, Format, Log, ReadOptions, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("log.sqlite");
+/// let mut log = Log::default();
+/// log.streams.insert(StreamKind::Accelerometer, Stream::new(StreamKind::Accelerometer,
+///     vec![0, 10_000_000], vec![Vector3::new(0.0, 0.0, 9.8), Vector3::new(0.0, 0.1, 9.8)]));
+/// write_oars(&path, &log).unwrap();
+/// let back = read_log(&path, Format::Oars, &ReadOptions::default()).unwrap();
+/// assert_eq!(back.streams[&StreamKind::Accelerometer].samples, log.streams[&StreamKind::Accelerometer].samples);
+/// ```
+pub fn write_oars(path: impl AsRef<Path>, log: &Log) -> Result<(), IoError> {
+    let path = path.as_ref();
+    if path.exists() {
+        return Err(IoError::OutputExists(path.to_path_buf()));
+    }
+    let mut conn = Connection::open(path).map_err(|e| IoError::sqlite(path, e))?;
+    let tx = conn.transaction().map_err(|e| IoError::sqlite(path, e))?;
+    tx.execute_batch(SCHEMA)
+        .map_err(|e| IoError::sqlite(path, e))?;
+    for kind in StreamKind::ALL {
+        let extra = if kind.is_uncalibrated() {
+            "bias_x REAL, bias_y REAL, bias_z REAL, "
+        } else {
+            ""
+        };
+        tx.execute_batch(&format!(
+            "CREATE TABLE {} (timestamp_ns INTEGER NOT NULL, x REAL NOT NULL, y REAL NOT NULL, z REAL NOT NULL, {extra}accuracy INTEGER);",
+            kind.table()
+        ))
+        .map_err(|e| IoError::sqlite(path, e))?;
+    }
+    {
+        let mut meta = tx
+            .prepare("INSERT INTO meta (key, value) VALUES (?1, ?2)")
+            .map_err(|e| IoError::sqlite(path, e))?;
+        for (k, v) in &log.meta {
+            meta.execute((k, v)).map_err(|e| IoError::sqlite(path, e))?;
+        }
+        for (kind, s) in &log.streams {
+            let mut ins = tx
+                .prepare(&format!(
+                    "INSERT INTO {} (timestamp_ns, x, y, z) VALUES (?1, ?2, ?3, ?4)",
+                    kind.table()
+                ))
+                .map_err(|e| IoError::sqlite(path, e))?;
+            for (t, v) in s.timestamps_ns.iter().zip(&s.samples) {
+                let f = |x: f64| if x.is_finite() { Some(x) } else { None };
+                ins.execute((t, f(v.x), f(v.y), f(v.z)))
+                    .map_err(|e| IoError::sqlite(path, e))?;
+            }
+        }
+        let mut loc = tx
+            .prepare("INSERT INTO location (timestamp_ns, latitude_deg, longitude_deg, altitude_m, horizontal_accuracy_m) VALUES (?1, ?2, ?3, ?4, ?5)")
+            .map_err(|e| IoError::sqlite(path, e))?;
+        for l in &log.location {
+            loc.execute((
+                l.timestamp_ns,
+                l.latitude_deg,
+                l.longitude_deg,
+                l.altitude_m,
+                l.horizontal_accuracy_m,
+            ))
+            .map_err(|e| IoError::sqlite(path, e))?;
+        }
+        let mut ev = tx
+            .prepare("INSERT INTO events (timestamp_ns, kind) VALUES (?1, ?2)")
+            .map_err(|e| IoError::sqlite(path, e))?;
+        for e in &log.events {
+            ev.execute((e.timestamp_ns, e.kind.as_str()))
+                .map_err(|e| IoError::sqlite(path, e))?;
+        }
+    }
+    tx.commit().map_err(|e| IoError::sqlite(path, e))
+}
+
+/// New values for rows of one stream's table, by rowid.
+#[derive(Clone, Copy, Debug)]
+pub struct Correction<'a> {
+    /// The stream (table).
+    pub stream: StreamKind,
+    /// The rowids ([`crate::Stream::row_ids`]).
+    pub row_ids: &'a [i64],
+    /// The new values, one per rowid.
+    pub values: &'a [Vector3<f64>],
+}
+
+/// Copies an OARS log to `dst` and replaces the values of the given rows (by rowid), in one
+/// transaction; every other table, column and row stays as it was.
+pub fn write_corrected_copy(
+    src: impl AsRef<Path>,
+    dst: impl AsRef<Path>,
+    updates: &[Correction<'_>],
+) -> Result<(), IoError> {
+    let (src, dst) = (src.as_ref(), dst.as_ref());
+    if dst.exists() {
+        return Err(IoError::OutputExists(dst.to_path_buf()));
+    }
+    if !probe(src)? {
+        return Err(IoError::NotSqlite(src.to_path_buf()));
+    }
+    std::fs::copy(src, dst).map_err(|e| IoError::Write {
+        path: dst.to_path_buf(),
+        source: e,
+    })?;
+    let mut conn = Connection::open(dst).map_err(|e| IoError::sqlite(dst, e))?;
+    let tx = conn.transaction().map_err(|e| IoError::sqlite(dst, e))?;
+    for c in updates {
+        let mut st = tx
+            .prepare(&format!(
+                "UPDATE {} SET x = ?1, y = ?2, z = ?3 WHERE rowid = ?4",
+                c.stream.table()
+            ))
+            .map_err(|e| IoError::sqlite(dst, e))?;
+        for (id, v) in c.row_ids.iter().zip(c.values.iter()) {
+            st.execute((v.x, v.y, v.z, id))
+                .map_err(|e| IoError::sqlite(dst, e))?;
+        }
+    }
+    tx.commit().map_err(|e| IoError::sqlite(dst, e))
+}

@@ -1,0 +1,316 @@
+//! Static segmentation: the still poses of a recording.
+//!
+//! As in the imu_tk method (Tedaldi et al. 2014): the variance of each axis over a window
+//! centred on every sample, and the norm of that variance vector; a sample is still when the
+//! norm is below `k` times the still-noise level. Here the level comes from the data (a low
+//! quantile of the norms, or their median over an initial still period when one is known),
+//! the accelerometer's and the gyroscope's still spans are intersected in time (each on its
+//! own clock), excluded stretches are cut out, edges trimmed, and short spans dropped.
+
+use imu_model::nalgebra::Vector3;
+use imu_model::{SensorKind, StaticPose};
+use serde::Serialize;
+
+use crate::clean::stream_stats;
+use crate::log::{Log, Stream};
+
+/// Options of [`find_static_segments`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentOptions {
+    /// Moving-variance window, s (imu_tk: 101 samples at 100 Hz).
+    pub window_s: f64,
+    /// Still when the variance norm is below this many times the still-noise level.
+    pub threshold_factor: f64,
+    /// The still-noise level is this quantile of all variance norms ...
+    pub level_quantile: f64,
+    /// ... or, when given, their median over the first this-many seconds (an initial still
+    /// period, as imu_tk uses).
+    pub initial_still_s: Option<f64>,
+    /// Shortest segment kept, s.
+    pub min_duration_s: f64,
+    /// Trimmed from both ends of each segment, s.
+    pub trim_s: f64,
+}
+
+impl Default for SegmentOptions {
+    fn default() -> Self {
+        Self {
+            window_s: 1.0,
+            threshold_factor: 6.0,
+            level_quantile: 0.1,
+            initial_still_s: None,
+            min_duration_s: 2.0,
+            trim_s: 0.25,
+        }
+    }
+}
+
+/// One still pose: a time span and the mean accelerometer reading in it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StaticSegment {
+    /// Start, ns.
+    pub start_ns: i64,
+    /// End, ns.
+    pub end_ns: i64,
+    /// Accelerometer samples inside.
+    pub samples: usize,
+    /// Gyroscope samples inside (0 without a gyroscope).
+    pub gyro_samples: usize,
+    /// Mean accelerometer vector.
+    pub mean: [f64; 3],
+}
+
+/// What the segmentation found and how.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Segmentation {
+    /// The still segments, in time order.
+    pub segments: Vec<StaticSegment>,
+    /// Accelerometer still-noise level (variance norm) and the threshold used.
+    pub accel_level: f64,
+    /// The accelerometer threshold.
+    pub accel_threshold: f64,
+}
+
+/// Moving-variance norms of a stream, one per sample (a centred window of `w` samples,
+/// shortened at the ends).
+pub fn moving_variance_norm(s: &Stream, w: usize) -> Vec<f64> {
+    let n = s.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let half = (w.max(3) / 2).min(n.saturating_sub(1) / 2);
+    let origin = s.samples[0];
+    let mut c1 = Vec::with_capacity(n + 1);
+    let mut c2 = Vec::with_capacity(n + 1);
+    c1.push(Vector3::zeros());
+    c2.push(Vector3::zeros());
+    for v in &s.samples {
+        let d = v - origin;
+        let (a, b) = (c1[c1.len() - 1], c2[c2.len() - 1]);
+        c1.push(a + d);
+        c2.push(b + d.component_mul(&d));
+    }
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(n);
+            let m = (hi - lo) as f64;
+            let s1 = c1[hi] - c1[lo];
+            let s2 = c2[hi] - c2[lo];
+            let var = (s2 / m - (s1 / m).component_mul(&(s1 / m))).map(|v| v.max(0.0));
+            var.norm()
+        })
+        .collect()
+}
+
+fn still_spans(s: &Stream, opts: &SegmentOptions) -> (Vec<(i64, i64)>, f64, f64) {
+    let Some(st) = stream_stats(s) else {
+        return (Vec::new(), f64::NAN, f64::NAN);
+    };
+    let w = ((opts.window_s * st.rate_hz).round() as usize).max(3);
+    let v = moving_variance_norm(s, w);
+    let level = match opts.initial_still_s {
+        Some(init) => {
+            let end = st.start_ns + (init * 1e9) as i64;
+            let mut first: Vec<f64> = v
+                .iter()
+                .zip(&s.timestamps_ns)
+                .filter(|(_, t)| **t <= end)
+                .map(|(v, _)| *v)
+                .collect();
+            first.sort_by(f64::total_cmp);
+            first.get(first.len() / 2).copied().unwrap_or(f64::NAN)
+        }
+        None => {
+            let mut all = v.clone();
+            all.sort_by(f64::total_cmp);
+            all[((all.len() - 1) as f64 * opts.level_quantile.clamp(0.0, 1.0)) as usize]
+        }
+    };
+    // A perfectly quiet (quantised, synthetic) stream has level 0: then any change moves.
+    let threshold = opts.threshold_factor * level.max(f64::MIN_POSITIVE);
+    let mut spans = Vec::new();
+    let mut start: Option<usize> = None;
+    for i in 0..=s.len() {
+        let still = v.get(i).is_some_and(|&x| x <= threshold);
+        match (still, start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                spans.push((s.timestamps_ns[a], s.timestamps_ns[i - 1]));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    (spans, level, threshold)
+}
+
+fn intersect(a: &[(i64, i64)], b: &[(i64, i64)]) -> Vec<(i64, i64)> {
+    let (mut i, mut j, mut out) = (0, 0, Vec::new());
+    while i < a.len() && j < b.len() {
+        let lo = a[i].0.max(b[j].0);
+        let hi = a[i].1.min(b[j].1);
+        if lo <= hi {
+            out.push((lo, hi));
+        }
+        if a[i].1 < b[j].1 { i += 1 } else { j += 1 }
+    }
+    out
+}
+
+fn subtract(spans: &[(i64, i64)], cut: &[(i64, i64)]) -> Vec<(i64, i64)> {
+    let mut out = Vec::new();
+    for &(mut a, b) in spans {
+        for &(c, d) in cut {
+            if d < a || c > b {
+                continue;
+            }
+            if c > a {
+                out.push((a, c - 1));
+            }
+            a = a.max(d + 1);
+        }
+        if a <= b {
+            out.push((a, b));
+        }
+    }
+    out
+}
+
+/// Finds the still segments of a log's accelerometer (and gyroscope, when present), leaving
+/// out the `excluded` time spans (sorted, disjoint: see [`crate::merged_spans`]).
+pub fn find_static_segments(
+    accel: &Stream,
+    gyro: Option<&Stream>,
+    excluded: &[(i64, i64)],
+    opts: &SegmentOptions,
+) -> Segmentation {
+    let (mut spans, level, threshold) = still_spans(accel, opts);
+    if let Some(g) = gyro.filter(|g| g.len() > 3) {
+        let (gs, _, _) = still_spans(g, opts);
+        spans = intersect(&spans, &gs);
+    }
+    let spans = subtract(&spans, excluded);
+    let trim = (opts.trim_s * 1e9) as i64;
+    let min = (opts.min_duration_s * 1e9) as i64;
+    let segments = spans
+        .into_iter()
+        .map(|(a, b)| (a + trim, b - trim))
+        .filter(|(a, b)| b - a >= min)
+        .filter_map(|(a, b)| {
+            let r = accel.range(a, b);
+            if r.is_empty() {
+                return None;
+            }
+            let n = r.len();
+            let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
+            Some(StaticSegment {
+                start_ns: a,
+                end_ns: b,
+                samples: n,
+                gyro_samples: gyro.map(|g| g.range(a, b).len()).unwrap_or(0),
+                mean: [mean.x, mean.y, mean.z],
+            })
+        })
+        .collect();
+    Segmentation {
+        segments,
+        accel_level: level,
+        accel_threshold: threshold,
+    }
+}
+
+/// The samples of one sensor inside each segment, as poses for the estimators (matched by
+/// time on the sensor's own clock, never by row).
+pub fn poses_for(log: &Log, segments: &[StaticSegment], sensor: SensorKind) -> Vec<StaticPose> {
+    let Some(s) = log.stream_for(sensor) else {
+        return Vec::new();
+    };
+    segments
+        .iter()
+        .enumerate()
+        .map(|(i, seg)| {
+            let r = s.range(seg.start_ns, seg.end_ns);
+            StaticPose::new(
+                format!(
+                    "segment {} ({:.1}-{:.1} s)",
+                    i + 1,
+                    seg.start_ns as f64 * 1e-9,
+                    seg.end_ns as f64 * 1e-9
+                ),
+                s.samples[r].to_vec(),
+            )
+        })
+        .filter(|p| !p.is_empty())
+        .collect()
+}
+
+/// Groups segments into distinct attitudes: mean directions within `tol_deg` of a group's
+/// first member join it. Directions are taken from the origin when the means are about
+/// gravity's size (SI units, 5-15 m/s^2), else from the per-axis mid-range of the means
+/// (raw counts around an offset). Returns the group index of every segment.
+pub fn distinct_attitudes(segments: &[StaticSegment], tol_deg: f64) -> Vec<usize> {
+    let means: Vec<Vector3<f64>> = segments.iter().map(|s| Vector3::from(s.mean)).collect();
+    let mut norms: Vec<f64> = means.iter().map(|m| m.norm()).collect();
+    norms.sort_by(f64::total_cmp);
+    let median = norms.get(norms.len() / 2).copied().unwrap_or(0.0);
+    let center = if (5.0..=15.0).contains(&median) {
+        Vector3::zeros()
+    } else {
+        let lo = means
+            .iter()
+            .fold(Vector3::repeat(f64::INFINITY), |a, m| a.inf(m));
+        let hi = means
+            .iter()
+            .fold(Vector3::repeat(f64::NEG_INFINITY), |a, m| a.sup(m));
+        (lo + hi) / 2.0
+    };
+    let cos_tol = tol_deg.to_radians().cos();
+    let mut reps: Vec<Vector3<f64>> = Vec::new();
+    means
+        .iter()
+        .map(|m| {
+            let d = (m - center).normalize();
+            match reps.iter().position(|r| r.dot(&d) >= cos_tol) {
+                Some(k) => k,
+                None => {
+                    reps.push(d);
+                    reps.len() - 1
+                }
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interval_algebra() {
+        assert_eq!(
+            intersect(&[(0, 10), (20, 30)], &[(5, 25)]),
+            vec![(5, 10), (20, 25)]
+        );
+        assert_eq!(
+            subtract(&[(0, 100)], &[(10, 20), (50, 60)]),
+            vec![(0, 9), (21, 49), (61, 100)]
+        );
+        assert_eq!(subtract(&[(0, 100)], &[(0, 100)]), vec![]);
+    }
+
+    #[test]
+    fn moving_variance_of_a_step() {
+        let s = Stream::new(
+            crate::StreamKind::Accelerometer,
+            (0..20).collect(),
+            (0..20)
+                .map(|i| Vector3::new(if i < 10 { 0.0 } else { 2.0 }, 0.0, 0.0))
+                .collect(),
+        );
+        let v = moving_variance_norm(&s, 3);
+        assert!(v[0].abs() < 1e-12 && v[5].abs() < 1e-12 && v[15].abs() < 1e-12);
+        // The window [8, 9, 10] holds 0, 0, 2: variance 8/9.
+        assert!((v[9] - 8.0 / 9.0).abs() < 1e-12, "{}", v[9]);
+    }
+}

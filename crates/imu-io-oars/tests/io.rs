@@ -1,0 +1,445 @@
+//! Crate-level behaviour: round trips, real files, segmentation against known poses, and
+//! clear errors (never a panic) for bad input.
+
+use std::path::{Path, PathBuf};
+
+use imu_io_oars::*;
+use imu_model::nalgebra::Vector3;
+use rusqlite::Connection;
+
+fn shared(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(rel)
+}
+
+/// A synthetic phone log: `poses` still attitudes of `still_s` seconds with 2 s smooth turns
+/// between, 100 Hz accelerometer and 104 Hz gyroscope (own clocks, offset by 3 ms), white
+/// noise, 1 Hz fixes.
+fn synthetic(poses: &[Vector3<f64>], still_s: f64) -> (Log, Vec<(i64, i64)>) {
+    let mut s = 99u64;
+    let mut noise = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.035 // ~0.01 std
+    };
+    let turn_s = 2.0;
+    let total = poses.len() as f64 * (still_s + turn_s);
+    let dir_at = |t: f64| -> (Vector3<f64>, bool) {
+        let k = (t / (still_s + turn_s)) as usize;
+        let local = t - k as f64 * (still_s + turn_s);
+        let a = poses[k.min(poses.len() - 1)].normalize();
+        if local < still_s || k + 1 >= poses.len() {
+            (a, true)
+        } else {
+            let b = poses[k + 1].normalize();
+            let u = (local - still_s) / turn_s;
+            let w = 0.5 - 0.5 * (std::f64::consts::PI * u).cos();
+            // Rotate a onto b about their common normal (any normal for opposite faces).
+            let mut axis = a.cross(&b);
+            if axis.norm() < 1e-9 {
+                axis = a.cross(&Vector3::new(a.z, a.x, a.y));
+            }
+            let angle = a.dot(&b).clamp(-1.0, 1.0).acos();
+            let rot = imu_model::nalgebra::Rotation3::from_axis_angle(
+                &imu_model::nalgebra::Unit::new_normalize(axis),
+                w * angle,
+            );
+            (rot * a, false)
+        }
+    };
+    let mut log = Log::default();
+    let mut truth = Vec::new();
+    for (kind, rate, offset) in [
+        (StreamKind::Accelerometer, 100.0, 0i64),
+        (StreamKind::Gyroscope, 104.0, 3_000_000),
+    ] {
+        let n = (total * rate) as i64;
+        let mut ts = Vec::new();
+        let mut v = Vec::new();
+        for i in 0..n {
+            let t = i as f64 / rate;
+            ts.push(offset + (t * 1e9) as i64);
+            let (d, _) = dir_at(t);
+            let (d2, _) = dir_at(t + 0.01);
+            let val = match kind {
+                StreamKind::Accelerometer => d * 9.8,
+                _ => d.cross(&d2) * 100.0, // turning rate while moving, 0 when still
+            };
+            v.push(
+                val + Vector3::new(noise(), noise(), noise())
+                    * if kind == StreamKind::Gyroscope {
+                        0.1
+                    } else {
+                        1.0
+                    },
+            );
+        }
+        log.streams.insert(kind, Stream::new(kind, ts, v));
+    }
+    for k in 0..poses.len() {
+        let a = k as f64 * (still_s + turn_s);
+        let end = if k + 1 == poses.len() {
+            total
+        } else {
+            a + still_s
+        }; // the last stays still
+        truth.push(((a * 1e9) as i64, (end * 1e9) as i64));
+    }
+    for i in 0..total as i64 {
+        log.location.push(LocationFix {
+            timestamp_ns: i * 1_000_000_000,
+            latitude_deg: 35.7025 + 1e-5 * (i % 3) as f64,
+            longitude_deg: 51.4,
+            altitude_m: Some(1190.0 + (i % 5) as f64),
+            horizontal_accuracy_m: Some(4.0),
+        });
+    }
+    (log, truth)
+}
+
+fn faces() -> Vec<Vector3<f64>> {
+    vec![
+        Vector3::x(),
+        -Vector3::x(),
+        Vector3::y(),
+        -Vector3::y(),
+        Vector3::z(),
+        -Vector3::z(),
+        Vector3::new(1.0, 1.0, 1.0),
+    ]
+}
+
+#[test]
+fn round_trip_is_identical() {
+    let (mut log, _) = synthetic(&faces()[..3], 3.0);
+    log.events.push(Event {
+        timestamp_ns: 5,
+        kind: EventKind::ScreenOff,
+    });
+    log.events.push(Event {
+        timestamp_ns: 7,
+        kind: EventKind::Other("custom".into()),
+    });
+    log.meta.insert("device_model".into(), "synthetic".into());
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("rt.sqlite");
+    write_oars(&p, &log).unwrap();
+    let back = read_log(&p, Format::Oars, &ReadOptions::default()).unwrap();
+    for (k, s) in &log.streams {
+        let b = &back.streams[k];
+        assert_eq!(b.timestamps_ns, s.timestamps_ns);
+        assert_eq!(b.samples, s.samples, "{k}: bit-identical values");
+        assert_eq!(b.row_ids.len(), s.len());
+    }
+    assert_eq!(back.location, log.location);
+    assert_eq!(back.events, log.events);
+    assert_eq!(back.meta, log.meta);
+    assert!(back.findings.is_empty());
+    // Writing over an existing file is refused.
+    assert!(matches!(
+        write_oars(&p, &log),
+        Err(IoError::OutputExists(_))
+    ));
+}
+
+#[test]
+fn segmentation_finds_known_poses_and_drops_screen_off() {
+    let (mut log, truth) = synthetic(&faces(), 8.0);
+    // Screen off during the fourth pose (marked by events), with garbage values.
+    let (a4, b4) = truth[3];
+    let (off, on) = (a4 + 2_000_000_000, a4 + 4_000_000_000);
+    log.events.push(Event {
+        timestamp_ns: off,
+        kind: EventKind::ScreenOff,
+    });
+    log.events.push(Event {
+        timestamp_ns: on,
+        kind: EventKind::ScreenOn,
+    });
+    let acc = log.streams.get_mut(&StreamKind::Accelerometer).unwrap();
+    for (t, v) in acc.timestamps_ns.iter().zip(acc.samples.iter_mut()) {
+        if (off..on).contains(t) {
+            *v += Vector3::new(((t / 10_000_000) % 7) as f64 - 3.0, 0.0, 0.0);
+        }
+    }
+    // An unmarked noise burst in the sixth pose.
+    let (a6, _) = truth[5];
+    for (t, v) in acc.timestamps_ns.iter().zip(acc.samples.iter_mut()) {
+        if (a6 + 3_000_000_000..a6 + 4_000_000_000).contains(t) {
+            *v += Vector3::new(0.0, if (t / 10_000_000) % 2 == 0 { 0.8 } else { -0.8 }, 0.0);
+        }
+    }
+    let a = analyse(&log, &AnalysisOptions::default());
+    assert!(
+        a.excluded
+            .iter()
+            .any(|e| e.reason == ExclusionReason::ScreenOff && e.start_ns == off)
+    );
+    // The screen-off garbage is found from the data too; the unmarked burst must be.
+    let bursts: Vec<&Excluded> = a
+        .excluded
+        .iter()
+        .filter(|e| e.reason == ExclusionReason::NoiseBurst && e.start_ns > b4)
+        .collect();
+    assert_eq!(bursts.len(), 1, "smooth turns are not bursts: {bursts:?}");
+    let burst = bursts[0];
+    assert!(
+        burst.start_ns <= a6 + 3_000_000_000 && burst.end_ns >= a6 + 4_000_000_000 - 10_000_000
+    );
+    let segs = &a.segmentation.segments;
+    // Seven poses; the fourth and sixth are cut in two by the exclusions (pieces >= 2 s).
+    for (k, (ta, tb)) in truth.iter().enumerate() {
+        let inside: Vec<&StaticSegment> = segs
+            .iter()
+            .filter(|s| s.start_ns >= *ta - 50_000_000 && s.end_ns <= *tb + 50_000_000)
+            .collect();
+        assert!(!inside.is_empty(), "pose {k} not found: {segs:?}");
+        for s in &inside {
+            assert!(
+                !(s.start_ns < on && s.end_ns > off),
+                "segment overlaps the screen-off stretch"
+            );
+        }
+        if k == 3 || k == 5 {
+            continue; // cut by the exclusions: pieces shorter than 2 s are dropped
+        }
+        // Boundaries within the window, the trim and a few samples of the true still span.
+        let first = inside.first().unwrap();
+        let last = inside.last().unwrap();
+        assert!(
+            (first.start_ns - ta).abs() < 1_000_000_000,
+            "pose {k} start {} vs {ta}",
+            first.start_ns
+        );
+        assert!(
+            (last.end_ns - tb).abs() < 1_000_000_000,
+            "pose {k} end {} vs {tb}",
+            last.end_ns
+        );
+    }
+    assert!(segs.len() <= truth.len() + 2, "{} segments", segs.len());
+    let groups = distinct_attitudes(segs, 5.0);
+    assert_eq!(groups.iter().max().unwrap() + 1, 7);
+    // Samples of each sensor are matched by time.
+    let poses = poses_for(&log, segs, imu_model::SensorKind::Gyroscope);
+    assert_eq!(poses.len(), segs.len());
+    let g = local_gravity(&log.location).unwrap().unwrap();
+    assert!(
+        (g.value_mps2 - imu_model::normal_gravity_mps2(35.70251, 1192.0).unwrap()).abs() < 1e-5
+    );
+}
+
+#[test]
+fn real_xsens_text_file() {
+    let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
+    let log = read_log(
+        shared("imu_tk_xsens/xsens_acc.txt"),
+        Format::Text {
+            spec,
+            rate_hz: None,
+        },
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let s = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(s.len(), 51_175);
+    assert_eq!(s.samples[0], Vector3::new(33108.0, 33329.0, 36429.0));
+    assert_eq!(s.timestamps_ns[0], 29_840_000);
+    let st = stream_stats(s).unwrap();
+    assert!((st.rate_hz - 100.0).abs() < 1.0, "{}", st.rate_hz);
+    // imu_tk's detector finds 38 intervals with a 101-sample window and k = 6 times the
+    // variance of the first 50 s; this segmenter, with its trims and 2 s minimum, about the same.
+    let opts = AnalysisOptions {
+        segment: SegmentOptions {
+            window_s: 1.01,
+            initial_still_s: Some(50.0),
+            trim_s: 0.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let a = analyse(&log, &opts);
+    let n = a.segmentation.segments.len();
+    assert!((36..=40).contains(&n), "{n} segments");
+}
+
+fn expect_err(p: &Path, fmt: Format) -> IoError {
+    read_log(p, fmt, &ReadOptions::default()).unwrap_err()
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Not an SQLite file.
+    let p = d.join("text.sqlite");
+    std::fs::write(&p, "hello, I am text\n").unwrap();
+    let e = expect_err(&p, Format::Auto);
+    assert!(matches!(e, IoError::NotSqlite(_)), "{e}");
+    // SQLite without an accelerometer table.
+    let p = d.join("noacc.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE gyroscope (timestamp_ns INTEGER, x REAL, y REAL, z REAL);")
+        .unwrap();
+    let e = expect_err(&p, Format::Oars);
+    assert!(
+        matches!(e, IoError::MissingTable { .. }) && e.to_string().contains("gyroscope"),
+        "{e}"
+    );
+    // Wrong columns.
+    let p = d.join("cols.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE accelerometer (t INTEGER, x REAL, y REAL, zz REAL);")
+        .unwrap();
+    let e = expect_err(&p, Format::Oars);
+    assert!(e.to_string().contains("timestamp_ns, z"), "{e}");
+    // Empty table.
+    let p = d.join("empty.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE accelerometer (timestamp_ns INTEGER, x REAL, y REAL, z REAL);")
+        .unwrap();
+    assert!(matches!(
+        expect_err(&p, Format::Oars),
+        IoError::EmptyTable { .. }
+    ));
+    // A text value in a number column names the row.
+    let p = d.join("textvalue.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE accelerometer (timestamp_ns INTEGER, x REAL, y REAL, z REAL); INSERT INTO accelerometer VALUES (1, 0, 0, 9.8), (2, 'oops', 0, 9.8);")
+        .unwrap();
+    let e = expect_err(&p, Format::Oars);
+    assert!(
+        matches!(&e, IoError::BadValue { row: 2, column, .. } if column == "x"),
+        "{e}"
+    );
+    // Truncated database.
+    let (log, _) = synthetic(&faces()[..2], 3.0);
+    let p = d.join("full.sqlite");
+    write_oars(&p, &log).unwrap();
+    let bytes = std::fs::read(&p).unwrap();
+    let t = d.join("truncated.sqlite");
+    std::fs::write(&t, &bytes[..bytes.len() / 3]).unwrap();
+    let e = expect_err(&t, Format::Oars);
+    assert!(
+        matches!(e, IoError::Corrupt { .. } | IoError::Sqlite { .. }),
+        "{e}"
+    );
+    // Malformed number in a text file: line and column.
+    let p = d.join("bad.csv");
+    std::fs::write(&p, "t,ax,ay,az\n0.00,1,2,3\n0.01,1,2x,3\n").unwrap();
+    let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
+    let e = expect_err(
+        &p,
+        Format::Text {
+            spec: spec.clone(),
+            rate_hz: None,
+        },
+    );
+    assert!(
+        matches!(&e, IoError::Parse { line: 3, column, .. } if column == "3"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("bad.csv:3"), "{e}");
+    // A path that does not exist.
+    assert!(matches!(
+        expect_err(&d.join("nope.sqlite"), Format::Auto),
+        IoError::NotFound(_)
+    ));
+    // A folder is not a log.
+    assert!(matches!(expect_err(d, Format::Oars), IoError::NotSqlite(_)));
+    // A database locked by another writer.
+    let conn = Connection::open(d.join("full.sqlite")).unwrap();
+    conn.execute_batch(
+        "PRAGMA locking_mode = EXCLUSIVE; BEGIN EXCLUSIVE; UPDATE accelerometer SET x = x;",
+    )
+    .unwrap();
+    let e = expect_err(&d.join("full.sqlite"), Format::Oars);
+    assert!(matches!(e, IoError::Unreadable { .. }), "{e}");
+    drop(conn);
+}
+
+#[test]
+fn nan_duplicate_and_backward_rows_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("messy.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch(
+            "CREATE TABLE accelerometer (timestamp_ns INTEGER, x REAL, y REAL, z REAL, extra TEXT);
+             INSERT INTO accelerometer VALUES (10, 0, 0, 9.8, 'a'), (20, NULL, 0, 9.8, 'b'), (20, 0, 0, 9.8, 'c'),
+               (30, 0, 0, 9.8, 'd'), (30, 1, 1, 1, 'dup'), (25, 0, 0, 9.8, 'back'), (40, 0, 0, 9.8, 'e');
+             CREATE TABLE something_else (q INTEGER);",
+        )
+        .unwrap();
+    let log = read_log(&p, Format::Auto, &ReadOptions::default()).unwrap();
+    assert_eq!(
+        log.streams[&StreamKind::Accelerometer].timestamps_ns,
+        vec![10, 20, 30, 40]
+    );
+    let kinds: Vec<String> = log.findings.iter().map(|f| format!("{f:?}")).collect();
+    assert_eq!(log.findings.len(), 3, "{kinds:?}");
+}
+
+/// Random bytes and mutated real files never panic any reader.
+#[test]
+fn fuzzed_inputs_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (log, _) = synthetic(&faces()[..2], 2.0);
+    let p = dir.path().join("base.sqlite");
+    write_oars(&p, &log).unwrap();
+    let base = std::fs::read(&p).unwrap();
+    let text = std::fs::read(shared("imu_tk_xsens/xsens_acc.txt")).unwrap();
+    let text = &text[..20_000];
+    let mut s = 12345u64;
+    let mut rnd = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        s >> 33
+    };
+    let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
+    for case in 0..60 {
+        let f = dir.path().join(format!("fuzz{case}"));
+        let bytes: Vec<u8> = match case % 3 {
+            0 => (0..(rnd() % 5000)).map(|_| rnd() as u8).collect(),
+            1 => {
+                let mut b = base.clone();
+                for _ in 0..(1 + rnd() % 40) {
+                    let i = (rnd() as usize) % b.len();
+                    b[i] = rnd() as u8;
+                }
+                b
+            }
+            _ => {
+                let mut b = text.to_vec();
+                for _ in 0..(1 + rnd() % 20) {
+                    let i = (rnd() as usize) % b.len();
+                    b[i] = b"0123456789.,e- \nx"[(rnd() % 17) as usize];
+                }
+                b
+            }
+        };
+        std::fs::write(&f, &bytes).unwrap();
+        for fmt in [
+            Format::Auto,
+            Format::Oars,
+            Format::Text {
+                spec: spec.clone(),
+                rate_hz: None,
+            },
+        ] {
+            let r = std::panic::catch_unwind(|| {
+                if let Ok(log) = read_log(&f, fmt.clone(), &ReadOptions::default()) {
+                    let _ = analyse(&log, &AnalysisOptions::default());
+                }
+            });
+            assert!(r.is_ok(), "case {case} panicked");
+        }
+    }
+}
