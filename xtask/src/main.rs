@@ -3,14 +3,26 @@
 //! Run `cargo xtask help` for the list. The tidy checks live in `tests/tidy.rs` and run with
 //! `cargo test`.
 
+mod synth;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, Result, bail};
+use imu_model::nalgebra::Rotation3;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use serde_json::json;
+use synth::{Faults, Scenario, SensorSim, Site};
 
 const HELP: &str = "cargo xtask <task>
 
 tasks:
+  synth          write a simulated phone log and its truth:
+                   cargo xtask synth --scenario session|sps|mp|check --seed N --out FILE.sqlite
+                   [--poses N] [--still S] [--turn S] [--level-deg D] [--screen-off] [--mark-events]
+                   [--nan N] [--dup N] [--counts]
+  example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
   gen-wavelets   regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 + PyWavelets)
   fixtures       regenerate the reference fixtures under fixtures/ (needs python3 + numpy, scipy, PyWavelets)
   help           this text";
@@ -56,6 +68,8 @@ fn main() -> Result<()> {
             }
             Ok(())
         }
+        Some("synth") => synth_cmd(&args[1..]),
+        Some("example") => example(),
         Some("fixtures") => {
             for s in [
                 "fixtures/gauss_helmert/generate.py",
@@ -68,4 +82,210 @@ fn main() -> Result<()> {
         }
         Some(other) => bail!("unknown task `{other}`; run `cargo xtask help` for the list"),
     }
+}
+
+fn flag(args: &[String], name: &str) -> bool {
+    args.iter().any(|a| a == name)
+}
+
+fn value<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> Result<T> {
+    match args.iter().position(|a| a == name) {
+        None => Ok(default),
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse().ok())
+            .with_context(|| format!("{name} needs a value")),
+    }
+}
+
+fn site() -> Site {
+    Site {
+        latitude_deg: 35.7025,
+        longitude_deg: 51.3961,
+        height_m: 1190.0,
+    }
+}
+
+/// The attitudes of a scenario.
+fn attitudes(
+    scenario: &str,
+    poses: usize,
+    level_deg: f64,
+    rng: &mut StdRng,
+) -> Result<Vec<Rotation3<f64>>> {
+    let faces: Vec<Rotation3<f64>> = (0..6)
+        .map(|k| synth::face_attitude(k / 2, if k % 2 == 0 { 1.0 } else { -1.0 }))
+        .collect();
+    let cube = synth::cube_attitudes();
+    // Edges and corners: the cube attitudes that are not faces.
+    let others: Vec<Rotation3<f64>> = cube
+        .into_iter()
+        .filter(|r| {
+            let up = r.inverse() * imu_model::nalgebra::Vector3::z();
+            up.iter().filter(|c| c.abs() > 1e-9).count() > 1
+        })
+        .collect();
+    Ok(match scenario {
+        "sps" => faces
+            .iter()
+            .map(|r| synth::perturb(r, level_deg, rng))
+            .collect(),
+        "mp" => others
+            .iter()
+            .chain(faces.iter())
+            .take(poses)
+            .map(|r| synth::perturb(r, 3.0, rng))
+            .collect(),
+        "session" => {
+            let mut v: Vec<Rotation3<f64>> = faces
+                .iter()
+                .map(|r| synth::perturb(r, level_deg, rng))
+                .collect();
+            v.extend(
+                others
+                    .iter()
+                    .take(poses)
+                    .map(|r| synth::perturb(r, 3.0, rng)),
+            );
+            v
+        }
+        "check" => (0..poses)
+            .map(|_| synth::perturb(&Rotation3::identity(), 60.0, rng))
+            .collect(),
+        other => bail!("unknown scenario `{other}`; use session, sps, mp or check"),
+    })
+}
+
+fn truth_json(
+    seed: u64,
+    scenario: &str,
+    sc: &Scenario,
+    accel: &SensorSim,
+    gyro: &SensorSim,
+    faults: &Faults,
+) -> Result<serde_json::Value> {
+    let s = site();
+    let g = imu_model::normal_gravity_mps2(s.latitude_deg, s.height_m)?;
+    let params =
+        |c: &imu_model::Calibration, m: imu_model::ErrorModel| -> Result<serde_json::Value> {
+            let v = c.params(m)?;
+            Ok(m.param_names()
+                .iter()
+                .zip(v)
+                .map(|(k, v)| (k.to_string(), json!(v)))
+                .collect::<serde_json::Map<_, _>>()
+                .into())
+        };
+    Ok(json!({
+        "generator": "cargo xtask synth (xtask/src/synth.rs)",
+        "seed": seed, "scenario": scenario, "site": s, "gravity_mps2": g,
+        "poses": sc.attitudes.len(), "still_s": sc.still_s, "turn_s": sc.turn_s, "initial_still_s": sc.initial_still_s,
+        "accel": {"model": "9", "parameters": params(&accel.truth, imu_model::ErrorModel::NineParam)?, "sim": accel},
+        "gyro": {"model": "bias", "parameters": params(&gyro.truth, imu_model::ErrorModel::BiasOnly)?, "sim": gyro},
+        "faults": faults,
+    }))
+}
+
+fn write_synth(
+    out: &Path,
+    seed: u64,
+    scenario: &str,
+    sc: &Scenario,
+    accel: &SensorSim,
+    gyro: &SensorSim,
+    faults: &Faults,
+) -> Result<()> {
+    if out.exists() {
+        std::fs::remove_file(out).with_context(|| format!("removing the old {}", out.display()))?;
+    }
+    let log = synth::simulate_log(sc, &site(), accel, gyro, faults, seed)?;
+    imu_io_oars::write_oars(out, &log)?;
+    let truth = truth_json(seed, scenario, sc, accel, gyro, faults)?;
+    let tpath = out.with_extension("truth.json");
+    std::fs::write(&tpath, serde_json::to_string_pretty(&truth)? + "\n")?;
+    println!(
+        "wrote {} ({} accel, {} gyro samples) and {}",
+        out.display(),
+        log.streams.values().next().map(|s| s.len()).unwrap_or(0),
+        log.streams.values().nth(1).map(|s| s.len()).unwrap_or(0),
+        tpath.display()
+    );
+    Ok(())
+}
+
+fn synth_cmd(args: &[String]) -> Result<()> {
+    let scenario: String = value(args, "--scenario", "session".to_string())?;
+    let seed: u64 = value(args, "--seed", 1)?;
+    let out: PathBuf = value(args, "--out", PathBuf::from("synth.sqlite"))?;
+    let poses: usize = value(args, "--poses", if scenario == "check" { 6 } else { 18 })?;
+    let level: f64 = value(args, "--level-deg", 0.3)?;
+    let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed);
+    let sc = Scenario {
+        attitudes: attitudes(&scenario, poses, level, &mut rng)?,
+        still_s: value(args, "--still", 8.0)?,
+        turn_s: value(args, "--turn", 2.0)?,
+        initial_still_s: value(args, "--initial-still", 0.0)?,
+    };
+    let mut accel = synth::phone_accel();
+    let gyro = synth::phone_gyro();
+    if flag(args, "--counts") {
+        // Raw-count mode: 33000 counts of offset, 415 counts per m/s^2, 1-count steps.
+        accel.truth.m *= 415.0;
+        accel.truth.b =
+            accel.truth.b * 415.0 + imu_model::nalgebra::Vector3::new(33124.0, 33275.0, 32364.0);
+        accel.noise *= 415.0;
+        accel.quantum = 1.0;
+    }
+    let dur = synth::duration(&sc);
+    let faults = Faults {
+        screen_off: flag(args, "--screen-off").then_some((dur * 0.4, dur * 0.4 + 4.0)),
+        mark_screen_off: flag(args, "--mark-events"),
+        nan_rows: value(args, "--nan", 0)?,
+        duplicate_rows: value(args, "--dup", 0)?,
+    };
+    write_synth(&out, seed, &scenario, &sc, &accel, &gyro, &faults)
+}
+
+/// The shipped example: a session of the six table-2 faces (0.3 deg levelling error) and 18
+/// edges and corners, 5 s still each, a marked screen-off stretch, a few NaN and duplicate
+/// rows; and a check log of six random attitudes.
+fn example() -> Result<()> {
+    let dir = root().join("fixtures");
+    let mut rng = StdRng::seed_from_u64(2026);
+    let sc = Scenario {
+        attitudes: attitudes("session", 18, 0.3, &mut rng)?,
+        still_s: 5.0,
+        turn_s: 1.5,
+        initial_still_s: 0.0,
+    };
+    let faults = Faults {
+        screen_off: Some((61.0, 64.0)),
+        mark_screen_off: true,
+        nan_rows: 3,
+        duplicate_rows: 2,
+    };
+    write_synth(
+        &dir.join("example.sqlite"),
+        2026,
+        "session",
+        &sc,
+        &synth::phone_accel(),
+        &synth::phone_gyro(),
+        &faults,
+    )?;
+    let sc = Scenario {
+        attitudes: attitudes("check", 6, 0.0, &mut rng)?,
+        still_s: 5.0,
+        turn_s: 1.5,
+        initial_still_s: 0.0,
+    };
+    write_synth(
+        &dir.join("example-check.sqlite"),
+        2027,
+        "check",
+        &sc,
+        &synth::phone_accel(),
+        &synth::phone_gyro(),
+        &Faults::default(),
+    )
 }

@@ -281,7 +281,9 @@ CREATE TABLE events (timestamp_ns INTEGER NOT NULL, kind TEXT NOT NULL);
 
 /// Writes a log as a new OARS SQLite file, in one transaction. Refuses to overwrite.
 ///
-/// Streams are written as they are (NaN samples as NULL, which the reader reports).
+/// Streams are written as they are; a non-finite value is stored as the text `NaN`/`inf`
+/// (SQLite would turn a NaN REAL into NULL, which the schema's NOT NULL forbids), which the
+/// reader parses and reports. On failure no partial file is left behind.
 ///
 /// ```
 /// use imu_io_oars::{read_log, write_oars, Format, Log, ReadOptions, Stream, StreamKind};
@@ -300,6 +302,14 @@ pub fn write_oars(path: impl AsRef<Path>, log: &Log) -> Result<(), IoError> {
     if path.exists() {
         return Err(IoError::OutputExists(path.to_path_buf()));
     }
+    let r = write_new(path, log);
+    if r.is_err() {
+        let _ = std::fs::remove_file(path);
+    }
+    r
+}
+
+fn write_new(path: &Path, log: &Log) -> Result<(), IoError> {
     let mut conn = Connection::open(path).map_err(|e| IoError::sqlite(path, e))?;
     let tx = conn.transaction().map_err(|e| IoError::sqlite(path, e))?;
     tx.execute_batch(SCHEMA)
@@ -331,9 +341,13 @@ pub fn write_oars(path: impl AsRef<Path>, log: &Log) -> Result<(), IoError> {
                 ))
                 .map_err(|e| IoError::sqlite(path, e))?;
             for (t, v) in s.timestamps_ns.iter().zip(&s.samples) {
-                let f = |x: f64| if x.is_finite() { Some(x) } else { None };
-                ins.execute((t, f(v.x), f(v.y), f(v.z)))
-                    .map_err(|e| IoError::sqlite(path, e))?;
+                if v.iter().all(|x| x.is_finite()) {
+                    ins.execute((t, v.x, v.y, v.z))
+                } else {
+                    let f = |x: f64| x.to_string();
+                    ins.execute((t, f(v.x), f(v.y), f(v.z)))
+                }
+                .map_err(|e| IoError::sqlite(path, e))?;
             }
         }
         let mut loc = tx

@@ -61,6 +61,17 @@ pub enum LsqError {
         /// Largest correction relative to its standard error at the last iteration.
         last_correction: f64,
     },
+    /// Per-sample noise above the reference magnitude: single samples carry no magnitude
+    /// information (a MEMS gyroscope against Earth rate).
+    #[error(
+        "the samples' noise ({noise:.3e} per axis) is above half the reference magnitude ({reference:.3e}): a single sample's magnitude says nothing about the calibration; use mean-data (MD) input, which averages the noise down"
+    )]
+    NoiseAboveReference {
+        /// RMS per-axis sample noise.
+        noise: f64,
+        /// The reference magnitude.
+        reference: f64,
+    },
     /// A number became NaN or infinite during the computation.
     #[error(
         "the adjustment produced a non-finite value ({0}); the input holds NaN/inf samples or the start values are far off"

@@ -134,3 +134,26 @@ fn sps_leaves_out_corners_and_names_missing_faces() {
         }
     );
 }
+
+#[test]
+fn gyro_raw_samples_below_their_noise_are_refused_with_the_reason() {
+    let mut rng = rng(6);
+    let truth =
+        imu_model::Calibration::from_params(ErrorModel::BiasOnly, &[1e-4, -1e-4, 5e-5]).unwrap();
+    let dirs = random_directions(&mut rng, 12);
+    let p = poses(
+        &mut rng,
+        &truth,
+        &dirs,
+        imu_model::EARTH_RATE_RADPS,
+        300,
+        4e-4,
+    );
+    let mut s = Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS);
+    s.input = InputKind::Raw;
+    let err = mp(&p, &s, &MpOptions::default()).unwrap_err();
+    assert!(matches!(err, LsqError::NoiseAboveReference { .. }), "{err}");
+    assert!(err.to_string().contains("use mean-data (MD) input"));
+    s.input = InputKind::Mean;
+    assert!(mp(&p, &s, &MpOptions::default()).is_ok());
+}

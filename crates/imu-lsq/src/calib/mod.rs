@@ -208,6 +208,9 @@ pub enum Warning {
         /// The pose's label.
         label: String,
     },
+    /// Denoised (DD) samples are correlated; the standard deviations assume independent
+    /// samples and are too small.
+    CorrelatedSamples,
 }
 
 impl fmt::Display for Warning {
@@ -233,6 +236,9 @@ impl fmt::Display for Warning {
             Self::CovarianceRegularised { label } => write!(
                 f,
                 "pose `{label}`: the covariance of its mean was singular (quantised or stuck axis) and was regularised"
+            ),
+            Self::CorrelatedSamples => f.write_str(
+                "DD input: denoising correlates neighbouring samples, so these standard deviations (computed as for independent samples) are too small; judge DD by its RMSE on check data"
             ),
         }
     }
@@ -427,6 +433,10 @@ impl Finish<'_> {
         let std = (0..params.len())
             .map(|i| covariance[(i, i)].max(0.0).sqrt())
             .collect();
+        let mut warnings = warnings;
+        if setup.input == InputKind::Denoised {
+            warnings.push(Warning::CorrelatedSamples);
+        }
         Ok(CalibrationResult {
             method: self.method,
             input: setup.input,

@@ -166,6 +166,22 @@ pub fn mp(
         warnings.push(Warning::GyroScaleUnobservable { model });
     }
     let start = ellipsoid_start(model, &mean_vectors, r, !is_gyro)?;
+    if setup.input != InputKind::Mean {
+        // RMS per-axis noise of the samples: trace of the pooled sample covariance / 3.
+        let (mut ss, mut dof) = (0.0, 0usize);
+        for p in &used {
+            let st = p.statistics()?;
+            ss += st.covariance.trace() * (st.count.saturating_sub(1)) as f64;
+            dof += st.count.saturating_sub(1);
+        }
+        let noise = (ss / (3 * dof.max(1)) as f64).sqrt();
+        if noise > 0.5 * r {
+            return Err(LsqError::NoiseAboveReference {
+                noise,
+                reference: r,
+            });
+        }
+    }
     let source = match setup.input {
         InputKind::Mean => Source::Means(
             mean_observations(&used, &mut warnings)?

@@ -1,0 +1,417 @@
+//! `imu-calib calibrate`: every requested method on every requested input, one table.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use imu_io_oars::{local_gravity, poses_for};
+use imu_lsq::{CalibrationResult, InputKind, Method, MpOptions, RlsOptions, Setup, SpsOptions};
+use imu_model::{
+    EARTH_RATE_RADPS, ErrorModel, ReferenceSource, STANDARD_GRAVITY_MPS2, SensorKind, StaticPose,
+    Units,
+};
+use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet, denoise_xyz};
+
+use crate::input::LogArgs;
+use crate::report::{self, Outcome};
+
+/// The sensor to calibrate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SensorArg {
+    /// The accelerometer (reference: local gravity).
+    Accel,
+    /// The gyroscope (reference: Earth rate).
+    Gyro,
+}
+
+impl SensorArg {
+    pub fn kind(self) -> SensorKind {
+        match self {
+            Self::Accel => SensorKind::Accelerometer,
+            Self::Gyro => SensorKind::Gyroscope,
+        }
+    }
+}
+
+/// `--method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Six-position static (poses matching the six faces of table 2).
+    Sps,
+    /// Recursive least squares (the same six poses).
+    Rls,
+    /// Multi-position Gauss-Helmert (every distinct attitude).
+    Mp,
+    /// All three.
+    All,
+}
+
+/// `--input`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum InputArg {
+    /// Raw data: every sample.
+    Rd,
+    /// Mean data: per-pose means weighted by their covariance.
+    Md,
+    /// Denoised data: wavelet-denoised samples.
+    Dd,
+    /// All three.
+    All,
+}
+
+/// `--model`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    /// Bias only.
+    Bias,
+    /// Bias, scale and lower-triangular misalignment.
+    #[value(name = "9")]
+    Nine,
+    /// Bias and a full scale/misalignment matrix.
+    #[value(name = "12")]
+    Twelve,
+}
+
+impl ModelArg {
+    pub fn model(self) -> ErrorModel {
+        match self {
+            Self::Bias => ErrorModel::BiasOnly,
+            Self::Nine => ErrorModel::NineParam,
+            Self::Twelve => ErrorModel::TwelveParam,
+        }
+    }
+}
+
+/// `--threshold`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ThresholdArg {
+    /// Soft thresholding.
+    Soft,
+    /// Hard thresholding.
+    Hard,
+    /// Non-negative garrote.
+    Garrote,
+}
+
+impl ThresholdArg {
+    pub fn rule(self) -> ThresholdRule {
+        match self {
+            Self::Soft => ThresholdRule::Soft,
+            Self::Hard => ThresholdRule::Hard,
+            Self::Garrote => ThresholdRule::Garrote,
+        }
+    }
+}
+
+/// `--units`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UnitsArg {
+    /// m/s^2 and rad/s.
+    Si,
+    /// Raw ADC counts.
+    Counts,
+}
+
+/// Wavelet options shared by `calibrate --input dd` and `denoise`.
+#[derive(Args, Clone, Debug)]
+pub struct WaveletArgs {
+    /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5).
+    #[arg(long, default_value = "db4")]
+    pub wavelet: String,
+    /// Decomposition level (default: the maximum for the length, at most 6).
+    #[arg(long)]
+    pub level: Option<usize>,
+    /// Threshold rule.
+    #[arg(long, value_enum, default_value_t = ThresholdArg::Soft)]
+    pub threshold: ThresholdArg,
+    /// Signal-extension mode (as PyWavelets).
+    #[arg(long, default_value = "symmetric")]
+    pub mode: String,
+}
+
+impl WaveletArgs {
+    pub fn options(&self) -> Result<DenoiseOptions> {
+        Ok(DenoiseOptions {
+            wavelet: Wavelet::from_name(&self.wavelet)?,
+            mode: self.mode.parse::<Mode>()?,
+            level: self.level,
+            rule: self.threshold.rule(),
+            per_level_sigma: false,
+        })
+    }
+}
+
+/// Arguments of `calibrate`.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// The log to calibrate from.
+    pub log: PathBuf,
+    /// The sensor.
+    #[arg(long, value_enum)]
+    pub sensor: SensorArg,
+    /// Method(s).
+    #[arg(long, value_enum, default_value_t = MethodArg::Mp)]
+    pub method: MethodArg,
+    /// Input kind(s).
+    #[arg(long, value_enum, default_value_t = InputArg::Md)]
+    pub input: InputArg,
+    /// Error model (default: 9 for accel, bias for gyro).
+    #[arg(long, value_enum)]
+    pub model: Option<ModelArg>,
+    /// A log of check poses to judge the calibration on (RMSE on check data).
+    #[arg(long)]
+    pub check: Option<PathBuf>,
+    /// Local gravity: `auto` (the log's location fixes, else 9.80665 with a warning) or m/s^2.
+    #[arg(long, default_value = "auto")]
+    pub gravity: String,
+    /// Units of the log's values.
+    #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
+    pub units: UnitsArg,
+    /// Write the calibration (MP preferred, MD preferred) as JSON for `apply`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write SVG figures into this folder.
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+    /// Print JSON instead of the table (an object for one result, an array for several).
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub wavelet: WaveletArgs,
+    #[command(flatten)]
+    pub read: LogArgs,
+}
+
+/// The reference magnitude and where it came from.
+fn reference(
+    args: &CalibrateArgs,
+    log: &imu_io_oars::Log,
+    warnings: &mut Vec<String>,
+) -> Result<(f64, ReferenceSource)> {
+    if args.sensor.kind() == SensorKind::Gyroscope {
+        return Ok((EARTH_RATE_RADPS, ReferenceSource::EarthRate));
+    }
+    if args.gravity != "auto" {
+        let g: f64 = args
+            .gravity
+            .parse()
+            .ok()
+            .filter(|g: &f64| *g > 0.0 && g.is_finite())
+            .with_context(|| {
+                format!(
+                    "--gravity `{}`: give `auto` or a value in m/s^2 such as 9.7943",
+                    args.gravity
+                )
+            })?;
+        return Ok((g, ReferenceSource::Given));
+    }
+    match local_gravity(&log.location)? {
+        Some(g) => Ok((g.value_mps2, g.source)),
+        None => {
+            warnings.push(format!(
+                "no location fixes in the log: using standard gravity {STANDARD_GRAVITY_MPS2} m/s^2; give --gravity for your site"
+            ));
+            Ok((STANDARD_GRAVITY_MPS2, ReferenceSource::StandardGravity))
+        }
+    }
+}
+
+fn denoised(poses: &[StaticPose], opts: &DenoiseOptions) -> Result<Vec<StaticPose>> {
+    poses
+        .iter()
+        .map(|p| {
+            let (s, _) = denoise_xyz(&p.samples, opts)
+                .with_context(|| format!("denoising pose `{}`", p.label))?;
+            Ok(StaticPose::new(p.label.clone(), s))
+        })
+        .collect()
+}
+
+/// Runs `calibrate`.
+pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
+    let sensor = args.sensor.kind();
+    let model = args
+        .model
+        .map(ModelArg::model)
+        .unwrap_or(sensor.default_model());
+    let (log, analysis) = args.read.load(&args.log, quiet)?;
+    if log.stream_for(sensor).is_none() {
+        bail!("{}: the log has no {sensor} stream", args.log.display());
+    }
+    let mut warnings = Vec::new();
+    let (r, source) = reference(args, &log, &mut warnings)?;
+    for e in &analysis.excluded {
+        warnings.push(format!(
+            "excluded {:.1}-{:.1} s ({:?}{})",
+            e.start_ns as f64 * 1e-9,
+            e.end_ns as f64 * 1e-9,
+            e.reason,
+            e.stream.map(|s| format!(", {s}")).unwrap_or_default()
+        ));
+    }
+    for f in &analysis.findings {
+        warnings.push(format!("log finding: {}", report::finding_text(f)));
+    }
+    let poses = poses_for(&log, &analysis.segmentation.segments, sensor);
+    if poses.is_empty() {
+        bail!(
+            "{}: no static segments found; the phone must lie still for at least {} s in each pose (see `imu-calib inspect`)",
+            args.log.display(),
+            args.read.min_duration
+        );
+    }
+    let check_poses = match &args.check {
+        Some(p) => {
+            let (clog, ca) = args.read.load(p, quiet)?;
+            let cp = poses_for(&clog, &ca.segmentation.segments, sensor);
+            if cp.is_empty() {
+                bail!("{}: the check log has no static segments", p.display());
+            }
+            cp
+        }
+        None => Vec::new(),
+    };
+    let methods: Vec<Method> = match args.method {
+        MethodArg::Sps => vec![Method::Sps],
+        MethodArg::Rls => vec![Method::Rls],
+        MethodArg::Mp => vec![Method::Mp],
+        MethodArg::All => Method::ALL.to_vec(),
+    };
+    let inputs: Vec<InputKind> = match args.input {
+        InputArg::Rd => vec![InputKind::Raw],
+        InputArg::Md => vec![InputKind::Mean],
+        InputArg::Dd => vec![InputKind::Denoised],
+        InputArg::All => InputKind::ALL.to_vec(),
+    };
+    let dd_opts = args.wavelet.options()?;
+    let units = match args.units {
+        UnitsArg::Si => Units::si(sensor),
+        UnitsArg::Counts => Units::Counts,
+    };
+    let mut outcomes = Vec::new();
+    let mut denoised_poses: Option<Vec<StaticPose>> = None;
+    for &method in &methods {
+        for &input in &inputs {
+            let spin = crate::progress::spinner(
+                quiet || input == InputKind::Mean,
+                &format!("{method}/{input}"),
+            );
+            let result = (|| -> Result<CalibrationResult> {
+                if sensor == SensorKind::Gyroscope && method != Method::Mp {
+                    bail!(
+                        "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
+                    );
+                }
+                // Check data are always judged on their raw samples.
+                let fit = if input == InputKind::Denoised {
+                    if denoised_poses.is_none() {
+                        denoised_poses = Some(denoised(&poses, &dd_opts)?);
+                    }
+                    denoised_poses.clone().unwrap_or_default()
+                } else {
+                    poses.clone()
+                };
+                let check = &check_poses;
+                let setup = Setup {
+                    sensor,
+                    model,
+                    input,
+                    reference_magnitude: r,
+                    check_poses: check,
+                };
+                let res = match method {
+                    Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default()),
+                    Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default()),
+                    Method::Mp => imu_lsq::mp(&fit, &setup, &MpOptions::default()),
+                }?;
+                Ok(res)
+            })();
+            if let Some(s) = spin {
+                s.finish_and_clear();
+            }
+            outcomes.push(Outcome {
+                method,
+                input,
+                result: result.map_err(|e| format!("{e:#}")),
+            });
+        }
+    }
+    let ran: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_ok()).collect();
+    let ctx = report::Context {
+        sensor,
+        model,
+        units,
+        reference: r,
+        source: source.clone(),
+        warnings: warnings.clone(),
+    };
+    if args.json {
+        println!("{}", report::json(&ctx, &outcomes)?);
+    } else {
+        print!("{}", report::table(&ctx, &outcomes));
+    }
+    if !quiet {
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    if let Some(dir) = &args.plots {
+        crate::plots::write_all(dir, &ctx, &outcomes, &poses)
+            .with_context(|| format!("writing plots to {}", dir.display()))?;
+        if !quiet {
+            eprintln!("plots written to {}", dir.display());
+        }
+    }
+    if ran.is_empty() {
+        let reasons: Vec<String> = outcomes
+            .iter()
+            .filter_map(|o| {
+                o.result
+                    .as_ref()
+                    .err()
+                    .map(|e| format!("{}/{}: {e}", o.method, o.input))
+            })
+            .collect();
+        bail!("no method could run: {}", reasons.join("; "));
+    }
+    if let Some(out) = &args.out {
+        let best = preferred(&ran);
+        write_out(out, &ctx, best)?;
+        if !quiet {
+            eprintln!(
+                "wrote the {}/{} calibration to {}",
+                best.method,
+                best.input,
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// MP before SPS before RLS; MD before DD before RD.
+fn preferred<'a>(ran: &[&'a Outcome]) -> &'a Outcome {
+    let rank = |o: &Outcome| {
+        let m = match o.method {
+            Method::Mp => 0,
+            Method::Sps => 1,
+            Method::Rls => 2,
+        };
+        let i = match o.input {
+            InputKind::Mean => 0,
+            InputKind::Denoised => 1,
+            InputKind::Raw => 2,
+        };
+        m * 3 + i
+    };
+    ran.iter()
+        .min_by_key(|o| rank(o))
+        .copied()
+        .unwrap_or(ran[0])
+}
+
+fn write_out(path: &Path, ctx: &report::Context, o: &Outcome) -> Result<()> {
+    let v = report::outcome_json(ctx, o)?;
+    let text = serde_json::to_string_pretty(&v)? + "\n";
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,106 @@
+//! Reading a log and turning it into poses: the options every command shares.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use imu_io_oars::{
+    Analysis, AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions, analyse,
+    read_log,
+};
+
+/// The formats `--format` names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// SQLite files are read as OARS.
+    Auto,
+    /// The OARS SQLite layout.
+    Oars,
+    /// Text columns (give --columns, and --rate without a time column).
+    Text,
+}
+
+/// How to read a log and find its poses.
+#[derive(Args, Clone, Debug)]
+pub struct LogArgs {
+    /// Log format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Auto)]
+    pub format: FormatArg,
+    /// Text columns, e.g. `t,ax,ay,az` or `ax,ay,az,gx,gy,gz` (t in s; t_ms, t_ns; _ skips).
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// Sample rate of a text file without a time column, Hz.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Moving-variance window of the static detector, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub window: f64,
+    /// Still when the moving variance is below this many times the still-noise level.
+    #[arg(long, default_value_t = 6.0)]
+    pub threshold_factor: f64,
+    /// Take the still-noise level from an initial still period of this many seconds.
+    #[arg(long)]
+    pub init_still: Option<f64>,
+    /// Shortest static segment kept, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub min_duration: f64,
+}
+
+impl LogArgs {
+    fn format(&self) -> Result<Format> {
+        Ok(match (self.format, &self.columns) {
+            (FormatArg::Text, None) => {
+                bail!("--format text needs --columns (e.g. --columns t,ax,ay,az)")
+            }
+            (FormatArg::Text, Some(c)) | (FormatArg::Auto, Some(c)) => Format::Text {
+                spec: c.parse::<ColumnSpec>()?,
+                rate_hz: self.rate,
+            },
+            (FormatArg::Oars, _) => Format::Oars,
+            (FormatArg::Auto, None) => Format::Auto,
+        })
+    }
+
+    /// Reads the log, with a progress bar on a terminal.
+    pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
+        let bar = crate::progress::bar(quiet);
+        let cb = |table: &str, done: u64, total: u64| {
+            if let Some(b) = &bar {
+                b.set_length(total);
+                b.set_position(done);
+                b.set_message(table.to_string());
+            }
+        };
+        let opts = ReadOptions {
+            progress: Some(&cb),
+            ..Default::default()
+        };
+        let log = read_log(path, self.format()?, &opts)
+            .with_context(|| format!("reading {}", path.display()))?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        Ok(log)
+    }
+
+    /// Analysis options from the flags.
+    pub fn analysis(&self) -> AnalysisOptions {
+        AnalysisOptions {
+            segment: SegmentOptions {
+                window_s: self.window,
+                threshold_factor: self.threshold_factor,
+                initial_still_s: self.init_still,
+                min_duration_s: self.min_duration,
+                ..Default::default()
+            },
+            ..Default::default()
+        }
+    }
+
+    /// Reads and analyses.
+    pub fn load(&self, path: &Path, quiet: bool) -> Result<(Log, Analysis)> {
+        let log = self.read(path, quiet)?;
+        let a = analyse(&log, &self.analysis());
+        Ok((log, a))
+    }
+}

@@ -1,0 +1,136 @@
+//! `imu-calib inspect`: what is in a log, what is wrong with it, and the poses found.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use imu_io_oars::{distinct_attitudes, local_gravity};
+use serde_json::json;
+
+use crate::input::LogArgs;
+use crate::report::{finding_json, finding_text};
+
+/// Arguments of `inspect`.
+#[derive(Args, Debug)]
+pub struct InspectArgs {
+    /// The log.
+    pub log: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub read: LogArgs,
+}
+
+/// Runs `inspect`.
+pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
+    let (log, a) = args.read.load(&args.log, quiet)?;
+    let gravity = local_gravity(&log.location)?;
+    let groups = distinct_attitudes(&a.segmentation.segments, 5.0);
+    let distinct = groups.iter().max().map(|m| m + 1).unwrap_or(0);
+    if args.json {
+        let streams: Vec<_> = a
+            .stats
+            .iter()
+            .map(|(k, s)| {
+                json!({"name": k.table(), "samples": s.samples, "rate_hz": s.rate_hz,
+                "start_ns": s.start_ns, "end_ns": s.end_ns, "period_iqr_ns": s.period_iqr_ns})
+            })
+            .collect();
+        let segs: Vec<_> = a
+            .segmentation
+            .segments
+            .iter()
+            .zip(&groups)
+            .map(|(s, g)| {
+                json!({"start_ns": s.start_ns, "end_ns": s.end_ns, "samples": s.samples,
+                "gyro_samples": s.gyro_samples, "mean": s.mean, "attitude": g})
+            })
+            .collect();
+        let excluded: Vec<_> = a
+            .excluded
+            .iter()
+            .map(|e| {
+                json!({"start_ns": e.start_ns, "end_ns": e.end_ns, "reason": e.reason,
+                "stream": e.stream.map(|s| s.table())})
+            })
+            .collect();
+        let findings: Vec<_> = a.findings.iter().map(finding_json).collect();
+        let g = match &gravity {
+            Some(g) => {
+                json!({"value": g.value_mps2, "source": g.source.to_string(), "fixes": log.location.len(),
+                "horizontal_spread_m": g.horizontal_spread_m, "height_spread_m": g.height_spread_m})
+            }
+            None => json!({"value": null, "source": "no location fixes"}),
+        };
+        let out = json!({"streams": streams, "static_segments": segs, "distinct_attitudes": distinct,
+            "excluded": excluded, "findings": findings, "gravity": g,
+            "segmentation": {"accel_level": a.segmentation.accel_level, "accel_threshold": a.segmentation.accel_threshold},
+            "meta": log.meta});
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!("{}", args.log.display());
+    println!("\nstreams:");
+    for (k, s) in &a.stats {
+        println!(
+            "  {:<28} {:>9} samples  {:>8.3} Hz (period spread {:.3} ms)  {:.3}-{:.3} s",
+            k.table(),
+            s.samples,
+            s.rate_hz,
+            s.period_iqr_ns * 1e-6,
+            s.start_ns as f64 * 1e-9,
+            s.end_ns as f64 * 1e-9
+        );
+    }
+    println!(
+        "\nfindings: {}",
+        if a.findings.is_empty() { "none" } else { "" }
+    );
+    for f in &a.findings {
+        println!("  {}", finding_text(f));
+    }
+    println!(
+        "\nexcluded stretches: {}",
+        if a.excluded.is_empty() { "none" } else { "" }
+    );
+    for e in &a.excluded {
+        println!(
+            "  {:.3}-{:.3} s  {:?}{}",
+            e.start_ns as f64 * 1e-9,
+            e.end_ns as f64 * 1e-9,
+            e.reason,
+            e.stream.map(|s| format!(" ({s})")).unwrap_or_default()
+        );
+    }
+    println!(
+        "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e})",
+        a.segmentation.segments.len(),
+        distinct,
+        a.segmentation.accel_threshold,
+        a.segmentation.accel_level
+    );
+    for (i, (s, g)) in a.segmentation.segments.iter().zip(&groups).enumerate() {
+        println!(
+            "  {:>3}  {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4})  attitude {}",
+            i + 1,
+            s.start_ns as f64 * 1e-9,
+            s.end_ns as f64 * 1e-9,
+            s.samples,
+            s.mean[0],
+            s.mean[1],
+            s.mean[2],
+            g + 1
+        );
+    }
+    match gravity {
+        Some(g) => println!(
+            "\ngravity: {:.6} m/s^2 from {} (spread {:.1} m horizontal, {:.1} m height)",
+            g.value_mps2, g.source, g.horizontal_spread_m, g.height_spread_m
+        ),
+        None => println!(
+            "\ngravity: no location fixes (calibrate will use 9.80665 m/s^2 unless --gravity is given)"
+        ),
+    }
+    Ok(())
+}

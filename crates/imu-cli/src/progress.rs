@@ -1,0 +1,29 @@
+//! Progress bars on stderr, only when stderr is a terminal.
+
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// A progress bar, or `None` when quiet or not on a terminal.
+pub fn bar(quiet: bool) -> Option<ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = ProgressBar::new(0);
+    if let Ok(style) = ProgressStyle::with_template("{msg:>24} [{bar:40}] {pos}/{len} rows ({eta})")
+    {
+        b.set_style(style.progress_chars("=> "));
+    }
+    Some(b)
+}
+
+/// A spinner for work of unknown length, or `None`.
+pub fn spinner(quiet: bool, msg: &str) -> Option<ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = ProgressBar::new_spinner();
+    b.set_message(msg.to_string());
+    b.enable_steady_tick(std::time::Duration::from_millis(120));
+    Some(b)
+}

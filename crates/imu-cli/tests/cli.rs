@@ -1,0 +1,384 @@
+//! End-to-end tests of the built `imu-calib` binary on the shipped example logs.
+
+use std::path::PathBuf;
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn fixture(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(rel)
+}
+
+fn cli() -> Command {
+    Command::cargo_bin("imu-calib").unwrap()
+}
+
+fn run_json(args: &[&str]) -> Value {
+    let out = cli().args(args).arg("--json").arg("-q").output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn truth() -> Value {
+    serde_json::from_str(&std::fs::read_to_string(fixture("example.truth.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn mp_md_recovers_the_synthetic_truth() {
+    let example = fixture("example.sqlite");
+    let check = fixture("example-check.sqlite");
+    let v = run_json(&[
+        "calibrate",
+        example.to_str().unwrap(),
+        "--sensor",
+        "accel",
+        "--check",
+        check.to_str().unwrap(),
+    ]);
+    for key in [
+        "sensor",
+        "method",
+        "input",
+        "model",
+        "reference_magnitude",
+        "reference_source",
+        "parameters",
+        "std",
+        "correlation",
+        "sigma0",
+        "redundancy",
+        "iterations",
+        "converged",
+        "poses_used",
+        "samples_used",
+        "rmse_fit",
+        "rmse_check",
+        "warnings",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(
+        (
+            v["method"].as_str(),
+            v["input"].as_str(),
+            v["model"].as_str()
+        ),
+        (Some("mp"), Some("md"), Some("9"))
+    );
+    assert!(
+        v["reference_source"]
+            .as_str()
+            .unwrap()
+            .starts_with("location: ")
+    );
+    let t = truth();
+    for (name, tv) in t["accel"]["parameters"].as_object().unwrap() {
+        let est = v["parameters"][name].as_f64().unwrap();
+        let std = v["std"][name].as_f64().unwrap();
+        let tv = tv.as_f64().unwrap();
+        assert!(
+            (est - tv).abs() < 4.5 * std,
+            "{name}: {est} vs truth {tv} ({:.1} std)",
+            (est - tv) / std
+        );
+    }
+    // Noise 0.012 m/s^2 per axis: |a| - g on check samples has about that RMS.
+    let rc = v["rmse_check"].as_f64().unwrap();
+    assert!((rc - 0.012).abs() < 0.002, "rmse_check {rc}");
+    let names = v["correlation"]["names"].as_array().unwrap();
+    assert_eq!(names.len(), 9);
+    assert!(
+        v["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("ScreenOff"))
+    );
+}
+
+#[test]
+fn calibrate_apply_calibrate_gives_identity() {
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("accel.json");
+    let corrected = dir.path().join("corrected.sqlite");
+    let example = fixture("example.sqlite");
+    cli()
+        .args([
+            "calibrate",
+            example.to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "-q",
+            "--out",
+        ])
+        .arg(&cal)
+        .assert()
+        .success();
+    cli()
+        .arg("apply")
+        .arg(&cal)
+        .arg(&example)
+        .arg("--out")
+        .arg(&corrected)
+        .arg("-q")
+        .assert()
+        .success();
+    // Writing over an existing output is refused.
+    cli()
+        .arg("apply")
+        .arg(&cal)
+        .arg(&example)
+        .arg("--out")
+        .arg(&corrected)
+        .assert()
+        .failure()
+        .code(1);
+    let v = run_json(&[
+        "calibrate",
+        corrected.to_str().unwrap(),
+        "--sensor",
+        "accel",
+    ]);
+    let identity = [
+        ("bx", 0.0),
+        ("by", 0.0),
+        ("bz", 0.0),
+        ("sx", 1.0),
+        ("sy", 1.0),
+        ("sz", 1.0),
+        ("myx", 0.0),
+        ("mzx", 0.0),
+        ("mzy", 0.0),
+    ];
+    for (name, id) in identity {
+        let est = v["parameters"][name].as_f64().unwrap();
+        let std = v["std"][name].as_f64().unwrap();
+        assert!(
+            (est - id).abs() < 3.0 * std,
+            "{name}: {est} vs {id} (std {std})"
+        );
+    }
+    // The gyroscope and every other table are as they were.
+    let g0 = run_json(&["calibrate", example.to_str().unwrap(), "--sensor", "gyro"]);
+    let g1 = run_json(&["calibrate", corrected.to_str().unwrap(), "--sensor", "gyro"]);
+    assert_eq!(g0["parameters"], g1["parameters"]);
+}
+
+#[test]
+fn all_methods_make_an_array_and_failures_keep_their_reason() {
+    let example = fixture("example.sqlite");
+    let v = run_json(&[
+        "calibrate",
+        example.to_str().unwrap(),
+        "--sensor",
+        "gyro",
+        "--method",
+        "all",
+        "--input",
+        "md",
+    ]);
+    let a = v.as_array().unwrap();
+    assert_eq!(a.len(), 3);
+    assert!(a[0]["error"].as_str().unwrap().contains("rate table"));
+    assert_eq!(a[2]["method"], "mp");
+    assert!(a[2]["parameters"]["bx"].is_number());
+    let table = cli()
+        .args([
+            "calibrate",
+            example.to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "--method",
+            "all",
+            "--input",
+            "all",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(table.status.success());
+    let text = String::from_utf8(table.stdout).unwrap();
+    for col in ["sps/rd", "rls/dd", "mp/md", "RMSE fit", "sigma0"] {
+        assert!(text.contains(col), "table lacks {col}:\n{text}");
+    }
+}
+
+#[test]
+fn bad_usage_and_bad_input_exit_with_clear_messages() {
+    cli().args(["calibrate"]).assert().failure().code(2);
+    cli()
+        .args(["calibrate", "x.sqlite", "--sensor", "magnet"])
+        .assert()
+        .failure()
+        .code(2);
+    let out = cli()
+        .args(["calibrate", "/no/such/log.sqlite", "--sensor", "accel"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.starts_with("error: ") && err.contains("no such file"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.sqlite");
+    std::fs::write(&junk, b"not a database at all").unwrap();
+    let out = cli().arg("inspect").arg(&junk).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .contains("not an SQLite database")
+    );
+    let out = cli()
+        .args([
+            "calibrate",
+            fixture("example.sqlite").to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "--gravity",
+            "abc",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8(out.stderr).unwrap().contains("--gravity"));
+    cli().arg("--version").assert().success();
+    cli().args(["calibrate", "--help"]).assert().success();
+}
+
+#[test]
+fn inspect_json_has_the_documented_fields() {
+    let v = run_json(&["inspect", fixture("example.sqlite").to_str().unwrap()]);
+    let streams = v["streams"].as_array().unwrap();
+    assert_eq!(streams.len(), 2);
+    for s in streams {
+        for k in ["name", "samples", "rate_hz", "start_ns", "end_ns"] {
+            assert!(s.get(k).is_some(), "stream lacks {k}");
+        }
+    }
+    let segs = v["static_segments"].as_array().unwrap();
+    assert_eq!(
+        segs.len(),
+        23,
+        "24 poses, one lost to the screen-off stretch"
+    );
+    assert_eq!(segs[0]["mean"].as_array().unwrap().len(), 3);
+    assert!(
+        v["excluded"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e["reason"] == "screen_off")
+    );
+    let kinds: Vec<&str> = v["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["kind"].as_str().unwrap())
+        .collect();
+    assert!(
+        kinds.contains(&"non_finite_rows")
+            && kinds.contains(&"duplicate_timestamps")
+            && kinds.contains(&"gap"),
+        "{kinds:?}"
+    );
+    assert!((v["gravity"]["value"].as_f64().unwrap() - 9.7943).abs() < 1e-3);
+}
+
+#[test]
+fn plots_are_svg_files() {
+    let dir = tempfile::tempdir().unwrap();
+    cli()
+        .args([
+            "calibrate",
+            fixture("example.sqlite").to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "--method",
+            "all",
+            "-q",
+            "--plots",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success();
+    for f in [
+        "parameters.svg",
+        "residuals_mp_md.svg",
+        "correlation_sps_md.svg",
+    ] {
+        let text = std::fs::read_to_string(dir.path().join(f)).unwrap();
+        assert!(text.contains("<svg") && text.contains("</svg>"), "{f}");
+    }
+}
+
+/// `denoise --text` through the binary against PyWavelets (fixtures/wavelet/generate.py).
+#[test]
+fn denoise_text_matches_pywavelets() {
+    let fx: Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("wavelet/pywt_reference.json")).unwrap(),
+    )
+    .unwrap();
+    let case = fx["denoise"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["wavelet"] == "db4" && c["rule"] == "soft")
+        .unwrap();
+    let x: Vec<f64> = case["x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let y: Vec<f64> = case["y"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.csv");
+    let output = dir.path().join("out.csv");
+    let mut text = String::from("ax,copy\n");
+    for v in &x {
+        text += &format!("{v},{v}\n");
+    }
+    std::fs::write(&input, text).unwrap();
+    let level = case["level"].as_u64().unwrap().to_string();
+    cli()
+        .args([
+            "denoise",
+            "--wavelet",
+            "db4",
+            "--threshold",
+            "soft",
+            "--level",
+            &level,
+            "--text",
+        ])
+        .arg(&input)
+        .arg("--out")
+        .arg(&output)
+        .assert()
+        .success();
+    let out = std::fs::read_to_string(&output).unwrap();
+    let mut lines = out.lines();
+    assert_eq!(lines.next(), Some("ax,copy"), "header kept");
+    for (i, line) in lines.enumerate() {
+        let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        assert!(
+            (f[0] - y[i]).abs() < 1e-10 && (f[1] - y[i]).abs() < 1e-10,
+            "row {i}"
+        );
+    }
+}
