@@ -1,6 +1,6 @@
 //! Reading a log and turning it into poses: the options every command shares.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
@@ -18,6 +18,12 @@ pub enum FormatArg {
     Oars,
     /// Text columns (give --columns, and --rate without a time column).
     Text,
+    /// The Sensor Logger app's CSV export folder.
+    SensorLogger,
+    /// Google's GnssLogger text file.
+    Gnsslogger,
+    /// An SQLite log with other names, described by --mapping FILE.toml.
+    Mapping,
 }
 
 /// How to read a log and find its poses.
@@ -29,6 +35,9 @@ pub struct LogArgs {
     /// Text columns, e.g. `t,ax,ay,az` or `ax,ay,az,gx,gy,gz` (t in s; t_ms, t_ns; _ skips).
     #[arg(long)]
     pub columns: Option<String>,
+    /// The TOML mapping of tables and columns, for --format mapping.
+    #[arg(long)]
+    pub mapping: Option<PathBuf>,
     /// Sample rate of a text file without a time column, Hz.
     #[arg(long)]
     pub rate: Option<f64>,
@@ -57,6 +66,14 @@ impl LogArgs {
                 rate_hz: self.rate,
             },
             (FormatArg::Oars, _) => Format::Oars,
+            (FormatArg::SensorLogger, _) => Format::SensorLogger,
+            (FormatArg::Gnsslogger, _) => Format::GnssLogger,
+            (FormatArg::Mapping, _) => match &self.mapping {
+                Some(m) => Format::Mapping(m.clone()),
+                None => bail!(
+                    "--format mapping needs --mapping FILE.toml (see the imu-io-oars docs for its keys)"
+                ),
+            },
             (FormatArg::Auto, None) => Format::Auto,
         })
     }

@@ -247,27 +247,41 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
         return Vec::new();
     }
     let expected = opts.window_s * 1e9 / st.median_period_ns;
-    // Windows on the time axis: [t0 + k w, t0 + (k + 1) w).
+    // One pass over the samples; only windows that hold samples are kept, so memory follows
+    // the number of samples, not the time span (a corrupt timestamp far in the future must
+    // not allocate a window for every half second up to it). Empty stretches are gaps,
+    // which `find_gaps` reports.
     let t0 = st.start_ns;
-    let n_win = ((st.end_ns - t0) / win_ns + 1) as usize;
-    let mut count = vec![0usize; n_win];
-    let mut ss = vec![0.0f64; n_win];
-    let mut nd = vec![0usize; n_win];
+    struct Win {
+        k: i64,
+        count: usize,
+        ss: f64,
+        nd: usize,
+    }
+    let mut wins: Vec<Win> = Vec::new();
     for i in 0..s.len() {
-        let k = ((s.timestamps_ns[i] - t0) / win_ns) as usize;
-        count[k] += 1;
+        let k = (s.timestamps_ns[i] - t0) / win_ns;
+        if wins.last().is_none_or(|w| w.k != k) {
+            wins.push(Win {
+                k,
+                count: 0,
+                ss: 0.0,
+                nd: 0,
+            });
+        }
+        let w = wins.last_mut().unwrap_or_else(|| unreachable!());
+        w.count += 1;
         if i >= 2 {
             let d2 = s.samples[i] - 2.0 * s.samples[i - 1] + s.samples[i - 2];
-            ss[k] += d2.norm_squared();
-            nd[k] += 1;
+            w.ss += d2.norm_squared();
+            w.nd += 1;
         }
     }
-    let rms: Vec<f64> = ss
+    let rms: Vec<f64> = wins
         .iter()
-        .zip(&nd)
-        .map(|(s, n)| {
-            if *n > 0 {
-                (s / *n as f64).sqrt()
+        .map(|w| {
+            if w.nd > 0 {
+                (w.ss / w.nd as f64).sqrt()
             } else {
                 f64::NAN
             }
@@ -277,8 +291,8 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
     sorted.sort_by(f64::total_cmp);
     let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
     let mut out: Vec<Excluded> = Vec::new();
-    let mut push = |k: usize, reason: ExclusionReason| {
-        let (a, b) = (t0 + k as i64 * win_ns, t0 + (k as i64 + 1) * win_ns);
+    let mut push = |k: i64, reason: ExclusionReason| {
+        let (a, b) = (t0 + k * win_ns, t0 + (k + 1) * win_ns);
         if let Some(last) = out
             .last_mut()
             .filter(|l| l.reason == reason && l.end_ns >= a)
@@ -293,12 +307,13 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
             stream: Some(s.kind),
         });
     };
-    let last_full = n_win.saturating_sub(1); // the last window is partial
-    for k in 0..n_win {
-        if typical > 0.0 && rms[k] > opts.burst_factor * typical {
-            push(k, ExclusionReason::NoiseBurst);
-        } else if k < last_full && k > 0 && (count[k] as f64) < opts.rate_drop_fraction * expected {
-            push(k, ExclusionReason::RateDrop);
+    let n_win = wins.len();
+    for (j, w) in wins.iter().enumerate() {
+        if typical > 0.0 && rms[j] > opts.burst_factor * typical {
+            push(w.k, ExclusionReason::NoiseBurst);
+        } else if j > 0 && j + 1 < n_win && (w.count as f64) < opts.rate_drop_fraction * expected {
+            // The first and last windows are partial.
+            push(w.k, ExclusionReason::RateDrop);
         }
     }
     out
@@ -378,6 +393,18 @@ mod tests {
             (ex[1].start_ns, ex[1].end_ns, &ex[1].reason),
             (300, 1000, &ExclusionReason::Paused)
         );
+    }
+
+    /// A corrupt timestamp far in the future costs nothing: windows follow the samples.
+    #[test]
+    fn outlier_timestamp_does_not_allocate_the_time_span() {
+        let mut s = stream(1000, 10_000_000);
+        s.timestamps_ns.push(9_000_000_000_000_000_000);
+        s.samples.push(Vector3::new(0.0, 0.0, 9.8));
+        let ex = detect_trouble(&s, &CleanOptions::default());
+        assert!(ex.len() <= 1, "{ex:?}");
+        let (gaps, _) = find_gaps(&s, &CleanOptions::default());
+        assert_eq!(gaps.len(), 1);
     }
 
     #[test]

@@ -3,7 +3,9 @@
 //! From a log file on disk to calibration-ready static poses (`../shared/oars-format.md`):
 //!
 //! 1. [`read_log`]: an OARS SQLite log (read-only, columns found by name, unknown tables and
-//!    columns ignored) or plain text columns; each sensor a [`Stream`] with its own clock.
+//!    columns ignored), an SQLite log of other names through a TOML [`Mapping`], a Sensor
+//!    Logger CSV folder, a GnssLogger file, or plain text columns; each sensor a [`Stream`]
+//!    with its own clock.
 //!    Rows with NaN values, repeated or backward timestamps are dropped and reported as
 //!    [`Finding`]s.
 //! 2. [`analyse`]: actual rates, gaps, the stretches to keep out ([`Excluded`]: screen off
@@ -41,9 +43,11 @@
 //! ```
 
 mod clean;
+mod csvlike;
 mod error;
 mod gravity;
 mod log;
+mod mapping;
 mod oars;
 mod segment;
 mod text;
@@ -60,6 +64,7 @@ pub use gravity::{LocalGravity, local_gravity};
 pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
 };
+pub use mapping::{MappedLocation, MappedStream, Mapping};
 pub use oars::{Correction, write_corrected_copy, write_oars};
 pub use segment::{
     SegmentOptions, Segmentation, StaticSegment, distinct_attitudes, find_static_segments,
@@ -75,6 +80,12 @@ pub enum Format {
     Auto,
     /// The OARS SQLite layout.
     Oars,
+    /// The Sensor Logger app's CSV export folder.
+    SensorLogger,
+    /// Google's GnssLogger text file.
+    GnssLogger,
+    /// An SQLite log with other table and column names, described by a TOML mapping.
+    Mapping(std::path::PathBuf),
     /// Text columns.
     Text {
         /// What each column holds.
@@ -135,9 +146,25 @@ pub fn read_log(
             oars::probe(path)?;
             text::read_text(path, &spec, rate_hz)
         }
+        Format::SensorLogger => {
+            oars::probe(path)?;
+            csvlike::read_sensor_logger(path)
+        }
+        Format::GnssLogger => {
+            oars::probe(path)?;
+            csvlike::read_gnsslogger(path)
+        }
+        Format::Mapping(m) => mapping::read_mapped(path, &m, opts),
         Format::Auto => {
             if oars::probe(path)? {
                 oars::read_oars(path, opts)
+            } else if path.is_dir()
+                && (path.join("TotalAcceleration.csv").exists()
+                    || path.join("Gyroscope.csv").exists())
+            {
+                csvlike::read_sensor_logger(path)
+            } else if !path.is_dir() && csvlike::looks_like_gnsslogger(path) {
+                csvlike::read_gnsslogger(path)
             } else {
                 Err(IoError::NotSqlite(path.to_path_buf()))
             }

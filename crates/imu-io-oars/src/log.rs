@@ -284,11 +284,14 @@ pub struct Log {
     pub meta: BTreeMap<String, String>,
     /// Findings made while reading.
     pub findings: Vec<Finding>,
+    /// Calibrate from the `*_uncalibrated` streams when both are present (GnssLogger logs,
+    /// whose UncalAccel/UncalGyro are the raw outputs).
+    pub prefer_uncalibrated: bool,
 }
 
 impl Log {
     /// The stream to calibrate a sensor from: the calibrated stream if there is one, else
-    /// the uncalibrated one.
+    /// the uncalibrated one (the other way round with `prefer_uncalibrated`).
     pub fn stream_for(&self, sensor: SensorKind) -> Option<&Stream> {
         let (a, b) = match sensor {
             SensorKind::Accelerometer => (
@@ -296,6 +299,11 @@ impl Log {
                 StreamKind::AccelerometerUncalibrated,
             ),
             SensorKind::Gyroscope => (StreamKind::Gyroscope, StreamKind::GyroscopeUncalibrated),
+        };
+        let (a, b) = if self.prefer_uncalibrated {
+            (b, a)
+        } else {
+            (a, b)
         };
         self.streams.get(&a).or_else(|| self.streams.get(&b))
     }

@@ -35,7 +35,7 @@ pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
     Ok(n == 16 && &head == SQLITE_MAGIC)
 }
 
-fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IoError> {
+pub(crate) fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IoError> {
     let mut st = conn
         .prepare(&format!("PRAGMA table_info(\"{table}\")"))
         .map_err(|e| IoError::sqlite(path, e))?;
@@ -47,7 +47,12 @@ fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, I
     Ok(names)
 }
 
-fn require(path: &Path, table: &str, have: &[String], need: &[&str]) -> Result<(), IoError> {
+pub(crate) fn require(
+    path: &Path,
+    table: &str,
+    have: &[String],
+    need: &[&str],
+) -> Result<(), IoError> {
     let missing: Vec<&str> = need
         .iter()
         .copied()
@@ -65,7 +70,7 @@ fn require(path: &Path, table: &str, have: &[String], need: &[&str]) -> Result<(
     }
 }
 
-fn real(v: ValueRef<'_>) -> Result<f64, String> {
+pub(crate) fn real(v: ValueRef<'_>) -> Result<f64, String> {
     match v {
         ValueRef::Real(x) => Ok(x),
         ValueRef::Integer(i) => Ok(i as f64),
@@ -80,7 +85,7 @@ fn real(v: ValueRef<'_>) -> Result<f64, String> {
     }
 }
 
-fn integer(v: ValueRef<'_>) -> Result<i64, String> {
+pub(crate) fn integer(v: ValueRef<'_>) -> Result<i64, String> {
     match v {
         ValueRef::Integer(i) => Ok(i),
         ValueRef::Real(x) if x.is_finite() && x.fract() == 0.0 && x.abs() < 9.2e18 => Ok(x as i64),
@@ -92,8 +97,114 @@ fn integer(v: ValueRef<'_>) -> Result<i64, String> {
     }
 }
 
-fn optional(v: ValueRef<'_>) -> Option<f64> {
+pub(crate) fn optional(v: ValueRef<'_>) -> Option<f64> {
     real(v).ok().filter(|x| x.is_finite())
+}
+
+/// Which table and columns hold a 3-axis stream, and their units.
+pub(crate) struct TableSpec<'a> {
+    pub table: &'a str,
+    pub time: &'a str,
+    pub xyz: [&'a str; 3],
+    /// `None`: integer nanoseconds; `Some(k)`: a number of units of `k` ns each.
+    pub time_scale_ns: Option<f64>,
+    pub value_scale: f64,
+}
+
+fn quote(name: &str) -> String {
+    format!("\"{}\"", name.replace('"', "\"\""))
+}
+
+/// A table's rows as read, before cleaning.
+pub(crate) struct RawTable {
+    pub timestamps_ns: Vec<i64>,
+    pub samples: Vec<Vector3<f64>>,
+    pub row_ids: Vec<i64>,
+}
+
+/// Reads one table's rows in their stored order.
+pub(crate) fn read_table(
+    conn: &Connection,
+    path: &Path,
+    spec: &TableSpec<'_>,
+    opts: &ReadOptions<'_>,
+) -> Result<RawTable, IoError> {
+    let table = spec.table;
+    let cols = columns(conn, path, table)?;
+    require(
+        path,
+        table,
+        &cols,
+        &[spec.time, spec.xyz[0], spec.xyz[1], spec.xyz[2]],
+    )?;
+    let total: i64 = conn
+        .query_row(&format!("SELECT count(*) FROM {}", quote(table)), [], |r| {
+            r.get(0)
+        })
+        .map_err(|e| IoError::sqlite(path, e))?;
+    let with_rowid = conn
+        .prepare(&format!("SELECT rowid FROM {} LIMIT 1", quote(table)))
+        .is_ok();
+    let names = format!(
+        "{}, {}, {}, {}",
+        quote(spec.time),
+        quote(spec.xyz[0]),
+        quote(spec.xyz[1]),
+        quote(spec.xyz[2])
+    );
+    let sql = if with_rowid {
+        format!("SELECT {names}, rowid FROM {}", quote(table))
+    } else {
+        format!("SELECT {names} FROM {}", quote(table))
+    };
+    let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
+    let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
+    let cap = usize::try_from(total).unwrap_or(0);
+    let (mut ts, mut v, mut ids) = (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::new());
+    if with_rowid {
+        ids.reserve(cap);
+    }
+    let mut row_no = 0usize;
+    while let Some(r) = rows.next().map_err(|e| IoError::sqlite(path, e))? {
+        row_no += 1;
+        let bad = |column: &str, detail: String| IoError::BadValue {
+            path: path.to_path_buf(),
+            table: table.to_string(),
+            row: row_no,
+            column: column.to_string(),
+            detail,
+        };
+        let get = |i: usize| r.get_ref(i).map_err(|e| IoError::sqlite(path, e));
+        let t = match spec.time_scale_ns {
+            None => integer(get(0)?).map_err(|d| bad(spec.time, d))?,
+            Some(k) => {
+                let t = real(get(0)?).map_err(|d| bad(spec.time, d))? * k;
+                if !(t.is_finite() && t.abs() < 9.2e18) {
+                    return Err(bad(spec.time, "time is not finite".into()));
+                }
+                t.round() as i64
+            }
+        };
+        let x = real(get(1)?).map_err(|d| bad(spec.xyz[0], d))?;
+        let y = real(get(2)?).map_err(|d| bad(spec.xyz[1], d))?;
+        let z = real(get(3)?).map_err(|d| bad(spec.xyz[2], d))?;
+        ts.push(t);
+        v.push(Vector3::new(x, y, z) * spec.value_scale);
+        if with_rowid {
+            ids.push(r.get::<_, i64>(4).map_err(|e| IoError::sqlite(path, e))?);
+        }
+        if let Some(p) = opts.progress.filter(|_| row_no.is_multiple_of(65_536)) {
+            p(table, row_no as u64, total as u64);
+        }
+    }
+    if let Some(p) = opts.progress {
+        p(table, row_no as u64, total as u64);
+    }
+    Ok(RawTable {
+        timestamps_ns: ts,
+        samples: v,
+        row_ids: ids,
+    })
 }
 
 /// Opens an OARS log read-only and reads what `opts` asks for.
@@ -122,57 +233,15 @@ pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoEr
         if !has(table) {
             continue;
         }
-        let cols = columns(&conn, path, table)?;
-        require(path, table, &cols, &["timestamp_ns", "x", "y", "z"])?;
-        let total: i64 = conn
-            .query_row(&format!("SELECT count(*) FROM \"{table}\""), [], |r| {
-                r.get(0)
-            })
-            .map_err(|e| IoError::sqlite(path, e))?;
-        let with_rowid = conn
-            .prepare(&format!("SELECT rowid FROM \"{table}\" LIMIT 1"))
-            .is_ok();
-        let sql = if with_rowid {
-            format!("SELECT timestamp_ns, x, y, z, rowid FROM \"{table}\"")
-        } else {
-            format!("SELECT timestamp_ns, x, y, z FROM \"{table}\"")
+        let spec = TableSpec {
+            table,
+            time: "timestamp_ns",
+            xyz: ["x", "y", "z"],
+            time_scale_ns: None,
+            value_scale: 1.0,
         };
-        let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
-        let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
-        let cap = usize::try_from(total).unwrap_or(0);
-        let (mut ts, mut v, mut ids) =
-            (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::new());
-        if with_rowid {
-            ids.reserve(cap);
-        }
-        let mut row_no = 0usize;
-        while let Some(r) = rows.next().map_err(|e| IoError::sqlite(path, e))? {
-            row_no += 1;
-            let bad = |column: &str, detail: String| IoError::BadValue {
-                path: path.to_path_buf(),
-                table: table.to_string(),
-                row: row_no,
-                column: column.to_string(),
-                detail,
-            };
-            let get = |i: usize| r.get_ref(i).map_err(|e| IoError::sqlite(path, e));
-            let t = integer(get(0)?).map_err(|d| bad("timestamp_ns", d))?;
-            let x = real(get(1)?).map_err(|d| bad("x", d))?;
-            let y = real(get(2)?).map_err(|d| bad("y", d))?;
-            let z = real(get(3)?).map_err(|d| bad("z", d))?;
-            ts.push(t);
-            v.push(Vector3::new(x, y, z));
-            if with_rowid {
-                ids.push(r.get::<_, i64>(4).map_err(|e| IoError::sqlite(path, e))?);
-            }
-            if let Some(p) = opts.progress.filter(|_| row_no.is_multiple_of(65_536)) {
-                p(table, row_no as u64, total as u64);
-            }
-        }
-        if let Some(p) = opts.progress {
-            p(table, row_no as u64, total as u64);
-        }
-        let (stream, findings) = sanitize(kind, ts, v, ids);
+        let raw = read_table(&conn, path, &spec, opts)?;
+        let (stream, findings) = sanitize(kind, raw.timestamps_ns, raw.samples, raw.row_ids);
         log.findings.extend(findings);
         if !stream.is_empty() {
             log.streams.insert(kind, stream);

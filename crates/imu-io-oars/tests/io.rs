@@ -1,6 +1,8 @@
 //! Crate-level behaviour: round trips, real files, segmentation against known poses, and
 //! clear errors (never a panic) for bad input.
 
+#![allow(clippy::float_cmp, reason = "a parsed decimal must be exactly the f64 of its literal")]
+
 use std::path::{Path, PathBuf};
 
 use imu_io_oars::*;
@@ -396,6 +398,7 @@ fn fuzzed_inputs_never_panic() {
     let base = std::fs::read(&p).unwrap();
     let text = std::fs::read(shared("imu_tk_xsens/xsens_acc.txt")).unwrap();
     let text = &text[..20_000];
+    let gnss = std::fs::read(shared("gnsslogger/pixel6.txt")).unwrap();
     let mut s = 12345u64;
     let mut rnd = move || {
         s = s
@@ -404,9 +407,17 @@ fn fuzzed_inputs_never_panic() {
         s >> 33
     };
     let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
-    for case in 0..60 {
+    for case in 0..80 {
         let f = dir.path().join(format!("fuzz{case}"));
-        let bytes: Vec<u8> = match case % 3 {
+        let bytes: Vec<u8> = match case % 4 {
+            3 => {
+                let mut b = gnss[..60_000].to_vec();
+                for _ in 0..(1 + rnd() % 30) {
+                    let i = (rnd() as usize) % b.len();
+                    b[i] = b"0123456789.,e-#\nx"[(rnd() % 17) as usize];
+                }
+                b
+            }
             0 => (0..(rnd() % 5000)).map(|_| rnd() as u8).collect(),
             1 => {
                 let mut b = base.clone();
@@ -429,6 +440,7 @@ fn fuzzed_inputs_never_panic() {
         for fmt in [
             Format::Auto,
             Format::Oars,
+            Format::GnssLogger,
             Format::Text {
                 spec: spec.clone(),
                 rate_hz: None,
@@ -442,4 +454,125 @@ fn fuzzed_inputs_never_panic() {
             assert!(r.is_ok(), "case {case} panicked");
         }
     }
+}
+
+#[test]
+fn real_sensor_logger_folder() {
+    let log = read_log(
+        shared("sensor_logger_android"),
+        Format::Auto,
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(a.len(), 3000);
+    // Header `time,seconds_elapsed,z,y,x`: columns mapped by name.
+    assert_eq!(a.timestamps_ns[0], 1_707_663_721_345_109_200);
+    assert_eq!(
+        a.samples[0],
+        Vector3::new(1.423729419708252, 6.9344000816345215, 7.511070251464844)
+    );
+    assert!(log.streams.contains_key(&StreamKind::Gyroscope));
+    assert!(
+        log.streams
+            .contains_key(&StreamKind::AccelerometerUncalibrated)
+    );
+    assert_eq!(log.location.len(), 205);
+    assert_eq!(log.location[0].latitude_deg, 35.1379197);
+    assert_eq!(log.meta["device name"], "SM-S926U1");
+    // About 16.85 ms between samples, not the 10 ms requested.
+    let st = stream_stats(a).unwrap();
+    assert!(
+        (st.median_period_ns * 1e-6 - 16.85).abs() < 0.2,
+        "{}",
+        st.median_period_ns
+    );
+    let g = local_gravity(&log.location).unwrap().unwrap();
+    assert!((g.value_mps2 - 9.797).abs() < 0.002, "{}", g.value_mps2);
+}
+
+#[test]
+fn real_gnsslogger_files() {
+    let log = read_log(
+        shared("gnsslogger/pixel6.txt"),
+        Format::Auto,
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let a = log
+        .stream_for(imu_model::SensorKind::Accelerometer)
+        .unwrap();
+    assert_eq!(
+        a.kind,
+        StreamKind::AccelerometerUncalibrated,
+        "UncalAccel preferred"
+    );
+    assert_eq!(a.len(), 10);
+    assert!(log.location.len() > 200);
+    assert_eq!(log.location[0].latitude_deg, 37.4265079783);
+    let log = read_log(
+        shared("gnsslogger/all_sensors_pixel7.txt"),
+        Format::GnssLogger,
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let a = log
+        .stream_for(imu_model::SensorKind::Accelerometer)
+        .unwrap();
+    assert_eq!(a.timestamps_ns, vec![16_118_836_475_732]);
+    assert_eq!(a.samples[0], Vector3::new(0.17288144, 0.44925246, 9.886545));
+    assert_eq!(
+        log.streams[&StreamKind::Gyroscope].samples[0].x,
+        -0.06261369
+    );
+    // A corrupt field names its line and field.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(shared("gnsslogger/all_sensors_pixel7.txt")).unwrap();
+    let bad = text.replace("0.44925246", "0.449x5246");
+    let p = dir.path().join("bad.txt");
+    std::fs::write(&p, bad).unwrap();
+    let e = read_log(&p, Format::GnssLogger, &ReadOptions::default()).unwrap_err();
+    assert!(
+        matches!(&e, IoError::Parse { column, .. } if column == "UncalAccelYMps2" || column == "AccelYMps2"),
+        "{e}"
+    );
+}
+
+#[test]
+fn mapping_reads_other_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("other.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch(
+            "CREATE TABLE acc_data (ts REAL, ax REAL, ay REAL, az REAL);
+             INSERT INTO acc_data VALUES (0.0, 0.0, 0.0, 1.0), (10.0, 0.0, 0.5, 1.0), (20.0, 0.0, 0.0, 1.0);
+             CREATE TABLE gps (t INTEGER, lat REAL, lon REAL, alt REAL);
+             INSERT INTO gps VALUES (0, 35.7, 51.4, 1190.0);",
+        )
+        .unwrap();
+    let m = dir.path().join("map.toml");
+    std::fs::write(
+        &m,
+        "[[stream]]\nkind = 'accelerometer'\ntable = 'acc_data'\ntime = 'ts'\ntime_unit = 'ms'\nx = 'ax'\ny = 'ay'\nz = 'az'\nscale = 9.80665\n\n[location]\ntable = 'gps'\ntime = 't'\ntime_unit = 'ms'\nlatitude = 'lat'\nlongitude = 'lon'\naltitude = 'alt'\n",
+    )
+    .unwrap();
+    let log = read_log(&p, Format::Mapping(m.clone()), &ReadOptions::default()).unwrap();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(a.timestamps_ns, vec![0, 10_000_000, 20_000_000]);
+    assert_eq!(a.samples[1], Vector3::new(0.0, 0.5 * 9.80665, 9.80665));
+    assert_eq!(log.location.len(), 1);
+    // A mapping naming a column that is not there says which.
+    std::fs::write(&m, "[[stream]]\nkind = 'accelerometer'\ntable = 'acc_data'\ntime = 'ts'\nx = 'ax'\ny = 'ay'\nz = 'aw'\n").unwrap();
+    let e = read_log(&p, Format::Mapping(m.clone()), &ReadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("aw"), "{e}");
+    std::fs::write(
+        &m,
+        "[[stream]]\nkind = 'barometer'\ntable = 'a'\ntime = 't'\nx = 'x'\ny = 'y'\nz = 'z'\n",
+    )
+    .unwrap();
+    assert!(matches!(
+        read_log(&p, Format::Mapping(m), &ReadOptions::default()),
+        Err(IoError::Spec(_))
+    ));
 }

@@ -54,6 +54,8 @@ struct Magnitude<'a> {
     model: ErrorModel,
     r: f64,
     source: Source<'a>,
+    /// `ErrorModel::m_position` of every parameter, looked up once.
+    positions: Vec<Option<(usize, usize)>>,
 }
 
 impl Conditions<3> for Magnitude<'_> {
@@ -98,10 +100,10 @@ impl Conditions<3> for Magnitude<'_> {
         let a = q * (l - b);
         let s = a.norm();
         let g = q.transpose() * a / s;
-        for (i, d) in dfdx.iter_mut().enumerate() {
-            *d = match ErrorModel::m_position(i) {
+        for (i, (d, pos)) in dfdx.iter_mut().zip(&self.positions).enumerate() {
+            *d = match pos {
                 None => -g[i],
-                Some((r, c)) => -g[r] * a[c],
+                Some((r, c)) => -g[*r] * a[*c],
             };
         }
         (s - self.r, g)
@@ -191,7 +193,13 @@ pub fn mp(
         ),
         InputKind::Raw | InputKind::Denoised => Source::Samples(&used),
     };
-    let conditions = Magnitude { model, r, source };
+    let positions = (0..u).map(ErrorModel::m_position).collect();
+    let conditions = Magnitude {
+        model,
+        r,
+        source,
+        positions,
+    };
     let x0 = start.params(model)?;
     let sol =
         GaussHelmert::new(options.iteration).solve_named(&conditions, &x0, model.param_names())?;

@@ -1,0 +1,312 @@
+//! The two phone-app text formats: Sensor Logger's CSV folder and Google's GnssLogger file.
+//! Columns and fields are found by their header names, never by position.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use imu_model::nalgebra::Vector3;
+
+use crate::IoError;
+use crate::clean::sanitize;
+use crate::log::{LocationFix, Log, StreamKind};
+
+fn read_text_file(path: &Path) -> Result<String, IoError> {
+    std::fs::read_to_string(path).map_err(|e| IoError::Unreadable {
+        path: path.to_path_buf(),
+        source: e,
+    })
+}
+
+fn parse_f64(path: &Path, line: usize, column: &str, text: &str) -> Result<f64, IoError> {
+    text.trim().parse::<f64>().map_err(|_| IoError::Parse {
+        path: path.to_path_buf(),
+        line,
+        column: column.to_string(),
+        detail: format!("`{text}` is not a number"),
+    })
+}
+
+fn parse_i64(path: &Path, line: usize, column: &str, text: &str) -> Result<i64, IoError> {
+    text.trim().parse::<i64>().map_err(|_| IoError::Parse {
+        path: path.to_path_buf(),
+        line,
+        column: column.to_string(),
+        detail: format!("`{text}` is not an integer nanosecond time"),
+    })
+}
+
+/// Reads one Sensor Logger CSV (`time,seconds_elapsed,z,y,x`, in any column order).
+fn sensor_logger_csv(path: &Path) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoError> {
+    let text = read_text_file(path)?;
+    let mut lines = text.lines().enumerate();
+    let (_, header) = lines.next().ok_or_else(|| IoError::EmptyTable {
+        path: path.to_path_buf(),
+        table: "(csv)".into(),
+    })?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let find = |n: &str| cols.iter().position(|c| *c == n);
+    let (Some(t), Some(x), Some(y), Some(z)) = (find("time"), find("x"), find("y"), find("z"))
+    else {
+        return Err(IoError::MissingColumns {
+            path: path.to_path_buf(),
+            table: "(csv)".into(),
+            missing: ["time", "x", "y", "z"]
+                .iter()
+                .filter(|n| find(n).is_none())
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", "),
+            found: cols.join(", "),
+        });
+    };
+    let (mut ts, mut v) = (Vec::new(), Vec::new());
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let get = |k: usize, name: &str| -> Result<&str, IoError> {
+            f.get(k).copied().ok_or_else(|| IoError::Parse {
+                path: path.to_path_buf(),
+                line: i + 1,
+                column: name.to_string(),
+                detail: format!("{} fields, the header has {}", f.len(), cols.len()),
+            })
+        };
+        ts.push(parse_i64(path, i + 1, "time", get(t, "time")?)?);
+        v.push(Vector3::new(
+            parse_f64(path, i + 1, "x", get(x, "x")?)?,
+            parse_f64(path, i + 1, "y", get(y, "y")?)?,
+            parse_f64(path, i + 1, "z", get(z, "z")?)?,
+        ));
+    }
+    Ok((ts, v))
+}
+
+/// Reads a Sensor Logger export folder.
+pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
+    let mut log = Log::default();
+    for (file, kind) in [
+        ("TotalAcceleration.csv", StreamKind::Accelerometer),
+        ("Gyroscope.csv", StreamKind::Gyroscope),
+        (
+            "AccelerometerUncalibrated.csv",
+            StreamKind::AccelerometerUncalibrated,
+        ),
+        (
+            "GyroscopeUncalibrated.csv",
+            StreamKind::GyroscopeUncalibrated,
+        ),
+        ("Magnetometer.csv", StreamKind::Magnetometer),
+    ] {
+        let p = dir.join(file);
+        if !p.exists() {
+            continue;
+        }
+        let (ts, v) = sensor_logger_csv(&p)?;
+        let (s, f) = sanitize(kind, ts, v, Vec::new());
+        log.findings.extend(f);
+        if !s.is_empty() {
+            log.streams.insert(kind, s);
+        }
+    }
+    if log
+        .stream_for(imu_model::SensorKind::Accelerometer)
+        .is_none()
+    {
+        return Err(IoError::MissingTable {
+            path: dir.to_path_buf(),
+            table: "TotalAcceleration.csv".into(),
+            found: std::fs::read_dir(dir)
+                .map(|d| {
+                    d.flatten()
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+                .unwrap_or_default(),
+        });
+    }
+    let loc = dir.join("Location.csv");
+    if loc.exists() {
+        let text = read_text_file(&loc)?;
+        let mut lines = text.lines().enumerate();
+        if let Some((_, header)) = lines.next() {
+            let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+            let find = |n: &str| cols.iter().position(|c| *c == n);
+            if let (Some(t), Some(la), Some(lo)) =
+                (find("time"), find("latitude"), find("longitude"))
+            {
+                let alt = find("altitude");
+                let acc = find("horizontalAccuracy");
+                for (i, line) in lines {
+                    let f: Vec<&str> = line.split(',').collect();
+                    let (Some(tt), Some(lat), Some(lon)) = (f.get(t), f.get(la), f.get(lo)) else {
+                        continue;
+                    };
+                    let opt = |k: Option<usize>| {
+                        k.and_then(|k| f.get(k))
+                            .and_then(|s| s.trim().parse::<f64>().ok())
+                    };
+                    log.location.push(LocationFix {
+                        timestamp_ns: parse_i64(&loc, i + 1, "time", tt)?,
+                        latitude_deg: parse_f64(&loc, i + 1, "latitude", lat)?,
+                        longitude_deg: parse_f64(&loc, i + 1, "longitude", lon)?,
+                        altitude_m: opt(alt),
+                        horizontal_accuracy_m: opt(acc),
+                    });
+                }
+            }
+        }
+    }
+    let meta = dir.join("Metadata.csv");
+    if meta.exists() {
+        let text = read_text_file(&meta)?;
+        let mut lines = text.lines();
+        if let (Some(h), Some(v)) = (lines.next(), lines.next()) {
+            for (k, v) in h.split(',').zip(v.split(',')) {
+                log.meta.insert(k.trim().to_string(), v.trim().to_string());
+            }
+        }
+        log.meta.insert("time_base".into(), "unix_epoch_ns".into());
+    }
+    Ok(log)
+}
+
+/// Reads a GnssLogger text file: `# Type,field,...` header lines name each record's fields.
+pub(crate) fn read_gnsslogger(path: &Path) -> Result<Log, IoError> {
+    let text = read_text_file(path)?;
+    let mut fields: HashMap<String, Vec<String>> = HashMap::new();
+    for line in text.lines().filter(|l| l.starts_with('#')) {
+        let body = line.trim_start_matches('#').trim();
+        let mut parts = body.split(',').map(str::trim);
+        if let Some(kind) = parts.next().filter(|k| !k.is_empty()) {
+            fields.insert(kind.to_string(), parts.map(str::to_string).collect());
+        }
+    }
+    let streams = [
+        (
+            "UncalAccel",
+            StreamKind::AccelerometerUncalibrated,
+            "UncalAccel",
+            "Mps2",
+        ),
+        ("Accel", StreamKind::Accelerometer, "Accel", "Mps2"),
+        (
+            "UncalGyro",
+            StreamKind::GyroscopeUncalibrated,
+            "UncalGyro",
+            "RadPerSec",
+        ),
+        ("Gyro", StreamKind::Gyroscope, "Gyro", "RadPerSec"),
+    ];
+    let mut data: HashMap<&str, (Vec<i64>, Vec<Vector3<f64>>)> = HashMap::new();
+    let mut log = Log::default();
+    for (i, line) in text.lines().enumerate() {
+        if line.starts_with('#') || line.trim().is_empty() {
+            continue;
+        }
+        let rec: Vec<&str> = line.split(',').collect();
+        let kind = rec[0];
+        let Some(names) = fields.get(kind) else {
+            continue;
+        };
+        let get = |name: &str| -> Result<&str, IoError> {
+            let k = names
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| IoError::Parse {
+                    path: path.to_path_buf(),
+                    line: i + 1,
+                    column: name.to_string(),
+                    detail: format!("the `# {kind}` header has no field `{name}`"),
+                })?;
+            rec.get(k + 1).copied().ok_or_else(|| IoError::Parse {
+                path: path.to_path_buf(),
+                line: i + 1,
+                column: name.to_string(),
+                detail: format!(
+                    "record has {} fields, its header {}",
+                    rec.len() - 1,
+                    names.len()
+                ),
+            })
+        };
+        if let Some((_, _, prefix, unit)) = streams.iter().find(|s| s.0 == kind) {
+            let t = parse_i64(
+                path,
+                i + 1,
+                "elapsedRealtimeNanos",
+                get("elapsedRealtimeNanos")?,
+            )?;
+            let mut v = Vector3::zeros();
+            for (a, axis) in ["X", "Y", "Z"].iter().enumerate() {
+                let name = format!("{prefix}{axis}{unit}");
+                v[a] = parse_f64(path, i + 1, &name, get(&name)?)?;
+            }
+            let e = data.entry(kind).or_default();
+            e.0.push(t);
+            e.1.push(v);
+        } else if kind == "Fix" {
+            let t = get("elapsedRealtimeNanos")?;
+            if t.trim().is_empty() {
+                continue;
+            }
+            let opt = |n: &str| get(n).ok().and_then(|s| s.trim().parse::<f64>().ok());
+            log.location.push(LocationFix {
+                timestamp_ns: parse_i64(path, i + 1, "elapsedRealtimeNanos", t)?,
+                latitude_deg: parse_f64(path, i + 1, "LatitudeDegrees", get("LatitudeDegrees")?)?,
+                longitude_deg: parse_f64(
+                    path,
+                    i + 1,
+                    "LongitudeDegrees",
+                    get("LongitudeDegrees")?,
+                )?,
+                altitude_m: opt("AltitudeMeters"),
+                horizontal_accuracy_m: opt("AccuracyMeters"),
+            });
+        }
+    }
+    for (kind, sk, _, _) in streams {
+        if let Some((ts, v)) = data.remove(kind) {
+            let (s, f) = sanitize(sk, ts, v, Vec::new());
+            log.findings.extend(f);
+            if !s.is_empty() {
+                log.streams.insert(sk, s);
+            }
+        }
+    }
+    log.prefer_uncalibrated = true;
+    if log
+        .stream_for(imu_model::SensorKind::Accelerometer)
+        .is_none()
+    {
+        return Err(IoError::MissingTable {
+            path: path.to_path_buf(),
+            table: "UncalAccel or Accel records".into(),
+            found: {
+                let mut k: Vec<&String> = fields.keys().collect();
+                k.sort();
+                k.into_iter().cloned().collect::<Vec<_>>().join(", ")
+            },
+        });
+    }
+    log.meta
+        .insert("time_base".into(), "elapsed_realtime_ns".into());
+    Ok(log)
+}
+
+/// True when the file looks like a GnssLogger log (a `# UncalAccel,` / `# Fix,` header).
+pub(crate) fn looks_like_gnsslogger(path: &Path) -> bool {
+    use std::io::{BufRead, BufReader};
+    let Ok(f) = std::fs::File::open(path) else {
+        return false;
+    };
+    BufReader::new(f)
+        .lines()
+        .take(200)
+        .map_while(Result::ok)
+        .any(|l| {
+            l.starts_with("# UncalAccel,") || l.starts_with("# Accel,") || l.starts_with("# Fix,")
+        })
+}
