@@ -1,7 +1,10 @@
 //! Crate-level behaviour: round trips, real files, segmentation against known poses, and
 //! clear errors (never a panic) for bad input.
 
-#![allow(clippy::float_cmp, reason = "a parsed decimal must be exactly the f64 of its literal")]
+#![allow(
+    clippy::float_cmp,
+    reason = "a parsed decimal must be exactly the f64 of its literal"
+)]
 
 use std::path::{Path, PathBuf};
 

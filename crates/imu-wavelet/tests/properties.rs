@@ -7,9 +7,10 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     /// waverec(wavedec(x)) == x for every wavelet and mode (all of them invertible for
-    /// orthogonal wavelets), odd and even lengths, to 1e-10 of the signal's scale. (The
-    /// error grows with max |x|, not with each sample: PyWavelets' filters are orthonormal
-    /// to about 1e-11, see `every_filter_bank_is_orthonormal`.)
+    /// orthogonal wavelets), odd and even lengths, to 1e-10 of the transform's scale (the
+    /// largest of |x| and |coefficients|): PyWavelets' filters are orthonormal to about
+    /// 1e-11 (see `every_filter_bank_is_orthonormal`), so the error grows with the largest
+    /// value the transform handles, not with each sample.
     #[test]
     fn perfect_reconstruction(
         x in proptest::collection::vec(-1e3f64..1e3, 2..300),
@@ -29,7 +30,15 @@ proptest! {
         };
         let y = dec.reconstruct().unwrap();
         prop_assert_eq!(y.len(), x.len());
-        let scale = x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+        // The error is PyWavelets' filter precision times the largest coefficient, which the
+        // extension can make much larger than the signal (smooth mode extrapolates over up to
+        // 39 samples for sym20/db20).
+        let scale = dec
+            .to_list()
+            .iter()
+            .flatten()
+            .chain(x.iter())
+            .fold(1.0_f64, |m, v| m.max(v.abs()));
         for (a, b) in x.iter().zip(&y) {
             prop_assert!((a - b).abs() <= 1e-10 * scale, "{} {}: {} vs {}", name, mode, a, b);
         }
