@@ -3,6 +3,7 @@
 //! Run `cargo xtask help` for the list. The tidy checks live in `tests/tidy.rs` and run with
 //! `cargo test`.
 
+mod report;
 mod synth;
 
 use std::path::{Path, PathBuf};
@@ -22,6 +23,8 @@ tasks:
                    cargo xtask synth --scenario session|sps|mp|check --seed N --out FILE.sqlite
                    [--poses N] [--still S] [--turn S] [--level-deg D] [--screen-off] [--mark-events]
                    [--nan N] [--dup N] [--counts]
+  report         regenerate docs/report.md (simulated sessions and the real imu_tk set);
+                 --check: fail when the committed file is not what the code produces now
   example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
   gen-wavelets   regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 + PyWavelets)
   fixtures       regenerate the reference fixtures under fixtures/ (needs python3 + numpy, scipy, PyWavelets)
@@ -70,6 +73,32 @@ fn main() -> Result<()> {
         }
         Some("synth") => synth_cmd(&args[1..]),
         Some("example") => example(),
+        Some("report") => {
+            let text = report::generate(&root(), &report::Settings::default())?;
+            let path = root().join("docs/report.md");
+            if flag(&args, "--check") {
+                let committed = std::fs::read_to_string(&path).unwrap_or_default();
+                if let Some((i, (a, b))) = committed
+                    .lines()
+                    .zip(text.lines())
+                    .enumerate()
+                    .find(|(_, (a, b))| a != b)
+                {
+                    bail!(
+                        "docs/report.md is stale at line {}:\n  committed: {a}\n  now:       {b}\nrun `cargo xtask report`",
+                        i + 1
+                    );
+                }
+                if committed.lines().count() != text.lines().count() {
+                    bail!("docs/report.md is stale (length differs); run `cargo xtask report`");
+                }
+                println!("docs/report.md is current");
+                return Ok(());
+            }
+            std::fs::write(&path, text)?;
+            println!("wrote {}", path.display());
+            Ok(())
+        }
         Some("fixtures") => {
             for s in [
                 "fixtures/gauss_helmert/generate.py",

@@ -1,0 +1,499 @@
+//! `cargo xtask report`: the methods on simulated sessions with known truth, and on the real
+//! imu_tk session, written to `docs/report.md`. Deterministic: the same settings give the
+//! same text, which `tests/report.rs` checks against the committed file.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use imu_io_oars::{
+    AnalysisOptions, ColumnSpec, Format, ReadOptions, SegmentOptions, analyse, poses_for, read_log,
+};
+use imu_lsq::{CalibrationResult, InputKind, Method, MpOptions, RlsOptions, Setup, SpsOptions};
+use imu_model::nalgebra::Matrix3;
+use imu_model::{ErrorModel, SensorKind, StaticPose};
+use imu_wavelet::{DenoiseOptions, denoise_xyz};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+
+use crate::synth::{self, Faults, Scenario};
+
+/// What the report computes.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    /// Seed of the example session of the first tables.
+    pub seed: u64,
+    /// Monte Carlo seeds.
+    pub monte_carlo: u64,
+    /// Seeds per levelling error in the sweep.
+    pub sweep_seeds: u64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            seed: 7,
+            monte_carlo: 24,
+            sweep_seeds: 6,
+        }
+    }
+}
+
+struct Session {
+    poses: Vec<StaticPose>,
+    check: Vec<StaticPose>,
+    g: f64,
+    truth: Vec<f64>,
+}
+
+fn session(seed: u64, level_deg: f64) -> Result<Session> {
+    let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed);
+    let sc = Scenario {
+        attitudes: crate::attitudes("session", 18, level_deg, &mut rng)?,
+        still_s: 6.0,
+        turn_s: 1.5,
+        initial_still_s: 0.0,
+    };
+    let accel = synth::phone_accel();
+    let gyro = synth::phone_gyro();
+    let log = synth::simulate_log(&sc, &crate::site(), &accel, &gyro, &Faults::default(), seed)?;
+    let a = analyse(&log, &AnalysisOptions::default());
+    let poses = poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer);
+    let csc = Scenario {
+        attitudes: crate::attitudes("check", 6, 0.0, &mut rng)?,
+        still_s: 6.0,
+        turn_s: 1.5,
+        initial_still_s: 0.0,
+    };
+    let clog = synth::simulate_log(
+        &csc,
+        &crate::site(),
+        &accel,
+        &gyro,
+        &Faults::default(),
+        seed + 1_000_000,
+    )?;
+    let ca = analyse(&clog, &AnalysisOptions::default());
+    let check = poses_for(&clog, &ca.segmentation.segments, SensorKind::Accelerometer);
+    let s = crate::site();
+    Ok(Session {
+        poses,
+        check,
+        g: imu_model::normal_gravity_mps2(s.latitude_deg, s.height_m)?,
+        truth: accel.truth.params(ErrorModel::NineParam)?,
+    })
+}
+
+fn run(
+    s: &Session,
+    method: Method,
+    input: InputKind,
+    model: ErrorModel,
+) -> Result<CalibrationResult> {
+    let fit = if input == InputKind::Denoised {
+        s.poses
+            .iter()
+            .map(|p| {
+                Ok(StaticPose::new(
+                    p.label.clone(),
+                    denoise_xyz(&p.samples, &DenoiseOptions::default())?.0,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?
+    } else {
+        s.poses.clone()
+    };
+    let setup = Setup {
+        sensor: SensorKind::Accelerometer,
+        model,
+        input,
+        reference_magnitude: s.g,
+        check_poses: &s.check,
+    };
+    Ok(match method {
+        Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default())?,
+        Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default())?,
+        Method::Mp => imu_lsq::mp(&fit, &setup, &MpOptions::default())?,
+    })
+}
+
+fn g4(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".into();
+    }
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e-3 && v.abs() < 1e4 {
+        format!("{v:.5}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// Table 4's shape: parameters of every method on MD input, with truth and errors; and table
+/// 3's: MP on the three inputs.
+fn tables(out: &mut String, st: &Settings) -> Result<()> {
+    let s = session(st.seed, 0.3)?;
+    let names = ErrorModel::NineParam.param_names();
+    writeln!(out, "## 1. One session: the study's tables 3 and 4\n")?;
+    writeln!(
+        out,
+        "Simulated phone (`xtask/src/synth.rs`, seed {}): the six table-2 faces with 0.3 deg levelling error, 18 edge and corner attitudes (3 deg perturbation), 6 s still each, 100 Hz, white noise 0.012 m/s^2; six check attitudes in a separate log. Gravity {:.6} m/s^2 (WGS84, 35.7025 N, 1190 m). Every estimate with its standard deviation and its error against the truth.\n",
+        st.seed, s.g
+    )?;
+    let combos: Vec<(Method, InputKind)> = vec![
+        (Method::Sps, InputKind::Mean),
+        (Method::Rls, InputKind::Mean),
+        (Method::Mp, InputKind::Mean),
+    ];
+    let results: Vec<CalibrationResult> = combos
+        .iter()
+        .map(|(m, i)| run(&s, *m, *i, ErrorModel::NineParam))
+        .collect::<Result<_>>()?;
+    writeln!(out, "**Table 4 shape (MD input, 9-parameter model).**\n")?;
+    write!(out, "| parameter | truth |")?;
+    for (m, i) in &combos {
+        write!(out, " {m}/{i} | error |")?;
+    }
+    writeln!(out)?;
+    writeln!(out, "|---|---|{}", "---|---|".repeat(combos.len()))?;
+    for (k, n) in names.iter().enumerate() {
+        write!(out, "| {n} | {} |", g4(s.truth[k]))?;
+        for r in &results {
+            write!(
+                out,
+                " {} ± {} | {} |",
+                g4(r.params[k]),
+                g4(r.std[k]),
+                g4(r.params[k] - s.truth[k])
+            )?;
+        }
+        writeln!(out)?;
+    }
+    write!(out, "| RMSE check (m/s^2) | |")?;
+    for r in &results {
+        write!(out, " {} | |", g4(r.rmse_check.unwrap_or(f64::NAN)))?;
+    }
+    writeln!(out)?;
+    write!(out, "| sigma0 | |")?;
+    for r in &results {
+        write!(out, " {} | |", g4(r.sigma0))?;
+    }
+    writeln!(out, "\n")?;
+    writeln!(out, "**Table 3 shape (MP, three inputs).**\n")?;
+    writeln!(
+        out,
+        "| input | RMSE check (m/s^2) | RMSE fit | sigma0 | max abs error / std |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|")?;
+    for input in InputKind::ALL {
+        let r = run(&s, Method::Mp, input, ErrorModel::NineParam)?;
+        let z = r
+            .params
+            .iter()
+            .zip(&s.truth)
+            .zip(&r.std)
+            .map(|((e, t), sd)| ((e - t) / sd).abs())
+            .fold(0.0, f64::max);
+        writeln!(
+            out,
+            "| {input} | {} | {} | {} | {:.2} |",
+            g4(r.rmse_check.unwrap_or(f64::NAN)),
+            g4(r.rmse_fit),
+            g4(r.sigma0),
+            z
+        )?;
+    }
+    writeln!(
+        out,
+        "\nAs in the study, MP beats SPS and RLS on check data: the levelling error biases the methods that assume known references. Unlike the study (which found MD's stds 5-10 times smaller than RD's and DD's), here RD and MD carry the same information and report matching stds; DD's are smaller only because denoised samples are treated as independent, which they are not (the result says so in its warnings).\n"
+    )?;
+    // The 12-parameter model's correlations.
+    let r12 = run(&s, Method::Mp, InputKind::Mean, ErrorModel::TwelveParam)?;
+    let n12 = ErrorModel::TwelveParam.param_names();
+    let idx = |n: &str| n12.iter().position(|x| *x == n).unwrap_or(0);
+    writeln!(
+        out,
+        "## 2. The 12-parameter model: the study's fig. 8 finding\n"
+    )?;
+    writeln!(
+        out,
+        "MP with the full M on the same session. A rotation of the whole triad does not change |a|, so three combinations are unobservable; the adjustment names them and holds them with a weak prior (sigma 1), and the correlations show the structure the study measured (99.96 %, 99.99 %, 99.98 %):\n"
+    )?;
+    writeln!(out, "| pair | correlation |")?;
+    writeln!(out, "|---|---|")?;
+    for (a, b) in [("mxy", "myx"), ("mxz", "mzx"), ("myz", "mzy")] {
+        writeln!(
+            out,
+            "| {a} / {b} | {:.5} |",
+            r12.correlation[(idx(a), idx(b))]
+        )?;
+    }
+    let warns: Vec<String> = r12
+        .warnings
+        .iter()
+        .map(|w| w.to_string())
+        .filter(|w| w.starts_with("unobservable"))
+        .collect();
+    writeln!(
+        out,
+        "\nUnobservable directions reported: {}.\n",
+        warns.len()
+    )?;
+    let r9 = &results[2];
+    let mut max9: f64 = 0.0;
+    for i in 0..9 {
+        for j in 0..i {
+            max9 = max9.max(r9.correlation[(i, j)].abs());
+        }
+    }
+    writeln!(
+        out,
+        "With the 9-parameter (lower-triangular) model the largest |correlation| between any two parameters is {max9:.3}, and the fit is as good: RMSE fit {} (9) vs {} (12) m/s^2.\n",
+        g4(r9.rmse_fit),
+        g4(r12.rmse_fit)
+    )?;
+    Ok(())
+}
+
+fn groups(v: &[f64]) -> [f64; 3] {
+    // RMS over bias, scale and misalignment.
+    let rms = |s: &[f64]| (s.iter().map(|x| x * x).sum::<f64>() / s.len() as f64).sqrt();
+    [rms(&v[0..3]), rms(&v[3..6]), rms(&v[6..9])]
+}
+
+fn monte_carlo(out: &mut String, st: &Settings) -> Result<()> {
+    writeln!(out, "## 3. Monte Carlo: {} sessions\n", st.monte_carlo)?;
+    writeln!(
+        out,
+        "Each seed draws new noise, new levelling errors (0.3 deg) and new perturbations of the attitudes. Per method and input: the RMS error of the biases (m/s^2), scale factors and misalignments (rad) over all seeds, and the ratio of the observed scatter of each estimate to its mean reported standard deviation (1 when the stds are honest), averaged over the parameters of the group.\n"
+    )?;
+    writeln!(
+        out,
+        "| method/input | bias RMS error | scale RMS error | misalignment RMS error | scatter/std: bias | scale | misalignment | RMSE check |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|")?;
+    let sessions: Vec<Session> = (0..st.monte_carlo)
+        .map(|k| session(1000 + k, 0.3))
+        .collect::<Result<_>>()?;
+    for method in Method::ALL {
+        for input in InputKind::ALL {
+            let mut err: Vec<Vec<f64>> = vec![Vec::new(); 9];
+            let mut est: Vec<Vec<f64>> = vec![Vec::new(); 9];
+            let mut sd: Vec<Vec<f64>> = vec![Vec::new(); 9];
+            let mut rc = Vec::new();
+            for s in &sessions {
+                let r = run(s, method, input, ErrorModel::NineParam)?;
+                for i in 0..9 {
+                    err[i].push(r.params[i] - s.truth[i]);
+                    est[i].push(r.params[i]);
+                    sd[i].push(r.std[i]);
+                }
+                rc.push(r.rmse_check.unwrap_or(f64::NAN));
+            }
+            let rms_err: Vec<f64> = err
+                .iter()
+                .map(|e| (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt())
+                .collect();
+            let ratio: Vec<f64> = (0..9)
+                .map(|i| {
+                    let n = est[i].len() as f64;
+                    let m = est[i].iter().sum::<f64>() / n;
+                    let scatter =
+                        (est[i].iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+                    let rep = (sd[i].iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+                    scatter / rep
+                })
+                .collect();
+            let e = groups(&rms_err);
+            let mean3 = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            let rcm = rc.iter().sum::<f64>() / rc.len() as f64;
+            writeln!(
+                out,
+                "| {method}/{input} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} |",
+                g4(e[0]),
+                g4(e[1]),
+                g4(e[2]),
+                mean3(&ratio[0..3]),
+                mean3(&ratio[3..6]),
+                mean3(&ratio[6..9]),
+                g4(rcm)
+            )?;
+        }
+    }
+    writeln!(
+        out,
+        "\nMP's ratios near 1 say its stds are honest on RD and MD. With RD and DD, SPS and RLS take their stds from the sample noise, which the levelling error (a systematic error, new in every session) does not show, so their bias and misalignment errors are many times their stds. With MD the misclosure of the six means inflates sigma0 (to about 90 at 0.3 deg) and with it the stds, which then roughly cover the bias and misalignment errors but overstate the scale factors' (ratio far below 1). DD's stds are too small for every method, as its warning says.\n"
+    )?;
+    Ok(())
+}
+
+fn sweep(out: &mut String, st: &Settings) -> Result<()> {
+    writeln!(
+        out,
+        "## 4. Why SPS and RLS lose to MP: error against levelling error\n"
+    )?;
+    writeln!(
+        out,
+        "MD input, {} seeds per row; RMS parameter errors (bias m/s^2, scale, misalignment rad) and RMSE on check data.\n",
+        st.sweep_seeds
+    )?;
+    writeln!(
+        out,
+        "| levelling error (deg, std per axis) | SPS bias / scale / misal. | RLS bias / scale / misal. | MP bias / scale / misal. | RMSE check SPS / RLS / MP |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|")?;
+    for level in [0.0, 0.25, 0.5, 1.0, 2.0] {
+        let mut rows: Vec<Vec<[f64; 4]>> = vec![Vec::new(); 3];
+        for k in 0..st.sweep_seeds {
+            let s = session(5000 + k, level)?;
+            for (mi, m) in Method::ALL.iter().enumerate() {
+                let r = run(&s, *m, InputKind::Mean, ErrorModel::NineParam)?;
+                let e: Vec<f64> = r.params.iter().zip(&s.truth).map(|(a, b)| a - b).collect();
+                let g = groups(&e);
+                rows[mi].push([g[0], g[1], g[2], r.rmse_check.unwrap_or(f64::NAN)]);
+            }
+        }
+        let agg = |v: &[[f64; 4]], j: usize| {
+            (v.iter().map(|x| x[j] * x[j]).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        write!(out, "| {level} |")?;
+        for r in &rows {
+            write!(
+                out,
+                " {} / {} / {} |",
+                g4(agg(r, 0)),
+                g4(agg(r, 1)),
+                g4(agg(r, 2))
+            )?;
+        }
+        writeln!(
+            out,
+            " {} / {} / {} |",
+            g4(agg(&rows[0], 3)),
+            g4(agg(&rows[1], 3)),
+            g4(agg(&rows[2], 3))
+        )?;
+    }
+    writeln!(
+        out,
+        "\nMP does not depend on levelling; SPS and RLS degrade with it (at 0 deg they are as good as MP).\n"
+    )?;
+    Ok(())
+}
+
+fn xsens(out: &mut String, root: &Path) -> Result<()> {
+    writeln!(
+        out,
+        "## 5. The real imu_tk session (Xsens MTi, raw counts)\n"
+    )?;
+    let full = root.join("../shared/data/imu_tk_xsens/xsens_acc.txt");
+    let (poses, source) = if full.exists() {
+        let spec: ColumnSpec = "t,ax,ay,az".parse()?;
+        let log = read_log(
+            &full,
+            Format::Text {
+                spec,
+                rate_hz: None,
+            },
+            &ReadOptions::default(),
+        )?;
+        let opts = AnalysisOptions {
+            segment: SegmentOptions {
+                window_s: 1.01,
+                initial_still_s: Some(50.0),
+                trim_s: 0.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let a = analyse(&log, &opts);
+        (
+            poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer),
+            "`../shared/data/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)",
+        )
+    } else {
+        let text = std::fs::read_to_string(root.join("fixtures/imu_tk_xsens/acc_static_100.txt"))
+            .context("the imu_tk cut")?;
+        let mut poses: Vec<StaticPose> = Vec::new();
+        for line in text.lines().filter(|l| !l.starts_with('#')) {
+            let f: Vec<f64> = line
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            let k = f[0] as usize;
+            if poses.len() <= k {
+                poses.push(StaticPose::new(format!("interval {k}"), Vec::new()));
+            }
+            poses[k]
+                .samples
+                .push(imu_model::nalgebra::Vector3::new(f[2], f[3], f[4]));
+        }
+        (
+            poses,
+            "the cut `fixtures/imu_tk_xsens/acc_static_100.txt` (imu_tk's 38 intervals, middle 100 samples)",
+        )
+    };
+    writeln!(
+        out,
+        "Input: {source}: {} static poses. Gravity 9.81744 m/s^2 (imu_tk's). MP, 9 parameters, next to imu_tk's lower-triangular fit (`../shared/data/README.md`).\n",
+        poses.len()
+    )?;
+    writeln!(
+        out,
+        "| input | sx (counts per m/s^2) | sy | sz | T10 | T20 | T21 | bx (counts) | by | bz | RMS of abs(a) - g (m/s^2) |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(
+        out,
+        "| imu_tk reference | 414.478 | 412.102 | 414.538 | -0.00354989 | -0.00890444 | -0.0213032 | (33124.18) | (33275.18) | (32364.42) | 0.0082 |"
+    )?;
+    for input in [InputKind::Raw, InputKind::Mean] {
+        let setup = Setup {
+            sensor: SensorKind::Accelerometer,
+            model: ErrorModel::NineParam,
+            input,
+            reference_magnitude: 9.81744,
+            check_poses: &[],
+        };
+        let r = imu_lsq::mp(&poses, &setup, &MpOptions::default())?;
+        let m = r.calibration.m;
+        let t =
+            m.try_inverse().unwrap_or_else(Matrix3::zeros) * Matrix3::from_diagonal(&m.diagonal());
+        writeln!(
+            out,
+            "| mp/{input} | {:.3} | {:.3} | {:.3} | {:.6} | {:.6} | {:.6} | {:.2} | {:.2} | {:.2} | {:.5} |",
+            m[(0, 0)],
+            m[(1, 1)],
+            m[(2, 2)],
+            t[(1, 0)],
+            t[(2, 0)],
+            t[(2, 1)],
+            r.calibration.b.x,
+            r.calibration.b.y,
+            r.calibration.b.z,
+            r.rmse_fit
+        )?;
+    }
+    writeln!(
+        out,
+        "\n(imu_tk's misalignment T is applied after its scale: a = T K (l - b), so T = M^-1 diag(M). Its biases in brackets belong to its upper-triangular fit; the README gives none for the lower-triangular one. imu_tk minimises g^2 - |a|^2 rather than |a| - g, which weighs the poses alike to first order.)\n"
+    )?;
+    Ok(())
+}
+
+/// The whole report.
+pub fn generate(root: &Path, st: &Settings) -> Result<String> {
+    let mut out = String::new();
+    writeln!(out, "# imu-calib report\n")?;
+    writeln!(
+        out,
+        "Generated by `cargo xtask report` (xtask/src/report.rs): session seed {}, {} Monte Carlo seeds, {} seeds per sweep row. Every number below is recomputed from the code; `cargo test -p xtask --test report` checks that this file is what the code produces now.\n",
+        st.seed, st.monte_carlo, st.sweep_seeds
+    )?;
+    tables(&mut out, st)?;
+    monte_carlo(&mut out, st)?;
+    sweep(&mut out, st)?;
+    xsens(&mut out, root)?;
+    Ok(out)
+}
