@@ -114,6 +114,9 @@ fn run(
         Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default())?,
         Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default())?,
         Method::Mp => imu_lsq::mp(&fit, &setup, &MpOptions::default())?,
+        Method::Rotations => anyhow::bail!(
+            "the rotation method calibrates gyroscopes; the report runs it in section 5"
+        ),
     })
 }
 
@@ -482,6 +485,170 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
     Ok(())
 }
 
+fn gyro(out: &mut String, root: &Path) -> Result<()> {
+    writeln!(
+        out,
+        "## 6. Gyroscope: rotations between poses against the study's bias-only MP\n"
+    )?;
+    let acc_path = root.join("../shared/data/imu_tk_xsens/xsens_acc.txt");
+    let gyro_path = root.join("../shared/data/imu_tk_xsens/xsens_gyro.txt");
+    if !(acc_path.exists() && gyro_path.exists()) {
+        writeln!(
+            out,
+            "(The real imu_tk files under ../shared/data are not here; section skipped.)\n"
+        )?;
+        return Ok(());
+    }
+    let read = |p: &Path, cols: &str| -> Result<imu_io_oars::Log> {
+        Ok(read_log(
+            p,
+            Format::Text {
+                spec: cols.parse::<ColumnSpec>()?,
+                rate_hz: None,
+            },
+            &ReadOptions {
+                require_accelerometer: false,
+                ..Default::default()
+            },
+        )?)
+    };
+    let alog = read(&acc_path, "t,ax,ay,az")?;
+    let glog = read(&gyro_path, "t,gx,gy,gz")?;
+    let opts = AnalysisOptions {
+        segment: SegmentOptions {
+            window_s: 1.01,
+            initial_still_s: Some(50.0),
+            trim_s: 0.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let segs = analyse(&alog, &opts).segmentation.segments;
+    let apos = poses_for(&alog, &segs, SensorKind::Accelerometer);
+    let gpos = poses_for(&glog, &segs, SensorKind::Gyroscope);
+    let mut setup = Setup {
+        sensor: SensorKind::Accelerometer,
+        model: ErrorModel::NineParam,
+        input: InputKind::Raw,
+        reference_magnitude: 9.81744,
+        check_poses: &[],
+    };
+    let acc = imu_lsq::mp(&apos, &setup, &MpOptions::default())?;
+    let c = acc.calibration.corrector()?;
+    // Into imu_tk's accelerometer frame (its upper-triangular gauge): Q = O U, directions O^T.
+    let qr = c.m_inverse().qr();
+    let mut o = qr.q();
+    let u = qr.r();
+    for i in 0..3 {
+        if u[(i, i)] < 0.0 {
+            o.set_column(i, &(-o.column(i)));
+        }
+    }
+    let dirs: Vec<imu_model::nalgebra::Vector3<f64>> = apos
+        .iter()
+        .map(|p| {
+            o.transpose()
+                * c.correct(
+                    &(p.samples.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / p.len() as f64),
+                )
+                .normalize()
+        })
+        .collect();
+    let g = glog
+        .stream_for(SensorKind::Gyroscope)
+        .context("gyro stream")?;
+    let g0 = &gpos[0].samples;
+    let n = g0.len() as f64;
+    let bias = g0.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / n;
+    let mut cov = Matrix3::zeros();
+    for s in g0 {
+        cov += (s - bias) * (s - bias).transpose();
+    }
+    let pairs: Vec<imu_lsq::RotationPair> = segs
+        .windows(2)
+        .zip(dirs.windows(2))
+        .map(|(s, d)| {
+            let r = g.range(s[0].end_ns, s[1].start_ns);
+            imu_lsq::RotationPair {
+                before: d[0],
+                after: d[1],
+                timestamps_ns: g.timestamps_ns[r.clone()].to_vec(),
+                samples: g.samples[r].to_vec(),
+            }
+        })
+        .collect();
+    let rot = imu_lsq::gyro_rotations(
+        &pairs,
+        ErrorModel::TwelveParam,
+        bias,
+        cov / (n * (n - 1.0)),
+        Matrix3::identity() * 4770.0,
+        &imu_lsq::RotationOptions::default(),
+    )?;
+    let q = rot
+        .calibration
+        .m
+        .try_inverse()
+        .unwrap_or_else(Matrix3::zeros);
+    let t = q * Matrix3::from_diagonal(&q.diagonal().map(|v| 1.0 / v));
+    setup.sensor = SensorKind::Gyroscope;
+    setup.model = ErrorModel::BiasOnly;
+    setup.input = InputKind::Mean;
+    // Earth rate in counts: about 4770 counts per rad/s.
+    setup.reference_magnitude = imu_model::EARTH_RATE_RADPS * 4770.0;
+    let mpb = imu_lsq::mp(&gpos, &setup, &MpOptions::default());
+    writeln!(
+        out,
+        "The real Xsens session: accelerometer by MP (RD), then the gyroscope's full M from the {} rotations between its {} poses, the bias from the initial still period (as imu_tk); next to imu_tk's result and to the study's method, MP bias-only on pose means (Earth rate taken as 7.292115e-5 rad/s x 4770 counts per rad/s). T is expressed in imu_tk's accelerometer frame (its upper-triangular gauge, a QR rotation of ours).\n",
+        pairs.len(),
+        segs.len()
+    )?;
+    writeln!(
+        out,
+        "| | inverse scale x / y / z (counts per rad/s) | T01 | T02 | T10 | T12 | T20 | T21 | bias x / y / z (counts) | cost 0.5 sum r^2 |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(
+        out,
+        "| imu_tk reference | 4777.96 / 4764.21 / 4773.66 | 0.00593634 | 0.00111101 | 0.00808812 | -0.0535569 | 0.0253067 | -0.0025513 | 32777.14 / 32459.80 / 32511.85 | 0.00150696 |"
+    )?;
+    let cost = 0.5 * rot.rmse_fit.powi(2) * (3 * pairs.len()) as f64;
+    writeln!(
+        out,
+        "| rotations (this) | {:.2} / {:.2} / {:.2} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.2} / {:.2} / {:.2} | {:.6} |",
+        1.0 / q[(0, 0)],
+        1.0 / q[(1, 1)],
+        1.0 / q[(2, 2)],
+        t[(0, 1)],
+        t[(0, 2)],
+        t[(1, 0)],
+        t[(1, 2)],
+        t[(2, 0)],
+        t[(2, 1)],
+        bias.x,
+        bias.y,
+        bias.z,
+        cost
+    )?;
+    match &mpb {
+        Ok(r) => writeln!(
+            out,
+            "| MP bias-only (the study) | - | - | - | - | - | - | - | {:.2} / {:.2} / {:.2} | - |",
+            r.calibration.b.x, r.calibration.b.y, r.calibration.b.z
+        )?,
+        Err(e) => writeln!(
+            out,
+            "| MP bias-only (the study) | could not run: {e} | | | | | | | | |"
+        )?,
+    }
+    writeln!(
+        out,
+        "\nThe study stops at the bias because Earth rate is below a MEMS gyroscope's noise. Here, an Xsens with about 4770 counts per rad/s, Earth rate is 0.35 counts, the same order as the noise of a pose mean, and the bias-only magnitude adjustment does not even settle; the rotations between poses give the scale and misalignment without a rate table (the bias here comes from the initial still period). Std of the diagonal of M (about the inverse scales): {:.2} / {:.2} / {:.2} counts per rad/s.\n",
+        rot.std[3], rot.std[4], rot.std[5]
+    )?;
+    Ok(())
+}
+
 /// The whole report.
 pub fn generate(root: &Path, st: &Settings) -> Result<String> {
     let mut out = String::new();
@@ -495,5 +662,6 @@ pub fn generate(root: &Path, st: &Settings) -> Result<String> {
     monte_carlo(&mut out, st)?;
     sweep(&mut out, st)?;
     xsens(&mut out, root)?;
+    gyro(&mut out, root)?;
     Ok(out)
 }

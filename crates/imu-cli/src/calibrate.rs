@@ -42,8 +42,21 @@ pub enum MethodArg {
     Rls,
     /// Multi-position Gauss-Helmert (every distinct attitude).
     Mp,
-    /// All three.
+    /// All three (SPS, RLS, MP).
     All,
+    /// Gyroscope scale and misalignment from the rotations between still poses (imu_tk's
+    /// method; needs the accelerometer calibration, computed here or given with
+    /// --accel-calib).
+    Rotations,
+}
+
+/// `--gyro-bias`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GyroBiasArg {
+    /// The bias-only MP fit on pose means.
+    Mp,
+    /// The first static segment's mean.
+    First,
 }
 
 /// `--input`.
@@ -176,6 +189,19 @@ pub struct CalibrateArgs {
     /// Print JSON instead of the table (an object for one result, an array for several).
     #[arg(long)]
     pub json: bool,
+    /// For --method rotations: the accelerometer calibration that defines the frame
+    /// (default: MP on pose means from this log).
+    #[arg(long)]
+    pub accel_calib: Option<PathBuf>,
+    /// For --method rotations: start value of the gyroscope scale (1 for rad/s; the nominal
+    /// counts per rad/s for raw counts, e.g. 4770).
+    #[arg(long, default_value_t = 1.0)]
+    pub gyro_scale_guess: f64,
+    /// For --method rotations: the gyroscope bias from `mp` (the bias-only multi-position
+    /// fit on pose means, which removes Earth rate) or `first` (the mean of the first static
+    /// segment, as imu_tk does; it holds that pose's share of Earth rate).
+    #[arg(long, value_enum, default_value_t = GyroBiasArg::Mp)]
+    pub gyro_bias: GyroBiasArg,
     #[command(flatten)]
     pub wavelet: WaveletArgs,
     #[command(flatten)]
@@ -235,6 +261,11 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
         .map(ModelArg::model)
         .unwrap_or(sensor.default_model());
     let (log, analysis) = args.read.load(&args.log, quiet)?;
+    let model = if args.method == MethodArg::Rotations && args.model.is_none() {
+        ErrorModel::TwelveParam
+    } else {
+        model
+    };
     if log.stream_for(sensor).is_none() {
         bail!("{}: the log has no {sensor} stream", args.log.display());
     }
@@ -271,11 +302,39 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
         }
         None => Vec::new(),
     };
+    if args.method == MethodArg::Rotations {
+        let o = crate::rotations::run(args, &log, &analysis, model, &mut warnings, quiet)?;
+        let ctx = report::Context {
+            sensor,
+            model: o.result.as_ref().map(|r| r.model).unwrap_or(model),
+            units: match args.units {
+                UnitsArg::Si => Units::si(sensor),
+                UnitsArg::Counts => Units::Counts,
+            },
+            reference: f64::NAN,
+            source: ReferenceSource::Given,
+            warnings: warnings.clone(),
+        };
+        let outcomes = vec![o];
+        if args.json {
+            println!("{}", report::json(&ctx, &outcomes)?);
+        } else {
+            print!("{}", report::table(&ctx, &outcomes));
+        }
+        if let Err(e) = &outcomes[0].result {
+            bail!("the rotation method could not run: {e}");
+        }
+        if let Some(out) = &args.out {
+            write_out(out, &ctx, &outcomes[0])?;
+        }
+        return Ok(());
+    }
     let methods: Vec<Method> = match args.method {
         MethodArg::Sps => vec![Method::Sps],
         MethodArg::Rls => vec![Method::Rls],
         MethodArg::Mp => vec![Method::Mp],
         MethodArg::All => Method::ALL.to_vec(),
+        MethodArg::Rotations => unreachable!("handled above"),
     };
     let inputs: Vec<InputKind> = match args.input {
         InputArg::Rd => vec![InputKind::Raw],
@@ -323,6 +382,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
                     Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default()),
                     Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default()),
                     Method::Mp => imu_lsq::mp(&fit, &setup, &MpOptions::default()),
+                    Method::Rotations => unreachable!("handled above"),
                 }?;
                 Ok(res)
             })();
@@ -393,7 +453,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
 fn preferred<'a>(ran: &[&'a Outcome]) -> &'a Outcome {
     let rank = |o: &Outcome| {
         let m = match o.method {
-            Method::Mp => 0,
+            Method::Mp | Method::Rotations => 0,
             Method::Sps => 1,
             Method::Rls => 2,
         };

@@ -12,6 +12,7 @@ mod inspect;
 mod plots;
 mod progress;
 mod report;
+mod rotations;
 
 use std::process::ExitCode;
 

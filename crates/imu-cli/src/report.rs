@@ -183,16 +183,23 @@ pub fn table(ctx: &Context, outcomes: &[Outcome]) -> String {
         SensorKind::Accelerometer => "accelerometer",
         SensorKind::Gyroscope => "gyroscope",
     };
-    s += &format!(
-        "{what}, {} model, reference {} {} ({})\n\n",
-        ctx.model,
-        sig(ctx.reference),
-        match ctx.sensor {
-            SensorKind::Accelerometer => "m/s^2",
-            SensorKind::Gyroscope => "rad/s",
-        },
-        ctx.source
-    );
+    if !ctx.reference.is_finite() {
+        s += &format!(
+            "{what}, {} model, from the rotations between still poses (reference: the calibrated accelerometer's gravity directions)\n\n",
+            ctx.model
+        );
+    } else {
+        s += &format!(
+            "{what}, {} model, reference {} {} ({})\n\n",
+            ctx.model,
+            sig(ctx.reference),
+            match ctx.sensor {
+                SensorKind::Accelerometer => "m/s^2",
+                SensorKind::Gyroscope => "rad/s",
+            },
+            ctx.source
+        );
+    }
     let w0 = 22;
     let w = 26;
     s += &format!("{:<w0$}", "parameter");

@@ -382,3 +382,54 @@ fn denoise_text_matches_pywavelets() {
         );
     }
 }
+
+/// The example's gyroscope has M = I: the rotation method finds the identity within its stds
+/// and the MP bias near the truth.
+#[test]
+fn gyro_rotations_on_the_example() {
+    let v = run_json(&[
+        "calibrate",
+        fixture("example.sqlite").to_str().unwrap(),
+        "--sensor",
+        "gyro",
+        "--method",
+        "rotations",
+    ]);
+    assert_eq!(v["method"], "rotations");
+    assert_eq!(v["model"], "12");
+    for (name, id) in [
+        ("sx", 1.0),
+        ("sy", 1.0),
+        ("sz", 1.0),
+        ("myx", 0.0),
+        ("mzx", 0.0),
+        ("mzy", 0.0),
+        ("mxy", 0.0),
+        ("mxz", 0.0),
+        ("myz", 0.0),
+    ] {
+        let est = v["parameters"][name].as_f64().unwrap();
+        let std = v["std"][name].as_f64().unwrap();
+        assert!((est - id).abs() < 4.5 * std, "{name}: {est} ± {std}");
+    }
+    let t = truth();
+    for name in ["bx", "by", "bz"] {
+        let est = v["parameters"][name].as_f64().unwrap();
+        let std = v["std"][name].as_f64().unwrap();
+        let tv = t["gyro"]["parameters"][name].as_f64().unwrap();
+        assert!((est - tv).abs() < 4.5 * std, "{name}: {est} vs {tv}");
+    }
+    // The accelerometer is refused for this method.
+    cli()
+        .args([
+            "calibrate",
+            fixture("example.sqlite").to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "--method",
+            "rotations",
+        ])
+        .assert()
+        .failure()
+        .code(1);
+}

@@ -150,3 +150,96 @@ fn xsens_raw_counts_reach_the_imu_tk_reference() {
     // RMS of |a| - g over the still samples: about 0.0082 m/s^2 in imu_tk's run.
     assert!(res.rmse_fit < 0.0095, "rmse {}", res.rmse_fit);
 }
+
+/// imu_tk's gyroscope calibration of the same session, from the rotations between poses:
+/// inverse scale 4777.96 / 4764.21 / 4773.66 counts per rad/s, misalignment
+/// [[1, 0.00593634, 0.00111101], [0.00808812, 1, -0.0535569], [0.0253067, -0.0025513, 1]]
+/// (`../shared/data/README.md`), with the accelerometer calibrated first by MP.
+#[test]
+fn xsens_gyro_from_rotations_reaches_the_imu_tk_reference() {
+    use imu_lsq::{RotationOptions, RotationPair, gyro_rotations};
+    let acc = read_intervals("imu_tk_xsens/acc_static_100.txt");
+    let mut setup = Setup::new(SensorKind::Accelerometer, 9.81744);
+    setup.input = InputKind::Raw;
+    let accel = mp(&acc, &setup, &MpOptions::default()).unwrap();
+    let c = accel.calibration.corrector().unwrap();
+    // imu_tk's gyroscope reference is relative to imu_tk's own accelerometer frame, from its
+    // upper-triangular model. Our lower-triangular Q = M^-1 and an upper-triangular one
+    // differ by a rotation of the frame (the unobservable gauge): Q = O U (QR), and
+    // U (l - b) = O^T Q (l - b). So the directions are rotated by O^T into imu_tk's frame.
+    let qr = c.m_inverse().qr();
+    let mut o = qr.q();
+    let u = qr.r();
+    for i in 0..3 {
+        if u[(i, i)] < 0.0 {
+            o.set_column(i, &(-o.column(i)));
+        }
+    }
+    let dirs: Vec<Vector3<f64>> = acc
+        .iter()
+        .map(|p| {
+            let m = p.samples.iter().sum::<Vector3<f64>>() / p.len() as f64;
+            o.transpose() * c.correct(&m).normalize()
+        })
+        .collect();
+    let text = std::fs::read_to_string(fixture("imu_tk_xsens/gyro_motions.txt")).unwrap();
+    let mut bias = Vector3::zeros();
+    let mut bias_cov = Matrix3::zeros();
+    let mut pairs: Vec<RotationPair> = Vec::new();
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        let mut f = line.split_whitespace();
+        let tag = f.next().unwrap();
+        let v: Vec<f64> = f.map(|x| x.parse().unwrap()).collect();
+        match tag {
+            "bias" => bias = Vector3::new(v[0], v[1], v[2]),
+            "bias_cov" => bias_cov = Matrix3::from_row_slice(&v),
+            _ => {
+                let k = v[0] as usize;
+                if pairs.len() <= k {
+                    pairs.push(RotationPair {
+                        before: dirs[k],
+                        after: dirs[k + 1],
+                        timestamps_ns: vec![],
+                        samples: vec![],
+                    });
+                }
+                pairs[k].timestamps_ns.push((v[1] * 1e9).round() as i64);
+                pairs[k].samples.push(Vector3::new(v[2], v[3], v[4]));
+            }
+        }
+    }
+    assert_eq!(pairs.len(), 37);
+    let res = gyro_rotations(
+        &pairs,
+        ErrorModel::TwelveParam,
+        bias,
+        bias_cov,
+        Matrix3::identity() * 4770.0,
+        &RotationOptions::default(),
+    )
+    .unwrap();
+    assert!(res.converged);
+    // imu_tk: w = T K (l - b), T with a unit diagonal: Q = M^-1, K = diag(Q), T = Q K^-1.
+    let q = res.calibration.m.try_inverse().unwrap();
+    for (i, reference) in [4777.96, 4764.21, 4773.66].into_iter().enumerate() {
+        let inv_scale = 1.0 / q[(i, i)];
+        let rel = (inv_scale - reference).abs() / reference;
+        assert!(
+            rel < 1e-3,
+            "axis {i}: {inv_scale} vs {reference} ({:.4} %)",
+            rel * 100.0
+        );
+    }
+    let t = q * Matrix3::from_diagonal(&q.diagonal().map(|v| 1.0 / v));
+    let t_ref = Matrix3::new(
+        1.0, 0.00593634, 0.00111101, 0.00808812, 1.0, -0.0535569, 0.0253067, -0.0025513, 1.0,
+    );
+    assert!(
+        (t - t_ref).abs().max() < 0.002,
+        "misalignment {t} vs {t_ref}"
+    );
+    // Cost per pose pair as imu_tk counts it (0.5 sum r^2 = 0.00150696 over 37 pairs).
+    let cost = 0.5 * res.rmse_fit.powi(2) * (3 * pairs.len()) as f64;
+    assert!(cost < 2.0 * 0.00150696, "cost {cost}");
+    assert!(res.std.iter().all(|s| s.is_finite()));
+}

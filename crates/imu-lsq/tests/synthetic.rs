@@ -336,3 +336,102 @@ impl MapBias for imu_model::Calibration {
         self
     }
 }
+
+/// Rotation-based gyroscope calibration recovers a known full M within its stds.
+#[test]
+fn gyro_rotations_recover_scale_and_misalignment() {
+    use imu_lsq::{RotationOptions, RotationPair, gyro_rotations};
+    use imu_model::nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+    use rand_distr::{Distribution, Normal};
+    let truth = imu_model::Calibration::from_params(
+        ErrorModel::TwelveParam,
+        &[
+            2e-3, -1e-3, 5e-4, 1.012, 0.991, 1.004, 0.006, -0.012, 0.008, 0.004, -0.007, 0.011,
+        ],
+    )
+    .unwrap();
+    let mut rng = rng(31);
+    let noise = Normal::new(0.0, 2e-3).unwrap();
+    let jitter = Normal::new(0.0, 2e-4).unwrap();
+    let mut att: Vec<Rotation3<f64>> = vec![Rotation3::identity()];
+    for _ in 0..30 {
+        let axis = Unit::new_normalize(random_directions(&mut rng, 1)[0]);
+        let angle = uniform(&mut rng, 0.8, 2.5);
+        let last = *att.last().unwrap();
+        att.push(last * Rotation3::from_axis_angle(&axis, angle));
+    }
+    let up = Vector3::z();
+    let mut pairs = Vec::new();
+    for k in 0..att.len() - 1 {
+        let rel = att[k].inverse() * att[k + 1];
+        let (axis, angle) = rel.axis_angle().unwrap();
+        let duration: f64 = 2.0;
+        let (mut t, mut ts, mut samples) = (0.0_f64, Vec::new(), Vec::new());
+        while t <= duration + 0.01 {
+            let u = (t / duration).clamp(0.0, 1.0);
+            let ds = 0.5 * std::f64::consts::PI * (std::f64::consts::PI * u).sin() / duration;
+            let w = axis.into_inner() * angle * ds;
+            let e = Vector3::new(
+                noise.sample(&mut rng),
+                noise.sample(&mut rng),
+                noise.sample(&mut rng),
+            );
+            samples.push(truth.forward(&w) + e);
+            ts.push((t * 1e9).round() as i64);
+            t += 0.01 + jitter.sample(&mut rng);
+        }
+        pairs.push(RotationPair {
+            before: att[k].inverse() * up,
+            after: att[k + 1].inverse() * up,
+            timestamps_ns: ts,
+            samples,
+        });
+    }
+    let res = gyro_rotations(
+        &pairs,
+        ErrorModel::TwelveParam,
+        truth.b,
+        Matrix3::identity() * 1e-12,
+        Matrix3::identity(),
+        &RotationOptions::default(),
+    )
+    .unwrap();
+    let tp = truth.params(ErrorModel::TwelveParam).unwrap();
+    let names = ErrorModel::TwelveParam.param_names();
+    for (i, tv) in tp.iter().enumerate().skip(3) {
+        let (est, sd) = (res.params[i], res.std[i]);
+        assert!(sd > 0.0 && sd < 5e-3, "{i}: std {sd}");
+        let k = t_quantile_1e5(res.redundancy);
+        assert!(
+            (est - tv).abs() < k * sd,
+            "{}: {est} vs {tv} ({:.1} std)",
+            names[i],
+            (est - tv) / sd
+        );
+    }
+    // Too few pairs, and a gap inside a motion, are clear errors.
+    let err = gyro_rotations(
+        &pairs[..3],
+        ErrorModel::TwelveParam,
+        truth.b,
+        Matrix3::zeros(),
+        Matrix3::identity(),
+        &RotationOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, LsqError::TooFewPoses { .. }), "{err}");
+    let mut gap = pairs.clone();
+    let p = &mut gap[4];
+    p.timestamps_ns.drain(50..80);
+    p.samples.drain(50..80);
+    let err = gyro_rotations(
+        &gap,
+        ErrorModel::TwelveParam,
+        truth.b,
+        Matrix3::zeros(),
+        Matrix3::identity(),
+        &RotationOptions::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("motion 5: a gap"), "{err}");
+}

@@ -8,6 +8,7 @@
 mod faces;
 mod mp;
 mod rls;
+mod rotations;
 mod sps;
 mod start;
 
@@ -22,6 +23,7 @@ use crate::LsqError;
 pub use faces::{FaceMatch, match_faces};
 pub use mp::{MpOptions, mp};
 pub use rls::{RlsOptions, rls};
+pub use rotations::{RotationOptions, RotationPair, gyro_rotations, integrate};
 pub use sps::{SpsOptions, sps};
 pub use start::ellipsoid_start;
 
@@ -91,6 +93,8 @@ pub enum Method {
     Rls,
     /// Multi-position.
     Mp,
+    /// Gyroscope from the rotations between still poses (imu_tk's method).
+    Rotations,
 }
 
 impl Method {
@@ -103,6 +107,7 @@ impl Method {
             Self::Sps => "sps",
             Self::Rls => "rls",
             Self::Mp => "mp",
+            Self::Rotations => "rotations",
         }
     }
 }
@@ -120,6 +125,7 @@ impl FromStr for Method {
             "sps" => Ok(Self::Sps),
             "rls" => Ok(Self::Rls),
             "mp" => Ok(Self::Mp),
+            "rotations" => Ok(Self::Rotations),
             _ => Err(LsqError::InvalidOption(format!(
                 "unknown method `{s}`; use sps, rls or mp"
             ))),
