@@ -22,7 +22,7 @@ tasks:
   synth          write a simulated phone log and its truth:
                    cargo xtask synth --scenario session|sps|mp|check --seed N --out FILE.sqlite
                    [--poses N] [--still S] [--turn S] [--level-deg D] [--screen-off] [--mark-events]
-                   [--nan N] [--dup N] [--counts]
+                   [--nan N] [--dup N] [--counts] [--truth TRUTH.toml]
   report         regenerate docs/report.md (simulated sessions and the real imu_tk set);
                  --check: fail when the committed file is not what the code produces now
   example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
@@ -74,9 +74,19 @@ fn main() -> Result<()> {
         Some("synth") => synth_cmd(&args[1..]),
         Some("example") => example(),
         Some("report") => {
-            let text = report::generate(&root(), &report::Settings::default())?;
             let path = root().join("docs/report.md");
-            if flag(&args, "--check") {
+            let check = flag(&args, "--check");
+            let figures = root().join("docs/figures");
+            if !check {
+                std::fs::create_dir_all(&figures)?;
+            }
+            // --check regenerates the text only; the figures are written by the full run.
+            let text = report::generate(
+                &root(),
+                &report::Settings::default(),
+                (!check).then_some(figures.as_path()),
+            )?;
+            if check {
                 let committed = std::fs::read_to_string(&path).unwrap_or_default();
                 if let Some((i, (a, b))) = committed
                     .lines()
@@ -209,8 +219,8 @@ fn truth_json(
         "generator": "cargo xtask synth (xtask/src/synth.rs)",
         "seed": seed, "scenario": scenario, "site": s, "gravity_mps2": g,
         "poses": sc.attitudes.len(), "still_s": sc.still_s, "turn_s": sc.turn_s, "initial_still_s": sc.initial_still_s,
-        "accel": {"model": "9", "parameters": params(&accel.truth, imu_model::ErrorModel::NineParam)?, "sim": accel},
-        "gyro": {"model": "bias", "parameters": params(&gyro.truth, imu_model::ErrorModel::BiasOnly)?, "sim": gyro},
+        "accel": {"model": accel.truth.smallest_model(), "parameters": params(&accel.truth, accel.truth.smallest_model())?, "sim": accel},
+        "gyro": {"model": gyro.truth.smallest_model(), "parameters": params(&gyro.truth, gyro.truth.smallest_model())?, "sim": gyro},
         "faults": faults,
     }))
 }
@@ -256,7 +266,12 @@ fn synth_cmd(args: &[String]) -> Result<()> {
         initial_still_s: value(args, "--initial-still", 0.0)?,
     };
     let mut accel = synth::phone_accel();
-    let gyro = synth::phone_gyro();
+    let mut gyro = synth::phone_gyro();
+    if let Some(i) = args.iter().position(|a| a == "--truth") {
+        let path = args.get(i + 1).context("--truth needs a TOML file")?;
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {path}"))?;
+        truth_from_toml(&text, &mut accel, &mut gyro).with_context(|| format!("{path}"))?;
+    }
     if flag(args, "--counts") {
         // Raw-count mode: 33000 counts of offset, 415 counts per m/s^2, 1-count steps.
         accel.truth.m *= 415.0;
@@ -317,4 +332,53 @@ fn example() -> Result<()> {
         &synth::phone_gyro(),
         &Faults::default(),
     )
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TruthFile {
+    accel: Option<SensorTruth>,
+    gyro: Option<SensorTruth>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorTruth {
+    /// `bias`, `9` or `12`.
+    model: String,
+    parameters: std::collections::BTreeMap<String, f64>,
+    noise: Option<f64>,
+    bias_walk: Option<f64>,
+    rate_hz: Option<f64>,
+}
+
+/// Reads the true parameters (and optionally noise, bias walk, rate) from TOML:
+///
+/// ```toml
+/// [accel]
+/// model = "9"
+/// parameters = { bx = 0.05, by = -0.02, bz = 0.1, sx = 0.99, sy = 1.01, sz = 0.98, myx = 0.01, mzx = -0.02, mzy = 0.005 }
+/// noise = 0.01
+/// [gyro]
+/// model = "bias"
+/// parameters = { bx = 1e-4, by = 0.0, bz = -2e-4 }
+/// ```
+fn truth_from_toml(text: &str, accel: &mut SensorSim, gyro: &mut SensorSim) -> Result<()> {
+    let t: TruthFile = toml::from_str(text)?;
+    for (sec, sim) in [(t.accel, accel), (t.gyro, gyro)] {
+        if let Some(sec) = sec {
+            let model: imu_model::ErrorModel = sec.model.parse()?;
+            sim.truth = imu_model::calibration_from_named(model, &sec.parameters)?;
+            if let Some(n) = sec.noise {
+                sim.noise = n;
+            }
+            if let Some(w) = sec.bias_walk {
+                sim.bias_walk = w;
+            }
+            if let Some(r) = sec.rate_hz {
+                sim.rate_hz = r;
+            }
+        }
+    }
+    Ok(())
 }

@@ -331,7 +331,62 @@ fn monte_carlo(out: &mut String, st: &Settings) -> Result<()> {
     Ok(())
 }
 
-fn sweep(out: &mut String, st: &Settings) -> Result<()> {
+fn sweep_figure(path: &Path, curve: &[(f64, [f64; 3])]) -> Result<()> {
+    use plotters::prelude::*;
+    fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
+        anyhow::anyhow!("plot: {x}")
+    }
+    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let top = curve.iter().flat_map(|c| c.1).fold(0.0, f64::max) * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "RMSE on check data against levelling error (MD input)",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..2.1, 0.0..top)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("levelling error, deg (std per axis)")
+        .y_desc("RMSE check, m/s^2")
+        .draw()
+        .map_err(e)?;
+    for (k, (name, color)) in [("SPS", RED), ("RLS", GREEN), ("MP", BLUE)]
+        .into_iter()
+        .enumerate()
+    {
+        chart
+            .draw_series(LineSeries::new(
+                curve.iter().map(|c| (c.0, c.1[k])),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        chart
+            .draw_series(
+                curve
+                    .iter()
+                    .map(|c| Circle::new((c.0, c.1[k]), 4, color.filled())),
+            )
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+fn sweep(out: &mut String, st: &Settings, figures: Option<&Path>) -> Result<()> {
+    let mut curve: Vec<(f64, [f64; 3])> = Vec::new();
     writeln!(
         out,
         "## 4. Why SPS and RLS lose to MP: error against levelling error\n"
@@ -377,10 +432,21 @@ fn sweep(out: &mut String, st: &Settings) -> Result<()> {
             g4(agg(&rows[1], 3)),
             g4(agg(&rows[2], 3))
         )?;
+        curve.push((
+            level,
+            [agg(&rows[0], 3), agg(&rows[1], 3), agg(&rows[2], 3)],
+        ));
     }
     writeln!(
         out,
         "\nMP does not depend on levelling; SPS and RLS degrade with it (at 0 deg they are as good as MP).\n"
+    )?;
+    if let Some(dir) = figures {
+        sweep_figure(&dir.join("levelling_sweep.svg"), &curve)?;
+    }
+    writeln!(
+        out,
+        "![RMSE on check data against levelling error](figures/levelling_sweep.svg)\n"
     )?;
     Ok(())
 }
@@ -650,7 +716,7 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
 }
 
 /// The whole report.
-pub fn generate(root: &Path, st: &Settings) -> Result<String> {
+pub fn generate(root: &Path, st: &Settings, figures: Option<&Path>) -> Result<String> {
     let mut out = String::new();
     writeln!(out, "# imu-calib report\n")?;
     writeln!(
@@ -660,7 +726,7 @@ pub fn generate(root: &Path, st: &Settings) -> Result<String> {
     )?;
     tables(&mut out, st)?;
     monte_carlo(&mut out, st)?;
-    sweep(&mut out, st)?;
+    sweep(&mut out, st, figures)?;
     xsens(&mut out, root)?;
     gyro(&mut out, root)?;
     Ok(out)

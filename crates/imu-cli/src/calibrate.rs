@@ -254,7 +254,7 @@ fn denoised(poses: &[StaticPose], opts: &DenoiseOptions) -> Result<Vec<StaticPos
 }
 
 /// Runs `calibrate`.
-pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
+pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
     let sensor = args.sensor.kind();
     let model = args
         .model
@@ -284,6 +284,17 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
         warnings.push(format!("log finding: {}", report::finding_text(f)));
     }
     let poses = poses_for(&log, &analysis.segmentation.segments, sensor);
+    if verbose {
+        let n: usize = log.streams.values().map(|s| s.len()).sum();
+        eprintln!(
+            "read {n} samples in {} streams; {} static segments ({} with {sensor} samples); {} excluded stretches; {} findings; reference {r} ({source})",
+            log.streams.len(),
+            analysis.segmentation.segments.len(),
+            poses.len(),
+            analysis.excluded.len(),
+            analysis.findings.len()
+        );
+    }
     if poses.is_empty() {
         bail!(
             "{}: no static segments found; the phone must lie still for at least {} s in each pose (see `imu-calib inspect`)",
@@ -355,6 +366,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
                 quiet || input == InputKind::Mean,
                 &format!("{method}/{input}"),
             );
+            let started = std::time::Instant::now();
             let result = (|| -> Result<CalibrationResult> {
                 if sensor == SensorKind::Gyroscope && method != Method::Mp {
                     bail!(
@@ -388,6 +400,13 @@ pub fn run(args: &CalibrateArgs, quiet: bool) -> Result<()> {
             })();
             if let Some(s) = spin {
                 s.finish_and_clear();
+            }
+            if verbose {
+                eprintln!(
+                    "{method}/{input}: {} in {:.1} ms",
+                    if result.is_ok() { "done" } else { "failed" },
+                    started.elapsed().as_secs_f64() * 1e3
+                );
             }
             outcomes.push(Outcome {
                 method,

@@ -25,7 +25,7 @@ struct Cli {
     /// Print only the results (no warnings, no progress).
     #[arg(short, long, global = true)]
     quiet: bool,
-    /// Print more detail.
+    /// Print more detail on stderr (poses found, exclusions, time per method).
     #[arg(short, long, global = true)]
     verbose: bool,
     #[command(subcommand)]
@@ -62,7 +62,7 @@ fn main() -> ExitCode {
     let quiet = cli.quiet;
     let r = match &cli.command {
         Command::Inspect(a) => inspect::run(a, quiet),
-        Command::Calibrate(a) => calibrate::run(a, quiet),
+        Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet),
         Command::Apply(a) => apply::run(a, quiet),
         Command::Denoise(a) => denoise::run(a, quiet),
     };

@@ -7,6 +7,7 @@ use anyhow::{Result, anyhow};
 use imu_lsq::CalibrationResult;
 use imu_model::StaticPose;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::report::{Context, Outcome};
 
@@ -86,7 +87,7 @@ fn parameters(path: &Path, ctx: &Context, runs: &[(&Outcome, &CalibrationResult)
     let root = root
         .titled(
             &format!(
-                "{} parameters with 1-sigma error bars, by method/input",
+                "{} model: estimates with 1-sigma error bars, by method/input",
                 ctx.model
             ),
             ("sans-serif", 22),
@@ -144,15 +145,19 @@ fn parameters(path: &Path, ctx: &Context, runs: &[(&Outcome, &CalibrationResult)
 fn heatmap(path: &Path, title: &str, r: &CalibrationResult) -> Result<()> {
     let names = r.model.param_names();
     let n = names.len();
-    let root = SVGBackend::new(path, (700, 650)).into_drawing_area();
+    let root = SVGBackend::new(path, (720, 680)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(0.0..n as f64, 0.0..n as f64)
+        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())
         .map_err(err)?;
+    let name_at = |v: &SegmentValue<usize>, flip: bool| match v {
+        SegmentValue::CenterOf(i) if *i < n => names[if flip { n - 1 - i } else { *i }].to_string(),
+        _ => String::new(),
+    };
     chart
         .configure_mesh()
         .disable_mesh()
@@ -160,56 +165,48 @@ fn heatmap(path: &Path, title: &str, r: &CalibrationResult) -> Result<()> {
         .y_labels(n)
         .x_desc("parameter")
         .y_desc("parameter")
-        .x_label_formatter(&|x| {
-            names
-                .get(x.floor() as usize)
-                .map(|s| s.to_string())
-                .unwrap_or_default()
-        })
-        .y_label_formatter(&|y| {
-            names
-                .get(n - 1 - y.floor().min((n - 1) as f64) as usize)
-                .map(|s| s.to_string())
-                .unwrap_or_default()
-        })
+        .x_label_formatter(&|v| name_at(v, false))
+        .y_label_formatter(&|v| name_at(v, true))
         .draw()
         .map_err(err)?;
+    let cells = (0..n).flat_map(|i| (0..n).map(move |j| (i, j)));
     chart
-        .draw_series(
-            (0..n)
-                .flat_map(|i| (0..n).map(move |j| (i, j)))
-                .map(|(i, j)| {
-                    let rho = r.correlation[(i, j)].clamp(-1.0, 1.0);
-                    let c = if rho >= 0.0 {
-                        RGBColor(
-                            255,
-                            (255.0 * (1.0 - rho)) as u8,
-                            (255.0 * (1.0 - rho)) as u8,
-                        )
-                    } else {
-                        RGBColor(
-                            (255.0 * (1.0 + rho)) as u8,
-                            (255.0 * (1.0 + rho)) as u8,
-                            255,
-                        )
-                    };
-                    let y = (n - 1 - i) as f64;
-                    Rectangle::new([(j as f64, y), (j as f64 + 1.0, y + 1.0)], c.filled())
-                }),
-        )
+        .draw_series(cells.clone().map(|(i, j)| {
+            let rho = r.correlation[(i, j)].clamp(-1.0, 1.0);
+            let c = if rho >= 0.0 {
+                RGBColor(
+                    255,
+                    (255.0 * (1.0 - rho)) as u8,
+                    (255.0 * (1.0 - rho)) as u8,
+                )
+            } else {
+                RGBColor(
+                    (255.0 * (1.0 + rho)) as u8,
+                    (255.0 * (1.0 + rho)) as u8,
+                    255,
+                )
+            };
+            let y = n - 1 - i;
+            Rectangle::new(
+                [
+                    (SegmentValue::Exact(j), SegmentValue::Exact(y)),
+                    (SegmentValue::Exact(j + 1), SegmentValue::Exact(y + 1)),
+                ],
+                c.filled(),
+            )
+        }))
         .map_err(err)?;
     chart
-        .draw_series(
-            (0..n)
-                .flat_map(|i| (0..n).map(move |j| (i, j)))
-                .map(|(i, j)| {
-                    Text::new(
-                        format!("{:.2}", r.correlation[(i, j)]),
-                        (j as f64 + 0.15, (n - 1 - i) as f64 + 0.6),
-                        ("sans-serif", 11),
-                    )
-                }),
-        )
+        .draw_series(cells.map(|(i, j)| {
+            Text::new(
+                format!("{:.2}", r.correlation[(i, j)]),
+                (SegmentValue::CenterOf(j), SegmentValue::CenterOf(n - 1 - i)),
+                ("sans-serif", 11)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            )
+        }))
         .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
