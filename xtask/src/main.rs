@@ -270,7 +270,7 @@ fn synth_cmd(args: &[String]) -> Result<()> {
     if let Some(i) = args.iter().position(|a| a == "--truth") {
         let path = args.get(i + 1).context("--truth needs a TOML file")?;
         let text = std::fs::read_to_string(path).with_context(|| format!("reading {path}"))?;
-        truth_from_toml(&text, &mut accel, &mut gyro).with_context(|| format!("{path}"))?;
+        truth_from_toml(&text, &mut accel, &mut gyro).with_context(|| path.to_string())?;
     }
     if flag(args, "--counts") {
         // Raw-count mode: 33000 counts of offset, 415 counts per m/s^2, 1-count steps.
