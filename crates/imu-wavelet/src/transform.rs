@@ -310,13 +310,18 @@ pub fn wavedec(
         Some(l) => l,
     };
     let mut details = Vec::with_capacity(level);
-    let mut a = x.to_vec();
+    // The first level reads the input in place; later ones ping-pong two buffers.
+    let mut a = Vec::new();
     let mut next = Vec::new();
-    for _ in 0..level {
+    for lvl in 0..level {
         let mut d = Vec::new();
-        dwt_into(&a, w, mode, &mut next, &mut d);
+        let src: &[f64] = if lvl == 0 { x } else { &a };
+        dwt_into(src, w, mode, &mut next, &mut d);
         details.push(d);
         std::mem::swap(&mut a, &mut next);
+    }
+    if level == 0 {
+        a = x.to_vec();
     }
     details.reverse();
     Ok(Decomposition {
