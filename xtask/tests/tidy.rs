@@ -61,7 +61,13 @@ fn every_rust_file_opens_with_a_module_doc() {
 fn library_crates_do_not_print_or_exit() {
     let root = workspace_root();
     let mut offenders = Vec::new();
-    for krate in ["imu-model", "imu-wavelet", "imu-lsq", "imu-io-oars"] {
+    for krate in [
+        "imu-model",
+        "imu-wavelet",
+        "imu-lsq",
+        "imu-io-oars",
+        "imu-allan",
+    ] {
         let mut files = Vec::new();
         rust_files(&root.join("crates").join(krate).join("src"), &mut files);
         for f in files {

@@ -4,6 +4,7 @@
 //! denoises, imu-lsq estimates, imu-model holds the calibration) and holds no numerics of
 //! its own.
 
+mod allan;
 mod apply;
 mod calibrate;
 mod denoise;
@@ -50,6 +51,11 @@ enum Command {
         after_help = "Example:\n  imu-calib apply accel.json fixtures/example.sqlite --out corrected.sqlite"
     )]
     Apply(apply::ApplyArgs),
+    /// Noise of a still recording: Allan deviation, white noise, bias instability, random walk.
+    #[command(
+        after_help = "Example:\n  imu-calib allan still.sqlite --sensor gyro --plot adev.svg --kalibr imu.yaml"
+    )]
+    Allan(allan::AllanArgs),
     /// Wavelet-denoise a log's inertial streams, or the numeric columns of a CSV file.
     #[command(
         after_help = "Example:\n  imu-calib denoise fixtures/example.sqlite --out denoised.sqlite --wavelet db4\n  imu-calib denoise --text in.csv --out out.csv --wavelet sym8 --threshold hard"
@@ -65,6 +71,7 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet),
         Command::Apply(a) => apply::run(a, quiet),
         Command::Denoise(a) => denoise::run(a, quiet),
+        Command::Allan(a) => allan::run(a, quiet),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

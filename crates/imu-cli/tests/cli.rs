@@ -433,3 +433,67 @@ fn gyro_rotations_on_the_example() {
         .failure()
         .code(1);
 }
+
+/// A still log of white noise (std 0.02 at 100 Hz) has white-noise density 0.02 / sqrt(100).
+#[test]
+fn allan_on_a_still_log() {
+    use imu_io_oars::{Log, Stream, StreamKind, write_oars};
+    use imu_model::nalgebra::Vector3;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("still.sqlite");
+    let mut s = 5u64;
+    let mut normal = move || {
+        (0..12)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .sum::<f64>()
+            - 6.0
+    };
+    let n = 60_000i64;
+    let t: Vec<i64> = (0..n).map(|i| i * 10_000_000).collect();
+    let v: Vec<Vector3<f64>> = (0..n)
+        .map(|_| Vector3::new(0.02 * normal(), 0.02 * normal(), 9.8 + 0.02 * normal()))
+        .collect();
+    let mut log = Log::default();
+    log.streams.insert(
+        StreamKind::Accelerometer,
+        Stream::new(StreamKind::Accelerometer, t, v),
+    );
+    write_oars(&path, &log).unwrap();
+    let kalibr = dir.path().join("imu.yaml");
+    let plot = dir.path().join("adev.svg");
+    let v = {
+        let out = cli()
+            .arg("allan")
+            .arg(&path)
+            .args(["--sensor", "accel", "--json", "-q", "--kalibr"])
+            .arg(&kalibr)
+            .arg("--plot")
+            .arg(&plot)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<Value>(&out.stdout).unwrap()
+    };
+    for axis in ["x", "y", "z"] {
+        let nd = v[axis]["white_noise_density"].as_f64().unwrap();
+        assert!((nd - 0.002).abs() < 0.0001, "{axis}: {nd}");
+        assert_eq!(
+            v[axis]["tau"].as_array().unwrap().len(),
+            v[axis]["adev"].as_array().unwrap().len()
+        );
+        // White noise only: no rate random walk to see.
+        assert!(v[axis]["rate_random_walk"].is_null(), "{axis}");
+    }
+    let yaml = std::fs::read_to_string(&kalibr).unwrap();
+    assert!(yaml.contains("accelerometer_noise_density: 0.00"), "{yaml}");
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+}

@@ -1,0 +1,253 @@
+//! `imu-calib allan`: noise characterisation of a still recording (Allan deviation).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use imu_allan::{AllanDeviation, NoiseFit, Taus, fit_noise, overlapping_adev};
+use imu_io_oars::stream_stats;
+use imu_model::SensorKind;
+use plotters::prelude::*;
+use serde_json::json;
+
+use crate::calibrate::SensorArg;
+use crate::input::LogArgs;
+
+/// Arguments of `allan`.
+#[derive(Args, Debug)]
+pub struct AllanArgs {
+    /// A log recorded still throughout (every sample of the stream is used).
+    pub log: PathBuf,
+    /// The sensor.
+    #[arg(long, value_enum)]
+    pub sensor: SensorArg,
+    /// Cluster times per octave (1: 1, 2, 4, 8, ... samples).
+    #[arg(long, default_value_t = 1)]
+    pub per_octave: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write a log-log SVG plot with the fitted lines.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Write the noise figures as a Kalibr IMU configuration (YAML).
+    #[arg(long)]
+    pub kalibr: Option<PathBuf>,
+    #[command(flatten)]
+    pub read: LogArgs,
+}
+
+fn units(sensor: SensorKind) -> (&'static str, &'static str, &'static str, &'static str) {
+    // (sample, white-noise density, bias instability, rate random walk)
+    match sensor {
+        SensorKind::Accelerometer => (
+            "m/s^2",
+            "m/s^2/sqrt(Hz) (= m/s/sqrt(s), velocity random walk)",
+            "m/s^2",
+            "m/s^3/sqrt(Hz)",
+        ),
+        SensorKind::Gyroscope => (
+            "rad/s",
+            "rad/s/sqrt(Hz) (= rad/sqrt(s), angle random walk)",
+            "rad/s",
+            "rad/s^2/sqrt(Hz)",
+        ),
+    }
+}
+
+fn plot(path: &Path, sensor: SensorKind, curves: &[(AllanDeviation, NoiseFit)]) -> Result<()> {
+    fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
+        anyhow::anyhow!("plot: {x}")
+    }
+    let (u, ..) = units(sensor);
+    let root = SVGBackend::new(path, (860, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let tmin = curves
+        .iter()
+        .map(|c| c.0.tau_s[0])
+        .fold(f64::INFINITY, f64::min);
+    let tmax = curves
+        .iter()
+        .map(|c| *c.0.tau_s.last().unwrap_or(&1.0))
+        .fold(0.0, f64::max);
+    let amin = curves
+        .iter()
+        .flat_map(|c| c.0.adev.iter().copied())
+        .fold(f64::INFINITY, f64::min)
+        * 0.5;
+    let amax = curves
+        .iter()
+        .flat_map(|c| c.0.adev.iter().copied())
+        .fold(0.0, f64::max)
+        * 2.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Overlapping Allan deviation, {sensor}"),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d((tmin..tmax).log_scale(), (amin..amax).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("cluster time tau (s)")
+        .y_desc(format!("Allan deviation ({u})"))
+        .y_label_formatter(&|v| format!("{v:.1e}"))
+        .draw()
+        .map_err(e)?;
+    for ((a, f), (name, color)) in curves.iter().zip([("x", RED), ("y", GREEN), ("z", BLUE)]) {
+        chart
+            .draw_series(LineSeries::new(
+                a.tau_s.iter().copied().zip(a.adev.iter().copied()),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(format!(
+                "{name}: N {:.2e}, B {:.2e}",
+                f.white_noise_density, f.bias_instability
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        let n = f.white_noise_density;
+        chart
+            .draw_series(LineSeries::new(
+                a.tau_s.iter().map(|t| (*t, n / t.sqrt())),
+                color.mix(0.4),
+            ))
+            .map_err(e)?;
+        if let Some(k) = f.rate_random_walk {
+            chart
+                .draw_series(LineSeries::new(
+                    a.tau_s.iter().map(|t| (*t, k * (t / 3.0).sqrt())),
+                    color.mix(0.4),
+                ))
+                .map_err(e)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Runs `allan`.
+pub fn run(args: &AllanArgs, quiet: bool) -> Result<()> {
+    let sensor = args.sensor.kind();
+    let log = args.read.read(&args.log, quiet)?;
+    let Some(s) = log.stream_for(sensor) else {
+        bail!("{}: the log has no {sensor} stream", args.log.display())
+    };
+    let st = stream_stats(s).context("the stream has fewer than two samples")?;
+    let taus = if args.per_octave <= 1 {
+        Taus::Octave
+    } else {
+        Taus::PerOctave(args.per_octave)
+    };
+    let mut curves = Vec::new();
+    for axis in 0..3 {
+        let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
+        let a = overlapping_adev(&y, st.rate_hz, taus)?;
+        let f = fit_noise(&a);
+        curves.push((a, f));
+    }
+    let (u, nu, bu, ku) = units(sensor);
+    let worst = |g: fn(&NoiseFit) -> Option<f64>| {
+        curves
+            .iter()
+            .filter_map(|c| g(&c.1))
+            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+    };
+    let n_max = worst(|f| Some(f.white_noise_density));
+    let k_max = worst(|f| f.rate_random_walk);
+    let (kn, kk) = match sensor {
+        SensorKind::Accelerometer => ("accelerometer_noise_density", "accelerometer_random_walk"),
+        SensorKind::Gyroscope => ("gyroscope_noise_density", "gyroscope_random_walk"),
+    };
+    if args.json {
+        let mut axes = serde_json::Map::new();
+        for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
+            axes.insert(name.to_string(), json!({"tau": a.tau_s, "adev": a.adev, "terms": a.terms,
+                "white_noise_density": f.white_noise_density, "bias_instability": f.bias_instability,
+                "bias_instability_tau": f.bias_instability_tau_s, "bias_instability_is_upper_bound": !f.minimum_reached,
+                "rate_random_walk": f.rate_random_walk}));
+        }
+        let mut v = serde_json::Value::Object(axes);
+        v["sensor"] = json!(sensor);
+        v["samples"] = json!(s.len());
+        v["rate_hz"] = json!(st.rate_hz);
+        v["units"] = json!({"adev": u, "white_noise_density": nu, "bias_instability": bu, "rate_random_walk": ku});
+        v["kalibr"] = json!({kn: n_max, kk: k_max, "update_rate": st.rate_hz});
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "{sensor}: {} samples at {:.3} Hz ({:.1} s), overlapping Allan deviation",
+            s.len(),
+            st.rate_hz,
+            s.len() as f64 / st.rate_hz
+        );
+        for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
+            println!("\naxis {name}:");
+            println!("  white-noise density  {:.4e} {nu}", f.white_noise_density);
+            if f.minimum_reached {
+                println!(
+                    "  bias instability     {:.4e} {bu} (minimum at tau {:.3} s)",
+                    f.bias_instability, f.bias_instability_tau_s
+                );
+            } else {
+                println!(
+                    "  bias instability     < {:.4e} {bu} (upper bound: the curve still falls at the longest tau, {:.1} s; record longer)",
+                    f.bias_instability, f.bias_instability_tau_s
+                );
+            }
+            match f.rate_random_walk {
+                Some(k) => println!("  rate random walk     {k:.4e} {ku}"),
+                None => println!(
+                    "  rate random walk     not visible (the curve does not rise after its minimum)"
+                ),
+            }
+            println!("  tau (s)      adev ({u})");
+            for (t, d) in a.tau_s.iter().zip(&a.adev) {
+                println!("  {t:>10.3}   {d:.4e}");
+            }
+        }
+        println!(
+            "\nKalibr: {kn}: {}, {kk}: {} (worst axis)",
+            n_max.map(|v| format!("{v:.4e}")).unwrap_or("-".into()),
+            k_max
+                .map(|v| format!("{v:.4e}"))
+                .unwrap_or("not visible".into())
+        );
+    }
+    if let Some(p) = &args.plot {
+        plot(p, sensor, &curves).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.kalibr {
+        if p.exists() {
+            bail!(
+                "{}: exists already; choose another output or remove it first",
+                p.display()
+            );
+        }
+        let text = format!(
+            "# from `imu-calib allan` on {} ({} samples at {:.3} Hz); the worst of the three axes\n{kn}: {}   # {nu}\n{kk}: {}   # {ku}{}\nupdate_rate: {:.3}\n",
+            args.log.display(),
+            s.len(),
+            st.rate_hz,
+            n_max.unwrap_or(f64::NAN),
+            k_max.unwrap_or(f64::NAN),
+            if k_max.is_none() {
+                " (not visible in this recording: record longer)"
+            } else {
+                ""
+            },
+            st.rate_hz
+        );
+        std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
