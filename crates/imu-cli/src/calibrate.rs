@@ -189,6 +189,10 @@ pub struct CalibrateArgs {
     /// Print JSON instead of the table (an object for one result, an array for several).
     #[arg(long)]
     pub json: bool,
+    /// MP: down-weight outlying poses (Huber IRLS at pose level, k = 2.5); they are named in
+    /// the warnings. SPS and RLS need all six faces and stay ordinary least squares.
+    #[arg(long)]
+    pub robust: bool,
     /// For --method rotations: the accelerometer calibration that defines the frame
     /// (default: MP on pose means from this log).
     #[arg(long)]
@@ -393,7 +397,18 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                 let res = match method {
                     Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default()),
                     Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default()),
-                    Method::Mp => imu_lsq::mp(&fit, &setup, &MpOptions::default()),
+                    Method::Mp => imu_lsq::mp(
+                        &fit,
+                        &setup,
+                        &MpOptions {
+                            robust: if args.robust {
+                                imu_lsq::Robust::Huber { k: 2.5 }
+                            } else {
+                                imu_lsq::Robust::None
+                            },
+                            ..MpOptions::default()
+                        },
+                    ),
                     Method::Rotations => unreachable!("handled above"),
                 }?;
                 Ok(res)
@@ -414,6 +429,11 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                 result: result.map_err(|e| format!("{e:#}")),
             });
         }
+    }
+    if args.robust && methods.iter().any(|m| *m != Method::Mp) {
+        warnings.push(
+            "--robust applies to MP only: SPS and RLS need every one of the six faces".into(),
+        );
     }
     let ran: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_ok()).collect();
     let ctx = report::Context {

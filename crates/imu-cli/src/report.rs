@@ -65,6 +65,7 @@ struct CalibrationJson<'a> {
     samples_used: usize,
     rmse_fit: f64,
     rmse_check: Option<f64>,
+    variance_test: Option<Value>,
     faces: Vec<(String, String)>,
     warnings: Vec<String>,
 }
@@ -124,6 +125,7 @@ pub fn outcome_json(ctx: &Context, o: &Outcome) -> Result<Value> {
                 samples_used: r.samples_used,
                 rmse_fit: r.rmse_fit,
                 rmse_check: r.rmse_check,
+                variance_test: r.variance_test.map(|t| serde_json::json!({"statistic": t.statistic, "dof": t.dof, "p_value": t.p_value})),
                 faces: r
                     .faces
                     .iter()
@@ -219,7 +221,7 @@ pub fn table(ctx: &Context, outcomes: &[Outcome]) -> String {
         s += "\n";
     }
     type Row = (&'static str, fn(&CalibrationResult) -> String);
-    let rows: [Row; 6] = [
+    let rows: [Row; 7] = [
         ("RMSE check", |r| {
             r.rmse_check
                 .map(sig)
@@ -227,6 +229,11 @@ pub fn table(ctx: &Context, outcomes: &[Outcome]) -> String {
         }),
         ("RMSE fit", |r| sig(r.rmse_fit)),
         ("sigma0", |r| sig(r.sigma0)),
+        ("chi-square p (sigma0=1)", |r| {
+            r.variance_test
+                .map(|t| format!("{:.2e}", t.p_value))
+                .unwrap_or_else(|| "(unit weights)".into())
+        }),
         ("redundancy", |r| r.redundancy.to_string()),
         ("poses / samples", |r| {
             format!("{} / {}", r.poses_used, r.samples_used)

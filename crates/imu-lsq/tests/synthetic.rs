@@ -435,3 +435,96 @@ fn gyro_rotations_recover_scale_and_misalignment() {
     .unwrap_err();
     assert!(err.to_string().contains("motion 5: a gap"), "{err}");
 }
+
+/// One corrupted pose among 23 moves the robust MP estimate by less than its std, the
+/// ordinary one by more, and the robust result names the pose.
+#[test]
+fn robust_mp_resists_one_bumped_pose() {
+    use imu_lsq::Robust;
+    for input in [InputKind::Mean, InputKind::Raw] {
+        let mut rng = rng(404);
+        let truth = phone_truth(ErrorModel::NineParam);
+        let dirs = random_directions(&mut rng, 23);
+        let clean = poses(&mut rng, &truth, &dirs, G, 200, 0.01);
+        let mut bad = clean.clone();
+        // A bump: the phone sat on a crumb, 0.2 m/s^2 off along one axis.
+        for s in &mut bad[9].samples {
+            s.x += 0.2;
+        }
+        let s = setup(ErrorModel::NineParam, input);
+        let robust = MpOptions {
+            robust: Robust::Huber { k: 2.5 },
+            ..MpOptions::default()
+        };
+        let reference = mp(&clean, &s, &MpOptions::default()).unwrap();
+        let plain = mp(&bad, &s, &MpOptions::default()).unwrap();
+        let rob = mp(&bad, &s, &robust).unwrap();
+        let worst = |r: &imu_lsq::CalibrationResult| {
+            r.params
+                .iter()
+                .zip(&reference.params)
+                .zip(&r.std)
+                .map(|((a, b), sd)| ((a - b) / sd).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(
+            worst(&rob) < 1.0,
+            "{input}: robust moved {:.2} std",
+            worst(&rob)
+        );
+        assert!(
+            worst(&plain) > 1.0,
+            "{input}: plain moved only {:.2} std",
+            worst(&plain)
+        );
+        let named: Vec<&str> = rob
+            .warnings
+            .iter()
+            .filter_map(|w| match w {
+                Warning::OutlyingPose { label, .. } => Some(label.as_str()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(named, vec!["pose 9"], "{input}");
+        // On clean data the robust option changes nothing that matters.
+        let rob_clean = mp(&clean, &s, &robust).unwrap();
+        assert!(worst(&rob_clean) < 0.5, "{input}: {:.2}", worst(&rob_clean));
+    }
+}
+
+/// The chi-square test of sigma0 flags the levelling error SPS cannot see, and passes MP.
+#[test]
+fn variance_test_flags_misfit() {
+    let mut rng = rng(77);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let s = setup(ErrorModel::NineParam, InputKind::Mean);
+    let tilted = sps_poses(&mut rng, &truth, 2.0, 300, 0.01);
+    let r = sps(&tilted, &s, &SpsOptions::default()).unwrap();
+    let t = r.variance_test.expect("MD has absolute weights");
+    assert!(t.p_value < 1e-6, "p {}", t.p_value);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::ModelMisfit { .. }))
+    );
+    let dirs = random_directions(&mut rng, 23);
+    let p = poses(&mut rng, &truth, &dirs, G, 300, 0.01);
+    let r = mp(&p, &s, &MpOptions::default()).unwrap();
+    let t = r.variance_test.unwrap();
+    assert_eq!(t.dof, 14);
+    assert!(t.p_value > 1e-3, "p {}", t.p_value);
+    assert!(
+        !r.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::ModelMisfit { .. }))
+    );
+    // Unit weights (RD) have no absolute scale to test.
+    let mut rd = s;
+    rd.input = InputKind::Raw;
+    assert!(
+        mp(&p, &rd, &MpOptions::default())
+            .unwrap()
+            .variance_test
+            .is_none()
+    );
+}

@@ -21,7 +21,7 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 use crate::LsqError;
 
 pub use faces::{FaceMatch, match_faces};
-pub use mp::{MpOptions, mp};
+pub use mp::{MpOptions, Robust, mp};
 pub use rls::{RlsOptions, rls};
 pub use rotations::{RotationOptions, RotationPair, gyro_rotations, integrate};
 pub use sps::{SpsOptions, sps};
@@ -217,6 +217,21 @@ pub enum Warning {
     /// Denoised (DD) samples are correlated; the standard deviations assume independent
     /// samples and are too small.
     CorrelatedSamples,
+    /// The chi-square test rejects sigma0 = 1: the model does not fit the data to the
+    /// precision their weights claim.
+    ModelMisfit {
+        /// sigma0.
+        sigma0: f64,
+        /// The test's p-value.
+        p_value: f64,
+    },
+    /// The robust adjustment down-weighted a pose.
+    OutlyingPose {
+        /// The pose's label.
+        label: String,
+        /// Its final weight (1 = full).
+        weight: f64,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -242,6 +257,14 @@ impl fmt::Display for Warning {
             Self::CovarianceRegularised { label } => write!(
                 f,
                 "pose `{label}`: the covariance of its mean was singular (quantised or stuck axis) and was regularised"
+            ),
+            Self::ModelMisfit { sigma0, p_value } => write!(
+                f,
+                "sigma0 = {sigma0:.3} (chi-square p = {p_value:.1e}): the residuals are larger than the pose means' own scatter allows; a levelling error (SPS/RLS), a moved pose, or errors the model lacks (temperature, non-linearity); the stds are scaled by sigma0"
+            ),
+            Self::OutlyingPose { label, weight } => write!(
+                f,
+                "pose `{label}` is an outlier (robust weight {weight:.3}): bumped, moving or noisy; check it or record it again"
             ),
             Self::CorrelatedSamples => f.write_str(
                 "DD input: denoising correlates neighbouring samples, so these standard deviations (computed as for independent samples) are too small; judge DD by its RMSE on check data"
@@ -295,8 +318,45 @@ pub struct CalibrationResult {
     pub check_residuals: Vec<f64>,
     /// Which pose matched which face (SPS and RLS).
     pub faces: Vec<(SpsFace, String)>,
+    /// The chi-square test of `sigma0^2 = 1`, where the weights are absolute (MD: inverse
+    /// covariances of the means); `None` for unit weights.
+    pub variance_test: Option<VarianceTest>,
     /// Warnings.
     pub warnings: Vec<Warning>,
+}
+
+/// The global test of the adjustment: `r sigma0^2 ~ chi^2(r)` when the weights are right.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VarianceTest {
+    /// `r sigma0^2`.
+    pub statistic: f64,
+    /// Degrees of freedom `r`.
+    pub dof: usize,
+    /// `P(chi^2(r) >= statistic)`: small means the residuals are too large.
+    pub p_value: f64,
+}
+
+impl VarianceTest {
+    /// The test for a variance factor from `dof` redundant observations.
+    ///
+    /// ```
+    /// use imu_lsq::VarianceTest;
+    /// let t = VarianceTest::new(1.0, 14).unwrap();
+    /// assert!((t.p_value - 0.4497).abs() < 1e-3); // chi^2(14) upper tail at 14
+    /// ```
+    pub fn new(sigma0_squared: f64, dof: usize) -> Option<Self> {
+        use statrs::distribution::{ChiSquared, ContinuousCDF};
+        if dof == 0 || !sigma0_squared.is_finite() {
+            return None;
+        }
+        let statistic = sigma0_squared * dof as f64;
+        let p_value = ChiSquared::new(dof as f64).ok()?.sf(statistic);
+        Some(Self {
+            statistic,
+            dof,
+            p_value,
+        })
+    }
 }
 
 impl CalibrationResult {
@@ -443,6 +503,17 @@ impl Finish<'_> {
         if setup.input == InputKind::Denoised {
             warnings.push(Warning::CorrelatedSamples);
         }
+        let variance_test = if setup.input == InputKind::Mean {
+            VarianceTest::new(sigma0 * sigma0, redundancy)
+        } else {
+            None
+        };
+        if let Some(t) = variance_test.filter(|t| t.p_value < 1e-3) {
+            warnings.push(Warning::ModelMisfit {
+                sigma0,
+                p_value: t.p_value,
+            });
+        }
         Ok(CalibrationResult {
             method: self.method,
             input: setup.input,
@@ -465,6 +536,7 @@ impl Finish<'_> {
             rmse_check: (!check_residuals.is_empty()).then(|| rms(&check_residuals)),
             check_residuals,
             faces,
+            variance_test,
             warnings,
         })
     }

@@ -31,6 +31,29 @@ pub struct MpOptions {
     /// Accelerometer poses whose corrected mean directions are within this angle count as
     /// one attitude in the "as many distinct poses as unknowns" rule.
     pub distinct_tolerance_deg: f64,
+    /// Down-weight outlying poses (a bumped pose, an undetected burst).
+    pub robust: Robust,
+}
+
+/// Robust adjustment: iteratively reweighted least squares at the level of poses.
+///
+/// After each adjustment every pose gets a residual size `r_p`: for a mean, `|f| / sqrt(m)`,
+/// its condition's misclosure over its standard error; for samples, `|sum f_i / sqrt(m_i)| /
+/// sqrt(n)`, the pose's mean misclosure standardised by its scatter (a bump is systematic
+/// over a pose, so its pull grows with the number of samples). With the robust scale `s = 1.4826 median(r)`, Huber's weight is 1 for
+/// `r_p <= k s` and `k s / r_p` beyond; the pose's cofactor is divided by its weight and the
+/// adjustment repeated until the weights settle. Poses with a weight below 1 are named in
+/// the warnings.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Robust {
+    /// Ordinary least squares.
+    #[default]
+    None,
+    /// Huber's weights with threshold `k` (in robust standard deviations; 2.5 is usual).
+    Huber {
+        /// The threshold.
+        k: f64,
+    },
 }
 
 impl Default for MpOptions {
@@ -41,6 +64,7 @@ impl Default for MpOptions {
                 ..GaussHelmertOptions::default()
             },
             distinct_tolerance_deg: 5.0,
+            robust: Robust::None,
         }
     }
 }
@@ -54,6 +78,8 @@ struct Magnitude<'a> {
     model: ErrorModel,
     r: f64,
     source: Source<'a>,
+    /// Robust weight of every pose (cofactors are divided by it).
+    pose_weights: Vec<f64>,
     /// `ErrorModel::m_position` of every parameter, looked up once.
     positions: Vec<Option<(usize, usize)>>,
 }
@@ -74,16 +100,16 @@ impl Conditions<3> for Magnitude<'_> {
     fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 3>, &SMatrix<f64, 3, 3>)) {
         match &self.source {
             Source::Samples(poses) => {
-                let id = Matrix3::identity();
-                for p in poses.iter() {
+                for (p, w) in poses.iter().zip(&self.pose_weights) {
+                    let q = Matrix3::identity() / *w;
                     for s in &p.samples {
-                        f(s, &id);
+                        f(s, &q);
                     }
                 }
             }
             Source::Means(m) => {
-                for (l, q) in m {
-                    f(l, q);
+                for ((l, q), w) in m.iter().zip(&self.pose_weights) {
+                    f(l, &(q / *w));
                 }
             }
         }
@@ -194,15 +220,61 @@ pub fn mp(
         InputKind::Raw | InputKind::Denoised => Source::Samples(&used),
     };
     let positions = (0..u).map(ErrorModel::m_position).collect();
-    let conditions = Magnitude {
+    let mut conditions = Magnitude {
         model,
         r,
         source,
         positions,
+        pose_weights: vec![1.0; used.len()],
     };
     let x0 = start.params(model)?;
-    let sol =
-        GaussHelmert::new(options.iteration).solve_named(&conditions, &x0, model.param_names())?;
+    let solver = GaussHelmert::new(options.iteration);
+    let mut sol = solver.solve_named(&conditions, &x0, model.param_names())?;
+    if let Robust::Huber { k } = options.robust {
+        if !(k > 0.0 && k.is_finite()) {
+            return Err(LsqError::InvalidOption(format!(
+                "Huber threshold must be positive, got {k}"
+            )));
+        }
+        for _ in 0..30 {
+            let sizes = pose_residual_sizes(&conditions, sol.adjustment.x.as_slice())?;
+            let mut sorted = sizes.clone();
+            sorted.sort_by(f64::total_cmp);
+            let scale = 1.4826 * sorted[sorted.len() / 2];
+            let weights: Vec<f64> = sizes
+                .iter()
+                .map(|r| {
+                    if scale > 0.0 && *r > k * scale {
+                        k * scale / r
+                    } else {
+                        1.0
+                    }
+                })
+                .collect();
+            let change = weights
+                .iter()
+                .zip(&conditions.pose_weights)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            conditions.pose_weights = weights;
+            sol = solver.solve_named(
+                &conditions,
+                sol.adjustment.x.as_slice(),
+                model.param_names(),
+            )?;
+            if change < 1e-3 {
+                break;
+            }
+        }
+        for (p, w) in used.iter().zip(&conditions.pose_weights) {
+            if *w < 1.0 {
+                warnings.push(Warning::OutlyingPose {
+                    label: p.label.clone(),
+                    weight: *w,
+                });
+            }
+        }
+    }
     let adj = &sol.adjustment;
     for c in &adj.unobservable {
         warnings.push(Warning::Unobservable {
@@ -225,6 +297,34 @@ pub fn mp(
         Vec::new(),
         warnings,
     )
+}
+
+/// `r_p` of every pose at `x` (see [`Robust`]), without its current weight.
+fn pose_residual_sizes(c: &Magnitude<'_>, x: &[f64]) -> Result<Vec<f64>, LsqError> {
+    let lin = c.prepare(x)?;
+    let mut a = vec![0.0; c.unknowns()];
+    // f / sqrt(m): the condition's misclosure over its standard error (signed).
+    let mut eval = |l: &Vector3<f64>, q: &Matrix3<f64>| {
+        let (f, b) = c.evaluate(&lin, l, &mut a);
+        let m = (b.transpose() * q * b)[(0, 0)];
+        f / m.sqrt()
+    };
+    Ok(match &c.source {
+        // For samples, the pose's mean misclosure standardised by the sample scatter: a bump
+        // is systematic over the pose, and its pull grows with the pose's sample count.
+        Source::Samples(poses) => poses
+            .iter()
+            .map(|p| {
+                (p.samples
+                    .iter()
+                    .map(|s| eval(s, &Matrix3::identity()))
+                    .sum::<f64>()
+                    / (p.len() as f64).sqrt())
+                .abs()
+            })
+            .collect(),
+        Source::Means(m) => m.iter().map(|(l, q)| eval(l, q).abs()).collect(),
+    })
 }
 
 /// Number of distinct attitudes: mean directions, seen from a rough centre (a sphere fit),

@@ -320,6 +320,7 @@ pub fn gyro_rotations(
         rmse_check: None,
         check_residuals: Vec::new(),
         faces: Vec::new(),
+        variance_test: None,
         warnings: Vec::new(),
     })
 }
