@@ -109,6 +109,7 @@ fn run(
         input,
         reference_magnitude: s.g,
         check_poses: &s.check,
+        sample_noise: None,
     };
     Ok(match method {
         Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default())?,
@@ -524,6 +525,7 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
             input,
             reference_magnitude: 9.81744,
             check_poses: &[],
+            sample_noise: None,
         };
         let r = imu_lsq::mp(&poses, &setup, &MpOptions::default())?;
         let m = r.calibration.m;
@@ -598,6 +600,7 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
         input: InputKind::Raw,
         reference_magnitude: 9.81744,
         check_poses: &[],
+        sample_noise: None,
     };
     let acc = imu_lsq::mp(&apos, &setup, &MpOptions::default())?;
     let c = acc.calibration.corrector()?;

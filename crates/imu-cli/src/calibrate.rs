@@ -189,6 +189,19 @@ pub struct CalibrateArgs {
     /// Print JSON instead of the table (an object for one result, an array for several).
     #[arg(long)]
     pub json: bool,
+    /// RD: the std of one sample per axis, `SX,SY,SZ` in the log's units; the weights become
+    /// absolute (sigma0 near 1 when the model fits, chi-square test in the result).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        conflicts_with = "noise_from"
+    )]
+    pub sample_noise: Option<Vec<f64>>,
+    /// RD: take the sample noise from a still recording's Allan white-noise density
+    /// (sigma = N sqrt(rate) per axis).
+    #[arg(long)]
+    pub noise_from: Option<PathBuf>,
     /// MP: down-weight outlying poses (Huber IRLS at pose level, k = 2.5); they are named in
     /// the warnings. SPS and RLS need all six faces and stay ordinary least squares.
     #[arg(long)]
@@ -358,6 +371,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
         InputArg::All => InputKind::ALL.to_vec(),
     };
     let dd_opts = args.wavelet.options()?;
+    let sample_noise = sample_noise(args, sensor, quiet, &mut warnings)?;
     let units = match args.units {
         UnitsArg::Si => Units::si(sensor),
         UnitsArg::Counts => Units::Counts,
@@ -393,6 +407,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                     input,
                     reference_magnitude: r,
                     check_poses: check,
+                    sample_noise,
                 };
                 let res = match method {
                     Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default()),
@@ -486,6 +501,40 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The per-sample noise from `--sample-noise` or `--noise-from`.
+fn sample_noise(
+    args: &CalibrateArgs,
+    sensor: SensorKind,
+    quiet: bool,
+    warnings: &mut Vec<String>,
+) -> Result<Option<imu_model::nalgebra::Vector3<f64>>> {
+    if let Some(v) = &args.sample_noise {
+        return Ok(Some(imu_model::nalgebra::Vector3::new(v[0], v[1], v[2])));
+    }
+    let Some(path) = &args.noise_from else {
+        return Ok(None);
+    };
+    let log = args.read.read(path, quiet)?;
+    let s = log
+        .stream_for(sensor)
+        .with_context(|| format!("{}: no {sensor} stream", path.display()))?;
+    let st = imu_io_oars::stream_stats(s).context("the still log has fewer than two samples")?;
+    let mut sigma = imu_model::nalgebra::Vector3::zeros();
+    for axis in 0..3 {
+        let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
+        let a = imu_allan::overlapping_adev(&y, st.rate_hz, imu_allan::Taus::Octave)?;
+        sigma[axis] = imu_allan::fit_noise(&a).white_noise_density * st.rate_hz.sqrt();
+    }
+    warnings.push(format!(
+        "sample noise from the Allan white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
+        path.display(),
+        sigma.x,
+        sigma.y,
+        sigma.z
+    ));
+    Ok(Some(sigma))
 }
 
 /// MP before SPS before RLS; MD before DD before RD.

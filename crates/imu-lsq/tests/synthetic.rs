@@ -528,3 +528,43 @@ fn variance_test_flags_misfit() {
             .is_none()
     );
 }
+
+/// Given the sample noise, RD's weights are absolute: sigma0 near 1, the same stds as unit
+/// weights (the scale cancels), and a chi-square test.
+#[test]
+fn sample_noise_makes_rd_weights_absolute() {
+    use imu_model::nalgebra::Vector3;
+    let mut rng = rng(12);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let dirs = random_directions(&mut rng, 23);
+    let p = poses(&mut rng, &truth, &dirs, G, 300, 0.01);
+    let mut s = setup(ErrorModel::NineParam, InputKind::Raw);
+    let unit = mp(&p, &s, &MpOptions::default()).unwrap();
+    assert!(unit.variance_test.is_none());
+    s.sample_noise = Some(Vector3::repeat(0.01));
+    let abs = mp(&p, &s, &MpOptions::default()).unwrap();
+    assert!((abs.sigma0 - 1.0).abs() < 0.05, "sigma0 {}", abs.sigma0);
+    for (a, b) in abs.std.iter().zip(&unit.std) {
+        assert!((a / b - 1.0).abs() < 1e-6, "{a} vs {b}");
+    }
+    let t = abs.variance_test.expect("absolute weights are tested");
+    assert!(t.p_value > 1e-3, "p {}", t.p_value);
+    // SPS and RLS, levelled: the same.
+    let faces = sps_poses(&mut rng, &truth, 0.0, 300, 0.01);
+    for r in [
+        sps(&faces, &s, &SpsOptions::default()).unwrap(),
+        rls(&faces, &s, &RlsOptions::default()).unwrap(),
+    ] {
+        assert!(
+            (r.sigma0 - 1.0).abs() < 0.05,
+            "{}: sigma0 {}",
+            r.method,
+            r.sigma0
+        );
+    }
+    s.sample_noise = Some(Vector3::new(0.01, 0.0, 0.01));
+    assert!(matches!(
+        mp(&p, &s, &MpOptions::default()),
+        Err(LsqError::InvalidOption(_))
+    ));
+}

@@ -147,6 +147,11 @@ pub struct Setup<'a> {
     pub reference_magnitude: f64,
     /// Poses kept out of the estimate to judge it (RMSE on check data).
     pub check_poses: &'a [StaticPose],
+    /// RD/DD: the std of one sample per axis, in the observations' units (e.g. from the
+    /// Allan white-noise density `N` as `N sqrt(rate)`). Given, the samples' weights are
+    /// absolute: `sigma0` is near 1 when the model fits, and the chi-square test applies.
+    /// `None`: unit weights.
+    pub sample_noise: Option<Vector3<f64>>,
 }
 
 impl<'a> Setup<'a> {
@@ -165,10 +170,26 @@ impl<'a> Setup<'a> {
             input: InputKind::Mean,
             reference_magnitude,
             check_poses: &[],
+            sample_noise: None,
+        }
+    }
+
+    /// The cofactor of one raw sample: `diag(sample_noise^2)`, or the identity.
+    pub(crate) fn sample_cofactor(&self) -> Matrix3<f64> {
+        match self.sample_noise {
+            Some(s) => Matrix3::from_diagonal(&s.component_mul(&s)),
+            None => Matrix3::identity(),
         }
     }
 
     fn validate(&self) -> Result<(), LsqError> {
+        if let Some(s) = self.sample_noise
+            && !s.iter().all(|v| *v > 0.0 && v.is_finite())
+        {
+            return Err(LsqError::InvalidOption(format!(
+                "sample noise must be positive and finite on every axis, got {s:?}"
+            )));
+        }
         if !(self.reference_magnitude > 0.0 && self.reference_magnitude.is_finite()) {
             return Err(LsqError::InvalidOption(format!(
                 "reference magnitude must be positive and finite, got {}",
@@ -503,7 +524,9 @@ impl Finish<'_> {
         if setup.input == InputKind::Denoised {
             warnings.push(Warning::CorrelatedSamples);
         }
-        let variance_test = if setup.input == InputKind::Mean {
+        let absolute = setup.input == InputKind::Mean
+            || (setup.input == InputKind::Raw && setup.sample_noise.is_some());
+        let variance_test = if absolute {
             VarianceTest::new(sigma0 * sigma0, redundancy)
         } else {
             None

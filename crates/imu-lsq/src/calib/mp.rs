@@ -80,6 +80,8 @@ struct Magnitude<'a> {
     source: Source<'a>,
     /// Robust weight of every pose (cofactors are divided by it).
     pose_weights: Vec<f64>,
+    /// Cofactor of one raw sample.
+    sample_cofactor: Matrix3<f64>,
     /// `ErrorModel::m_position` of every parameter, looked up once.
     positions: Vec<Option<(usize, usize)>>,
 }
@@ -101,7 +103,7 @@ impl Conditions<3> for Magnitude<'_> {
         match &self.source {
             Source::Samples(poses) => {
                 for (p, w) in poses.iter().zip(&self.pose_weights) {
-                    let q = Matrix3::identity() / *w;
+                    let q = self.sample_cofactor / *w;
                     for s in &p.samples {
                         f(s, &q);
                     }
@@ -226,6 +228,7 @@ pub fn mp(
         source,
         positions,
         pose_weights: vec![1.0; used.len()],
+        sample_cofactor: setup.sample_cofactor(),
     };
     let x0 = start.params(model)?;
     let solver = GaussHelmert::new(options.iteration);
@@ -317,7 +320,7 @@ fn pose_residual_sizes(c: &Magnitude<'_>, x: &[f64]) -> Result<Vec<f64>, LsqErro
             .map(|p| {
                 (p.samples
                     .iter()
-                    .map(|s| eval(s, &Matrix3::identity()))
+                    .map(|s| eval(s, &c.sample_cofactor))
                     .sum::<f64>()
                     / (p.len() as f64).sqrt())
                 .abs()

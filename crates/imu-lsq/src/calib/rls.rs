@@ -114,6 +114,7 @@ fn run<const U: usize>(
     let mut r_scale = 0.0;
     let mut count = 0usize;
     // Observations as (l, z, R): every sample (R = I) or every pose mean (R = C_mean).
+    let sample_r = setup.sample_cofactor();
     let means = match setup.input {
         InputKind::Mean => Some(mean_observations(&used, &mut warnings)?),
         InputKind::Raw | InputKind::Denoised => None,
@@ -126,7 +127,7 @@ fn run<const U: usize>(
                 Some(m) => f(&m[k].mean, a, &m[k].cofactor)?,
                 None => {
                     for s in &pose.samples {
-                        f(s, a, &Matrix3::identity())?;
+                        f(s, a, &sample_r)?;
                     }
                 }
             }

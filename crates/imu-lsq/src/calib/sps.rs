@@ -37,6 +37,8 @@ struct SpsObservations<'a> {
     means: Option<Vec<(Vector3<f64>, [f64; 9])>>,
     /// Fixed entries of `M` not estimated (the identity for bias-only).
     fixed_m: Matrix3<f64>,
+    /// RD weights per axis (`1 / sigma^2`), unit without a sample noise.
+    sample_weight: [f64; 3],
 }
 
 impl LinearObservations for SpsObservations<'_> {
@@ -66,7 +68,7 @@ impl LinearObservations for SpsObservations<'_> {
                         f(ObservationBlock {
                             design: &design,
                             values: l.as_slice(),
-                            weight: Weight::Unit,
+                            weight: Weight::Diagonal(&self.sample_weight),
                         });
                     }
                 }
@@ -143,6 +145,10 @@ pub fn sps(
         poses: refs.iter().copied().zip(used.iter().copied()).collect(),
         means,
         fixed_m,
+        sample_weight: {
+            let c = setup.sample_cofactor();
+            [1.0 / c[(0, 0)], 1.0 / c[(1, 1)], 1.0 / c[(2, 2)]]
+        },
     };
     let adj = gauss_markov(&obs, RankPolicy::Error, setup.model.param_names())?;
     let calibration = Calibration::from_params(setup.model, adj.x.as_slice())?;
