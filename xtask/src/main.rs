@@ -3,6 +3,7 @@
 //! Run `cargo xtask help` for the list. The tidy checks live in `tests/tidy.rs` and run with
 //! `cargo test`.
 
+mod peers;
 mod report;
 mod synth;
 
@@ -25,6 +26,8 @@ tasks:
                    [--nan N] [--dup N] [--counts] [--truth TRUTH.toml]
   report         regenerate docs/report.md (simulated sessions and the real imu_tk set);
                  --check: fail when the committed file is not what the code produces now
+  peers          our MP, denoise and Allan against scipy, PyWavelets, allantools (a local venv
+                 from PyPI), timed in one run -> docs/peers.md
   example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
   gen-wavelets   regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 + PyWavelets)
   fixtures       regenerate the reference fixtures under fixtures/ (needs python3 + numpy, scipy, PyWavelets)
@@ -73,6 +76,7 @@ fn main() -> Result<()> {
         }
         Some("synth") => synth_cmd(&args[1..]),
         Some("example") => example(),
+        Some("peers") => peers::run(&root()),
         Some("report") => {
             let path = root().join("docs/report.md");
             let check = flag(&args, "--check");
