@@ -452,6 +452,19 @@ fn sweep(out: &mut String, st: &Settings, figures: Option<&Path>) -> Result<()> 
     Ok(())
 }
 
+/// imu_tk's detector settings: a 101-sample window, the level from the first 50 s.
+fn imu_tk_segmentation() -> AnalysisOptions {
+    AnalysisOptions {
+        segment: SegmentOptions {
+            window_s: 1.01,
+            initial_still_s: Some(50.0),
+            trim_s: 0.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
 fn xsens(out: &mut String, root: &Path) -> Result<()> {
     writeln!(
         out,
@@ -468,15 +481,7 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
             },
             &ReadOptions::default(),
         )?;
-        let opts = AnalysisOptions {
-            segment: SegmentOptions {
-                window_s: 1.01,
-                initial_still_s: Some(50.0),
-                trim_s: 0.0,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
+        let opts = imu_tk_segmentation();
         let a = analyse(&log, &opts);
         (
             poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer),
@@ -582,15 +587,7 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
     };
     let alog = read(&acc_path, "t,ax,ay,az")?;
     let glog = read(&gyro_path, "t,gx,gy,gz")?;
-    let opts = AnalysisOptions {
-        segment: SegmentOptions {
-            window_s: 1.01,
-            initial_still_s: Some(50.0),
-            trim_s: 0.0,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let opts = imu_tk_segmentation();
     let segs = analyse(&alog, &opts).segmentation.segments;
     let apos = poses_for(&alog, &segs, SensorKind::Accelerometer);
     let gpos = poses_for(&glog, &segs, SensorKind::Gyroscope);

@@ -99,6 +99,45 @@ pub fn match_faces(
     })
 }
 
+/// The six table-2 poses of a session, as SPS and RLS use them.
+pub(crate) struct SixFaces<'a> {
+    /// The pose of each face, in table-2 order.
+    pub used: Vec<&'a StaticPose>,
+    /// Which pose matched which face.
+    pub faces: Vec<(SpsFace, String)>,
+    /// The reference specific force of each face.
+    pub refs: Vec<Vector3<f64>>,
+    /// Poses left out, duplicates.
+    pub warnings: Vec<Warning>,
+}
+
+/// Validates the setup and poses and matches the six faces (shared by SPS and RLS).
+pub(crate) fn six_faces<'a>(
+    poses: &'a [StaticPose],
+    setup: &super::Setup<'_>,
+    tolerance_deg: f64,
+) -> Result<SixFaces<'a>, LsqError> {
+    setup.validate()?;
+    super::validate_poses(poses)?;
+    let matched = match_faces(poses, setup.reference_magnitude, tolerance_deg)?;
+    let used: Vec<&StaticPose> = matched.pose_of_face.iter().map(|&i| &poses[i]).collect();
+    let faces = SpsFace::ALL
+        .iter()
+        .zip(&used)
+        .map(|(f, p)| (*f, p.label.clone()))
+        .collect();
+    let refs = SpsFace::ALL
+        .iter()
+        .map(|f| f.reference(setup.reference_magnitude))
+        .collect();
+    Ok(SixFaces {
+        used,
+        faces,
+        refs,
+        warnings: matched.warnings,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -21,6 +21,7 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 use crate::LsqError;
 
 pub use faces::{FaceMatch, match_faces};
+use faces::{SixFaces, six_faces};
 pub use mp::{MpOptions, Robust, mp};
 pub use rls::{RlsOptions, rls};
 pub use rotations::{RotationOptions, RotationPair, gyro_rotations, integrate};

@@ -7,11 +7,11 @@
 //! paper gives none), and it is carried to `(M, B)` by the exact Jacobian of
 //! `M = Q^-1` (`dM = -M dQ M`) and `B = M B'` (`dB = -M dQ B + M dB'`).
 
-use imu_model::{Calibration, ErrorModel, SpsFace, StaticPose};
+use imu_model::{Calibration, ErrorModel, StaticPose};
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 
 use super::{
-    Finish, InputKind, Method, Setup, design_rows, match_faces, mean_observations, validate_poses,
+    Finish, InputKind, Method, Setup, SixFaces, design_rows, mean_observations, six_faces,
 };
 use crate::{CalibrationResult, LsqError, RecursiveLeastSquares};
 
@@ -77,21 +77,13 @@ fn run<const U: usize>(
     setup: &Setup<'_>,
     options: &RlsOptions,
 ) -> Result<CalibrationResult, LsqError> {
-    setup.validate()?;
-    validate_poses(poses)?;
     let model = setup.model;
-    let matched = match_faces(poses, setup.reference_magnitude, options.face_tolerance_deg)?;
-    let mut warnings = matched.warnings;
-    let used: Vec<&StaticPose> = matched.pose_of_face.iter().map(|&i| &poses[i]).collect();
-    let faces: Vec<(SpsFace, String)> = SpsFace::ALL
-        .iter()
-        .zip(&used)
-        .map(|(f, p)| (*f, p.label.clone()))
-        .collect();
-    let refs: Vec<Vector3<f64>> = SpsFace::ALL
-        .iter()
-        .map(|f| f.reference(setup.reference_magnitude))
-        .collect();
+    let SixFaces {
+        used,
+        faces,
+        refs,
+        mut warnings,
+    } = six_faces(poses, setup, options.face_tolerance_deg)?;
     // Entries of Q not estimated: the identity for bias-only, zero otherwise.
     let fixed_q = if model == ErrorModel::BiasOnly {
         Matrix3::identity()

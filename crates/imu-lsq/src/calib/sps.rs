@@ -4,12 +4,11 @@
 //! unknowns: row `r` of `l` is `B_r + sum_c M_rc a_c`. Each observation gives three rows of
 //! the design; the parameters follow from weighted linear least squares (eq. 8).
 
-use imu_model::{Calibration, ErrorModel, SpsFace, StaticPose};
+use imu_model::{Calibration, ErrorModel, StaticPose};
 use nalgebra::{Matrix3, Vector3};
 
 use super::{
-    Finish, InputKind, Method, Setup, Warning, design_rows, match_faces, mean_observations,
-    validate_poses,
+    Finish, InputKind, Method, Setup, SixFaces, Warning, design_rows, mean_observations, six_faces,
 };
 use crate::gauss_markov::{LinearObservations, ObservationBlock, Weight, gauss_markov};
 use crate::{CalibrationResult, LsqError, RankPolicy};
@@ -103,20 +102,12 @@ pub fn sps(
     setup: &Setup<'_>,
     options: &SpsOptions,
 ) -> Result<CalibrationResult, LsqError> {
-    setup.validate()?;
-    validate_poses(poses)?;
-    let matched = match_faces(poses, setup.reference_magnitude, options.face_tolerance_deg)?;
-    let mut warnings = matched.warnings;
-    let used: Vec<&StaticPose> = matched.pose_of_face.iter().map(|&i| &poses[i]).collect();
-    let faces: Vec<(SpsFace, String)> = SpsFace::ALL
-        .iter()
-        .zip(&used)
-        .map(|(f, p)| (*f, p.label.clone()))
-        .collect();
-    let refs: Vec<Vector3<f64>> = SpsFace::ALL
-        .iter()
-        .map(|f| f.reference(setup.reference_magnitude))
-        .collect();
+    let SixFaces {
+        used,
+        faces,
+        refs,
+        mut warnings,
+    } = six_faces(poses, setup, options.face_tolerance_deg)?;
     let means = match setup.input {
         InputKind::Mean => Some(
             mean_observations(&used, &mut warnings)?
