@@ -24,8 +24,11 @@ tasks:
                    cargo xtask synth --scenario session|sps|mp|check --seed N --out FILE.sqlite
                    [--poses N] [--still S] [--turn S] [--level-deg D] [--screen-off] [--mark-events]
                    [--nan N] [--dup N] [--counts] [--truth TRUTH.toml]
-  report         regenerate docs/report.md (simulated sessions and the real imu_tk set);
-                 --check: fail when the committed file is not what the code produces now
+  report         regenerate docs/report.md (simulated sessions and the real imu_tk set)
+                   [--seed N] [--monte-carlo N] [--sweep-seeds N]   (defaults 7, 24, 6: seconds;
+                   --monte-carlo 400 takes about a minute in release)
+                 --check: fail when the committed file (default settings) is not what the code
+                   produces now
   peers          our MP, denoise and Allan against scipy, PyWavelets, allantools (a local venv
                  from PyPI), timed in one run -> docs/peers.md
   example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
@@ -85,11 +88,18 @@ fn main() -> Result<()> {
                 std::fs::create_dir_all(&figures)?;
             }
             // --check regenerates the text only; the figures are written by the full run.
-            let text = report::generate(
-                &root(),
-                &report::Settings::default(),
-                (!check).then_some(figures.as_path()),
-            )?;
+            // --check uses the defaults, as the committed file does.
+            let d = report::Settings::default();
+            let settings = if check {
+                d
+            } else {
+                report::Settings {
+                    seed: value(&args, "--seed", d.seed)?,
+                    monte_carlo: value(&args, "--monte-carlo", d.monte_carlo)?,
+                    sweep_seeds: value(&args, "--sweep-seeds", d.sweep_seeds)?,
+                }
+            };
+            let text = report::generate(&root(), &settings, (!check).then_some(figures.as_path()))?;
             if check {
                 let committed = std::fs::read_to_string(&path).unwrap_or_default();
                 if let Some((i, (a, b))) = committed
