@@ -568,3 +568,31 @@ fn sample_noise_makes_rd_weights_absolute() {
         Err(LsqError::InvalidOption(_))
     ));
 }
+
+/// Long poses make MD cofactors tiny (1e-9); RLS must stay well conditioned: the same
+/// estimate and stds as the batch SPS fit of the same means (a regression: a wrong
+/// preconditioning once gave a std of 0 at 5000 samples and failed at 44000).
+#[test]
+fn rls_md_with_long_poses_matches_sps() {
+    for n in [5000, 44_000] {
+        let mut rng = rng(5);
+        let truth = phone_truth(ErrorModel::NineParam);
+        let p = sps_poses(&mut rng, &truth, 0.3, n, 0.012);
+        let s = setup(ErrorModel::NineParam, InputKind::Mean);
+        let r = rls(&p, &s, &RlsOptions::default()).unwrap();
+        let q = sps(&p, &s, &SpsOptions::default()).unwrap();
+        for i in 0..9 {
+            assert!(r.std[i] > 0.0, "n {n} param {i}: std {}", r.std[i]);
+            assert!(
+                (r.std[i] / q.std[i] - 1.0).abs() < 0.15,
+                "n {n} param {i}: {} vs {}",
+                r.std[i],
+                q.std[i]
+            );
+            assert!(
+                (r.params[i] - q.params[i]).abs() < 0.2 * q.std[i],
+                "n {n} param {i}"
+            );
+        }
+    }
+}

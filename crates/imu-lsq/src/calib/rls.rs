@@ -96,12 +96,12 @@ fn run<const U: usize>(
             x0[i] = if r == c { 1.0 } else { 0.0 };
         }
     }
-    // Preconditioning. A vague prior (P0 = 1e8) against cofactors of 1e-7 (pose means) or
-    // design columns of 3e4 (raw counts) leaves the first updates to cancel 16 digits. So the
-    // filter runs on a rescaled but equivalent problem: unknowns Phi' = D Phi with D the RMS
-    // of each design column (1 for the biases), observations and cofactors divided by the
-    // mean cofactor scale c. Then P = D^-1 P' D^-1 is the cofactor matrix in the original
-    // units.
+    // Preconditioning. A vague prior (P0 = 1e8) against cofactors of 1e-9 (means of long
+    // poses) or design columns of 3e4 (raw counts) would leave the first updates to cancel 16
+    // digits. So the filter runs on an equivalent problem: unknowns Phi' = D Phi with D the RMS
+    // of each design column (1 for the biases), cofactors divided by their mean scale c, the
+    // observations as they are (a common factor on every cofactor does not move the
+    // estimate). Then N^-1 = c D^-1 P' D^-1 is the cofactor matrix in the original units.
     let mut col_ss = Vector3::<f64>::zeros();
     let mut r_scale = 0.0;
     let mut count = 0usize;
@@ -144,16 +144,18 @@ fn run<const U: usize>(
         Some((_, c)) => col_rms[c],
     });
     let d_inv = SMatrix::<f64, U, U>::from_diagonal(&d.map(|v| 1.0 / v));
-    let sqrt_c = r_scale.sqrt();
     let mut filter =
         RecursiveLeastSquares::<U>::new(x0.component_mul(&d), options.p0, options.forgetting)?;
     for_each(&mut |l, a, r| {
-        let h = inverse_design::<U>(model, l) * d_inv / sqrt_c;
-        let z = (a - fixed_q * l) / sqrt_c;
+        // Unknowns scaled by D, cofactors by 1/c; observations as they are. A common factor
+        // on every cofactor leaves the estimate unchanged.
+        let h = inverse_design::<U>(model, l) * d_inv;
+        let z = a - fixed_q * l;
         filter.update(&h, &z, &(r / r_scale))
     })?;
     let phi = d_inv * filter.x();
-    let p_orig = d_inv * filter.p() * d_inv;
+    // P' = (sum H'^T (R/c)^-1 H')^-1 = D N^-1 D / c, so N^-1 = c D^-1 P' D^-1.
+    let p_orig = d_inv * filter.p() * d_inv * r_scale;
     // A posteriori variance factor from the final state's residuals.
     let mut vtpv = 0.0;
     let mut n_obs = 0usize;
