@@ -471,7 +471,13 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
         "## 5. The real imu_tk session (Xsens MTi, raw counts)\n"
     )?;
     let full = root.join("../shared/data/imu_tk_xsens/xsens_acc.txt");
-    let (poses, source) = if full.exists() {
+    if !full.exists() {
+        anyhow::bail!(
+            "{} is missing: the report needs ../shared/data beside the repository",
+            full.display()
+        );
+    }
+    let (poses, source) = {
         let spec: ColumnSpec = "t,ax,ay,az".parse()?;
         let log = read_log(
             &full,
@@ -486,27 +492,6 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
         (
             poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer),
             "`../shared/data/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)",
-        )
-    } else {
-        let text = std::fs::read_to_string(root.join("fixtures/imu_tk_xsens/acc_static_100.txt"))
-            .context("the imu_tk cut")?;
-        let mut poses: Vec<StaticPose> = Vec::new();
-        for line in text.lines().filter(|l| !l.starts_with('#')) {
-            let f: Vec<f64> = line
-                .split_whitespace()
-                .filter_map(|x| x.parse().ok())
-                .collect();
-            let k = f[0] as usize;
-            if poses.len() <= k {
-                poses.push(StaticPose::new(format!("interval {k}"), Vec::new()));
-            }
-            poses[k]
-                .samples
-                .push(imu_model::nalgebra::Vector3::new(f[2], f[3], f[4]));
-        }
-        (
-            poses,
-            "the cut `fixtures/imu_tk_xsens/acc_static_100.txt` (imu_tk's 38 intervals, middle 100 samples)",
         )
     };
     writeln!(
@@ -566,11 +551,10 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
     let acc_path = root.join("../shared/data/imu_tk_xsens/xsens_acc.txt");
     let gyro_path = root.join("../shared/data/imu_tk_xsens/xsens_gyro.txt");
     if !(acc_path.exists() && gyro_path.exists()) {
-        writeln!(
-            out,
-            "(The real imu_tk files under ../shared/data are not here; section skipped.)\n"
-        )?;
-        return Ok(());
+        anyhow::bail!(
+            "{} is missing: the report needs ../shared/data beside the repository",
+            gyro_path.display()
+        );
     }
     let read = |p: &Path, cols: &str| -> Result<imu_io_oars::Log> {
         Ok(read_log(

@@ -340,7 +340,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                 UnitsArg::Counts => Units::Counts,
             },
             reference: f64::NAN,
-            source: ReferenceSource::Given,
+            source: ReferenceSource::AccelerometerDirections,
             warnings: warnings.clone(),
         };
         let outcomes = vec![o];

@@ -396,6 +396,10 @@ fn gyro_rotations_on_the_example() {
         "rotations",
     ]);
     assert_eq!(v["method"], "rotations");
+    assert_eq!(
+        v["reference_source"],
+        "gravity directions of the calibrated accelerometer"
+    );
     assert_eq!(v["model"], "12");
     for (name, id) in [
         ("sx", 1.0),

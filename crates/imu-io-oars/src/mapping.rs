@@ -23,12 +23,13 @@
 
 use std::path::Path;
 
-use rusqlite::{Connection, OpenFlags};
 use serde::Deserialize;
 
 use crate::clean::sanitize;
 use crate::log::{LocationFix, Log, StreamKind};
-use crate::oars::{TableSpec, columns, integer, optional, probe, read_table, real, require};
+use crate::oars::{
+    TableSpec, columns, integer, open_read_only, optional, quote, read_table, real, require,
+};
 use crate::{IoError, ReadOptions};
 
 /// A mapping file.
@@ -151,14 +152,7 @@ pub(crate) fn read_mapped(
         source: e,
     })?;
     let m = Mapping::parse(&text)?;
-    if !probe(path)? {
-        return Err(IoError::NotSqlite(path.to_path_buf()));
-    }
-    let conn = Connection::open_with_flags(
-        path,
-        OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
-    )
-    .map_err(|e| IoError::sqlite(path, e))?;
+    let conn = open_read_only(path)?;
     let mut log = Log::default();
     for s in &m.stream {
         let k = kind(&s.kind)?;
@@ -201,17 +195,16 @@ pub(crate) fn read_mapped(
         }
         require(path, &l.table, &cols, &need)?;
         let scale = unit_ns(&l.time_unit)?;
-        let q = |n: &str| format!("\"{}\"", n.replace('"', "\"\""));
         let sql = format!(
             "SELECT {}, {}, {}, {} FROM {}",
-            q(&l.time),
-            q(&l.latitude),
-            q(&l.longitude),
+            quote(&l.time),
+            quote(&l.latitude),
+            quote(&l.longitude),
             l.altitude
                 .as_deref()
-                .map(q)
+                .map(quote)
                 .unwrap_or_else(|| "NULL".into()),
-            q(&l.table)
+            quote(&l.table)
         );
         let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
         let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;

@@ -111,7 +111,7 @@ pub(crate) struct TableSpec<'a> {
     pub value_scale: f64,
 }
 
-fn quote(name: &str) -> String {
+pub(crate) fn quote(name: &str) -> String {
     format!("\"{}\"", name.replace('"', "\"\""))
 }
 
@@ -207,16 +207,21 @@ pub(crate) fn read_table(
     })
 }
 
-/// Opens an OARS log read-only and reads what `opts` asks for.
-pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+/// Opens an SQLite log read-only, after checking that it is one.
+pub(crate) fn open_read_only(path: &Path) -> Result<Connection, IoError> {
     if !probe(path)? {
         return Err(IoError::NotSqlite(path.to_path_buf()));
     }
-    let conn = Connection::open_with_flags(
+    Connection::open_with_flags(
         path,
         OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
     )
-    .map_err(|e| IoError::sqlite(path, e))?;
+    .map_err(|e| IoError::sqlite(path, e))
+}
+
+/// Opens an OARS log read-only and reads what `opts` asks for.
+pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    let conn = open_read_only(path)?;
     let tables: Vec<String> = {
         let mut st = conn
             .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")

@@ -91,6 +91,9 @@ pub enum ReferenceSource {
     StandardGravity,
     /// Earth's rotation rate.
     EarthRate,
+    /// No magnitude: the gravity directions of a calibrated accelerometer (the gyroscope's
+    /// rotations between still poses).
+    AccelerometerDirections,
 }
 
 impl ReferenceSource {
@@ -124,6 +127,9 @@ impl fmt::Display for ReferenceSource {
                 f.write_str("standard gravity 9.80665 (fallback: site unknown)")
             }
             Self::EarthRate => f.write_str("Earth rotation rate 7.292115e-5 rad/s"),
+            Self::AccelerometerDirections => {
+                f.write_str("gravity directions of the calibrated accelerometer")
+            }
         }
     }
 }

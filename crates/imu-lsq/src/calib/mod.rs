@@ -447,31 +447,38 @@ pub(crate) fn mean_observations(
 ) -> Result<Vec<MeanObservation>, LsqError> {
     poses
         .iter()
-        .map(|p| {
-            let st = p.statistics()?;
-            let mut c = st.covariance_of_mean;
-            let trace = c.trace();
-            // Below this the spread is rounding of identical samples, not noise.
-            let floor = 3.0 * (1e-10 * st.mean.norm()).powi(2);
-            if trace.is_nan() || trace <= floor {
-                return Err(LsqError::DegeneratePose {
-                    label: p.label.clone(),
-                });
-            }
-            let eig = c.symmetric_eigenvalues();
-            let (lo, hi) = (eig.min(), eig.max());
-            if lo <= 1e-10 * hi {
-                c += Matrix3::identity() * (1e-6 * trace / 3.0).max(hi * 1e-10);
-                warnings.push(Warning::CovarianceRegularised {
-                    label: p.label.clone(),
-                });
-            }
-            Ok(MeanObservation {
-                mean: st.mean,
-                cofactor: c,
-            })
-        })
+        .map(|p| mean_observation(&p.label, &p.statistics()?, warnings))
         .collect()
+}
+
+/// One pose's mean and the covariance of that mean, from its statistics; a singular
+/// covariance is regularised with a warning, a zero one (constant samples) is an error.
+pub(crate) fn mean_observation(
+    label: &str,
+    st: &imu_model::PoseStatistics,
+    warnings: &mut Vec<Warning>,
+) -> Result<MeanObservation, LsqError> {
+    let mut c = st.covariance_of_mean;
+    let trace = c.trace();
+    // Below this the spread is rounding of identical samples, not noise.
+    let floor = 3.0 * (1e-10 * st.mean.norm()).powi(2);
+    if trace.is_nan() || trace <= floor {
+        return Err(LsqError::DegeneratePose {
+            label: label.to_string(),
+        });
+    }
+    let eig = c.symmetric_eigenvalues();
+    let (lo, hi) = (eig.min(), eig.max());
+    if lo <= 1e-10 * hi {
+        c += Matrix3::identity() * (1e-6 * trace / 3.0).max(hi * 1e-10);
+        warnings.push(Warning::CovarianceRegularised {
+            label: label.to_string(),
+        });
+    }
+    Ok(MeanObservation {
+        mean: st.mean,
+        cofactor: c,
+    })
 }
 
 /// `|corrected| - r` of every sample of the poses.

@@ -10,12 +10,12 @@
 //! Start values come from a closed-form ellipsoid fit ([`super::ellipsoid_start`]), so the
 //! iteration converges from raw ADC counts as from SI units.
 
-use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
+use imu_model::{Calibration, ErrorModel, PoseStatistics, SensorKind, StaticPose};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::start::rough_center;
 use super::{
-    Finish, InputKind, Method, Setup, Warning, ellipsoid_start, mean_observations, validate_poses,
+    Finish, InputKind, Method, Setup, Warning, ellipsoid_start, mean_observation, validate_poses,
 };
 use crate::gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions};
 use crate::normal::{RankPolicy, describe_combination};
@@ -178,10 +178,12 @@ pub fn mp(
     }
     let used: Vec<&StaticPose> = poses.iter().collect();
     let mut warnings = Vec::new();
-    let mean_vectors: Vec<Vector3<f64>> = used
+    // One pass over the samples: means (start values), covariances (noise check, MD weights).
+    let stats: Vec<PoseStatistics> = used
         .iter()
-        .map(|p| p.statistics().map(|s| s.mean))
+        .map(|p| p.statistics())
         .collect::<Result<_, _>>()?;
+    let mean_vectors: Vec<Vector3<f64>> = stats.iter().map(|s| s.mean).collect();
     let is_gyro = setup.sensor == SensorKind::Gyroscope;
     if !is_gyro {
         let distinct = count_distinct(&mean_vectors, options.distinct_tolerance_deg);
@@ -199,8 +201,7 @@ pub fn mp(
     if setup.input != InputKind::Mean {
         // RMS per-axis noise of the samples: trace of the pooled sample covariance / 3.
         let (mut ss, mut dof) = (0.0, 0usize);
-        for p in &used {
-            let st = p.statistics()?;
+        for st in &stats {
             ss += st.covariance.trace() * (st.count.saturating_sub(1)) as f64;
             dof += st.count.saturating_sub(1);
         }
@@ -214,10 +215,12 @@ pub fn mp(
     }
     let source = match setup.input {
         InputKind::Mean => Source::Means(
-            mean_observations(&used, &mut warnings)?
-                .iter()
-                .map(|m| (m.mean, m.cofactor))
-                .collect(),
+            used.iter()
+                .zip(&stats)
+                .map(|(p, st)| {
+                    mean_observation(&p.label, st, &mut warnings).map(|m| (m.mean, m.cofactor))
+                })
+                .collect::<Result<_, _>>()?,
         ),
         InputKind::Raw | InputKind::Denoised => Source::Samples(&used),
     };
