@@ -104,12 +104,10 @@ fn run(
         s.poses.clone()
     };
     let setup = Setup {
-        sensor: SensorKind::Accelerometer,
         model,
         input,
-        reference_magnitude: s.g,
         check_poses: &s.check,
-        sample_noise: None,
+        ..Setup::new(SensorKind::Accelerometer, s.g)
     };
     Ok(match method {
         Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default())?,
@@ -510,12 +508,10 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
     )?;
     for input in [InputKind::Raw, InputKind::Mean] {
         let setup = Setup {
-            sensor: SensorKind::Accelerometer,
             model: ErrorModel::NineParam,
             input,
-            reference_magnitude: 9.81744,
             check_poses: &[],
-            sample_noise: None,
+            ..Setup::new(SensorKind::Accelerometer, 9.81744)
         };
         let r = imu_lsq::mp(&poses, &setup, &MpOptions::default())?;
         let m = r.calibration.m;
@@ -576,12 +572,10 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
     let apos = poses_for(&alog, &segs, SensorKind::Accelerometer);
     let gpos = poses_for(&glog, &segs, SensorKind::Gyroscope);
     let mut setup = Setup {
-        sensor: SensorKind::Accelerometer,
         model: ErrorModel::NineParam,
         input: InputKind::Raw,
-        reference_magnitude: 9.81744,
         check_poses: &[],
-        sample_noise: None,
+        ..Setup::new(SensorKind::Accelerometer, 9.81744)
     };
     let acc = imu_lsq::mp(&apos, &setup, &MpOptions::default())?;
     let c = acc.calibration.corrector()?;

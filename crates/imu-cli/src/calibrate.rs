@@ -154,6 +154,15 @@ impl WaveletArgs {
     }
 }
 
+/// The weights of `--robust`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RobustKind {
+    /// Huber's weights (k = 2.5): bounded influence.
+    Huber,
+    /// Tukey's biweight (c = 4.685): redescending, removes outlying samples.
+    Tukey,
+}
+
 /// Arguments of `calibrate`.
 #[derive(Args, Debug)]
 pub struct CalibrateArgs {
@@ -202,10 +211,19 @@ pub struct CalibrateArgs {
     /// (sigma = N sqrt(rate) per axis).
     #[arg(long)]
     pub noise_from: Option<PathBuf>,
-    /// MP: down-weight outlying poses (Huber IRLS at pose level, k = 2.5); they are named in
-    /// the warnings. SPS and RLS need all six faces and stay ordinary least squares.
-    #[arg(long)]
-    pub robust: bool,
+    /// Robust adjustment: every method down-weights outlying samples within a pose (a tap, a
+    /// burst) with Tukey's biweight (c = 4.685, removes them) or Huber's weights (k = 2.5,
+    /// bounds their pull); MP also down-weights outlying poses (Huber). Both are named in the
+    /// warnings. SPS and RLS need all six faces, so a bumped face is flagged (sigma0's
+    /// chi-square test), not removed. `--robust` alone means `--robust=tukey`.
+    #[arg(
+        long,
+        value_enum,
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = "tukey"
+    )]
+    pub robust: Option<RobustKind>,
     /// For --method rotations: the accelerometer calibration that defines the frame
     /// (default: MP on pose means from this log).
     #[arg(long)]
@@ -392,38 +410,31 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                     );
                 }
                 // Check data are always judged on their raw samples.
-                let fit = if input == InputKind::Denoised {
-                    if denoised_poses.is_none() {
-                        denoised_poses = Some(denoised(&poses, &dd_opts)?);
-                    }
-                    denoised_poses.clone().unwrap_or_default()
+                if input == InputKind::Denoised && denoised_poses.is_none() {
+                    denoised_poses = Some(denoised(&poses, &dd_opts)?);
+                }
+                let fit: &[StaticPose] = if input == InputKind::Denoised {
+                    denoised_poses.as_deref().unwrap_or_default()
                 } else {
-                    poses.clone()
+                    &poses
                 };
                 let check = &check_poses;
                 let setup = Setup {
-                    sensor,
                     model,
                     input,
-                    reference_magnitude: r,
                     check_poses: check,
                     sample_noise,
+                    robust: match args.robust {
+                        None => imu_lsq::Robust::None,
+                        Some(RobustKind::Huber) => imu_lsq::Robust::HUBER,
+                        Some(RobustKind::Tukey) => imu_lsq::Robust::TUKEY,
+                    },
+                    ..Setup::new(sensor, r)
                 };
                 let res = match method {
-                    Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default()),
-                    Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default()),
-                    Method::Mp => imu_lsq::mp(
-                        &fit,
-                        &setup,
-                        &MpOptions {
-                            robust: if args.robust {
-                                imu_lsq::Robust::Huber { k: 2.5 }
-                            } else {
-                                imu_lsq::Robust::None
-                            },
-                            ..MpOptions::default()
-                        },
-                    ),
+                    Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
+                    Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
+                    Method::Mp => imu_lsq::mp(fit, &setup, &MpOptions::default()),
                     Method::Rotations => unreachable!("handled above"),
                 }?;
                 Ok(res)
@@ -444,11 +455,6 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                 result: result.map_err(|e| format!("{e:#}")),
             });
         }
-    }
-    if args.robust && methods.iter().any(|m| *m != Method::Mp) {
-        warnings.push(
-            "--robust applies to MP only: SPS and RLS need every one of the six faces".into(),
-        );
     }
     let ran: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_ok()).collect();
     let ctx = report::Context {

@@ -501,3 +501,48 @@ fn allan_on_a_still_log() {
     assert!(yaml.contains("accelerometer_noise_density: 0.00"), "{yaml}");
     assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
 }
+
+#[test]
+fn robust_option_runs_every_method_and_parses_strictly() {
+    let example = fixture("example.sqlite");
+    // `--robust` alone (Tukey) may stand before the log; every method runs and MP still
+    // recovers the truth.
+    let v = run_json(&[
+        "calibrate",
+        "--robust",
+        example.to_str().unwrap(),
+        "--sensor",
+        "accel",
+        "--method",
+        "all",
+        "--input",
+        "md",
+    ]);
+    let a = v.as_array().unwrap();
+    assert_eq!(a.len(), 3);
+    for r in a {
+        assert!(r.get("error").is_none(), "{r}");
+    }
+    let t = truth();
+    for (name, tv) in t["accel"]["parameters"].as_object().unwrap() {
+        let (est, std) = (
+            a[2]["parameters"][name].as_f64().unwrap(),
+            a[2]["std"][name].as_f64().unwrap(),
+        );
+        let tv = tv.as_f64().unwrap();
+        assert!((est - tv).abs() < 4.5 * std, "{name}: {est} vs {tv}");
+    }
+    let huber = run_json(&[
+        "calibrate",
+        example.to_str().unwrap(),
+        "--sensor",
+        "accel",
+        "--robust=huber",
+    ]);
+    assert_eq!(huber["method"], "mp");
+    cli()
+        .args(["calibrate", example.to_str().unwrap(), "--robust=bogus"])
+        .assert()
+        .failure()
+        .code(2);
+}

@@ -50,8 +50,8 @@ mod rls;
 
 pub use calib::{
     CalibrationResult, FaceMatch, InputKind, Method, MpOptions, RlsOptions, Robust,
-    RotationOptions, RotationPair, Setup, SpsOptions, VarianceTest, Warning, ellipsoid_start,
-    gyro_rotations, integrate, match_faces, mp, rls, sps,
+    RotationOptions, RotationPair, SampleWeights, Setup, SpsOptions, VarianceTest, Warning,
+    ellipsoid_start, gyro_rotations, integrate, match_faces, mp, rls, sps,
 };
 pub use error::LsqError;
 pub use gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions, GaussHelmertSolution};

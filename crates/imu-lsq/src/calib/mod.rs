@@ -8,6 +8,7 @@
 mod faces;
 mod mp;
 mod rls;
+mod robust;
 mod rotations;
 mod sps;
 mod start;
@@ -22,8 +23,10 @@ use crate::LsqError;
 
 pub use faces::{FaceMatch, match_faces};
 use faces::{SixFaces, six_faces};
-pub use mp::{MpOptions, Robust, mp};
+pub use mp::{MpOptions, mp};
 pub use rls::{RlsOptions, rls};
+pub(crate) use robust::PoseWeighting;
+pub use robust::{Robust, SampleWeights};
 pub use rotations::{RotationOptions, RotationPair, gyro_rotations, integrate};
 pub use sps::{SpsOptions, sps};
 pub use start::ellipsoid_start;
@@ -153,6 +156,9 @@ pub struct Setup<'a> {
     /// absolute: `sigma0` is near 1 when the model fits, and the chi-square test applies.
     /// `None`: unit weights.
     pub sample_noise: Option<Vector3<f64>>,
+    /// Huber weights for outlying samples within a pose (every method) and for outlying
+    /// poses (MP); see [`Robust`].
+    pub robust: Robust,
 }
 
 impl<'a> Setup<'a> {
@@ -172,6 +178,7 @@ impl<'a> Setup<'a> {
             reference_magnitude,
             check_poses: &[],
             sample_noise: None,
+            robust: Robust::None,
         }
     }
 
@@ -247,6 +254,16 @@ pub enum Warning {
         /// The test's p-value.
         p_value: f64,
     },
+    /// The robust adjustment down-weighted samples within a pose enough to move its mean.
+    OutlyingSamples {
+        /// The pose's label.
+        label: String,
+        /// Samples with a weight below one half.
+        downweighted: usize,
+        /// How far the plain mean is from the robust one, in standard errors (widened by the
+        /// samples' lag-1 correlation).
+        shift_sigma: f64,
+    },
     /// The robust adjustment down-weighted a pose.
     OutlyingPose {
         /// The pose's label.
@@ -287,6 +304,14 @@ impl fmt::Display for Warning {
             Self::OutlyingPose { label, weight } => write!(
                 f,
                 "pose `{label}` is an outlier (robust weight {weight:.3}): bumped, moving or noisy; check it or record it again"
+            ),
+            Self::OutlyingSamples {
+                label,
+                downweighted,
+                shift_sigma,
+            } => write!(
+                f,
+                "pose `{label}`: {downweighted} samples down-weighted (a tap or burst inside the pose?); the plain mean would be {shift_sigma:.1} standard errors away"
             ),
             Self::CorrelatedSamples => f.write_str(
                 "DD input: denoising correlates neighbouring samples, so these standard deviations (computed as for independent samples) are too small; judge DD by its RMSE on check data"
@@ -439,15 +464,17 @@ pub(crate) struct MeanObservation {
     pub cofactor: Matrix3<f64>,
 }
 
-/// Reduces poses to means; a singular covariance is regularised with a warning, a zero one
-/// is an error.
+/// Reduces poses to means from their (plain or robust) statistics; a singular covariance is
+/// regularised with a warning, a zero one is an error.
 pub(crate) fn mean_observations(
     poses: &[&StaticPose],
+    stats: &[imu_model::PoseStatistics],
     warnings: &mut Vec<Warning>,
 ) -> Result<Vec<MeanObservation>, LsqError> {
     poses
         .iter()
-        .map(|p| mean_observation(&p.label, &p.statistics()?, warnings))
+        .zip(stats)
+        .map(|(p, st)| mean_observation(&p.label, st, warnings))
         .collect()
 }
 

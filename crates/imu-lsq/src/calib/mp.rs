@@ -10,12 +10,13 @@
 //! Start values come from a closed-form ellipsoid fit ([`super::ellipsoid_start`]), so the
 //! iteration converges from raw ADC counts as from SI units.
 
-use imu_model::{Calibration, ErrorModel, PoseStatistics, SensorKind, StaticPose};
+use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::start::rough_center;
 use super::{
-    Finish, InputKind, Method, Setup, Warning, ellipsoid_start, mean_observation, validate_poses,
+    Finish, InputKind, Method, PoseWeighting, Robust, Setup, Warning, ellipsoid_start,
+    mean_observation, validate_poses,
 };
 use crate::gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions};
 use crate::normal::{RankPolicy, describe_combination};
@@ -31,29 +32,6 @@ pub struct MpOptions {
     /// Accelerometer poses whose corrected mean directions are within this angle count as
     /// one attitude in the "as many distinct poses as unknowns" rule.
     pub distinct_tolerance_deg: f64,
-    /// Down-weight outlying poses (a bumped pose, an undetected burst).
-    pub robust: Robust,
-}
-
-/// Robust adjustment: iteratively reweighted least squares at the level of poses.
-///
-/// After each adjustment every pose gets a residual size `r_p`: for a mean, `|f| / sqrt(m)`,
-/// its condition's misclosure over its standard error; for samples, `|sum f_i / sqrt(m_i)| /
-/// sqrt(n)`, the pose's mean misclosure standardised by its scatter (a bump is systematic
-/// over a pose, so its pull grows with the number of samples). With the robust scale `s = 1.4826 median(r)`, Huber's weight is 1 for
-/// `r_p <= k s` and `k s / r_p` beyond; the pose's cofactor is divided by its weight and the
-/// adjustment repeated until the weights settle. Poses with a weight below 1 are named in
-/// the warnings.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub enum Robust {
-    /// Ordinary least squares.
-    #[default]
-    None,
-    /// Huber's weights with threshold `k` (in robust standard deviations; 2.5 is usual).
-    Huber {
-        /// The threshold.
-        k: f64,
-    },
 }
 
 impl Default for MpOptions {
@@ -64,13 +42,13 @@ impl Default for MpOptions {
                 ..GaussHelmertOptions::default()
             },
             distinct_tolerance_deg: 5.0,
-            robust: Robust::None,
         }
     }
 }
 
 enum Source<'a> {
-    Samples(&'a [&'a StaticPose]),
+    /// The poses, with their robust sample weights when robust.
+    Samples(&'a [&'a StaticPose], Vec<Option<super::SampleWeights>>),
     Means(Vec<(Vector3<f64>, Matrix3<f64>)>),
 }
 
@@ -101,17 +79,34 @@ impl Conditions<3> for Magnitude<'_> {
 
     fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 3>, &SMatrix<f64, 3, 3>)) {
         match &self.source {
-            Source::Samples(poses) => {
-                for (p, w) in poses.iter().zip(&self.pose_weights) {
+            Source::Samples(poses, sample_weights) => {
+                for ((p, w), sw) in poses.iter().zip(&self.pose_weights).zip(sample_weights) {
+                    if *w == 0.0 {
+                        continue;
+                    }
                     let q = self.sample_cofactor / *w;
-                    for s in &p.samples {
-                        f(s, &q);
+                    match sw {
+                        None => {
+                            for s in &p.samples {
+                                f(s, &q);
+                            }
+                        }
+                        Some(sw) => {
+                            for s in &p.samples {
+                                let ws = sw.weight(s);
+                                if ws > 0.0 {
+                                    f(s, &(q / ws));
+                                }
+                            }
+                        }
                     }
                 }
             }
             Source::Means(m) => {
                 for ((l, q), w) in m.iter().zip(&self.pose_weights) {
-                    f(l, &(q / *w));
+                    if *w > 0.0 {
+                        f(l, &(q / *w));
+                    }
                 }
             }
         }
@@ -178,11 +173,12 @@ pub fn mp(
     }
     let used: Vec<&StaticPose> = poses.iter().collect();
     let mut warnings = Vec::new();
-    // One pass over the samples: means (start values), covariances (noise check, MD weights).
-    let stats: Vec<PoseStatistics> = used
-        .iter()
-        .map(|p| p.statistics())
-        .collect::<Result<_, _>>()?;
+    // One pass over the samples: means (start values), covariances (noise check, MD weights);
+    // robust ones (Huber within each pose) when asked for.
+    let PoseWeighting {
+        weights: sample_weights,
+        stats,
+    } = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     let mean_vectors: Vec<Vector3<f64>> = stats.iter().map(|s| s.mean).collect();
     let is_gyro = setup.sensor == SensorKind::Gyroscope;
     if !is_gyro {
@@ -222,7 +218,7 @@ pub fn mp(
                 })
                 .collect::<Result<_, _>>()?,
         ),
-        InputKind::Raw | InputKind::Denoised => Source::Samples(&used),
+        InputKind::Raw | InputKind::Denoised => Source::Samples(&used, sample_weights),
     };
     let positions = (0..u).map(ErrorModel::m_position).collect();
     let mut conditions = Magnitude {
@@ -236,12 +232,15 @@ pub fn mp(
     let x0 = start.params(model)?;
     let solver = GaussHelmert::new(options.iteration);
     let mut sol = solver.solve_named(&conditions, &x0, model.param_names())?;
-    if let Robust::Huber { k } = options.robust {
-        if !(k > 0.0 && k.is_finite()) {
-            return Err(LsqError::InvalidOption(format!(
-                "Huber threshold must be positive, got {k}"
-            )));
-        }
+    // Pose-level IRLS, always with Huber's weights (Tukey's `c` applies within poses): with
+    // a few dozen poses a redescending weight loses too much (measured: Tukey at pose level
+    // moved a clean 23-pose MD fit by 1.3 std).
+    let stages: &[Robust] = match setup.robust {
+        Robust::None => &[],
+        Robust::Tukey { .. } => &[Robust::HUBER],
+        Robust::Huber { .. } => std::slice::from_ref(&setup.robust),
+    };
+    for &stage in stages {
         for _ in 0..30 {
             let sizes = pose_residual_sizes(&conditions, sol.adjustment.x.as_slice())?;
             let mut sorted = sizes.clone();
@@ -250,8 +249,8 @@ pub fn mp(
             let weights: Vec<f64> = sizes
                 .iter()
                 .map(|r| {
-                    if scale > 0.0 && *r > k * scale {
-                        k * scale / r
+                    if scale > 0.0 {
+                        stage.weight(r / scale)
                     } else {
                         1.0
                     }
@@ -272,6 +271,8 @@ pub fn mp(
                 break;
             }
         }
+    }
+    if setup.robust != Robust::None {
         for (p, w) in used.iter().zip(&conditions.pose_weights) {
             if *w < 1.0 {
                 warnings.push(Warning::OutlyingPose {
@@ -305,7 +306,7 @@ pub fn mp(
     )
 }
 
-/// `r_p` of every pose at `x` (see [`Robust`]), without its current weight.
+/// `r_p` of every pose at `x` (see [`super::Robust`]), without its current weight.
 fn pose_residual_sizes(c: &Magnitude<'_>, x: &[f64]) -> Result<Vec<f64>, LsqError> {
     let lin = c.prepare(x)?;
     let mut a = vec![0.0; c.unknowns()];
@@ -318,15 +319,18 @@ fn pose_residual_sizes(c: &Magnitude<'_>, x: &[f64]) -> Result<Vec<f64>, LsqErro
     Ok(match &c.source {
         // For samples, the pose's mean misclosure standardised by the sample scatter: a bump
         // is systematic over the pose, and its pull grows with the pose's sample count.
-        Source::Samples(poses) => poses
+        // With robust sample weights w_i: |sum w_i f_i / sigma_i| / sqrt(sum w_i^2).
+        Source::Samples(poses, weights) => poses
             .iter()
-            .map(|p| {
-                (p.samples
-                    .iter()
-                    .map(|s| eval(s, &c.sample_cofactor))
-                    .sum::<f64>()
-                    / (p.len() as f64).sqrt())
-                .abs()
+            .zip(weights)
+            .map(|(p, sw)| {
+                let (mut sum, mut w2) = (0.0, 0.0);
+                for s in &p.samples {
+                    let w = sw.as_ref().map_or(1.0, |sw| sw.weight(s));
+                    sum += w * eval(s, &c.sample_cofactor);
+                    w2 += w * w;
+                }
+                (sum / w2.sqrt()).abs()
             })
             .collect(),
         Source::Means(m) => m.iter().map(|(l, q)| eval(l, q).abs()).collect(),

@@ -11,7 +11,8 @@ use imu_model::{Calibration, ErrorModel, StaticPose};
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 
 use super::{
-    Finish, InputKind, Method, Setup, SixFaces, design_rows, mean_observations, six_faces,
+    Finish, InputKind, Method, PoseWeighting, Setup, SixFaces, design_rows, mean_observations,
+    six_faces,
 };
 use crate::{CalibrationResult, LsqError, RecursiveLeastSquares};
 
@@ -107,8 +108,9 @@ fn run<const U: usize>(
     let mut count = 0usize;
     // Observations as (l, z, R): every sample (R = I) or every pose mean (R = C_mean).
     let sample_r = setup.sample_cofactor();
+    let weighting = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     let means = match setup.input {
-        InputKind::Mean => Some(mean_observations(&used, &mut warnings)?),
+        InputKind::Mean => Some(mean_observations(&used, &weighting.stats, &mut warnings)?),
         InputKind::Raw | InputKind::Denoised => None,
     };
     type Visit<'v> =
@@ -119,7 +121,11 @@ fn run<const U: usize>(
                 Some(m) => f(&m[k].mean, a, &m[k].cofactor)?,
                 None => {
                     for s in &pose.samples {
-                        f(s, a, &sample_r)?;
+                        // A zero robust weight (Tukey) drops the sample.
+                        let w = weighting.weight(k, s);
+                        if w > 0.0 {
+                            f(s, a, &(sample_r / w))?;
+                        }
                     }
                 }
             }

@@ -8,7 +8,8 @@ use imu_model::{Calibration, ErrorModel, StaticPose};
 use nalgebra::{Matrix3, Vector3};
 
 use super::{
-    Finish, InputKind, Method, Setup, SixFaces, Warning, design_rows, mean_observations, six_faces,
+    Finish, InputKind, Method, PoseWeighting, Setup, SixFaces, Warning, design_rows,
+    mean_observations, six_faces,
 };
 use crate::gauss_markov::{LinearObservations, ObservationBlock, Weight, gauss_markov};
 use crate::{CalibrationResult, LsqError, RankPolicy};
@@ -38,6 +39,8 @@ struct SpsObservations<'a> {
     fixed_m: Matrix3<f64>,
     /// RD weights per axis (`1 / sigma^2`), unit without a sample noise.
     sample_weight: [f64; 3],
+    /// Robust sample weights within each pose, when robust.
+    weighting: PoseWeighting,
 }
 
 impl LinearObservations for SpsObservations<'_> {
@@ -64,10 +67,16 @@ impl LinearObservations for SpsObservations<'_> {
                 None => {
                     for s in &pose.samples {
                         let l = s - fixed;
+                        let w = self.weighting.weight(k, s);
+                        if w == 0.0 {
+                            // Tukey's weights drop the sample.
+                            continue;
+                        }
+                        let sw = self.sample_weight.map(|v| v * w);
                         f(ObservationBlock {
                             design: &design,
                             values: l.as_slice(),
-                            weight: Weight::Diagonal(&self.sample_weight),
+                            weight: Weight::Diagonal(&sw),
                         });
                     }
                 }
@@ -108,9 +117,10 @@ pub fn sps(
         refs,
         mut warnings,
     } = six_faces(poses, setup, options.face_tolerance_deg)?;
+    let weighting = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     let means = match setup.input {
         InputKind::Mean => Some(
-            mean_observations(&used, &mut warnings)?
+            mean_observations(&used, &weighting.stats, &mut warnings)?
                 .into_iter()
                 .map(|m| {
                     let w = m.cofactor.try_inverse().unwrap_or_else(Matrix3::zeros);
@@ -140,6 +150,7 @@ pub fn sps(
             let c = setup.sample_cofactor();
             [1.0 / c[(0, 0)], 1.0 / c[(1, 1)], 1.0 / c[(2, 2)]]
         },
+        weighting,
     };
     let adj = gauss_markov(&obs, RankPolicy::Error, setup.model.param_names())?;
     let calibration = Calibration::from_params(setup.model, adj.x.as_slice())?;
