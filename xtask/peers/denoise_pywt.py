@@ -2,8 +2,10 @@
 threshold from median(|d1|)/0.6745 on every detail level, waverec), db4, 6 levels,
 symmetric mode, on the same signal as crates/imu-wavelet/benches/denoise.rs.
 
-Run: python3 xtask/peers/denoise_pywt.py [N] [REPEATS]   (numpy, PyWavelets)
-Prints the median and min wall time of REPEATS runs.
+Run: python3 xtask/peers/denoise_pywt.py [N] [REPEATS] [IN.f64 OUT.f64]   (numpy, PyWavelets)
+Prints the median and min wall time of REPEATS runs. With IN.f64 (little-endian f64, as
+`cargo xtask peers` writes it) the signal is read from there instead, and the denoised
+signal is written to OUT.f64 so that it can be compared with ours.
 """
 import statistics
 import sys
@@ -32,8 +34,11 @@ def denoise(x):
 def main():
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 10_000_000
     reps = int(sys.argv[2]) if len(sys.argv) > 2 else 10
-    x = signal(n)
-    denoise(x)  # warm up
+    x = np.fromfile(sys.argv[3], dtype="<f8") if len(sys.argv) > 4 else signal(n)
+    n = len(x)
+    y = denoise(x)  # warm up
+    if len(sys.argv) > 4:
+        y.astype("<f8").tofile(sys.argv[4])
     times = []
     for _ in range(reps):
         t0 = time.perf_counter()

@@ -29,8 +29,9 @@ tasks:
                    --monte-carlo 400 takes about a minute in release)
                  --check: fail when the committed file (default settings) is not what the code
                    produces now
-  peers          our MP, denoise and Allan against scipy, PyWavelets, allantools (a local venv
-                 from PyPI), timed in one run -> docs/peers.md
+  peers          our MP, SPS, denoise and Allan against scipy, the imu-calib crate, imucal,
+                 PyWavelets, allantools (a local venv from PyPI), timed in one run on the same
+                 data -> the peers section of docs/benchmarks.md
   example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
   gen-wavelets   regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 + PyWavelets)
   fixtures       regenerate the reference fixtures under fixtures/ (needs python3 + numpy, scipy, PyWavelets)

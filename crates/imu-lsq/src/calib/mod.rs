@@ -510,10 +510,29 @@ pub(crate) fn mean_observation(
 
 /// `|corrected| - r` of every sample of the poses.
 pub(crate) fn magnitude_residuals(c: &Corrector, poses: &[&StaticPose], r: f64) -> Vec<f64> {
-    poses
-        .iter()
-        .flat_map(|p| p.samples.iter().map(move |s| c.correct(s).norm() - r))
-        .collect()
+    let mut out = Vec::with_capacity(poses.iter().map(|p| p.len()).sum());
+    for p in poses {
+        out.extend(p.samples.iter().map(|s| c.correct(s).norm() - r));
+    }
+    out
+}
+
+/// RMS of `|corrected| - r` over every sample of the poses, without storing them; NaN
+/// without samples.
+pub(crate) fn magnitude_rms(c: &Corrector, poses: &[&StaticPose], r: f64) -> f64 {
+    let (mut ss, mut n) = (0.0, 0usize);
+    for p in poses {
+        for s in &p.samples {
+            let e = c.correct(s).norm() - r;
+            ss += e * e;
+        }
+        n += p.len();
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (ss / n as f64).sqrt()
+    }
 }
 
 /// Root mean square; NaN for an empty slice.
@@ -548,7 +567,7 @@ impl Finish<'_> {
         let params = calibration.params(setup.model)?;
         let corrector = calibration.corrector()?;
         let r = setup.reference_magnitude;
-        let fit = magnitude_residuals(&corrector, &self.used, r);
+        let rmse_fit = magnitude_rms(&corrector, &self.used, r);
         let check_refs: Vec<&StaticPose> = setup.check_poses.iter().collect();
         validate_poses(setup.check_poses)?;
         let check_residuals = magnitude_residuals(&corrector, &check_refs, r);
@@ -590,7 +609,7 @@ impl Finish<'_> {
             condition_number,
             poses_used: self.used.len(),
             samples_used: self.used.iter().map(|p| p.len()).sum(),
-            rmse_fit: rms(&fit),
+            rmse_fit,
             rmse_check: (!check_residuals.is_empty()).then(|| rms(&check_residuals)),
             check_residuals,
             faces,
