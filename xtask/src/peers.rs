@@ -230,7 +230,7 @@ fn header(py: &Path, out: &mut String) -> Result<()> {
 fn mp_vs_scipy(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<()> {
     writeln!(
         out,
-        "### Multi-position fit vs scipy.optimize.least_squares\n\n23 random attitudes, {NOISE} m/s^2 noise, the 9-parameter model; scipy (`xtask/peers/mp_scipy.py`) fits the same condition (MD weighted by 1/sqrt(g'Cg), RD unweighted) from the identity start. Differences in units of our standard deviations.\n\n| samples per pose | input | ours (ms) | scipy (ms) | ratio | max abs difference / std | max abs error vs truth / std (ours) |\n|---|---|---|---|---|---|---|"
+        "### Multi-position fit vs scipy.optimize.least_squares\n\n23 random attitudes, {NOISE} m/s^2 noise, the 9-parameter model; scipy (`xtask/peers/mp_scipy.py`) fits the same condition (MD weighted by 1/sqrt(g'Cg), RD unweighted) from the identity start. Ours on one thread, as scipy. Differences in units of our standard deviations.\n\n| samples per pose | input | ours (ms) | scipy (ms) | ratio | max abs difference / std | max abs error vs truth / std (ours) |\n|---|---|---|---|---|---|---|"
     )?;
     for per_pose in [100usize, 1000, 10_000] {
         let (p, truth) = mp_poses(per_pose as u64, per_pose)?;
@@ -246,7 +246,10 @@ fn mp_vs_scipy(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<(
         for (key, input) in [("md", InputKind::Mean), ("rd", InputKind::Raw)] {
             let mut setup = Setup::new(SensorKind::Accelerometer, G);
             setup.input = input;
-            let (t, r) = timed(7, || Ok(imu_lsq::mp(&p, &setup, &MpOptions::default())?))?;
+            // One thread, as scipy.
+            let mut one = MpOptions::default();
+            one.iteration.threads = 1;
+            let (t, r) = timed(7, || Ok(imu_lsq::mp(&p, &setup, &one)?))?;
             let px = floats(&theirs[key]["x"]);
             let their_s = theirs[key]["median_s"].as_f64().unwrap_or(f64::NAN);
             writeln!(

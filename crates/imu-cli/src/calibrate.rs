@@ -224,6 +224,10 @@ pub struct CalibrateArgs {
         default_missing_value = "tukey"
     )]
     pub robust: Option<RobustKind>,
+    /// Threads: fits to run at once, and threads within one MP fit (default: the available
+    /// cores). The results do not depend on it.
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
     /// For --method rotations: the accelerometer calibration that defines the frame
     /// (default: MP on pose means from this log).
     #[arg(long)]
@@ -277,14 +281,67 @@ fn reference(
     }
 }
 
-fn denoised(poses: &[StaticPose], opts: &DenoiseOptions) -> Result<Vec<StaticPose>> {
-    poses
-        .iter()
-        .map(|p| {
+fn denoised(
+    poses: &[StaticPose],
+    opts: &DenoiseOptions,
+    threads: Option<usize>,
+) -> Result<Vec<StaticPose>> {
+    run_jobs(
+        poses,
+        threads,
+        |p| u32::try_from(p.len()).unwrap_or(u32::MAX),
+        |p| -> Result<StaticPose> {
             let (s, _) = denoise_xyz(&p.samples, opts)
                 .with_context(|| format!("denoising pose `{}`", p.label))?;
             Ok(StaticPose::new(p.label.clone(), s))
-        })
+        },
+    )?
+    .into_iter()
+    .collect()
+}
+
+/// Runs `work` on every job on up to `threads` threads (default: the available cores), the
+/// costliest first (by `cost`); the results come back in the jobs' order.
+fn run_jobs<J: Sync, T: Send>(
+    jobs: &[J],
+    threads: Option<usize>,
+    cost: impl Fn(&J) -> u32,
+    work: impl Fn(&J) -> T + Sync,
+) -> Result<Vec<T>> {
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(cost(&jobs[i])));
+    let threads = threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, jobs.len().max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut slots: Vec<Option<T>> = (0..jobs.len()).map(|_| None).collect();
+    std::thread::scope(|scope| -> Result<()> {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&i) = order.get(k) else { break };
+                        done.push((i, work(&jobs[i])));
+                    }
+                    done
+                })
+            })
+            .collect();
+        for h in handles {
+            let done = h
+                .join()
+                .map_err(|_| anyhow::anyhow!("internal error: a calibration thread panicked"))?;
+            for (i, t) in done {
+                slots[i] = Some(t);
+            }
+        }
+        Ok(())
+    })?;
+    slots
+        .into_iter()
+        .map(|s| s.ok_or_else(|| anyhow::anyhow!("internal error: a calibration job did not run")))
         .collect()
 }
 
@@ -394,68 +451,87 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
         UnitsArg::Si => Units::si(sensor),
         UnitsArg::Counts => Units::Counts,
     };
-    let mut outcomes = Vec::new();
-    let mut denoised_poses: Option<Vec<StaticPose>> = None;
-    for &method in &methods {
-        for &input in &inputs {
-            let spin = crate::progress::spinner(
-                quiet || input == InputKind::Mean,
-                &format!("{method}/{input}"),
+    let robust = match args.robust {
+        None => imu_lsq::Robust::None,
+        Some(RobustKind::Huber) => imu_lsq::Robust::HUBER,
+        Some(RobustKind::Tukey) => imu_lsq::Robust::TUKEY,
+    };
+    // Every method x input is one job. The DD samples are denoised once, before the fits.
+    let jobs: Vec<(Method, InputKind)> = methods
+        .iter()
+        .flat_map(|m| inputs.iter().map(move |i| (*m, *i)))
+        .collect();
+    let denoised_poses: Option<std::result::Result<Vec<StaticPose>, String>> = inputs
+        .contains(&InputKind::Denoised)
+        .then(|| denoised(&poses, &dd_opts, args.jobs).map_err(|e| format!("{e:#}")));
+    let fit_one = |method: Method, input: InputKind| -> Result<CalibrationResult> {
+        if sensor == SensorKind::Gyroscope && method != Method::Mp {
+            bail!(
+                "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
             );
-            let started = std::time::Instant::now();
-            let result = (|| -> Result<CalibrationResult> {
-                if sensor == SensorKind::Gyroscope && method != Method::Mp {
-                    bail!(
-                        "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
-                    );
-                }
-                // Check data are always judged on their raw samples.
-                if input == InputKind::Denoised && denoised_poses.is_none() {
-                    denoised_poses = Some(denoised(&poses, &dd_opts)?);
-                }
-                let fit: &[StaticPose] = if input == InputKind::Denoised {
-                    denoised_poses.as_deref().unwrap_or_default()
-                } else {
-                    &poses
-                };
-                let check = &check_poses;
-                let setup = Setup {
-                    model,
-                    input,
-                    check_poses: check,
-                    sample_noise,
-                    robust: match args.robust {
-                        None => imu_lsq::Robust::None,
-                        Some(RobustKind::Huber) => imu_lsq::Robust::HUBER,
-                        Some(RobustKind::Tukey) => imu_lsq::Robust::TUKEY,
-                    },
-                    ..Setup::new(sensor, r)
-                };
-                let res = match method {
-                    Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
-                    Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
-                    Method::Mp => imu_lsq::mp(fit, &setup, &MpOptions::default()),
-                    Method::Rotations => unreachable!("handled above"),
-                }?;
-                Ok(res)
-            })();
-            if let Some(s) = spin {
-                s.finish_and_clear();
-            }
-            if verbose {
-                eprintln!(
-                    "{method}/{input}: {} in {:.1} ms",
-                    if result.is_ok() { "done" } else { "failed" },
-                    started.elapsed().as_secs_f64() * 1e3
-                );
-            }
-            outcomes.push(Outcome {
-                method,
-                input,
-                result: result.map_err(|e| format!("{e:#}")),
-            });
         }
+        // Check data are always judged on their raw samples.
+        let fit: &[StaticPose] = match (input, &denoised_poses) {
+            (InputKind::Denoised, Some(Ok(d))) => d,
+            (InputKind::Denoised, Some(Err(e))) => bail!("{e}"),
+            _ => &poses,
+        };
+        let setup = Setup {
+            model,
+            input,
+            check_poses: &check_poses,
+            sample_noise,
+            robust,
+            ..Setup::new(sensor, r)
+        };
+        Ok(match method {
+            Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
+            Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
+            Method::Mp => {
+                let mut o = MpOptions::default();
+                o.iteration.threads = args.jobs.unwrap_or(0);
+                imu_lsq::mp(fit, &setup, &o)
+            }
+            Method::Rotations => unreachable!("handled above"),
+        }?)
+    };
+    let spin = crate::progress::spinner(
+        quiet || inputs == [InputKind::Mean],
+        &format!("{} fits", jobs.len()),
+    );
+    // Rough relative costs, so that the long fits start first: MP > RLS > SPS, samples > means.
+    let cost = |&(m, i): &(Method, InputKind)| {
+        let m = match m {
+            Method::Mp => 3,
+            Method::Rls => 2,
+            _ => 1,
+        };
+        m * if i == InputKind::Mean { 1 } else { 10 }
+    };
+    let results = run_jobs(&jobs, args.jobs, cost, |&(method, input)| {
+        let started = std::time::Instant::now();
+        let result = fit_one(method, input);
+        if verbose {
+            eprintln!(
+                "{method}/{input}: {} in {:.1} ms",
+                if result.is_ok() { "done" } else { "failed" },
+                started.elapsed().as_secs_f64() * 1e3
+            );
+        }
+        result.map_err(|e| format!("{e:#}"))
+    })?;
+    if let Some(s) = spin {
+        s.finish_and_clear();
     }
+    let outcomes: Vec<Outcome> = jobs
+        .iter()
+        .zip(results)
+        .map(|(&(method, input), result)| Outcome {
+            method,
+            input,
+            result,
+        })
+        .collect();
     let ran: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_ok()).collect();
     let ctx = report::Context {
         sensor,

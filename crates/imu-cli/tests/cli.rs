@@ -546,3 +546,27 @@ fn robust_option_runs_every_method_and_parses_strictly() {
         .failure()
         .code(2);
 }
+
+/// Fits run in parallel; the numbers do not depend on how many at once.
+#[test]
+fn results_do_not_depend_on_jobs() {
+    let example = fixture("example.sqlite");
+    let run = |jobs: &str| {
+        run_json(&[
+            "calibrate",
+            example.to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "--method",
+            "all",
+            "--input",
+            "all",
+            "-j",
+            jobs,
+        ])
+    };
+    let one = run("1");
+    assert_eq!(one.as_array().unwrap().len(), 9);
+    assert_eq!(one, run("2"));
+    assert_eq!(one, run("5"));
+}

@@ -66,6 +66,14 @@ fn bench_mp(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| {
             b.iter(|| mp(black_box(p), &setup, &MpOptions::default()).unwrap())
         });
+        if n == 1_000_000 {
+            // The same on one thread: the peer for the threaded figure above.
+            let mut one = MpOptions::default();
+            one.iteration.threads = 1;
+            group.bench_with_input(BenchmarkId::new("1-thread", n), &p, |b, p| {
+                b.iter(|| mp(black_box(p), &setup, &one).unwrap())
+            });
+        }
     }
     group.finish();
     let mut rng = Lcg(2);

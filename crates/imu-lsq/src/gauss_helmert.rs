@@ -16,6 +16,11 @@
 //! `sigma0^2 = v^T P v / (n - u)` with `v^T P v = sum k_i^2 m_i`, and `C_xx = sigma0^2 N^-1`.
 //! Memory: the `u x u` normal matrix and one `D`-vector `v_i` per observation; no `n x n`
 //! matrix is ever formed.
+//!
+//! Observations may come in blocks ([`Conditions::blocks`], e.g. the poses). The sums of
+//! each pass are accumulated per block and added up in block order, so that the blocks can
+//! be visited on several threads ([`GaussHelmertOptions::threads`]) and the result is the
+//! same, to the last bit, for any number of threads.
 
 use nalgebra::{DVector, SMatrix, SVector};
 
@@ -24,10 +29,12 @@ use crate::gauss_markov::Adjustment;
 use crate::normal::{NormalEquations, RankPolicy, solve_normal};
 
 /// Condition equations `f(x, l) = 0`, one scalar condition per `D`-dimensional observation.
-pub trait Conditions<const D: usize> {
+///
+/// `Sync`, because the solver may visit blocks of observations on several threads.
+pub trait Conditions<const D: usize>: Sync {
     /// What `x` is turned into once per iteration so that each evaluation is cheap (for the
     /// magnitude condition: `M^-1` and `B`).
-    type Linearization;
+    type Linearization: Sync;
 
     /// Number of unknowns `u`.
     fn unknowns(&self) -> usize;
@@ -37,6 +44,24 @@ pub trait Conditions<const D: usize> {
 
     /// Visits every observation and its cofactor, always in the same order.
     fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, D>, &SMatrix<f64, D, D>));
+
+    /// Number of blocks the observations fall into (1 unless overridden).
+    fn blocks(&self) -> usize {
+        1
+    }
+
+    /// Visits the observations of block `block`, in order; the blocks one after the other
+    /// must visit exactly what [`Conditions::for_each_observation`] does. The default (one
+    /// block) visits everything for block 0.
+    fn for_each_observation_in(
+        &self,
+        block: usize,
+        f: &mut dyn FnMut(&SVector<f64, D>, &SMatrix<f64, D, D>),
+    ) {
+        if block == 0 {
+            self.for_each_observation(f);
+        }
+    }
 
     /// Evaluates `f(x, l)`, writes `df/dx` into `dfdx` (length `u`) and returns
     /// `(f, df/dl)`.
@@ -54,20 +79,91 @@ pub struct GaussHelmertOptions {
     /// Stop after this many iterations with [`LsqError::NotConverged`].
     pub max_iterations: usize,
     /// Converged when every correction is below `tolerance` times its standard error (or
-    /// below `1e-12 (1 + |x|)`).
+    /// below `1e-12 (1 + |x|)`). The default, 1e-5, moves no printed figure; below about
+    /// 1e-6 the corrections of an adjustment of a million samples are rounding noise
+    /// (measured: they stall there instead of falling quadratically), so a smaller
+    /// tolerance costs iterations and buys nothing.
     pub tolerance: f64,
     /// What to do with unobservable directions.
     pub rank_policy: RankPolicy,
+    /// Threads for the passes over the observations: 0 means the available cores. Only
+    /// used with more than one block and at least [`PARALLEL_MIN_OBSERVATIONS`]
+    /// observations; the result does not depend on it.
+    pub threads: usize,
 }
+
+/// Below this many observations the passes run on the calling thread.
+pub const PARALLEL_MIN_OBSERVATIONS: usize = 20_000;
 
 impl Default for GaussHelmertOptions {
     fn default() -> Self {
         Self {
             max_iterations: 50,
-            tolerance: 1e-8,
+            tolerance: 1e-5,
             rank_policy: RankPolicy::Error,
+            threads: 0,
         }
     }
+}
+
+/// Runs `work(block, v_block)` for every block, on `ranges.len()` threads (each a
+/// contiguous range of blocks), and returns the results in block order.
+fn per_block<const D: usize, T: Send>(
+    ranges: &[std::ops::Range<usize>],
+    v_blocks: &mut [&mut [SVector<f64, D>]],
+    work: &(dyn Fn(usize, &mut [SVector<f64, D>]) -> T + Sync),
+) -> Vec<T> {
+    if ranges.len() <= 1 {
+        return v_blocks
+            .iter_mut()
+            .enumerate()
+            .map(|(k, vb)| work(k, vb))
+            .collect();
+    }
+    let mut rest: &mut [&mut [SVector<f64, D>]] = v_blocks;
+    let mut groups = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        let (g, tail) = rest.split_at_mut(r.len());
+        groups.push((r.start, g));
+        rest = tail;
+    }
+    std::thread::scope(|s| {
+        let handles: Vec<_> = groups
+            .into_iter()
+            .map(|(start, g)| {
+                s.spawn(move || {
+                    g.iter_mut()
+                        .enumerate()
+                        .map(|(j, vb)| work(start + j, vb))
+                        .collect::<Vec<T>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
+}
+
+/// Contiguous ranges of blocks, one per thread, with about equal observation counts.
+fn partition(counts: &[usize], threads: usize) -> Vec<std::ops::Range<usize>> {
+    let total: usize = counts.iter().sum();
+    let threads = threads.clamp(1, counts.len().max(1));
+    let mut ranges = Vec::with_capacity(threads);
+    let (mut start, mut acc) = (0, 0);
+    for (k, c) in counts.iter().enumerate() {
+        acc += c;
+        let t = ranges.len() + 1;
+        if t < threads && acc * threads >= total * t {
+            ranges.push(start..k + 1);
+            start = k + 1;
+        }
+    }
+    if start < counts.len() || ranges.is_empty() {
+        ranges.push(start..counts.len());
+    }
+    ranges
 }
 
 /// The outcome of a Gauss-Helmert adjustment.
@@ -140,56 +236,86 @@ impl GaussHelmert {
         }
         let opts = self.options;
         let mut x = DVector::from_column_slice(x0);
-        let mut n_obs = 0usize;
-        conditions.for_each_observation(&mut |_, _| n_obs += 1);
+        let nb = conditions.blocks().max(1);
+        let mut counts = vec![0usize; nb];
+        for (k, c) in counts.iter_mut().enumerate() {
+            conditions.for_each_observation_in(k, &mut |_, _| *c += 1);
+        }
+        let n_obs: usize = counts.iter().sum();
         if n_obs < u {
             return Err(LsqError::TooFewObservations {
                 observations: n_obs,
                 unknowns: u,
             });
         }
+        let threads = if nb > 1 && n_obs >= PARALLEL_MIN_OBSERVATIONS {
+            match opts.threads {
+                0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                t => t,
+            }
+        } else {
+            1
+        };
+        let ranges = partition(&counts, threads);
         let mut v: Vec<SVector<f64, D>> = vec![SVector::zeros(); n_obs];
-        let mut a = vec![0.0; u];
         let mut corrections = Vec::new();
         for iteration in 1..=opts.max_iterations {
             let lin = conditions.prepare(x.as_slice())?;
-            // Pass 1: normal equations at the current point.
+            let mut v_blocks: Vec<&mut [SVector<f64, D>]> = Vec::with_capacity(nb);
+            let mut rest: &mut [SVector<f64, D>] = &mut v;
+            for c in &counts {
+                let (head, tail) = rest.split_at_mut(*c);
+                v_blocks.push(head);
+                rest = tail;
+            }
+            // Pass 1: normal equations at the current point, per block.
+            let pass1 = |k: usize, vb: &mut [SVector<f64, D>]| -> Option<NormalEquations> {
+                let mut ne = NormalEquations::new(u);
+                let mut a = vec![0.0; u];
+                let (mut i, mut bad) = (0, false);
+                conditions.for_each_observation_in(k, &mut |l, q| {
+                    let vi = vb[i];
+                    let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
+                    let w = f - b.dot(&vi);
+                    let m = (b.transpose() * q * b)[(0, 0)];
+                    if m > 0.0 && m.is_finite() && w.is_finite() {
+                        ne.add(&a, -w, 1.0 / m);
+                    } else {
+                        bad = true;
+                    }
+                    i += 1;
+                });
+                (!bad).then_some(ne)
+            };
             let mut ne = NormalEquations::new(u);
-            let mut i = 0;
-            let mut bad = false;
-            conditions.for_each_observation(&mut |l, q| {
-                let vi = v[i];
-                let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
-                let w = f - b.dot(&vi);
-                let m = (b.transpose() * q * b)[(0, 0)];
-                if m > 0.0 && m.is_finite() && w.is_finite() {
-                    ne.add(&a, -w, 1.0 / m);
-                } else {
-                    bad = true;
-                }
-                i += 1;
-            });
-            if bad {
-                return Err(LsqError::NonFinite(
-                    "condition weight b^T Q b (zero or non-finite)",
-                ));
+            for block in per_block(&ranges, &mut v_blocks, &pass1) {
+                let Some(block) = block else {
+                    return Err(LsqError::NonFinite(
+                        "condition weight b^T Q b (zero or non-finite)",
+                    ));
+                };
+                ne.merge(&block);
             }
             let sol = solve_normal(&ne.matrix(), &ne.rhs(), opts.rank_policy, names)?;
             let dx = sol.x;
-            // Pass 2: corrections to the observations, and v^T P v.
-            let mut vtpv = 0.0;
-            let mut i = 0;
-            conditions.for_each_observation(&mut |l, q| {
-                let vi = v[i];
-                let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
-                let w = f - b.dot(&vi);
-                let m = (b.transpose() * q * b)[(0, 0)];
-                let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
-                let k = -(adx + w) / m;
-                v[i] = q * b * k;
-                vtpv += k * k * m;
-                i += 1;
-            });
+            // Pass 2: corrections to the observations, and v^T P v, per block.
+            let pass2 = |k: usize, vb: &mut [SVector<f64, D>]| -> f64 {
+                let mut a = vec![0.0; u];
+                let (mut i, mut vtpv) = (0, 0.0);
+                conditions.for_each_observation_in(k, &mut |l, q| {
+                    let vi = vb[i];
+                    let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
+                    let w = f - b.dot(&vi);
+                    let m = (b.transpose() * q * b)[(0, 0)];
+                    let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
+                    let k = -(adx + w) / m;
+                    vb[i] = q * b * k;
+                    vtpv += k * k * m;
+                    i += 1;
+                });
+                vtpv
+            };
+            let vtpv: f64 = per_block(&ranges, &mut v_blocks, &pass2).iter().sum();
             if !vtpv.is_finite() || dx.iter().any(|d| !d.is_finite()) {
                 return Err(LsqError::NonFinite("Gauss-Helmert correction"));
             }
@@ -235,5 +361,24 @@ impl GaussHelmert {
             iterations: opts.max_iterations,
             last_correction: corrections.last().copied().unwrap_or(f64::NAN),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::partition;
+
+    #[test]
+    fn partition_balances_contiguous_blocks() {
+        assert_eq!(partition(&[10, 10, 10, 10], 2), vec![0..2, 2..4]);
+        assert_eq!(partition(&[100, 1, 1, 1], 2), vec![0..1, 1..4]);
+        assert_eq!(partition(&[5, 5, 5], 1), vec![0..3]);
+        assert_eq!(partition(&[5, 5], 8), vec![0..1, 1..2]);
+        assert_eq!(partition(&[7], 3), vec![0..1]);
+        // Every block is covered once, in order.
+        let r = partition(&[3, 0, 9, 4, 4, 0, 1], 3);
+        assert_eq!(r.first().unwrap().start, 0);
+        assert_eq!(r.last().unwrap().end, 7);
+        assert!(r.windows(2).all(|w| w[0].end == w[1].start));
     }
 }

@@ -13,6 +13,12 @@
 //! but it keeps `P` symmetric and positive definite over millions of updates. With
 //! `lambda = 1` the final state is the batch least-squares solution of all observations
 //! together with the prior `x_0 ~ N(x_0, P_0)`.
+//!
+//! When `R_n` is diagonal (independent components, as for raw samples) the `K` components
+//! are taken in one after the other as scalar observations, which is the same update in exact
+//! arithmetic: with `p = P~ h^T`, `s = h p + r`, `k = p / s`, the Joseph form is applied as
+//! two rank-one corrections, `M = P~ - k p^T`, `P_n = M - (M h^T) k^T + r k k^T`: `O(U^2)`
+//! work per component instead of the `O(U^3)` matrix products.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -93,6 +99,10 @@ impl<const U: usize> RecursiveLeastSquares<U> {
         z: &SVector<f64, K>,
         r: &SMatrix<f64, K, K>,
     ) -> Result<(), LsqError> {
+        let diagonal = (0..K).all(|i| (0..K).all(|j| i == j || r[(i, j)] == 0.0));
+        if diagonal {
+            return self.update_diagonal(h, z, r);
+        }
         let p = self.p / self.lambda;
         let pht = p * h.transpose();
         let s = h * pht + r;
@@ -113,12 +123,58 @@ impl<const U: usize> RecursiveLeastSquares<U> {
         self.updates += 1;
         Ok(())
     }
+
+    /// [`update`](Self::update) for a diagonal `r`: the components one by one.
+    fn update_diagonal<const K: usize>(
+        &mut self,
+        h: &SMatrix<f64, K, U>,
+        z: &SVector<f64, K>,
+        r: &SMatrix<f64, K, K>,
+    ) -> Result<(), LsqError> {
+        let mut p = self.p / self.lambda;
+        let mut x = self.x;
+        for i in 0..K {
+            let hi = h.row(i).transpose();
+            let ri = r[(i, i)];
+            let ph = p * hi;
+            let s = hi.dot(&ph) + ri;
+            if !(s > 0.0 && s.is_finite()) {
+                return Err(LsqError::NonFinite(
+                    "RLS innovation variance is not positive",
+                ));
+            }
+            let k = ph / s;
+            x += k * (z[i] - hi.dot(&x));
+            // Joseph form as two rank-one corrections: M = (I - k h) P, P' = M (I - k h)^T + r k k^T.
+            let m = p - k * ph.transpose();
+            let mh = m * hi;
+            p = m - mh * k.transpose() + k * k.transpose() * ri;
+            p = (p + p.transpose()) * 0.5;
+        }
+        if x.iter().chain(p.iter()).any(|v| !v.is_finite()) {
+            return Err(LsqError::NonFinite("RLS state"));
+        }
+        self.x = x;
+        self.p = p;
+        self.updates += 1;
+        Ok(())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
+
+    /// Uniform numbers in [-0.5, 0.5) from a fixed LCG.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        }
+    }
 
     /// Final state equals the batch solution with the same prior, to 1e-8 relative.
     #[test]
@@ -128,13 +184,7 @@ mod tests {
         let mut rls = RecursiveLeastSquares::<4>::new(x0, p0, 1.0).unwrap();
         let mut n = DMatrix::<f64>::identity(4, 4) / p0;
         let mut b = DVector::from_column_slice(x0.as_slice()) / p0;
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(7);
         for _ in 0..500 {
             let h = SMatrix::<f64, 3, 4>::from_fn(|_, _| rnd() * 4.0);
             let z = SVector::<f64, 3>::from_fn(|_, _| rnd() * 10.0);
@@ -159,6 +209,43 @@ mod tests {
                 assert!((rls.p()[(i, j)] - pb[(i, j)]).abs() <= 1e-8 * pb.norm());
             }
         }
+    }
+
+    /// The component-by-component path (diagonal R) gives the batch solution too, with a
+    /// vague start (P0 = 1e8) that the data shrink by twelve orders of magnitude.
+    #[test]
+    fn diagonal_updates_match_batch_and_block() {
+        let x0 = SVector::<f64, 9>::zeros();
+        let mut diag = RecursiveLeastSquares::<9>::new(x0, 1e8, 1.0).unwrap();
+        let mut n = DMatrix::<f64>::identity(9, 9) / 1e8;
+        let mut b = DVector::<f64>::zeros(9);
+        let mut rnd = uniform(11);
+        for _ in 0..3000 {
+            let h = SMatrix::<f64, 3, 9>::from_fn(|_, _| rnd() * 2.0);
+            let z = SVector::<f64, 3>::from_fn(|_, _| rnd() * 10.0);
+            let r = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::from_fn(|_, _| 0.5 + rnd()));
+            diag.update(&h, &z, &r).unwrap();
+            let hd = DMatrix::from_column_slice(3, 9, h.as_slice());
+            let w = DMatrix::from_column_slice(3, 3, r.try_inverse().unwrap().as_slice());
+            n += hd.transpose() * &w * &hd;
+            b += hd.transpose() * &w * DVector::from_column_slice(z.as_slice());
+        }
+        let xb = n.clone().lu().solve(&b).unwrap();
+        let pb = n.try_inverse().unwrap();
+        for i in 0..9 {
+            assert!((diag.x()[i] - xb[i]).abs() <= 1e-9 * xb.norm(), "x{i}");
+            for j in 0..9 {
+                assert!(
+                    (diag.p()[(i, j)] - pb[(i, j)]).abs() <= 1e-9 * pb.norm(),
+                    "P{i}{j}: {} vs {}",
+                    diag.p()[(i, j)],
+                    pb[(i, j)]
+                );
+            }
+        }
+        // P stays symmetric positive definite after the 1e8 -> 1e-4 collapse.
+        let e = DMatrix::from_column_slice(9, 9, diag.p().as_slice()).symmetric_eigenvalues();
+        assert!(e.min() > 0.0, "min eigenvalue {}", e.min());
     }
 
     #[test]

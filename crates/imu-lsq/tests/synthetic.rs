@@ -732,3 +732,30 @@ fn robust_costs_little_on_clean_data() {
         assert!((0.7..1.4).contains(&z), "{name}: robust RMS z {z:.3}");
     }
 }
+
+/// The Gauss-Helmert passes over the poses of an RD fit give the same result to the last
+/// bit on one thread and on several (the sums are added up per pose, in pose order).
+#[test]
+fn mp_rd_is_bitwise_the_same_on_any_number_of_threads() {
+    let mut rng = rng(606);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let dirs = random_directions(&mut rng, 23);
+    let p = poses(&mut rng, &truth, &dirs, G, 1000, 0.01);
+    let s = setup(ErrorModel::NineParam, InputKind::Raw);
+    let fit = |threads: usize| {
+        let mut o = MpOptions::default();
+        o.iteration.threads = threads;
+        mp(&p, &s, &o).unwrap()
+    };
+    let one = fit(1);
+    for threads in [2, 3, 7] {
+        let many = fit(threads);
+        assert!(
+            one.params == many.params
+                && one.std == many.std
+                && one.sigma0.to_bits() == many.sigma0.to_bits(),
+            "{threads} threads differ"
+        );
+    }
+    assert_within(&one, &truth.params(ErrorModel::NineParam).unwrap());
+}

@@ -78,30 +78,54 @@ impl Conditions<3> for Magnitude<'_> {
     }
 
     fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 3>, &SMatrix<f64, 3, 3>)) {
+        for k in 0..self.blocks() {
+            self.for_each_observation_in(k, f);
+        }
+    }
+
+    /// Samples: one block per pose (the solver may take poses on several threads).
+    fn blocks(&self) -> usize {
+        match &self.source {
+            Source::Samples(poses, _) => poses.len(),
+            Source::Means(_) => 1,
+        }
+    }
+
+    fn for_each_observation_in(
+        &self,
+        block: usize,
+        f: &mut dyn FnMut(&SVector<f64, 3>, &SMatrix<f64, 3, 3>),
+    ) {
         match &self.source {
             Source::Samples(poses, sample_weights) => {
-                for ((p, w), sw) in poses.iter().zip(&self.pose_weights).zip(sample_weights) {
-                    if *w == 0.0 {
-                        continue;
-                    }
-                    let q = self.sample_cofactor / *w;
-                    match sw {
-                        None => {
-                            for s in &p.samples {
-                                f(s, &q);
-                            }
+                let (Some(p), Some(w), Some(sw)) = (
+                    poses.get(block),
+                    self.pose_weights.get(block),
+                    sample_weights.get(block),
+                ) else {
+                    return;
+                };
+                if *w == 0.0 {
+                    return;
+                }
+                let q = self.sample_cofactor / *w;
+                match sw {
+                    None => {
+                        for s in &p.samples {
+                            f(s, &q);
                         }
-                        Some(sw) => {
-                            for s in &p.samples {
-                                let ws = sw.weight(s);
-                                if ws > 0.0 {
-                                    f(s, &(q / ws));
-                                }
+                    }
+                    Some(sw) => {
+                        for s in &p.samples {
+                            let ws = sw.weight(s);
+                            if ws > 0.0 {
+                                f(s, &(q / ws));
                             }
                         }
                     }
                 }
             }
+            Source::Means(_) if block > 0 => {}
             Source::Means(m) => {
                 for ((l, q), w) in m.iter().zip(&self.pose_weights) {
                     if *w > 0.0 {
