@@ -53,6 +53,14 @@ pub struct LogArgs {
     /// Shortest static segment kept, s.
     #[arg(long, default_value_t = 2.0)]
     pub min_duration: f64,
+    /// Another file of the same recording, on the same clock, whose streams join the log's
+    /// (for sets that write each sensor to its own file, e.g. the accelerometer in the log
+    /// and the gyroscope here). Read with --with-columns when given, else like the log.
+    #[arg(long)]
+    pub with: Option<PathBuf>,
+    /// Text columns of the --with file, e.g. `t,gx,gy,gz`.
+    #[arg(long, requires = "with")]
+    pub with_columns: Option<String>,
 }
 
 impl LogArgs {
@@ -78,8 +86,25 @@ impl LogArgs {
         })
     }
 
-    /// Reads the log, with a progress bar on a terminal.
+    /// Reads the log (and the --with file), with a progress bar on a terminal.
     pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
+        let mut log = self.read_one(path, self.format()?, quiet)?;
+        if let Some(with) = &self.with {
+            let format = match &self.with_columns {
+                Some(c) => Format::Text {
+                    spec: c.parse::<ColumnSpec>()?,
+                    rate_hz: self.rate,
+                },
+                None => self.format()?,
+            };
+            let other = self.read_one(with, format, quiet)?;
+            log.merge(other)
+                .with_context(|| format!("adding {} to {}", with.display(), path.display()))?;
+        }
+        Ok(log)
+    }
+
+    fn read_one(&self, path: &Path, format: Format, quiet: bool) -> Result<Log> {
         let bar = crate::progress::bar(quiet);
         let cb = |table: &str, done: u64, total: u64| {
             if let Some(b) = &bar {
@@ -92,8 +117,8 @@ impl LogArgs {
             progress: Some(&cb),
             ..Default::default()
         };
-        let log = read_log(path, self.format()?, &opts)
-            .with_context(|| format!("reading {}", path.display()))?;
+        let log =
+            read_log(path, format, &opts).with_context(|| format!("reading {}", path.display()))?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }

@@ -570,3 +570,102 @@ fn results_do_not_depend_on_jobs() {
     assert_eq!(one, run("2"));
     assert_eq!(one, run("5"));
 }
+
+/// The Xsens set writes the accelerometer and the gyroscope to two files; `--with` joins them,
+/// and `--method rotations` then reaches imu_tk's gyroscope calibration. The two frames differ
+/// by a rotation (imu_tk's accelerometer is upper-triangular, ours lower-triangular), so the
+/// comparison is on the rotation-invariant `M M^T` (`M` maps rad/s to counts): imu_tk's is
+/// `K T^-1` from its published inverse scales `K` and misalignment `T`
+/// (../shared/data/README.md).
+#[test]
+fn rotations_from_two_files_reach_imu_tk() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/imu_tk_xsens");
+    assert!(
+        dir.join("xsens_acc.txt").exists(),
+        "this test reads the real Xsens set from {} (the shared data beside the repository)",
+        dir.display()
+    );
+    let (acc, gyro) = (dir.join("xsens_acc.txt"), dir.join("xsens_gyro.txt"));
+    let v = run_json(&[
+        "calibrate",
+        acc.to_str().unwrap(),
+        "--format",
+        "text",
+        "--columns",
+        "t,ax,ay,az",
+        "--with",
+        gyro.to_str().unwrap(),
+        "--with-columns",
+        "t,gx,gy,gz",
+        "--units",
+        "counts",
+        "--gravity",
+        "9.81744",
+        "--window",
+        "1.01",
+        "--init-still",
+        "50",
+        "--sensor",
+        "gyro",
+        "--method",
+        "rotations",
+        "--gyro-scale-guess",
+        "4770",
+        "--gyro-bias",
+        "first",
+    ]);
+    let p = |n: &str| v["parameters"][n].as_f64().unwrap();
+    let m = imu_model::nalgebra::Matrix3::new(
+        p("sx"),
+        p("mxy"),
+        p("mxz"),
+        p("myx"),
+        p("sy"),
+        p("myz"),
+        p("mzx"),
+        p("mzy"),
+        p("sz"),
+    );
+    let k = imu_model::nalgebra::Matrix3::from_diagonal(&imu_model::nalgebra::Vector3::new(
+        4777.96, 4764.21, 4773.66,
+    ));
+    let t = imu_model::nalgebra::Matrix3::<f64>::new(
+        1.0, 0.00593634, 0.00111101, 0.00808812, 1.0, -0.0535569, 0.0253067, -0.0025513, 1.0,
+    );
+    let reference = k * t.try_inverse().unwrap();
+    let (ours, theirs) = (m * m.transpose(), reference * reference.transpose());
+    for i in 0..3 {
+        let (a, b) = (ours[(i, i)].sqrt(), theirs[(i, i)].sqrt());
+        assert!(
+            ((a - b) / b).abs() < 5e-4,
+            "row {i}: |M row| {a} vs imu_tk {b}"
+        );
+    }
+    let rel = (ours - theirs).abs().max() / theirs.abs().max();
+    assert!(
+        rel < 1e-3,
+        "M M^T differs by {rel:.2e} of its largest entry"
+    );
+    // A second file with a stream the log has already is a clear error.
+    let out = cli()
+        .args([
+            "inspect",
+            acc.to_str().unwrap(),
+            "--columns",
+            "t,ax,ay,az",
+            "--with",
+        ])
+        .arg(&acc)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("both files have the accelerometer stream"),
+        "{err}"
+    );
+    // Bias from the first still pose, as imu_tk's (32777.14 / 32459.80 / 32511.85).
+    for (n, b) in [("bx", 32777.14), ("by", 32459.80), ("bz", 32511.85)] {
+        assert!((p(n) - b).abs() < 0.5, "{n}: {} vs {b}", p(n));
+    }
+}

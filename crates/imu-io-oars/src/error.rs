@@ -112,6 +112,14 @@ pub enum IoError {
         /// rusqlite's error.
         source: rusqlite::Error,
     },
+    /// Two files of one recording both hold a stream of this kind.
+    #[error(
+        "both files have the {kind} stream; the second file (--with) may only add streams the log lacks"
+    )]
+    DuplicateStream {
+        /// The stream kind.
+        kind: crate::StreamKind,
+    },
     /// Any other I/O error while writing.
     #[error("{path}: {source}")]
     Write {

@@ -290,6 +290,40 @@ pub struct Log {
 }
 
 impl Log {
+    /// Adds the streams, fixes, events, metadata and findings of another file of the same
+    /// recording (on the same clock), e.g. a set that writes each sensor to its own file.
+    /// A stream kind both hold is an error; metadata keys the log has already are kept.
+    ///
+    /// ```
+    /// use imu_io_oars::{Log, Stream, StreamKind, IoError};
+    /// let stream = |k| Stream::new(k, vec![0], vec![Default::default()]);
+    /// let mut acc = Log::default();
+    /// acc.streams.insert(StreamKind::Accelerometer, stream(StreamKind::Accelerometer));
+    /// let mut gyro = Log::default();
+    /// gyro.streams.insert(StreamKind::Gyroscope, stream(StreamKind::Gyroscope));
+    /// acc.merge(gyro).unwrap();
+    /// assert_eq!(acc.streams.len(), 2);
+    /// let mut again = Log::default();
+    /// again.streams.insert(StreamKind::Gyroscope, stream(StreamKind::Gyroscope));
+    /// assert!(matches!(acc.merge(again), Err(IoError::DuplicateStream { .. })));
+    /// ```
+    pub fn merge(&mut self, other: Log) -> Result<(), crate::IoError> {
+        if let Some(kind) = other.streams.keys().find(|k| self.streams.contains_key(k)) {
+            return Err(crate::IoError::DuplicateStream { kind: *kind });
+        }
+        self.streams.extend(other.streams);
+        self.location.extend(other.location);
+        self.location.sort_by_key(|f| f.timestamp_ns);
+        self.events.extend(other.events);
+        self.events.sort_by_key(|e| e.timestamp_ns);
+        for (k, v) in other.meta {
+            self.meta.entry(k).or_insert(v);
+        }
+        self.findings.extend(other.findings);
+        self.prefer_uncalibrated |= other.prefer_uncalibrated;
+        Ok(())
+    }
+
     /// The stream to calibrate a sensor from: the calibrated stream if there is one, else
     /// the uncalibrated one (the other way round with `prefer_uncalibrated`).
     pub fn stream_for(&self, sensor: SensorKind) -> Option<&Stream> {
