@@ -539,4 +539,40 @@ mod tests {
         assert!(SampleWeights::fit(&[], Robust::HUBER).is_err());
         assert!(SampleWeights::fit(&s, Robust::Huber { k: f64::NAN }).is_err());
     }
+
+    /// Correlated samples (denoised, or a slow drift) are not outliers: the shift test
+    /// widens the standard error by the AR(1) factor, so a smooth pose is not named (without
+    /// the widening, this one would be), while a tap inside such a pose still is.
+    #[test]
+    fn correlated_samples_are_not_named_but_a_tap_is() {
+        let named = |samples: &[Vector3<f64>]| {
+            let pose = StaticPose::new("p", samples.to_vec());
+            let mut warnings = Vec::new();
+            PoseWeighting::new(&[&pose], Robust::TUKEY, &mut warnings).unwrap();
+            warnings.len()
+        };
+        let d = Normal::new(0.0, 0.01).unwrap();
+        let rho: f64 = 0.998;
+        let (mut smooth_named, mut tapped_named) = (0, 0);
+        for seed in 0..20 {
+            let mut rng = StdRng::seed_from_u64(seed);
+            let mut e = Vector3::zeros();
+            let smooth: Vec<Vector3<f64>> = (0..20_000)
+                .map(|_| {
+                    let w =
+                        Vector3::new(d.sample(&mut rng), d.sample(&mut rng), d.sample(&mut rng));
+                    e = e * rho + w * (1.0 - rho * rho).sqrt();
+                    Vector3::new(0.0, 0.0, 9.8) + e
+                })
+                .collect();
+            smooth_named += named(&smooth);
+            let mut tapped = smooth;
+            for x in tapped.iter_mut().skip(8000).take(1000) {
+                x.x += 1.0;
+            }
+            tapped_named += named(&tapped);
+        }
+        assert!(smooth_named <= 1, "{smooth_named} of 20 smooth poses named");
+        assert_eq!(tapped_named, 20);
+    }
 }
