@@ -759,3 +759,92 @@ fn mp_rd_is_bitwise_the_same_on_any_number_of_threads() {
     }
     assert_within(&one, &truth.params(ErrorModel::NineParam).unwrap());
 }
+
+/// SPS on samples runs on exact per-face sums; it must equal the adjustment with every
+/// sample its own observation (built here from the public Gauss-Markov API), with and
+/// without robust weights.
+#[test]
+fn sps_rd_equals_the_per_sample_adjustment() {
+    use imu_lsq::{
+        LinearObservations, ObservationBlock, RankPolicy, Robust, SampleWeights, Weight,
+        gauss_markov,
+    };
+    use imu_model::{SpsFace, StaticPose};
+    use nalgebra::Vector3;
+    struct PerSample<'a> {
+        model: ErrorModel,
+        faces: Vec<(Vector3<f64>, &'a StaticPose, Option<SampleWeights>)>,
+        sigma: f64,
+    }
+    impl LinearObservations for PerSample<'_> {
+        fn unknowns(&self) -> usize {
+            self.model.param_count()
+        }
+        fn for_each_block(&self, f: &mut dyn FnMut(ObservationBlock<'_>)) {
+            let u = self.unknowns();
+            for (a, pose, sw) in &self.faces {
+                let mut design = vec![0.0; 3 * u];
+                for r in 0..3 {
+                    design[r * u + r] = 1.0;
+                }
+                for i in 3..u {
+                    if let Some((r, c)) = ErrorModel::m_position(i) {
+                        design[r * u + i] = a[c];
+                    }
+                }
+                for s in &pose.samples {
+                    let w = sw.as_ref().map_or(1.0, |sw| sw.weight(s)) / (self.sigma * self.sigma);
+                    if w > 0.0 {
+                        f(ObservationBlock {
+                            design: &design,
+                            values: s.as_slice(),
+                            weight: Weight::Diagonal(&[w; 3]),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let mut rng = rng(707);
+    let truth = phone_truth(ErrorModel::TwelveParam);
+    let mut six = sps_poses(&mut rng, &truth, 0.3, 500, 0.01);
+    for s in six[3].samples.iter_mut().skip(100).take(25) {
+        s.y += 0.8;
+    }
+    for robust in [Robust::None, Robust::TUKEY] {
+        let mut s = setup(ErrorModel::TwelveParam, InputKind::Raw);
+        s.robust = robust;
+        s.sample_noise = Some(Vector3::repeat(0.01));
+        let ours = sps(&six, &s, &SpsOptions::default()).unwrap();
+        let faces = SpsFace::ALL
+            .iter()
+            .zip(&six)
+            .map(|(f, p)| {
+                let sw = (robust != Robust::None)
+                    .then(|| SampleWeights::fit(&p.samples, robust).unwrap());
+                (f.reference(G), p, sw)
+            })
+            .collect();
+        let obs = PerSample {
+            model: ErrorModel::TwelveParam,
+            faces,
+            sigma: 0.01,
+        };
+        let brute = gauss_markov(&obs, RankPolicy::Error, &[]).unwrap();
+        let std = brute.std();
+        for i in 0..12 {
+            assert!(
+                (ours.params[i] - brute.x[i]).abs() <= 1e-9 * std[i],
+                "{robust:?} param {i}: {} vs {}",
+                ours.params[i],
+                brute.x[i]
+            );
+            assert!(
+                (ours.std[i] / std[i] - 1.0).abs() < 1e-9,
+                "{robust:?} std {i}"
+            );
+        }
+        assert_eq!(ours.redundancy, brute.redundancy);
+        assert!((ours.sigma0 / brute.sigma0_squared.sqrt() - 1.0).abs() < 1e-9);
+    }
+}

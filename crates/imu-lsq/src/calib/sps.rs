@@ -29,21 +29,23 @@ impl Default for SpsOptions {
     }
 }
 
-struct SpsObservations<'a> {
-    model: ErrorModel,
-    /// (reference, pose) for each face.
-    poses: Vec<(Vector3<f64>, &'a StaticPose)>,
-    /// For MD: (mean, weight = inverse covariance of the mean, row-major).
-    means: Option<Vec<(Vector3<f64>, [f64; 9])>>,
-    /// Fixed entries of `M` not estimated (the identity for bias-only).
-    fixed_m: Matrix3<f64>,
-    /// RD weights per axis (`1 / sigma^2`), unit without a sample noise.
-    sample_weight: [f64; 3],
-    /// Robust sample weights within each pose, when robust.
-    weighting: PoseWeighting,
+/// One face's observation: its (weighted) mean and the weight of that mean.
+enum FaceWeight {
+    /// MD: the inverse covariance of the mean, row-major.
+    Full([f64; 9]),
+    /// RD/DD: the per-axis weights of the samples summed over the face.
+    Diagonal([f64; 3]),
 }
 
-impl LinearObservations for SpsObservations<'_> {
+struct SpsObservations {
+    model: ErrorModel,
+    /// (reference, mean, weight) for each face.
+    faces: Vec<(Vector3<f64>, Vector3<f64>, FaceWeight)>,
+    /// Fixed entries of `M` not estimated (the identity for bias-only).
+    fixed_m: Matrix3<f64>,
+}
+
+impl LinearObservations for SpsObservations {
     fn unknowns(&self) -> usize {
         self.model.param_count()
     }
@@ -51,38 +53,52 @@ impl LinearObservations for SpsObservations<'_> {
     fn for_each_block(&self, f: &mut dyn FnMut(ObservationBlock<'_>)) {
         let u = self.unknowns();
         let mut design = vec![0.0; 3 * u];
-        for (k, (a, pose)) in self.poses.iter().enumerate() {
+        for (a, mean, weight) in &self.faces {
             design_rows(self.model, a, 1.0, &mut design);
-            let fixed = self.fixed_m * a;
-            match &self.means {
-                Some(means) => {
-                    let (m, w) = &means[k];
-                    let l = m - fixed;
-                    f(ObservationBlock {
-                        design: &design,
-                        values: l.as_slice(),
-                        weight: Weight::Full(w),
-                    });
-                }
-                None => {
-                    for s in &pose.samples {
-                        let l = s - fixed;
-                        let w = self.weighting.weight(k, s);
-                        if w == 0.0 {
-                            // Tukey's weights drop the sample.
-                            continue;
-                        }
-                        let sw = self.sample_weight.map(|v| v * w);
-                        f(ObservationBlock {
-                            design: &design,
-                            values: l.as_slice(),
-                            weight: Weight::Diagonal(&sw),
-                        });
-                    }
-                }
-            }
+            let l = mean - self.fixed_m * a;
+            f(ObservationBlock {
+                design: &design,
+                values: l.as_slice(),
+                weight: match weight {
+                    FaceWeight::Full(w) => Weight::Full(w),
+                    FaceWeight::Diagonal(w) => Weight::Diagonal(w),
+                },
+            });
         }
     }
+}
+
+/// RD/DD sufficient statistics of one face: every sample has the face's design rows, so
+/// `sum_i A^T W_i A = A^T (sum_i W_i) A` and `sum_i A^T W_i l_i = A^T (sum_i W_i) l_w` with
+/// `l_w` the weighted mean, and `v^T P v` splits exactly into the within-face scatter
+/// `sum_i (l_i - l_w)^T W_i (l_i - l_w)` plus the face's term at `l_w`. Returns the weighted
+/// mean, the summed weights, the within-face `v^T P v` and the samples used (weight > 0).
+fn face_statistics(
+    pose: &StaticPose,
+    k: usize,
+    weighting: &PoseWeighting,
+    sample_weight: &[f64; 3],
+) -> (Vector3<f64>, [f64; 3], f64, usize) {
+    let (mut sum, mut wsum, mut used) = (Vector3::zeros(), 0.0, 0usize);
+    for s in &pose.samples {
+        let w = weighting.weight(k, s);
+        if w > 0.0 {
+            sum += s * w;
+            wsum += w;
+            used += 1;
+        }
+    }
+    let mean = if wsum > 0.0 { sum / wsum } else { sum };
+    let mut scatter = Vector3::zeros();
+    for s in &pose.samples {
+        let w = weighting.weight(k, s);
+        if w > 0.0 {
+            let d = s - mean;
+            scatter += d.component_mul(&d) * w;
+        }
+    }
+    let within = (0..3).map(|a| sample_weight[a] * scatter[a]).sum();
+    (mean, sample_weight.map(|v| v * wsum), within, used)
 }
 
 /// Six-position static calibration of the poses that match table 2.
@@ -118,41 +134,61 @@ pub fn sps(
         mut warnings,
     } = six_faces(poses, setup, options.face_tolerance_deg)?;
     let weighting = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
-    let means = match setup.input {
-        InputKind::Mean => Some(
-            mean_observations(&used, &weighting.stats, &mut warnings)?
-                .into_iter()
-                .map(|m| {
-                    let w = m.cofactor.try_inverse().unwrap_or_else(Matrix3::zeros);
-                    let mut wa = [0.0; 9];
-                    for r in 0..3 {
-                        for c in 0..3 {
-                            wa[r * 3 + c] = 0.5 * (w[(r, c)] + w[(c, r)]);
-                        }
-                    }
-                    (m.mean, wa)
-                })
-                .collect(),
-        ),
-        InputKind::Raw | InputKind::Denoised => None,
-    };
     let fixed_m = if setup.model == ErrorModel::BiasOnly {
         Matrix3::identity()
     } else {
         Matrix3::zeros()
     };
+    // RD/DD: the samples enter through exact per-face sums (see `face_statistics`); their
+    // within-face scatter is added to v^T P v and every sample counts in the redundancy.
+    let (mut within, mut samples) = (0.0, 0usize);
+    let face_obs = match setup.input {
+        InputKind::Mean => mean_observations(&used, &weighting.stats, &mut warnings)?
+            .into_iter()
+            .zip(&refs)
+            .map(|(m, a)| {
+                let w = m.cofactor.try_inverse().unwrap_or_else(Matrix3::zeros);
+                let mut wa = [0.0; 9];
+                for r in 0..3 {
+                    for c in 0..3 {
+                        wa[r * 3 + c] = 0.5 * (w[(r, c)] + w[(c, r)]);
+                    }
+                }
+                (*a, m.mean, FaceWeight::Full(wa))
+            })
+            .collect(),
+        InputKind::Raw | InputKind::Denoised => {
+            let c = setup.sample_cofactor();
+            let sample_weight = [1.0 / c[(0, 0)], 1.0 / c[(1, 1)], 1.0 / c[(2, 2)]];
+            used.iter()
+                .zip(&refs)
+                .enumerate()
+                .map(|(k, (pose, a))| {
+                    let (mean, w, v, n) = face_statistics(pose, k, &weighting, &sample_weight);
+                    within += v;
+                    samples += n;
+                    (*a, mean, FaceWeight::Diagonal(w))
+                })
+                .collect()
+        }
+    };
     let obs = SpsObservations {
         model: setup.model,
-        poses: refs.iter().copied().zip(used.iter().copied()).collect(),
-        means,
+        faces: face_obs,
         fixed_m,
-        sample_weight: {
-            let c = setup.sample_cofactor();
-            [1.0 / c[(0, 0)], 1.0 / c[(1, 1)], 1.0 / c[(2, 2)]]
-        },
-        weighting,
     };
-    let adj = gauss_markov(&obs, RankPolicy::Error, setup.model.param_names())?;
+    let mut adj = gauss_markov(&obs, RankPolicy::Error, setup.model.param_names())?;
+    if setup.input != InputKind::Mean {
+        let rank = setup.model.param_count() - adj.unobservable.len();
+        adj.vtpv += within;
+        adj.observations = 3 * samples;
+        adj.redundancy = adj.observations.saturating_sub(rank);
+        adj.sigma0_squared = if adj.redundancy > 0 {
+            adj.vtpv / adj.redundancy as f64
+        } else {
+            f64::NAN
+        };
+    }
     let calibration = Calibration::from_params(setup.model, adj.x.as_slice())?;
     let sigma0 = adj.sigma0_squared.sqrt();
     let covariance = adj.covariance();
