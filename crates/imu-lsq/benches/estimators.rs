@@ -108,6 +108,16 @@ fn bench_linear(c: &mut Criterion) {
         }
         group.finish();
     }
+    // MD: the six face means of 1000 samples each.
+    let mut rng = Lcg(4);
+    let p = poses(&faces, 1000, &mut rng);
+    let setup = Setup::new(SensorKind::Accelerometer, G);
+    c.bench_function("sps_md_6_poses", |b| {
+        b.iter(|| sps(black_box(&p), &setup, &SpsOptions::default()).unwrap())
+    });
+    c.bench_function("rls_md_6_poses", |b| {
+        b.iter(|| rls(black_box(&p), &setup, &RlsOptions::default()).unwrap())
+    });
 }
 
 criterion_group!(benches, bench_mp, bench_linear);
