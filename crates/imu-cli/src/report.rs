@@ -66,6 +66,7 @@ struct CalibrationJson<'a> {
     rmse_fit: f64,
     rmse_check: Option<f64>,
     variance_test: Option<Value>,
+    robust: String,
     faces: Vec<(String, String)>,
     warnings: Vec<String>,
 }
@@ -126,6 +127,7 @@ pub fn outcome_json(ctx: &Context, o: &Outcome) -> Result<Value> {
                 rmse_fit: r.rmse_fit,
                 rmse_check: r.rmse_check,
                 variance_test: r.variance_test.map(|t| serde_json::json!({"statistic": t.statistic, "dof": t.dof, "p_value": t.p_value})),
+                robust: r.robust.to_string(),
                 faces: r
                     .faces
                     .iter()
@@ -201,6 +203,14 @@ pub fn table(ctx: &Context, outcomes: &[Outcome]) -> String {
             },
             ctx.source
         );
+    }
+    if let Some(r) = outcomes
+        .iter()
+        .filter_map(|o| o.result.as_ref().ok())
+        .map(|r| r.robust)
+        .find(|r| *r != imu_lsq::Robust::None)
+    {
+        s.insert_str(s.len() - 2, &format!("; robust weights: {r}"));
     }
     let w0 = 22;
     let w = 26;

@@ -540,6 +540,8 @@ fn robust_option_runs_every_method_and_parses_strictly() {
         "--robust=huber",
     ]);
     assert_eq!(huber["method"], "mp");
+    assert_eq!(huber["robust"], "huber (k = 2.5)");
+    assert_eq!(a[0]["robust"], "tukey (c = 4.685)");
     cli()
         .args(["calibrate", example.to_str().unwrap(), "--robust=bogus"])
         .assert()

@@ -368,6 +368,8 @@ pub struct CalibrationResult {
     /// The chi-square test of `sigma0^2 = 1`, where the weights are absolute (MD: inverse
     /// covariances of the means); `None` for unit weights.
     pub variance_test: Option<VarianceTest>,
+    /// The robust weighting the estimate was made with.
+    pub robust: Robust,
     /// Warnings.
     pub warnings: Vec<Warning>,
 }
@@ -614,6 +616,7 @@ impl Finish<'_> {
             check_residuals,
             faces,
             variance_test,
+            robust: setup.robust,
             warnings,
         })
     }

@@ -59,6 +59,7 @@ use crate::LsqError;
 /// assert!(Robust::Huber { k: -1.0 }.validate().is_err());
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
 pub enum Robust {
     /// Ordinary least squares.
     #[default]
@@ -74,6 +75,17 @@ pub enum Robust {
         /// The cut-off.
         c: f64,
     },
+}
+
+impl std::fmt::Display for Robust {
+    /// `none`, `huber (k = 2.5)`, `tukey (c = 4.685)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::None => f.write_str("none"),
+            Self::Huber { k } => write!(f, "huber (k = {k})"),
+            Self::Tukey { c } => write!(f, "tukey (c = {c})"),
+        }
+    }
 }
 
 impl Robust {

@@ -18,7 +18,7 @@
 use imu_model::nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3};
 use imu_model::{Calibration, ErrorModel, SensorKind};
 
-use super::{CalibrationResult, InputKind, Method};
+use super::{CalibrationResult, InputKind, Method, Robust};
 use crate::LsqError;
 use crate::normal::correlation;
 
@@ -321,6 +321,7 @@ pub fn gyro_rotations(
         check_residuals: Vec::new(),
         faces: Vec::new(),
         variance_test: None,
+        robust: Robust::None,
         warnings: Vec::new(),
     })
 }
