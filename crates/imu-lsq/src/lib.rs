@@ -54,7 +54,9 @@ pub use calib::{
     ellipsoid_start, gyro_rotations, integrate, match_faces, mp, rls, sps,
 };
 pub use error::LsqError;
-pub use gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions, GaussHelmertSolution};
+pub use gauss_helmert::{
+    Conditions, GaussHelmert, GaussHelmertOptions, GaussHelmertSolution, PARALLEL_MIN_OBSERVATIONS,
+};
 pub use gauss_markov::{Adjustment, LinearObservations, ObservationBlock, Weight, gauss_markov};
 pub use normal::{
     NormalEquations, NormalSolution, RANK_TOLERANCE, RankPolicy, correlation, describe_combination,
