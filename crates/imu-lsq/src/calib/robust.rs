@@ -223,26 +223,31 @@ impl SampleWeights {
     }
 
     /// Fixed-point iteration of the weighted mean from the current centre.
+    ///
+    /// The update is accumulated about the current centre (`c += sum w_i r_i / sum w_i`),
+    /// so that its rounding is that of the residuals, not of the readings; it stops when a
+    /// step is below a millionth of the centre's standard error (`s / sqrt(n)` per axis).
     fn iterate(&mut self, samples: &[Vector3<f64>]) {
-        for _ in 0..200 {
+        let tol = 1e-6 / (samples.len() as f64).sqrt();
+        for _ in 0..500 {
             let (mut sum, mut wsum) = (Vector3::zeros(), 0.0);
             for s in samples {
                 let wi = self.weight(s);
-                sum += s * wi;
+                sum += (s - self.center) * wi;
                 wsum += wi;
             }
             if wsum <= 0.0 {
                 return;
             }
-            let next = sum / wsum;
-            let step = (next - self.center)
+            let step = sum / wsum;
+            self.center += step;
+            let size = step
                 .zip_map(
                     &self.scale,
                     |d, s| if s > 0.0 { (d / s).abs() } else { 0.0 },
                 )
                 .max();
-            self.center = next;
-            if step < 1e-12 {
+            if size < tol {
                 return;
             }
         }
