@@ -305,7 +305,7 @@ fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
         let (name, truth) = if per_pose == 0 {
             ("counts".to_string(), counts_truth.clone())
         } else {
-            (per_pose.to_string(), mp_poses(per_pose as u64, per_pose)?.1)
+            (per_pose.to_string(), t.params(ErrorModel::NineParam)?)
         };
         let file = dir.join(format!("mp_poses_{name}.json"));
         let o = Command::new("cargo")
