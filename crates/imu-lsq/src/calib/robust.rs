@@ -17,7 +17,11 @@
 //! Huber's weights bound a tap's pull (each outlying sample pulls with `k s` at most, so a
 //! tap over a fraction `e` of a pose still moves its mean by about `e k s`); Tukey's
 //! biweight redescends to zero and removes it. Tukey's fit starts from Huber's, since its
-//! estimating equation has more than one root.
+//! estimating equation has more than one root. On MD a tap also inflates the pose's
+//! covariance, which already down-weights the pose in a plain fit; Huber's mean keeps its
+//! `e k s` bias but restores the small covariance, so on MD it can do worse than no robust
+//! weights at all (measured in `robust_methods_resist_a_tap_inside_a_pose`). Hence the
+//! CLI's `--robust` means Tukey.
 //! * **A whole pose** (bumped onto a crumb, tilted): only MP, with many more poses than
 //!   unknowns, can tell such a pose from the rest; it down-weights it by Huber's weights on
 //!   the poses' standardised misclosures (see [`super::mp`]). SPS and RLS need every one of
@@ -46,8 +50,10 @@ use crate::LsqError;
 /// samples, `|sum w_i f_i / sigma_i| / sqrt(sum w_i^2)`, the pose's mean misclosure
 /// standardised by its scatter: a bump is systematic over a pose, so its pull grows with
 /// the number of samples); with the robust scale `s = 1.4826 median(r)`, the pose's weight
-/// is `w(r_p / s)`, its cofactor is divided by it, and the adjustment is repeated until the
-/// weights settle. Poses and samples that were down-weighted are named in the warnings.
+/// is Huber's `w(r_p / s)` (with `Tukey`, Huber's at `k = 2.5`: with a few dozen poses a
+/// redescending weight cost too much efficiency, measured: 1.3 std on a clean 23-pose fit),
+/// its cofactor is divided by it, and the adjustment is repeated until the weights settle.
+/// Poses and samples that were down-weighted are named in the warnings.
 ///
 /// ```
 /// use imu_lsq::Robust;
@@ -69,8 +75,9 @@ pub enum Robust {
         /// The threshold.
         k: f64,
     },
-    /// Tukey's biweight with cut-off `c` (4.685 gives 95 % efficiency on Gaussian data),
-    /// iterated from the Huber (`k = 2.5`) solution.
+    /// Tukey's biweight with cut-off `c` (4.685 gives 95 % efficiency on Gaussian data)
+    /// within poses, iterated from the Huber (`k = 2.5`) solution; Huber's weights between
+    /// poses.
     Tukey {
         /// The cut-off.
         c: f64,
