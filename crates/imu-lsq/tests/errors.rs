@@ -157,3 +157,52 @@ fn gyro_raw_samples_below_their_noise_are_refused_with_the_reason() {
     s.input = InputKind::Mean;
     assert!(mp(&p, &s, &MpOptions::default()).is_ok());
 }
+
+/// With robust weights too, bad poses give the same typed errors: a NaN sample names its
+/// pose and index (every method), a constant pose in MD is degenerate, a one-sample pose
+/// does not panic, and a bad threshold is an invalid option.
+#[test]
+fn robust_weights_keep_the_errors_typed() {
+    use imu_lsq::Robust;
+    let mut rng = rng(12);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut six = sps_poses(&mut rng, &truth, 0.0, 50, 0.01);
+    six[2].samples[7] = Vector3::new(f64::NAN, 0.0, 9.8);
+    let mut cube = poses(&mut rng, &truth, &cube_attitudes(), G, 50, 0.01);
+    cube[4].samples[7] = Vector3::new(0.0, f64::INFINITY, 9.8);
+    for input in [InputKind::Raw, InputKind::Mean] {
+        let mut s = Setup::new(SensorKind::Accelerometer, G);
+        s.input = input;
+        s.robust = Robust::TUKEY;
+        for err in [
+            sps(&six, &s, &SpsOptions::default()).unwrap_err(),
+            rls(&six, &s, &RlsOptions::default()).unwrap_err(),
+        ] {
+            assert!(
+                matches!(&err, LsqError::NonFiniteSample { index: 7, .. }),
+                "{input}: {err}"
+            );
+        }
+        let err = mp(&cube, &s, &MpOptions::default()).unwrap_err();
+        assert!(
+            matches!(&err, LsqError::NonFiniteSample { label, index: 7, .. } if label == "pose 4"),
+            "{input}: {err}"
+        );
+    }
+    let mut s = Setup::new(SensorKind::Accelerometer, G);
+    s.robust = Robust::TUKEY;
+    let mut stuck = poses(&mut rng, &truth, &cube_attitudes(), G, 10, 0.01);
+    stuck[3].samples = vec![stuck[3].samples[0]; 10];
+    let err = mp(&stuck, &s, &MpOptions::default()).unwrap_err();
+    assert!(
+        matches!(&err, LsqError::DegeneratePose { label } if label == "pose 3"),
+        "{err}"
+    );
+    let mut single = poses(&mut rng, &truth, &cube_attitudes(), G, 10, 0.01);
+    single[1].samples.truncate(1);
+    s.input = InputKind::Raw;
+    assert!(mp(&single, &s, &MpOptions::default()).is_ok());
+    s.robust = Robust::Huber { k: 0.0 };
+    let err = mp(&single, &s, &MpOptions::default()).unwrap_err();
+    assert!(matches!(err, LsqError::InvalidOption(_)), "{err}");
+}
