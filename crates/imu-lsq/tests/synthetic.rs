@@ -685,7 +685,8 @@ fn robust_methods_resist_a_tap_inside_a_pose() {
     }
 }
 
-/// What robustness costs on clean data, and whether its stds are honest: over 60 seeds of
+/// What robustness costs on clean data, whether its stds are honest, and that it raises no
+/// false alarms: over 60 seeds of
 /// clean poses, the robust estimate's mean squared error (against the truth) is within 25 %
 /// of the plain one's (efficiency above 80 %), and its reported stds match its scatter
 /// (RMS standardised error 0.7-1.4), for MP on 23 pose means and SPS on six.
@@ -712,6 +713,18 @@ fn robust_costs_little_on_clean_data() {
                 _ => sps(&p, s, &SpsOptions::default()).unwrap(),
             };
             let (plain, rob) = (fit(&s), fit(&robust));
+            // No false alarms on clean data.
+            let named: Vec<&Warning> = rob
+                .warnings
+                .iter()
+                .filter(|w| {
+                    matches!(
+                        w,
+                        Warning::OutlyingPose { .. } | Warning::OutlyingSamples { .. }
+                    )
+                })
+                .collect();
+            assert!(named.is_empty(), "{name} seed {seed}: {named:?}");
             for (i, tv) in tp.iter().enumerate() {
                 // Standardised by the plain fit's a-priori std (sigma0 = 1), the same scale
                 // for both estimators.

@@ -264,7 +264,7 @@ pub enum Warning {
         /// samples' lag-1 correlation).
         shift_sigma: f64,
     },
-    /// The robust adjustment down-weighted a pose.
+    /// The robust adjustment down-weighted a pose to below half its weight.
     OutlyingPose {
         /// The pose's label.
         label: String,

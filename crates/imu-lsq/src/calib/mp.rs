@@ -264,12 +264,24 @@ pub fn mp(
         Robust::Tukey { .. } => &[Robust::HUBER],
         Robust::Huber { .. } => std::slice::from_ref(&setup.robust),
     };
+    // With absolute weights (MD; RD with a sample noise) the sizes are in units of the
+    // poses' own standard errors, and least-squares residuals of n poses with u unknowns
+    // scatter by about sqrt((n - u) / n) of them: the robust scale is not taken below that,
+    // so that a small median on clean data does not make an ordinary pose an outlier
+    // (measured: a clean 23-pose MD fit had median-based scale 0.46 and a pose at 2.7).
+    let absolute = setup.input == InputKind::Mean
+        || (setup.input == InputKind::Raw && setup.sample_noise.is_some());
+    let scale_floor = if absolute {
+        ((used.len().saturating_sub(u)) as f64 / used.len() as f64).sqrt()
+    } else {
+        0.0
+    };
     for &stage in stages {
         for _ in 0..30 {
             let sizes = pose_residual_sizes(&conditions, sol.adjustment.x.as_slice())?;
             let mut sorted = sizes.clone();
             sorted.sort_by(f64::total_cmp);
-            let scale = 1.4826 * sorted[sorted.len() / 2];
+            let scale = (1.4826 * sorted[sorted.len() / 2]).max(scale_floor);
             let weights: Vec<f64> = sizes
                 .iter()
                 .map(|r| {
@@ -297,8 +309,11 @@ pub fn mp(
         }
     }
     if setup.robust != Robust::None {
+        // Named when down-weighted below one half (beyond 2k robust sigma with Huber's
+        // weights): a weight just under 1 is the ordinary tail of clean poses (measured: one
+        // clean synthetic session in five had a pose at 0.97), not something to re-record.
         for (p, w) in used.iter().zip(&conditions.pose_weights) {
-            if *w < 1.0 {
+            if *w < 0.5 {
                 warnings.push(Warning::OutlyingPose {
                     label: p.label.clone(),
                     weight: *w,

@@ -53,7 +53,8 @@ use crate::LsqError;
 /// is Huber's `w(r_p / s)` (with `Tukey`, Huber's at `k = 2.5`: with a few dozen poses a
 /// redescending weight cost too much efficiency, measured: 1.3 std on a clean 23-pose fit),
 /// its cofactor is divided by it, and the adjustment is repeated until the weights settle.
-/// Poses and samples that were down-weighted are named in the warnings.
+/// Poses down-weighted below one half, and poses whose samples' weights moved their mean by
+/// more than three standard errors, are named in the warnings.
 ///
 /// ```
 /// use imu_lsq::Robust;
