@@ -331,14 +331,22 @@ impl SampleWeights {
     }
 }
 
-/// Lag-1 autocorrelation of `x_i - c` per axis, clamped to `[0, 0.999]` (a negative one
-/// would narrow the standard error, which the test should not do).
-fn lag1_correlation(samples: &[Vector3<f64>], c: &Vector3<f64>) -> Vector3<f64> {
+/// Lag-1 autocorrelation of `x_i - c` per axis, each pair weighted by the product of its
+/// robust weights (so that the outliers, a tap being a correlated step, do not raise it),
+/// clamped to `[0, 0.999]` (a negative one would narrow the standard error, which the test
+/// should not do).
+fn lag1_correlation(samples: &[Vector3<f64>], w: &SampleWeights) -> Vector3<f64> {
+    let c = w.center();
     let (mut num, mut den) = (Vector3::zeros(), Vector3::zeros());
-    for w in samples.windows(2) {
-        let (a, b) = (w[0] - c, w[1] - c);
-        num += a.component_mul(&b);
-        den += a.component_mul(&a);
+    let mut prev: Option<(Vector3<f64>, f64)> = None;
+    for s in samples {
+        let (b, wb) = (s - c, w.weight(s));
+        if let Some((a, wa)) = prev {
+            let ww = wa * wb;
+            num += a.component_mul(&b) * ww;
+            den += (a.component_mul(&a) + b.component_mul(&b)) * (0.5 * ww);
+        }
+        prev = Some((b, wb));
     }
     num.zip_map(&den, |n, d| {
         if d > 0.0 {
@@ -373,10 +381,10 @@ pub(crate) struct PoseWeighting {
 }
 
 impl PoseWeighting {
-    /// Computes the statistics of every pose; with a Huber threshold, robustly, and names in
+    /// Computes the statistics of every pose; with robust weights, robustly, and names in
     /// `warnings` the poses whose robust mean is more than three standard errors (widened for
-    /// correlated samples) from the
-    /// plain one (the samples the weights took out would have pulled the pose).
+    /// correlated samples) from the plain one: the samples the weights took out would have
+    /// pulled the pose.
     pub fn new(
         poses: &[&StaticPose],
         robust: Robust,
@@ -398,7 +406,7 @@ impl PoseWeighting {
                     // The standard errors assume independent samples; denoised (DD) or
                     // drifting samples are not, so each is widened by the AR(1) factor
                     // sqrt((1 + rho) / (1 - rho)) of the residuals' lag-1 correlation.
-                    let rho = lag1_correlation(&p.samples, &st.mean);
+                    let rho = lag1_correlation(&p.samples, &w);
                     let shift = (0..3)
                         .map(|a| {
                             let v = st.covariance_of_mean[(a, a)];
