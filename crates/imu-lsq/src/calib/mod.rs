@@ -156,8 +156,8 @@ pub struct Setup<'a> {
     /// absolute: `sigma0` is near 1 when the model fits, and the chi-square test applies.
     /// `None`: unit weights.
     pub sample_noise: Option<Vector3<f64>>,
-    /// Huber weights for outlying samples within a pose (every method) and for outlying
-    /// poses (MP); see [`Robust`].
+    /// Robust weights: Huber's or Tukey's for outlying samples within a pose (every method),
+    /// Huber's for outlying poses (MP); see [`Robust`].
     pub robust: Robust,
 }
 
@@ -180,6 +180,13 @@ impl<'a> Setup<'a> {
             sample_noise: None,
             robust: Robust::None,
         }
+    }
+
+    /// Whether the weights are absolute (MD: inverse covariances of the means; RD with a
+    /// sample noise), so that `sigma0` should be near 1 and the chi-square test applies.
+    pub(crate) fn absolute_weights(&self) -> bool {
+        self.input == InputKind::Mean
+            || (self.input == InputKind::Raw && self.sample_noise.is_some())
     }
 
     /// The cofactor of one raw sample: `diag(sample_noise^2)`, or the identity.
@@ -580,9 +587,7 @@ impl Finish<'_> {
         if setup.input == InputKind::Denoised {
             warnings.push(Warning::CorrelatedSamples);
         }
-        let absolute = setup.input == InputKind::Mean
-            || (setup.input == InputKind::Raw && setup.sample_noise.is_some());
-        let variance_test = if absolute {
+        let variance_test = if setup.absolute_weights() {
             VarianceTest::new(sigma0 * sigma0, redundancy)
         } else {
             None

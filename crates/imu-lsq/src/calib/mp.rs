@@ -259,24 +259,18 @@ pub fn mp(
     // Pose-level IRLS, always with Huber's weights (Tukey's `c` applies within poses): with
     // a few dozen poses a redescending weight loses too much (measured: Tukey at pose level
     // moved a clean 23-pose MD fit by 1.3 std).
-    let stages: &[Robust] = match setup.robust {
-        Robust::None => &[],
-        Robust::Tukey { .. } => &[Robust::HUBER],
-        Robust::Huber { .. } => std::slice::from_ref(&setup.robust),
-    };
+    let pose_weighting = (setup.robust != Robust::None).then(|| setup.robust.start());
     // With absolute weights (MD; RD with a sample noise) the sizes are in units of the
     // poses' own standard errors, and least-squares residuals of n poses with u unknowns
     // scatter by about sqrt((n - u) / n) of them: the robust scale is not taken below that,
     // so that a small median on clean data does not make an ordinary pose an outlier
     // (measured: a clean 23-pose MD fit had median-based scale 0.46 and a pose at 2.7).
-    let absolute = setup.input == InputKind::Mean
-        || (setup.input == InputKind::Raw && setup.sample_noise.is_some());
-    let scale_floor = if absolute {
+    let scale_floor = if setup.absolute_weights() {
         ((used.len().saturating_sub(u)) as f64 / used.len() as f64).sqrt()
     } else {
         0.0
     };
-    for &stage in stages {
+    if let Some(stage) = pose_weighting {
         for _ in 0..30 {
             let sizes = pose_residual_sizes(&conditions, sol.adjustment.x.as_slice())?;
             let mut sorted = sizes.clone();

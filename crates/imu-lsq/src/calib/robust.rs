@@ -143,7 +143,8 @@ impl Robust {
         }
     }
 
-    /// The Huber stage that starts an iteration: itself for Huber, `HUBER` for Tukey.
+    /// The Huber weights that start a Tukey iteration (and weigh MP's poses): itself for
+    /// Huber, `HUBER` for Tukey.
     pub(crate) fn start(self) -> Self {
         match self {
             Self::Tukey { .. } => Self::HUBER,
