@@ -11,7 +11,9 @@ use plotters::prelude::*;
 use serde_json::json;
 
 use crate::calibrate::SensorArg;
-use crate::input::LogArgs;
+use crate::input::{LogArgs, count_in};
+use crate::outln;
+use crate::output::Guard;
 
 /// Arguments of `allan`.
 #[derive(Args, Debug)]
@@ -21,8 +23,8 @@ pub struct AllanArgs {
     /// The sensor.
     #[arg(long, value_enum)]
     pub sensor: SensorArg,
-    /// Cluster times per octave (1: 1, 2, 4, 8, ... samples).
-    #[arg(long, default_value_t = 1)]
+    /// Cluster times per octave (1: 1, 2, 4, 8, ... samples; at most 64).
+    #[arg(long, default_value_t = 1, value_parser = count_in(1, 64))]
     pub per_octave: usize,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -136,7 +138,12 @@ fn plot(path: &Path, sensor: SensorKind, curves: &[(AllanDeviation, NoiseFit)]) 
 }
 
 /// Runs `allan`.
-pub fn run(args: &AllanArgs, quiet: bool) -> Result<()> {
+pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
+    let mut guard = Guard::new(force);
+    args.read.inputs(&args.log, &mut guard);
+    for p in [&args.plot, &args.kalibr].into_iter().flatten() {
+        guard.output(p)?;
+    }
     let sensor = args.sensor.kind();
     let log = args.read.read(&args.log, quiet)?;
     let Some(s) = log.stream_for(sensor) else {
@@ -182,57 +189,55 @@ pub fn run(args: &AllanArgs, quiet: bool) -> Result<()> {
         v["rate_hz"] = json!(st.rate_hz);
         v["units"] = json!({"adev": u, "white_noise_density": nu, "bias_instability": bu, "rate_random_walk": ku});
         v["kalibr"] = json!({kn: n_max, kk: k_max, "update_rate": st.rate_hz});
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        println!(
+        outln!(
             "{sensor}: {} samples at {:.3} Hz ({:.1} s), overlapping Allan deviation",
             s.len(),
             st.rate_hz,
             s.len() as f64 / st.rate_hz
-        );
+        )?;
         for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
-            println!("\naxis {name}:");
-            println!("  white-noise density  {:.4e} {nu}", f.white_noise_density);
+            outln!("\naxis {name}:")?;
+            outln!("  white-noise density  {:.4e} {nu}", f.white_noise_density)?;
             if f.minimum_reached {
-                println!(
+                outln!(
                     "  bias instability     {:.4e} {bu} (minimum at tau {:.3} s)",
-                    f.bias_instability, f.bias_instability_tau_s
-                );
+                    f.bias_instability,
+                    f.bias_instability_tau_s
+                )?;
             } else {
-                println!(
+                outln!(
                     "  bias instability     < {:.4e} {bu} (upper bound: the curve still falls at the longest tau, {:.1} s; record longer)",
-                    f.bias_instability, f.bias_instability_tau_s
-                );
+                    f.bias_instability,
+                    f.bias_instability_tau_s
+                )?;
             }
             match f.rate_random_walk {
-                Some(k) => println!("  rate random walk     {k:.4e} {ku}"),
-                None => println!(
+                Some(k) => outln!("  rate random walk     {k:.4e} {ku}")?,
+                None => outln!(
                     "  rate random walk     not visible (the curve does not rise after its minimum)"
-                ),
+                )?,
             }
-            println!("  tau (s)      adev ({u})");
+            outln!("  tau (s)      adev ({u})")?;
             for (t, d) in a.tau_s.iter().zip(&a.adev) {
-                println!("  {t:>10.3}   {d:.4e}");
+                outln!("  {t:>10.3}   {d:.4e}")?;
             }
         }
-        println!(
+        outln!(
             "\nKalibr: {kn}: {}, {kk}: {} (worst axis)",
             n_max.map(|v| format!("{v:.4e}")).unwrap_or("-".into()),
             k_max
                 .map(|v| format!("{v:.4e}"))
                 .unwrap_or("not visible".into())
-        );
+        )?;
     }
     if let Some(p) = &args.plot {
-        plot(p, sensor, &curves).with_context(|| format!("writing {}", p.display()))?;
+        guard
+            .write(p, |tmp| plot(tmp, sensor, &curves))
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.kalibr {
-        if p.exists() {
-            bail!(
-                "{}: exists already; choose another output or remove it first",
-                p.display()
-            );
-        }
         let text = format!(
             "# from `imu-calib allan` on {} ({} samples at {:.3} Hz); the worst of the three axes\n{kn}: {}   # {nu}\n{kk}: {}   # {ku}{}\nupdate_rate: {:.3}\n",
             args.log.display(),
@@ -247,7 +252,7 @@ pub fn run(args: &AllanArgs, quiet: bool) -> Result<()> {
             },
             st.rate_hz
         );
-        std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
+        guard.write_bytes(p, text.as_bytes())?;
     }
     Ok(())
 }

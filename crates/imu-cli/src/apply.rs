@@ -4,11 +4,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use imu_io_oars::{Correction, Log, Stream, write_corrected_copy, write_oars};
+use imu_io_oars::{Correction, Log, ReadOptions, StreamKind, write_oars};
 use imu_model::SensorCalibration;
 use imu_model::nalgebra::Vector3;
 
-use crate::input::LogArgs;
+use crate::errln;
+use crate::input::{FormatArg, LogArgs};
+use crate::output::Guard;
 
 /// Arguments of `apply`.
 #[derive(Args, Debug)]
@@ -25,91 +27,155 @@ pub struct ApplyArgs {
     pub read: LogArgs,
 }
 
-/// Writes `timestamp_ns,x,y,z` at full precision.
-pub fn write_csv(path: &Path, s: &Stream, values: &[Vector3<f64>]) -> Result<()> {
-    if path.exists() {
-        bail!(
-            "{}: exists already; choose another output or remove it first",
-            path.display()
-        );
-    }
-    let mut out = String::with_capacity(values.len() * 64);
-    out.push_str("timestamp_ns,x,y,z\n");
-    for (t, v) in s.timestamps_ns.iter().zip(values) {
-        out.push_str(&format!("{t},{},{},{}\n", v.x, v.y, v.z));
-    }
-    std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
-}
+/// New values for some streams of a log.
+pub type Updates = Vec<(StreamKind, Vec<Vector3<f64>>)>;
 
-/// Writes corrected values of some streams, as a CSV (one stream) or a log.
-pub fn write_corrected(
-    src: &Path,
-    log: &Log,
-    out: &Path,
-    updates: &[(&Stream, Vec<Vector3<f64>>)],
-) -> Result<()> {
-    let is_csv = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    if is_csv {
-        let [(s, v)] = updates else {
-            bail!(
-                "a CSV output holds one stream; {} were corrected",
-                updates.len()
-            )
-        };
-        return write_csv(out, s, v);
+/// Writes `timestamp_ns,x,y,z` at full precision.
+fn write_csv(path: &Path, timestamps_ns: &[i64], values: &[Vector3<f64>]) -> Result<()> {
+    use std::io::Write;
+    let f = std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
+    let mut w = std::io::BufWriter::new(f);
+    writeln!(w, "timestamp_ns,x,y,z")?;
+    for (t, v) in timestamps_ns.iter().zip(values) {
+        writeln!(w, "{t},{},{},{}", v.x, v.y, v.z)?;
     }
-    let have_rows = updates.iter().all(|(s, _)| s.row_ids.len() == s.len());
-    if have_rows {
-        let corr: Vec<Correction<'_>> = updates
-            .iter()
-            .map(|(s, v)| Correction {
-                stream: s.kind,
-                row_ids: &s.row_ids,
-                values: v,
-            })
-            .collect();
-        write_corrected_copy(src, out, &corr)?;
-    } else {
-        // A text log: write a new OARS log holding the corrected streams.
-        let mut copy = log.clone();
-        for (s, v) in updates {
-            if let Some(t) = copy.streams.get_mut(&s.kind) {
-                t.samples = v.clone();
-            }
-        }
-        write_oars(out, &copy)?;
-    }
+    w.flush()?;
     Ok(())
 }
 
-/// Runs `apply`.
-pub fn run(args: &ApplyArgs, quiet: bool) -> Result<()> {
-    let text = std::fs::read_to_string(&args.calibration)
-        .with_context(|| format!("reading {}", args.calibration.display()))?;
-    let cal: SensorCalibration = serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{}: not a calibration file (write one with `calibrate --out`)",
-            args.calibration.display()
-        )
+/// Reads the log, computes new values for some of its streams with `update`, and writes
+/// them to `out` (checked by `guard` already): a `.csv` file for one stream, else an OARS
+/// log. An OARS source is read and copied from one snapshot (a logger may still be writing
+/// it), with every other table, column and row as it was; any other source becomes a new
+/// OARS log. Returns the number of values written.
+pub fn write_updated_log(
+    guard: &mut Guard,
+    read: &LogArgs,
+    src: &Path,
+    out: &Path,
+    quiet: bool,
+    update: impl FnOnce(&Log) -> Result<Updates>,
+) -> Result<usize> {
+    let is_csv = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let oars_source = read.with.is_none()
+        && matches!(read.format, FormatArg::Oars | FormatArg::Auto)
+        && read.columns.is_none()
+        && imu_io_oars::is_sqlite(src).with_context(|| format!("reading {}", src.display()))?;
+    let mut written = 0;
+    if oars_source && !is_csv {
+        guard.write(out, |tmp| {
+            let log = imu_io_oars::read_snapshot(src, tmp, &ReadOptions::default())
+                .with_context(|| format!("reading {}", src.display()))?;
+            let updates = update(&log)?;
+            let mut corr = Vec::new();
+            for (kind, values) in &updates {
+                let s = &log.streams[kind];
+                written += values.len();
+                corr.push(Correction {
+                    stream: *kind,
+                    row_ids: &s.row_ids,
+                    values,
+                });
+            }
+            imu_io_oars::update_rows(tmp, &corr)
+                .with_context(|| format!("writing {}", out.display()))
+        })?;
+        return Ok(written);
+    }
+    let log = read.read(src, quiet)?;
+    let updates = update(&log)?;
+    if is_csv {
+        let [(kind, values)] = updates.as_slice() else {
+            bail!(
+                "a CSV output holds one stream; {} were corrected: write an SQLite log instead (an output name not ending in .csv)",
+                updates.len()
+            )
+        };
+        let others: Vec<&str> = log
+            .streams
+            .keys()
+            .filter(|k| *k != kind)
+            .map(|k| k.table())
+            .collect();
+        if !others.is_empty() && !quiet {
+            errln!(
+                "note: {} holds only the {kind} stream; left out: {}",
+                out.display(),
+                others.join(", ")
+            );
+        }
+        let ts = &log.streams[kind].timestamps_ns;
+        guard.write(out, |tmp| write_csv(tmp, ts, values))?;
+        return Ok(values.len());
+    }
+    // A text log: a new OARS log holding the corrected streams.
+    let mut copy = log;
+    for (kind, values) in updates {
+        if let Some(t) = copy.streams.get_mut(&kind) {
+            written += values.len();
+            t.samples = values;
+        }
+    }
+    guard.write(out, |tmp| {
+        write_oars(tmp, &copy).with_context(|| format!("writing {}", out.display()))
     })?;
-    let log = args.read.read(&args.log, quiet)?;
-    let Some(stream) = log.stream_for(cal.sensor) else {
-        bail!(
-            "{}: the log has no {} stream to correct",
-            args.log.display(),
-            cal.sensor
-        );
-    };
+    Ok(written)
+}
+
+/// Reads a calibration file written by `calibrate --out`.
+pub fn read_calibration(path: &Path) -> Result<SensorCalibration> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| {
+        match serde_json::from_str::<serde_json::Value>(&text) {
+            Ok(serde_json::Value::Array(v)) => anyhow::anyhow!(
+                "{}: holds {} results (the report `calibrate --json` prints for several fits), not one calibration; write the calibration file with `calibrate ... --out FILE.json` and give that",
+                path.display(),
+                v.len()
+            ),
+            Ok(v) if v.get("error").is_some() => anyhow::anyhow!(
+                "{}: the report of a fit that failed, not a calibration",
+                path.display()
+            ),
+            Ok(_) => anyhow::anyhow!(
+                "{}: not a calibration file written by `calibrate --out` ({e})",
+                path.display()
+            ),
+            Err(_) => anyhow::anyhow!(
+                "{}: not JSON ({e}); give the calibration file written by `calibrate --out`",
+                path.display()
+            ),
+        }
+    })
+}
+
+/// Runs `apply`.
+pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
+    let mut guard = Guard::new(force);
+    guard.input(&args.calibration);
+    args.read.inputs(&args.log, &mut guard);
+    guard.output(&args.out)?;
+    let cal = read_calibration(&args.calibration)?;
     let c = cal.calibration.corrector()?;
-    let corrected: Vec<Vector3<f64>> = stream.samples.iter().map(|s| c.correct(s)).collect();
-    write_corrected(&args.log, &log, &args.out, &[(stream, corrected)])?;
+    let mut stream_len = 0;
+    write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
+        let Some(stream) = log.stream_for(cal.sensor) else {
+            bail!(
+                "{}: the log has no {} stream to correct",
+                args.log.display(),
+                cal.sensor
+            );
+        };
+        stream_len = stream.len();
+        let corrected = stream.samples.iter().map(|s| c.correct(s)).collect();
+        Ok(vec![(stream.kind, corrected)])
+    })?;
     if !quiet {
-        eprintln!(
-            "corrected {} {} samples ({} model) into {}",
-            stream.len(),
-            stream.kind,
+        errln!(
+            "corrected {stream_len} {} samples ({} model) into {}",
+            cal.sensor,
             cal.model,
             args.out.display()
         );

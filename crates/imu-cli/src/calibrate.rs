@@ -12,8 +12,10 @@ use imu_model::{
 };
 use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet, denoise_xyz};
 
-use crate::input::LogArgs;
+use crate::input::{LogArgs, count_in, in_range, positive_up_to};
+use crate::output::Guard;
 use crate::report::{self, Outcome};
+use crate::{errln, out, outln};
 
 /// The sensor to calibrate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -131,8 +133,8 @@ pub struct WaveletArgs {
     /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5).
     #[arg(long, default_value = "db4")]
     pub wavelet: String,
-    /// Decomposition level (default: the maximum for the length, at most 6).
-    #[arg(long)]
+    /// Decomposition level, 1 to 32 (default: the maximum for the length, at most 6).
+    #[arg(long, value_parser = count_in(1, 32))]
     pub level: Option<usize>,
     /// Threshold rule.
     #[arg(long, value_enum, default_value_t = ThresholdArg::Soft)]
@@ -183,8 +185,9 @@ pub struct CalibrateArgs {
     /// A log of check poses to judge the calibration on (RMSE on check data).
     #[arg(long)]
     pub check: Option<PathBuf>,
-    /// Local gravity: `auto` (the log's location fixes, else 9.80665 with a warning) or m/s^2.
-    #[arg(long, default_value = "auto")]
+    /// Local gravity: `auto` (the log's location fixes, else 9.80665 with a warning) or m/s^2
+    /// (above 0, at most 100; outside Earth's 9.76-9.84 with a warning).
+    #[arg(long, default_value = "auto", value_parser = gravity_arg)]
     pub gravity: String,
     /// Units of the log's values.
     #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
@@ -203,7 +206,8 @@ pub struct CalibrateArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 3,
+        num_args = 1..=3,
+        value_parser = positive_up_to(1e9),
         conflicts_with = "noise_from"
     )]
     pub sample_noise: Option<Vec<f64>>,
@@ -226,15 +230,15 @@ pub struct CalibrateArgs {
     pub robust: Option<RobustKind>,
     /// Threads: fits to run at once, and threads within one MP fit (default: the available
     /// cores). The results do not depend on it.
-    #[arg(long, short = 'j')]
+    #[arg(long, short = 'j', value_parser = count_in(1, 1024))]
     pub jobs: Option<usize>,
     /// For --method rotations: the accelerometer calibration that defines the frame
     /// (default: MP on pose means from this log).
     #[arg(long)]
     pub accel_calib: Option<PathBuf>,
     /// For --method rotations: start value of the gyroscope scale (1 for rad/s; the nominal
-    /// counts per rad/s for raw counts, e.g. 4770).
-    #[arg(long, default_value_t = 1.0)]
+    /// counts per rad/s for raw counts, e.g. 4770; 1e-6 to 1e9 in magnitude).
+    #[arg(long, default_value_t = 1.0, value_parser = scale_guess_arg)]
     pub gyro_scale_guess: f64,
     /// For --method rotations: the gyroscope bias from `mp` (the bias-only multi-position
     /// fit on pose means, which removes Earth rate) or `first` (the mean of the first static
@@ -246,6 +250,31 @@ pub struct CalibrateArgs {
     #[command(flatten)]
     pub read: LogArgs,
 }
+
+/// `--gravity`: `auto` or m/s^2 in (0, 100].
+fn gravity_arg(s: &str) -> std::result::Result<String, String> {
+    if s == "auto" {
+        return Ok(s.to_string());
+    }
+    positive_up_to(100.0)(s)
+        .map(|_| s.to_string())
+        .map_err(|e| format!("{e} (m/s^2), or `auto`"))
+}
+
+/// `--gyro-scale-guess`: a finite scale of magnitude 1e-6 to 1e9, either sign.
+fn scale_guess_arg(s: &str) -> std::result::Result<f64, String> {
+    let v = in_range(-1e9, 1e9)(s)?;
+    if v.abs() < 1e-6 {
+        return Err(format!(
+            "{v} is out of range: the scale's magnitude must be at least 1e-6"
+        ));
+    }
+    Ok(v)
+}
+
+/// Earth's normal gravity lies in 9.780-9.832 m/s^2 at sea level; heights and anomalies
+/// widen it a little.
+const EARTH_GRAVITY_MPS2: std::ops::RangeInclusive<f64> = 9.76..=9.84;
 
 /// The reference magnitude and where it came from.
 fn reference(
@@ -268,6 +297,11 @@ fn reference(
                     args.gravity
                 )
             })?;
+        if !EARTH_GRAVITY_MPS2.contains(&g) {
+            warnings.push(format!(
+                "--gravity {g} m/s^2 is outside what Earth's surface allows (about 9.76-9.84 m/s^2); check the value and its unit"
+            ));
+        }
         return Ok((g, ReferenceSource::Given));
     }
     match local_gravity(&log.location)? {
@@ -346,7 +380,27 @@ fn run_jobs<J: Sync, T: Send>(
 }
 
 /// Runs `calibrate`.
-pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
+pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Result<()> {
+    let mut guard = Guard::new(force);
+    args.read.inputs(&args.log, &mut guard);
+    guard
+        .maybe_input(args.check.as_deref())
+        .maybe_input(args.noise_from.as_deref())
+        .maybe_input(args.accel_calib.as_deref());
+    if let Some(o) = &args.out {
+        guard.output(o)?;
+    }
+    if let Some(d) = &args.plots {
+        guard.output_dir(d)?;
+    }
+    if let Some(v) = &args.sample_noise
+        && v.len() != 3
+    {
+        bail!(
+            "--sample-noise takes three values, SX,SY,SZ (one per axis); {} given",
+            v.len()
+        );
+    }
     let sensor = args.sensor.kind();
     let model = args
         .model
@@ -378,7 +432,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
     let poses = poses_for(&log, &analysis.segmentation.segments, sensor);
     if verbose {
         let n: usize = log.streams.values().map(|s| s.len()).sum();
-        eprintln!(
+        errln!(
             "read {n} samples in {} streams; {} static segments ({} with {sensor} samples); {} excluded stretches; {} findings; reference {r} ({source})",
             log.streams.len(),
             analysis.segmentation.segments.len(),
@@ -419,18 +473,14 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
             warnings: warnings.clone(),
         };
         let outcomes = vec![o];
-        if args.json {
-            println!("{}", report::json(&ctx, &outcomes)?);
-        } else {
-            print!("{}", report::table(&ctx, &outcomes));
-        }
         if let Err(e) = &outcomes[0].result {
+            print_results(args, &ctx, &outcomes)?;
             bail!("the rotation method could not run: {e}");
         }
         if let Some(out) = &args.out {
-            write_out(out, &ctx, &outcomes[0])?;
+            write_out(&mut guard, out, &ctx, &outcomes[0])?;
         }
-        return Ok(());
+        return print_results(args, &ctx, &outcomes);
     }
     let methods: Vec<Method> = match args.method {
         MethodArg::Sps => vec![Method::Sps],
@@ -512,7 +562,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
         let started = std::time::Instant::now();
         let result = fit_one(method, input);
         if verbose {
-            eprintln!(
+            errln!(
                 "{method}/{input}: {} in {:.1} ms",
                 if result.is_ok() { "done" } else { "failed" },
                 started.elapsed().as_secs_f64() * 1e3
@@ -541,21 +591,16 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
         source: source.clone(),
         warnings: warnings.clone(),
     };
-    if args.json {
-        println!("{}", report::json(&ctx, &outcomes)?);
-    } else {
-        print!("{}", report::table(&ctx, &outcomes));
-    }
     if !quiet {
         for w in &warnings {
-            eprintln!("warning: {w}");
+            errln!("warning: {w}");
         }
     }
     if let Some(dir) = &args.plots {
-        crate::plots::write_all(dir, &ctx, &outcomes, &poses)
+        crate::plots::write_all(&mut guard, dir, &ctx, &outcomes, &poses)
             .with_context(|| format!("writing plots to {}", dir.display()))?;
         if !quiet {
-            eprintln!("plots written to {}", dir.display());
+            errln!("plots written to {}", dir.display());
         }
     }
     if ran.is_empty() {
@@ -568,13 +613,14 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
                     .map(|e| format!("{}/{}: {e}", o.method, o.input))
             })
             .collect();
+        print_results(args, &ctx, &outcomes)?;
         bail!("no method could run: {}", reasons.join("; "));
     }
     if let Some(out) = &args.out {
         let best = preferred(&ran);
-        write_out(out, &ctx, best)?;
+        write_out(&mut guard, out, &ctx, best)?;
         if !quiet {
-            eprintln!(
+            errln!(
                 "wrote the {}/{} calibration to {}",
                 best.method,
                 best.input,
@@ -582,7 +628,17 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool) -> Result<()> {
             );
         }
     }
-    Ok(())
+    print_results(args, &ctx, &outcomes)
+}
+
+/// The table or the JSON on standard output (after the files: a reader that closes the
+/// pipe early costs no output file).
+fn print_results(args: &CalibrateArgs, ctx: &report::Context, outcomes: &[Outcome]) -> Result<()> {
+    if args.json {
+        outln!("{}", report::json(ctx, outcomes)?)
+    } else {
+        out!("{}", report::table(ctx, outcomes))
+    }
 }
 
 /// The per-sample noise from `--sample-noise` or `--noise-from`.
@@ -640,8 +696,8 @@ fn preferred<'a>(ran: &[&'a Outcome]) -> &'a Outcome {
         .unwrap_or(ran[0])
 }
 
-fn write_out(path: &Path, ctx: &report::Context, o: &Outcome) -> Result<()> {
+fn write_out(guard: &mut Guard, path: &Path, ctx: &report::Context, o: &Outcome) -> Result<()> {
     let v = report::outcome_json(ctx, o)?;
     let text = serde_json::to_string_pretty(&v)? + "\n";
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    guard.write_bytes(path, text.as_bytes())
 }

@@ -4,18 +4,21 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use imu_model::nalgebra::Vector3;
 use imu_wavelet::{DenoiseOptions, denoise, denoise_xyz};
 
 use crate::calibrate::WaveletArgs;
 use crate::input::LogArgs;
+use crate::outln;
+use crate::output::Guard;
 
 /// Arguments of `denoise`.
 #[derive(Args, Debug)]
 pub struct DenoiseArgs {
     /// The log (omit with --text).
     pub log: Option<PathBuf>,
-    /// Denoise the numeric columns of a comma-separated text file instead.
+    /// Denoise the numeric columns of a text file instead (separated by commas, semicolons,
+    /// tabs or spaces; an optional header line is kept; written back with the same
+    /// separator).
     #[arg(long, conflicts_with = "log")]
     pub text: Option<PathBuf>,
     /// Output file.
@@ -27,60 +30,145 @@ pub struct DenoiseArgs {
     pub read: LogArgs,
 }
 
-fn denoise_text(input: &Path, out: &Path, opts: &DenoiseOptions) -> Result<Vec<f64>> {
-    if out.exists() {
-        bail!(
-            "{}: exists already; choose another output or remove it first",
-            out.display()
-        );
+/// The separator of a text table, from its first data line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Separator {
+    Comma,
+    Semicolon,
+    Tab,
+    Space,
+}
+
+impl Separator {
+    fn of(line: &str) -> Self {
+        if line.contains(',') && !line.contains(';') {
+            Self::Comma
+        } else if line.contains(';') {
+            Self::Semicolon
+        } else if line.contains('\t') {
+            Self::Tab
+        } else {
+            Self::Space
+        }
     }
-    let text =
-        std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
-    let mut header: Option<&str> = None;
+    fn split(self, line: &str) -> Vec<&str> {
+        match self {
+            Self::Comma => line.split(',').map(str::trim).collect(),
+            Self::Semicolon => line.split(';').map(str::trim).collect(),
+            Self::Tab => line.split('\t').map(str::trim).collect(),
+            Self::Space => line.split_whitespace().collect(),
+        }
+    }
+    fn join(self) -> &'static str {
+        match self {
+            Self::Comma => ",",
+            Self::Semicolon => ";",
+            Self::Tab => "\t",
+            Self::Space => " ",
+        }
+    }
+}
+
+/// The columns of a text table, with its header line (if any) and separator.
+fn read_table(input: &Path) -> Result<(Option<String>, Separator, Vec<Vec<f64>>)> {
+    let bytes = std::fs::read(input).with_context(|| format!("reading {}", input.display()))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        anyhow::anyhow!(
+            "{}: not UTF-8 text (invalid byte at byte offset {at}); convert it to UTF-8",
+            input.display()
+        )
+    })?;
+    let text = text
+        .trim_start_matches('\u{feff}')
+        .replace("\r\n", "\n")
+        .replace('\r', "\n");
+    let mut header: Option<String> = None;
+    let mut sep: Option<Separator> = None;
     let mut cols: Vec<Vec<f64>> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parsed: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
-        match parsed {
-            Err(_) if header.is_none() && cols.is_empty() => header = Some(line),
-            Err(_) => {
-                let (c, f) = fields
-                    .iter()
-                    .enumerate()
-                    .find(|(_, f)| f.parse::<f64>().is_err())
-                    .unwrap_or((0, &""));
+        let s = *sep.get_or_insert_with(|| Separator::of(line));
+        let fields = s.split(line);
+        let bad = fields.iter().position(|f| f.parse::<f64>().is_err());
+        match bad {
+            Some(_) if header.is_none() && cols.is_empty() => header = Some(line.to_string()),
+            Some(c) => {
+                let f = fields[c];
+                let hint = if f.contains(',') && s != Separator::Comma {
+                    " (decimal commas are not read: use a decimal point)"
+                } else {
+                    ""
+                };
                 bail!(
-                    "{}:{}: column {}: `{f}` is not a number",
+                    "{}:{}: column {}: `{f}` is not a number{hint}",
                     input.display(),
                     i + 1,
                     c + 1
                 );
             }
-            Ok(v) => {
+            None => {
                 if cols.is_empty() {
-                    cols = vec![Vec::new(); v.len()];
+                    cols = vec![Vec::new(); fields.len()];
+                    if header
+                        .as_deref()
+                        .is_some_and(|h| s.split(h).len() != fields.len())
+                    {
+                        // The first line has another number of fields: a separator mismatch.
+                        bail!(
+                            "{}:{}: {} {:?}-separated fields, the header line has another count; the separator is taken from line 1",
+                            input.display(),
+                            i + 1,
+                            fields.len(),
+                            s
+                        );
+                    }
                 }
-                if v.len() != cols.len() {
+                if fields.len() != cols.len() {
                     bail!(
                         "{}:{}: {} columns, the first data line has {}",
                         input.display(),
                         i + 1,
-                        v.len(),
+                        fields.len(),
                         cols.len()
                     );
                 }
-                for (c, x) in cols.iter_mut().zip(v) {
-                    c.push(x);
+                for (c, f) in cols.iter_mut().zip(fields) {
+                    c.push(f.parse::<f64>().unwrap_or(f64::NAN));
                 }
             }
         }
     }
-    if cols.is_empty() {
-        bail!("{}: no numeric rows", input.display());
+    if cols.is_empty() || cols[0].is_empty() {
+        bail!(
+            "{}: no numeric rows (a table of numbers separated by commas, semicolons, tabs or spaces)",
+            input.display()
+        );
     }
+    if let Some((c, r)) = cols
+        .iter()
+        .enumerate()
+        .find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|r| (c, r)))
+    {
+        bail!(
+            "{}: column {} data row {}: not a finite number; denoising needs every value",
+            input.display(),
+            c + 1,
+            r + 1
+        );
+    }
+    Ok((header, sep.unwrap_or(Separator::Comma), cols))
+}
+
+fn denoise_text(
+    guard: &mut Guard,
+    input: &Path,
+    out: &Path,
+    opts: &DenoiseOptions,
+) -> Result<Vec<f64>> {
+    let (header, sep, cols) = read_table(input)?;
     let mut thresholds = Vec::new();
     let mut outcols = Vec::new();
     for (k, c) in cols.iter().enumerate() {
@@ -90,48 +178,60 @@ fn denoise_text(input: &Path, out: &Path, opts: &DenoiseOptions) -> Result<Vec<f
     }
     let mut s = String::new();
     if let Some(h) = header {
-        s.push_str(h);
+        s.push_str(&h);
         s.push('\n');
     }
     for i in 0..outcols[0].len() {
         let row: Vec<String> = outcols.iter().map(|c| format!("{}", c[i])).collect();
-        s.push_str(&row.join(","));
+        s.push_str(&row.join(sep.join()));
         s.push('\n');
     }
-    std::fs::write(out, s).with_context(|| format!("writing {}", out.display()))?;
+    guard.write_bytes(out, s.as_bytes())?;
     Ok(thresholds)
 }
 
 /// Runs `denoise`.
-pub fn run(args: &DenoiseArgs, quiet: bool) -> Result<()> {
+pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
+    let mut guard = Guard::new(force);
+    guard.maybe_input(args.text.as_deref());
+    if let Some(l) = &args.log {
+        args.read.inputs(l, &mut guard);
+    }
+    guard.output(&args.out)?;
     let opts = args.wavelet.options()?;
     if let Some(t) = &args.text {
-        let th = denoise_text(t, &args.out, &opts)?;
+        let th = denoise_text(&mut guard, t, &args.out, &opts)?;
         for (i, t) in th.iter().enumerate() {
-            println!("column {}: threshold {t}", i + 1);
+            outln!("column {}: threshold {t}", i + 1)?;
         }
         return Ok(());
     }
     let Some(path) = &args.log else {
         bail!("give a LOG or --text FILE")
     };
-    let log = args.read.read(path, quiet)?;
-    let mut updates = Vec::new();
-    for sensor in [
-        imu_model::SensorKind::Accelerometer,
-        imu_model::SensorKind::Gyroscope,
-    ] {
-        if let Some(s) = log.stream_for(sensor) {
-            let (y, reports): (Vec<Vector3<f64>>, _) =
-                denoise_xyz(&s.samples, &opts).with_context(|| format!("denoising {}", s.kind))?;
-            for (axis, r) in ["x", "y", "z"].iter().zip(reports.iter()) {
-                println!(
-                    "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",
-                    s.kind, r.level, r.sigma[0], r.thresholds[0], opts.wavelet, opts.rule
-                );
+    let mut lines = Vec::new();
+    crate::apply::write_updated_log(&mut guard, &args.read, path, &args.out, quiet, |log| {
+        let mut updates = Vec::new();
+        for sensor in [
+            imu_model::SensorKind::Accelerometer,
+            imu_model::SensorKind::Gyroscope,
+        ] {
+            if let Some(s) = log.stream_for(sensor) {
+                let (y, reports) = denoise_xyz(&s.samples, &opts)
+                    .with_context(|| format!("denoising {}", s.kind))?;
+                for (axis, r) in ["x", "y", "z"].iter().zip(reports.iter()) {
+                    lines.push(format!(
+                        "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",
+                        s.kind, r.level, r.sigma[0], r.thresholds[0], opts.wavelet, opts.rule
+                    ));
+                }
+                updates.push((s.kind, y));
             }
-            updates.push((s, y));
         }
+        Ok(updates)
+    })?;
+    for l in lines {
+        outln!("{l}")?;
     }
-    crate::apply::write_corrected(path, &log, &args.out, &updates)
+    Ok(())
 }

@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+
+use crate::output::Guard;
 use clap::{Args, ValueEnum};
 use imu_io_oars::{
     Analysis, AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions, analyse,
@@ -38,20 +40,22 @@ pub struct LogArgs {
     /// The TOML mapping of tables and columns, for --format mapping.
     #[arg(long)]
     pub mapping: Option<PathBuf>,
-    /// Sample rate of a text file without a time column, Hz.
-    #[arg(long)]
+    /// Sample rate of a text file without a time column, Hz (0.001 to 1e6).
+    #[arg(long, value_parser = in_range(imu_io_oars::MIN_RATE_HZ, imu_io_oars::MAX_RATE_HZ))]
     pub rate: Option<f64>,
-    /// Moving-variance window of the static detector, s.
-    #[arg(long, default_value_t = 1.0)]
+    /// Moving-variance window of the static detector, s (above 0, at most 600).
+    #[arg(long, default_value_t = 1.0, value_parser = positive_up_to(600.0))]
     pub window: f64,
-    /// Still when the moving variance is below this many times the still-noise level.
-    #[arg(long, default_value_t = 6.0)]
+    /// Still when the moving variance is below this many times the still-noise level
+    /// (above 0, at most 1e6).
+    #[arg(long, default_value_t = 6.0, value_parser = positive_up_to(1e6))]
     pub threshold_factor: f64,
-    /// Take the still-noise level from an initial still period of this many seconds.
-    #[arg(long)]
+    /// Take the still-noise level from an initial still period of this many seconds (above
+    /// 0, at most 1e6).
+    #[arg(long, value_parser = positive_up_to(1e6))]
     pub init_still: Option<f64>,
-    /// Shortest static segment kept, s.
-    #[arg(long, default_value_t = 2.0)]
+    /// Shortest static segment kept, s (above 0, at most 1e6).
+    #[arg(long, default_value_t = 2.0, value_parser = positive_up_to(1e6))]
     pub min_duration: f64,
     /// Another file of the same recording, on the same clock, whose streams join the log's
     /// (for sets that write each sensor to its own file, e.g. the accelerometer in the log
@@ -63,8 +67,78 @@ pub struct LogArgs {
     pub with_columns: Option<String>,
 }
 
+/// A number parsed from a flag: finite, with the flag's own range checked by the callers.
+fn number(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` is not a finite number"))
+    }
+}
+
+/// A flag value `lo <= v <= hi`.
+pub fn in_range(lo: f64, hi: f64) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync {
+    move |s| {
+        let v = number(s)?;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{v} is out of range: give a value from {lo} to {hi}"
+            ))
+        }
+    }
+}
+
+/// A flag value `0 < v <= hi`.
+pub fn positive_up_to(hi: f64) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync {
+    move |s| {
+        let v = number(s)?;
+        if v > 0.0 && v <= hi {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{v} is out of range: give a value above 0 and at most {hi}"
+            ))
+        }
+    }
+}
+
+/// An integer flag value `lo <= v <= hi`.
+pub fn count_in(
+    lo: usize,
+    hi: usize,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync {
+    move |s| {
+        let v: usize = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}` is not a whole number"))?;
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{v} is out of range: give a whole number from {lo} to {hi}"
+            ))
+        }
+    }
+}
+
 impl LogArgs {
-    fn format(&self) -> Result<Format> {
+    /// Registers the files this reads (the log, --with, --mapping) as inputs of `guard`.
+    pub fn inputs(&self, log: &Path, guard: &mut Guard) {
+        guard
+            .input(log)
+            .maybe_input(self.with.as_deref())
+            .maybe_input(self.mapping.as_deref());
+    }
+
+    /// The reader the flags name.
+    pub fn format(&self) -> Result<Format> {
         Ok(match (self.format, &self.columns) {
             (FormatArg::Text, None) => {
                 bail!("--format text needs --columns (e.g. --columns t,ax,ay,az)")

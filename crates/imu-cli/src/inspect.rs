@@ -8,6 +8,7 @@ use imu_io_oars::{distinct_attitudes, local_gravity};
 use serde_json::json;
 
 use crate::input::LogArgs;
+use crate::outln;
 use crate::report::{finding_json, finding_text};
 
 /// Arguments of `inspect`.
@@ -67,13 +68,13 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             "excluded": excluded, "findings": findings, "gravity": g,
             "segmentation": {"accel_level": a.segmentation.accel_level, "accel_threshold": a.segmentation.accel_threshold},
             "meta": log.meta});
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?)?;
         return Ok(());
     }
-    println!("{}", args.log.display());
-    println!("\nstreams:");
+    outln!("{}", args.log.display())?;
+    outln!("\nstreams:")?;
     for (k, s) in &a.stats {
-        println!(
+        outln!(
             "  {:<28} {:>9} samples  {:>8.3} Hz (period spread {:.3} ms)  {:.3}-{:.3} s",
             k.table(),
             s.samples,
@@ -81,37 +82,37 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             s.period_iqr_ns * 1e-6,
             s.start_ns as f64 * 1e-9,
             s.end_ns as f64 * 1e-9
-        );
+        )?;
     }
-    println!(
+    outln!(
         "\nfindings: {}",
         if a.findings.is_empty() { "none" } else { "" }
-    );
+    )?;
     for f in &a.findings {
-        println!("  {}", finding_text(f));
+        outln!("  {}", finding_text(f))?;
     }
-    println!(
+    outln!(
         "\nexcluded stretches: {}",
         if a.excluded.is_empty() { "none" } else { "" }
-    );
+    )?;
     for e in &a.excluded {
-        println!(
+        outln!(
             "  {:.3}-{:.3} s  {:?}{}",
             e.start_ns as f64 * 1e-9,
             e.end_ns as f64 * 1e-9,
             e.reason,
             e.stream.map(|s| format!(" ({s})")).unwrap_or_default()
-        );
+        )?;
     }
-    println!(
+    outln!(
         "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e})",
         a.segmentation.segments.len(),
         distinct,
         a.segmentation.accel_threshold,
         a.segmentation.accel_level
-    );
+    )?;
     for (i, (s, g)) in a.segmentation.segments.iter().zip(&groups).enumerate() {
-        println!(
+        outln!(
             "  {:>3}  {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4})  attitude {}",
             i + 1,
             s.start_ns as f64 * 1e-9,
@@ -121,16 +122,19 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             s.mean[1],
             s.mean[2],
             g + 1
-        );
+        )?;
     }
     match gravity {
-        Some(g) => println!(
+        Some(g) => outln!(
             "\ngravity: {:.6} m/s^2 from {} (spread {:.1} m horizontal, {:.1} m height)",
-            g.value_mps2, g.source, g.horizontal_spread_m, g.height_spread_m
-        ),
-        None => println!(
+            g.value_mps2,
+            g.source,
+            g.horizontal_spread_m,
+            g.height_spread_m
+        )?,
+        None => outln!(
             "\ngravity: no location fixes (calibrate will use 9.80665 m/s^2 unless --gravity is given)"
-        ),
+        )?,
     }
     Ok(())
 }

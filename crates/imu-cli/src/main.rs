@@ -10,6 +10,7 @@ mod calibrate;
 mod denoise;
 mod input;
 mod inspect;
+mod output;
 mod plots;
 mod progress;
 mod report;
@@ -21,7 +22,14 @@ use clap::{Parser, Subcommand};
 
 /// Calibrate a MEMS IMU (a phone's accelerometer and gyroscope) from static poses.
 #[derive(Parser, Debug)]
-#[command(name = "imu-calib", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "imu-calib",
+    version,
+    about,
+    long_about = None,
+    propagate_version = true,
+    after_help = "Outputs: an existing output file is an error unless --force; an output that is one of the command's inputs is always refused; every output is written beside its target and renamed into place only when complete (nothing appears after an error or Ctrl-C)."
+)]
 struct Cli {
     /// Print only the results (no warnings, no progress).
     #[arg(short, long, global = true)]
@@ -29,6 +37,11 @@ struct Cli {
     /// Print more detail on stderr (poses found, exclusions, time per method).
     #[arg(short, long, global = true)]
     verbose: bool,
+    /// Replace output files that exist already. Without it an existing output is an error.
+    /// Either way an output is never one of the command's inputs, and appears complete or
+    /// not at all (written beside the target and renamed into place).
+    #[arg(long, global = true)]
+    force: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -38,7 +51,7 @@ enum Command {
     /// Show the streams, rates, gaps, excluded stretches, static segments and local gravity
     /// of a log.
     #[command(
-        after_help = "Example:\n  imu-calib inspect fixtures/example.sqlite\n  imu-calib inspect ../shared/data/imu_tk_xsens/xsens_acc.txt --format text --columns t,ax,ay,az"
+        after_help = "Example:\n  imu-calib inspect fixtures/example.sqlite\n  imu-calib inspect fixtures/imu_tk_xsens/acc_static_100.txt --format text --columns t,ax,ay,az"
     )]
     Inspect(inspect::InspectArgs),
     /// Estimate bias, scale and misalignment with SPS, RLS and/or MP.
@@ -65,19 +78,38 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    output::install_signal_cleanup();
     let quiet = cli.quiet;
+    let force = cli.force;
     let r = match &cli.command {
         Command::Inspect(a) => inspect::run(a, quiet),
-        Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet),
-        Command::Apply(a) => apply::run(a, quiet),
-        Command::Denoise(a) => denoise::run(a, quiet),
-        Command::Allan(a) => allan::run(a, quiet),
+        Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet, force),
+        Command::Apply(a) => apply::run(a, quiet, force),
+        Command::Denoise(a) => denoise::run(a, quiet, force),
+        Command::Allan(a) => allan::run(a, quiet, force),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            errln!("error: {}", error_line(&e));
             ExitCode::from(1)
         }
     }
+}
+
+/// The error and its causes on one line, a cause left out where the text before it says it
+/// already (the library errors name their source in their own message).
+fn error_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if line.contains(&c) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&c);
+    }
+    line.replace('\n', " ")
 }

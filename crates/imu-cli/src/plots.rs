@@ -214,16 +214,30 @@ fn heatmap(path: &Path, title: &str, r: &CalibrationResult) -> Result<()> {
 
 /// Writes every figure into `dir`.
 pub fn write_all(
+    guard: &mut crate::output::Guard,
     dir: &Path,
     ctx: &Context,
     outcomes: &[Outcome],
     poses: &[StaticPose],
 ) -> Result<()> {
     std::fs::create_dir_all(dir)?;
+    let mut files = Vec::new();
     let runs: Vec<(&Outcome, &CalibrationResult)> = outcomes
         .iter()
         .filter_map(|o| o.result.as_ref().ok().map(|r| (o, r)))
         .collect();
+    for (o, _) in &runs {
+        let tag = format!("{}_{}", o.method, o.input);
+        files.push(dir.join(format!("residuals_{tag}.svg")));
+        files.push(dir.join(format!("correlation_{tag}.svg")));
+    }
+    if !runs.is_empty() {
+        files.push(dir.join("parameters.svg"));
+    }
+    // Every file is checked before the first is written.
+    for f in &files {
+        guard.output(f)?;
+    }
     for (o, r) in &runs {
         let tag = format!("{}_{}", o.method, o.input);
         let (res, what) = if r.check_residuals.is_empty() {
@@ -231,29 +245,33 @@ pub fn write_all(
         } else {
             (r.check_residuals.clone(), "check samples")
         };
-        histogram(
-            &dir.join(format!("residuals_{tag}.svg")),
-            &format!(
-                "{}/{}: |corrected| - reference over the {what}",
-                o.method, o.input
-            ),
-            &format!(
-                "residual ({})",
-                match ctx.sensor {
-                    imu_model::SensorKind::Accelerometer => "m/s^2",
-                    imu_model::SensorKind::Gyroscope => "rad/s",
-                }
-            ),
-            &res,
-        )?;
-        heatmap(
-            &dir.join(format!("correlation_{tag}.svg")),
-            &format!("{}/{}: parameter correlation", o.method, o.input),
-            r,
-        )?;
+        guard.write(&dir.join(format!("residuals_{tag}.svg")), |p| {
+            histogram(
+                p,
+                &format!(
+                    "{}/{}: |corrected| - reference over the {what}",
+                    o.method, o.input
+                ),
+                &format!(
+                    "residual ({})",
+                    match ctx.sensor {
+                        imu_model::SensorKind::Accelerometer => "m/s^2",
+                        imu_model::SensorKind::Gyroscope => "rad/s",
+                    }
+                ),
+                &res,
+            )
+        })?;
+        guard.write(&dir.join(format!("correlation_{tag}.svg")), |p| {
+            heatmap(
+                p,
+                &format!("{}/{}: parameter correlation", o.method, o.input),
+                r,
+            )
+        })?;
     }
     if !runs.is_empty() {
-        parameters(&dir.join("parameters.svg"), ctx, &runs)?;
+        guard.write(&dir.join("parameters.svg"), |p| parameters(p, ctx, &runs))?;
     }
     Ok(())
 }

@@ -323,6 +323,16 @@ pub fn finding_text(f: &Finding) -> String {
                 "{stream}: {count} rows with NaN/inf/NULL values dropped (first at {first_ns} ns)"
             )
         }
+        Finding::OutOfRangeRows {
+            stream,
+            count,
+            first_ns,
+            largest,
+        } => {
+            format!(
+                "{stream}: {count} rows with values beyond any sensor's range (up to {largest:.3e}) dropped (first at {first_ns} ns)"
+            )
+        }
         Finding::DuplicateTimestamps {
             stream,
             count,
@@ -360,6 +370,12 @@ pub fn finding_json(f: &Finding) -> Value {
             count,
             first_ns,
         } => ("non_finite_rows", stream, *first_ns, *count, None),
+        Finding::OutOfRangeRows {
+            stream,
+            count,
+            first_ns,
+            ..
+        } => ("out_of_range_rows", stream, *first_ns, *count, None),
         Finding::DuplicateTimestamps {
             stream,
             count,

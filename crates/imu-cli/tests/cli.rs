@@ -249,7 +249,8 @@ fn bad_usage_and_bad_input_exit_with_clear_messages() {
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    // A flag out of its range is a usage error, found at parse time.
+    assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8(out.stderr).unwrap().contains("--gravity"));
     cli().arg("--version").assert().success();
     cli().args(["calibrate", "--help"]).assert().success();

@@ -7,17 +7,19 @@ use serde::Serialize;
 use crate::log::{Event, EventKind, Excluded, ExclusionReason, Finding, Stream, StreamKind};
 
 /// Builds a stream from raw rows in log order, dropping (and reporting) rows with a
-/// non-finite value, a repeated timestamp or a timestamp that steps backwards.
+/// non-finite value, a value beyond any sensor's range ([`imu_model::MAX_ABS_READING`]), a
+/// repeated timestamp or a timestamp that steps backwards.
 ///
 /// ```
 /// use imu_io_oars::{sanitize, Finding, StreamKind};
 /// use imu_model::nalgebra::Vector3;
-/// let ts = vec![0, 10, 10, 5, 20, 30];
+/// let ts = vec![0, 10, 10, 5, 20, 30, 40];
 /// let v = vec![Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros(),
-///              Vector3::new(f64::NAN, 0.0, 0.0), Vector3::zeros()];
+///              Vector3::new(f64::NAN, 0.0, 0.0), Vector3::new(0.0, 1e308, 0.0), Vector3::zeros()];
 /// let (s, findings) = sanitize(StreamKind::Gyroscope, ts, v, Vec::new());
-/// assert_eq!(s.timestamps_ns, vec![0, 10, 30]);
-/// assert_eq!(findings.len(), 3); // one duplicate, one backward, one NaN row
+/// assert_eq!(s.timestamps_ns, vec![0, 10, 40]);
+/// assert!(matches!(findings[1], Finding::OutOfRangeRows { count: 1, first_ns: 30, .. }));
+/// assert_eq!(findings.len(), 4); // one NaN row, one glitch, one duplicate, one backward
 /// ```
 pub fn sanitize(
     kind: StreamKind,
@@ -34,6 +36,7 @@ pub fn sanitize(
         row_ids: Vec::with_capacity(if keep_rows { n } else { 0 }),
     };
     let (mut nan, mut dup, mut back) = ((0usize, 0i64), (0usize, 0i64), (0usize, 0i64));
+    let (mut range, mut largest) = ((0usize, 0i64), 0.0f64);
     let mut last: Option<i64> = None;
     for i in 0..n {
         let t = timestamps_ns[i];
@@ -43,6 +46,15 @@ pub fn sanitize(
                 nan.1 = t;
             }
             nan.0 += 1;
+            continue;
+        }
+        let m = s.amax();
+        if m > imu_model::MAX_ABS_READING {
+            if range.0 == 0 {
+                range.1 = t;
+            }
+            range.0 += 1;
+            largest = largest.max(m);
             continue;
         }
         if let Some(l) = last {
@@ -74,6 +86,14 @@ pub fn sanitize(
             stream: kind,
             count: nan.0,
             first_ns: nan.1,
+        });
+    }
+    if range.0 > 0 {
+        findings.push(Finding::OutOfRangeRows {
+            stream: kind,
+            count: range.0,
+            first_ns: range.1,
+            largest,
         });
     }
     if dup.0 > 0 {

@@ -10,12 +10,7 @@ use crate::IoError;
 use crate::clean::sanitize;
 use crate::log::{LocationFix, Log, StreamKind};
 
-fn read_text_file(path: &Path) -> Result<String, IoError> {
-    std::fs::read_to_string(path).map_err(|e| IoError::Unreadable {
-        path: path.to_path_buf(),
-        source: e,
-    })
-}
+use crate::oars::read_text_file;
 
 fn parse_f64(path: &Path, line: usize, column: &str, text: &str) -> Result<f64, IoError> {
     text.trim().parse::<f64>().map_err(|_| IoError::Parse {
@@ -85,6 +80,12 @@ fn sensor_logger_csv(path: &Path) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoErr
 
 /// Reads a Sensor Logger export folder.
 pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
+    if !dir.is_dir() {
+        return Err(IoError::Spec(format!(
+            "{} is a file: a Sensor Logger export is a folder of CSV files (TotalAcceleration.csv, Gyroscope.csv, ...); unzip the export and give the folder",
+            dir.display()
+        )));
+    }
     let mut log = Log::default();
     for (file, kind) in [
         ("TotalAcceleration.csv", StreamKind::Accelerometer),
@@ -175,7 +176,11 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
 
 /// Reads a GnssLogger text file: `# Type,field,...` header lines name each record's fields.
 pub(crate) fn read_gnsslogger(path: &Path) -> Result<Log, IoError> {
-    let text = read_text_file(path)?;
+    read_gnsslogger_text(path, &read_text_file(path)?)
+}
+
+/// Reads GnssLogger records from text already read from `path`.
+pub(crate) fn read_gnsslogger_text(path: &Path, text: &str) -> Result<Log, IoError> {
     let mut fields: HashMap<String, Vec<String>> = HashMap::new();
     for line in text.lines().filter(|l| l.starts_with('#')) {
         let body = line.trim_start_matches('#').trim();
@@ -296,17 +301,10 @@ pub(crate) fn read_gnsslogger(path: &Path) -> Result<Log, IoError> {
     Ok(log)
 }
 
-/// True when the file looks like a GnssLogger log (a `# UncalAccel,` / `# Fix,` header).
-pub(crate) fn looks_like_gnsslogger(path: &Path) -> bool {
-    use std::io::{BufRead, BufReader};
-    let Ok(f) = std::fs::File::open(path) else {
-        return false;
-    };
-    BufReader::new(f)
-        .lines()
-        .take(200)
-        .map_while(Result::ok)
-        .any(|l| {
-            l.starts_with("# UncalAccel,") || l.starts_with("# Accel,") || l.starts_with("# Fix,")
-        })
+/// True when the text looks like a GnssLogger log (a `# UncalAccel,` / `# Fix,` header in
+/// its first 200 lines).
+pub(crate) fn looks_like_gnsslogger(text: &str) -> bool {
+    text.lines().take(200).any(|l| {
+        l.starts_with("# UncalAccel,") || l.starts_with("# Accel,") || l.starts_with("# Fix,")
+    })
 }

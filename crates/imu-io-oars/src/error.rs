@@ -15,15 +15,25 @@ pub enum IoError {
     /// The path does not exist.
     #[error("{0}: no such file or folder")]
     NotFound(PathBuf),
-    /// The file exists but cannot be opened or read (permissions, a lock, a folder).
-    #[error(
-        "{path}: cannot read it ({source}); check permissions and that no other program holds it locked"
-    )]
+    /// The file exists but cannot be opened or read (permissions, a lock, a link loop).
+    #[error("{path}: cannot read it ({source}){}", unreadable_hint(source))]
     Unreadable {
         /// The file.
         path: PathBuf,
         /// The operating system's reason.
         source: std::io::Error,
+    },
+    /// A text log that is not UTF-8 text.
+    #[error(
+        "{path}: not UTF-8 text (invalid byte 0x{value:02x} at byte offset {offset}); a text log must be UTF-8 (or ASCII): convert it, e.g. `iconv -f latin1 -t utf-8`"
+    )]
+    NotText {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the first invalid byte.
+        offset: usize,
+        /// That byte.
+        value: u8,
     },
     /// The file is not an SQLite database.
     #[error(
@@ -130,6 +140,32 @@ pub enum IoError {
     },
 }
 
+/// What to do about an unreadable file, by the operating system's reason.
+fn unreadable_hint(e: &std::io::Error) -> &'static str {
+    use std::io::ErrorKind;
+    match e.kind() {
+        ErrorKind::PermissionDenied => "; check the file's permissions",
+        ErrorKind::IsADirectory => "; give a file, or the format of a folder with --format",
+        ErrorKind::ResourceBusy | ErrorKind::WouldBlock => {
+            "; another program holds it locked: try again when it is done"
+        }
+        _ if e.raw_os_error() == Some(40) => "; a symbolic link points (through others) to itself",
+        _ => "",
+    }
+}
+
+/// The error for a file the operating system would not open or read.
+pub(crate) fn unreadable(path: &std::path::Path, e: std::io::Error) -> IoError {
+    if e.kind() == std::io::ErrorKind::NotFound {
+        IoError::NotFound(path.to_path_buf())
+    } else {
+        IoError::Unreadable {
+            path: path.to_path_buf(),
+            source: e,
+        }
+    }
+}
+
 impl IoError {
     pub(crate) fn sqlite(path: &std::path::Path, e: rusqlite::Error) -> Self {
         use rusqlite::ErrorCode;
@@ -143,12 +179,23 @@ impl IoError {
                         .clone()
                         .unwrap_or_else(|| "database disk image is malformed".into()),
                 },
-                ErrorCode::CannotOpen
-                | ErrorCode::PermissionDenied
-                | ErrorCode::DatabaseBusy
-                | ErrorCode::DatabaseLocked => IoError::Unreadable {
+                ErrorCode::DatabaseBusy | ErrorCode::DatabaseLocked => IoError::Unreadable {
                     path: p,
-                    source: std::io::Error::other(e.to_string()),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::ResourceBusy,
+                        "the database is locked",
+                    ),
+                },
+                ErrorCode::PermissionDenied => IoError::Unreadable {
+                    path: p,
+                    source: std::io::Error::from(std::io::ErrorKind::PermissionDenied),
+                },
+                ErrorCode::CannotOpen => IoError::Unreadable {
+                    path: p,
+                    source: std::io::Error::other(
+                        msg.clone()
+                            .unwrap_or_else(|| "SQLite cannot open it".to_string()),
+                    ),
                 },
                 _ => IoError::Sqlite { path: p, source: e },
             },

@@ -15,7 +15,8 @@
 //! 3. [`local_gravity`]: WGS84 normal gravity at the site of the location fixes.
 //!
 //! Writing: [`write_oars`] (synthetic logs) and [`write_corrected_copy`] (a calibrated copy
-//! that leaves everything else as it was).
+//! that leaves everything else as it was; [`read_snapshot`] with [`update_rows`] where a
+//! logger may still be writing the log). Neither ever replaces an existing file.
 //!
 //! ```
 //! use imu_io_oars::{analyse, read_log, write_oars, AnalysisOptions, Format, Log, ReadOptions, Stream, StreamKind};
@@ -65,12 +66,12 @@ pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
 };
 pub use mapping::{MappedLocation, MappedStream, Mapping};
-pub use oars::{Correction, write_corrected_copy, write_oars};
+pub use oars::{Correction, read_snapshot, update_rows, write_corrected_copy, write_oars};
 pub use segment::{
     SegmentOptions, Segmentation, StaticSegment, distinct_attitudes, find_static_segments,
     moving_variance_norm, poses_for,
 };
-pub use text::{Column, ColumnSpec};
+pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};
 
 /// Which reader to use.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -133,6 +134,20 @@ impl std::fmt::Debug for ReadOptions<'_> {
     }
 }
 
+/// Whether `path` is an SQLite file (by its first 16 bytes; a folder or a pipe is not).
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let p = dir.path().join("a.txt");
+/// std::fs::write(&p, "t,ax,ay,az\n").unwrap();
+/// assert!(!imu_io_oars::is_sqlite(&p)?);
+/// assert!(imu_io_oars::is_sqlite("/no/such/file").is_err());
+/// # Ok::<(), imu_io_oars::IoError>(())
+/// ```
+pub fn is_sqlite(path: impl AsRef<Path>) -> Result<bool, IoError> {
+    oars::probe(path.as_ref())
+}
+
 /// Reads a log.
 pub fn read_log(
     path: impl AsRef<Path>,
@@ -142,18 +157,12 @@ pub fn read_log(
     let path = path.as_ref();
     match format {
         Format::Oars => oars::read_oars(path, opts),
-        Format::Text { spec, rate_hz } => {
-            oars::probe(path)?;
-            text::read_text(path, &spec, rate_hz)
-        }
+        Format::Text { spec, rate_hz } => text::read_text(path, &spec, rate_hz),
         Format::SensorLogger => {
             oars::probe(path)?;
             csvlike::read_sensor_logger(path)
         }
-        Format::GnssLogger => {
-            oars::probe(path)?;
-            csvlike::read_gnsslogger(path)
-        }
+        Format::GnssLogger => csvlike::read_gnsslogger(path),
         Format::Mapping(m) => mapping::read_mapped(path, &m, opts),
         Format::Auto => {
             if oars::probe(path)? {
@@ -163,10 +172,19 @@ pub fn read_log(
                     || path.join("Gyroscope.csv").exists())
             {
                 csvlike::read_sensor_logger(path)
-            } else if !path.is_dir() && csvlike::looks_like_gnsslogger(path) {
-                csvlike::read_gnsslogger(path)
+            } else if path.is_dir() {
+                Err(IoError::Spec(format!(
+                    "{} is a folder without TotalAcceleration.csv or Gyroscope.csv: give a log file, or name the format with --format",
+                    path.display()
+                )))
             } else {
-                Err(IoError::NotSqlite(path.to_path_buf()))
+                // Read once: the file may be a pipe.
+                let text = oars::read_text_file(path)?;
+                if csvlike::looks_like_gnsslogger(&text) {
+                    csvlike::read_gnsslogger_text(path, &text)
+                } else {
+                    Err(IoError::NotSqlite(path.to_path_buf()))
+                }
             }
         }
     }

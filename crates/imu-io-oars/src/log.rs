@@ -212,6 +212,18 @@ pub enum Finding {
         /// Timestamp of the first.
         first_ns: i64,
     },
+    /// Rows with a value beyond any sensor's range ([`imu_model::MAX_ABS_READING`]: a
+    /// glitch such as 1e308), dropped.
+    OutOfRangeRows {
+        /// The stream.
+        stream: StreamKind,
+        /// How many.
+        count: usize,
+        /// Timestamp of the first.
+        first_ns: i64,
+        /// The largest magnitude found.
+        largest: f64,
+    },
     /// Rows repeating the previous timestamp, dropped.
     DuplicateTimestamps {
         /// The stream.

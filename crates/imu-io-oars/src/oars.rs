@@ -10,29 +10,51 @@ use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
 
 use crate::clean::sanitize;
+use crate::error::unreadable;
 use crate::log::{Event, EventKind, LocationFix, Log, StreamKind};
 use crate::{IoError, ReadOptions};
 
 const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
 
 /// Checks that `path` exists and is readable, and whether it starts like an SQLite file.
+/// Only a regular file is opened (a pipe or FIFO is read once, by the text readers).
 pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
-    if !path.exists() {
-        return Err(IoError::NotFound(path.to_path_buf()));
-    }
-    if path.is_dir() {
+    let meta = std::fs::metadata(path).map_err(|e| unreadable(path, e))?;
+    if !meta.is_file() {
         return Ok(false);
     }
-    let mut f = std::fs::File::open(path).map_err(|e| IoError::Unreadable {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let mut f = std::fs::File::open(path).map_err(|e| unreadable(path, e))?;
     let mut head = [0u8; 16];
-    let n = f.read(&mut head).map_err(|e| IoError::Unreadable {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let n = f.read(&mut head).map_err(|e| unreadable(path, e))?;
     Ok(n == 16 && &head == SQLITE_MAGIC)
+}
+
+/// Reads a whole text file once (so that a pipe or FIFO works): UTF-8 (a byte-order mark
+/// is dropped), with `\r\n` and lone `\r` line ends turned into `\n`. An SQLite file is
+/// refused with the format to use.
+pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
+    let bytes = std::fs::read(path).map_err(|e| unreadable(path, e))?;
+    if bytes.starts_with(SQLITE_MAGIC) {
+        return Err(IoError::Spec(format!(
+            "{} is an SQLite database, not text: read it with --format oars (or auto)",
+            path.display()
+        )));
+    }
+    let mut text = String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        IoError::NotText {
+            path: path.to_path_buf(),
+            offset,
+            value: e.as_bytes()[offset],
+        }
+    })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..3);
+    }
+    if text.contains('\r') {
+        text = text.replace("\r\n", "\n").replace('\r', "\n");
+    }
+    Ok(text)
 }
 
 pub(crate) fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IoError> {
@@ -212,16 +234,99 @@ pub(crate) fn open_read_only(path: &Path) -> Result<Connection, IoError> {
     if !probe(path)? {
         return Err(IoError::NotSqlite(path.to_path_buf()));
     }
-    Connection::open_with_flags(
+    let conn = Connection::open_with_flags(
         path,
         OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
     )
-    .map_err(|e| IoError::sqlite(path, e))
+    .map_err(|e| IoError::sqlite(path, e))?;
+    // A logger committing meanwhile holds its lock for milliseconds: wait for it.
+    conn.busy_timeout(std::time::Duration::from_secs(10))
+        .map_err(|e| IoError::sqlite(path, e))?;
+    Ok(conn)
 }
 
-/// Opens an OARS log read-only and reads what `opts` asks for.
+/// Opens an OARS log read-only and reads what `opts` asks for, every table from one
+/// snapshot (one read transaction: a logger writing meanwhile changes nothing read).
 pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
     let conn = open_read_only(path)?;
+    let tx = conn
+        .unchecked_transaction()
+        .map_err(|e| IoError::sqlite(path, e))?;
+    let log = read_oars_in(&tx, path, opts)?;
+    tx.finish().map_err(|e| IoError::sqlite(path, e))?;
+    Ok(log)
+}
+
+/// Reads an OARS log from `src` and copies the very snapshot it read into the new file
+/// `dst` (SQLite's backup API inside the same read transaction), so that the copy holds
+/// exactly the rows read, with the same rowids, even while a logger is still writing to
+/// `src` and with committed rows still in its `-wal` file. The copy is in rollback-journal
+/// mode. Refuses an existing `dst`; on failure `dst` is removed.
+///
+/// With [`update_rows`] this is how a corrected copy of a log is made.
+///
+/// ```
+/// use imu_io_oars::{read_snapshot, write_oars, Log, ReadOptions, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// let dir = tempfile::tempdir().unwrap();
+/// let (src, dst) = (dir.path().join("log.sqlite"), dir.path().join("copy.sqlite"));
+/// let mut log = Log::default();
+/// log.streams.insert(StreamKind::Accelerometer, Stream::new(StreamKind::Accelerometer,
+///     vec![0, 10_000_000], vec![Vector3::new(0.0, 0.0, 9.8); 2]));
+/// write_oars(&src, &log)?;
+/// let read = read_snapshot(&src, &dst, &ReadOptions::default())?;
+/// assert_eq!(read.streams[&StreamKind::Accelerometer].row_ids, vec![1, 2]);
+/// assert!(dst.exists());
+/// # Ok::<(), imu_io_oars::IoError>(())
+/// ```
+pub fn read_snapshot(
+    src: impl AsRef<Path>,
+    dst: impl AsRef<Path>,
+    opts: &ReadOptions<'_>,
+) -> Result<Log, IoError> {
+    let (src, dst) = (src.as_ref(), dst.as_ref());
+    if dst.symlink_metadata().is_ok() {
+        return Err(IoError::OutputExists(dst.to_path_buf()));
+    }
+    let conn = open_read_only(src)?;
+    let tx = conn
+        .unchecked_transaction()
+        .map_err(|e| IoError::sqlite(src, e))?;
+    let log = read_oars_in(&tx, src, opts)?;
+    let copied = copy_snapshot(&tx, src, dst);
+    if copied.is_err() {
+        let _ = std::fs::remove_file(dst);
+    }
+    copied?;
+    tx.finish().map_err(|e| IoError::sqlite(src, e))?;
+    Ok(log)
+}
+
+/// Copies the open snapshot of `conn` into the new file `dst` in one backup step.
+fn copy_snapshot(conn: &Connection, src: &Path, dst: &Path) -> Result<(), IoError> {
+    let mut out = Connection::open(dst).map_err(|e| IoError::sqlite(dst, e))?;
+    {
+        let backup =
+            rusqlite::backup::Backup::new(conn, &mut out).map_err(|e| IoError::sqlite(src, e))?;
+        // One step of all pages: the whole copy is read under the open read transaction.
+        match backup.step(-1).map_err(|e| IoError::sqlite(src, e))? {
+            rusqlite::backup::StepResult::Done => {}
+            other => {
+                return Err(IoError::Unreadable {
+                    path: src.to_path_buf(),
+                    source: std::io::Error::other(format!(
+                        "the copy did not complete ({other:?}); another program holds the log locked"
+                    )),
+                });
+            }
+        }
+    }
+    out.pragma_update(None, "journal_mode", "DELETE")
+        .map_err(|e| IoError::sqlite(dst, e))?;
+    out.close().map_err(|(_, e)| IoError::sqlite(dst, e))
+}
+
+fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
     let tables: Vec<String> = {
         let mut st = conn
             .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
@@ -245,7 +350,7 @@ pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoEr
             time_scale_ns: None,
             value_scale: 1.0,
         };
-        let raw = read_table(&conn, path, &spec, opts)?;
+        let raw = read_table(conn, path, &spec, opts)?;
         let (stream, findings) = sanitize(kind, raw.timestamps_ns, raw.samples, raw.row_ids);
         log.findings.extend(findings);
         if !stream.is_empty() {
@@ -274,7 +379,7 @@ pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoEr
         });
     }
     if has("location") {
-        let cols = columns(&conn, path, "location")?;
+        let cols = columns(conn, path, "location")?;
         require(
             path,
             "location",
@@ -311,7 +416,7 @@ pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoEr
         }
     }
     if has("events") {
-        let cols = columns(&conn, path, "events")?;
+        let cols = columns(conn, path, "events")?;
         require(path, "events", &cols, &["timestamp_ns", "kind"])?;
         let mut st = conn
             .prepare("SELECT timestamp_ns, kind FROM events")
@@ -329,7 +434,7 @@ pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoEr
         }
     }
     if has("meta") {
-        let cols = columns(&conn, path, "meta")?;
+        let cols = columns(conn, path, "meta")?;
         if cols.iter().any(|c| c == "key") && cols.iter().any(|c| c == "value") {
             let mut st = conn
                 .prepare("SELECT key, value FROM meta")
@@ -459,27 +564,48 @@ pub struct Correction<'a> {
     pub values: &'a [Vector3<f64>],
 }
 
-/// Copies an OARS log to `dst` and replaces the values of the given rows (by rowid), in one
-/// transaction; every other table, column and row stays as it was.
+/// Copies an OARS log to `dst` (a consistent snapshot, through SQLite's backup API) and
+/// replaces the values of the given rows (by rowid), in one transaction; every other table,
+/// column and row stays as it was. Refuses an existing `dst`; on failure `dst` is removed.
+///
+/// The rowids must come from a read of the same snapshot: where another program may still
+/// be writing the log, read it with [`read_snapshot`] and correct with [`update_rows`].
 pub fn write_corrected_copy(
     src: impl AsRef<Path>,
     dst: impl AsRef<Path>,
     updates: &[Correction<'_>],
 ) -> Result<(), IoError> {
     let (src, dst) = (src.as_ref(), dst.as_ref());
-    if dst.exists() {
+    if dst.symlink_metadata().is_ok() {
         return Err(IoError::OutputExists(dst.to_path_buf()));
     }
-    if !probe(src)? {
-        return Err(IoError::NotSqlite(src.to_path_buf()));
+    let conn = open_read_only(src)?;
+    let tx = conn
+        .unchecked_transaction()
+        .map_err(|e| IoError::sqlite(src, e))?;
+    let r = copy_snapshot(&tx, src, dst).and_then(|()| update_rows(dst, updates));
+    if r.is_err() {
+        let _ = std::fs::remove_file(dst);
     }
-    std::fs::copy(src, dst).map_err(|e| IoError::Write {
-        path: dst.to_path_buf(),
-        source: e,
-    })?;
-    let mut conn = Connection::open(dst).map_err(|e| IoError::sqlite(dst, e))?;
+    r
+}
+
+/// Replaces the values of rows (by rowid) of a log in one transaction: the second half of
+/// a corrected copy made with [`read_snapshot`]. Only for a copy the caller owns.
+pub fn update_rows(path: impl AsRef<Path>, updates: &[Correction<'_>]) -> Result<(), IoError> {
+    let dst = path.as_ref();
+    let mut conn = Connection::open_with_flags(dst, OpenFlags::SQLITE_OPEN_READ_WRITE)
+        .map_err(|e| IoError::sqlite(dst, e))?;
     let tx = conn.transaction().map_err(|e| IoError::sqlite(dst, e))?;
     for c in updates {
+        if c.row_ids.len() != c.values.len() {
+            return Err(IoError::Spec(format!(
+                "{} corrected values for {} rows of `{}`",
+                c.values.len(),
+                c.row_ids.len(),
+                c.stream.table()
+            )));
+        }
         let mut st = tx
             .prepare(&format!(
                 "UPDATE {} SET x = ?1, y = ?2, z = ?3 WHERE rowid = ?4",
@@ -487,9 +613,18 @@ pub fn write_corrected_copy(
             ))
             .map_err(|e| IoError::sqlite(dst, e))?;
         for (id, v) in c.row_ids.iter().zip(c.values.iter()) {
-            st.execute((v.x, v.y, v.z, id))
-                .map_err(|e| IoError::sqlite(dst, e))?;
+            if st
+                .execute((v.x, v.y, v.z, id))
+                .map_err(|e| IoError::sqlite(dst, e))?
+                != 1
+            {
+                return Err(IoError::Spec(format!(
+                    "row {id} of `{}` is not in the copy",
+                    c.stream.table()
+                )));
+            }
         }
     }
-    tx.commit().map_err(|e| IoError::sqlite(dst, e))
+    tx.commit().map_err(|e| IoError::sqlite(dst, e))?;
+    conn.close().map_err(|(_, e)| IoError::sqlite(dst, e))
 }

@@ -1,6 +1,5 @@
 //! Plain text columns: whitespace- or comma-separated numbers, named by a column spec.
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 use imu_model::nalgebra::Vector3;
@@ -106,6 +105,11 @@ impl std::str::FromStr for ColumnSpec {
     }
 }
 
+/// The slowest sample rate a text log may declare, Hz.
+pub const MIN_RATE_HZ: f64 = 1e-3;
+/// The fastest sample rate a text log may declare, Hz.
+pub const MAX_RATE_HZ: f64 = 1e6;
+
 /// Reads a text file by a column spec; `rate_hz` gives the time base when there is no time
 /// column. A first line that is not numeric is taken as a header. Lines starting with `#`
 /// are comments.
@@ -114,18 +118,34 @@ pub(crate) fn read_text(
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
+    read_text_columns(path, &crate::oars::read_text_file(path)?, spec, rate_hz)
+}
+
+/// [`read_text`] on text already read from `path`.
+pub(crate) fn read_text_columns(
+    path: &Path,
+    text: &str,
+    spec: &ColumnSpec,
+    rate_hz: Option<f64>,
+) -> Result<Log, IoError> {
     let time_col = spec
         .columns
         .iter()
         .position(|c| matches!(c, Column::Time(_)));
-    if time_col.is_none() && !rate_hz.is_some_and(|r| r > 0.0 && r.is_finite()) {
-        return Err(IoError::Spec("no time column: give the sample rate".into()));
+    match (time_col, rate_hz) {
+        (None, None) => {
+            return Err(IoError::Spec(
+                "no time column: give the sample rate (--rate HZ) or a time column (t, t_ms, t_ns)"
+                    .into(),
+            ));
+        }
+        (_, Some(r)) if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&r) => {
+            return Err(IoError::Spec(format!(
+                "sample rate {r} Hz: give a rate from {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz"
+            )));
+        }
+        _ => {}
     }
-    let f = std::fs::File::open(path).map_err(|e| IoError::Unreadable {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let reader = BufReader::new(f);
     let kinds: Vec<StreamKind> = [
         StreamKind::Accelerometer,
         StreamKind::Gyroscope,
@@ -142,12 +162,8 @@ pub(crate) fn read_text(
     let mut data: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); kinds.len()];
     let mut seen_data = false;
     let mut values: Vec<f64> = Vec::with_capacity(spec.columns.len());
-    for (i, line) in reader.lines().enumerate() {
+    for (i, line) in text.lines().enumerate() {
         let line_no = i + 1;
-        let line = line.map_err(|e| IoError::Unreadable {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
         let body = line.trim();
         if body.is_empty() || body.starts_with('#') {
             continue;
@@ -158,7 +174,11 @@ pub(crate) fn read_text(
             .collect();
         values.clear();
         let mut bad: Option<(usize, &str)> = None;
-        for (k, f) in fields.iter().enumerate() {
+        for (k, f) in fields.iter().enumerate().take(spec.columns.len()) {
+            if spec.columns[k] == Column::Skip {
+                values.push(0.0); // never parsed: `_` skips whatever the column holds
+                continue;
+            }
             match f.parse::<f64>() {
                 Ok(v) => values.push(v),
                 Err(_) => {
@@ -198,12 +218,12 @@ pub(crate) fn read_text(
                     unreachable!()
                 };
                 let v = values[c] * scale as f64;
-                if !v.is_finite() {
+                if !(v.is_finite() && v.abs() < 9.2e18) {
                     return Err(IoError::Parse {
                         path: path.to_path_buf(),
                         line: line_no,
                         column: (c + 1).to_string(),
-                        detail: "time is not finite".into(),
+                        detail: "time is not finite or beyond 292 years in ns".into(),
                     });
                 }
                 v.round() as i64

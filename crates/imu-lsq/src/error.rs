@@ -85,9 +85,10 @@ pub enum LsqError {
         /// The pose's label.
         label: String,
     },
-    /// A pose holds a non-finite sample.
+    /// A pose holds a non-finite sample, or one beyond any sensor's range
+    /// ([`imu_model::MAX_ABS_READING`]).
     #[error(
-        "pose `{label}` sample {index} is not finite ({value:?}); clean the log before calibrating"
+        "pose `{label}` sample {index} is not a reading ({value:?}: not finite or beyond any sensor's range); clean the log before calibrating"
     )]
     NonFiniteSample {
         /// The pose's label.

@@ -7,6 +7,17 @@ use serde::{Deserialize, Serialize};
 
 use crate::{ErrorModel, ModelError};
 
+/// The largest magnitude a reading of any inertial sensor can have, in any unit: beyond
+/// 2^30 raw counts and beyond 1e8 g or rad/s. A larger value is a glitch (or a corrupt
+/// file), not a measurement: readers drop such rows and report them, and the estimators
+/// refuse them, so that sums of readings can never overflow.
+///
+/// ```
+/// assert!(imu_model::MAX_ABS_READING > 2f64.powi(30));
+/// assert!(imu_model::MAX_ABS_READING * imu_model::MAX_ABS_READING * 1e12 < f64::MAX);
+/// ```
+pub const MAX_ABS_READING: f64 = 1.1e9;
+
 /// The two inertial sensors of a strapdown IMU.
 ///
 /// ```

@@ -444,26 +444,32 @@ pub(crate) fn design_rows(model: ErrorModel, v: &Vector3<f64>, bias: f64, out: &
     }
 }
 
-/// Checks that every pose is non-empty and finite.
+/// Checks that every pose is non-empty, finite and within any sensor's range
+/// ([`imu_model::MAX_ABS_READING`]), so that no sum of readings can overflow.
 pub(crate) fn validate_poses(poses: &[StaticPose]) -> Result<(), LsqError> {
     for p in poses {
         if p.is_empty() {
             return Err(imu_model::ModelError::EmptyPose(p.label.clone()).into());
         }
-        if let Some((index, s)) = p
-            .samples
-            .iter()
-            .enumerate()
-            .find(|(_, s)| !s.iter().all(|v| v.is_finite()))
-        {
-            return Err(LsqError::NonFiniteSample {
-                label: p.label.clone(),
-                index,
-                value: [s.x, s.y, s.z],
-            });
-        }
+        check_readings(&p.label, &p.samples)?;
     }
     Ok(())
+}
+
+/// Refuses a sample that is not finite or beyond any sensor's range.
+pub(crate) fn check_readings(label: &str, samples: &[Vector3<f64>]) -> Result<(), LsqError> {
+    match samples
+        .iter()
+        .enumerate()
+        .find(|(_, s)| !s.iter().all(|v| v.abs() <= imu_model::MAX_ABS_READING))
+    {
+        Some((index, s)) => Err(LsqError::NonFiniteSample {
+            label: label.to_string(),
+            index,
+            value: [s.x, s.y, s.z],
+        }),
+        None => Ok(()),
+    }
 }
 
 /// A pose reduced to its mean, with the covariance of that mean (MD input).
@@ -552,6 +558,22 @@ pub(crate) fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
 }
 
+/// A result is never made of numbers that cannot be trusted: NaN or infinite parameters,
+/// covariance or `sigma0` make the fit a failed one.
+pub(crate) fn ensure_finite(
+    params: &[f64],
+    covariance: &DMatrix<f64>,
+    sigma0: f64,
+) -> Result<(), LsqError> {
+    if !params.iter().all(|v| v.is_finite()) {
+        return Err(LsqError::NonFinite("the parameters"));
+    }
+    if !(sigma0.is_finite() && covariance.iter().all(|v| v.is_finite())) {
+        return Err(LsqError::NonFinite("the parameters' covariance"));
+    }
+    Ok(())
+}
+
 /// Fills in the quality figures common to every method.
 pub(crate) struct Finish<'a> {
     pub setup: &'a Setup<'a>,
@@ -574,6 +596,7 @@ impl Finish<'_> {
     ) -> Result<CalibrationResult, LsqError> {
         let setup = self.setup;
         let params = calibration.params(setup.model)?;
+        ensure_finite(&params, &covariance, sigma0)?;
         let corrector = calibration.corrector()?;
         let r = setup.reference_magnitude;
         let rmse_fit = magnitude_rms(&corrector, &self.used, r);

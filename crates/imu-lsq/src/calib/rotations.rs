@@ -196,6 +196,7 @@ pub fn gyro_rotations(
                 k + 1
             )));
         }
+        super::check_readings(&format!("motion {}", k + 1), &p.samples)?;
         if !(p.before.iter().chain(p.after.iter()).all(|v| v.is_finite())) {
             return Err(LsqError::NonFinite("gravity direction of a pose"));
         }
@@ -298,6 +299,7 @@ pub fn gyro_rotations(
         (&d * &jtj * &d).symmetric_eigenvalues()
     };
     let rms = (cost(&r) / n_obs as f64).sqrt();
+    super::ensure_finite(&params, &cov, s0sq.sqrt())?;
     Ok(CalibrationResult {
         method: Method::Rotations,
         input: InputKind::Raw,
