@@ -216,6 +216,19 @@ impl LogArgs {
     /// Reads and analyses.
     pub fn load(&self, path: &Path, quiet: bool) -> Result<(Log, Analysis)> {
         let log = self.read(path, quiet)?;
+        if let (Some(init), Some((t0, t1))) = (
+            self.init_still,
+            log.stream_for(imu_model::SensorKind::Accelerometer)
+                .and_then(|s| s.span_ns()),
+        ) {
+            let span_s = (t1 - t0) as f64 * 1e-9;
+            if init > span_s {
+                bail!(
+                    "{}: --init-still {init} s is longer than the accelerometer's recording ({span_s:.1} s); give the length of the still period at its start",
+                    path.display()
+                );
+            }
+        }
         let a = analyse(&log, &self.analysis());
         Ok((log, a))
     }

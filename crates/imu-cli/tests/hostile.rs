@@ -792,6 +792,19 @@ fn out_of_range_flags_are_refused_at_parse_time() {
             "{a:?}: {err}"
         );
     }
+    // In range, but longer than the recording.
+    check_fails(
+        &s,
+        &[
+            "calibrate",
+            "log.sqlite",
+            "--sensor",
+            "accel",
+            "--init-still",
+            "1e5",
+        ],
+        "longer than the accelerometer's recording",
+    );
     // The range is in the message.
     let o = s.run(&["denoise", "log.sqlite", "--out", "d.sqlite", "--level", "0"]);
     assert!(stderr(&o).contains("from 1 to 32"), "{}", stderr(&o));
