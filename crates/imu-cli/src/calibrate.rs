@@ -192,6 +192,10 @@ pub struct CalibrateArgs {
     /// Units of the log's values.
     #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
     pub units: UnitsArg,
+    /// Latitude of the site, degrees (-90 to 90), where the log has no location fixes: the
+    /// gyroscope bias then has Earth rate's vertical component removed.
+    #[arg(long, allow_hyphen_values = true, value_parser = in_range(-90.0, 90.0))]
+    pub latitude: Option<f64>,
     /// Write the calibration (MP preferred, MD preferred) as JSON for `apply`.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -275,6 +279,37 @@ fn scale_guess_arg(s: &str) -> std::result::Result<f64, String> {
 /// Earth's normal gravity lies in 9.780-9.832 m/s^2 at sea level; heights and anomalies
 /// widen it a little.
 const EARTH_GRAVITY_MPS2: std::ops::RangeInclusive<f64> = 9.76..=9.84;
+
+/// What the log says about Earth's rotation in each gyroscope pose: the site's latitude
+/// (`--latitude`, else the location fixes) and each pose's "up" from the accelerometer.
+pub fn earth_knowledge(
+    args: &CalibrateArgs,
+    log: &imu_io_oars::Log,
+    segments: &[imu_io_oars::StaticSegment],
+    gyro_poses: &[StaticPose],
+) -> Result<imu_lsq::EarthRateKnowledge> {
+    let latitude = match args.latitude {
+        Some(l) => Some(l),
+        None => local_gravity(&log.location)?.and_then(|g| match g.source {
+            ReferenceSource::Location { latitude_deg, .. } => Some(latitude_deg),
+            _ => None,
+        }),
+    };
+    let accel = poses_for(log, segments, SensorKind::Accelerometer);
+    let means: Vec<Option<imu_model::nalgebra::Vector3<f64>>> = gyro_poses
+        .iter()
+        .map(|g| {
+            accel.iter().find(|a| a.label == g.label).map(|a| {
+                a.samples.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / a.len() as f64
+            })
+        })
+        .collect();
+    let mut k = imu_lsq::EarthRateKnowledge::from_accelerometer(latitude, &means);
+    if args.units == UnitsArg::Counts {
+        k.units_per_radps = args.gyro_scale_guess.abs();
+    }
+    Ok(k)
+}
 
 /// The reference magnitude and where it came from.
 fn reference(
@@ -514,6 +549,16 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     let denoised_poses: Option<std::result::Result<Vec<StaticPose>, String>> = inputs
         .contains(&InputKind::Denoised)
         .then(|| denoised(&poses, &dd_opts, args.jobs).map_err(|e| format!("{e:#}")));
+    let earth = if sensor == SensorKind::Gyroscope && model == ErrorModel::BiasOnly {
+        Some(earth_knowledge(
+            args,
+            &log,
+            &analysis.segmentation.segments,
+            &poses,
+        )?)
+    } else {
+        None
+    };
     let fit_one = |method: Method, input: InputKind| -> Result<CalibrationResult> {
         if sensor == SensorKind::Gyroscope && method != Method::Mp {
             bail!(
@@ -540,7 +585,15 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             Method::Mp => {
                 let mut o = MpOptions::default();
                 o.iteration.threads = args.jobs.unwrap_or(0);
-                imu_lsq::mp(fit, &setup, &o)
+                match &earth {
+                    // The gyroscope bias: the estimate the data support.
+                    Some(k) => {
+                        let mut g = imu_lsq::GyroBiasOptions::default();
+                        g.mp = o;
+                        imu_lsq::gyro_bias(fit, &setup, k, &g)
+                    }
+                    None => imu_lsq::mp(fit, &setup, &o),
+                }
             }
             Method::Rotations => unreachable!("handled above"),
         }?)

@@ -86,12 +86,21 @@ pub fn run(
             let gyro_poses = poses_for(log, segs, SensorKind::Gyroscope);
             let mut setup = Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS);
             setup.input = InputKind::Mean;
-            let r = imu_lsq::mp(&gyro_poses, &setup, &MpOptions::default())
-                .context("the gyroscope bias by MP (bias only, MD); try --gyro-bias first")?;
+            let earth = crate::calibrate::earth_knowledge(args, log, segs, &gyro_poses)?;
+            let r = imu_lsq::gyro_bias(
+                &gyro_poses,
+                &setup,
+                &earth,
+                &imu_lsq::GyroBiasOptions::default(),
+            )
+            .context(
+                "the gyroscope bias from the still poses (bias only, MD); try --gyro-bias first",
+            )?;
             warnings.push(format!(
-                "gyroscope bias from mp/md, bias only, over {} poses",
+                "gyroscope bias from the {} still poses (bias only, MD)",
                 r.poses_used
             ));
+            warnings.extend(r.warnings.iter().map(|w| w.to_string()));
             let cov = Matrix3::from_fn(|i, j| r.covariance[(i, j)]);
             (r.calibration.b, cov)
         }

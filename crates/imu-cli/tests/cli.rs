@@ -164,10 +164,33 @@ fn calibrate_apply_calibrate_gives_identity() {
             "{name}: {est} vs {id} (std {std})"
         );
     }
-    // The gyroscope and every other table are as they were.
-    let g0 = run_json(&["calibrate", example.to_str().unwrap(), "--sensor", "gyro"]);
-    let g1 = run_json(&["calibrate", corrected.to_str().unwrap(), "--sensor", "gyro"]);
-    assert_eq!(g0["parameters"], g1["parameters"]);
+    // The gyroscope and every other table are as they were, row for row (read with plain
+    // SQL, not through the crate that wrote them).
+    let dump = |path: &std::path::Path, table: &str| -> Vec<String> {
+        let c = rusqlite::Connection::open(path).unwrap();
+        let mut st = c
+            .prepare(&format!("SELECT * FROM {table} ORDER BY rowid"))
+            .unwrap();
+        let n = st.column_count();
+        st.query_map([], |r| {
+            Ok((0..n)
+                .map(|i| format!("{:?}", r.get_ref(i).unwrap()))
+                .collect::<Vec<_>>()
+                .join("|"))
+        })
+        .unwrap()
+        .map(Result::unwrap)
+        .collect()
+    };
+    for table in ["gyroscope", "location", "events", "meta"] {
+        let (a, b) = (dump(&example, table), dump(&corrected, table));
+        assert!(!a.is_empty(), "{table}");
+        assert_eq!(a, b, "{table} changed");
+    }
+    assert_ne!(
+        dump(&example, "accelerometer"),
+        dump(&corrected, "accelerometer")
+    );
 }
 
 #[test]

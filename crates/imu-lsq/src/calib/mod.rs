@@ -6,6 +6,7 @@
 //! magnitude, check poses) and returns a [`CalibrationResult`].
 
 mod faces;
+mod gyro_bias;
 mod mp;
 mod rls;
 mod robust;
@@ -23,6 +24,7 @@ use crate::LsqError;
 
 pub use faces::{FaceMatch, match_faces};
 use faces::{SixFaces, six_faces};
+pub use gyro_bias::{EarthRateKnowledge, GyroBiasOptions, gyro_bias};
 pub use mp::{MpOptions, mp};
 pub use rls::{RlsOptions, rls};
 pub(crate) use robust::PoseWeighting;
@@ -271,6 +273,17 @@ pub enum Warning {
         /// samples' lag-1 correlation).
         shift_sigma: f64,
     },
+    /// The gyroscope bias is the pose means less the known part of Earth rate, because the
+    /// magnitude condition cannot resolve it ([`gyro_bias`]).
+    GyroBiasFromPoseMeans {
+        /// Why the magnitude condition was not used.
+        reason: String,
+        /// Whether Earth rate's vertical component was removed from every pose (a latitude
+        /// and every pose's "up" were known).
+        vertical_removed: bool,
+        /// The part of Earth rate left unresolved, rad/s: `w_ie cos(latitude)`, or `w_ie`.
+        unresolved_radps: f64,
+    },
     /// The robust adjustment down-weighted a pose to below half its weight.
     OutlyingPose {
         /// The pose's label.
@@ -308,6 +321,26 @@ impl fmt::Display for Warning {
                 f,
                 "sigma0 = {sigma0:.3} (chi-square p = {p_value:.1e}): the residuals are larger than the pose means' own scatter allows; a levelling error (SPS/RLS), a moved pose, or errors the model lacks (temperature, non-linearity); the stds are scaled by sigma0"
             ),
+            Self::GyroBiasFromPoseMeans {
+                reason,
+                vertical_removed,
+                unresolved_radps,
+            } => {
+                if *vertical_removed {
+                    f.write_str("gyroscope bias from the pose means with Earth rate's vertical component (w_ie sin(latitude), along the accelerometer's up) removed")?;
+                } else {
+                    f.write_str("gyroscope bias from the plain pose means (Earth rate not removed: no latitude, or no accelerometer in some pose; give --latitude)")?;
+                }
+                write!(
+                    f,
+                    ", because {reason}. Up to {unresolved_radps:.2e} rad/s of Earth rate ({}) is not resolved: the std assumes the poses' headings differ, and is too small by up to that amount if every pose faced the same way",
+                    if *vertical_removed {
+                        "its horizontal part"
+                    } else {
+                        "all of it"
+                    }
+                )
+            }
             Self::OutlyingPose { label, weight } => write!(
                 f,
                 "pose `{label}` is an outlier (robust weight {weight:.3}): bumped, moving or noisy; check it or record it again"
