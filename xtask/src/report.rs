@@ -641,6 +641,16 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
     // Earth rate in counts: about 4770 counts per rad/s.
     setup.reference_magnitude = imu_model::EARTH_RATE_RADPS * 4770.0;
     let mpb = imu_lsq::mp(&gpos, &setup, &MpOptions::default());
+    // What `calibrate --sensor gyro` does: the estimate the data support (here the pose means;
+    // no latitude is known for this set, so none of Earth rate is removed).
+    setup.reference_magnitude = imu_model::EARTH_RATE_RADPS;
+    let accel_means: Vec<Option<imu_model::nalgebra::Vector3<f64>>> = apos
+        .iter()
+        .map(|p| Some(p.samples.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / p.len() as f64))
+        .collect();
+    let mut earth = imu_lsq::EarthRateKnowledge::from_accelerometer(None, &accel_means);
+    earth.units_per_radps = 4770.0;
+    let gb = imu_lsq::gyro_bias(&gpos, &setup, &earth, &imu_lsq::GyroBiasOptions::default())?;
     writeln!(
         out,
         "The real Xsens session: accelerometer by MP (RD), then the gyroscope's full M from the {} rotations between its {} poses, the bias from the initial still period (as imu_tk); next to imu_tk's result and to the study's method, MP bias-only on pose means (Earth rate taken as 7.292115e-5 rad/s x 4770 counts per rad/s). T is expressed in imu_tk's accelerometer frame (its upper-triangular gauge, a QR rotation of ours).\n",
@@ -687,8 +697,13 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
     }
     writeln!(
         out,
-        "\nThe study stops at the bias because Earth rate is below a MEMS gyroscope's noise. Here, an Xsens with about 4770 counts per rad/s, Earth rate is 0.35 counts, the same order as the noise of a pose mean, and the bias-only magnitude adjustment does not even settle; the rotations between poses give the scale and misalignment without a rate table (the bias here comes from the initial still period). Std of the diagonal of M (about the inverse scales): {:.2} / {:.2} / {:.2} counts per rad/s.\n",
-        rot.std[3], rot.std[4], rot.std[5]
+        "| gyroscope bias from the pose means (this) | - | - | - | - | - | - | - | {:.2} / {:.2} / {:.2} (± {:.2} / {:.2} / {:.2}) | - |",
+        gb.calibration.b.x, gb.calibration.b.y, gb.calibration.b.z, gb.std[0], gb.std[1], gb.std[2]
+    )?;
+    writeln!(
+        out,
+        "\nThe study stops at the bias because Earth rate is below a MEMS gyroscope's noise. Here, an Xsens with about 4770 counts per rad/s, Earth rate is 0.35 counts, the same order as the noise of a pose mean, and the bias-only magnitude adjustment does not even settle; `calibrate --sensor gyro` therefore decides from the data before iterating and takes the bias from the {} pose means (sigma0 {:.2}: the means scatter more than their white noise, so the std is scaled by it); the rotations between poses give the scale and misalignment without a rate table (the bias here comes from the initial still period). Std of the diagonal of M (about the inverse scales): {:.2} / {:.2} / {:.2} counts per rad/s.\n",
+        gb.poses_used, gb.sigma0, rot.std[3], rot.std[4], rot.std[5]
     )?;
     Ok(())
 }

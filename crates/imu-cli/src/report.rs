@@ -126,7 +126,7 @@ pub fn outcome_json(ctx: &Context, o: &Outcome) -> Result<Value> {
                 samples_used: r.samples_used,
                 rmse_fit: r.rmse_fit,
                 rmse_check: r.rmse_check,
-                variance_test: r.variance_test.map(|t| serde_json::json!({"statistic": t.statistic, "dof": t.dof, "p_value": t.p_value})),
+                variance_test: r.variance_test.map(|t| serde_json::json!({"statistic": t.statistic, "dof": t.dof, "p_value": t.p_value, "p_value_lower": t.p_value_lower})),
                 robust: r.robust.to_string(),
                 faces: r
                     .faces

@@ -105,19 +105,39 @@ pub fn run(
             (r.calibration.b, cov)
         }
     };
-    let pairs: Vec<RotationPair> = segs
-        .windows(2)
-        .zip(dirs.windows(2))
-        .map(|(s, d)| {
-            let r = gyro.range(s[0].end_ns, s[1].start_ns);
-            RotationPair {
-                before: d[0],
-                after: d[1],
-                timestamps_ns: gyro.timestamps_ns[r.clone()].to_vec(),
-                samples: gyro.samples[r].to_vec(),
-            }
-        })
-        .collect();
+    // A motion that crosses a stretch excluded for the gyroscope (screen off, a pause, or a
+    // gap, burst or rate drop of the gyroscope's own stream) would integrate bad samples, or
+    // none: it is left out, and said so. Stretches of another stream (the accelerometer's
+    // sample-to-sample noise while the device turns) do not touch the integration.
+    let mut pairs: Vec<RotationPair> = Vec::new();
+    for (k, (s, d)) in segs.windows(2).zip(dirs.windows(2)).enumerate() {
+        let (t0, t1) = (s[0].end_ns, s[1].start_ns);
+        if let Some(e) = analysis
+            .excluded
+            .iter()
+            .find(|e| e.start_ns < t1 && e.end_ns > t0 && e.stream.is_none_or(|k| k == gyro.kind))
+        {
+            warnings.push(format!(
+                "motion {} (segments {} to {}, {:.1}-{:.1} s) left out: it crosses an excluded stretch ({:?}, {:.1}-{:.1} s)",
+                k + 1,
+                k + 1,
+                k + 2,
+                t0 as f64 * 1e-9,
+                t1 as f64 * 1e-9,
+                e.reason,
+                e.start_ns as f64 * 1e-9,
+                e.end_ns as f64 * 1e-9
+            ));
+            continue;
+        }
+        let r = gyro.range(t0, t1);
+        pairs.push(RotationPair {
+            before: d[0],
+            after: d[1],
+            timestamps_ns: gyro.timestamps_ns[r.clone()].to_vec(),
+            samples: gyro.samples[r].to_vec(),
+        });
+    }
     let spin = crate::progress::spinner(quiet, "gyroscope from rotations");
     let result = imu_lsq::gyro_rotations(
         &pairs,

@@ -53,7 +53,7 @@ pub enum LsqError {
     },
     /// The iteration did not converge.
     #[error(
-        "the Gauss-Helmert iteration did not converge in {iterations} iterations (last scaled correction {last_correction:.3e}); check that the poses are static and the reference magnitude is right"
+        "the adjustment did not converge in {iterations} iterations (last correction {last_correction:.3e} of its standard deviation); check that the poses are static and the reference magnitude is right"
     )]
     NotConverged {
         /// Iterations run.

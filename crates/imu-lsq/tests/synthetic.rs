@@ -424,7 +424,8 @@ fn gyro_rotations_recover_scale_and_misalignment() {
     let p = &mut gap[4];
     p.timestamps_ns.drain(50..80);
     p.samples.drain(50..80);
-    let err = gyro_rotations(
+    // A motion with a gap is left out, named, and the fit goes on from the rest.
+    let with_gap = gyro_rotations(
         &gap,
         ErrorModel::TwelveParam,
         truth.b,
@@ -432,8 +433,41 @@ fn gyro_rotations_recover_scale_and_misalignment() {
         Matrix3::identity(),
         &RotationOptions::default(),
     )
-    .unwrap_err();
-    assert!(err.to_string().contains("motion 5: a gap"), "{err}");
+    .unwrap();
+    assert!(
+        with_gap.warnings.iter().any(|w| matches!(
+            w,
+            Warning::PoseLeftOut { label, reason } if label == "motion 5" && reason.contains("a gap")
+        )),
+        "{:?}",
+        with_gap.warnings
+    );
+    assert_eq!(with_gap.poses_used, res.poses_used - 1);
+    for (i, tv) in tp.iter().enumerate().skip(3) {
+        let k = t_quantile_1e5(with_gap.redundancy);
+        assert!(
+            (with_gap.params[i] - tv).abs() < k * with_gap.std[i],
+            "{}",
+            names[i]
+        );
+    }
+    // An iteration stopped before the undamped step is small is reported as not
+    // converged, never as a result.
+    let stuck = gyro_rotations(
+        &pairs,
+        ErrorModel::TwelveParam,
+        truth.b,
+        Matrix3::zeros(),
+        Matrix3::identity() * 1e-9,
+        &RotationOptions {
+            max_iterations: 2,
+            ..RotationOptions::default()
+        },
+    );
+    assert!(
+        matches!(stuck, Err(LsqError::NotConverged { .. })),
+        "{stuck:?}"
+    );
 }
 
 /// One corrupted pose among 23 moves the robust MP estimate by less than its std, the
@@ -565,6 +599,23 @@ fn sample_noise_makes_rd_weights_absolute() {
             r.sigma0
         );
     }
+    // A sample noise given three times too large: sigma0 near 1/3, flagged by the lower
+    // tail of the test (the upper tail alone never fired), and neither tail when right.
+    s.sample_noise = Some(Vector3::repeat(0.03));
+    let pessimistic = mp(&p, &s, &MpOptions::default()).unwrap();
+    assert!((pessimistic.sigma0 - 1.0 / 3.0).abs() < 0.02);
+    let lower = |r: &imu_lsq::CalibrationResult| {
+        r.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::WeightsTooPessimistic { .. }))
+    };
+    let misfit = |r: &imu_lsq::CalibrationResult| {
+        r.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::ModelMisfit { .. }))
+    };
+    assert!(lower(&pessimistic) && !misfit(&pessimistic));
+    assert!(!lower(&abs) && !misfit(&abs));
     s.sample_noise = Some(Vector3::new(0.01, 0.0, 0.01));
     assert!(matches!(
         mp(&p, &s, &MpOptions::default()),

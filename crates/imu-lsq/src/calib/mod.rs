@@ -263,6 +263,15 @@ pub enum Warning {
         /// The test's p-value.
         p_value: f64,
     },
+    /// The chi-square test finds sigma0 far below 1: the residuals are smaller than the
+    /// weights claim (a `sample_noise` given too large, or correlated samples averaged as if
+    /// independent).
+    WeightsTooPessimistic {
+        /// sigma0.
+        sigma0: f64,
+        /// `P(chi^2 <= statistic)`.
+        p_value: f64,
+    },
     /// The robust adjustment down-weighted samples within a pose enough to move its mean.
     OutlyingSamples {
         /// The pose's label.
@@ -307,7 +316,7 @@ impl fmt::Display for Warning {
             ),
             Self::Unobservable { combination } => write!(
                 f,
-                "unobservable from magnitudes: {combination} (held at its start value by a weak prior; its std is the prior's)"
+                "unobservable from magnitudes: {combination} (held at its start value by a weak prior; its std is sigma0 times the prior's)"
             ),
             Self::GyroScaleUnobservable { model } => write!(
                 f,
@@ -341,6 +350,10 @@ impl fmt::Display for Warning {
                     }
                 )
             }
+            Self::WeightsTooPessimistic { sigma0, p_value } => write!(
+                f,
+                "sigma0 = {sigma0:.3} (chi-square lower tail p = {p_value:.1e}): the residuals are smaller than the weights claim; the given sample noise is too large (or the samples are not independent); the stds are scaled by sigma0 and rest on the residuals alone"
+            ),
             Self::OutlyingPose { label, weight } => write!(
                 f,
                 "pose `{label}` is an outlier (robust weight {weight:.3}): bumped, moving or noisy; check it or record it again"
@@ -423,6 +436,9 @@ pub struct VarianceTest {
     pub dof: usize,
     /// `P(chi^2(r) >= statistic)`: small means the residuals are too large.
     pub p_value: f64,
+    /// `P(chi^2(r) <= statistic)`: small means the residuals are too small for the weights
+    /// (a sample noise given too large).
+    pub p_value_lower: f64,
 }
 
 impl VarianceTest {
@@ -439,11 +455,12 @@ impl VarianceTest {
             return None;
         }
         let statistic = sigma0_squared * dof as f64;
-        let p_value = ChiSquared::new(dof as f64).ok()?.sf(statistic);
+        let chi = ChiSquared::new(dof as f64).ok()?;
         Some(Self {
             statistic,
             dof,
-            p_value,
+            p_value: chi.sf(statistic),
+            p_value_lower: chi.cdf(statistic),
         })
     }
 }
@@ -648,11 +665,18 @@ impl Finish<'_> {
         } else {
             None
         };
-        if let Some(t) = variance_test.filter(|t| t.p_value < 1e-3) {
-            warnings.push(Warning::ModelMisfit {
-                sigma0,
-                p_value: t.p_value,
-            });
+        if let Some(t) = variance_test {
+            if t.p_value < 1e-3 {
+                warnings.push(Warning::ModelMisfit {
+                    sigma0,
+                    p_value: t.p_value,
+                });
+            } else if t.p_value_lower < 1e-3 {
+                warnings.push(Warning::WeightsTooPessimistic {
+                    sigma0,
+                    p_value: t.p_value_lower,
+                });
+            }
         }
         Ok(CalibrationResult {
             method: self.method,

@@ -219,13 +219,16 @@ pub fn mp(
     }
     let start = ellipsoid_start(model, &mean_vectors, r, !is_gyro)?;
     if setup.input != InputKind::Mean {
-        // RMS per-axis noise of the samples: trace of the pooled sample covariance / 3.
-        let (mut ss, mut dof) = (0.0, 0usize);
+        // RMS per-axis noise of the samples in the reference's units: the pooled sample
+        // covariance carried through the start's inverse scale, Q C Q^T (raw counts: the
+        // noise in counts over the counts per unit).
+        let (mut pooled, mut dof) = (Matrix3::zeros(), 0usize);
         for st in &stats {
-            ss += st.covariance.trace() * (st.count.saturating_sub(1)) as f64;
+            pooled += st.covariance * (st.count.saturating_sub(1)) as f64;
             dof += st.count.saturating_sub(1);
         }
-        let noise = (ss / (3 * dof.max(1)) as f64).sqrt();
+        let q = *start.corrector()?.m_inverse();
+        let noise = ((q * pooled * q.transpose()).trace() / (3 * dof.max(1)) as f64).sqrt();
         if noise > 0.5 * r {
             return Err(LsqError::NoiseAboveReference {
                 noise,

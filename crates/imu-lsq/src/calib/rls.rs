@@ -4,7 +4,8 @@
 //! The unknowns `Phi` use the parameter layout with `Q`'s entries in `M`'s places and `B'`
 //! in the bias places; row `r` of `H` has `-1` at `B'_r` and `l_c` at `Q_rc` (eq. 12-13).
 //! The covariance of `Phi` is the final `P` scaled by the a posteriori variance factor (the
-//! paper gives none), and it is carried to `(M, B)` by the exact Jacobian of
+//! paper gives none); `sigma0` weighs each residual by `Q C_l Q^T`, the observation noise
+//! carried through the inverse model, and it is carried to `(M, B)` by the exact Jacobian of
 //! `M = Q^-1` (`dM = -M dQ M`) and `B = M B'` (`dB = -M dQ B + M dB'`).
 
 use imu_model::{Calibration, ErrorModel, StaticPose};
@@ -162,24 +163,6 @@ fn run<const U: usize>(
     let phi = d_inv * filter.x();
     // P' = (sum H'^T (R/c)^-1 H')^-1 = D N^-1 D / c, so N^-1 = c D^-1 P' D^-1.
     let p_orig = d_inv * filter.p() * d_inv * r_scale;
-    // A posteriori variance factor from the final state's residuals.
-    let mut vtpv = 0.0;
-    let mut n_obs = 0usize;
-    for_each(&mut |l, a, r| {
-        let e = a - fixed_q * l - inverse_design::<U>(model, l) * phi;
-        let w = r
-            .try_inverse()
-            .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
-        vtpv += (e.transpose() * w * e)[(0, 0)];
-        n_obs += 3;
-        Ok(())
-    })?;
-    let redundancy = n_obs.saturating_sub(U);
-    let s0sq = if redundancy > 0 {
-        vtpv / redundancy as f64
-    } else {
-        f64::NAN
-    };
     // Phi -> (Q, B') -> (M, B).
     let mut q = fixed_q;
     let mut bp = Vector3::zeros();
@@ -189,6 +172,33 @@ fn run<const U: usize>(
             Some((r, c)) => q[(r, c)] = phi[i],
         }
     }
+    // A posteriori variance factor from the final state's residuals. The noise lives in the
+    // observations `l`, so the residual `e = a - Q l + B'` has the covariance `Q C_l Q^T`
+    // (not `C_l`: in raw counts the two differ by the scale squared). `vtpv_l` weighs by
+    // `C_l` as the filter did: the covariance `P vtpv_l / r` is the same either way (a common
+    // factor on every cofactor cancels), but sigma0 and its chi-square test need the
+    // propagated weights.
+    let (mut vtpv_l, mut vtpv) = (0.0, 0.0);
+    let mut n_obs = 0usize;
+    for_each(&mut |l, a, r| {
+        let e = a - fixed_q * l - inverse_design::<U>(model, l) * phi;
+        let w_l = r
+            .try_inverse()
+            .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
+        let w = (q * r * q.transpose())
+            .try_inverse()
+            .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
+        vtpv_l += (e.transpose() * w_l * e)[(0, 0)];
+        vtpv += (e.transpose() * w * e)[(0, 0)];
+        n_obs += 3;
+        Ok(())
+    })?;
+    let redundancy = n_obs.saturating_sub(U);
+    let (s0sq_l, s0sq) = if redundancy > 0 {
+        (vtpv_l / redundancy as f64, vtpv / redundancy as f64)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
     let m = q
         .try_inverse()
         .ok_or(imu_model::ModelError::SingularMatrix { rcond: 0.0 })?;
@@ -217,7 +227,7 @@ fn run<const U: usize>(
         }
     }
     let p = DMatrix::from_column_slice(U, U, p_orig.as_slice());
-    let covariance = &jac * p * jac.transpose() * s0sq;
+    let covariance = &jac * p * jac.transpose() * s0sq_l;
     let cond = {
         let info = DMatrix::from_column_slice(U, U, p_orig.as_slice()).try_inverse();
         info.map(|n| {

@@ -18,7 +18,7 @@
 use imu_model::nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3};
 use imu_model::{Calibration, ErrorModel, SensorKind};
 
-use super::{CalibrationResult, InputKind, Method, Robust};
+use super::{CalibrationResult, InputKind, Method, Robust, Warning};
 use crate::LsqError;
 use crate::normal::correlation;
 
@@ -41,12 +41,15 @@ pub struct RotationPair {
 pub struct RotationOptions {
     /// Stop after this many Levenberg-Marquardt iterations.
     pub max_iterations: usize,
-    /// Converged when the relative decrease of the cost and every step are below this.
+    /// Converged when every entry of the undamped (Gauss-Newton) step is below 1e-3 of its
+    /// standard deviation, or below `sqrt(tolerance) / 100` of the entry it corrects: the
+    /// test is on the step the data ask for, never on a step that the damping shrank.
     pub tolerance: f64,
-    /// A sample period longer than this many median periods inside a motion is a gap, an
-    /// error: the integration cannot bridge it.
+    /// A sample period longer than this many median periods inside a motion is a gap: the
+    /// integration cannot bridge it, and the motion is left out (with a warning).
     pub gap_factor: f64,
-    /// Raw readings at or beyond this magnitude on any axis are saturated (an error).
+    /// Raw readings at or beyond this magnitude on any axis are saturated: the motion is
+    /// left out (with a warning).
     pub saturation: Option<f64>,
 }
 
@@ -164,42 +167,35 @@ pub fn gyro_rotations(
             distinct: false,
         });
     }
+    // Motions that cannot be integrated are left out, named in the warnings.
+    let mut warnings = Vec::new();
+    let mut kept: Vec<RotationPair> = Vec::with_capacity(pairs.len());
     for (k, p) in pairs.iter().enumerate() {
-        if p.samples.len() < 2 || p.samples.len() != p.timestamps_ns.len() {
+        let label = format!("motion {}", k + 1);
+        if p.samples.len() != p.timestamps_ns.len() {
             return Err(LsqError::InvalidOption(format!(
-                "motion {} has {} gyroscope samples: too few to integrate",
-                k + 1,
-                p.samples.len()
+                "{label}: {} samples for {} timestamps",
+                p.samples.len(),
+                p.timestamps_ns.len()
             )));
         }
-        let mut dt: Vec<i64> = p.timestamps_ns.windows(2).map(|w| w[1] - w[0]).collect();
-        if dt.iter().any(|d| *d <= 0) {
-            return Err(LsqError::InvalidOption(format!(
-                "motion {}: timestamps do not increase",
-                k + 1
-            )));
-        }
-        dt.sort_unstable();
-        let med = dt[dt.len() / 2] as f64;
-        if let Some(big) = dt.last().filter(|d| **d as f64 > opts.gap_factor * med) {
-            return Err(LsqError::InvalidOption(format!(
-                "motion {}: a gap of {:.3} s in the gyroscope samples; the rotation cannot be integrated across it: drop this pose pair",
-                k + 1,
-                *big as f64 * 1e-9
-            )));
-        }
-        if let Some(sat) = opts.saturation
-            && p.samples.iter().any(|s| s.iter().any(|v| v.abs() >= sat))
-        {
-            return Err(LsqError::InvalidOption(format!(
-                "motion {}: the gyroscope saturates (|reading| >= {sat}); turn the device more slowly",
-                k + 1
-            )));
-        }
-        super::check_readings(&format!("motion {}", k + 1), &p.samples)?;
+        super::check_readings(&label, &p.samples)?;
         if !(p.before.iter().chain(p.after.iter()).all(|v| v.is_finite())) {
             return Err(LsqError::NonFinite("gravity direction of a pose"));
         }
+        if let Some(reason) = unusable_motion(p, opts) {
+            warnings.push(Warning::PoseLeftOut { label, reason });
+            continue;
+        }
+        kept.push(p.clone());
+    }
+    let pairs = &kept[..];
+    if pairs.len() < needed {
+        return Err(LsqError::TooFewPoses {
+            needed: needed + 1,
+            got: pairs.len() + 1,
+            distinct: false,
+        });
     }
     let mut x: Vec<f64> = pos.iter().map(|(r, c)| m0[(*r, *c)]).collect();
     let cost = |r: &DVector<f64>| r.norm_squared();
@@ -208,12 +204,38 @@ pub fn gyro_rotations(
     let mut lambda = 1e-3;
     let mut iterations = 0;
     let mut converged = false;
-    while iterations < opts.max_iterations {
-        iterations += 1;
+    let mut last_step = f64::INFINITY;
+    loop {
         let j = jacobian(pairs, &x, &pos, &bias)
             .ok_or(LsqError::NonFinite("Jacobian of the rotation residuals"))?;
         let jtj = j.transpose() * &j;
         let g = j.transpose() * &r;
+        // Convergence on the undamped step, what the data still ask to change, in units of
+        // each parameter's standard deviation (the integration's rounding leaves a step of
+        // about 1e-8 of a parameter, far below its std), or relative to the parameter.
+        if let Some(ch) = jtj.clone().cholesky() {
+            let gn = ch.solve(&(-&g));
+            let s0sq = cost(&r) / (2 * pairs.len()).saturating_sub(u).max(1) as f64;
+            let inv = ch.inverse();
+            last_step = gn
+                .iter()
+                .enumerate()
+                .map(|(i, s)| s.abs() / (s0sq * inv[(i, i)]).sqrt().max(1e-300))
+                .fold(0.0, f64::max);
+            let relative = gn
+                .iter()
+                .zip(&x)
+                .map(|(s, v)| s.abs() / v.abs().max(1e-12))
+                .fold(0.0, f64::max);
+            if last_step <= 1e-3 || relative <= opts.tolerance.sqrt() * 1e-2 {
+                converged = true;
+                break;
+            }
+        }
+        if iterations >= opts.max_iterations {
+            break;
+        }
+        iterations += 1;
         let c0 = cost(&r);
         let mut improved = false;
         for _ in 0..20 {
@@ -226,37 +248,27 @@ pub fn gyro_rotations(
                 continue;
             };
             let xn: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-            if let Some(rn) = residuals(pairs, &xn, &pos, &bias) {
-                let c1 = cost(&rn);
-                if c1 < c0 {
-                    let rel_step = step
-                        .iter()
-                        .zip(&x)
-                        .map(|(s, v)| s.abs() / v.abs().max(1e-12))
-                        .fold(0.0, f64::max);
-                    x = xn;
-                    r = rn;
-                    lambda = (lambda / 10.0).max(1e-12);
-                    improved = true;
-                    if (c0 - c1) <= opts.tolerance * c0 || rel_step <= opts.tolerance.sqrt() * 1e-2
-                    {
-                        converged = true;
-                    }
-                    break;
-                }
+            if let Some(rn) = residuals(pairs, &xn, &pos, &bias)
+                && cost(&rn) < c0
+            {
+                x = xn;
+                r = rn;
+                lambda = (lambda / 10.0).max(1e-12);
+                improved = true;
+                break;
             }
             lambda *= 10.0;
         }
-        if converged || !improved {
-            // No step lowers the cost: at the minimum to machine precision.
-            converged = true;
+        if !improved {
+            // No damped step lowers the cost while the undamped one is not small: stuck,
+            // not converged.
             break;
         }
     }
     if !converged {
         return Err(LsqError::NotConverged {
             iterations,
-            last_correction: lambda,
+            last_correction: last_step,
         });
     }
     let j = jacobian(pairs, &x, &pos, &bias)
@@ -324,6 +336,36 @@ pub fn gyro_rotations(
         faces: Vec::new(),
         variance_test: None,
         robust: Robust::None,
-        warnings: Vec::new(),
+        warnings,
     })
+}
+
+/// Why a motion cannot be integrated (a gap, saturation, too few samples), or `None`.
+fn unusable_motion(p: &RotationPair, opts: &RotationOptions) -> Option<String> {
+    if p.samples.len() < 2 {
+        return Some(format!(
+            "{} gyroscope samples between the poses: too few to integrate",
+            p.samples.len()
+        ));
+    }
+    let mut dt: Vec<i64> = p.timestamps_ns.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.iter().any(|d| *d <= 0) {
+        return Some("its timestamps do not increase".into());
+    }
+    dt.sort_unstable();
+    let med = dt[dt.len() / 2] as f64;
+    if let Some(big) = dt.last().filter(|d| **d as f64 > opts.gap_factor * med) {
+        return Some(format!(
+            "a gap of {:.3} s in the gyroscope samples; the rotation cannot be integrated across it",
+            *big as f64 * 1e-9
+        ));
+    }
+    if let Some(sat) = opts.saturation
+        && p.samples.iter().any(|s| s.iter().any(|v| v.abs() >= sat))
+    {
+        return Some(format!(
+            "the gyroscope saturates (|reading| >= {sat}); turn the device more slowly"
+        ));
+    }
+    None
 }
