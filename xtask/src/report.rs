@@ -468,10 +468,10 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
         out,
         "## 5. The real imu_tk session (Xsens MTi, raw counts)\n"
     )?;
-    let full = root.join("../shared/data/imu_tk_xsens/xsens_acc.txt");
+    let full = root.join("fixtures/imu_tk_xsens/xsens_acc.txt");
     if !full.exists() {
         anyhow::bail!(
-            "{} is missing: the report needs ../shared/data beside the repository",
+            "{} is missing: the report reads the real Xsens set from fixtures/imu_tk_xsens/",
             full.display()
         );
     }
@@ -489,12 +489,12 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
         let a = analyse(&log, &opts);
         (
             poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer),
-            "`../shared/data/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)",
+            "`fixtures/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)",
         )
     };
     writeln!(
         out,
-        "Input: {source}: {} static poses. Gravity 9.81744 m/s^2 (imu_tk's). MP, 9 parameters, next to imu_tk's lower-triangular fit (`../shared/data/README.md`).\n",
+        "Input: {source}: {} static poses. Gravity 9.81744 m/s^2 (imu_tk's). MP, 9 parameters, next to imu_tk's lower-triangular fit (`fixtures/README.md`).\n",
         poses.len()
     )?;
     writeln!(
@@ -544,11 +544,11 @@ fn gyro(out: &mut String, root: &Path) -> Result<()> {
         out,
         "## 6. Gyroscope: rotations between poses against the study's bias-only MP\n"
     )?;
-    let acc_path = root.join("../shared/data/imu_tk_xsens/xsens_acc.txt");
-    let gyro_path = root.join("../shared/data/imu_tk_xsens/xsens_gyro.txt");
+    let acc_path = root.join("fixtures/imu_tk_xsens/xsens_acc.txt");
+    let gyro_path = root.join("fixtures/imu_tk_xsens/xsens_gyro.txt");
     if !(acc_path.exists() && gyro_path.exists()) {
         anyhow::bail!(
-            "{} is missing: the report needs ../shared/data beside the repository",
+            "{} is missing: the report reads the real Xsens set from fixtures/imu_tk_xsens/",
             gyro_path.display()
         );
     }

@@ -90,6 +90,13 @@ fn main() -> ExitCode {
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if output::interrupted() => {
+            // The signal handler removed the outputs under our feet and is about to exit
+            // with 130; its exit, not this error, is the command's end.
+            loop {
+                std::thread::park();
+            }
+        }
         Err(e) => {
             errln!("error: {}", error_line(&e));
             ExitCode::from(1)

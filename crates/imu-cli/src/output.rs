@@ -34,6 +34,7 @@ pub fn install_signal_cleanup() {
     // A second handler cannot be installed; then unfinished outputs are still never under
     // their final name.
     let _ = ctrlc::set_handler(|| {
+        INTERRUPTED.store(true, Ordering::SeqCst);
         if let Ok(dirs) = STAGING.lock() {
             for d in dirs.iter() {
                 let _ = std::fs::remove_dir_all(d);
@@ -45,6 +46,14 @@ pub fn install_signal_cleanup() {
         );
         std::process::exit(130);
     });
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Whether a signal is being handled: the handler removes the unfinished outputs (so the
+/// command's own writes may fail meanwhile) and then exits with 130.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
 }
 
 /// The files a command reads, and the overwrite rule for its outputs.

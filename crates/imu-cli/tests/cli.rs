@@ -602,13 +602,13 @@ fn results_do_not_depend_on_jobs() {
 /// by a rotation (imu_tk's accelerometer is upper-triangular, ours lower-triangular), so the
 /// comparison is on the rotation-invariant `M M^T` (`M` maps rad/s to counts): imu_tk's is
 /// `K T^-1` from its published inverse scales `K` and misalignment `T`
-/// (../shared/data/README.md).
+/// (fixtures/README.md).
 #[test]
 fn rotations_from_two_files_reach_imu_tk() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/imu_tk_xsens");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/imu_tk_xsens");
     assert!(
         dir.join("xsens_acc.txt").exists(),
-        "this test reads the real Xsens set from {} (the shared data beside the repository)",
+        "this test reads the real Xsens set from {}",
         dir.display()
     );
     let (acc, gyro) = (dir.join("xsens_acc.txt"), dir.join("xsens_gyro.txt"));

@@ -1,6 +1,7 @@
 //! # imu-io-oars
 //!
-//! From a log file on disk to calibration-ready static poses (`../shared/oars-format.md`):
+//! From a log file on disk to calibration-ready static poses (the log format is described in
+//! the repository's `docs/log-format.md`):
 //!
 //! 1. [`read_log`]: an OARS SQLite log (read-only, columns found by name, unknown tables and
 //!    columns ignored), an SQLite log of other names through a TOML [`Mapping`], a Sensor

@@ -1,4 +1,4 @@
-//! The OARS SQLite layout (`../shared/oars-format.md`): reading (read-only, columns found by
+//! The OARS SQLite layout (`docs/log-format.md`): reading (read-only, columns found by
 //! name, unknown tables and columns ignored), writing in one transaction, and writing a
 //! corrected copy.
 

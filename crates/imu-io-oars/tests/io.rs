@@ -14,7 +14,7 @@ use rusqlite::Connection;
 
 fn shared(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
+        .join("../../fixtures")
         .join(rel)
 }
 

@@ -1,7 +1,7 @@
 //! # imu-lsq
 //!
 //! The estimators of imu-calib and the calibration methods built on them
-//! (`../shared/method.md` sections 2, 3, 5 and 6).
+//! (the repository's `docs/method.md`).
 //!
 //! General estimators, each documented with its equations:
 //! - [`gauss_markov`]: linear parametric weighted least squares `x = (A^T P A)^-1 A^T P l`,

@@ -106,7 +106,7 @@ fn read_intervals(rel: &str) -> Vec<StaticPose> {
 }
 
 /// The real imu_tk Xsens session, raw counts: the lower-triangular reference of
-/// `../shared/data/README.md` (inverse scale 414.478 / 412.102 / 414.538 counts per m/s^2,
+/// `fixtures/README.md` (inverse scale 414.478 / 412.102 / 414.538 counts per m/s^2,
 /// misalignment [[1,0,0], [-0.00354989,1,0], [-0.00890444,-0.0213032,1]]) from the same
 /// 38 intervals x 100 samples imu_tk used.
 #[test]
@@ -154,7 +154,7 @@ fn xsens_raw_counts_reach_the_imu_tk_reference() {
 /// imu_tk's gyroscope calibration of the same session, from the rotations between poses:
 /// inverse scale 4777.96 / 4764.21 / 4773.66 counts per rad/s, misalignment
 /// [[1, 0.00593634, 0.00111101], [0.00808812, 1, -0.0535569], [0.0253067, -0.0025513, 1]]
-/// (`../shared/data/README.md`), with the accelerometer calibrated first by MP.
+/// (`fixtures/README.md`), with the accelerometer calibrated first by MP.
 #[test]
 fn xsens_gyro_from_rotations_reaches_the_imu_tk_reference() {
     use imu_lsq::{RotationOptions, RotationPair, gyro_rotations};

@@ -1,6 +1,6 @@
 //! # imu-model
 //!
-//! The vocabulary of imu-calib: the sensor error models of `../shared/method.md` (eq. 2-4),
+//! The vocabulary of imu-calib: the sensor error models of the repository's `docs/method.md`,
 //! the calibration they describe, the reference magnitudes (WGS84 normal gravity, Earth
 //! rate), static poses and the six reference faces of the six-position test. No I/O, no
 //! estimation: the other crates build on these types.

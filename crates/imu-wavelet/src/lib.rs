@@ -1,6 +1,6 @@
 //! # imu-wavelet
 //!
-//! Discrete wavelet transform denoising, the DD input of `../shared/method.md` section 4:
+//! Discrete wavelet transform denoising, the DD input of the repository's `docs/method.md`:
 //! Mallat's multiresolution analysis (low- and high-pass filtering with downsampling by 2,
 //! repeated on the low-pass output), thresholding of the detail coefficients, and
 //! reconstruction by upsampling and the synthesis filters.
