@@ -43,8 +43,9 @@ fn write_csv(path: &Path, timestamps_ns: &[i64], values: &[Vector3<f64>]) -> Res
     Ok(())
 }
 
-/// Reads the log, computes new values for some of its streams with `update`, and writes
-/// them to `out` (checked by `guard` already): a `.csv` file for one stream, else an OARS
+/// Reads the log (readings in g or deg/s converted to SI, units checked), computes new
+/// values for some of its streams with `update`, and writes them to `out` (checked by
+/// `guard` already): a `.csv` file for one stream, else an OARS
 /// log. An OARS source is read and copied from one snapshot (a logger may still be writing
 /// it), with every other table, column and row as it was; any other source becomes a new
 /// OARS log. Returns the number of values written.
@@ -56,18 +57,13 @@ pub fn write_updated_log(
     quiet: bool,
     update: impl FnOnce(&Log) -> Result<Updates>,
 ) -> Result<usize> {
-    let is_csv = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    let oars_source = read.with.is_none()
-        && matches!(read.format, FormatArg::Oars | FormatArg::Auto)
-        && read.columns.is_none()
-        && imu_io_oars::is_sqlite(src).with_context(|| format!("reading {}", src.display()))?;
+    let is_csv = is_csv(out);
     let mut written = 0;
-    if oars_source && !is_csv {
+    if copies_snapshot(read, src, out)? {
         guard.write(out, |tmp| {
-            let log = imu_io_oars::read_snapshot(src, tmp, &ReadOptions::default())
+            let mut log = imu_io_oars::read_snapshot(src, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", src.display()))?;
+            read.convert_and_check(src, &mut log)?;
             let updates = update(&log)?;
             let mut corr = Vec::new();
             for (kind, values) in &updates {
@@ -124,6 +120,21 @@ pub fn write_updated_log(
     Ok(written)
 }
 
+fn is_csv(out: &Path) -> bool {
+    out.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
+/// Whether `out` is written as a copy of an OARS source's snapshot (else as a new log or a
+/// CSV file).
+fn copies_snapshot(read: &LogArgs, src: &Path, out: &Path) -> Result<bool> {
+    Ok(!is_csv(out)
+        && read.with.is_none()
+        && matches!(read.format, FormatArg::Oars | FormatArg::Auto)
+        && read.columns.is_none()
+        && imu_io_oars::is_sqlite(src).with_context(|| format!("reading {}", src.display()))?)
+}
+
 /// Reads a calibration file written by `calibrate --out`.
 pub fn read_calibration(path: &Path) -> Result<SensorCalibration> {
     let text =
@@ -160,23 +171,66 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
     let cal = read_calibration(&args.calibration)?;
     let c = cal.calibration.corrector()?;
     let mut stream_len = 0;
-    write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
-        let Some(stream) = log.stream_for(cal.sensor) else {
+    let mut unit = imu_model::InputUnit::si(cal.sensor);
+    let unit_check = |u: imu_model::InputUnit| -> Result<()> {
+        if u.calibration_units(cal.sensor) != cal.units {
             bail!(
-                "{}: the log has no {} stream to correct",
-                args.log.display(),
+                "{}: the calibration is in {} but the log's {} readings are {u}; give the log's unit (--{}-units) or a calibration made from such readings",
+                args.calibration.display(),
+                cal.units,
+                cal.sensor,
                 cal.sensor
             );
-        };
-        stream_len = stream.len();
-        let corrected = stream.samples.iter().map(|s| c.correct(s)).collect();
-        Ok(vec![(stream.kind, corrected)])
-    })?;
+        }
+        Ok(())
+    };
+    if copies_snapshot(&args.read, &args.log, &args.out)? {
+        // Every reading of the stream's table is corrected, those the reader drops as
+        // duplicates or out of order too: a corrected log never mixes raw and corrected rows.
+        let mut left = 0;
+        guard.write(&args.out, |tmp| {
+            let mut log = imu_io_oars::read_snapshot(&args.log, tmp, &ReadOptions::default())
+                .with_context(|| format!("reading {}", args.log.display()))?;
+            args.read.convert_and_check(&args.log, &mut log)?;
+            unit = args.read.unit(cal.sensor, &log);
+            unit_check(unit)?;
+            let Some(stream) = log.stream_for(cal.sensor) else {
+                bail!(
+                    "{}: the log has no {} stream to correct",
+                    args.log.display(),
+                    cal.sensor
+                );
+            };
+            let k = unit.to_si_factor().unwrap_or(1.0);
+            (stream_len, left) = imu_io_oars::map_rows(tmp, stream.kind, |v| c.correct(&(v * k)))
+                .with_context(|| format!("writing {}", args.out.display()))?;
+            Ok(())
+        })?;
+        if left > 0 && !quiet {
+            errln!("note: {left} rows with NaN, NULL or non-numeric values were left as they were");
+        }
+    } else {
+        write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
+            unit = args.read.unit(cal.sensor, log);
+            unit_check(unit)?;
+            let Some(stream) = log.stream_for(cal.sensor) else {
+                bail!(
+                    "{}: the log has no {} stream to correct",
+                    args.log.display(),
+                    cal.sensor
+                );
+            };
+            stream_len = stream.len();
+            let corrected = stream.samples.iter().map(|s| c.correct(s)).collect();
+            Ok(vec![(stream.kind, corrected)])
+        })?;
+    }
     if !quiet {
         errln!(
-            "corrected {stream_len} {} samples ({} model) into {}",
+            "corrected {stream_len} {} samples ({} model; readings in {unit}, written in {}) into {}",
             cal.sensor,
             cal.model,
+            cal.units,
             args.out.display()
         );
     }

@@ -7,8 +7,8 @@ use clap::{Args, ValueEnum};
 use imu_io_oars::{local_gravity, poses_for};
 use imu_lsq::{CalibrationResult, InputKind, Method, MpOptions, RlsOptions, Setup, SpsOptions};
 use imu_model::{
-    EARTH_RATE_RADPS, ErrorModel, ReferenceSource, STANDARD_GRAVITY_MPS2, SensorKind, StaticPose,
-    Units,
+    EARTH_RATE_RADPS, ErrorModel, InputUnit, ReferenceSource, STANDARD_GRAVITY_MPS2, SensorKind,
+    StaticPose,
 };
 use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet, denoise_xyz};
 
@@ -118,15 +118,6 @@ impl ThresholdArg {
     }
 }
 
-/// `--units`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum UnitsArg {
-    /// m/s^2 and rad/s.
-    Si,
-    /// Raw ADC counts.
-    Counts,
-}
-
 /// Wavelet options shared by `calibrate --input dd` and `denoise`.
 #[derive(Args, Clone, Debug)]
 pub struct WaveletArgs {
@@ -189,11 +180,13 @@ pub struct CalibrateArgs {
     /// (above 0, at most 100; outside Earth's 9.76-9.84 with a warning).
     #[arg(long, default_value = "auto", value_parser = gravity_arg)]
     pub gravity: String,
-    /// Units of the log's values.
-    #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
-    pub units: UnitsArg,
-    /// Latitude of the site, degrees (-90 to 90), where the log has no location fixes: the
-    /// gyroscope bias then has Earth rate's vertical component removed.
+    /// Height of the site above the WGS84 ellipsoid, m (-500 to 9000), where the location
+    /// fixes carry none (gravity falls by about 3.1e-4 m/s^2 per 100 m).
+    #[arg(long, allow_hyphen_values = true, value_parser = in_range(-500.0, 9000.0))]
+    pub height: Option<f64>,
+    /// Latitude of the site, degrees (-90 to 90), where the log has no location fixes: local
+    /// gravity is computed there (with --height), and the gyroscope bias has Earth rate's
+    /// vertical component removed.
     #[arg(long, allow_hyphen_values = true, value_parser = in_range(-90.0, 90.0))]
     pub latitude: Option<f64>,
     /// Write the calibration (MP preferred, MD preferred) as JSON for `apply`.
@@ -305,7 +298,7 @@ pub fn earth_knowledge(
         })
         .collect();
     let mut k = imu_lsq::EarthRateKnowledge::from_accelerometer(latitude, &means);
-    if args.units == UnitsArg::Counts {
+    if args.read.unit(SensorKind::Gyroscope, log) == InputUnit::Counts {
         k.units_per_radps = args.gyro_scale_guess.abs();
     }
     Ok(k)
@@ -340,7 +333,45 @@ fn reference(
         return Ok((g, ReferenceSource::Given));
     }
     match local_gravity(&log.location)? {
-        Some(g) => Ok((g.value_mps2, g.source)),
+        Some(g) => {
+            let ReferenceSource::Location { latitude_deg, .. } = g.source else {
+                return Ok((g.value_mps2, g.source));
+            };
+            if let Some(h) = args.height {
+                let v = imu_model::normal_gravity_mps2(latitude_deg, h)?;
+                return Ok((
+                    v,
+                    ReferenceSource::Location {
+                        fixes: log.location.len(),
+                        latitude_deg,
+                        height_m: h,
+                    },
+                ));
+            }
+            if g.fixes_with_height == 0 {
+                warnings.push(format!(
+                    "the location fixes carry no heights: gravity {:.6} m/s^2 is computed at 0 m (each 100 m of height lowers it by about 3.1e-4 m/s^2, and the scale factors with it); give --height METRES",
+                    g.value_mps2
+                ));
+            }
+            Ok((g.value_mps2, g.source))
+        }
+        None if args.latitude.is_some() => {
+            let lat = args.latitude.unwrap_or(0.0);
+            let h = args.height.unwrap_or(0.0);
+            if args.height.is_none() {
+                warnings.push(
+                    "no location fixes and no --height: gravity at --latitude is computed at 0 m; give --height METRES".to_string(),
+                );
+            }
+            Ok((
+                imu_model::normal_gravity_mps2(lat, h)?,
+                ReferenceSource::Position {
+                    latitude_deg: lat,
+                    height_m: h,
+                },
+            ))
+        }
         None => {
             warnings.push(format!(
                 "no location fixes in the log: using standard gravity {STANDARD_GRAVITY_MPS2} m/s^2; give --gravity for your site"
@@ -452,14 +483,18 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     }
     let mut warnings = Vec::new();
     let (r, source) = reference(args, &log, &mut warnings)?;
-    for e in &analysis.excluded {
-        warnings.push(format!(
-            "excluded {:.1}-{:.1} s ({:?}{})",
-            e.start_ns as f64 * 1e-9,
-            e.end_ns as f64 * 1e-9,
-            e.reason,
-            e.stream.map(|s| format!(", {s}")).unwrap_or_default()
-        ));
+    if verbose {
+        for e in &analysis.excluded {
+            warnings.push(format!(
+                "excluded {:.1}-{:.1} s ({:?}{})",
+                e.start_ns as f64 * 1e-9,
+                e.end_ns as f64 * 1e-9,
+                e.reason,
+                e.stream.map(|s| format!(", {s}")).unwrap_or_default()
+            ));
+        }
+    } else if let Some(line) = exclusion_summary(&analysis.excluded) {
+        warnings.push(line);
     }
     for f in &analysis.findings {
         warnings.push(format!("log finding: {}", report::finding_text(f)));
@@ -499,23 +534,21 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         let ctx = report::Context {
             sensor,
             model: o.result.as_ref().map(|r| r.model).unwrap_or(model),
-            units: match args.units {
-                UnitsArg::Si => Units::si(sensor),
-                UnitsArg::Counts => Units::Counts,
-            },
+            units: args.read.unit(sensor, &log).calibration_units(sensor),
+            input_unit: args.read.unit(sensor, &log),
             reference: f64::NAN,
             source: ReferenceSource::AccelerometerDirections,
             warnings: warnings.clone(),
         };
         let outcomes = vec![o];
         if let Err(e) = &outcomes[0].result {
-            print_results(args, &ctx, &outcomes)?;
+            print_results(args, &ctx, &outcomes, quiet)?;
             bail!("the rotation method could not run: {e}");
         }
         if let Some(out) = &args.out {
             write_out(&mut guard, out, &ctx, &outcomes[0])?;
         }
-        return print_results(args, &ctx, &outcomes);
+        return print_results(args, &ctx, &outcomes, quiet);
     }
     let methods: Vec<Method> = match args.method {
         MethodArg::Sps => vec![Method::Sps],
@@ -532,10 +565,8 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     };
     let dd_opts = args.wavelet.options()?;
     let sample_noise = sample_noise(args, sensor, quiet, &mut warnings)?;
-    let units = match args.units {
-        UnitsArg::Si => Units::si(sensor),
-        UnitsArg::Counts => Units::Counts,
-    };
+    let input_unit = args.read.unit(sensor, &log);
+    let units = input_unit.calibration_units(sensor);
     let robust = match args.robust {
         None => imu_lsq::Robust::None,
         Some(RobustKind::Huber) => imu_lsq::Robust::HUBER,
@@ -640,6 +671,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         sensor,
         model,
         units,
+        input_unit,
         reference: r,
         source: source.clone(),
         warnings: warnings.clone(),
@@ -666,7 +698,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
                     .map(|e| format!("{}/{}: {e}", o.method, o.input))
             })
             .collect();
-        print_results(args, &ctx, &outcomes)?;
+        print_results(args, &ctx, &outcomes, quiet)?;
         bail!("no method could run: {}", reasons.join("; "));
     }
     if let Some(out) = &args.out {
@@ -681,17 +713,43 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             );
         }
     }
-    print_results(args, &ctx, &outcomes)
+    print_results(args, &ctx, &outcomes, quiet)
 }
 
 /// The table or the JSON on standard output (after the files: a reader that closes the
 /// pipe early costs no output file).
-fn print_results(args: &CalibrateArgs, ctx: &report::Context, outcomes: &[Outcome]) -> Result<()> {
+fn print_results(
+    args: &CalibrateArgs,
+    ctx: &report::Context,
+    outcomes: &[Outcome],
+    quiet: bool,
+) -> Result<()> {
     if args.json {
         outln!("{}", report::json(ctx, outcomes)?)
     } else {
-        out!("{}", report::table(ctx, outcomes))
+        out!("{}", report::table(ctx, outcomes, !quiet))
     }
+}
+
+/// One line for the excluded stretches: how many, of which kinds, how long in all.
+fn exclusion_summary(excluded: &[imu_io_oars::Excluded]) -> Option<String> {
+    if excluded.is_empty() {
+        return None;
+    }
+    let mut kinds: std::collections::BTreeMap<String, usize> = Default::default();
+    for e in excluded {
+        *kinds.entry(format!("{:?}", e.reason)).or_default() += 1;
+    }
+    let seconds: f64 = imu_io_oars::merged_spans(excluded)
+        .iter()
+        .map(|(a, b)| (b - a) as f64 * 1e-9)
+        .sum();
+    let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+    Some(format!(
+        "{} stretches excluded ({}), {seconds:.1} s in all; -v lists them",
+        excluded.len(),
+        kinds.join(", ")
+    ))
 }
 
 /// The per-sample noise from `--sample-noise` or `--noise-from`.

@@ -217,8 +217,14 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
             imu_model::SensorKind::Gyroscope,
         ] {
             if let Some(s) = log.stream_for(sensor) {
-                let (y, reports) = denoise_xyz(&s.samples, &opts)
+                let (mut y, reports) = denoise_xyz(&s.samples, &opts)
                     .with_context(|| format!("denoising {}", s.kind))?;
+                // Written back in the unit it was read in (denoising commutes with a scale).
+                if let Some(k) = args.read.unit(sensor, log).to_si_factor() {
+                    for v in &mut y {
+                        *v /= k;
+                    }
+                }
                 for (axis, r) in ["x", "y", "z"].iter().zip(reports.iter()) {
                     lines.push(format!(
                         "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",

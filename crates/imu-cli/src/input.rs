@@ -7,9 +7,10 @@ use anyhow::{Context, Result, bail};
 use crate::output::Guard;
 use clap::{Args, ValueEnum};
 use imu_io_oars::{
-    Analysis, AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions, analyse,
-    read_log,
+    Analysis, AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions, StreamKind,
+    analyse, read_log,
 };
+use imu_model::{InputUnit, SensorKind};
 
 /// The formats `--format` names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -26,6 +27,19 @@ pub enum FormatArg {
     Gnsslogger,
     /// An SQLite log with other names, described by --mapping FILE.toml.
     Mapping,
+}
+
+/// `--units`: both sensors at once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UnitsArg {
+    /// m/s^2 and rad/s (unless --accel-units / --gyro-units say otherwise).
+    Si,
+    /// Raw ADC counts for both sensors.
+    Counts,
+}
+
+fn unit_arg(s: &str) -> Result<InputUnit, String> {
+    s.parse::<InputUnit>().map_err(|e| e.to_string())
 }
 
 /// How to read a log and find its poses.
@@ -65,6 +79,19 @@ pub struct LogArgs {
     /// Text columns of the --with file, e.g. `t,gx,gy,gz`.
     #[arg(long, requires = "with")]
     pub with_columns: Option<String>,
+    /// Units of both sensors' readings at once: `si` or `counts` (--accel-units and
+    /// --gyro-units override it per sensor).
+    #[arg(long, value_enum)]
+    pub units: Option<UnitsArg>,
+    /// The accelerometer's unit: m/s^2, g (converted to m/s^2 on reading) or counts.
+    /// Default: the logger's convention (Sensor Logger on iOS writes g), else m/s^2; always
+    /// checked against the data.
+    #[arg(long, value_parser = unit_arg)]
+    pub accel_units: Option<InputUnit>,
+    /// The gyroscope's unit: rad/s, deg/s (converted to rad/s on reading) or counts.
+    /// Default: rad/s; always checked against the data.
+    #[arg(long, value_parser = unit_arg)]
+    pub gyro_units: Option<InputUnit>,
 }
 
 /// A number parsed from a flag: finite, with the flag's own range checked by the callers.
@@ -160,8 +187,71 @@ impl LogArgs {
         })
     }
 
-    /// Reads the log (and the --with file), with a progress bar on a terminal.
+    /// The unit of a sensor's readings as read: the flag, else `--units counts`, else the
+    /// logger's convention (Sensor Logger on iOS: the accelerometer in g), else SI.
+    pub fn unit(&self, sensor: SensorKind, log: &Log) -> InputUnit {
+        let flag = match sensor {
+            SensorKind::Accelerometer => self.accel_units,
+            SensorKind::Gyroscope => self.gyro_units,
+        };
+        if let Some(u) = flag {
+            return u;
+        }
+        if self.units == Some(UnitsArg::Counts) {
+            return InputUnit::Counts;
+        }
+        let ios = log
+            .meta
+            .get("platform")
+            .is_some_and(|p| p.eq_ignore_ascii_case("ios"));
+        if ios && sensor == SensorKind::Accelerometer && self.units.is_none() {
+            return InputUnit::StandardGravity;
+        }
+        InputUnit::si(sensor)
+    }
+
+    /// Converts the streams read in g or deg/s to SI, then checks every sensor's unit
+    /// against its data.
+    pub fn convert_and_check(&self, path: &Path, log: &mut Log) -> Result<()> {
+        for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+            let unit = self.unit(sensor, log);
+            unit.check_sensor(sensor)
+                .map_err(|e| anyhow::anyhow!("--{}-units: {e}", sensor))?;
+            let kinds: &[StreamKind] = match sensor {
+                SensorKind::Accelerometer => &[
+                    StreamKind::Accelerometer,
+                    StreamKind::AccelerometerUncalibrated,
+                ],
+                SensorKind::Gyroscope => {
+                    &[StreamKind::Gyroscope, StreamKind::GyroscopeUncalibrated]
+                }
+            };
+            if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
+                for kind in kinds {
+                    if let Some(s) = log.streams.get_mut(kind) {
+                        for v in &mut s.samples {
+                            *v *= k;
+                        }
+                    }
+                }
+            }
+            if let Some(s) = log.stream_for(sensor) {
+                check_unit(path, sensor, unit, s)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the log (and the --with file), with a progress bar on a terminal; readings in
+    /// g or deg/s come back in SI units, and every sensor's unit is checked against its data.
     pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
+        let mut log = self.read_raw(path, quiet)?;
+        self.convert_and_check(path, &mut log)?;
+        Ok(log)
+    }
+
+    /// Reads the log as stored, without unit conversion.
+    fn read_raw(&self, path: &Path, quiet: bool) -> Result<Log> {
         let mut log = self.read_one(path, self.format()?, quiet)?;
         if let Some(with) = &self.with {
             let format = match &self.with_columns {
@@ -232,4 +322,85 @@ impl LogArgs {
         let a = analyse(&log, &self.analysis());
         Ok((log, a))
     }
+}
+
+/// The median of a slice (sorted in place); NaN when empty.
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Checks a sensor's declared (or assumed) unit against what its readings look like, and
+/// refuses to go on when they contradict it, naming the likely unit and the flag.
+///
+/// The accelerometer: the median magnitude over all samples (a calibration log is mostly
+/// still) is about 9.8 in m/s^2, about 1 in g, and hundreds to tens of thousands in counts.
+/// The gyroscope: in rad/s a still phone reads below 0.3 rad/s (17 deg/s; biases are a few
+/// deg/s at most) and a hand turn stays below 40 rad/s (the largest gyroscope ranges are
+/// 2000 deg/s = 35 rad/s); deg/s data break one of the two, counts usually both.
+fn check_unit(
+    path: &Path,
+    sensor: SensorKind,
+    unit: InputUnit,
+    s: &imu_io_oars::Stream,
+) -> Result<()> {
+    let mut mags: Vec<f64> = s.samples.iter().map(|v| v.norm()).collect();
+    if mags.is_empty() {
+        return Ok(());
+    }
+    let med = median(&mut mags);
+    let p999 = mags[((mags.len() - 1) as f64 * 0.999) as usize];
+    let flag = format!("--{sensor}-units");
+    match (sensor, unit) {
+        (SensorKind::Accelerometer, InputUnit::Counts) => {
+            if (7.0..13.0).contains(&med) || (0.7..1.3).contains(&med) {
+                bail!(
+                    "{}: the accelerometer was declared in counts but reads {med:.3} at rest, like {}; pass {flag} {}",
+                    path.display(),
+                    if med > 5.0 { "m/s^2" } else { "g" },
+                    if med > 5.0 { "m/s^2" } else { "g" }
+                );
+            }
+        }
+        (SensorKind::Accelerometer, u) => {
+            if !(7.0..13.0).contains(&med) {
+                let declared = if u == InputUnit::StandardGravity {
+                    "g (converted to m/s^2)"
+                } else {
+                    "m/s^2"
+                };
+                let likely = if (0.7..1.3).contains(&(med / u.to_si_factor().unwrap_or(1.0))) {
+                    "g: pass --accel-units g".to_string()
+                } else if med > 50.0 {
+                    "raw counts: pass --accel-units counts (or --units counts)".to_string()
+                } else if (7.0..13.0).contains(&(med / u.to_si_factor().unwrap_or(1.0))) {
+                    "m/s^2: pass --accel-units m/s^2".to_string()
+                } else {
+                    "none of m/s^2, g or counts: check the log and its columns".to_string()
+                };
+                bail!(
+                    "{}: the accelerometer reads {med:.4} at rest in {declared}, not about 9.8 m/s^2; the data look like {likely}",
+                    path.display()
+                );
+            }
+        }
+        (SensorKind::Gyroscope, InputUnit::Counts) => {}
+        (SensorKind::Gyroscope, _) => {
+            if med > 0.3 || p999 > 40.0 {
+                let likely = if p999 > 40.0 * 57.3 || med > 0.3 * 57.3 {
+                    "raw counts: pass --gyro-units counts (or --units counts)"
+                } else {
+                    "deg/s: pass --gyro-units deg/s"
+                };
+                bail!(
+                    "{}: the gyroscope reads {med:.3} rad/s when still (median) and {p999:.1} rad/s at its fastest (99.9th percentile): no phone gyroscope does that in rad/s; the data look like {likely}",
+                    path.display()
+                );
+            }
+        }
+    }
+    Ok(())
 }

@@ -14,7 +14,7 @@
 //! - An existing output file is kept: the command stops with an error unless `--force`
 //!   (which replaces it, atomically, and still never an input).
 //!
-//! Standard output goes through [`print`]: a closed pipe (`| head`) ends the printing
+//! Standard output goes through [`print()`]: a closed pipe (`| head`) ends the printing
 //! quietly, as `cat` does; any other write error (a full disk) is an error.
 
 use std::fmt;
@@ -277,13 +277,13 @@ pub fn warn(args: fmt::Arguments<'_>) {
     let _ = std::io::stderr().lock().write_fmt(args);
 }
 
-/// `print!` through [`print`]; returns `anyhow::Result<()>`.
+/// `print!` through [`print()`]; returns `anyhow::Result<()>`.
 #[macro_export]
 macro_rules! out {
     ($($t:tt)*) => { $crate::output::print(format_args!($($t)*)) };
 }
 
-/// `println!` through [`print`]; returns `anyhow::Result<()>`.
+/// `println!` through [`print()`]; returns `anyhow::Result<()>`.
 #[macro_export]
 macro_rules! outln {
     () => { $crate::output::print(format_args!("\n")) };

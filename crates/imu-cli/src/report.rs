@@ -14,6 +14,8 @@ pub struct Context {
     pub sensor: SensorKind,
     pub model: ErrorModel,
     pub units: Units,
+    /// The unit the log's readings were declared or found in (before conversion to SI).
+    pub input_unit: imu_model::InputUnit,
     pub reference: f64,
     pub source: ReferenceSource,
     pub warnings: Vec<String>,
@@ -51,6 +53,7 @@ struct CalibrationJson<'a> {
     input: &'static str,
     model: ErrorModel,
     units: Units,
+    input_units: imu_model::InputUnit,
     reference_magnitude: f64,
     reference_source: String,
     parameters: Named<'a>,
@@ -101,6 +104,7 @@ pub fn outcome_json(ctx: &Context, o: &Outcome) -> Result<Value> {
                 input: o.input.short_name(),
                 model: r.model,
                 units: ctx.units,
+                input_units: ctx.input_unit,
                 reference_magnitude: r.reference_magnitude,
                 reference_source: ctx.source.to_string(),
                 parameters: Named(
@@ -181,12 +185,19 @@ fn sig(v: f64) -> String {
 }
 
 /// The comparison table.
-pub fn table(ctx: &Context, outcomes: &[Outcome]) -> String {
+/// The comparison table; `notes` adds the warnings under it (not with `-q`).
+pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
     let mut s = String::new();
     let what = match ctx.sensor {
         SensorKind::Accelerometer => "accelerometer",
         SensorKind::Gyroscope => "gyroscope",
     };
+    let readings = match ctx.input_unit {
+        imu_model::InputUnit::Counts => ", readings in raw counts".to_string(),
+        u if u == imu_model::InputUnit::si(ctx.sensor) => String::new(),
+        u => format!(", readings in {u} converted to {}", ctx.units),
+    };
+    let what = format!("{what}{readings}");
     if !ctx.reference.is_finite() {
         s += &format!(
             "{what}, {} model, from the rotations between still poses (reference: the calibrated accelerometer's gravity directions)\n\n",
@@ -302,7 +313,7 @@ pub fn table(ctx: &Context, outcomes: &[Outcome]) -> String {
             }
         }
     }
-    if !notes.is_empty() {
+    if notes_too && !notes.is_empty() {
         s += "\n";
         for (text, tags) in notes {
             s += &format!("note ({}): {text}\n", tags.join(", "));

@@ -896,7 +896,14 @@ fn closed_and_full_standard_output() {
 fn text_logs_encodings_line_ends_pipes_and_links() {
     let s = Scratch::new();
     let xsens = std::fs::read_to_string(fixture("imu_tk_xsens/acc_static_100.txt")).unwrap();
-    let cols = ["--format", "text", "--columns", "t,ax,ay,az"];
+    let cols = [
+        "--format",
+        "text",
+        "--columns",
+        "t,ax,ay,az",
+        "--units",
+        "counts",
+    ];
     fn inspect<'a>(name: &'a str, cols: &[&'a str]) -> Vec<&'a str> {
         let mut a = vec!["inspect", name];
         a.extend_from_slice(cols);
@@ -999,6 +1006,8 @@ fn text_logs_encodings_line_ends_pipes_and_links() {
         "text",
         "--columns",
         "t,ax,ay,az,_",
+        "--units",
+        "counts",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // Messages that were wrong.

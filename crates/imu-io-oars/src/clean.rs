@@ -258,6 +258,12 @@ pub fn event_exclusions(events: &[Event], end_ns: i64) -> Vec<Excluded> {
 
 /// Finds noise bursts and rate drops in a stream from the data alone (for logs whose
 /// events do not mark the screen-off stretches).
+///
+/// A burst is a window whose sample-to-sample noise (the RMS of second differences) is far
+/// above the stream's typical level *and* noise-like: the energy of its second differences is
+/// at least twice that of its first differences (white noise: three times; any motion a hand
+/// makes, a few hertz at a 100 Hz rate, well under once). Moving the device between poses is therefore not
+/// a burst; static segmentation keeps motion out of the poses anyway.
 pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
     let Some(st) = stream_stats(s) else {
         return Vec::new();
@@ -276,6 +282,7 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
         k: i64,
         count: usize,
         ss: f64,
+        ss1: f64,
         nd: usize,
     }
     let mut wins: Vec<Win> = Vec::new();
@@ -286,6 +293,7 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
                 k,
                 count: 0,
                 ss: 0.0,
+                ss1: 0.0,
                 nd: 0,
             });
         }
@@ -294,6 +302,7 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
         if i >= 2 {
             let d2 = s.samples[i] - 2.0 * s.samples[i - 1] + s.samples[i - 2];
             w.ss += d2.norm_squared();
+            w.ss1 += (s.samples[i] - s.samples[i - 1]).norm_squared();
             w.nd += 1;
         }
     }
@@ -329,7 +338,8 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
     };
     let n_win = wins.len();
     for (j, w) in wins.iter().enumerate() {
-        if typical > 0.0 && rms[j] > opts.burst_factor * typical {
+        let noise_like = w.ss >= 2.0 * w.ss1;
+        if typical > 0.0 && rms[j] > opts.burst_factor * typical && noise_like {
             push(w.k, ExclusionReason::NoiseBurst);
         } else if j > 0 && j + 1 < n_win && (w.count as f64) < opts.rate_drop_fraction * expected {
             // The first and last windows are partial.

@@ -67,7 +67,9 @@ pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
 };
 pub use mapping::{MappedLocation, MappedStream, Mapping};
-pub use oars::{Correction, read_snapshot, update_rows, write_corrected_copy, write_oars};
+pub use oars::{
+    Correction, map_rows, read_snapshot, update_rows, write_corrected_copy, write_oars,
+};
 pub use segment::{
     SegmentOptions, Segmentation, StaticSegment, distinct_attitudes, find_static_segments,
     moving_variance_norm, poses_for,

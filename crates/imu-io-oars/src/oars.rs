@@ -628,3 +628,72 @@ pub fn update_rows(path: impl AsRef<Path>, updates: &[Correction<'_>]) -> Result
     tx.commit().map_err(|e| IoError::sqlite(dst, e))?;
     conn.close().map_err(|(_, e)| IoError::sqlite(dst, e))
 }
+
+/// Replaces every row of a stream's table whose three values are finite numbers by `f` of
+/// them, in one transaction, and returns how many rows were replaced and how many were left
+/// as they were. Rows the reader drops
+/// as duplicates or out of order are readings too, and are corrected with the rest; rows
+/// with a NaN, NULL or non-numeric value are left as they were. Only for a copy the caller
+/// owns (made with [`read_snapshot`]).
+///
+/// ```
+/// use imu_io_oars::{map_rows, write_oars, Log, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// let dir = tempfile::tempdir().unwrap();
+/// let p = dir.path().join("log.sqlite");
+/// let mut log = Log::default();
+/// log.streams.insert(StreamKind::Accelerometer, Stream::new(StreamKind::Accelerometer,
+///     vec![0, 0, 10], vec![Vector3::new(1.0, 2.0, 3.0), Vector3::new(1.0, 2.0, 3.0),
+///     Vector3::new(f64::NAN, 0.0, 0.0)]));
+/// write_oars(&p, &log)?;
+/// assert_eq!(map_rows(&p, StreamKind::Accelerometer, |v| v * 2.0)?, (2, 1));
+/// # Ok::<(), imu_io_oars::IoError>(())
+/// ```
+pub fn map_rows(
+    path: impl AsRef<Path>,
+    stream: StreamKind,
+    f: impl Fn(Vector3<f64>) -> Vector3<f64>,
+) -> Result<(usize, usize), IoError> {
+    let dst = path.as_ref();
+    let table = stream.table();
+    let mut conn = Connection::open_with_flags(dst, OpenFlags::SQLITE_OPEN_READ_WRITE)
+        .map_err(|e| IoError::sqlite(dst, e))?;
+    let tx = conn.transaction().map_err(|e| IoError::sqlite(dst, e))?;
+    let mut n = 0;
+    let total: i64 = tx
+        .query_row(&format!("SELECT count(*) FROM {}", quote(table)), [], |r| {
+            r.get(0)
+        })
+        .map_err(|e| IoError::sqlite(dst, e))?;
+    {
+        let mut read = tx
+            .prepare(&format!(
+                "SELECT rowid, x, y, z FROM {} WHERE typeof(x) IN ('real', 'integer') AND typeof(y) IN ('real', 'integer') AND typeof(z) IN ('real', 'integer')",
+                quote(table)
+            ))
+            .map_err(|e| IoError::sqlite(dst, e))?;
+        let mut write = tx
+            .prepare(&format!(
+                "UPDATE {} SET x = ?1, y = ?2, z = ?3 WHERE rowid = ?4",
+                quote(table)
+            ))
+            .map_err(|e| IoError::sqlite(dst, e))?;
+        let mut rows = read.query([]).map_err(|e| IoError::sqlite(dst, e))?;
+        while let Some(r) = rows.next().map_err(|e| IoError::sqlite(dst, e))? {
+            let get = |i: usize| r.get::<_, f64>(i).map_err(|e| IoError::sqlite(dst, e));
+            let id: i64 = r.get(0).map_err(|e| IoError::sqlite(dst, e))?;
+            let v = Vector3::new(get(1)?, get(2)?, get(3)?);
+            if !v.iter().all(|x| x.abs() <= imu_model::MAX_ABS_READING) {
+                continue;
+            }
+            let w = f(v);
+            write
+                .execute((w.x, w.y, w.z, id))
+                .map_err(|e| IoError::sqlite(dst, e))?;
+            n += 1;
+        }
+    }
+    tx.commit().map_err(|e| IoError::sqlite(dst, e))?;
+    conn.close().map_err(|(_, e)| IoError::sqlite(dst, e))?;
+    Ok((n, usize::try_from(total).unwrap_or(0).saturating_sub(n)))
+}

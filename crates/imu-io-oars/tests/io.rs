@@ -12,7 +12,7 @@ use imu_io_oars::*;
 use imu_model::nalgebra::Vector3;
 use rusqlite::Connection;
 
-fn shared(rel: &str) -> PathBuf {
+fn fixture(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../fixtures")
         .join(rel)
@@ -240,7 +240,7 @@ fn segmentation_finds_known_poses_and_drops_screen_off() {
 fn real_xsens_text_file() {
     let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
     let log = read_log(
-        shared("imu_tk_xsens/xsens_acc.txt"),
+        fixture("imu_tk_xsens/xsens_acc.txt"),
         Format::Text {
             spec,
             rate_hz: None,
@@ -268,6 +268,15 @@ fn real_xsens_text_file() {
     let a = analyse(&log, &opts);
     let n = a.segmentation.segments.len();
     assert!((36..=40).contains(&n), "{n} segments");
+    // A clean session moved by hand: the moves between poses are not noise bursts (once
+    // 26 of them were reported as such).
+    assert!(
+        !a.excluded
+            .iter()
+            .any(|e| e.reason == imu_io_oars::ExclusionReason::NoiseBurst),
+        "{:?}",
+        a.excluded
+    );
 }
 
 fn expect_err(p: &Path, fmt: Format) -> IoError {
@@ -399,9 +408,9 @@ fn fuzzed_inputs_never_panic() {
     let p = dir.path().join("base.sqlite");
     write_oars(&p, &log).unwrap();
     let base = std::fs::read(&p).unwrap();
-    let text = std::fs::read(shared("imu_tk_xsens/xsens_acc.txt")).unwrap();
+    let text = std::fs::read(fixture("imu_tk_xsens/xsens_acc.txt")).unwrap();
     let text = &text[..20_000];
-    let gnss = std::fs::read(shared("gnsslogger/pixel6.txt")).unwrap();
+    let gnss = std::fs::read(fixture("gnsslogger/pixel6.txt")).unwrap();
     let mut s = 12345u64;
     let mut rnd = move || {
         s = s
@@ -462,7 +471,7 @@ fn fuzzed_inputs_never_panic() {
 #[test]
 fn real_sensor_logger_folder() {
     let log = read_log(
-        shared("sensor_logger_android"),
+        fixture("sensor_logger_android"),
         Format::Auto,
         &ReadOptions::default(),
     )
@@ -497,7 +506,7 @@ fn real_sensor_logger_folder() {
 #[test]
 fn real_gnsslogger_files() {
     let log = read_log(
-        shared("gnsslogger/pixel6.txt"),
+        fixture("gnsslogger/pixel6.txt"),
         Format::Auto,
         &ReadOptions::default(),
     )
@@ -514,7 +523,7 @@ fn real_gnsslogger_files() {
     assert!(log.location.len() > 200);
     assert_eq!(log.location[0].latitude_deg, 37.4265079783);
     let log = read_log(
-        shared("gnsslogger/all_sensors_pixel7.txt"),
+        fixture("gnsslogger/all_sensors_pixel7.txt"),
         Format::GnssLogger,
         &ReadOptions::default(),
     )
@@ -530,7 +539,7 @@ fn real_gnsslogger_files() {
     );
     // A corrupt field names its line and field.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(shared("gnsslogger/all_sensors_pixel7.txt")).unwrap();
+    let text = std::fs::read_to_string(fixture("gnsslogger/all_sensors_pixel7.txt")).unwrap();
     let bad = text.replace("0.44925246", "0.449x5246");
     let p = dir.path().join("bad.txt");
     std::fs::write(&p, bad).unwrap();

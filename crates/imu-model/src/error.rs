@@ -69,6 +69,9 @@ pub enum ModelError {
     /// A text could not be read as a sensor kind.
     #[error("unknown sensor `{0}`; use `accel` or `gyro`")]
     UnknownSensor(String),
+    /// A unit that is not known, or not one of this sensor's.
+    #[error("unit {0}")]
+    UnknownUnit(String),
     /// A latitude outside -90..=90 degrees, or a non-finite height.
     #[error(
         "position latitude {latitude_deg} deg, height {height_m} m is not on Earth; latitude must be within -90..=90 deg and both finite"

@@ -42,7 +42,7 @@ pub use gravity::{
 pub use model::{Calibration, Corrector, ErrorModel, PARAMETER_NAMES};
 pub use pose::{PoseStatistics, SpsFace, StaticPose};
 pub use record::{SensorCalibration, calibration_from_named};
-pub use sensor::{MAX_ABS_READING, SensorKind, Units};
+pub use sensor::{InputUnit, MAX_ABS_READING, SensorKind, Units};
 
 /// Re-export of the nalgebra version this crate's types use.
 pub use nalgebra;

@@ -130,3 +130,120 @@ impl fmt::Display for Units {
         f.write_str(self.symbol())
     }
 }
+
+/// The unit a log's readings are in, as a user declares it (`--accel-units`,
+/// `--gyro-units`): SI, or a unit converted to SI on reading (g, deg/s), or raw counts
+/// (kept as they are; a calibration from counts is in counts).
+///
+/// ```
+/// use imu_model::{InputUnit, SensorKind, Units};
+/// let g: InputUnit = "g".parse().unwrap();
+/// assert_eq!(g.to_si_factor(), Some(9.80665));
+/// assert_eq!(g.calibration_units(SensorKind::Accelerometer), Units::MetersPerSecondSquared);
+/// assert!(g.check_sensor(SensorKind::Gyroscope).is_err());
+/// let d: InputUnit = "deg/s".parse().unwrap();
+/// assert!((d.to_si_factor().unwrap() - std::f64::consts::PI / 180.0).abs() < 1e-18);
+/// assert_eq!("counts".parse::<InputUnit>().unwrap().to_si_factor(), None);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum InputUnit {
+    /// m/s^2 (accelerometer).
+    #[serde(rename = "m/s^2")]
+    MetersPerSecondSquared,
+    /// Standard gravities, 9.80665 m/s^2 each (accelerometer; iOS, many IMU boards).
+    #[serde(rename = "g")]
+    StandardGravity,
+    /// rad/s (gyroscope).
+    #[serde(rename = "rad/s")]
+    RadiansPerSecond,
+    /// deg/s (gyroscope).
+    #[serde(rename = "deg/s")]
+    DegreesPerSecond,
+    /// Raw ADC counts (either sensor).
+    #[serde(rename = "counts")]
+    Counts,
+}
+
+impl InputUnit {
+    /// The SI unit of a sensor.
+    pub const fn si(sensor: SensorKind) -> Self {
+        match sensor {
+            SensorKind::Accelerometer => Self::MetersPerSecondSquared,
+            SensorKind::Gyroscope => Self::RadiansPerSecond,
+        }
+    }
+
+    /// The factor that turns a reading into SI units, or `None` for raw counts.
+    pub fn to_si_factor(self) -> Option<f64> {
+        match self {
+            Self::MetersPerSecondSquared | Self::RadiansPerSecond => Some(1.0),
+            Self::StandardGravity => Some(crate::STANDARD_GRAVITY_MPS2),
+            Self::DegreesPerSecond => Some(std::f64::consts::PI / 180.0),
+            Self::Counts => None,
+        }
+    }
+
+    /// The units of a calibration estimated from readings in this unit (after conversion).
+    pub const fn calibration_units(self, sensor: SensorKind) -> Units {
+        match self {
+            Self::Counts => Units::Counts,
+            _ => Units::si(sensor),
+        }
+    }
+
+    /// Refuses a unit of the other sensor (g for a gyroscope).
+    pub fn check_sensor(self, sensor: SensorKind) -> Result<(), ModelError> {
+        let ok = matches!(
+            (self, sensor),
+            (Self::Counts, _)
+                | (
+                    Self::MetersPerSecondSquared | Self::StandardGravity,
+                    SensorKind::Accelerometer
+                )
+                | (
+                    Self::RadiansPerSecond | Self::DegreesPerSecond,
+                    SensorKind::Gyroscope
+                )
+        );
+        if ok {
+            Ok(())
+        } else {
+            Err(ModelError::UnknownUnit(format!(
+                "{self} is not a unit of the {sensor}"
+            )))
+        }
+    }
+
+    /// The spelling used on the command line and in files.
+    pub const fn symbol(self) -> &'static str {
+        match self {
+            Self::MetersPerSecondSquared => "m/s^2",
+            Self::StandardGravity => "g",
+            Self::RadiansPerSecond => "rad/s",
+            Self::DegreesPerSecond => "deg/s",
+            Self::Counts => "counts",
+        }
+    }
+}
+
+impl fmt::Display for InputUnit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.symbol())
+    }
+}
+
+impl FromStr for InputUnit {
+    type Err = ModelError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "m/s^2" | "m/s2" | "mps2" | "m/s/s" => Ok(Self::MetersPerSecondSquared),
+            "g" => Ok(Self::StandardGravity),
+            "rad/s" | "radps" | "rad" => Ok(Self::RadiansPerSecond),
+            "deg/s" | "degps" | "dps" | "deg" => Ok(Self::DegreesPerSecond),
+            "counts" | "raw" | "lsb" => Ok(Self::Counts),
+            _ => Err(ModelError::UnknownUnit(format!(
+                "`{s}`: use m/s^2, g or counts for the accelerometer, rad/s, deg/s or counts for the gyroscope"
+            ))),
+        }
+    }
+}
