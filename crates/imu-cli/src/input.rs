@@ -338,9 +338,11 @@ fn median(v: &mut [f64]) -> f64 {
 ///
 /// The accelerometer: the median magnitude over all samples (a calibration log is mostly
 /// still) is about 9.8 in m/s^2, about 1 in g, and hundreds to tens of thousands in counts.
-/// The gyroscope: in rad/s a still phone reads below 0.3 rad/s (17 deg/s; biases are a few
-/// deg/s at most) and a hand turn stays below 40 rad/s (the largest gyroscope ranges are
-/// 2000 deg/s = 35 rad/s); deg/s data break one of the two, counts usually both.
+/// The gyroscope: in rad/s no gyroscope reads beyond 40 rad/s (the largest ranges are
+/// 2000 deg/s = 35 rad/s), and a log whose median reading is above 2 rad/s (115 deg/s, all
+/// the time) is not a recording in rad/s; deg/s data with any hand turn break the first,
+/// counts usually both. (Deg/s data of a device that never turns fast can pass: declare
+/// them.)
 fn check_unit(
     path: &Path,
     sensor: SensorKind,
@@ -389,8 +391,8 @@ fn check_unit(
         }
         (SensorKind::Gyroscope, InputUnit::Counts) => {}
         (SensorKind::Gyroscope, _) => {
-            if med > 0.3 || p999 > 40.0 {
-                let likely = if p999 > 40.0 * 57.3 || med > 0.3 * 57.3 {
+            if med > 2.0 || p999 > 40.0 {
+                let likely = if p999 > 40.0 * 57.3 || med > 2.0 * 57.3 {
                     "raw counts: pass --gyro-units counts (or --units counts)"
                 } else {
                     "deg/s: pass --gyro-units deg/s"

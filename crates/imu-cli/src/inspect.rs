@@ -72,6 +72,23 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
         return Ok(());
     }
     outln!("{}", args.log.display())?;
+    // Unix-epoch clocks (Sensor Logger) print from the recording's start.
+    let t0 = a.stats.values().map(|s| s.start_ns).min().unwrap_or(0);
+    let epoch = log
+        .meta
+        .get("time_base")
+        .is_some_and(|t| t == "unix_epoch_ns");
+    let origin = if epoch { t0 } else { 0 };
+    let t = |ns: i64| (ns - origin) as f64 * 1e-9;
+    if epoch {
+        outln!(
+            "(times in s from the recording's first sample, {} ns after the Unix epoch)",
+            t0
+        )?;
+    }
+    if let Some(files) = log.meta.get("unread_files") {
+        outln!("other files in the export, not read: {files}")?;
+    }
     outln!("\nstreams:")?;
     for (k, s) in &a.stats {
         outln!(
@@ -80,8 +97,8 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             s.samples,
             s.rate_hz,
             s.period_iqr_ns * 1e-6,
-            s.start_ns as f64 * 1e-9,
-            s.end_ns as f64 * 1e-9
+            t(s.start_ns),
+            t(s.end_ns)
         )?;
     }
     outln!(
@@ -98,8 +115,8 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
     for e in &a.excluded {
         outln!(
             "  {:.3}-{:.3} s  {:?}{}",
-            e.start_ns as f64 * 1e-9,
-            e.end_ns as f64 * 1e-9,
+            t(e.start_ns),
+            t(e.end_ns),
             e.reason,
             e.stream.map(|s| format!(" ({s})")).unwrap_or_default()
         )?;
@@ -115,8 +132,8 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
         outln!(
             "  {:>3}  {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4})  attitude {}",
             i + 1,
-            s.start_ns as f64 * 1e-9,
-            s.end_ns as f64 * 1e-9,
+            t(s.start_ns),
+            t(s.end_ns),
             s.samples,
             s.mean[0],
             s.mean[1],

@@ -358,6 +358,14 @@ pub fn finding_text(f: &Finding) -> String {
         } => {
             format!("{stream}: {count} rows stepping back in time dropped (first at {first_ns} ns)")
         }
+        Finding::UnreadableRecords {
+            record,
+            count,
+            first_line,
+            detail,
+        } => format!(
+            "{count} `{record}` records could not be read and were left out (first at line {first_line}: {detail})"
+        ),
         Finding::Gap {
             stream,
             start_ns,

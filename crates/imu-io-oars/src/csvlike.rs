@@ -81,7 +81,7 @@ fn sensor_logger_csv(path: &Path) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoErr
 /// Reads a Sensor Logger export folder.
 pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
     if !dir.is_dir() {
-        return Err(IoError::Spec(format!(
+        return Err(IoError::Unusable(format!(
             "{} is a file: a Sensor Logger export is a folder of CSV files (TotalAcceleration.csv, Gyroscope.csv, ...); unzip the export and give the folder",
             dir.display()
         )));
@@ -160,6 +160,28 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
             }
         }
     }
+    // Files of the export that are not read are listed, never silently ignored.
+    let known = [
+        "TotalAcceleration.csv",
+        "Gyroscope.csv",
+        "AccelerometerUncalibrated.csv",
+        "GyroscopeUncalibrated.csv",
+        "Magnetometer.csv",
+        "Location.csv",
+        "Metadata.csv",
+    ];
+    let mut unread: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| !known.contains(&n.as_str()))
+                .collect()
+        })
+        .unwrap_or_default();
+    unread.sort();
+    if !unread.is_empty() {
+        log.meta.insert("unread_files".into(), unread.join(", "));
+    }
     let meta = dir.join("Metadata.csv");
     if meta.exists() {
         let text = read_text_file(&meta)?;
@@ -186,7 +208,11 @@ pub(crate) fn read_gnsslogger_text(path: &Path, text: &str) -> Result<Log, IoErr
         let body = line.trim_start_matches('#').trim();
         let mut parts = body.split(',').map(str::trim);
         if let Some(kind) = parts.next().filter(|k| !k.is_empty()) {
-            fields.insert(kind.to_string(), parts.map(str::to_string).collect());
+            let names: Vec<String> = parts.map(str::to_string).collect();
+            // `# Version: ...` and `# Header Description:` are prose, not record headers.
+            if !names.is_empty() {
+                fields.insert(kind.to_string(), names);
+            }
         }
     }
     let streams = [
@@ -207,6 +233,13 @@ pub(crate) fn read_gnsslogger_text(path: &Path, text: &str) -> Result<Log, IoErr
     ];
     let mut data: HashMap<&str, (Vec<i64>, Vec<Vector3<f64>>)> = HashMap::new();
     let mut log = Log::default();
+    // Fixes of versions that time them by UTC only (v2: `UnixTimeMillis`), placed on the
+    // sensors' clock afterwards through the sensor records' own UTC times.
+    let mut utc_fixes: Vec<(i64, LocationFix)> = Vec::new();
+    let mut clock_offsets: Vec<i64> = Vec::new();
+    // Records that cannot be read: left out and reported per record type, never the end of
+    // the file.
+    let mut bad: std::collections::BTreeMap<String, (usize, usize, String)> = Default::default();
     for (i, line) in text.lines().enumerate() {
         if line.starts_with('#') || line.trim().is_empty() {
             continue;
@@ -216,6 +249,7 @@ pub(crate) fn read_gnsslogger_text(path: &Path, text: &str) -> Result<Log, IoErr
         let Some(names) = fields.get(kind) else {
             continue;
         };
+        let has = |name: &str| names.iter().any(|n| n == name);
         let get = |name: &str| -> Result<&str, IoError> {
             let k = names
                 .iter()
@@ -237,40 +271,106 @@ pub(crate) fn read_gnsslogger_text(path: &Path, text: &str) -> Result<Log, IoErr
                 ),
             })
         };
-        if let Some((_, _, prefix, unit)) = streams.iter().find(|s| s.0 == kind) {
-            let t = parse_i64(
-                path,
-                i + 1,
-                "elapsedRealtimeNanos",
-                get("elapsedRealtimeNanos")?,
-            )?;
-            let mut v = Vector3::zeros();
-            for (a, axis) in ["X", "Y", "Z"].iter().enumerate() {
-                let name = format!("{prefix}{axis}{unit}");
-                v[a] = parse_f64(path, i + 1, &name, get(&name)?)?;
+        // The first of several names a field has had across the app's versions.
+        let first = |alts: &[&'static str]| alts.iter().copied().find(|n| has(n));
+        let parsed: Result<(), IoError> = (|| {
+            if let Some((_, _, prefix, unit)) = streams.iter().find(|s| s.0 == kind) {
+                let t = if has("elapsedRealtimeNanos") {
+                    parse_i64(
+                        path,
+                        i + 1,
+                        "elapsedRealtimeNanos",
+                        get("elapsedRealtimeNanos")?,
+                    )?
+                } else {
+                    parse_i64(path, i + 1, "utcTimeMillis", get("utcTimeMillis")?)?
+                        .saturating_mul(1_000_000)
+                };
+                if has("elapsedRealtimeNanos")
+                    && has("utcTimeMillis")
+                    && let Ok(u) = get("utcTimeMillis")?.trim().parse::<i64>()
+                {
+                    clock_offsets.push(t - u.saturating_mul(1_000_000));
+                }
+                let mut v = Vector3::zeros();
+                for (a, axis) in ["X", "Y", "Z"].iter().enumerate() {
+                    let name = format!("{prefix}{axis}{unit}");
+                    v[a] = parse_f64(path, i + 1, &name, get(&name)?)?;
+                }
+                let e = data.entry(kind).or_default();
+                e.0.push(t);
+                e.1.push(v);
+            } else if kind == "Fix" {
+                let lat = first(&["LatitudeDegrees", "Latitude"]).unwrap_or("LatitudeDegrees");
+                let lon = first(&["LongitudeDegrees", "Longitude"]).unwrap_or("LongitudeDegrees");
+                // An optional field: empty is absent, anything else must be a number.
+                let opt = |alts: &[&'static str]| -> Result<Option<f64>, IoError> {
+                    match first(alts).map(|n| (n, get(n))) {
+                        Some((n, Ok(v))) if !v.trim().is_empty() => {
+                            parse_f64(path, i + 1, n, v).map(Some)
+                        }
+                        _ => Ok(None),
+                    }
+                };
+                let mut fix = LocationFix {
+                    timestamp_ns: 0,
+                    latitude_deg: parse_f64(path, i + 1, lat, get(lat)?)?,
+                    longitude_deg: parse_f64(path, i + 1, lon, get(lon)?)?,
+                    altitude_m: opt(&["AltitudeMeters", "Altitude"])?,
+                    horizontal_accuracy_m: opt(&["AccuracyMeters", "Accuracy"])?,
+                };
+                match (
+                    has("elapsedRealtimeNanos")
+                        .then(|| get("elapsedRealtimeNanos"))
+                        .transpose()?
+                        .filter(|t| !t.trim().is_empty()),
+                    first(&[
+                        "UnixTimeMillis",
+                        "utcTimeMillis",
+                        "(UTC)TimeInMs",
+                        "TimeInMs",
+                    ]),
+                ) {
+                    (Some(t), _) => {
+                        fix.timestamp_ns = parse_i64(path, i + 1, "elapsedRealtimeNanos", t)?;
+                        log.location.push(fix);
+                    }
+                    (None, Some(name)) => {
+                        let ms = parse_i64(path, i + 1, name, get(name)?)?;
+                        utc_fixes.push((ms.saturating_mul(1_000_000), fix));
+                    }
+                    (None, None) => {}
+                }
             }
-            let e = data.entry(kind).or_default();
-            e.0.push(t);
-            e.1.push(v);
-        } else if kind == "Fix" {
-            let t = get("elapsedRealtimeNanos")?;
-            if t.trim().is_empty() {
-                continue;
-            }
-            let opt = |n: &str| get(n).ok().and_then(|s| s.trim().parse::<f64>().ok());
-            log.location.push(LocationFix {
-                timestamp_ns: parse_i64(path, i + 1, "elapsedRealtimeNanos", t)?,
-                latitude_deg: parse_f64(path, i + 1, "LatitudeDegrees", get("LatitudeDegrees")?)?,
-                longitude_deg: parse_f64(
-                    path,
-                    i + 1,
-                    "LongitudeDegrees",
-                    get("LongitudeDegrees")?,
-                )?,
-                altitude_m: opt("AltitudeMeters"),
-                horizontal_accuracy_m: opt("AccuracyMeters"),
-            });
+            Ok(())
+        })();
+        if let Err(e) = parsed {
+            let entry = bad
+                .entry(kind.to_string())
+                .or_insert((0, i + 1, e.to_string()));
+            entry.0 += 1;
         }
+    }
+    if !utc_fixes.is_empty() {
+        // Sensor records carry both clocks; without them, the sensors run on UTC too.
+        clock_offsets.sort_unstable();
+        let offset = clock_offsets
+            .get(clock_offsets.len() / 2)
+            .copied()
+            .unwrap_or(0);
+        for (utc_ns, mut fix) in utc_fixes {
+            fix.timestamp_ns = utc_ns.saturating_add(offset);
+            log.location.push(fix);
+        }
+        log.location.sort_by_key(|f| f.timestamp_ns);
+    }
+    for (record, (count, first_line, detail)) in bad {
+        log.findings.push(crate::log::Finding::UnreadableRecords {
+            record,
+            count,
+            first_line,
+            detail,
+        });
     }
     for (kind, sk, _, _) in streams {
         if let Some((ts, v)) = data.remove(kind) {
@@ -286,15 +386,30 @@ pub(crate) fn read_gnsslogger_text(path: &Path, text: &str) -> Result<Log, IoErr
         .stream_for(imu_model::SensorKind::Accelerometer)
         .is_none()
     {
-        return Err(IoError::MissingTable {
-            path: path.to_path_buf(),
-            table: "UncalAccel or Accel records".into(),
-            found: {
-                let mut k: Vec<&String> = fields.keys().collect();
-                k.sort();
-                k.into_iter().cloned().collect::<Vec<_>>().join(", ")
-            },
-        });
+        let mut k: Vec<&String> = fields.keys().collect();
+        k.sort();
+        let unreadable: Vec<String> = log
+            .findings
+            .iter()
+            .filter_map(|f| match f {
+                crate::log::Finding::UnreadableRecords { record, detail, .. }
+                    if record.contains("Accel") =>
+                {
+                    Some(detail.clone())
+                }
+                _ => None,
+            })
+            .collect();
+        return Err(IoError::Unusable(format!(
+            "{}: no readable UncalAccel or Accel records (record types: {}){}",
+            path.display(),
+            k.into_iter().cloned().collect::<Vec<_>>().join(", "),
+            if unreadable.is_empty() {
+                String::new()
+            } else {
+                format!("; unreadable: {}", unreadable.join("; "))
+            }
+        )));
     }
     log.meta
         .insert("time_base".into(), "elapsed_realtime_ns".into());

@@ -111,6 +111,10 @@ pub enum IoError {
     /// A column specification or mapping that cannot be used.
     #[error("invalid column specification or mapping: {0}")]
     Spec(String),
+    /// A file or folder that is not what the reader needs (an SQLite file given as text, a
+    /// file given as an export folder, a log without the records calibration needs).
+    #[error("{0}")]
+    Unusable(String),
     /// The output file exists already.
     #[error("{0}: exists already; choose another output or remove it first")]
     OutputExists(PathBuf),

@@ -176,7 +176,7 @@ pub fn read_log(
             {
                 csvlike::read_sensor_logger(path)
             } else if path.is_dir() {
-                Err(IoError::Spec(format!(
+                Err(IoError::Unusable(format!(
                     "{} is a folder without TotalAcceleration.csv or Gyroscope.csv: give a log file, or name the format with --format",
                     path.display()
                 )))

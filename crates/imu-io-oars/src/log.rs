@@ -242,6 +242,17 @@ pub enum Finding {
         /// Timestamp of the first.
         first_ns: i64,
     },
+    /// Records of a text log that could not be read (a corrupt field), left out.
+    UnreadableRecords {
+        /// The record type (e.g. `Fix`, `UncalAccel`).
+        record: String,
+        /// How many.
+        count: usize,
+        /// Line of the first.
+        first_line: usize,
+        /// What was wrong with the first.
+        detail: String,
+    },
     /// A gap: no sample for more than a few median periods.
     Gap {
         /// The stream.

@@ -35,7 +35,7 @@ pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
 pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
     let bytes = std::fs::read(path).map_err(|e| unreadable(path, e))?;
     if bytes.starts_with(SQLITE_MAGIC) {
-        return Err(IoError::Spec(format!(
+        return Err(IoError::Unusable(format!(
             "{} is an SQLite database, not text: read it with --format oars (or auto)",
             path.display()
         )));
@@ -599,7 +599,7 @@ pub fn update_rows(path: impl AsRef<Path>, updates: &[Correction<'_>]) -> Result
     let tx = conn.transaction().map_err(|e| IoError::sqlite(dst, e))?;
     for c in updates {
         if c.row_ids.len() != c.values.len() {
-            return Err(IoError::Spec(format!(
+            return Err(IoError::Unusable(format!(
                 "{} corrected values for {} rows of `{}`",
                 c.values.len(),
                 c.row_ids.len(),
@@ -618,7 +618,7 @@ pub fn update_rows(path: impl AsRef<Path>, updates: &[Correction<'_>]) -> Result
                 .map_err(|e| IoError::sqlite(dst, e))?
                 != 1
             {
-                return Err(IoError::Spec(format!(
+                return Err(IoError::Unusable(format!(
                     "row {id} of `{}` is not in the copy",
                     c.stream.table()
                 )));

@@ -543,10 +543,15 @@ fn real_gnsslogger_files() {
     let bad = text.replace("0.44925246", "0.449x5246");
     let p = dir.path().join("bad.txt");
     std::fs::write(&p, bad).unwrap();
+    // The file's one accelerometer record is corrupt: left out, and the error says why no
+    // accelerometer is left.
     let e = read_log(&p, Format::GnssLogger, &ReadOptions::default()).unwrap_err();
+    let msg = e.to_string();
     assert!(
-        matches!(&e, IoError::Parse { column, .. } if column == "UncalAccelYMps2" || column == "AccelYMps2"),
-        "{e}"
+        msg.contains("no readable UncalAccel or Accel records")
+            && msg.contains("`0.449x5246` is not a number")
+            && !msg.contains("Header Description"),
+        "{msg}"
     );
 }
 
@@ -587,4 +592,93 @@ fn mapping_reads_other_names() {
         read_log(&p, Format::Mapping(m), &ReadOptions::default()),
         Err(IoError::Spec(_))
     ));
+}
+
+/// GnssLogger files of every version: v1 fixes (`Latitude`, `(UTC)TimeInMs`), v2 fixes
+/// (`UnixTimeMillis`, no `elapsedRealtimeNanos`) placed on the sensors' clock through the
+/// sensor records' UTC times, and a corrupt field that leaves its record out as a finding
+/// with its line, never the file.
+#[test]
+fn gnsslogger_versions_and_corrupt_fields() {
+    let utc0: i64 = 1_600_000_000_000;
+    let el0: i64 = 5_000_000_000;
+    for (version, fix_header) in [
+        (
+            "v1.4.0.0",
+            "# Fix,Provider,Latitude,Longitude,Altitude,Speed,Accuracy,(UTC)TimeInMs",
+        ),
+        (
+            "v2.0.0.1",
+            "# Fix,Provider,LatitudeDegrees,LongitudeDegrees,AltitudeMeters,SpeedMps,AccuracyMeters,BearingDegrees,UnixTimeMillis",
+        ),
+    ] {
+        let mut t = format!("# Version: {version} Platform: 10\n{fix_header}\n");
+        t += "# UncalAccel,utcTimeMillis,elapsedRealtimeNanos,UncalAccelXMps2,UncalAccelYMps2,UncalAccelZMps2,BiasXMps2,BiasYMps2,BiasZMps2\n";
+        let mut corrupt_line = 0;
+        let mut line = 3;
+        for i in 0..2000i64 {
+            let (u, e) = (utc0 + i * 10, el0 + i * 10_000_000);
+            t += &format!("UncalAccel,{u},{e},0.01,0.02,9.8,0,0,0\n");
+            line += 1;
+            if i % 100 == 0 {
+                let alt = if i == 500 { "-29co.199999" } else { "1190.5" };
+                let extra = if version.starts_with("v2") {
+                    ",0.0"
+                } else {
+                    ""
+                };
+                t += &format!("Fix,gps,35.70,51.40,{alt},0.0,3.0{extra},{u}\n");
+                line += 1;
+                if i == 500 {
+                    corrupt_line = line;
+                }
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("gnss.txt");
+        std::fs::write(&p, t).unwrap();
+        let log = read_log(&p, Format::Auto, &ReadOptions::default()).unwrap();
+        assert_eq!(log.location.len(), 19, "{version}");
+        // On the sensors' clock: the first fix is at the first sensor sample.
+        assert_eq!(log.location[0].timestamp_ns, el0, "{version}");
+        assert_eq!(
+            log.location[1].timestamp_ns,
+            el0 + 1_000_000_000,
+            "{version}"
+        );
+        assert!(
+            log.findings.iter().any(|f| matches!(
+                f,
+                imu_io_oars::Finding::UnreadableRecords { record, count: 1, first_line, detail }
+                    if record == "Fix" && *first_line == corrupt_line && detail.contains("-29co.199999")
+            )),
+            "{version}: {:?}",
+            log.findings
+        );
+    }
+}
+
+/// A Sensor Logger export's other files are listed, not silently ignored.
+#[test]
+fn sensor_logger_lists_unread_files() {
+    let log = read_log(
+        fixture("sensor_logger_android"),
+        Format::Auto,
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    assert!(!log.meta.contains_key("unread_files"));
+    let dir = tempfile::tempdir().unwrap();
+    for e in std::fs::read_dir(fixture("sensor_logger_android")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), dir.path().join(e.file_name())).unwrap();
+    }
+    std::fs::write(
+        dir.path().join("Gravity.csv"),
+        "time,seconds_elapsed,z,y,x\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("Orientation.csv"), "time\n").unwrap();
+    let log = read_log(dir.path(), Format::Auto, &ReadOptions::default()).unwrap();
+    assert_eq!(log.meta["unread_files"], "Gravity.csv, Orientation.csv");
 }
