@@ -58,7 +58,11 @@ fn session(seed: u64, level_deg: f64) -> Result<Session> {
     let gyro = synth::phone_gyro();
     let log = synth::simulate_log(&sc, &crate::site(), &accel, &gyro, &Faults::default(), seed)?;
     let a = analyse(&log, &AnalysisOptions::default());
-    let poses = poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer);
+    let poses = poses_for(
+        &log,
+        a.segmentation.for_sensor(SensorKind::Accelerometer),
+        SensorKind::Accelerometer,
+    );
     let csc = Scenario {
         attitudes: crate::attitudes("check", 6, 0.0, &mut rng)?,
         still_s: 6.0,
@@ -74,7 +78,11 @@ fn session(seed: u64, level_deg: f64) -> Result<Session> {
         seed + 1_000_000,
     )?;
     let ca = analyse(&clog, &AnalysisOptions::default());
-    let check = poses_for(&clog, &ca.segmentation.segments, SensorKind::Accelerometer);
+    let check = poses_for(
+        &clog,
+        ca.segmentation.for_sensor(SensorKind::Accelerometer),
+        SensorKind::Accelerometer,
+    );
     let s = crate::site();
     Ok(Session {
         poses,
@@ -488,7 +496,11 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
         let opts = imu_tk_segmentation();
         let a = analyse(&log, &opts);
         (
-            poses_for(&log, &a.segmentation.segments, SensorKind::Accelerometer),
+            poses_for(
+                &log,
+                a.segmentation.for_sensor(SensorKind::Accelerometer),
+                SensorKind::Accelerometer,
+            ),
             "`fixtures/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)",
         )
     };

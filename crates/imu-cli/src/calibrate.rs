@@ -499,16 +499,26 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     for f in &analysis.findings {
         warnings.push(format!("log finding: {}", report::finding_text(f)));
     }
-    let poses = poses_for(&log, &analysis.segmentation.segments, sensor);
+    let poses = poses_for(&log, analysis.segmentation.for_sensor(sensor), sensor);
     if verbose {
         let n: usize = log.streams.values().map(|s| s.len()).sum();
+        let rm = &analysis.segmentation.removed;
         errln!(
-            "read {n} samples in {} streams; {} static segments ({} with {sensor} samples); {} excluded stretches; {} findings; reference {r} ({source})",
+            "read {n} samples in {} streams; {} excluded stretches; {} findings; reference {r} ({source})",
             log.streams.len(),
-            analysis.segmentation.segments.len(),
-            poses.len(),
             analysis.excluded.len(),
             analysis.findings.len()
+        );
+        errln!(
+            "poses: the accelerometer was still in {} spans; {} fell in excluded stretches, {} were shorter than {} s after trimming: {} accelerometer segments; the gyroscope moved in {} of them: {} segments with both still; {} {sensor} poses used",
+            rm.still_spans,
+            rm.by_exclusions,
+            rm.too_short,
+            args.read.min_duration,
+            analysis.segmentation.accel_segments.len(),
+            rm.gyroscope_moving,
+            analysis.segmentation.segments.len(),
+            poses.len()
         );
     }
     if poses.is_empty() {
@@ -521,7 +531,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     let check_poses = match &args.check {
         Some(p) => {
             let (clog, ca) = args.read.load(p, quiet)?;
-            let cp = poses_for(&clog, &ca.segmentation.segments, sensor);
+            let cp = poses_for(&clog, ca.segmentation.for_sensor(sensor), sensor);
             if cp.is_empty() {
                 bail!("{}: the check log has no static segments", p.display());
             }

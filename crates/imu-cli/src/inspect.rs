@@ -27,7 +27,16 @@ pub struct InspectArgs {
 pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
     let (log, a) = args.read.load(&args.log, quiet)?;
     let gravity = local_gravity(&log.location)?;
-    let groups = distinct_attitudes(&a.segmentation.segments, 5.0);
+    // The accelerometer's segments (its poses); each says whether the gyroscope was still too
+    // (the gyroscope's poses).
+    let accel_segs = &a.segmentation.accel_segments;
+    let both_still = |s: &imu_io_oars::StaticSegment| {
+        a.segmentation
+            .segments
+            .iter()
+            .any(|b| b.start_ns <= s.end_ns && b.end_ns >= s.start_ns)
+    };
+    let groups = distinct_attitudes(accel_segs, 5.0);
     let distinct = groups.iter().max().map(|m| m + 1).unwrap_or(0);
     if args.json {
         let streams: Vec<_> = a
@@ -38,14 +47,13 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
                 "start_ns": s.start_ns, "end_ns": s.end_ns, "period_iqr_ns": s.period_iqr_ns})
             })
             .collect();
-        let segs: Vec<_> = a
-            .segmentation
-            .segments
+        let segs: Vec<_> = accel_segs
             .iter()
             .zip(&groups)
             .map(|(s, g)| {
                 json!({"start_ns": s.start_ns, "end_ns": s.end_ns, "samples": s.samples,
-                "gyro_samples": s.gyro_samples, "mean": s.mean, "attitude": g})
+                "gyro_samples": s.gyro_samples, "mean": s.mean, "attitude": g,
+                "gyro_still": both_still(s)})
             })
             .collect();
         let excluded: Vec<_> = a
@@ -66,7 +74,8 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
         };
         let out = json!({"streams": streams, "static_segments": segs, "distinct_attitudes": distinct,
             "excluded": excluded, "findings": findings, "gravity": g,
-            "segmentation": {"accel_level": a.segmentation.accel_level, "accel_threshold": a.segmentation.accel_threshold},
+            "segmentation": {"accel_level": a.segmentation.accel_level, "accel_threshold": a.segmentation.accel_threshold,
+                "removed": a.segmentation.removed, "gyro_static_segments": a.segmentation.segments.len()},
             "meta": log.meta});
         outln!("{}", serde_json::to_string_pretty(&out)?)?;
         return Ok(());
@@ -121,17 +130,23 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             e.stream.map(|s| format!(" ({s})")).unwrap_or_default()
         )?;
     }
+    let rm = &a.segmentation.removed;
     outln!(
-        "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e})",
-        a.segmentation.segments.len(),
+        "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e}); of {} still spans of the accelerometer, {} fell in excluded stretches and {} were too short; the gyroscope moved in {} (marked *, not gyroscope poses)",
+        accel_segs.len(),
         distinct,
         a.segmentation.accel_threshold,
-        a.segmentation.accel_level
+        a.segmentation.accel_level,
+        rm.still_spans,
+        rm.by_exclusions,
+        rm.too_short,
+        rm.gyroscope_moving
     )?;
-    for (i, (s, g)) in a.segmentation.segments.iter().zip(&groups).enumerate() {
+    for (i, (s, g)) in accel_segs.iter().zip(&groups).enumerate() {
         outln!(
-            "  {:>3}  {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4})  attitude {}",
+            "  {:>3}{} {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4})  attitude {}",
             i + 1,
+            if both_still(s) { ' ' } else { '*' },
             t(s.start_ns),
             t(s.end_ns),
             s.samples,

@@ -71,8 +71,8 @@ pub use oars::{
     Correction, map_rows, read_snapshot, update_rows, write_corrected_copy, write_oars,
 };
 pub use segment::{
-    SegmentOptions, Segmentation, StaticSegment, distinct_attitudes, find_static_segments,
-    moving_variance_norm, poses_for,
+    SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
+    find_static_segments, moving_variance_norm, poses_for,
 };
 pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};
 
@@ -249,6 +249,8 @@ pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
         ),
         None => Segmentation {
             segments: Vec::new(),
+            accel_segments: Vec::new(),
+            removed: SegmentsRemoved::default(),
             accel_level: f64::NAN,
             accel_threshold: f64::NAN,
         },

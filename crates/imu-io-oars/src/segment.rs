@@ -4,8 +4,14 @@
 //! centred on every sample, and the norm of that variance vector; a sample is still when the
 //! norm is below `k` times the still-noise level. Here the level comes from the data (a low
 //! quantile of the norms, or their median over an initial still period when one is known),
-//! the accelerometer's and the gyroscope's still spans are intersected in time (each on its
-//! own clock), excluded stretches are cut out, edges trimmed, and short spans dropped.
+//! excluded stretches are cut out, edges trimmed, and short spans dropped.
+//!
+//! Two sets come out. The accelerometer's poses need only the accelerometer still: a slow
+//! turn about the vertical, which the gyroscope sees, moves neither |a| nor gravity's
+//! direction in the sensor frame ([`Segmentation::accel_segments`]). The gyroscope's poses
+//! (and the rotations between poses) need both still: the accelerometer's and the
+//! gyroscope's still spans intersected in time, each on its own clock
+//! ([`Segmentation::segments`]). [`Segmentation::for_sensor`] picks the right one.
 
 use imu_model::nalgebra::Vector3;
 use imu_model::{SensorKind, StaticPose};
@@ -63,12 +69,41 @@ pub struct StaticSegment {
 /// What the segmentation found and how.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Segmentation {
-    /// The still segments, in time order.
+    /// The segments where the accelerometer and the gyroscope (when there is one) are both
+    /// still, in time order: the gyroscope's poses.
     pub segments: Vec<StaticSegment>,
+    /// The segments where the accelerometer is still, in time order: its poses.
+    pub accel_segments: Vec<StaticSegment>,
+    /// How many accelerometer still spans each test removed.
+    pub removed: SegmentsRemoved,
     /// Accelerometer still-noise level (variance norm) and the threshold used.
     pub accel_level: f64,
     /// The accelerometer threshold.
     pub accel_threshold: f64,
+}
+
+/// How many of the accelerometer's still spans each test removed (`-v` prints them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct SegmentsRemoved {
+    /// Still spans of the accelerometer before any test.
+    pub still_spans: usize,
+    /// Spans (or parts) lost to excluded stretches.
+    pub by_exclusions: usize,
+    /// Spans shorter than the minimum duration after trimming.
+    pub too_short: usize,
+    /// Accelerometer segments in which the gyroscope moved (not gyroscope poses).
+    pub gyroscope_moving: usize,
+}
+
+impl Segmentation {
+    /// The segments whose samples are a sensor's poses: the accelerometer still for the
+    /// accelerometer, both still for the gyroscope.
+    pub fn for_sensor(&self, sensor: SensorKind) -> &[StaticSegment] {
+        match sensor {
+            SensorKind::Accelerometer => &self.accel_segments,
+            SensorKind::Gyroscope => &self.segments,
+        }
+    }
 }
 
 /// Moving-variance norms of a stream, one per sample (a centred window of `w` samples,
@@ -185,36 +220,63 @@ pub fn find_static_segments(
     excluded: &[(i64, i64)],
     opts: &SegmentOptions,
 ) -> Segmentation {
-    let (mut spans, level, threshold) = still_spans(accel, opts);
-    if let Some(g) = gyro.filter(|g| g.len() > 3) {
-        let (gs, _, _) = still_spans(g, opts);
-        spans = intersect(&spans, &gs);
-    }
-    let spans = subtract(&spans, excluded);
+    let (accel_spans, level, threshold) = still_spans(accel, opts);
     let trim = (opts.trim_s * 1e9) as i64;
     let min = (opts.min_duration_s * 1e9) as i64;
-    let segments = spans
-        .into_iter()
-        .map(|(a, b)| (a + trim, b - trim))
-        .filter(|(a, b)| b - a >= min)
-        .filter_map(|(a, b)| {
-            let r = accel.range(a, b);
-            if r.is_empty() {
-                return None;
-            }
-            let n = r.len();
-            let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
-            Some(StaticSegment {
-                start_ns: a,
-                end_ns: b,
-                samples: n,
-                gyro_samples: gyro.map(|g| g.range(a, b).len()).unwrap_or(0),
-                mean: [mean.x, mean.y, mean.z],
+    let to_segments = |spans: Vec<(i64, i64)>| -> Vec<StaticSegment> {
+        spans
+            .into_iter()
+            .map(|(a, b)| (a + trim, b - trim))
+            .filter(|(a, b)| b - a >= min)
+            .filter_map(|(a, b)| {
+                let r = accel.range(a, b);
+                if r.is_empty() {
+                    return None;
+                }
+                let n = r.len();
+                let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
+                Some(StaticSegment {
+                    start_ns: a,
+                    end_ns: b,
+                    samples: n,
+                    gyro_samples: gyro.map(|g| g.range(a, b).len()).unwrap_or(0),
+                    mean: [mean.x, mean.y, mean.z],
+                })
             })
-        })
-        .collect();
+            .collect()
+    };
+    let both_spans = match gyro.filter(|g| g.len() > 3) {
+        Some(g) => intersect(&accel_spans, &still_spans(g, opts).0),
+        None => accel_spans.clone(),
+    };
+    let kept = subtract(&accel_spans, excluded);
+    let long_enough = kept
+        .iter()
+        .filter(|(a, b)| (b - trim) - (a + trim) >= min)
+        .count();
+    let accel_segments = to_segments(kept.clone());
+    let segments = to_segments(subtract(&both_spans, excluded));
+    let overlapping_kept = accel_spans
+        .iter()
+        .filter(|(a, b)| kept.iter().any(|(c, d)| c <= b && d >= a))
+        .count();
+    let removed = SegmentsRemoved {
+        still_spans: accel_spans.len(),
+        by_exclusions: accel_spans.len() - overlapping_kept,
+        too_short: kept.len() - long_enough,
+        gyroscope_moving: accel_segments
+            .iter()
+            .filter(|a| {
+                !segments
+                    .iter()
+                    .any(|s| s.start_ns <= a.end_ns && s.end_ns >= a.start_ns)
+            })
+            .count(),
+    };
     Segmentation {
         segments,
+        accel_segments,
+        removed,
         accel_level: level,
         accel_threshold: threshold,
     }

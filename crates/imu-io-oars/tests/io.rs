@@ -682,3 +682,38 @@ fn sensor_logger_lists_unread_files() {
     let log = read_log(dir.path(), Format::Auto, &ReadOptions::default()).unwrap();
     assert_eq!(log.meta["unread_files"], "Gravity.csv, Orientation.csv");
 }
+
+/// A slow turn about the vertical during a pose moves the gyroscope but neither |a| nor
+/// gravity's direction: the pose is the accelerometer's, not the gyroscope's (once the
+/// accelerometer lost such poses to the gyroscope's still spans, and nothing said why).
+#[test]
+fn accelerometer_poses_need_only_the_accelerometer_still() {
+    let (mut log, truth) = synthetic(&faces(), 6.0);
+    let g = log.streams.get_mut(&StreamKind::Gyroscope).unwrap();
+    // A turn about the vertical in the middle of pose 3: 0.3 rad/s, rising and falling.
+    let (a, b) = truth[2];
+    for (t, v) in g.timestamps_ns.iter().zip(g.samples.iter_mut()) {
+        if *t > a + 1_000_000_000 && *t < b - 1_000_000_000 {
+            let u = (*t - a - 1_000_000_000) as f64 / (b - a - 2_000_000_000) as f64;
+            v.z += 0.3 * (std::f64::consts::PI * u).sin();
+        }
+    }
+    let an = analyse(&log, &AnalysisOptions::default());
+    let seg = &an.segmentation;
+    assert_eq!(seg.accel_segments.len(), truth.len(), "{seg:?}");
+    assert!(seg.segments.len() < truth.len());
+    assert!(seg.removed.gyroscope_moving >= 1, "{:?}", seg.removed);
+    // The accelerometer's poses come from its own segments, the gyroscope's from both.
+    let acc = poses_for(
+        &log,
+        seg.for_sensor(imu_model::SensorKind::Accelerometer),
+        imu_model::SensorKind::Accelerometer,
+    );
+    let gyr = poses_for(
+        &log,
+        seg.for_sensor(imu_model::SensorKind::Gyroscope),
+        imu_model::SensorKind::Gyroscope,
+    );
+    assert_eq!(acc.len(), truth.len());
+    assert_eq!(gyr.len(), seg.segments.len());
+}
