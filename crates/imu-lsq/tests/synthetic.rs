@@ -912,3 +912,43 @@ fn sps_rd_equals_the_per_sample_adjustment() {
         assert!((ours.sigma0 / brute.sigma0_squared.sqrt() - 1.0).abs() < 1e-9);
     }
 }
+
+/// A face recorded twice is two observations of that face: SPS and RLS on RD use both,
+/// which for unit-weighted samples is exactly the fit with the two poses' samples pooled
+/// into one (the normal equations are the same), and the result names both poses.
+#[test]
+fn a_face_recorded_twice_is_used_twice() {
+    let mut rng = rng(41);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut faces = sps_poses(&mut rng, &truth, 0.0, 200, 0.01);
+    let again = common::pose(
+        &mut rng,
+        "X up again".into(),
+        &truth,
+        &imu_model::SpsFace::XUp.direction(),
+        G,
+        150,
+        0.01,
+    );
+    let mut pooled = faces.clone();
+    let mut samples = pooled[0].samples.clone();
+    samples.extend_from_slice(&again.samples);
+    pooled[0] = imu_model::StaticPose::new(pooled[0].label.clone(), samples);
+    faces.push(again);
+    let s = setup(ErrorModel::NineParam, InputKind::Raw);
+    let both = sps(&faces, &s, &SpsOptions::default()).unwrap();
+    let one = sps(&pooled, &s, &SpsOptions::default()).unwrap();
+    for (a, b) in both.params.iter().zip(&one.params) {
+        assert!((a - b).abs() < 1e-10, "{a} vs {b}");
+    }
+    assert_eq!(both.faces.len(), 7);
+    assert!(both.warnings.iter().any(|w| matches!(
+        w,
+        Warning::DuplicateFace { again, .. } if again == "X up again"
+    )));
+    let both = rls(&faces, &s, &RlsOptions::default()).unwrap();
+    let one = rls(&pooled, &s, &RlsOptions::default()).unwrap();
+    for (a, b) in both.params.iter().zip(&one.params) {
+        assert!((a - b).abs() < 1e-8, "{a} vs {b}");
+    }
+}

@@ -9,8 +9,11 @@ use crate::LsqError;
 /// The outcome of matching poses to the table-2 faces.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaceMatch {
-    /// For each face in table-2 order, the index of the pose that represents it.
+    /// For each face in table-2 order, the index of the first pose that matched it.
     pub pose_of_face: [usize; 6],
+    /// Further poses of a face already matched (a face recorded twice): `(face, pose)`.
+    /// They are observations of that face too.
+    pub again: Vec<(SpsFace, usize)>,
     /// Poses left out and duplicate faces.
     pub warnings: Vec<Warning>,
 }
@@ -21,8 +24,9 @@ pub struct FaceMatch {
 /// The offset: when the pose means are about `r` long (SI data with small biases), the
 /// directions are taken as they are; otherwise (raw counts around a large offset) relative
 /// to the per-axis mid-range of the means, which is the bias when both faces of each axis
-/// are present. Poses matching no face (edges, corners) are left out with a warning; two
-/// poses of one face keep the one with more samples; a face with no pose is an error.
+/// are present. Poses matching no face (edges, corners) are left out with a warning; a face
+/// matched by several poses keeps them all (named in a warning); a face with no pose is an
+/// error.
 ///
 /// ```
 /// use imu_lsq::match_faces;
@@ -60,8 +64,9 @@ pub fn match_faces(
         (lo + hi) / 2.0
     };
     let mut chosen: [Option<usize>; 6] = [None; 6];
+    let mut again = Vec::new();
     let mut warnings = Vec::new();
-    for (i, (m, n)) in means.iter().enumerate() {
+    for (i, (m, _)) in means.iter().enumerate() {
         let d = m - center;
         match SpsFace::from_direction(&d, tolerance_deg) {
             None => warnings.push(Warning::PoseLeftOut {
@@ -73,12 +78,11 @@ pub fn match_faces(
                 match *slot {
                     None => *slot = Some(i),
                     Some(j) => {
-                        let (keep, drop) = if *n > means[j].1 { (i, j) } else { (j, i) };
-                        *slot = Some(keep);
+                        again.push((face, i));
                         warnings.push(Warning::DuplicateFace {
                             face,
-                            kept: poses[keep].label.clone(),
-                            dropped: poses[drop].label.clone(),
+                            first: poses[j].label.clone(),
+                            again: poses[i].label.clone(),
                         });
                     }
                 }
@@ -95,13 +99,14 @@ pub fn match_faces(
     let pose_of_face = chosen.map(|c| c.unwrap_or(usize::MAX));
     Ok(FaceMatch {
         pose_of_face,
+        again,
         warnings,
     })
 }
 
 /// The six table-2 poses of a session, as SPS and RLS use them.
 pub(crate) struct SixFaces<'a> {
-    /// The pose of each face, in table-2 order.
+    /// The poses of the faces: one per face in table-2 order, then the faces recorded again.
     pub used: Vec<&'a StaticPose>,
     /// Which pose matched which face.
     pub faces: Vec<(SpsFace, String)>,
@@ -120,15 +125,20 @@ pub(crate) fn six_faces<'a>(
     setup.validate()?;
     super::validate_poses(poses)?;
     let matched = match_faces(poses, setup.reference_magnitude, tolerance_deg)?;
-    let used: Vec<&StaticPose> = matched.pose_of_face.iter().map(|&i| &poses[i]).collect();
-    let faces = SpsFace::ALL
+    let all: Vec<(SpsFace, usize)> = SpsFace::ALL
         .iter()
-        .zip(&used)
-        .map(|(f, p)| (*f, p.label.clone()))
+        .copied()
+        .zip(matched.pose_of_face)
+        .chain(matched.again.iter().copied())
         .collect();
-    let refs = SpsFace::ALL
+    let used: Vec<&StaticPose> = all.iter().map(|&(_, i)| &poses[i]).collect();
+    let faces = all
         .iter()
-        .map(|f| f.reference(setup.reference_magnitude))
+        .map(|&(f, i)| (f, poses[i].label.clone()))
+        .collect();
+    let refs = all
+        .iter()
+        .map(|(f, _)| f.reference(setup.reference_magnitude))
         .collect();
     Ok(SixFaces {
         used,
@@ -171,7 +181,7 @@ mod tests {
     }
 
     #[test]
-    fn duplicate_keeps_longer() {
+    fn a_face_recorded_twice_is_kept_twice() {
         let mut poses: Vec<StaticPose> = SpsFace::ALL
             .iter()
             .map(|f| StaticPose::new(format!("{f}"), vec![f.reference(9.81); 2]))
@@ -181,7 +191,8 @@ mod tests {
             vec![SpsFace::XUp.reference(9.81); 5],
         ));
         let m = match_faces(&poses, 9.81, 15.0).unwrap();
-        assert_eq!(m.pose_of_face[0], 6);
-        assert!(matches!(&m.warnings[0], Warning::DuplicateFace { kept, .. } if kept == "again"));
+        assert_eq!(m.pose_of_face[0], 0);
+        assert_eq!(m.again, vec![(SpsFace::XUp, 6)]);
+        assert!(matches!(&m.warnings[0], Warning::DuplicateFace { again, .. } if again == "again"));
     }
 }

@@ -228,14 +228,15 @@ pub enum Warning {
         /// Why.
         reason: String,
     },
-    /// Two poses matched one table-2 face; the longer was kept.
+    /// Another pose matched a table-2 face already matched: a face recorded twice (before
+    /// and after a turn, say). Both are used, as observations of the same face.
     DuplicateFace {
         /// The face.
         face: SpsFace,
-        /// The pose kept.
-        kept: String,
-        /// The pose dropped.
-        dropped: String,
+        /// The pose that matched first.
+        first: String,
+        /// The pose that matched it again.
+        again: String,
     },
     /// A parameter combination the data cannot determine (held by a weak prior).
     Unobservable {
@@ -306,13 +307,9 @@ impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::PoseLeftOut { label, reason } => write!(f, "pose `{label}` left out: {reason}"),
-            Self::DuplicateFace {
-                face,
-                kept,
-                dropped,
-            } => write!(
+            Self::DuplicateFace { face, first, again } => write!(
                 f,
-                "poses `{kept}` and `{dropped}` both match {face}; kept `{kept}` (more samples)"
+                "poses `{first}` and `{again}` both match {face}: both are used, as two observations of that face"
             ),
             Self::Unobservable { combination } => write!(
                 f,
