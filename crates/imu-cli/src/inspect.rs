@@ -76,7 +76,7 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             "excluded": excluded, "findings": findings, "gravity": g,
             "segmentation": {"accel_level": a.segmentation.accel_level, "accel_threshold": a.segmentation.accel_threshold,
                 "removed": a.segmentation.removed, "gyro_static_segments": a.segmentation.segments.len()},
-            "meta": log.meta});
+            "meta": log.meta, "format": log.format});
         outln!("{}", serde_json::to_string_pretty(&out)?)?;
         return Ok(());
     }
@@ -95,6 +95,7 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
             t0
         )?;
     }
+    outln!("format: {}", log.format)?;
     if let Some(files) = log.meta.get("unread_files") {
         outln!("other files in the export, not read: {files}")?;
     }

@@ -158,6 +158,21 @@ pub fn read_log(
     opts: &ReadOptions<'_>,
 ) -> Result<Log, IoError> {
     let path = path.as_ref();
+    let described = format.clone();
+    let mut log = read_log_as(path, format, opts)?;
+    if log.format.is_empty() {
+        log.format = match described {
+            Format::Auto | Format::Oars => "OARS SQLite".to_string(),
+            Format::SensorLogger => "Sensor Logger export folder".to_string(),
+            Format::GnssLogger => "GnssLogger text".to_string(),
+            Format::Mapping(m) => format!("SQLite through the mapping {}", m.display()),
+            Format::Text { spec, .. } => format!("text, columns {spec}"),
+        };
+    }
+    Ok(log)
+}
+
+fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
     match format {
         Format::Oars => oars::read_oars(path, opts),
         Format::Text { spec, rate_hz } => text::read_text(path, &spec, rate_hz),
@@ -185,6 +200,16 @@ pub fn read_log(
                 let text = oars::read_text_file(path)?;
                 if csvlike::looks_like_gnsslogger(&text) {
                     csvlike::read_gnsslogger_text(path, &text)
+                } else if let Some(spec) = text
+                    .lines()
+                    .map(str::trim)
+                    .find(|l| !l.is_empty() && !l.starts_with('#'))
+                    .and_then(|h| {
+                        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+                        ColumnSpec::from_header(h, &name.unwrap_or_default())
+                    })
+                {
+                    text::read_header_table(path, &text, spec)
                 } else {
                     Err(IoError::NotSqlite(path.to_path_buf()))
                 }

@@ -310,6 +310,8 @@ pub struct Log {
     /// Calibrate from the `*_uncalibrated` streams when both are present (GnssLogger logs,
     /// whose UncalAccel/UncalGyro are the raw outputs).
     pub prefer_uncalibrated: bool,
+    /// How the file was read (the reader and, for text, the columns), for the user.
+    pub format: String,
 }
 
 impl Log {

@@ -158,6 +158,13 @@ pub(crate) fn read_text_columns(
             .any(|c| matches!(c, Column::Axis(kk, _) if kk == k))
     })
     .collect();
+    // A table separated by semicolons (where a comma is the decimal separator).
+    let semicolons = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .take(5)
+        .any(|l| l.contains(';'));
     let mut ts: Vec<i64> = Vec::new();
     let mut data: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); kinds.len()];
     let mut seen_data = false;
@@ -168,10 +175,20 @@ pub(crate) fn read_text_columns(
         if body.is_empty() || body.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = body
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
+        let owned: Vec<String>;
+        let fields: Vec<&str> = if semicolons {
+            // `;` separates fields and a decimal comma is a decimal point.
+            owned = body
+                .split(';')
+                .map(|f| f.trim().replace(',', "."))
+                .filter(|f| !f.is_empty())
+                .collect();
+            owned.iter().map(String::as_str).collect()
+        } else {
+            body.split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|s| !s.is_empty())
+                .collect()
+        };
         values.clear();
         let mut bad: Option<(usize, &str)> = None;
         for (k, f) in fields.iter().enumerate().take(spec.columns.len()) {
@@ -257,5 +274,283 @@ pub(crate) fn read_text_columns(
             table: "(text)".into(),
         });
     }
+    Ok(log)
+}
+
+impl std::fmt::Display for ColumnSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<String> = self
+            .columns
+            .iter()
+            .map(|c| match c {
+                Column::Time(1) => "t_ns".to_string(),
+                Column::Time(1_000) => "t_us".to_string(),
+                Column::Time(1_000_000) => "t_ms".to_string(),
+                Column::Time(_) => "t".to_string(),
+                Column::Skip => "_".to_string(),
+                Column::Axis(k, a) => format!(
+                    "{}{}",
+                    match k {
+                        StreamKind::Gyroscope => "g",
+                        StreamKind::Magnetometer => "m",
+                        _ => "a",
+                    },
+                    ["x", "y", "z"][*a]
+                ),
+            })
+            .collect();
+        f.write_str(&names.join(","))
+    }
+}
+
+impl ColumnSpec {
+    /// The columns named by a CSV header, for `--format auto` without `--columns`: common
+    /// names of other loggers and packages (`time`, `timestamp`, `t_ns`; `acc_x`, `accX`,
+    /// `ax`, `AccelXMps2`, `accelerometer_x`; `gyr_x`, `gyro_x`, `gx`, `wx`,
+    /// `GyroXRadPerSec`; `mag_x`, `mx`), case-insensitive, units in brackets or after an
+    /// underscore ignored; bare `x,y,z` columns take their sensor from the file name
+    /// (`acc...`, `gyr...`). Columns it does not know are skipped; `None` when the header
+    /// names no full sensor.
+    ///
+    /// ```
+    /// use imu_io_oars::{Column, ColumnSpec, StreamKind};
+    /// let s = ColumnSpec::from_header("timestamp_ns,acc_x,acc_y,acc_z,temp", "imu.csv").unwrap();
+    /// assert_eq!(s.columns[0], Column::Time(1));
+    /// assert_eq!(s.columns[1], Column::Axis(StreamKind::Accelerometer, 0));
+    /// assert_eq!(s.columns[4], Column::Skip);
+    /// let g = ColumnSpec::from_header("time [s];x;y;z", "Gyroscope.csv").unwrap();
+    /// assert_eq!(g.columns[3], Column::Axis(StreamKind::Gyroscope, 2));
+    /// assert!(ColumnSpec::from_header("a,b,c", "x.csv").is_none());
+    /// ```
+    pub fn from_header(header: &str, file_name: &str) -> Option<Self> {
+        let sep = if header.contains(';') {
+            ';'
+        } else if header.contains(',') {
+            ','
+        } else {
+            '\t'
+        };
+        let names: Vec<String> = if sep == '\t' && !header.contains('\t') {
+            header.split_whitespace().map(str::to_string).collect()
+        } else {
+            header.split(sep).map(|n| n.trim().to_string()).collect()
+        };
+        let file = file_name.to_ascii_lowercase();
+        let file_kind = if file.contains("acc") {
+            Some(StreamKind::Accelerometer)
+        } else if file.contains("gyr") {
+            Some(StreamKind::Gyroscope)
+        } else if file.contains("mag") {
+            Some(StreamKind::Magnetometer)
+        } else {
+            None
+        };
+        let mut columns = Vec::with_capacity(names.len());
+        let mut time_seen = false;
+        for raw in &names {
+            let lower = raw.to_ascii_lowercase();
+            // Units in brackets: `time [s]`, `acc_x (m/s^2)`.
+            let base = lower
+                .split(['[', '('])
+                .next()
+                .unwrap_or("")
+                .trim()
+                .replace([' ', '-', '.'], "_");
+            let col = Self::time_column(&base)
+                .filter(|_| !time_seen)
+                .or_else(|| Self::axis_column(&base, file_kind))
+                .unwrap_or(Column::Skip);
+            if matches!(col, Column::Time(_)) {
+                time_seen = true;
+            }
+            if col != Column::Skip && columns.contains(&col) {
+                columns.push(Column::Skip);
+            } else {
+                columns.push(col);
+            }
+        }
+        let spec = Self { columns };
+        let full = [
+            StreamKind::Accelerometer,
+            StreamKind::Gyroscope,
+            StreamKind::Magnetometer,
+        ]
+        .iter()
+        .any(|k| {
+            spec.columns
+                .iter()
+                .filter(|c| matches!(c, Column::Axis(kk, _) if kk == k))
+                .count()
+                == 3
+        });
+        // A sensor with only some of its axes named is not used.
+        let columns = spec
+            .columns
+            .iter()
+            .map(|c| match c {
+                Column::Axis(k, _)
+                    if spec
+                        .columns
+                        .iter()
+                        .filter(|x| matches!(x, Column::Axis(kk, _) if kk == k))
+                        .count()
+                        != 3 =>
+                {
+                    Column::Skip
+                }
+                other => *other,
+            })
+            .collect();
+        full.then_some(Self { columns })
+    }
+
+    fn time_column(base: &str) -> Option<Column> {
+        let ns = [
+            "t_ns",
+            "time_ns",
+            "timestamp_ns",
+            "timestamp",
+            "ts_ns",
+            "elapsedrealtimenanos",
+            "nanos",
+        ];
+        let ms = [
+            "t_ms",
+            "time_ms",
+            "timestamp_ms",
+            "ms",
+            "millis",
+            "utctimemillis",
+        ];
+        let us = ["t_us", "time_us", "timestamp_us"];
+        let s = [
+            "t",
+            "t_s",
+            "time",
+            "time_s",
+            "seconds",
+            "seconds_elapsed",
+            "sec",
+            "secs",
+        ];
+        if ns.contains(&base) {
+            Some(Column::Time(1))
+        } else if ms.contains(&base) {
+            Some(Column::Time(1_000_000))
+        } else if us.contains(&base) {
+            Some(Column::Time(1_000))
+        } else if s.contains(&base) {
+            Some(Column::Time(1_000_000_000))
+        } else {
+            None
+        }
+    }
+
+    fn axis_column(base: &str, file_kind: Option<StreamKind>) -> Option<Column> {
+        let compact = base.replace('_', "");
+        // `x`, `y`, `z` alone take the sensor from the file name.
+        if let (Some(k), Some(a)) = (
+            file_kind,
+            ["x", "y", "z"].iter().position(|n| *n == compact),
+        ) {
+            return Some(Column::Axis(k, a));
+        }
+        let kinds: [(StreamKind, &[&str]); 3] = [
+            (
+                StreamKind::Accelerometer,
+                &["accelerometer", "accel", "acc", "a", "uncalaccel"],
+            ),
+            (
+                StreamKind::Gyroscope,
+                &["gyroscope", "gyro", "gyr", "g", "w", "omega", "uncalgyro"],
+            ),
+            (StreamKind::Magnetometer, &["magnetometer", "mag", "m"]),
+        ];
+        for (kind, prefixes) in kinds {
+            for p in prefixes {
+                let Some(rest) = compact.strip_prefix(p) else {
+                    continue;
+                };
+                // The axis letter, then nothing or a unit (`XMps2`, `x_mps2`).
+                let mut chars = rest.chars();
+                let axis = match chars.next() {
+                    Some('x') => 0,
+                    Some('y') => 1,
+                    Some('z') => 2,
+                    _ => continue,
+                };
+                let unit = chars.as_str();
+                let units_ok = unit.is_empty()
+                    || [
+                        "mps2",
+                        "ms2",
+                        "g",
+                        "radpersec",
+                        "rads",
+                        "radps",
+                        "dps",
+                        "degs",
+                        "ut",
+                        "microt",
+                    ]
+                    .contains(&unit);
+                if units_ok {
+                    return Some(Column::Axis(kind, axis));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Reads a table whose columns came from its header ([`ColumnSpec::from_header`]). The
+/// header says seconds, milli- or nanoseconds only sometimes (`time` is seconds in one
+/// logger and Unix nanoseconds in another), so the time unit is the one that gives a rate
+/// of 1 Hz to 100 kHz.
+pub(crate) fn read_header_table(path: &Path, text: &str, spec: ColumnSpec) -> Result<Log, IoError> {
+    let mut spec = spec;
+    let mut note = "";
+    if let Some(tc) = spec
+        .columns
+        .iter()
+        .position(|c| matches!(c, Column::Time(_)))
+    {
+        // The median step of the time column over its first rows, in the column's unit.
+        let semicolons = text.lines().take(5).any(|l| l.contains(';'));
+        let times: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+            .take(64)
+            .filter_map(|l| {
+                let f = if semicolons {
+                    l.split(';').nth(tc).map(|f| f.trim().replace(',', "."))
+                } else {
+                    l.split(|c: char| c == ',' || c.is_whitespace())
+                        .filter(|s| !s.is_empty())
+                        .nth(tc)
+                        .map(str::to_string)
+                };
+                f.and_then(|f| f.parse::<f64>().ok())
+            })
+            .collect();
+        let mut steps: Vec<f64> = times
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|d| *d > 0.0)
+            .collect();
+        steps.sort_by(f64::total_cmp);
+        if let (Some(step), Column::Time(scale)) = (steps.get(steps.len() / 2), spec.columns[tc])
+            && !(1e4..=1e9).contains(&(step * scale as f64))
+            && let Some(better) = [1i64, 1_000, 1_000_000, 1_000_000_000]
+                .into_iter()
+                .find(|k| (1e4..=1e9).contains(&(step * *k as f64)))
+        {
+            spec.columns[tc] = Column::Time(better);
+            note = " (time unit from the sample rate)";
+        }
+    }
+    let mut log = read_text_columns(path, text, &spec, None)?;
+    log.format = format!("text, columns {spec} from its header{note}");
     Ok(log)
 }

@@ -717,3 +717,87 @@ fn accelerometer_poses_need_only_the_accelerometer_still() {
     assert_eq!(acc.len(), truth.len());
     assert_eq!(gyr.len(), seg.segments.len());
 }
+
+/// `--format auto` reads a CSV with a header as other loggers and packages write it: the
+/// columns by their names, the time unit from the sample rate where the name does not say,
+/// semicolons with decimal commas, and bare `x,y,z` columns by the file's name.
+#[test]
+fn csv_with_a_header_is_read_by_its_names() {
+    let rows: Vec<[f64; 4]> = (0..400)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            [
+                t,
+                0.01 * (i % 7) as f64,
+                -0.02,
+                9.8 + 0.001 * (i % 3) as f64,
+            ]
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, header: &str, sep: &str, time: &dyn Fn(f64) -> String, comma: bool| {
+        let mut s = format!("{header}\n");
+        for r in &rows {
+            let v: Vec<String> = [r[1], r[2], r[3]]
+                .iter()
+                .map(|x| {
+                    let t = format!("{x}");
+                    if comma { t.replace('.', ",") } else { t }
+                })
+                .collect();
+            s += &format!("{}{sep}{}\n", time(r[0]), v.join(sep));
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, s).unwrap();
+        p
+    };
+    let secs = |t: f64| format!("{t}");
+    let nanos = |t: f64| {
+        format!(
+            "{}",
+            1_700_000_000_000_000_000i64 + (t * 1e9).round() as i64
+        )
+    };
+    let files = [
+        write("a.csv", "time,acc_x,acc_y,acc_z", ",", &secs, false),
+        write(
+            "b.csv",
+            "timestamp,AccelXMps2,AccelYMps2,AccelZMps2",
+            ",",
+            &nanos,
+            false,
+        ),
+        write(
+            "c.csv",
+            "Time [s];ax;ay;az",
+            ";",
+            &|t| format!("{t}").replace('.', ","),
+            true,
+        ),
+        write("Accelerometer.csv", "time\tx\ty\tz", "\t", &nanos, false),
+    ];
+    let mut first: Option<Vec<Vector3<f64>>> = None;
+    for p in &files {
+        let log = read_log(p, Format::Auto, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(log.format.contains("from its header"), "{}", log.format);
+        let s = &log.streams[&StreamKind::Accelerometer];
+        let st = stream_stats(s).unwrap();
+        assert!(
+            (st.rate_hz - 100.0).abs() < 0.01,
+            "{}: {}",
+            p.display(),
+            st.rate_hz
+        );
+        match &first {
+            None => first = Some(s.samples.clone()),
+            Some(f) => assert_eq!(&s.samples, f, "{}", p.display()),
+        }
+    }
+    // A header that names no sensor is not guessed at.
+    let p = write("d.csv", "time,a,b,c", ",", &secs, false);
+    assert!(matches!(
+        read_log(&p, Format::Auto, &ReadOptions::default()),
+        Err(IoError::NotSqlite(_))
+    ));
+}
