@@ -952,3 +952,71 @@ fn a_face_recorded_twice_is_used_twice() {
         assert!((a - b).abs() < 1e-8, "{a} vs {b}");
     }
 }
+
+/// SPS names a face tilted off level (and no levelled one), and when a sensor has the upper
+/// misalignment the 9-parameter model lacks, says that 12 parameters fit markedly better.
+#[test]
+fn sps_names_tilted_faces_and_a_missing_upper_misalignment() {
+    use imu_model::nalgebra::{Rotation3, Vector3};
+    let mut rng = rng(5);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut faces = sps_poses(&mut rng, &truth, 0.0, 300, 0.01);
+    // Z up tilted by 6 degrees about x.
+    let d = Rotation3::from_euler_angles(6f64.to_radians(), 0.0, 0.0) * Vector3::z();
+    faces[4] = common::pose(&mut rng, "tilted".into(), &truth, &d, G, 300, 0.01);
+    let r = sps(
+        &faces,
+        &setup(ErrorModel::NineParam, InputKind::Mean),
+        &SpsOptions::default(),
+    )
+    .unwrap();
+    let tilted: Vec<(&String, f64)> = r
+        .warnings
+        .iter()
+        .filter_map(|w| match w {
+            Warning::FaceOffLevel {
+                label, tilt_deg, ..
+            } => Some((label, *tilt_deg)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(tilted.len(), 1, "{tilted:?}");
+    assert_eq!(tilted[0].0, "tilted");
+    // Misalignment (up to 2 degrees here) adds to or takes from the tilt.
+    assert!((tilted[0].1 - 6.0).abs() < 2.5, "{tilted:?}");
+    // An upper misalignment (mxy = -0.0148, as a real six-face session had).
+    let t12 = imu_model::Calibration::from_params(
+        ErrorModel::TwelveParam,
+        &[
+            0.0957, -0.0638, 0.1122, 0.9816, 0.9722, 1.0074, 0.0114, 0.0298, -0.0239, -0.0148, 0.0,
+            0.0,
+        ],
+    )
+    .unwrap();
+    let faces = sps_poses(&mut rng, &t12, 0.0, 300, 0.01);
+    let nine = sps(
+        &faces,
+        &setup(ErrorModel::NineParam, InputKind::Mean),
+        &SpsOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        nine.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::TwelveParamFitsBetter { .. })),
+        "{:?}",
+        nine.warnings
+    );
+    // A sensor the 9-parameter model describes: no such advice.
+    let faces = sps_poses(&mut rng, &truth, 0.0, 300, 0.01);
+    let clean = sps(
+        &faces,
+        &setup(ErrorModel::NineParam, InputKind::Mean),
+        &SpsOptions::default(),
+    )
+    .unwrap();
+    assert!(!clean.warnings.iter().any(|w| matches!(
+        w,
+        Warning::TwelveParamFitsBetter { .. } | Warning::FaceOffLevel { .. }
+    )));
+}

@@ -264,6 +264,24 @@ pub enum Warning {
         /// The test's p-value.
         p_value: f64,
     },
+    /// An SPS/RLS face whose mean points away from its table-2 direction: levelling error
+    /// (with the misalignment, which six faces cannot tell from it).
+    FaceOffLevel {
+        /// The face.
+        face: SpsFace,
+        /// The pose.
+        label: String,
+        /// The angle between the pose's mean (about the bias) and the face's direction.
+        tilt_deg: f64,
+    },
+    /// The 9-parameter SPS fit misfits and the 12-parameter one of the same faces fits
+    /// markedly better: the sensor has an upper misalignment the 9-parameter model lacks.
+    TwelveParamFitsBetter {
+        /// sigma0 of the 9-parameter fit.
+        sigma0_nine: f64,
+        /// sigma0 of the 12-parameter fit.
+        sigma0_twelve: f64,
+    },
     /// The chi-square test finds sigma0 far below 1: the residuals are smaller than the
     /// weights claim (a `sample_noise` given too large, or correlated samples averaged as if
     /// independent).
@@ -347,6 +365,22 @@ impl fmt::Display for Warning {
                     }
                 )
             }
+            Self::FaceOffLevel {
+                face,
+                label,
+                tilt_deg,
+            } => write!(
+                f,
+                "{face} (`{label}`) points {tilt_deg:.2} deg from its direction: a levelling error (with the misalignment, which six faces cannot tell apart) that SPS and RLS take as scale and misalignment ({:.1e} of g on that axis); level the face better, or use MP",
+                1.0 - tilt_deg.to_radians().cos()
+            ),
+            Self::TwelveParamFitsBetter {
+                sigma0_nine,
+                sigma0_twelve,
+            } => write!(
+                f,
+                "the 12-parameter model fits these faces markedly better (sigma0 {sigma0_nine:.3} with 9 parameters, {sigma0_twelve:.3} with 12): the sensor has an upper misalignment the 9-parameter model lacks; use --model 12"
+            ),
             Self::WeightsTooPessimistic { sigma0, p_value } => write!(
                 f,
                 "sigma0 = {sigma0:.3} (chi-square lower tail p = {p_value:.1e}): the residuals are smaller than the weights claim; the given sample noise is too large (or the samples are not independent); the stds are scaled by sigma0 and rest on the residuals alone"

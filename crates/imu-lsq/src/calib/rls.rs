@@ -86,6 +86,12 @@ fn run<const U: usize>(
         refs,
         mut warnings,
     } = six_faces(poses, setup, options.face_tolerance_deg)?;
+    super::sps::face_tilts(
+        &used,
+        &faces,
+        super::SpsOptions::default().tilt_warning_deg,
+        &mut warnings,
+    );
     // Entries of Q not estimated: the identity for bias-only, zero otherwise.
     let fixed_q = if model == ErrorModel::BiasOnly {
         Matrix3::identity()

@@ -19,12 +19,18 @@ use crate::{CalibrationResult, LsqError, RankPolicy};
 pub struct SpsOptions {
     /// A pose matches a face when its mean lies within this angle of the face's direction.
     pub face_tolerance_deg: f64,
+    /// A face whose mean points further than this from its direction is named in a warning
+    /// (default 3 degrees: a tilt costs `1 - cos` of g, 1.4e-3 at 3 degrees; a phone's
+    /// misalignment alone turns an axis by up to about 2 degrees, and six faces cannot tell
+    /// the two apart).
+    pub tilt_warning_deg: f64,
 }
 
 impl Default for SpsOptions {
     fn default() -> Self {
         Self {
             face_tolerance_deg: 15.0,
+            tilt_warning_deg: 3.0,
         }
     }
 }
@@ -134,6 +140,7 @@ pub fn sps(
         mut warnings,
     } = six_faces(poses, setup, options.face_tolerance_deg)?;
     let weighting = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
+    face_tilts(&used, &faces, options.tilt_warning_deg, &mut warnings);
     let fixed_m = if setup.model == ErrorModel::BiasOnly {
         Matrix3::identity()
     } else {
@@ -198,7 +205,7 @@ pub fn sps(
             reason: "gyroscope SPS needs known table rates; the reference magnitude is taken as the rate of each face".into(),
         });
     }
-    Finish {
+    let mut result = Finish {
         setup,
         method: Method::Sps,
         used,
@@ -212,5 +219,57 @@ pub fn sps(
         adj.condition_number,
         faces,
         warnings,
-    )
+    )?;
+    // A misfit of the 9-parameter model may be the upper misalignment it lacks: the
+    // 12-parameter fit of the same faces says whether.
+    let misfit = result
+        .warnings
+        .iter()
+        .any(|w| matches!(w, Warning::ModelMisfit { .. }));
+    if setup.model == ErrorModel::NineParam && misfit {
+        let twelve = Setup {
+            model: ErrorModel::TwelveParam,
+            check_poses: &[],
+            ..*setup
+        };
+        if let Ok(r12) = sps(poses, &twelve, options)
+            && r12.sigma0 < 0.5 * result.sigma0
+        {
+            result.warnings.push(Warning::TwelveParamFitsBetter {
+                sigma0_nine: result.sigma0,
+                sigma0_twelve: r12.sigma0,
+            });
+        }
+    }
+    Ok(result)
+}
+
+/// Warns of faces whose mean points more than `limit_deg` from their table-2 direction
+/// (about the centre of the six face means, the bias): a tilt that SPS and RLS cannot tell
+/// from misalignment and scale error (`1 - cos(tilt)` of g on the face's axis).
+pub(crate) fn face_tilts(
+    used: &[&StaticPose],
+    faces: &[(imu_model::SpsFace, String)],
+    limit_deg: f64,
+    warnings: &mut Vec<Warning>,
+) {
+    let means: Vec<Vector3<f64>> = used
+        .iter()
+        .map(|p| p.samples.iter().sum::<Vector3<f64>>() / p.len().max(1) as f64)
+        .collect();
+    // The first six are one pose per face: their references cancel, so their mean is the
+    // bias.
+    let centre = means.iter().take(6).sum::<Vector3<f64>>() / 6.0;
+    for (m, (face, label)) in means.iter().zip(faces) {
+        let d = m - centre;
+        let cos = (d.dot(&face.direction()) / d.norm()).clamp(-1.0, 1.0);
+        let tilt = cos.acos().to_degrees();
+        if tilt > limit_deg {
+            warnings.push(Warning::FaceOffLevel {
+                face: *face,
+                label: label.clone(),
+                tilt_deg: tilt,
+            });
+        }
+    }
 }
