@@ -238,18 +238,34 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.kalibr {
+        // Where no axis shows a random walk, its largest value the curves allow: the line
+        // K sqrt(tau / 3) must stay below each curve at its longest cluster time.
+        let k_bound = curves
+            .iter()
+            .filter_map(|(a, _)| {
+                let (t, d) = (a.tau_s.last()?, a.adev.last()?);
+                Some(d * (3.0 / t).sqrt())
+            })
+            .fold(0.0, f64::max);
+        let (k_value, k_note) = match k_max {
+            Some(k) => (k, String::new()),
+            None => (
+                k_bound,
+                " (upper bound: no axis shows a random walk in this recording; record longer to measure it)"
+                    .to_string(),
+            ),
+        };
+        let Some(n_value) = n_max.filter(|v| v.is_finite()) else {
+            bail!("no finite white-noise density to write to {}", p.display());
+        };
+        if !(k_value.is_finite() && k_value > 0.0) {
+            bail!("no finite random walk or bound to write to {}", p.display());
+        }
         let text = format!(
-            "# from `imu-calib allan` on {} ({} samples at {:.3} Hz); the worst of the three axes\n{kn}: {}   # {nu}\n{kk}: {}   # {ku}{}\nupdate_rate: {:.3}\n",
+            "# from `imu-calib allan` on {} ({} samples at {:.3} Hz); the worst of the three axes\n{kn}: {n_value}   # {nu}\n{kk}: {k_value}   # {ku}{k_note}\nupdate_rate: {:.3}\n",
             args.log.display(),
             s.len(),
             st.rate_hz,
-            n_max.unwrap_or(f64::NAN),
-            k_max.unwrap_or(f64::NAN),
-            if k_max.is_none() {
-                " (not visible in this recording: record longer)"
-            } else {
-                ""
-            },
             st.rate_hz
         );
         guard.write_bytes(p, text.as_bytes())?;

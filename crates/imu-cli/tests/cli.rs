@@ -335,14 +335,38 @@ fn plots_are_svg_files() {
         .arg(dir.path())
         .assert()
         .success();
+    let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
     for f in [
         "parameters.svg",
         "residuals_mp_md.svg",
         "correlation_sps_md.svg",
     ] {
-        let text = std::fs::read_to_string(dir.path().join(f)).unwrap();
-        assert!(text.contains("<svg") && text.contains("</svg>"), "{f}");
+        let text = read(f);
+        assert!(
+            text.starts_with("<svg") && text.trim_end().ends_with("</svg>"),
+            "{f}"
+        );
     }
+    // What each figure draws: a histogram's bars, a 9 x 9 heat map with its labels, every
+    // parameter with its error bar.
+    let rects = |t: &str| t.matches("<rect").count();
+    assert!(rects(&read("residuals_mp_md.svg")) >= 10);
+    let heat = read("correlation_sps_md.svg");
+    assert!(rects(&heat) >= 81, "{}", rects(&heat));
+    let params = read("parameters.svg");
+    // Both axes labelled with the nine names, and 81 cell values.
+    assert!(
+        heat.matches("<text").count() >= 18 + 81,
+        "{}",
+        heat.matches("<text").count()
+    );
+    for name in ["bx", "by", "bz", "sx", "sy", "sz", "myx", "mzx", "mzy"] {
+        assert!(heat.contains(name), "heat map label {name}");
+        assert!(params.contains(name), "parameter plot {name}");
+    }
+    // Nine parameters by three methods: a point each, with its error bar.
+    assert!(params.matches("<circle").count() >= 27);
+    assert!(params.matches("<line").count() >= 27);
 }
 
 /// `denoise --text` through the binary against PyWavelets (fixtures/wavelet/generate.py).
@@ -396,6 +420,7 @@ fn denoise_text_matches_pywavelets() {
         .assert()
         .success();
     let out = std::fs::read_to_string(&output).unwrap();
+    assert_eq!(out.lines().count(), y.len() + 1, "a header and every row");
     let mut lines = out.lines();
     assert_eq!(lines.next(), Some("ax,copy"), "header kept");
     for (i, line) in lines.enumerate() {
@@ -521,8 +546,28 @@ fn allan_on_a_still_log() {
         // White noise only: no rate random walk to see.
         assert!(v[axis]["rate_random_walk"].is_null(), "{axis}");
     }
+    // The YAML's figures are the JSON's, and finite (no NaN in a file Kalibr reads).
     let yaml = std::fs::read_to_string(&kalibr).unwrap();
-    assert!(yaml.contains("accelerometer_noise_density: 0.00"), "{yaml}");
+    let figure = |key: &str| -> f64 {
+        let line = yaml
+            .lines()
+            .find(|l| l.starts_with(&format!("{key}:")))
+            .unwrap_or_else(|| panic!("no {key} in {yaml}"));
+        line[key.len() + 1..]
+            .split('#')
+            .next()
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("{line}"))
+    };
+    let nd = figure("accelerometer_noise_density");
+    let json_nd = v["kalibr"]["accelerometer_noise_density"].as_f64().unwrap();
+    assert!((nd - json_nd).abs() <= 1e-12 * json_nd, "{nd} vs {json_nd}");
+    assert!((nd - 0.002).abs() < 0.0001);
+    let rw = figure("accelerometer_random_walk");
+    assert!(rw.is_finite() && rw > 0.0, "{yaml}");
+    assert!(yaml.contains("upper bound"), "{yaml}");
     assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
 }
 
@@ -694,4 +739,104 @@ fn rotations_from_two_files_reach_imu_tk() {
     for (n, b) in [("bx", 32777.14), ("by", 32459.80), ("bz", 32511.85)] {
         assert!((p(n) - b).abs() < 0.5, "{n}: {} vs {b}", p(n));
     }
+}
+
+/// `apply` with the example's true calibration corrects every accelerometer row to
+/// `M^-1 (l - B)`, computed here from the truth file with M built by hand (lower
+/// triangular: `sx 0 0 / myx sy 0 / mzx mzy sz`), in the SQLite copy and the CSV output.
+#[test]
+fn apply_corrects_to_the_true_inverse_model() {
+    use imu_model::nalgebra::{Matrix3, Vector3};
+    let truth: Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("example.truth.json")).unwrap())
+            .unwrap();
+    let p = &truth["accel"]["parameters"];
+    let g = |k: &str| p[k].as_f64().unwrap();
+    let m = Matrix3::new(
+        g("sx"),
+        0.0,
+        0.0, //
+        g("myx"),
+        g("sy"),
+        0.0, //
+        g("mzx"),
+        g("mzy"),
+        g("sz"),
+    );
+    let b = Vector3::new(g("bx"), g("by"), g("bz"));
+    let q = m.try_inverse().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("true.json");
+    std::fs::write(
+        &cal,
+        serde_json::json!({"sensor": "accel", "model": "9", "units": "m/s^2", "parameters": p})
+            .to_string(),
+    )
+    .unwrap();
+    let example = fixture("example.sqlite");
+    let raw: Vec<(i64, [f64; 3])> = {
+        let c = rusqlite::Connection::open(&example).unwrap();
+        let mut st = c
+            .prepare("SELECT timestamp_ns, x, y, z FROM accelerometer WHERE typeof(x) = 'real' AND typeof(y) = 'real' AND typeof(z) = 'real' ORDER BY rowid")
+            .unwrap();
+        st.query_map([], |r| Ok((r.get(0)?, [r.get(1)?, r.get(2)?, r.get(3)?])))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect()
+    };
+    let expect = |l: [f64; 3]| q * (Vector3::from(l) - b);
+    // The SQLite copy: every numeric row, in rowid order.
+    let out = dir.path().join("corrected.sqlite");
+    cli()
+        .arg("apply")
+        .arg(&cal)
+        .arg(&example)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .assert()
+        .success();
+    let c = rusqlite::Connection::open(&out).unwrap();
+    let mut st = c
+        .prepare("SELECT x, y, z FROM accelerometer WHERE typeof(x) = 'real' AND typeof(y) = 'real' AND typeof(z) = 'real' ORDER BY rowid")
+        .unwrap();
+    let got: Vec<[f64; 3]> = st
+        .query_map([], |r| Ok([r.get(0)?, r.get(1)?, r.get(2)?]))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(got.len(), raw.len());
+    for ((_, l), a) in raw.iter().zip(&got) {
+        let e = expect(*l);
+        for k in 0..3 {
+            assert!((a[k] - e[k]).abs() < 1e-12, "{a:?} vs {e}");
+        }
+    }
+    // The CSV: the samples the reader keeps (NaN, duplicate and backward rows dropped).
+    let csv = dir.path().join("corrected.csv");
+    cli()
+        .arg("apply")
+        .arg(&cal)
+        .arg(&example)
+        .arg("--out")
+        .arg(&csv)
+        .arg("-q")
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("timestamp_ns,x,y,z"));
+    let by_time: std::collections::HashMap<i64, [f64; 3]> = raw.iter().rev().cloned().collect();
+    let mut n = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let t: i64 = f[0].parse().unwrap();
+        let e = expect(by_time[&t]);
+        for k in 0..3 {
+            let v: f64 = f[k + 1].parse().unwrap();
+            assert!((v - e[k]).abs() < 1e-12, "t {t}: {v} vs {}", e[k]);
+        }
+        n += 1;
+    }
+    assert!(n > 15_000 && n <= raw.len(), "{n}");
 }

@@ -142,6 +142,48 @@ fn round_trip_is_identical() {
     assert_eq!(back.events, log.events);
     assert_eq!(back.meta, log.meta);
     assert!(back.findings.is_empty());
+    // The schema, as other programs see it (plain SQL, not this crate's reader).
+    let c = Connection::open(&p).unwrap();
+    let cols = |t: &str| -> Vec<(String, String, bool)> {
+        let mut st = c.prepare(&format!("PRAGMA table_info({t})")).unwrap();
+        st.query_map([], |r| Ok((r.get(1)?, r.get(2)?, r.get::<_, i64>(3)? == 1)))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect()
+    };
+    let real = |n: &str| (n.to_string(), "REAL".to_string(), true);
+    assert_eq!(
+        cols("accelerometer"),
+        vec![
+            ("timestamp_ns".to_string(), "INTEGER".to_string(), true),
+            real("x"),
+            real("y"),
+            real("z"),
+            ("accuracy".to_string(), "INTEGER".to_string(), false),
+        ]
+    );
+    assert_eq!(cols("gyroscope"), cols("accelerometer"));
+    let names: Vec<String> = cols("location").into_iter().map(|c| c.0).collect();
+    assert_eq!(
+        names,
+        [
+            "timestamp_ns",
+            "latitude_deg",
+            "longitude_deg",
+            "altitude_m",
+            "horizontal_accuracy_m",
+            "vertical_accuracy_m"
+        ]
+    );
+    let (t, x): (i64, f64) = c
+        .query_row(
+            "SELECT timestamp_ns, x FROM accelerometer ORDER BY rowid LIMIT 1",
+            [],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .unwrap();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!((t, x), (a.timestamps_ns[0], a.samples[0].x));
     // Writing over an existing file is refused.
     assert!(matches!(
         write_oars(&p, &log),
@@ -396,8 +438,33 @@ fn nan_duplicate_and_backward_rows_are_reported() {
         log.streams[&StreamKind::Accelerometer].timestamps_ns,
         vec![10, 20, 30, 40]
     );
-    let kinds: Vec<String> = log.findings.iter().map(|f| format!("{f:?}")).collect();
-    assert_eq!(log.findings.len(), 3, "{kinds:?}");
+    // The first of a repeated timestamp survives (row 'd', not 'dup').
+    let s = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(s.samples[2], Vector3::new(0.0, 0.0, 9.8));
+    assert_eq!(s.row_ids, vec![1, 3, 4, 7]);
+    use imu_io_oars::Finding;
+    let acc = StreamKind::Accelerometer;
+    assert_eq!(
+        log.findings,
+        vec![
+            Finding::NonFiniteRows {
+                stream: acc,
+                count: 1,
+                first_ns: 20
+            },
+            // (20, NULL) was dropped as NaN, so (20, 'c') is no repeat; (30, 'dup') is.
+            Finding::DuplicateTimestamps {
+                stream: acc,
+                count: 1,
+                first_ns: 30
+            },
+            Finding::BackwardTimestamps {
+                stream: acc,
+                count: 1,
+                first_ns: 25
+            },
+        ]
+    );
 }
 
 /// Random bytes and mutated real files never panic any reader.

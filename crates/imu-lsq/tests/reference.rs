@@ -140,12 +140,23 @@ fn xsens_raw_counts_reach_the_imu_tk_reference() {
         -0.0213032,
         1.0,
     );
+    // Each entry to about twice the difference the code reaches (2.9e-4 at most, on
+    // mzx): zeroing the 0.0036 term, or a sign, fails.
+    let tol = Matrix3::new(0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 6e-4, 5e-5, 0.0);
+    let d = (t - t_ref).abs();
     assert!(
-        (t - t_ref).abs().max() < 0.002,
+        d.iter()
+            .zip(tol.iter())
+            .all(|(d, tol): (&f64, &f64)| *d <= f64::max(*tol, 1e-12)),
         "misalignment {t} vs {t_ref}"
     );
+    // Biases within 1.2 counts of imu_tk's (the code reaches 0.56 / 0.09 / 0.23).
     for (i, b) in [33124.18, 33275.18, 32364.42].into_iter().enumerate() {
-        assert!((res.calibration.b[i] - b).abs() < 0.001 * b, "bias {i}");
+        assert!(
+            (res.calibration.b[i] - b).abs() < 1.2,
+            "bias {i}: {} vs {b}",
+            res.calibration.b[i]
+        );
     }
     // RMS of |a| - g over the still samples: about 0.0082 m/s^2 in imu_tk's run.
     assert!(res.rmse_fit < 0.0095, "rmse {}", res.rmse_fit);
@@ -234,9 +245,14 @@ fn xsens_gyro_from_rotations_reaches_the_imu_tk_reference() {
     let t_ref = Matrix3::new(
         1.0, 0.00593634, 0.00111101, 0.00808812, 1.0, -0.0535569, 0.0253067, -0.0025513, 1.0,
     );
+    // Each entry to about twice the difference the code reaches (up to 2e-4).
+    let tol = Matrix3::new(0.0, 2.5e-4, 3e-4, 1.2e-4, 0.0, 8e-5, 4e-4, 1.2e-4, 0.0);
+    let d = (t - t_ref).abs();
     assert!(
-        (t - t_ref).abs().max() < 0.002,
-        "misalignment {t} vs {t_ref}"
+        d.iter()
+            .zip(tol.iter())
+            .all(|(d, tol): (&f64, &f64)| *d <= f64::max(*tol, 1e-12)),
+        "misalignment {t} vs {t_ref}: {d}"
     );
     // Cost per pose pair as imu_tk counts it (0.5 sum r^2 = 0.00150696 over 37 pairs).
     let cost = 0.5 * res.rmse_fit.powi(2) * (3 * pairs.len()) as f64;

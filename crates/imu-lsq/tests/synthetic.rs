@@ -117,7 +117,9 @@ fn levelling_error_hurts_sps_but_not_mp() {
     assert!(err_sps > 5.0 * err_mp, "SPS error {err_sps} vs MP {err_mp}");
 }
 
-/// Monte Carlo: observed scatter / reported std within 0.7-1.4 for every parameter.
+/// Monte Carlo: observed scatter / reported std within four of its sampling standard
+/// errors of 1 (`1 / sqrt(2 (n - 1))` for `n` seeds: 0.8-1.2 at 200) for every parameter,
+/// so that stds 28 % too small (sigma0 over n instead of the redundancy) fail.
 fn monte_carlo(method: &str, input: InputKind, seeds: u64, samples: usize) {
     let model = ErrorModel::NineParam;
     let truth = phone_truth(model);
@@ -157,8 +159,9 @@ fn monte_carlo(method: &str, input: InputKind, seeds: u64, samples: usize) {
         let sd = (est[i].iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
         let reported = (rep[i].iter().map(|s| s * s).sum::<f64>() / n).sqrt();
         let ratio = sd / reported;
+        let half = 4.0 / (2.0 * (n - 1.0)).sqrt();
         assert!(
-            (0.7..=1.4).contains(&ratio),
+            (1.0 - half..=1.0 + half).contains(&ratio),
             "{method} {input} {}: observed {sd:.3e} vs reported {reported:.3e} (ratio {ratio:.2})",
             model.param_names()[i]
         );
@@ -317,13 +320,14 @@ fn gyroscope_bias_from_earth_rate() {
         2000,
         2e-5,
     );
-    if let Ok(res) = mp(&p9, &s, &MpOptions::default()) {
-        assert!(
-            res.warnings
-                .iter()
-                .any(|w| matches!(w, Warning::GyroScaleUnobservable { .. }))
-        );
-    }
+    let res = mp(&p9, &s, &MpOptions::default()).expect("a result, with its warning");
+    assert!(
+        res.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::GyroScaleUnobservable { .. })),
+        "{:?}",
+        res.warnings
+    );
 }
 
 trait MapBias {

@@ -156,12 +156,18 @@ mod tests {
     fn raw_counts_match_after_offset_removal() {
         // 33000 counts of offset, 415 counts per m/s^2.
         let off = Vector3::new(33_124.0, 33_275.0, 32_364.0);
-        let poses: Vec<StaticPose> = SpsFace::ALL
+        // Given out of face order, so that returning the input order fails.
+        let order = [3, 0, 5, 1, 4, 2];
+        let poses: Vec<StaticPose> = order
             .iter()
-            .map(|f| StaticPose::new(format!("{f}"), vec![off + f.reference(9.81) * 415.0]))
+            .map(|&k| {
+                let f = SpsFace::ALL[k];
+                StaticPose::new(format!("{f}"), vec![off + f.reference(9.81) * 415.0])
+            })
             .collect();
         let m = match_faces(&poses, 9.81, 15.0).unwrap();
-        assert_eq!(m.pose_of_face, [0, 1, 2, 3, 4, 5]);
+        // Face k is at the position where `order` holds k.
+        assert_eq!(m.pose_of_face, [1, 3, 5, 0, 4, 2]);
     }
 
     #[test]
