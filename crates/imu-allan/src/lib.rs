@@ -238,7 +238,55 @@ mod tests {
         let f = fit_noise(&a);
         let k = f.rate_random_walk.expect("visible");
         let expected = 1e-4 * rate.sqrt();
-        assert!((k / expected - 1.0).abs() < 0.25, "K {k} vs {expected}");
+        assert!((k / expected - 1.0).abs() < 0.1, "K {k} vs {expected}");
+    }
+
+    /// The figures of an analytic curve `sigma^2 = N^2 / tau + K^2 tau / 3`: its minimum is
+    /// at `tau* = sqrt(3) N / K` with `sigma* = sqrt(2 N K / sqrt(3))`, so `B = sigma* /
+    /// 0.664`; `N` and `K` come back from the two slopes.
+    #[test]
+    fn noise_fit_reads_an_analytic_curve() {
+        let (n, k) = (2e-3, 4e-5);
+        let tau: Vec<f64> = (0..241)
+            .map(|i| 10f64.powf(-2.0 + i as f64 / 40.0))
+            .collect();
+        let a = AllanDeviation {
+            adev: tau
+                .iter()
+                .map(|t| (n * n / t + k * k * t / 3.0).sqrt())
+                .collect(),
+            terms: vec![1000; tau.len()],
+            tau_s: tau,
+        };
+        let f = fit_noise(&a);
+        let t_star = 3f64.sqrt() * n / k;
+        let s_star = (2.0 * n * k / 3f64.sqrt()).sqrt();
+        assert!(f.minimum_reached);
+        assert!(
+            (f.bias_instability_tau_s / t_star - 1.0).abs() < 0.03,
+            "{}",
+            f.bias_instability_tau_s
+        );
+        assert!(
+            (f.bias_instability / (s_star / 0.664) - 1.0).abs() < 1e-3,
+            "{}",
+            f.bias_instability
+        );
+        assert!(
+            (f.white_noise_density / n - 1.0).abs() < 0.05,
+            "N {}",
+            f.white_noise_density
+        );
+        let kk = f.rate_random_walk.expect("the curve rises");
+        assert!((kk / k - 1.0).abs() < 0.05, "K {kk}");
+        // A curve that still falls at its longest tau: B is only an upper bound.
+        let short = AllanDeviation {
+            tau_s: a.tau_s[..60].to_vec(),
+            adev: a.adev[..60].to_vec(),
+            terms: a.terms[..60].to_vec(),
+        };
+        let f = fit_noise(&short);
+        assert!(!f.minimum_reached && f.rate_random_walk.is_none());
     }
 
     #[test]

@@ -93,3 +93,70 @@ fn denoise_matches_pywavelets() {
         assert_close(&y, &floats(&c["y"]), &what);
     }
 }
+
+/// `per_level_sigma: true`: each level's threshold comes from that level's own details,
+/// `median(|d_j|) / 0.6745 * sqrt(2 ln n)`, and the output is the reconstruction of the
+/// details so thresholded (wavedec/waverec are checked against PyWavelets above).
+#[test]
+fn per_level_sigma_thresholds_each_level_by_its_own_noise() {
+    use imu_wavelet::{MAD_NORMAL, ThresholdRule, denoise, wavedec};
+    // Noise whose level grows with frequency, so that the per-level sigmas differ.
+    let mut st = 11u64;
+    let mut u = move || {
+        st = st
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (st >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut prev = 0.0;
+    let x: Vec<f64> = (0..4096)
+        .map(|i| {
+            let e = u();
+            let v = (i as f64 * 0.01).sin() + e - 0.6 * prev;
+            prev = e;
+            v
+        })
+        .collect();
+    let opts = DenoiseOptions {
+        wavelet: Wavelet::from_name("sym4").unwrap(),
+        mode: Mode::Symmetric,
+        level: Some(4),
+        rule: ThresholdRule::Soft,
+        per_level_sigma: true,
+    };
+    let (y, report) = denoise(&x, &opts).unwrap();
+    let mut dec = wavedec(&x, &opts.wavelet, opts.mode, Some(4)).unwrap();
+    let factor = (2.0 * (x.len() as f64).ln()).sqrt();
+    let median_abs = |d: &[f64]| {
+        let mut a: Vec<f64> = d.iter().map(|v| v.abs()).collect();
+        a.sort_by(f64::total_cmp);
+        let n = a.len();
+        if n % 2 == 1 {
+            a[n / 2]
+        } else {
+            0.5 * (a[n / 2 - 1] + a[n / 2])
+        }
+    };
+    // The report lists the finest level first; the details are deepest first.
+    for (j, d) in dec.details.iter_mut().rev().enumerate() {
+        let sigma = median_abs(d) / MAD_NORMAL;
+        assert!(
+            (report.sigma[j] - sigma).abs() <= 1e-12 * sigma,
+            "level {j}"
+        );
+        let t = sigma * factor;
+        assert!((report.thresholds[j] - t).abs() <= 1e-12 * t);
+        for c in d.iter_mut() {
+            *c = c.signum() * (c.abs() - t).max(0.0);
+        }
+    }
+    assert!(
+        report.sigma[0] > 1.2 * report.sigma[3],
+        "{:?}",
+        report.sigma
+    );
+    let want = dec.reconstruct().unwrap();
+    for (a, b) in y.iter().zip(&want) {
+        assert!((a - b).abs() < 1e-12);
+    }
+}
