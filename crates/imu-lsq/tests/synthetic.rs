@@ -341,20 +341,24 @@ impl MapBias for imu_model::Calibration {
     }
 }
 
-/// Rotation-based gyroscope calibration recovers a known full M within its stds.
-#[test]
-fn gyro_rotations_recover_scale_and_misalignment() {
-    use imu_lsq::{RotationOptions, RotationPair, gyro_rotations};
-    use imu_model::nalgebra::{Matrix3, Rotation3, Unit, Vector3};
-    use rand_distr::{Distribution, Normal};
-    let truth = imu_model::Calibration::from_params(
+/// The gyroscope truth of the rotation tests.
+fn rotation_truth() -> imu_model::Calibration {
+    imu_model::Calibration::from_params(
         ErrorModel::TwelveParam,
         &[
             2e-3, -1e-3, 5e-4, 1.012, 0.991, 1.004, 0.006, -0.012, 0.008, 0.004, -0.007, 0.011,
         ],
     )
-    .unwrap();
-    let mut rng = rng(31);
+    .unwrap()
+}
+
+/// 30 hand turns between 31 still attitudes, as the gyroscope of `truth` records them
+/// (2e-3 rad/s noise, jittered 100 Hz), with each pose's gravity direction.
+fn rotation_pairs(seed: u64, truth: &imu_model::Calibration) -> Vec<imu_lsq::RotationPair> {
+    use imu_lsq::RotationPair;
+    use imu_model::nalgebra::{Rotation3, Unit, Vector3};
+    use rand_distr::{Distribution, Normal};
+    let mut rng = rng(seed);
     let noise = Normal::new(0.0, 2e-3).unwrap();
     let jitter = Normal::new(0.0, 2e-4).unwrap();
     let mut att: Vec<Rotation3<f64>> = vec![Rotation3::identity()];
@@ -391,6 +395,16 @@ fn gyro_rotations_recover_scale_and_misalignment() {
             samples,
         });
     }
+    pairs
+}
+
+/// Rotation-based gyroscope calibration recovers a known full M within its stds.
+#[test]
+fn gyro_rotations_recover_scale_and_misalignment() {
+    use imu_lsq::{RotationOptions, gyro_rotations};
+    use imu_model::nalgebra::Matrix3;
+    let truth = rotation_truth();
+    let pairs = rotation_pairs(31, &truth);
     let res = gyro_rotations(
         &pairs,
         ErrorModel::TwelveParam,
@@ -1023,4 +1037,46 @@ fn sps_names_tilted_faces_and_a_missing_upper_misalignment() {
         w,
         Warning::TwelveParamFitsBetter { .. } | Warning::FaceOffLevel { .. }
     )));
+}
+
+/// The rotation method's stds are honest: over 40 sessions the scatter of each scale and
+/// misalignment estimate is its mean reported std within four sampling errors (one std too
+/// large 50 times, as a bound from above alone allowed, or too small, fails).
+#[test]
+fn gyro_rotations_stds_match_their_monte_carlo_scatter() {
+    use imu_lsq::{RotationOptions, gyro_rotations};
+    use imu_model::nalgebra::Matrix3;
+    let truth = rotation_truth();
+    let seeds = 40;
+    let mut est = vec![Vec::new(); 12];
+    let mut rep = vec![Vec::new(); 12];
+    for seed in 0..seeds {
+        let pairs = rotation_pairs(500 + seed, &truth);
+        let r = gyro_rotations(
+            &pairs,
+            ErrorModel::TwelveParam,
+            truth.b,
+            Matrix3::identity() * 1e-12,
+            Matrix3::identity(),
+            &RotationOptions::default(),
+        )
+        .unwrap();
+        for i in 3..12 {
+            est[i].push(r.params[i]);
+            rep[i].push(r.std[i]);
+        }
+    }
+    let n = seeds as f64;
+    let half = 4.0 / (2.0 * (n - 1.0)).sqrt();
+    for i in 3..12 {
+        let mean = est[i].iter().sum::<f64>() / n;
+        let sd = (est[i].iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let reported = (rep[i].iter().map(|s| s * s).sum::<f64>() / n).sqrt();
+        let ratio = sd / reported;
+        assert!(
+            (1.0 - half..=1.0 + half).contains(&ratio),
+            "{}: scatter {sd:.3e} vs std {reported:.3e} (ratio {ratio:.2})",
+            ErrorModel::TwelveParam.param_names()[i]
+        );
+    }
 }
