@@ -71,6 +71,7 @@ struct CalibrationJson<'a> {
     variance_test: Option<Value>,
     robust: String,
     faces: Vec<(String, String)>,
+    reliability: Vec<Value>,
     warnings: Vec<String>,
 }
 
@@ -136,6 +137,14 @@ pub fn outcome_json(ctx: &Context, o: &Outcome) -> Result<Value> {
                     .faces
                     .iter()
                     .map(|(f, l)| (f.to_string(), l.clone()))
+                    .collect(),
+                reliability: r
+                    .reliability
+                    .iter()
+                    .map(|p| {
+                        serde_json::json!({"pose": p.label, "redundancy": p.redundancy, "w": p.w,
+                        "mdb": p.mdb.is_finite().then_some(p.mdb)})
+                    })
                     .collect(),
                 warnings,
             })?
@@ -242,7 +251,7 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
         s += "\n";
     }
     type Row = (&'static str, fn(&CalibrationResult) -> String);
-    let rows: [Row; 7] = [
+    let rows: [Row; 8] = [
         ("RMSE check", |r| {
             r.rmse_check
                 .map(sig)
@@ -254,6 +263,14 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
             r.variance_test
                 .map(|t| format!("{:.2e}", t.p_value))
                 .unwrap_or_else(|| "(unit weights)".into())
+        }),
+        ("max |w-test| (crit. 3.29)", |r| {
+            r.reliability
+                .iter()
+                .map(|p| p.w.abs())
+                .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.max(w))))
+                .map(|w| format!("{w:.2}"))
+                .unwrap_or_else(|| "-".into())
         }),
         ("redundancy", |r| r.redundancy.to_string()),
         ("poses / samples", |r| {

@@ -1080,3 +1080,50 @@ fn gyro_rotations_stds_match_their_monte_carlo_scatter() {
         );
     }
 }
+
+/// Baarda's reliability figures of MP on pose means: the redundancy numbers add up to the
+/// redundancy (the trace identity), clean poses' w-tests scatter as a standard normal, and a
+/// pose bumped by three times its minimal detectable bias fails the test and is named.
+#[test]
+fn mp_reliability_figures() {
+    let truth = phone_truth(ErrorModel::NineParam);
+    let s = setup(ErrorModel::NineParam, InputKind::Mean);
+    let (mut w2, mut n) = (0.0, 0usize);
+    for seed in 0..20 {
+        let mut rng = rng(700 + seed);
+        let dirs = random_directions(&mut rng, 23);
+        let p = poses(&mut rng, &truth, &dirs, G, 200, 0.01);
+        let r = mp(&p, &s, &MpOptions::default()).unwrap();
+        assert_eq!(r.reliability.len(), 23);
+        let sum: f64 = r.reliability.iter().map(|x| x.redundancy).sum();
+        // Up to the weak prior that holds unobservable directions (its share here: 1e-5).
+        assert!(
+            (sum - r.redundancy as f64).abs() < 1e-4,
+            "{sum} vs {}",
+            r.redundancy
+        );
+        for x in &r.reliability {
+            assert!((0.0..=1.0).contains(&x.redundancy));
+            w2 += x.w * x.w;
+            n += 1;
+        }
+    }
+    let rms_w = (w2 / n as f64).sqrt();
+    assert!((0.85..1.15).contains(&rms_w), "RMS w {rms_w}");
+    // Bump pose 7 along its own direction by three MDBs.
+    let mut rng = rng(701);
+    let dirs = random_directions(&mut rng, 23);
+    let mut p = poses(&mut rng, &truth, &dirs, G, 200, 0.01);
+    let clean = mp(&p, &s, &MpOptions::default()).unwrap();
+    let mdb = clean.reliability[7].mdb;
+    let shift = dirs[7] * 3.0 * mdb;
+    let label = p[7].label.clone();
+    let bumped: Vec<_> = p[7].samples.iter().map(|v| v + shift).collect();
+    p[7] = imu_model::StaticPose::new(label.clone(), bumped);
+    let r = mp(&p, &s, &MpOptions::default()).unwrap();
+    assert!(r.reliability[7].w.abs() > imu_lsq::W_TEST_CRITICAL);
+    assert!(r.warnings.iter().any(|w| matches!(
+        w,
+        Warning::PoseFailsWTest { label: l, .. } if *l == label
+    )));
+}

@@ -312,6 +312,15 @@ pub enum Warning {
         /// The part of Earth rate left unresolved, rad/s: `w_ie cos(latitude)`, or `w_ie`.
         unresolved_radps: f64,
     },
+    /// A pose's w-test exceeds its critical value: its mean does not fit the others.
+    PoseFailsWTest {
+        /// The pose.
+        label: String,
+        /// The w-test statistic.
+        w: f64,
+        /// Its minimal detectable bias.
+        mdb: f64,
+    },
     /// The robust adjustment down-weighted a pose to below half its weight.
     OutlyingPose {
         /// The pose's label.
@@ -385,6 +394,11 @@ impl fmt::Display for Warning {
                 f,
                 "sigma0 = {sigma0:.3} (chi-square lower tail p = {p_value:.1e}): the residuals are smaller than the weights claim; the given sample noise is too large (or the samples are not independent); the stds are scaled by sigma0 and rest on the residuals alone"
             ),
+            Self::PoseFailsWTest { label, w, mdb } => write!(
+                f,
+                "pose `{label}` fails Baarda's w-test (|w| = {:.2} > {W_TEST_CRITICAL}): its magnitude does not fit the other poses (the smallest error the test finds there is {mdb:.2e}); check it or record it again",
+                w.abs()
+            ),
             Self::OutlyingPose { label, weight } => write!(
                 f,
                 "pose `{label}` is an outlier (robust weight {weight:.3}): bumped, moving or noisy; check it or record it again"
@@ -454,9 +468,40 @@ pub struct CalibrationResult {
     pub variance_test: Option<VarianceTest>,
     /// The robust weighting the estimate was made with.
     pub robust: Robust,
+    /// Reliability of each pose (MP on pose means): redundancy number, Baarda's w-test and
+    /// the minimal detectable bias; empty where not computed.
+    pub reliability: Vec<PoseReliability>,
     /// Warnings.
     pub warnings: Vec<Warning>,
 }
+
+/// Baarda's reliability figures of one pose's condition, as geodetic adjustment reports
+/// give them.
+///
+/// With the condition's linearised misclosure `f`, its variance `m = b^T Q_l b` (`b` its
+/// derivative by the observation) and `a` its derivative by the unknowns, whose cofactor is
+/// `Q_x`: the redundancy number `r = 1 - a^T Q_x a / m` (the share of an error in this pose
+/// that shows in its own residual; 0 to 1, their sum is the redundancy), the w-test
+/// `w = f / sqrt(m r)` (standard normal when the pose is good; beyond
+/// [`W_TEST_CRITICAL`] it is named), and the minimal detectable bias
+/// `MDB = delta_0 sqrt(m / r)` ([`MDB_DELTA_0`]): the smallest error of the pose's magnitude
+/// the test finds with 80 % power.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseReliability {
+    /// The pose.
+    pub label: String,
+    /// Redundancy number.
+    pub redundancy: f64,
+    /// Standardised residual (w-test statistic).
+    pub w: f64,
+    /// Minimal detectable bias of the pose's magnitude, in the reference's units.
+    pub mdb: f64,
+}
+
+/// Critical value of the w-test: two-sided, alpha = 0.001.
+pub const W_TEST_CRITICAL: f64 = 3.29;
+/// Non-centrality of the minimal detectable bias: alpha = 0.001, power 0.80.
+pub const MDB_DELTA_0: f64 = 4.13;
 
 /// The global test of the adjustment: `r sigma0^2 ~ chi^2(r)` when the weights are right.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -733,6 +778,7 @@ impl Finish<'_> {
             faces,
             variance_test,
             robust: setup.robust,
+            reliability: Vec::new(),
             warnings,
         })
     }

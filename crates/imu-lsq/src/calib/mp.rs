@@ -325,7 +325,22 @@ pub fn mp(
         });
     }
     let calibration = Calibration::from_params(model, adj.x.as_slice())?;
-    Finish {
+    let reliability = match &conditions.source {
+        Source::Means(m) => pose_reliability(&conditions, adj, m, &used)?,
+        Source::Samples(..) => Vec::new(),
+    };
+    if let Some(worst) = reliability
+        .iter()
+        .filter(|r| r.w.abs() > super::W_TEST_CRITICAL)
+        .max_by(|a, b| a.w.abs().total_cmp(&b.w.abs()))
+    {
+        warnings.push(Warning::PoseFailsWTest {
+            label: worst.label.clone(),
+            w: worst.w,
+            mdb: worst.mdb,
+        });
+    }
+    let mut result = Finish {
         setup,
         method: Method::Mp,
         used,
@@ -339,7 +354,46 @@ pub fn mp(
         adj.condition_number,
         Vec::new(),
         warnings,
-    )
+    )?;
+    result.reliability = reliability;
+    Ok(result)
+}
+
+/// Redundancy numbers, w-tests and minimal detectable biases of the pose means at the
+/// solution ([`super::PoseReliability`]). The w-test takes the a-priori variance factor 1:
+/// the weights of pose means are absolute.
+fn pose_reliability(
+    c: &Magnitude<'_>,
+    adj: &crate::Adjustment,
+    means: &[(Vector3<f64>, Matrix3<f64>)],
+    used: &[&StaticPose],
+) -> Result<Vec<super::PoseReliability>, LsqError> {
+    let lin = c.prepare(adj.x.as_slice())?;
+    let u = c.unknowns();
+    let mut a = vec![0.0; u];
+    let mut out = Vec::with_capacity(means.len());
+    for (((l, q), w), p) in means.iter().zip(&c.pose_weights).zip(used) {
+        if *w <= 0.0 {
+            continue;
+        }
+        let (f, b) = c.evaluate(&lin, l, &mut a);
+        let m = (b.transpose() * (q / *w) * b)[(0, 0)];
+        let av = nalgebra::DVector::from_column_slice(&a);
+        let h = (av.transpose() * &adj.cofactor * &av)[(0, 0)];
+        let r = (1.0 - h / m).clamp(0.0, 1.0);
+        let (wt, mdb) = if r > 1e-9 {
+            (f / (m * r).sqrt(), super::MDB_DELTA_0 * (m / r).sqrt())
+        } else {
+            (0.0, f64::INFINITY)
+        };
+        out.push(super::PoseReliability {
+            label: p.label.clone(),
+            redundancy: r,
+            w: wt,
+            mdb,
+        });
+    }
+    Ok(out)
 }
 
 /// `r_p` of every pose at `x` (see [`super::Robust`]), without its current weight.

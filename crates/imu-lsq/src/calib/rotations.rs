@@ -336,6 +336,7 @@ pub fn gyro_rotations(
         faces: Vec::new(),
         variance_test: None,
         robust: Robust::None,
+        reliability: Vec::new(),
         warnings,
     })
 }
