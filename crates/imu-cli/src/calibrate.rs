@@ -208,8 +208,10 @@ pub struct CalibrateArgs {
         conflicts_with = "noise_from"
     )]
     pub sample_noise: Option<Vec<f64>>,
-    /// RD: take the sample noise from a still recording's Allan white-noise density
-    /// (sigma = N sqrt(rate) per axis).
+    /// A still recording's noise: for RD the per-sample noise from its Allan white-noise
+    /// density (sigma = N sqrt(rate) per axis); for MD each pose mean's variance is its
+    /// Allan variance at the pose's length, which holds the serial correlation (bias
+    /// instability) that the default, sample covariance over n, ignores.
     #[arg(long)]
     pub noise_from: Option<PathBuf>,
     /// Robust adjustment: every method down-weights outlying samples within a pose (a tap, a
@@ -574,7 +576,43 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         InputArg::All => InputKind::ALL.to_vec(),
     };
     let dd_opts = args.wavelet.options()?;
-    let sample_noise = sample_noise(args, sensor, quiet, &mut warnings)?;
+    let (sample_noise, allan) = match sample_noise(args, sensor, quiet, &mut warnings)? {
+        Some((s, curves)) => (Some(s), curves),
+        None => (None, None),
+    };
+    // MD with a still log: each pose mean's variance is the Allan variance at the pose's
+    // length, which holds the sensor's serial correlation (bias instability).
+    let md_poses: Option<Vec<StaticPose>> = match (&allan, log.stream_for(sensor)) {
+        (Some(curves), Some(stream)) if inputs.contains(&InputKind::Mean) => {
+            let rate = imu_io_oars::stream_stats(stream).map_or(f64::NAN, |st| st.rate_hz);
+            let mut beyond = 0;
+            let out = poses
+                .iter()
+                .map(|p| {
+                    let tau = p.len() as f64 / rate;
+                    let mut var = imu_model::nalgebra::Vector3::zeros();
+                    for a in 0..3 {
+                        let (adev, clamped) = adev_at(&curves[a], tau);
+                        beyond += usize::from(clamped);
+                        var[a] = adev * adev;
+                    }
+                    p.clone()
+                        .with_mean_covariance(imu_model::nalgebra::Matrix3::from_diagonal(&var))
+                })
+                .collect();
+            warnings.push(format!(
+                "MD weights: each pose mean's variance is the Allan variance of {} at the pose's length (instead of the sample covariance over n)",
+                args.noise_from.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+            ));
+            if beyond > 0 {
+                warnings.push(
+                    "some poses are longer than the still log's longest cluster time: their variance is the last point's (record the still log longer)".to_string(),
+                );
+            }
+            Some(out)
+        }
+        _ => None,
+    };
     let input_unit = args.read.unit(sensor, &log);
     let units = input_unit.calibration_units(sensor);
     let robust = match args.robust {
@@ -610,6 +648,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         let fit: &[StaticPose] = match (input, &denoised_poses) {
             (InputKind::Denoised, Some(Ok(d))) => d,
             (InputKind::Denoised, Some(Err(e))) => bail!("{e}"),
+            (InputKind::Mean, _) if md_poses.is_some() => md_poses.as_deref().unwrap_or(&poses),
             _ => &poses,
         };
         let setup = Setup {
@@ -762,15 +801,41 @@ fn exclusion_summary(excluded: &[imu_io_oars::Excluded]) -> Option<String> {
     ))
 }
 
-/// The per-sample noise from `--sample-noise` or `--noise-from`.
+/// The Allan deviation of a curve at `tau`, interpolated log-log between its points; the
+/// nearest end (and `true`) outside them.
+fn adev_at(a: &imu_allan::AllanDeviation, tau: f64) -> (f64, bool) {
+    let (t, d) = (&a.tau_s, &a.adev);
+    if t.is_empty() {
+        return (f64::NAN, true);
+    }
+    if tau <= t[0] {
+        return (d[0], tau < t[0]);
+    }
+    for i in 1..t.len() {
+        if tau <= t[i] {
+            let u = (tau.ln() - t[i - 1].ln()) / (t[i].ln() - t[i - 1].ln());
+            return ((d[i - 1].ln() * (1.0 - u) + d[i].ln() * u).exp(), false);
+        }
+    }
+    (d[d.len() - 1], true)
+}
+
+/// Allan curves of the three axes of a still log.
+type AllanCurves = Vec<imu_allan::AllanDeviation>;
+
+/// The per-sample noise from `--sample-noise` or `--noise-from` (with the still log's Allan
+/// curves, for the MD weights).
 fn sample_noise(
     args: &CalibrateArgs,
     sensor: SensorKind,
     quiet: bool,
     warnings: &mut Vec<String>,
-) -> Result<Option<imu_model::nalgebra::Vector3<f64>>> {
+) -> Result<Option<(imu_model::nalgebra::Vector3<f64>, Option<AllanCurves>)>> {
     if let Some(v) = &args.sample_noise {
-        return Ok(Some(imu_model::nalgebra::Vector3::new(v[0], v[1], v[2])));
+        return Ok(Some((
+            imu_model::nalgebra::Vector3::new(v[0], v[1], v[2]),
+            None,
+        )));
     }
     let Some(path) = &args.noise_from else {
         return Ok(None);
@@ -781,10 +846,12 @@ fn sample_noise(
         .with_context(|| format!("{}: no {sensor} stream", path.display()))?;
     let st = imu_io_oars::stream_stats(s).context("the still log has fewer than two samples")?;
     let mut sigma = imu_model::nalgebra::Vector3::zeros();
+    let mut curves = Vec::with_capacity(3);
     for axis in 0..3 {
         let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
         let a = imu_allan::overlapping_adev(&y, st.rate_hz, imu_allan::Taus::Octave)?;
         sigma[axis] = imu_allan::fit_noise(&a).white_noise_density * st.rate_hz.sqrt();
+        curves.push(a);
     }
     warnings.push(format!(
         "sample noise from the Allan white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
@@ -793,7 +860,7 @@ fn sample_noise(
         sigma.y,
         sigma.z
     ));
-    Ok(Some(sigma))
+    Ok(Some((sigma, Some(curves))))
 }
 
 /// MP before SPS before RLS; MD before DD before RD.

@@ -840,3 +840,75 @@ fn apply_corrects_to_the_true_inverse_model() {
     }
     assert!(n > 15_000 && n <= raw.len(), "{n}");
 }
+
+/// `--noise-from` a still log weighs MD by the Allan variance at each pose's length. The
+/// example's noise is white (0.012 m/s^2 per sample, no bias walk), so that variance is the
+/// sample variance over n again, and sigma0 stays where the default weights put it; a factor
+/// or unit slip (adev for its square, tau in samples) moves it by orders of magnitude.
+#[test]
+fn md_weights_from_a_still_logs_allan_variance() {
+    use imu_io_oars::{Log, Stream, StreamKind, write_oars};
+    use imu_model::nalgebra::Vector3;
+    let dir = tempfile::tempdir().unwrap();
+    let still = dir.path().join("still.sqlite");
+    let mut s = 9u64;
+    let mut normal = move || {
+        (0..12)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .sum::<f64>()
+            - 6.0
+    };
+    let n = 100_000i64;
+    let t: Vec<i64> = (0..n).map(|i| i * 10_000_000).collect();
+    let v: Vec<Vector3<f64>> = (0..n)
+        .map(|_| Vector3::new(0.012 * normal(), 0.012 * normal(), 9.8 + 0.012 * normal()))
+        .collect();
+    let mut log = Log::default();
+    log.streams.insert(
+        StreamKind::Accelerometer,
+        Stream::new(StreamKind::Accelerometer, t, v),
+    );
+    write_oars(&still, &log).unwrap();
+    let example = fixture("example.sqlite");
+    let plain = run_json(&["calibrate", example.to_str().unwrap(), "--sensor", "accel"]);
+    let out = cli()
+        .args([
+            "calibrate",
+            example.to_str().unwrap(),
+            "--sensor",
+            "accel",
+            "--json",
+            "--noise-from",
+        ])
+        .arg(&still)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let allan: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (a, b) = (
+        plain["sigma0"].as_f64().unwrap(),
+        allan["sigma0"].as_f64().unwrap(),
+    );
+    assert!(
+        (b / a - 1.0).abs() < 0.3,
+        "sigma0 {a} with sample covariances, {b} with Allan"
+    );
+    assert!(
+        allan["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("Allan variance")),
+        "{}",
+        allan["warnings"]
+    );
+}

@@ -1127,3 +1127,66 @@ fn mp_reliability_figures() {
         Warning::PoseFailsWTest { label: l, .. } if *l == label
     )));
 }
+
+/// A real sensor's bias wanders between poses (bias instability): the sample covariance
+/// over n then claims pose means far more precise than they are, sigma0 is far above 1 and
+/// the test rejects good data. With the covariance of each mean given (here its true value,
+/// white noise over n plus the pose-to-pose bias scatter), sigma0 is near 1 again and the
+/// stds are honest.
+#[test]
+fn md_with_known_mean_covariances_survives_bias_instability() {
+    use imu_model::nalgebra::{Matrix3, Vector3};
+    use rand_distr::{Distribution, Normal};
+    let truth = phone_truth(ErrorModel::NineParam);
+    let (sigma, n, drift) = (0.01, 400, 2e-3);
+    let s = setup(ErrorModel::NineParam, InputKind::Mean);
+    let (mut z2, mut cnt, mut plain_s0, mut given_s0) = (0.0, 0usize, 0.0, 0.0);
+    let seeds = 30;
+    for seed in 0..seeds {
+        let mut rng = rng(900 + seed);
+        let dirs = random_directions(&mut rng, 23);
+        let jump = Normal::new(0.0, drift).unwrap();
+        let p: Vec<imu_model::StaticPose> = poses(&mut rng, &truth, &dirs, G, n, sigma)
+            .into_iter()
+            .map(|p| {
+                let d = Vector3::new(
+                    jump.sample(&mut rng),
+                    jump.sample(&mut rng),
+                    jump.sample(&mut rng),
+                );
+                let samples = p.samples.iter().map(|v| v + d).collect();
+                imu_model::StaticPose::new(p.label, samples)
+            })
+            .collect();
+        let plain = mp(&p, &s, &MpOptions::default()).unwrap();
+        plain_s0 += plain.sigma0 / seeds as f64;
+        assert!(
+            plain
+                .warnings
+                .iter()
+                .any(|w| matches!(w, Warning::ModelMisfit { .. }))
+        );
+        let known = Matrix3::identity() * (sigma * sigma / n as f64 + drift * drift);
+        let given: Vec<_> = p
+            .into_iter()
+            .map(|p| p.with_mean_covariance(known))
+            .collect();
+        let r = mp(&given, &s, &MpOptions::default()).unwrap();
+        given_s0 += r.sigma0 / seeds as f64;
+        let t = truth.params(ErrorModel::NineParam).unwrap();
+        for (i, ti) in t.iter().enumerate() {
+            // Standardised by the a-priori std (sigma0 = 1): the weights are now right.
+            let sd = (r.covariance[(i, i)] / r.sigma0.powi(2)).sqrt();
+            let z = (r.params[i] - ti) / sd;
+            z2 += z * z;
+            cnt += 1;
+        }
+    }
+    assert!(plain_s0 > 3.0, "sigma0 with sample covariances {plain_s0}");
+    assert!(
+        (0.85..1.15).contains(&given_s0),
+        "sigma0 with given covariances {given_s0}"
+    );
+    let rms_z = (z2 / cnt as f64).sqrt();
+    assert!((0.8..1.25).contains(&rms_z), "RMS z {rms_z}");
+}

@@ -24,6 +24,11 @@ pub struct StaticPose {
     pub label: String,
     /// The sensor's samples, in its own units.
     pub samples: Vec<Vector3<f64>>,
+    /// The covariance of the pose's mean when it is known from elsewhere (MD input): e.g.
+    /// the Allan variance at the pose's length from a still recording, which holds the
+    /// serial correlation of a real sensor (bias instability) that the sample covariance
+    /// over `n` ignores. `None`: the sample covariance over `n`.
+    pub mean_covariance: Option<Matrix3<f64>>,
 }
 
 /// Mean and spread of a pose's samples.
@@ -35,7 +40,8 @@ pub struct PoseStatistics {
     pub mean: Vector3<f64>,
     /// Sample covariance (divisor `n - 1`; zero for a single sample).
     pub covariance: Matrix3<f64>,
-    /// Covariance of the mean: `covariance / n` (method.md section 3, MD input).
+    /// Covariance of the mean (MD input): the pose's [`StaticPose::mean_covariance`] where
+    /// given, else `covariance / n`.
     pub covariance_of_mean: Matrix3<f64>,
 }
 
@@ -45,7 +51,23 @@ impl StaticPose {
         Self {
             label: label.into(),
             samples,
+            mean_covariance: None,
         }
+    }
+
+    /// The same pose with the covariance of its mean given (see
+    /// [`StaticPose::mean_covariance`]).
+    ///
+    /// ```
+    /// use imu_model::StaticPose;
+    /// use nalgebra::{Matrix3, Vector3};
+    /// let p = StaticPose::new("p", vec![Vector3::zeros(), Vector3::repeat(2.0)])
+    ///     .with_mean_covariance(Matrix3::identity() * 0.25);
+    /// assert_eq!(p.statistics().unwrap().covariance_of_mean, Matrix3::identity() * 0.25);
+    /// ```
+    pub fn with_mean_covariance(mut self, c: Matrix3<f64>) -> Self {
+        self.mean_covariance = Some(c);
+        self
     }
 
     /// Number of samples.
@@ -79,7 +101,7 @@ impl StaticPose {
             count: n,
             mean,
             covariance,
-            covariance_of_mean: covariance / n as f64,
+            covariance_of_mean: self.mean_covariance.unwrap_or(covariance / n as f64),
         })
     }
 }
