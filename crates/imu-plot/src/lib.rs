@@ -1,0 +1,256 @@
+//! # imu-plot
+//!
+//! The figures of a calibration report, as SVG files (plotters): residual histograms (the
+//! study's fig. 9 and 13), every parameter across methods with its error bar (fig. 10-12)
+//! and the parameters' correlation matrix as a heat map (fig. 8). The `imu-calib` CLI
+//! (`--plots DIR`) and `cargo xtask report` draw with it.
+//!
+//! ```
+//! use imu_lsq::{mp, MpOptions, Setup};
+//! use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
+//! use nalgebra::Vector3;
+//! let truth = Calibration::from_params(ErrorModel::NineParam,
+//!     &[0.07, 0.03, 0.008, 0.982, 0.979, 0.992, 0.0014, 0.015, -0.024]).unwrap();
+//! let dirs = [[1.,0.,0.],[-1.,0.,0.],[0.,1.,0.],[0.,-1.,0.],[0.,0.,1.],[0.,0.,-1.],
+//!             [1.,1.,0.],[1.,0.,1.],[0.,1.,1.],[-1.,-1.,1.],[1.,-1.,-1.],[-1.,1.,-1.]];
+//! let poses: Vec<StaticPose> = dirs.iter().enumerate().map(|(i, d)| {
+//!     let l = truth.forward(&(Vector3::from(*d).normalize() * 9.8));
+//!     let e = Vector3::new(0.0, 0.0, 2e-3);
+//!     StaticPose::new(format!("pose {i}"), vec![l + e, l, l - e])
+//! }).collect();
+//! let r = mp(&poses, &Setup::new(SensorKind::Accelerometer, 9.8), &MpOptions::default()).unwrap();
+//! let dir = tempfile::tempdir().unwrap();
+//! imu_plot::heatmap(&dir.path().join("c.svg"), "correlation", &r).unwrap();
+//! imu_plot::parameters(&dir.path().join("p.svg"), "m/s^2", &[("mp/md".to_string(), &r)]).unwrap();
+//! imu_plot::histogram(&dir.path().join("h.svg"), "residuals", "m/s^2",
+//!     &imu_plot::fit_residuals(&r, &poses)).unwrap();
+//! ```
+
+use std::path::Path;
+
+use imu_lsq::CalibrationResult;
+use imu_model::StaticPose;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// A figure that could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+#[error("plot: {0}")]
+pub struct PlotError(pub String);
+
+fn err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError(e.to_string())
+}
+
+/// Residuals `|corrected| - r` of every sample of `poses` under a fit's calibration (empty
+/// when the calibration cannot be inverted).
+pub fn fit_residuals(r: &CalibrationResult, poses: &[StaticPose]) -> Vec<f64> {
+    let Ok(c) = r.calibration.corrector() else {
+        return Vec::new();
+    };
+    poses
+        .iter()
+        .flat_map(|p| {
+            p.samples
+                .iter()
+                .map(|s| c.correct(s).norm() - r.reference_magnitude)
+        })
+        .collect()
+}
+
+/// A histogram of `values` (40 bins; non-finite values left out), as the study's fig. 9 and
+/// 13 show residuals.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let p = dir.path().join("h.svg");
+/// imu_plot::histogram(&p, "residuals", "m/s^2", &[0.1, -0.2, 0.05, 0.0]).unwrap();
+/// assert!(std::fs::read_to_string(&p).unwrap().contains("<rect"));
+/// ```
+pub fn histogram(path: &Path, title: &str, xlabel: &str, v: &[f64]) -> Result<(), PlotError> {
+    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    let (lo, hi) = finite
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
+    let (lo, hi) = if lo < hi {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    };
+    let bins = 40usize;
+    let w = (hi - lo) / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for x in &finite {
+        counts[(((x - lo) / w) as usize).min(bins - 1)] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, 0.0..top)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc("samples")
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, c)| {
+            let x0 = lo + i as f64 * w;
+            Rectangle::new([(x0, 0.0), (x0 + w, *c as f64)], BLUE.mix(0.6).filled())
+        }))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Every parameter of `runs` (labelled fits of one model) with its 1-sigma error bar, one
+/// panel a parameter, as the study's fig. 10-12 compare methods; `bias_unit` labels the
+/// biases (scale factors are dimensionless, misalignments in rad).
+pub fn parameters(
+    path: &Path,
+    bias_unit: &str,
+    runs: &[(String, &CalibrationResult)],
+) -> Result<(), PlotError> {
+    let Some((_, first)) = runs.first() else {
+        return Err(PlotError("no fits to plot".into()));
+    };
+    let model = first.model;
+    let names = model.param_names();
+    let cols = 3usize;
+    let rows = names.len().div_ceil(cols);
+    let root = SVGBackend::new(path, (1200, 330 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root
+        .titled(
+            &format!(
+                "{} model: estimates with 1-sigma error bars, by method/input",
+                model
+            ),
+            ("sans-serif", 22),
+        )
+        .map_err(err)?;
+    let panels = root.split_evenly((rows, cols));
+    for (i, (name, area)) in names.iter().zip(panels.iter()).enumerate() {
+        let pts: Vec<(f64, f64, f64)> = runs
+            .iter()
+            .enumerate()
+            .map(|(k, (_, r))| (k as f64, r.params[i], r.std[i]))
+            .collect();
+        let lo = pts.iter().map(|p| p.1 - p.2).fold(f64::INFINITY, f64::min);
+        let hi = pts
+            .iter()
+            .map(|p| p.1 + p.2)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let pad = ((hi - lo) * 0.15).max(1e-12 * (1.0 + hi.abs()));
+        let unit = if name.starts_with('b') {
+            bias_unit
+        } else if name.starts_with('s') {
+            "-"
+        } else {
+            "rad"
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{name} ({unit})"), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(80)
+            .build_cartesian_2d(-0.5..(runs.len() as f64 - 0.5), (lo - pad)..(hi + pad))
+            .map_err(err)?;
+        let labels: Vec<String> = runs.iter().map(|(label, _)| label.clone()).collect();
+        chart
+            .configure_mesh()
+            .x_labels(runs.len())
+            .x_label_formatter(&|x| labels.get(x.round() as usize).cloned().unwrap_or_default())
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(
+                pts.iter().map(|(x, y, s)| {
+                    ErrorBar::new_vertical(*x, y - s, *y, y + s, RED.filled(), 10)
+                }),
+            )
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The correlation matrix of a fit as a heat map with its values, as the study's fig. 8.
+pub fn heatmap(path: &Path, title: &str, r: &CalibrationResult) -> Result<(), PlotError> {
+    let names = r.model.param_names();
+    let n = names.len();
+    let root = SVGBackend::new(path, (720, 680)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())
+        .map_err(err)?;
+    let name_at = |v: &SegmentValue<usize>, flip: bool| match v {
+        SegmentValue::CenterOf(i) if *i < n => names[if flip { n - 1 - i } else { *i }].to_string(),
+        _ => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(n)
+        .y_labels(n)
+        .x_desc("parameter")
+        .y_desc("parameter")
+        .x_label_formatter(&|v| name_at(v, false))
+        .y_label_formatter(&|v| name_at(v, true))
+        .draw()
+        .map_err(err)?;
+    let cells = (0..n).flat_map(|i| (0..n).map(move |j| (i, j)));
+    chart
+        .draw_series(cells.clone().map(|(i, j)| {
+            let rho = r.correlation[(i, j)].clamp(-1.0, 1.0);
+            let c = if rho >= 0.0 {
+                RGBColor(
+                    255,
+                    (255.0 * (1.0 - rho)) as u8,
+                    (255.0 * (1.0 - rho)) as u8,
+                )
+            } else {
+                RGBColor(
+                    (255.0 * (1.0 + rho)) as u8,
+                    (255.0 * (1.0 + rho)) as u8,
+                    255,
+                )
+            };
+            let y = n - 1 - i;
+            Rectangle::new(
+                [
+                    (SegmentValue::Exact(j), SegmentValue::Exact(y)),
+                    (SegmentValue::Exact(j + 1), SegmentValue::Exact(y + 1)),
+                ],
+                c.filled(),
+            )
+        }))
+        .map_err(err)?;
+    chart
+        .draw_series(cells.map(|(i, j)| {
+            Text::new(
+                format!("{:.2}", r.correlation[(i, j)]),
+                (SegmentValue::CenterOf(j), SegmentValue::CenterOf(n - 1 - i)),
+                ("sans-serif", 11)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            )
+        }))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
