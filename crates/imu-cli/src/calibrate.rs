@@ -474,7 +474,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         .model
         .map(ModelArg::model)
         .unwrap_or(sensor.default_model());
-    let (log, analysis) = args.read.load(&args.log, quiet)?;
+    let (log, analysis, pose_warnings) = args.read.load_checked(&args.log, quiet)?;
     let model = if args.method == MethodArg::Rotations && args.model.is_none() {
         ErrorModel::TwelveParam
     } else {
@@ -483,7 +483,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     if log.stream_for(sensor).is_none() {
         bail!("{}: the log has no {sensor} stream", args.log.display());
     }
-    let mut warnings = Vec::new();
+    let mut warnings = pose_warnings;
     let (r, source) = reference(args, &log, &mut warnings)?;
     if verbose {
         for e in &analysis.excluded {

@@ -88,6 +88,13 @@ pub struct LogArgs {
     /// checked against the data.
     #[arg(long, value_parser = unit_arg)]
     pub accel_units: Option<InputUnit>,
+    /// The still poses, given instead of detected: a CSV (`label,start_s,end_s`, times in
+    /// seconds as `inspect` prints them; or `label,start_sample,end_sample`, indices of the
+    /// accelerometer's samples) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`).
+    /// Labels such as `x_p`/`x_a` or `z up` name the six-position faces. The detector
+    /// checks them: a pose it did not find still is named.
+    #[arg(long)]
+    pub poses: Option<PathBuf>,
     /// The gyroscope's unit: rad/s, deg/s (converted to rad/s on reading) or counts.
     /// Default: rad/s; always checked against the data.
     #[arg(long, value_parser = unit_arg)]
@@ -161,7 +168,8 @@ impl LogArgs {
         guard
             .input(log)
             .maybe_input(self.with.as_deref())
-            .maybe_input(self.mapping.as_deref());
+            .maybe_input(self.mapping.as_deref())
+            .maybe_input(self.poses.as_deref());
     }
 
     /// The reader the flags name.
@@ -303,6 +311,52 @@ impl LogArgs {
         }
     }
 
+    /// Reads and analyses; with `--poses`, the user's segments replace the detector's, and
+    /// the warnings name poses the detector did not find still.
+    pub fn load_checked(&self, path: &Path, quiet: bool) -> Result<(Log, Analysis, Vec<String>)> {
+        let (log, mut a) = self.load(path, quiet)?;
+        let mut warnings = Vec::new();
+        if let Some(file) = &self.poses {
+            let accel = log
+                .stream_for(SensorKind::Accelerometer)
+                .with_context(|| format!("{}: no accelerometer stream", path.display()))?;
+            let epoch = log
+                .meta
+                .get("time_base")
+                .is_some_and(|t| t == "unix_epoch_ns");
+            let origin = if epoch {
+                log.streams
+                    .values()
+                    .filter_map(|s| s.span_ns())
+                    .map(|s| s.0)
+                    .min()
+                    .unwrap_or(0)
+            } else {
+                0
+            };
+            let spans = read_pose_file(file, accel, origin)?;
+            let excluded = imu_io_oars::merged_spans(&a.excluded);
+            let (seg, still) = imu_io_oars::segments_from_spans(
+                accel,
+                log.stream_for(SensorKind::Gyroscope),
+                &spans,
+                &excluded,
+                &a.segmentation,
+            );
+            for ((label, ..), f) in spans.iter().zip(&still) {
+                if *f < 0.8 {
+                    warnings.push(format!(
+                        "pose `{label}` ({}): the detector found the device still in only {:.0} % of it; check that it was not moved",
+                        file.display(),
+                        f * 100.0
+                    ));
+                }
+            }
+            a.segmentation = seg;
+        }
+        Ok((log, a, warnings))
+    }
+
     /// Reads and analyses.
     pub fn load(&self, path: &Path, quiet: bool) -> Result<(Log, Analysis)> {
         let log = self.read(path, quiet)?;
@@ -405,4 +459,121 @@ fn check_unit(
         }
     }
     Ok(())
+}
+
+/// The named spans of a `--poses` file, in ns on the accelerometer's clock.
+fn read_pose_file(
+    file: &Path,
+    accel: &imu_io_oars::Stream,
+    origin_ns: i64,
+) -> Result<Vec<(String, i64, i64)>> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let bad = |what: String| anyhow::anyhow!("{}: {what}", file.display());
+    // Rows of (label, start, end, in samples?).
+    let mut rows: Vec<(String, f64, f64, bool)> = Vec::new();
+    if text.trim_start().starts_with('[') {
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        for (i, p) in v.as_array().into_iter().flatten().enumerate() {
+            let label = p["label"]
+                .as_str()
+                .map(str::to_string)
+                .ok_or_else(|| bad(format!("pose {}: no `label`", i + 1)))?;
+            let (s, e, samples) = match (
+                p.get("start_s"),
+                p.get("end_s"),
+                p.get("start_sample"),
+                p.get("end_sample"),
+            ) {
+                (Some(s), Some(e), _, _) => (s.as_f64(), e.as_f64(), false),
+                (_, _, Some(s), Some(e)) => (s.as_f64(), e.as_f64(), true),
+                _ => {
+                    return Err(bad(format!(
+                        "pose `{label}`: give start_s/end_s or start_sample/end_sample"
+                    )));
+                }
+            };
+            let (Some(s), Some(e)) = (s, e) else {
+                return Err(bad(format!(
+                    "pose `{label}`: the start and end must be numbers"
+                )));
+            };
+            rows.push((label, s, e, samples));
+        }
+    } else {
+        let mut lines = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'));
+        let header: Vec<String> = lines
+            .next()
+            .ok_or_else(|| bad("empty".into()))?
+            .split(',')
+            .map(|h| h.trim().to_ascii_lowercase())
+            .collect();
+        let col = |names: &[&str]| header.iter().position(|h| names.contains(&h.as_str()));
+        let label_c = col(&["label", "name", "pose"])
+            .ok_or_else(|| bad("the header has no `label` column".into()))?;
+        let (sc, ec, samples) = match (
+            col(&["start_s", "start", "t0"]),
+            col(&["end_s", "end", "t1"]),
+        ) {
+            (Some(s), Some(e)) => (s, e, false),
+            _ => match (col(&["start_sample"]), col(&["end_sample"])) {
+                (Some(s), Some(e)) => (s, e, true),
+                _ => {
+                    return Err(bad(
+                        "the header needs start_s,end_s or start_sample,end_sample".into(),
+                    ));
+                }
+            },
+        };
+        for (i, line) in lines.enumerate() {
+            let f: Vec<&str> = line.split(',').map(str::trim).collect();
+            let get = |c: usize| -> Result<f64> {
+                f.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
+                    bad(format!(
+                        "row {}: `{line}`: not a number in column {}",
+                        i + 2,
+                        c + 1
+                    ))
+                })
+            };
+            let label = f.get(label_c).map(|s| s.to_string()).unwrap_or_default();
+            rows.push((label, get(sc)?, get(ec)?, samples));
+        }
+    }
+    if rows.is_empty() {
+        return Err(bad("no poses".into()));
+    }
+    rows.into_iter()
+        .map(|(label, s, e, samples)| {
+            let (a, b) = if samples {
+                let idx = |x: f64| -> Result<i64> {
+                    let i = x as usize;
+                    if x < 0.0 || x.fract() != 0.0 || i >= accel.len() {
+                        return Err(bad(format!(
+                            "pose `{label}`: sample {x} is not one of the accelerometer's 0..{}",
+                            accel.len()
+                        )));
+                    }
+                    Ok(accel.timestamps_ns[i])
+                };
+                (idx(s)?, idx(e)?)
+            } else {
+                if !(s.is_finite() && e.is_finite()) {
+                    return Err(bad(format!("pose `{label}`: times must be finite")));
+                }
+                (
+                    origin_ns + (s * 1e9).round() as i64,
+                    origin_ns + (e * 1e9).round() as i64,
+                )
+            };
+            if b <= a {
+                return Err(bad(format!("pose `{label}`: it ends before it starts")));
+            }
+            Ok((label, a, b))
+        })
+        .collect()
 }

@@ -25,7 +25,12 @@ pub struct InspectArgs {
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
-    let (log, a) = args.read.load(&args.log, quiet)?;
+    let (log, a, pose_warnings) = args.read.load_checked(&args.log, quiet)?;
+    if !quiet {
+        for w in &pose_warnings {
+            crate::errln!("warning: {w}");
+        }
+    }
     let gravity = local_gravity(&log.location)?;
     // The accelerometer's segments (its poses); each says whether the gyroscope was still too
     // (the gyroscope's poses).

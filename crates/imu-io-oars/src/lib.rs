@@ -72,7 +72,7 @@ pub use oars::{
 };
 pub use segment::{
     SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
-    find_static_segments, moving_variance_norm, poses_for,
+    find_static_segments, moving_variance_norm, poses_for, segments_from_spans,
 };
 pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};
 

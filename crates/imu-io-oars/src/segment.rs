@@ -64,6 +64,9 @@ pub struct StaticSegment {
     pub gyro_samples: usize,
     /// Mean accelerometer vector.
     pub mean: [f64; 3],
+    /// The user's name for the pose, where the user gave the segments
+    /// ([`segments_from_spans`]); poses are then labelled by it.
+    pub label: Option<String>,
 }
 
 /// What the segmentation found and how.
@@ -241,6 +244,7 @@ pub fn find_static_segments(
                     samples: n,
                     gyro_samples: gyro.map(|g| g.range(a, b).len()).unwrap_or(0),
                     mean: [mean.x, mean.y, mean.z],
+                    label: None,
                 })
             })
             .collect()
@@ -294,12 +298,14 @@ pub fn poses_for(log: &Log, segments: &[StaticSegment], sensor: SensorKind) -> V
         .map(|(i, seg)| {
             let r = s.range(seg.start_ns, seg.end_ns);
             StaticPose::new(
-                format!(
-                    "segment {} ({:.1}-{:.1} s)",
-                    i + 1,
-                    seg.start_ns as f64 * 1e-9,
-                    seg.end_ns as f64 * 1e-9
-                ),
+                seg.label.clone().unwrap_or_else(|| {
+                    format!(
+                        "segment {} ({:.1}-{:.1} s)",
+                        i + 1,
+                        seg.start_ns as f64 * 1e-9,
+                        seg.end_ns as f64 * 1e-9
+                    )
+                }),
                 s.samples[r].to_vec(),
             )
         })
@@ -342,6 +348,73 @@ pub fn distinct_attitudes(segments: &[StaticSegment], tol_deg: f64) -> Vec<usize
             }
         })
         .collect()
+}
+
+/// The segmentation a user gives: named time spans (`(label, start_ns, end_ns)` on the
+/// accelerometer's clock), used for both sensors instead of the detector's, with the
+/// `excluded` stretches cut out. The detector's own segmentation (`detected`) checks them:
+/// the fraction of each span the detector found still is returned beside it, so that a
+/// span in which the device moved can be named.
+///
+/// ```
+/// use imu_io_oars::{segments_from_spans, Segmentation, SegmentsRemoved, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// let t: Vec<i64> = (0..300).map(|i| i * 10_000_000).collect();
+/// let a = Stream::new(StreamKind::Accelerometer, t, vec![Vector3::new(0.0, 0.0, 9.8); 300]);
+/// let none = Segmentation { segments: vec![], accel_segments: vec![],
+///     removed: SegmentsRemoved::default(), accel_level: 0.0, accel_threshold: 0.0 };
+/// let (seg, still) = segments_from_spans(&a, None, &[("z_p".into(), 0, 2_000_000_000)], &[], &none);
+/// assert_eq!(seg.accel_segments[0].label.as_deref(), Some("z_p"));
+/// assert_eq!(seg.accel_segments[0].samples, 201);
+/// assert_eq!(still, vec![0.0]); // the detector found nothing still there
+/// ```
+pub fn segments_from_spans(
+    accel: &Stream,
+    gyro: Option<&Stream>,
+    spans: &[(String, i64, i64)],
+    excluded: &[(i64, i64)],
+    detected: &Segmentation,
+) -> (Segmentation, Vec<f64>) {
+    let mut segments = Vec::new();
+    let mut still = Vec::new();
+    for (label, a, b) in spans {
+        let covered: i64 = detected
+            .accel_segments
+            .iter()
+            .map(|s| (s.end_ns.min(*b) - s.start_ns.max(*a)).max(0))
+            .sum();
+        still.push(covered as f64 / (b - a).max(1) as f64);
+        for (k, (c, d)) in subtract(&[(*a, *b)], excluded).into_iter().enumerate() {
+            let r = accel.range(c, d);
+            if r.is_empty() {
+                continue;
+            }
+            let n = r.len();
+            let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
+            segments.push(StaticSegment {
+                start_ns: c,
+                end_ns: d,
+                samples: n,
+                gyro_samples: gyro.map(|g| g.range(c, d).len()).unwrap_or(0),
+                mean: [mean.x, mean.y, mean.z],
+                label: Some(if k == 0 {
+                    label.clone()
+                } else {
+                    format!("{label} (part {})", k + 1)
+                }),
+            });
+        }
+    }
+    (
+        Segmentation {
+            accel_segments: segments.clone(),
+            segments,
+            removed: SegmentsRemoved::default(),
+            accel_level: detected.accel_level,
+            accel_threshold: detected.accel_threshold,
+        },
+        still,
+    )
 }
 
 #[cfg(test)]

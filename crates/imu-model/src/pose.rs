@@ -179,7 +179,38 @@ impl SpsFace {
         self.direction() * magnitude
     }
 
-    /// The face whose direction lies within `tolerance_deg` of `v`, if any.
+    /// The face a pose's label names, for user-given poses: `x_p`/`x_a` (imucal's session
+    /// names), `x up`/`x down`, `x+`/`x-`, `+x`/`-x`, any case.
+    ///
+    /// ```
+    /// use imu_model::SpsFace;
+    /// assert_eq!(SpsFace::from_label("x_p"), Some(SpsFace::XUp));
+    /// assert_eq!(SpsFace::from_label("Z down"), Some(SpsFace::ZDown));
+    /// assert_eq!(SpsFace::from_label("y-"), Some(SpsFace::YDown));
+    /// assert_eq!(SpsFace::from_label("z_rot"), None);
+    /// ```
+    pub fn from_label(label: &str) -> Option<SpsFace> {
+        let l: String = label
+            .trim()
+            .to_ascii_lowercase()
+            .chars()
+            .filter(|c| !matches!(c, ' ' | '_'))
+            .collect();
+        let (axis, up) = match l.as_str() {
+            // imucal's Ferraris session names (x_p: x parallel to gravity's reaction, x_a:
+            // antiparallel), and the spellings "x up", "x+", "+x".
+            "xp" | "xup" | "x+" | "+x" | "xpos" => (0, true),
+            "xa" | "xdown" | "x-" | "-x" | "xneg" => (0, false),
+            "yp" | "yup" | "y+" | "+y" | "ypos" => (1, true),
+            "ya" | "ydown" | "y-" | "-y" | "yneg" => (1, false),
+            "zp" | "zup" | "z+" | "+z" | "zpos" => (2, true),
+            "za" | "zdown" | "z-" | "-z" | "zneg" => (2, false),
+            _ => return None,
+        };
+        Some(Self::ALL[axis * 2 + usize::from(!up)])
+    }
+
+    /// The face whose direction is within `tolerance_deg` of `v`, if any.
     pub fn from_direction(v: &Vector3<f64>, tolerance_deg: f64) -> Option<SpsFace> {
         let n = v.norm();
         if !(n > 0.0 && n.is_finite()) {

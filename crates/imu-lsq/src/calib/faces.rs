@@ -18,7 +18,8 @@ pub struct FaceMatch {
     pub warnings: Vec<Warning>,
 }
 
-/// Matches each pose to the table-2 face whose direction is within `tolerance_deg` of the
+/// Matches each pose to the table-2 face its label names ([`SpsFace::from_label`]: user-given
+/// poses such as `x_p`), or else to the face whose direction is within `tolerance_deg` of the
 /// pose's mean (after removing the offset of raw-count data).
 ///
 /// The offset: when the pose means are about `r` long (SI data with small biases), the
@@ -68,7 +69,10 @@ pub fn match_faces(
     let mut warnings = Vec::new();
     for (i, (m, _)) in means.iter().enumerate() {
         let d = m - center;
-        match SpsFace::from_direction(&d, tolerance_deg) {
+        // A pose the user named after its face (`x_p`, `z down`) is that face.
+        let face = SpsFace::from_label(&poses[i].label)
+            .or_else(|| SpsFace::from_direction(&d, tolerance_deg));
+        match face {
             None => warnings.push(Warning::PoseLeftOut {
                 label: poses[i].label.clone(),
                 reason: format!("its mean direction matches no table-2 face within {tolerance_deg} deg (an edge or corner?)"),

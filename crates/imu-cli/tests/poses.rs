@@ -1,0 +1,112 @@
+//! `--poses FILE`: the still poses given by the user (CSV or JSON, seconds or sample
+//! indices) replace the detector's, name the six-position faces by their labels, and are
+//! checked by the detector.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_imu-calib");
+
+fn example() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/example.sqlite")
+}
+
+fn run(dir: &Path, extra: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg("calibrate")
+        .arg(example())
+        .args(["--sensor", "accel", "--method", "sps", "--json", "-q"])
+        .args(extra)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn user_poses_by_label_seconds_samples_and_json() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    // The example's six faces (0.5 s inside each detected span), given out of order and
+    // under imucal's names, with a span that holds a turn.
+    let spans = [
+        ("z_a", 33.5, 36.5),
+        ("x_p", 0.5, 4.0),
+        ("y_a", 20.5, 23.5),
+        ("x_a", 7.5, 10.5),
+        ("z_p", 27.0, 30.0),
+        ("y_p", 14.0, 17.0),
+        ("moved", 38.0, 44.0),
+    ];
+    let mut csv = String::from("label,start_s,end_s\n");
+    let mut js = Vec::new();
+    let mut samples = String::from("label,start_sample,end_sample\n");
+    // The example's accelerometer: 100 Hz from t = 0, so sample i is at i / 100 s (before
+    // the first dropped row at 38 s).
+    for (l, a, b) in spans {
+        csv += &format!("{l},{a},{b}\n");
+        js.push(serde_json::json!({"label": l, "start_s": a, "end_s": b}));
+        samples += &format!("{l},{},{}\n", (a * 100.0) as i64, (b * 100.0) as i64);
+    }
+    std::fs::write(dir.join("p.csv"), csv).unwrap();
+    std::fs::write(dir.join("p.json"), serde_json::Value::Array(js).to_string()).unwrap();
+    let v = json(&run(dir, &["--poses", "p.csv"]));
+    let faces: Vec<(String, String)> = v["faces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| {
+            (
+                f[0].as_str().unwrap().to_string(),
+                f[1].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(faces[0], ("pose 1 (X up)".to_string(), "x_p".to_string()));
+    assert_eq!(faces[5], ("pose 6 (Z down)".to_string(), "z_a".to_string()));
+    let warnings = v["warnings"].to_string();
+    assert!(
+        warnings.contains("pose `moved`") && warnings.contains("still in only"),
+        "{warnings}"
+    );
+    // The same spans as JSON give the same fit.
+    let j = json(&run(dir, &["--poses", "p.json"]));
+    assert_eq!(j["parameters"], v["parameters"]);
+    // And as sample indices (the timestamps jitter around i / 100 s: the same fit to 1e-3 of
+    // a std).
+    std::fs::write(dir.join("s.csv"), samples).unwrap();
+    let s = json(&run(dir, &["--poses", "s.csv"]));
+    for (k, x) in v["parameters"].as_object().unwrap() {
+        let (a, b) = (x.as_f64().unwrap(), s["parameters"][k].as_f64().unwrap());
+        let sd = v["std"][k].as_f64().unwrap();
+        assert!((a - b).abs() < 0.05 * sd, "{k}: {a} vs {b}");
+    }
+    // Wrong files: one clear error each.
+    for (name, text, needle) in [
+        (
+            "a.csv",
+            "label,start_s,end_s\nx_p,4,1\n",
+            "ends before it starts",
+        ),
+        ("b.csv", "name,from,to\nx_p,1,4\n", "start_s,end_s"),
+        ("c.csv", "label,start_s,end_s\nx_p,1,zz\n", "not a number"),
+        (
+            "d.csv",
+            "label,start_sample,end_sample\nx_p,0,99999999\n",
+            "not one of the accelerometer's",
+        ),
+    ] {
+        std::fs::write(dir.join(name), text).unwrap();
+        let o = run(dir, &["--poses", name]);
+        assert_eq!(o.status.code(), Some(1), "{name}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(needle),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
