@@ -30,9 +30,104 @@ fn parse_i64(path: &Path, line: usize, column: &str, text: &str) -> Result<i64, 
     })
 }
 
+/// A Sensor Logger export: the folder, or the zip file the app shares, read whole.
+enum Export {
+    Folder(std::path::PathBuf),
+    Zip {
+        path: std::path::PathBuf,
+        files: HashMap<String, String>,
+    },
+}
+
+impl Export {
+    fn open(path: &Path) -> Result<Self, IoError> {
+        if path.is_dir() {
+            return Ok(Self::Folder(path.to_path_buf()));
+        }
+        let is_zip = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("zip"));
+        if !is_zip {
+            return Err(IoError::Unusable(format!(
+                "{} is a file: a Sensor Logger export is a folder of CSV files (TotalAcceleration.csv, Gyroscope.csv, ...) or the zip file the app shares",
+                path.display()
+            )));
+        }
+        let f = std::fs::File::open(path).map_err(|e| crate::error::unreadable(path, e))?;
+        let mut z = zip::ZipArchive::new(f).map_err(|e| {
+            IoError::Unusable(format!("{}: not a readable zip file ({e})", path.display()))
+        })?;
+        let mut files = HashMap::new();
+        for i in 0..z.len() {
+            let mut entry = z.by_index(i).map_err(|e| {
+                IoError::Unusable(format!("{}: entry {i} unreadable ({e})", path.display()))
+            })?;
+            if entry.is_dir() {
+                continue;
+            }
+            // The export's files may sit in a folder inside the zip.
+            let full = entry
+                .name()
+                .map_err(|e| {
+                    IoError::Unusable(format!("{}: entry {i} unreadable ({e})", path.display()))
+                })?
+                .to_string();
+            let name = full.rsplit('/').next().unwrap_or_default().to_string();
+            let mut text = String::new();
+            if std::io::Read::read_to_string(&mut entry, &mut text).is_err() {
+                // Not UTF-8 text (a picture, say): listed as unread, not read.
+                files.insert(name, String::new());
+                continue;
+            }
+            files.insert(name, text);
+        }
+        Ok(Self::Zip {
+            path: path.to_path_buf(),
+            files,
+        })
+    }
+
+    /// The path of one of the export's files, for messages.
+    fn path_of(&self, name: &str) -> std::path::PathBuf {
+        match self {
+            Self::Folder(d) => d.join(name),
+            Self::Zip { path, .. } => path.join(name),
+        }
+    }
+
+    /// A file's text, `None` when the export lacks it.
+    fn read(&self, name: &str) -> Result<Option<String>, IoError> {
+        match self {
+            Self::Folder(d) => {
+                let p = d.join(name);
+                if p.exists() {
+                    read_text_file(&p).map(Some)
+                } else {
+                    Ok(None)
+                }
+            }
+            Self::Zip { files, .. } => Ok(files.get(name).cloned()),
+        }
+    }
+
+    fn names(&self) -> Vec<String> {
+        let mut v: Vec<String> = match self {
+            Self::Folder(d) => std::fs::read_dir(d)
+                .map(|d| {
+                    d.flatten()
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .collect()
+                })
+                .unwrap_or_default(),
+            Self::Zip { files, .. } => files.keys().cloned().collect(),
+        };
+        v.sort();
+        v
+    }
+}
+
 /// Reads one Sensor Logger CSV (`time,seconds_elapsed,z,y,x`, in any column order).
-fn sensor_logger_csv(path: &Path) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoError> {
-    let text = read_text_file(path)?;
+fn sensor_logger_csv(path: &Path, text: &str) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoError> {
     let mut lines = text.lines().enumerate();
     let (_, header) = lines.next().ok_or_else(|| IoError::EmptyTable {
         path: path.to_path_buf(),
@@ -78,14 +173,9 @@ fn sensor_logger_csv(path: &Path) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoErr
     Ok((ts, v))
 }
 
-/// Reads a Sensor Logger export folder.
+/// Reads a Sensor Logger export: its folder, or the zip file the app shares.
 pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
-    if !dir.is_dir() {
-        return Err(IoError::Unusable(format!(
-            "{} is a file: a Sensor Logger export is a folder of CSV files (TotalAcceleration.csv, Gyroscope.csv, ...); unzip the export and give the folder",
-            dir.display()
-        )));
-    }
+    let export = Export::open(dir)?;
     let mut log = Log::default();
     for (file, kind) in [
         ("TotalAcceleration.csv", StreamKind::Accelerometer),
@@ -100,11 +190,10 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
         ),
         ("Magnetometer.csv", StreamKind::Magnetometer),
     ] {
-        let p = dir.join(file);
-        if !p.exists() {
+        let Some(text) = export.read(file)? else {
             continue;
-        }
-        let (ts, v) = sensor_logger_csv(&p)?;
+        };
+        let (ts, v) = sensor_logger_csv(&export.path_of(file), &text)?;
         let (s, f) = sanitize(kind, ts, v, Vec::new());
         log.findings.extend(f);
         if !s.is_empty() {
@@ -118,19 +207,11 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
         return Err(IoError::MissingTable {
             path: dir.to_path_buf(),
             table: "TotalAcceleration.csv".into(),
-            found: std::fs::read_dir(dir)
-                .map(|d| {
-                    d.flatten()
-                        .map(|e| e.file_name().to_string_lossy().into_owned())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                })
-                .unwrap_or_default(),
+            found: export.names().join(", "),
         });
     }
-    let loc = dir.join("Location.csv");
-    if loc.exists() {
-        let text = read_text_file(&loc)?;
+    let loc = export.path_of("Location.csv");
+    if let Some(text) = export.read("Location.csv")? {
         let mut lines = text.lines().enumerate();
         if let Some((_, header)) = lines.next() {
             let cols: Vec<&str> = header.split(',').map(str::trim).collect();
@@ -170,21 +251,15 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
         "Location.csv",
         "Metadata.csv",
     ];
-    let mut unread: Vec<String> = std::fs::read_dir(dir)
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| !known.contains(&n.as_str()))
-                .collect()
-        })
-        .unwrap_or_default();
-    unread.sort();
+    let unread: Vec<String> = export
+        .names()
+        .into_iter()
+        .filter(|n| !known.contains(&n.as_str()))
+        .collect();
     if !unread.is_empty() {
         log.meta.insert("unread_files".into(), unread.join(", "));
     }
-    let meta = dir.join("Metadata.csv");
-    if meta.exists() {
-        let text = read_text_file(&meta)?;
+    if let Some(text) = export.read("Metadata.csv")? {
         let mut lines = text.lines();
         if let (Some(h), Some(v)) = (lines.next(), lines.next()) {
             for (k, v) in h.split(',').zip(v.split(',')) {

@@ -185,9 +185,12 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
         Format::Auto => {
             if oars::probe(path)? {
                 oars::read_oars(path, opts)
-            } else if path.is_dir()
+            } else if (path.is_dir()
                 && (path.join("TotalAcceleration.csv").exists()
-                    || path.join("Gyroscope.csv").exists())
+                    || path.join("Gyroscope.csv").exists()))
+                || path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("zip"))
             {
                 csvlike::read_sensor_logger(path)
             } else if path.is_dir() {

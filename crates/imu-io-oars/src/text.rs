@@ -11,8 +11,8 @@ use crate::log::{Log, StreamKind};
 /// What each column of a text file holds.
 ///
 /// Names: `t` (seconds), `t_ms`, `t_ns` (a time column), `ax ay az` (accelerometer),
-/// `gx gy gz` (gyroscope), `mx my mz` (magnetometer), `_` (ignored). Without a time column
-/// a sample rate must be given.
+/// `gx gy gz` (gyroscope), `mx my mz` (magnetometer), `_` (ignored), `i` (a sample number:
+/// with a sample rate, the time base). Without a time column a sample rate must be given.
 ///
 /// ```
 /// use imu_io_oars::ColumnSpec;
@@ -35,6 +35,9 @@ pub enum Column {
     Axis(StreamKind, usize),
     /// Ignored.
     Skip,
+    /// A sample number: with a sample rate, the time base (`t = index / rate`), so that
+    /// dropped samples keep their place.
+    Index,
 }
 
 impl std::str::FromStr for ColumnSpec {
@@ -47,6 +50,7 @@ impl std::str::FromStr for ColumnSpec {
                 "t_ms" => Column::Time(1_000_000),
                 "t_ns" => Column::Time(1),
                 "_" | "skip" => Column::Skip,
+                "i" | "idx" | "index" | "n" => Column::Index,
                 _ => {
                     let (k, axis) = name.split_at(name.len().saturating_sub(1));
                     let kind = match k {
@@ -75,11 +79,13 @@ impl std::str::FromStr for ColumnSpec {
         }
         if columns
             .iter()
-            .filter(|c| matches!(c, Column::Time(_)))
+            .filter(|c| matches!(c, Column::Time(_) | Column::Index))
             .count()
             > 1
         {
-            return Err(IoError::Spec("more than one time column".into()));
+            return Err(IoError::Spec(
+                "more than one time or sample-index column".into(),
+            ));
         }
         for kind in [
             StreamKind::Accelerometer,
@@ -132,7 +138,13 @@ pub(crate) fn read_text_columns(
         .columns
         .iter()
         .position(|c| matches!(c, Column::Time(_)));
+    let index_col = spec.columns.iter().position(|c| *c == Column::Index);
     match (time_col, rate_hz) {
+        (None, None) if index_col.is_some() => {
+            return Err(IoError::Spec(
+                "a sample-index column needs the sample rate (--rate HZ) to be a time base".into(),
+            ));
+        }
         (None, None) => {
             return Err(IoError::Spec(
                 "no time column: give the sample rate (--rate HZ) or a time column (t, t_ms, t_ns)"
@@ -245,7 +257,22 @@ pub(crate) fn read_text_columns(
                 }
                 v.round() as i64
             }
-            None => (ts.len() as f64 * 1e9 / rate_hz.unwrap_or(1.0)).round() as i64,
+            None => {
+                let k = match index_col {
+                    Some(c) => values[c],
+                    None => ts.len() as f64,
+                };
+                let t = k * 1e9 / rate_hz.unwrap_or(1.0);
+                if !(t.is_finite() && t.abs() < 9.2e18) {
+                    return Err(IoError::Parse {
+                        path: path.to_path_buf(),
+                        line: line_no,
+                        column: index_col.map_or("(row)".into(), |c| (c + 1).to_string()),
+                        detail: "the sample index gives no time in range".into(),
+                    });
+                }
+                t.round() as i64
+            }
         };
         ts.push(t);
         for (slot, kind) in kinds.iter().enumerate() {
@@ -288,6 +315,7 @@ impl std::fmt::Display for ColumnSpec {
                 Column::Time(1_000_000) => "t_ms".to_string(),
                 Column::Time(_) => "t".to_string(),
                 Column::Skip => "_".to_string(),
+                Column::Index => "i".to_string(),
                 Column::Axis(k, a) => format!(
                     "{}{}",
                     match k {

@@ -868,3 +868,71 @@ fn csv_with_a_header_is_read_by_its_names() {
         Err(IoError::NotSqlite(_))
     ));
 }
+
+/// A zipped Sensor Logger export (as the app shares it, its files in a folder inside the
+/// zip, deflated) reads like the folder.
+#[test]
+fn sensor_logger_zip_reads_like_the_folder() {
+    use std::io::Write;
+    let folder = fixture("sensor_logger_android");
+    let dir = tempfile::tempdir().unwrap();
+    let zpath = dir.path().join("export.zip");
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&zpath).unwrap());
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    for e in std::fs::read_dir(&folder).unwrap() {
+        let e = e.unwrap();
+        z.start_file(
+            format!("2024-02-11_15-02-01/{}", e.file_name().to_string_lossy()),
+            opts,
+        )
+        .unwrap();
+        z.write_all(&std::fs::read(e.path()).unwrap()).unwrap();
+    }
+    z.finish().unwrap();
+    let a = read_log(&folder, Format::Auto, &ReadOptions::default()).unwrap();
+    let b = read_log(&zpath, Format::Auto, &ReadOptions::default()).unwrap();
+    assert_eq!(a.streams, b.streams);
+    assert_eq!(a.location, b.location);
+    assert_eq!(a.meta, b.meta);
+    // A file that is not a zip says so.
+    let bad = dir.path().join("bad.zip");
+    std::fs::write(&bad, b"not a zip").unwrap();
+    let e = read_log(&bad, Format::Auto, &ReadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("not a readable zip file"), "{e}");
+}
+
+/// A sample-index column with a rate is the time base: a dropped sample leaves its gap.
+#[test]
+fn a_sample_index_column_is_a_time_base() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("idx.txt");
+    let mut t = String::new();
+    for i in (0..100).filter(|i| *i != 50) {
+        t += &format!("{i} 0.1 0.2 9.8\n");
+    }
+    std::fs::write(&p, t).unwrap();
+    let spec: ColumnSpec = "i,ax,ay,az".parse().unwrap();
+    let log = read_log(
+        &p,
+        Format::Text {
+            spec: spec.clone(),
+            rate_hz: Some(50.0),
+        },
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let ts = &log.streams[&StreamKind::Accelerometer].timestamps_ns;
+    assert_eq!(ts[49], 49 * 20_000_000);
+    assert_eq!(ts[50], 51 * 20_000_000);
+    let e = read_log(
+        &p,
+        Format::Text {
+            spec,
+            rate_hz: None,
+        },
+        &ReadOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("needs the sample rate"), "{e}");
+}
