@@ -1190,3 +1190,42 @@ fn md_with_known_mean_covariances_survives_bias_instability() {
     let rms_z = (z2 / cnt as f64).sqrt();
     assert!((0.8..1.25).contains(&rms_z), "RMS z {rms_z}");
 }
+
+/// SPS on MD reports each face's redundancy (adding up to the redundancy, 18 - 9) and names
+/// a face whose mean was moved sideways, where the other faces check it.
+#[test]
+fn sps_face_reliability() {
+    use imu_model::nalgebra::Vector3;
+    let truth = phone_truth(ErrorModel::NineParam);
+    let mut rng = rng(77);
+    let mut faces = sps_poses(&mut rng, &truth, 0.0, 300, 0.01);
+    let s = setup(ErrorModel::NineParam, InputKind::Mean);
+    let clean = sps(&faces, &s, &SpsOptions::default()).unwrap();
+    assert_eq!(clean.reliability.len(), 6);
+    let sum: f64 = clean.reliability.iter().map(|r| r.redundancy).sum();
+    assert!((sum - clean.redundancy as f64).abs() < 1e-6, "{sum}");
+    assert!(
+        !clean
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::PoseFailsWTest { .. }))
+    );
+    // X up moved by 0.2 m/s^2 along y: the y components of the six faces hold three
+    // unknowns (by, myx, sy), so the other faces see it.
+    let label = faces[0].label.clone();
+    let moved: Vec<_> = faces[0]
+        .samples
+        .iter()
+        .map(|v| v + Vector3::new(0.0, 0.2, 0.0))
+        .collect();
+    faces[0] = imu_model::StaticPose::new(label.clone(), moved);
+    let r = sps(&faces, &s, &SpsOptions::default()).unwrap();
+    assert!(
+        r.warnings.iter().any(|w| matches!(
+            w,
+            Warning::PoseFailsWTest { label: l, .. } if *l == label
+        )),
+        "{:?}",
+        r.reliability
+    );
+}

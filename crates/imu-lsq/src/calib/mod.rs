@@ -468,7 +468,7 @@ pub struct CalibrationResult {
     pub variance_test: Option<VarianceTest>,
     /// The robust weighting the estimate was made with.
     pub robust: Robust,
-    /// Reliability of each pose (MP on pose means): redundancy number, Baarda's w-test and
+    /// Reliability of each pose (MP and SPS on pose means): redundancy number, Baarda's w-test and
     /// the minimal detectable bias; empty where not computed.
     pub reliability: Vec<PoseReliability>,
     /// Warnings.

@@ -149,11 +149,14 @@ pub fn sps(
     // RD/DD: the samples enter through exact per-face sums (see `face_statistics`); their
     // within-face scatter is added to v^T P v and every sample counts in the redundancy.
     let (mut within, mut samples) = (0.0, 0usize);
+    // MD: each face's mean and its covariance, kept for the reliability figures.
+    let mut md_faces: Vec<(Vector3<f64>, Vector3<f64>, Matrix3<f64>)> = Vec::new();
     let face_obs = match setup.input {
         InputKind::Mean => mean_observations(&used, &weighting.stats, &mut warnings)?
             .into_iter()
             .zip(&refs)
             .map(|(m, a)| {
+                md_faces.push((*a, m.mean, m.cofactor));
                 let w = m.cofactor.try_inverse().unwrap_or_else(Matrix3::zeros);
                 let mut wa = [0.0; 9];
                 for r in 0..3 {
@@ -197,6 +200,18 @@ pub fn sps(
         };
     }
     let calibration = Calibration::from_params(setup.model, adj.x.as_slice())?;
+    let reliability = face_reliability(setup.model, &md_faces, &used, &adj);
+    if let Some(worst) = reliability
+        .iter()
+        .filter(|r| r.w.abs() > super::W_TEST_CRITICAL)
+        .max_by(|a, b| a.w.abs().total_cmp(&b.w.abs()))
+    {
+        warnings.push(Warning::PoseFailsWTest {
+            label: worst.label.clone(),
+            w: worst.w,
+            mdb: worst.mdb,
+        });
+    }
     let sigma0 = adj.sigma0_squared.sqrt();
     let covariance = adj.covariance();
     if setup.sensor == imu_model::SensorKind::Gyroscope && setup.model != ErrorModel::BiasOnly {
@@ -220,6 +235,7 @@ pub fn sps(
         faces,
         warnings,
     )?;
+    result.reliability = reliability;
     // A misfit of the 9-parameter model may be the upper misalignment it lacks: the
     // 12-parameter fit of the same faces says whether.
     let misfit = result
@@ -242,6 +258,53 @@ pub fn sps(
         }
     }
     Ok(result)
+}
+
+/// Baarda's figures of each face on MD input ([`super::PoseReliability`]): the face's
+/// redundancy `3 - trace(A Q_x A^T W)` (its three components'), and the w-test and minimal
+/// detectable bias of its worst component, `w_i = v_i / sqrt(Q_v,ii)` with
+/// `Q_v = C - A Q_x A^T`, `MDB_i = delta_0 sqrt(C_ii / r_i)`, `r_i = Q_v,ii / C_ii`.
+fn face_reliability(
+    model: ErrorModel,
+    faces: &[(Vector3<f64>, Vector3<f64>, Matrix3<f64>)],
+    used: &[&StaticPose],
+    adj: &crate::Adjustment,
+) -> Vec<super::PoseReliability> {
+    let u = model.param_count();
+    let mut out = Vec::with_capacity(faces.len());
+    for ((a, mean, c), pose) in faces.iter().zip(used) {
+        let mut buf = [0.0; 36];
+        super::design_rows(model, a, 1.0, &mut buf);
+        let design = nalgebra::DMatrix::from_row_slice(3, u, &buf[..3 * u]);
+        let fitted = &design * &adj.x;
+        let h = &design * &adj.cofactor * design.transpose();
+        let Some(w) = c.try_inverse() else {
+            continue;
+        };
+        let hw: Matrix3<f64> =
+            Matrix3::from_fn(|i, j| (0..3).map(|k| h[(i, k)] * w[(k, j)]).sum::<f64>());
+        let redundancy = (3.0 - hw.trace()).clamp(0.0, 3.0);
+        let (mut worst_w, mut worst_mdb) = (0.0f64, f64::INFINITY);
+        for i in 0..3 {
+            let qv = c[(i, i)] - h[(i, i)];
+            let ri = qv / c[(i, i)];
+            if ri <= 1e-9 {
+                continue;
+            }
+            let wi = (mean[i] - fitted[i]) / qv.sqrt();
+            if wi.abs() >= worst_w.abs() {
+                worst_w = wi;
+                worst_mdb = super::MDB_DELTA_0 * (c[(i, i)] / ri).sqrt();
+            }
+        }
+        out.push(super::PoseReliability {
+            label: pose.label.clone(),
+            redundancy,
+            w: worst_w,
+            mdb: worst_mdb,
+        });
+    }
+    out
 }
 
 /// Warns of faces whose mean points more than `limit_deg` from their table-2 direction
