@@ -719,7 +719,13 @@ fn a_killed_apply_leaves_nothing_under_the_final_name() {
         if signal != "KILL" && !status.success() {
             // A handled signal also removes the staging folder.
             assert_eq!(staging(), staged_before, "{signal}: staging folder left");
-            assert_eq!(status.code(), Some(130), "{signal}");
+            // The handler's exit, or the signal itself when it came before the handler was
+            // installed (a slow start): either way nothing was written.
+            use std::os::unix::process::ExitStatusExt;
+            assert!(
+                status.code() == Some(130) || status.signal().is_some(),
+                "{signal}: {status:?}"
+            );
             outcomes[2] += 1;
         }
     }
