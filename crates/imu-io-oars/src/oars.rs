@@ -576,14 +576,14 @@ pub fn write_corrected_copy(
     updates: &[Correction<'_>],
 ) -> Result<(), IoError> {
     let (src, dst) = (src.as_ref(), dst.as_ref());
-    if dst.symlink_metadata().is_ok() {
-        return Err(IoError::OutputExists(dst.to_path_buf()));
-    }
-    let conn = open_read_only(src)?;
-    let tx = conn
-        .unchecked_transaction()
-        .map_err(|e| IoError::sqlite(src, e))?;
-    let r = copy_snapshot(&tx, src, dst).and_then(|()| update_rows(dst, updates));
+    // The snapshot copy alone: no stream needs reading.
+    let only_copy = ReadOptions {
+        streams: &[],
+        require_accelerometer: false,
+        progress: None,
+    };
+    read_snapshot(src, dst, &only_copy)?;
+    let r = update_rows(dst, updates);
     if r.is_err() {
         let _ = std::fs::remove_file(dst);
     }

@@ -498,6 +498,21 @@ pub struct PoseReliability {
     pub mdb: f64,
 }
 
+/// Names the pose with the largest w-test beyond [`W_TEST_CRITICAL`], if any.
+pub(crate) fn name_worst_pose(reliability: &[PoseReliability], warnings: &mut Vec<Warning>) {
+    if let Some(worst) = reliability
+        .iter()
+        .filter(|r| r.w.abs() > W_TEST_CRITICAL)
+        .max_by(|a, b| a.w.abs().total_cmp(&b.w.abs()))
+    {
+        warnings.push(Warning::PoseFailsWTest {
+            label: worst.label.clone(),
+            w: worst.w,
+            mdb: worst.mdb,
+        });
+    }
+}
+
 /// Critical value of the w-test: two-sided, alpha = 0.001.
 pub const W_TEST_CRITICAL: f64 = 3.29;
 /// Non-centrality of the minimal detectable bias: alpha = 0.001, power 0.80.

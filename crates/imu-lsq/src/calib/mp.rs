@@ -329,17 +329,7 @@ pub fn mp(
         Source::Means(m) => pose_reliability(&conditions, adj, m, &used)?,
         Source::Samples(..) => Vec::new(),
     };
-    if let Some(worst) = reliability
-        .iter()
-        .filter(|r| r.w.abs() > super::W_TEST_CRITICAL)
-        .max_by(|a, b| a.w.abs().total_cmp(&b.w.abs()))
-    {
-        warnings.push(Warning::PoseFailsWTest {
-            label: worst.label.clone(),
-            w: worst.w,
-            mdb: worst.mdb,
-        });
-    }
+    super::name_worst_pose(&reliability, &mut warnings);
     let mut result = Finish {
         setup,
         method: Method::Mp,

@@ -201,17 +201,7 @@ pub fn sps(
     }
     let calibration = Calibration::from_params(setup.model, adj.x.as_slice())?;
     let reliability = face_reliability(setup.model, &md_faces, &used, &adj);
-    if let Some(worst) = reliability
-        .iter()
-        .filter(|r| r.w.abs() > super::W_TEST_CRITICAL)
-        .max_by(|a, b| a.w.abs().total_cmp(&b.w.abs()))
-    {
-        warnings.push(Warning::PoseFailsWTest {
-            label: worst.label.clone(),
-            w: worst.w,
-            mdb: worst.mdb,
-        });
-    }
+    super::name_worst_pose(&reliability, &mut warnings);
     let sigma0 = adj.sigma0_squared.sqrt();
     let covariance = adj.covariance();
     if setup.sensor == imu_model::SensorKind::Gyroscope && setup.model != ErrorModel::BiasOnly {
