@@ -396,7 +396,7 @@ impl fmt::Display for Warning {
             ),
             Self::PoseFailsWTest { label, w, mdb } => write!(
                 f,
-                "pose `{label}` fails Baarda's w-test (|w| = {:.2} > {W_TEST_CRITICAL}): its magnitude does not fit the other poses (the smallest error the test finds there is {mdb:.2e}); check it or record it again",
+                "pose `{label}` fails Baarda's w-test (|w| = {:.2} > {W_TEST_CRITICAL}): its mean does not fit the other poses (the smallest error the test finds there is {mdb:.2e}; for SPS/RLS a levelling error shows here too); check it or record it again",
                 w.abs()
             ),
             Self::OutlyingPose { label, weight } => write!(
