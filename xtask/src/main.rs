@@ -82,6 +82,15 @@ fn main() -> Result<()> {
         Some("example") => example(),
         Some("peers") => peers::run(&root()),
         Some("report") => {
+            if check_args(
+                "report",
+                &args[1..],
+                &["--seed", "--monte-carlo", "--sweep-seeds"],
+                &["--check"],
+            )? {
+                println!("{HELP}");
+                return Ok(());
+            }
             let path = root().join("docs/report.md");
             let check = flag(&args, "--check");
             let figures = root().join("docs/figures");
@@ -136,6 +145,30 @@ fn main() -> Result<()> {
         }
         Some(other) => bail!("unknown task `{other}`; run `cargo xtask help` for the list"),
     }
+}
+
+/// Refuses flags a task does not know (a typo must not run the task with defaults), and
+/// says whether help was asked for.
+fn check_args(task: &str, args: &[String], with_value: &[&str], switches: &[&str]) -> Result<bool> {
+    let mut i = 0;
+    while i < args.len() {
+        let a = args[i].as_str();
+        if a == "--help" || a == "-h" {
+            return Ok(true);
+        }
+        if with_value.contains(&a) {
+            if args.get(i + 1).is_none() {
+                bail!("{a} needs a value");
+            }
+            i += 2;
+            continue;
+        }
+        if !switches.contains(&a) {
+            bail!("`{a}` is not a flag of `cargo xtask {task}`; run `cargo xtask help`");
+        }
+        i += 1;
+    }
+    Ok(false)
 }
 
 fn flag(args: &[String], name: &str) -> bool {
@@ -268,6 +301,28 @@ fn write_synth(
 }
 
 fn synth_cmd(args: &[String]) -> Result<()> {
+    let help = check_args(
+        "synth",
+        args,
+        &[
+            "--scenario",
+            "--seed",
+            "--out",
+            "--poses",
+            "--level-deg",
+            "--still",
+            "--turn",
+            "--initial-still",
+            "--truth",
+            "--nan",
+            "--dup",
+        ],
+        &["--screen-off", "--mark-events", "--counts"],
+    )?;
+    if help {
+        println!("{HELP}");
+        return Ok(());
+    }
     let scenario: String = value(args, "--scenario", "session".to_string())?;
     let seed: u64 = value(args, "--seed", 1)?;
     let out: PathBuf = value(args, "--out", PathBuf::from("synth.sqlite"))?;
