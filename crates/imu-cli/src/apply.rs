@@ -172,7 +172,9 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
     let c = cal.calibration.corrector()?;
     let mut stream_len = 0;
     let mut unit = imu_model::InputUnit::si(cal.sensor);
-    let unit_check = |u: imu_model::InputUnit| -> Result<()> {
+    // The log's unit for the sensor (it must be the calibration's) and the stream to correct.
+    let target = |log: &Log| -> Result<(imu_model::InputUnit, StreamKind)> {
+        let u = args.read.unit(cal.sensor, log);
         if u.calibration_units(cal.sensor) != cal.units {
             bail!(
                 "{}: the calibration is in {} but the log's {} readings are {u}; give the log's unit (--{}-units) or a calibration made from such readings",
@@ -182,7 +184,14 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
                 cal.sensor
             );
         }
-        Ok(())
+        let Some(stream) = log.stream_for(cal.sensor) else {
+            bail!(
+                "{}: the log has no {} stream to correct",
+                args.log.display(),
+                cal.sensor
+            );
+        };
+        Ok((u, stream.kind))
     };
     if copies_snapshot(&args.read, &args.log, &args.out)? {
         // Every reading of the stream's table is corrected, those the reader drops as
@@ -192,17 +201,10 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
             let mut log = imu_io_oars::read_snapshot(&args.log, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", args.log.display()))?;
             args.read.convert_and_check(&args.log, &mut log)?;
-            unit = args.read.unit(cal.sensor, &log);
-            unit_check(unit)?;
-            let Some(stream) = log.stream_for(cal.sensor) else {
-                bail!(
-                    "{}: the log has no {} stream to correct",
-                    args.log.display(),
-                    cal.sensor
-                );
-            };
+            let kind;
+            (unit, kind) = target(&log)?;
             let k = unit.to_si_factor().unwrap_or(1.0);
-            (stream_len, left) = imu_io_oars::map_rows(tmp, stream.kind, |v| c.correct(&(v * k)))
+            (stream_len, left) = imu_io_oars::map_rows(tmp, kind, |v| c.correct(&(v * k)))
                 .with_context(|| format!("writing {}", args.out.display()))?;
             Ok(())
         })?;
@@ -211,15 +213,9 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
         }
     } else {
         write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
-            unit = args.read.unit(cal.sensor, log);
-            unit_check(unit)?;
-            let Some(stream) = log.stream_for(cal.sensor) else {
-                bail!(
-                    "{}: the log has no {} stream to correct",
-                    args.log.display(),
-                    cal.sensor
-                );
-            };
+            let kind;
+            (unit, kind) = target(log)?;
+            let stream = &log.streams[&kind];
             stream_len = stream.len();
             let corrected = stream.samples.iter().map(|s| c.correct(s)).collect();
             Ok(vec![(stream.kind, corrected)])

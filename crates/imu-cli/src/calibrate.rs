@@ -501,7 +501,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     for f in &analysis.findings {
         warnings.push(format!("log finding: {}", report::finding_text(f)));
     }
-    let poses = poses_for(&log, analysis.segmentation.for_sensor(sensor), sensor);
+    let mut poses = poses_for(&log, analysis.segmentation.for_sensor(sensor), sensor);
     if verbose {
         let n: usize = log.streams.values().map(|s| s.len()).sum();
         let rm = &analysis.segmentation.removed;
@@ -580,26 +580,23 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         Some((s, curves)) => (Some(s), curves),
         None => (None, None),
     };
-    // MD with a still log: each pose mean's variance is the Allan variance at the pose's
-    // length, which holds the sensor's serial correlation (bias instability).
-    let md_poses: Option<Vec<StaticPose>> = match (&allan, log.stream_for(sensor)) {
-        (Some(curves), Some(stream)) if inputs.contains(&InputKind::Mean) => {
-            let rate = imu_io_oars::stream_stats(stream).map_or(f64::NAN, |st| st.rate_hz);
-            let mut beyond = 0;
-            let out = poses
-                .iter()
-                .map(|p| {
-                    let tau = p.len() as f64 / rate;
-                    let mut var = imu_model::nalgebra::Vector3::zeros();
-                    for a in 0..3 {
-                        let (adev, clamped) = adev_at(&curves[a], tau);
-                        beyond += usize::from(clamped);
-                        var[a] = adev * adev;
-                    }
-                    p.clone()
-                        .with_mean_covariance(imu_model::nalgebra::Matrix3::from_diagonal(&var))
-                })
-                .collect();
+    // With a still log, each pose mean's variance is the Allan variance at the pose's length,
+    // which holds the sensor's serial correlation (bias instability): MD weighs by it (and
+    // the robust shift test judges a pose's mean by it). Set on the poses themselves, no copy.
+    if let (Some(curves), Some(stream)) = (&allan, log.stream_for(sensor)) {
+        let rate = imu_io_oars::stream_stats(stream).map_or(f64::NAN, |st| st.rate_hz);
+        let mut beyond = 0;
+        for p in &mut poses {
+            let tau = p.len() as f64 / rate;
+            let mut var = imu_model::nalgebra::Vector3::zeros();
+            for (a, curve) in curves.iter().enumerate() {
+                let (adev, clamped) = adev_at(curve, tau);
+                beyond += usize::from(clamped);
+                var[a] = adev * adev;
+            }
+            p.mean_covariance = Some(imu_model::nalgebra::Matrix3::from_diagonal(&var));
+        }
+        if inputs.contains(&InputKind::Mean) {
             warnings.push(format!(
                 "MD weights: each pose mean's variance is the Allan variance of {} at the pose's length (instead of the sample covariance over n)",
                 args.noise_from.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
@@ -609,10 +606,8 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
                     "some poses are longer than the still log's longest cluster time: their variance is the last point's (record the still log longer)".to_string(),
                 );
             }
-            Some(out)
         }
-        _ => None,
-    };
+    }
     let input_unit = args.read.unit(sensor, &log);
     let units = input_unit.calibration_units(sensor);
     let robust = match args.robust {
@@ -648,7 +643,6 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         let fit: &[StaticPose] = match (input, &denoised_poses) {
             (InputKind::Denoised, Some(Ok(d))) => d,
             (InputKind::Denoised, Some(Err(e))) => bail!("{e}"),
-            (InputKind::Mean, _) if md_poses.is_some() => md_poses.as_deref().unwrap_or(&poses),
             _ => &poses,
         };
         let setup = Setup {
