@@ -10,7 +10,7 @@ use crate::IoError;
 use crate::clean::sanitize;
 use crate::log::{LocationFix, Log, StreamKind};
 
-use crate::oars::read_text_file;
+use crate::files::read_text_file;
 
 fn parse_f64(path: &Path, line: usize, column: &str, text: &str) -> Result<f64, IoError> {
     text.trim().parse::<f64>().map_err(|_| IoError::Parse {

@@ -118,7 +118,13 @@ pub enum IoError {
     /// The output file exists already.
     #[error("{0}: exists already; choose another output or remove it first")]
     OutputExists(PathBuf),
+    /// An SQLite log, but this build of the crate was made without its `sqlite` feature.
+    #[error(
+        "{0}: an SQLite log, and this build reads none (it was built without the `sqlite` feature of imu-io-oars): enable the feature, or export the log as text"
+    )]
+    SqliteDisabled(PathBuf),
     /// Any other SQLite error.
+    #[cfg(feature = "sqlite")]
     #[error("{path}: SQLite: {source}")]
     Sqlite {
         /// The file.
@@ -171,6 +177,7 @@ pub(crate) fn unreadable(path: &std::path::Path, e: std::io::Error) -> IoError {
 }
 
 impl IoError {
+    #[cfg(feature = "sqlite")]
     pub(crate) fn sqlite(path: &std::path::Path, e: rusqlite::Error) -> Self {
         use rusqlite::ErrorCode;
         let p = path.to_path_buf();

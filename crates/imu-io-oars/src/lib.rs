@@ -47,9 +47,12 @@
 mod clean;
 mod csvlike;
 mod error;
+mod files;
 mod gravity;
 mod log;
+#[cfg(feature = "sqlite")]
 mod mapping;
+#[cfg(feature = "sqlite")]
 mod oars;
 mod segment;
 mod text;
@@ -66,7 +69,9 @@ pub use gravity::{LocalGravity, local_gravity};
 pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
 };
+#[cfg(feature = "sqlite")]
 pub use mapping::{MappedLocation, MappedStream, Mapping};
+#[cfg(feature = "sqlite")]
 pub use oars::{
     Correction, map_rows, read_snapshot, update_rows, write_corrected_copy, write_oars,
 };
@@ -148,7 +153,7 @@ impl std::fmt::Debug for ReadOptions<'_> {
 /// # Ok::<(), imu_io_oars::IoError>(())
 /// ```
 pub fn is_sqlite(path: impl AsRef<Path>) -> Result<bool, IoError> {
-    oars::probe(path.as_ref())
+    files::probe(path.as_ref())
 }
 
 /// Reads a log.
@@ -174,17 +179,17 @@ pub fn read_log(
 
 fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
     match format {
-        Format::Oars => oars::read_oars(path, opts),
+        Format::Oars => sqlite_reader(path, opts),
         Format::Text { spec, rate_hz } => text::read_text(path, &spec, rate_hz),
         Format::SensorLogger => {
-            oars::probe(path)?;
+            files::probe(path)?;
             csvlike::read_sensor_logger(path)
         }
         Format::GnssLogger => csvlike::read_gnsslogger(path),
-        Format::Mapping(m) => mapping::read_mapped(path, &m, opts),
+        Format::Mapping(m) => mapped_reader(path, &m, opts),
         Format::Auto => {
-            if oars::probe(path)? {
-                oars::read_oars(path, opts)
+            if files::probe(path)? {
+                sqlite_reader(path, opts)
             } else if (path.is_dir()
                 && (path.join("TotalAcceleration.csv").exists()
                     || path.join("Gyroscope.csv").exists()))
@@ -200,7 +205,7 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
                 )))
             } else {
                 // Read once: the file may be a pipe.
-                let text = oars::read_text_file(path)?;
+                let text = files::read_text_file(path)?;
                 if csvlike::looks_like_gnsslogger(&text) {
                     csvlike::read_gnsslogger_text(path, &text)
                 } else if let Some(spec) = text
@@ -219,6 +224,26 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
             }
         }
     }
+}
+
+#[cfg(feature = "sqlite")]
+fn sqlite_reader(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    oars::read_oars(path, opts)
+}
+
+#[cfg(feature = "sqlite")]
+fn mapped_reader(path: &Path, m: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    mapping::read_mapped(path, m, opts)
+}
+
+#[cfg(not(feature = "sqlite"))]
+fn sqlite_reader(path: &Path, _: &ReadOptions<'_>) -> Result<Log, IoError> {
+    Err(IoError::SqliteDisabled(path.to_path_buf()))
+}
+
+#[cfg(not(feature = "sqlite"))]
+fn mapped_reader(path: &Path, _: &Path, _: &ReadOptions<'_>) -> Result<Log, IoError> {
+    Err(IoError::SqliteDisabled(path.to_path_buf()))
 }
 
 /// Options of [`analyse`].

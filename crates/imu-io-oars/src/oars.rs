@@ -2,7 +2,6 @@
 //! name, unknown tables and columns ignored), writing in one transaction, and writing a
 //! corrected copy.
 
-use std::io::Read;
 use std::path::Path;
 
 use imu_model::nalgebra::Vector3;
@@ -11,51 +10,10 @@ use rusqlite::{Connection, OpenFlags};
 
 use crate::clean::sanitize;
 use crate::error::unreadable;
+pub(crate) use crate::files::{SQLITE_MAGIC, probe, read_text_file};
 use crate::log::{Event, EventKind, LocationFix, Log, StreamKind};
 use crate::{IoError, ReadOptions};
 
-const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
-
-/// Checks that `path` exists and is readable, and whether it starts like an SQLite file.
-/// Only a regular file is opened (a pipe or FIFO is read once, by the text readers).
-pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
-    let meta = std::fs::metadata(path).map_err(|e| unreadable(path, e))?;
-    if !meta.is_file() {
-        return Ok(false);
-    }
-    let mut f = std::fs::File::open(path).map_err(|e| unreadable(path, e))?;
-    let mut head = [0u8; 16];
-    let n = f.read(&mut head).map_err(|e| unreadable(path, e))?;
-    Ok(n == 16 && &head == SQLITE_MAGIC)
-}
-
-/// Reads a whole text file once (so that a pipe or FIFO works): UTF-8 (a byte-order mark
-/// is dropped), with `\r\n` and lone `\r` line ends turned into `\n`. An SQLite file is
-/// refused with the format to use.
-pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
-    let bytes = std::fs::read(path).map_err(|e| unreadable(path, e))?;
-    if bytes.starts_with(SQLITE_MAGIC) {
-        return Err(IoError::Unusable(format!(
-            "{} is an SQLite database, not text: read it with --format oars (or auto)",
-            path.display()
-        )));
-    }
-    let mut text = String::from_utf8(bytes).map_err(|e| {
-        let offset = e.utf8_error().valid_up_to();
-        IoError::NotText {
-            path: path.to_path_buf(),
-            offset,
-            value: e.as_bytes()[offset],
-        }
-    })?;
-    if text.starts_with('\u{feff}') {
-        text.drain(..3);
-    }
-    if text.contains('\r') {
-        text = text.replace("\r\n", "\n").replace('\r', "\n");
-    }
-    Ok(text)
-}
 
 pub(crate) fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IoError> {
     let mut st = conn

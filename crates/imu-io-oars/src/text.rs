@@ -124,7 +124,7 @@ pub(crate) fn read_text(
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
-    read_text_columns(path, &crate::oars::read_text_file(path)?, spec, rate_hz)
+    read_text_columns(path, &crate::files::read_text_file(path)?, spec, rate_hz)
 }
 
 /// [`read_text`] on text already read from `path`.

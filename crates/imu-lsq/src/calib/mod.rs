@@ -40,14 +40,19 @@ pub use start::ellipsoid_start;
 /// assert_eq!("md".parse::<InputKind>().unwrap(), InputKind::Mean);
 /// assert_eq!(InputKind::Denoised.to_string(), "dd");
 /// ```
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub enum InputKind {
     /// RD: every sample an observation, unit weight.
+    #[serde(rename = "rd")]
     Raw,
     /// MD: each pose's mean, weighted by the inverse covariance of the mean.
     #[default]
+    #[serde(rename = "md")]
     Mean,
     /// DD: samples that were wavelet-denoised before they came here; treated as RD.
+    #[serde(rename = "dd")]
     Denoised,
 }
 
@@ -91,7 +96,8 @@ impl FromStr for InputKind {
 /// use imu_lsq::Method;
 /// assert_eq!("mp".parse::<Method>().unwrap(), Method::Mp);
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Six-position static.
     Sps,

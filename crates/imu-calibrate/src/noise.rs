@@ -1,0 +1,180 @@
+//! A sensor's noise, from a still recording's Allan deviation or from published figures
+//! (a Kalibr `imu.yaml`), turned into the weights of a calibration.
+
+use imu_allan::AllanDeviation;
+use imu_model::SensorKind;
+use imu_model::nalgebra::Vector3;
+
+use crate::{CalibrateError, Recording};
+
+/// A sensor's noise, for the weights: RD gets the std of one sample, MD each pose mean's
+/// variance at the pose's length (which holds the serial correlation, bias instability, that
+/// the default, the sample covariance over `n`, ignores).
+///
+/// ```
+/// use imu_calibrate::NoiseSource;
+/// // Kalibr's figures: white noise density N and random walk K (the same on every axis).
+/// let n = NoiseSource::from_figures("imu.yaml", [2e-3; 3], [3e-4; 3]);
+/// // one sample at 100 Hz: N sqrt(100)
+/// assert!((n.sample_std(100.0)[0] - 2e-2).abs() < 1e-15);
+/// // the mean of a 10 s pose: N^2 / 10 + K^2 10 / 3
+/// let v = n.mean_variance(10.0).0[0];
+/// assert!((v - (4e-6 / 10.0 + 9e-8 * 10.0 / 3.0)).abs() < 1e-18);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum NoiseSource {
+    /// Allan curves of a still recording, one per axis.
+    Allan {
+        /// Where they came from (for the report).
+        name: String,
+        /// x, y, z.
+        curves: Vec<AllanDeviation>,
+        /// The still recording's rate, Hz.
+        rate_hz: f64,
+    },
+    /// Noise figures per axis: white noise density `N` (units/sqrt(Hz)) and random walk `K`
+    /// (units sqrt(Hz)), as Kalibr's `imu.yaml` gives them.
+    Figures {
+        /// Where they came from (for the report).
+        name: String,
+        /// `N` per axis.
+        white_noise_density: [f64; 3],
+        /// `K` per axis.
+        random_walk: [f64; 3],
+    },
+}
+
+impl NoiseSource {
+    /// The Allan curves of a still recording's sensor.
+    pub fn from_still(still: &Recording, sensor: SensorKind) -> Result<Self, CalibrateError> {
+        let s = still
+            .log
+            .stream_for(sensor)
+            .ok_or_else(|| CalibrateError::NoStream {
+                source_name: still.name.clone(),
+                sensor,
+            })?;
+        let st = imu_io_oars::stream_stats(s).ok_or_else(|| {
+            CalibrateError::InvalidInput(format!(
+                "{}: the still recording has fewer than two samples",
+                still.name
+            ))
+        })?;
+        let mut curves = Vec::with_capacity(3);
+        for axis in 0..3 {
+            let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
+            curves.push(imu_allan::overlapping_adev(
+                &y,
+                st.rate_hz,
+                imu_allan::Taus::Octave,
+            )?);
+        }
+        Ok(Self::Allan {
+            name: still.name.clone(),
+            curves,
+            rate_hz: st.rate_hz,
+        })
+    }
+
+    /// Noise figures given per axis.
+    pub fn from_figures(
+        name: impl Into<String>,
+        white_noise_density: [f64; 3],
+        random_walk: [f64; 3],
+    ) -> Self {
+        Self::Figures {
+            name: name.into(),
+            white_noise_density,
+            random_walk,
+        }
+    }
+
+    /// Where the figures came from.
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Allan { name, .. } | Self::Figures { name, .. } => name,
+        }
+    }
+
+    /// The std of one sample taken at `rate_hz`: the white noise density times
+    /// `sqrt(rate)` (for Allan curves, the density and the rate of the still recording).
+    pub fn sample_std(&self, rate_hz: f64) -> Vector3<f64> {
+        match self {
+            Self::Allan {
+                curves, rate_hz, ..
+            } => Vector3::from_fn(|a, _| {
+                curves
+                    .get(a)
+                    .map_or(f64::NAN, |c| imu_allan::fit_noise(c).white_noise_density)
+                    * rate_hz.sqrt()
+            }),
+            Self::Figures {
+                white_noise_density,
+                ..
+            } => Vector3::from(*white_noise_density) * rate_hz.sqrt(),
+        }
+    }
+
+    /// The variance of a pose mean over `tau_s` seconds per axis, and whether `tau_s` lay
+    /// beyond the figures' reach (the Allan curve's longest cluster time: its last point
+    /// is used).
+    pub fn mean_variance(&self, tau_s: f64) -> (Vector3<f64>, bool) {
+        match self {
+            Self::Allan { curves, .. } => {
+                let mut beyond = false;
+                let v = Vector3::from_fn(|a, _| {
+                    let (d, clamped) = curves.get(a).map_or((f64::NAN, true), |c| adev_at(c, tau_s));
+                    beyond |= clamped;
+                    d * d
+                });
+                (v, beyond)
+            }
+            Self::Figures {
+                white_noise_density: n,
+                random_walk: k,
+                ..
+            } => (
+                Vector3::from_fn(|a, _| n[a] * n[a] / tau_s + k[a] * k[a] * tau_s / 3.0),
+                false,
+            ),
+        }
+    }
+}
+
+/// The Allan deviation of a curve at `tau`, interpolated log-log between its points; the
+/// nearest end (and `true`) outside them.
+pub(crate) fn adev_at(a: &AllanDeviation, tau: f64) -> (f64, bool) {
+    let (t, d) = (&a.tau_s, &a.adev);
+    if t.is_empty() {
+        return (f64::NAN, true);
+    }
+    if tau <= t[0] {
+        return (d[0], tau < t[0]);
+    }
+    for i in 1..t.len() {
+        if tau <= t[i] {
+            let u = (tau.ln() - t[i - 1].ln()) / (t[i].ln() - t[i - 1].ln());
+            return ((d[i - 1].ln() * (1.0 - u) + d[i].ln() * u).exp(), false);
+        }
+    }
+    (d[d.len() - 1], true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn adev_interpolates_log_log() {
+        // sigma = 1 / sqrt(tau): at tau = 4 between 1 and 16 the line gives 1/2.
+        let a = AllanDeviation {
+            tau_s: vec![1.0, 16.0],
+            adev: vec![1.0, 0.25],
+            terms: vec![10, 1],
+        };
+        let (d, clamped) = adev_at(&a, 4.0);
+        assert!((d - 0.5).abs() < 1e-12 && !clamped);
+        assert_eq!(adev_at(&a, 100.0), (0.25, true));
+    }
+}

@@ -1,0 +1,427 @@
+//! From a recording to a report: the reference, the weights, the inputs, every fit.
+
+use imu_io_oars::local_gravity;
+use imu_lsq::{
+    CalibrationResult, EarthRateKnowledge, InputKind, Method, MpOptions, RlsOptions, Setup,
+    SpsOptions,
+};
+use imu_model::nalgebra::{Matrix3, Vector3};
+use imu_model::{
+    Calibration, EARTH_RATE_RADPS, ErrorModel, InputUnit, ReferenceSource, STANDARD_GRAVITY_MPS2,
+    SensorKind, StaticPose,
+};
+
+use crate::report::{CalibrationReport, ReportContext};
+use crate::{CalibrateError, Gravity, NoiseSource, Recording, Settings};
+
+/// Earth's normal gravity lies in 9.780-9.832 m/s^2 at sea level; heights and anomalies
+/// widen it a little.
+const EARTH_GRAVITY_MPS2: std::ops::RangeInclusive<f64> = 9.76..=9.84;
+
+/// A calibration run with what it may draw on besides the recording: check poses, the
+/// sensor's noise, the accelerometer's calibration (for the gyroscope's rotation method).
+///
+/// ```
+/// use imu_calibrate::{Calibrator, Recording, SensorKind, Settings};
+/// # let (t, v) = imu_calibrate::doc_support::attitudes();
+/// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+/// let run = Calibrator::new(&Settings::new(SensorKind::Accelerometer)).run(&rec)?;
+/// let fit = run.report.best().unwrap();
+/// assert_eq!(fit.method, imu_calibrate::Method::Mp);
+/// assert_eq!(run.results.len(), 1); // the estimators' own results beside the report
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct Calibrator<'a> {
+    settings: &'a Settings,
+    check: Option<&'a Recording>,
+    noise: Option<&'a NoiseSource>,
+    accelerometer: Option<&'a Calibration>,
+}
+
+/// A finished run: the report, and beside it what a front end may want to draw (the
+/// estimators' results with their check residuals, the poses the fits used).
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct Calibrated {
+    /// The report (serialisable).
+    pub report: CalibrationReport,
+    /// The estimators' results, one per fit of the report (`None` where it failed).
+    pub results: Vec<Option<CalibrationResult>>,
+    /// The poses of the sensor (raw samples, with the weights' covariances set).
+    pub poses: Vec<StaticPose>,
+}
+
+/// Calibrates a sensor of a recording: every method of `settings` on every input, one
+/// report. Fails when no fit could run (the report would hold only reasons).
+///
+/// ```
+/// use imu_calibrate::{calibrate, Recording, SensorKind, Settings};
+/// # let (t, v) = imu_calibrate::doc_support::attitudes();
+/// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+/// let report = calibrate(&rec, &Settings::all(SensorKind::Accelerometer))?;
+/// assert_eq!(report.fits.len(), 9);
+/// let json = serde_json::to_string(&report).unwrap();
+/// let back: imu_calibrate::CalibrationReport = serde_json::from_str(&json).unwrap();
+/// assert_eq!(back, report);
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+pub fn calibrate(
+    recording: &Recording,
+    settings: &Settings,
+) -> Result<CalibrationReport, CalibrateError> {
+    let run = Calibrator::new(settings).run(recording)?;
+    if run.results.iter().all(Option::is_none) {
+        return Err(CalibrateError::NoFit(
+            run.report
+                .fits
+                .iter()
+                .map(|f| {
+                    format!(
+                        "{}/{}: {}",
+                        f.method,
+                        f.input,
+                        f.error.as_deref().unwrap_or("?")
+                    )
+                })
+                .collect(),
+        ));
+    }
+    Ok(run.report)
+}
+
+impl<'a> Calibrator<'a> {
+    /// A run with these settings and nothing else.
+    pub fn new(settings: &'a Settings) -> Self {
+        Self {
+            settings,
+            check: None,
+            noise: None,
+            accelerometer: None,
+        }
+    }
+
+    /// Judges every fit on the still poses of another recording (RMSE on check data).
+    pub fn check(mut self, check: &'a Recording) -> Self {
+        self.check = Some(check);
+        self
+    }
+
+    /// Weighs by the sensor's noise (absolute weights: sigma0 near 1 when the model fits).
+    pub fn noise(mut self, noise: &'a NoiseSource) -> Self {
+        self.noise = Some(noise);
+        self
+    }
+
+    /// The accelerometer calibration that defines the frame of the gyroscope's rotation
+    /// method (default: MP on this recording's pose means).
+    pub fn accelerometer(mut self, calibration: &'a Calibration) -> Self {
+        self.accelerometer = Some(calibration);
+        self
+    }
+
+    /// Runs every fit. A fit that fails is in the report with its reason; the run fails
+    /// only when the recording or the settings cannot be used at all.
+    pub fn run(&self, rec: &Recording) -> Result<Calibrated, CalibrateError> {
+        let s = self.settings;
+        s.validate()?;
+        let sensor = s.sensor;
+        let model = s.model();
+        if rec.log.stream_for(sensor).is_none() {
+            return Err(CalibrateError::NoStream {
+                source_name: rec.name.clone(),
+                sensor,
+            });
+        }
+        let mut warnings = rec.warnings.clone();
+        let input_unit = rec.input_unit(sensor);
+        let mut poses = rec.poses(sensor);
+        if poses.is_empty() {
+            return Err(CalibrateError::NoPoses {
+                source_name: rec.name.clone(),
+                min_duration_s: rec.analysis_options.segment.min_duration_s,
+            });
+        }
+        let check_poses = match self.check {
+            Some(c) => {
+                let cp = c.poses(sensor);
+                if cp.is_empty() {
+                    return Err(CalibrateError::InvalidInput(format!(
+                        "{}: the check recording has no static segments",
+                        c.name
+                    )));
+                }
+                cp
+            }
+            None => Vec::new(),
+        };
+        if s.methods == [Method::Rotations] {
+            let result = crate::rotations::run(s, rec, self.accelerometer, model, &mut warnings);
+            let ctx = ReportContext {
+                recording: rec,
+                settings: s,
+                model: result.as_ref().map(|r| r.model).unwrap_or(model),
+                input_unit,
+                reference: None,
+                source: ReferenceSource::AccelerometerDirections.to_string(),
+                noise: None,
+                warnings,
+            };
+            let outcome = vec![(Method::Rotations, InputKind::Raw, result)];
+            return Ok(finish(&ctx, outcome, poses));
+        }
+        let (r, source) = reference(s, rec, &mut warnings)?;
+        let sample_noise = match (s.sample_noise, self.noise) {
+            (Some(v), _) => Some(Vector3::from(v)),
+            (None, Some(n)) => {
+                let rate = rec
+                    .log
+                    .stream_for(sensor)
+                    .and_then(imu_io_oars::stream_stats)
+                    .map_or(f64::NAN, |st| st.rate_hz);
+                let sigma = n.sample_std(rate);
+                warnings.push(format!(
+                    "sample noise from the white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
+                    n.name(),
+                    sigma.x,
+                    sigma.y,
+                    sigma.z
+                ));
+                Some(sigma)
+            }
+            (None, None) => None,
+        };
+        // With the sensor's noise, each pose mean's variance is its Allan variance at the
+        // pose's length, which holds the serial correlation (bias instability): MD weighs
+        // by it. Set on the poses themselves, no copy.
+        if let Some(n) = self.noise {
+            let rate = rec
+                .log
+                .stream_for(sensor)
+                .and_then(imu_io_oars::stream_stats)
+                .map_or(f64::NAN, |st| st.rate_hz);
+            let mut beyond = false;
+            for p in &mut poses {
+                let (var, clamped) = n.mean_variance(p.len() as f64 / rate);
+                beyond |= clamped;
+                p.mean_covariance = Some(Matrix3::from_diagonal(&var));
+            }
+            if s.inputs.contains(&InputKind::Mean) {
+                warnings.push(format!(
+                    "MD weights: each pose mean's variance is the noise of {} at the pose's length (instead of the sample covariance over n)",
+                    n.name()
+                ));
+                if beyond {
+                    warnings.push(
+                        "some poses are longer than the still log's longest cluster time: their variance is the last point's (record the still log longer)".to_string(),
+                    );
+                }
+            }
+        }
+        let robust = s.robust.robust();
+        let dd_opts = s.denoise.options()?;
+        let denoised: Option<Result<Vec<StaticPose>, String>> =
+            s.inputs.contains(&InputKind::Denoised).then(|| {
+                crate::jobs::run(
+                    &poses,
+                    s.threads,
+                    |p| p.len(),
+                    |p| {
+                        imu_wavelet::denoise_xyz(&p.samples, &dd_opts)
+                            .map(|(d, _)| StaticPose::new(p.label.clone(), d))
+                            .map_err(|e| format!("denoising pose `{}`: {e}", p.label))
+                    },
+                )
+                .into_iter()
+                .collect()
+            });
+        let earth = (sensor == SensorKind::Gyroscope && model == ErrorModel::BiasOnly)
+            .then(|| earth_knowledge(s, rec, &poses))
+            .transpose()?;
+        let jobs: Vec<(Method, InputKind)> = s
+            .methods
+            .iter()
+            .flat_map(|m| s.inputs.iter().map(move |i| (*m, *i)))
+            .collect();
+        let fit_one = |&(method, input): &(Method, InputKind)| -> Result<CalibrationResult, String> {
+            if sensor == SensorKind::Gyroscope && method != Method::Mp {
+                return Err(format!(
+                    "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
+                ));
+            }
+            // Check data are always judged on their raw samples.
+            let fit: &[StaticPose] = match (input, &denoised) {
+                (InputKind::Denoised, Some(Ok(d))) => d,
+                (InputKind::Denoised, Some(Err(e))) => return Err(e.clone()),
+                _ => &poses,
+            };
+            let mut setup = Setup::new(sensor, r);
+            setup.model = model;
+            setup.input = input;
+            setup.check_poses = &check_poses;
+            setup.sample_noise = sample_noise;
+            setup.robust = robust;
+            match method {
+                Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
+                Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
+                _ => {
+                    let mut o = MpOptions::default();
+                    o.iteration.threads = s.threads.unwrap_or(0);
+                    match &earth {
+                        // The gyroscope bias: the estimate the data support.
+                        Some(k) => {
+                            let mut g = imu_lsq::GyroBiasOptions::default();
+                            g.mp = o;
+                            imu_lsq::gyro_bias(fit, &setup, k, &g)
+                        }
+                        None => imu_lsq::mp(fit, &setup, &o),
+                    }
+                }
+            }
+            .map_err(|e| e.to_string())
+        };
+        // Rough relative costs, so that the long fits start first: MP > RLS > SPS, samples
+        // > means.
+        let cost = |&(m, i): &(Method, InputKind)| {
+            let m = match m {
+                Method::Mp => 3,
+                Method::Rls => 2,
+                _ => 1,
+            };
+            m * if i == InputKind::Mean { 1 } else { 10 }
+        };
+        let results = crate::jobs::run(&jobs, s.threads, cost, fit_one);
+        let ctx = ReportContext {
+            recording: rec,
+            settings: s,
+            model,
+            input_unit,
+            reference: Some(r),
+            source: source.to_string(),
+            noise: self.noise.map(|n| n.name().to_string()),
+            warnings,
+        };
+        let outcomes = jobs
+            .into_iter()
+            .zip(results)
+            .map(|((m, i), r)| (m, i, r))
+            .collect();
+        Ok(finish(&ctx, outcomes, poses))
+    }
+}
+
+fn finish(
+    ctx: &ReportContext<'_>,
+    outcomes: Vec<(Method, InputKind, Result<CalibrationResult, String>)>,
+    poses: Vec<StaticPose>,
+) -> Calibrated {
+    let report = CalibrationReport::new(ctx, &outcomes);
+    Calibrated {
+        report,
+        results: outcomes.into_iter().map(|(_, _, r)| r.ok()).collect(),
+        poses,
+    }
+}
+
+/// What the recording says about Earth's rotation in each gyroscope pose: the site's
+/// latitude (the settings', else the location fixes') and each pose's "up" from the
+/// accelerometer.
+pub(crate) fn earth_knowledge(
+    s: &Settings,
+    rec: &Recording,
+    gyro_poses: &[StaticPose],
+) -> Result<EarthRateKnowledge, CalibrateError> {
+    let latitude = match s.latitude_deg {
+        Some(l) => Some(l),
+        None => local_gravity(&rec.log.location)?.and_then(|g| match g.source {
+            ReferenceSource::Location { latitude_deg, .. } => Some(latitude_deg),
+            _ => None,
+        }),
+    };
+    let accel = imu_io_oars::poses_for(
+        &rec.log,
+        &rec.analysis.segmentation.segments,
+        SensorKind::Accelerometer,
+    );
+    let means: Vec<Option<Vector3<f64>>> = gyro_poses
+        .iter()
+        .map(|g| {
+            accel
+                .iter()
+                .find(|a| a.label == g.label)
+                .map(|a| a.samples.iter().sum::<Vector3<f64>>() / a.len() as f64)
+        })
+        .collect();
+    let mut k = EarthRateKnowledge::from_accelerometer(latitude, &means);
+    if rec.input_unit(SensorKind::Gyroscope) == InputUnit::Counts {
+        k.units_per_radps = s.gyro_scale_guess.abs();
+    }
+    Ok(k)
+}
+
+/// The reference magnitude and where it came from.
+fn reference(
+    s: &Settings,
+    rec: &Recording,
+    warnings: &mut Vec<String>,
+) -> Result<(f64, ReferenceSource), CalibrateError> {
+    if s.sensor == SensorKind::Gyroscope {
+        return Ok((EARTH_RATE_RADPS, ReferenceSource::EarthRate));
+    }
+    if let Gravity::Given(g) = s.gravity {
+        if !EARTH_GRAVITY_MPS2.contains(&g) {
+            warnings.push(format!(
+                "gravity {g} m/s^2 is outside what Earth's surface allows (about 9.76-9.84 m/s^2); check the value and its unit"
+            ));
+        }
+        return Ok((g, ReferenceSource::Given));
+    }
+    match local_gravity(&rec.log.location)? {
+        Some(g) => {
+            let ReferenceSource::Location { latitude_deg, .. } = g.source else {
+                return Ok((g.value_mps2, g.source));
+            };
+            if let Some(h) = s.height_m {
+                let v = imu_model::normal_gravity_mps2(latitude_deg, h)?;
+                return Ok((
+                    v,
+                    ReferenceSource::Location {
+                        fixes: rec.log.location.len(),
+                        latitude_deg,
+                        height_m: h,
+                    },
+                ));
+            }
+            if g.fixes_with_height == 0 {
+                warnings.push(format!(
+                    "the location fixes carry no heights: gravity {:.6} m/s^2 is computed at 0 m (each 100 m of height lowers it by about 3.1e-4 m/s^2, and the scale factors with it); give --height METRES",
+                    g.value_mps2
+                ));
+            }
+            Ok((g.value_mps2, g.source))
+        }
+        None => match s.latitude_deg {
+            Some(lat) => {
+                let h = s.height_m.unwrap_or(0.0);
+                if s.height_m.is_none() {
+                    warnings.push(
+                        "no location fixes and no --height: gravity at --latitude is computed at 0 m; give --height METRES".to_string(),
+                    );
+                }
+                Ok((
+                    imu_model::normal_gravity_mps2(lat, h)?,
+                    ReferenceSource::Position {
+                        latitude_deg: lat,
+                        height_m: h,
+                    },
+                ))
+            }
+            None => {
+                warnings.push(format!(
+                    "no location fixes in the log: using standard gravity {STANDARD_GRAVITY_MPS2} m/s^2; give --gravity for your site"
+                ));
+                Ok((STANDARD_GRAVITY_MPS2, ReferenceSource::StandardGravity))
+            }
+        },
+    }
+}

@@ -1,0 +1,423 @@
+//! A recording ready to calibrate from: streams in SI units (or counts), checked, cleaned,
+//! analysed, with its still segments.
+
+use std::path::{Path, PathBuf};
+
+use imu_io_oars::{
+    Analysis, AnalysisOptions, Format, Log, ReadOptions, Stream, StreamKind, analyse, sanitize,
+};
+use imu_model::nalgebra::Vector3;
+use imu_model::{InputUnit, SensorKind};
+
+use crate::CalibrateError;
+use crate::units::{DeclaredUnits, convert_and_check};
+
+/// How to read a log file into a [`Recording`].
+#[derive(Clone, Debug, Default)]
+#[non_exhaustive]
+pub struct ReadSettings {
+    /// The reader (default: decided from the file).
+    pub format: Format,
+    /// Another file of the same recording, on the same clock, whose streams join the log's
+    /// (for sets that write each sensor to its own file), with its reader.
+    pub with: Option<(PathBuf, Format)>,
+    /// The units of the readings.
+    pub units: DeclaredUnits,
+    /// Cleaning and segmentation.
+    pub analysis: AnalysisOptions,
+    /// The still poses, given instead of detected ([`read_pose_file`]).
+    pub poses: Option<PathBuf>,
+}
+
+impl ReadSettings {
+    /// Settings with this reader and everything else by default.
+    pub fn with_format(format: Format) -> Self {
+        Self {
+            format,
+            ..Self::default()
+        }
+    }
+}
+
+/// A named still pose given by the user: `(label, start, end)` in ns on the
+/// accelerometer's clock.
+pub type PoseSpan = (String, i64, i64);
+
+/// Streams ready to calibrate from: readings in SI units (m/s^2, rad/s) or raw counts,
+/// their units checked against the data, bad rows dropped and reported, the log analysed
+/// (rates, gaps, excluded stretches, still segments).
+///
+/// ```
+/// use imu_calibrate::{Recording, SensorKind};
+/// use imu_calibrate::units::DeclaredUnits;
+/// // 4 s still at 100 Hz, in g.
+/// let t: Vec<i64> = (0..400).map(|i| i * 10_000_000).collect();
+/// let v: Vec<[f64; 3]> = (0..400).map(|i| [0.0, 1e-3 * (i % 3) as f64, 1.0]).collect();
+/// let units = DeclaredUnits::default().with(SensorKind::Accelerometer, imu_calibrate::InputUnit::StandardGravity);
+/// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, units)?;
+/// assert_eq!(rec.segments(SensorKind::Accelerometer).len(), 1);
+/// let a = rec.log.stream_for(SensorKind::Accelerometer).unwrap();
+/// assert!((a.samples[0].z - 9.80665).abs() < 1e-12); // converted to m/s^2
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct Recording {
+    /// A name for messages (the file's path, or `samples`).
+    pub name: String,
+    /// The streams, in SI units (or counts).
+    pub log: Log,
+    /// Rates, findings, excluded stretches and still segments.
+    pub analysis: Analysis,
+    /// The options the analysis was made with.
+    pub analysis_options: AnalysisOptions,
+    /// The unit each sensor was read in, before conversion: accelerometer, gyroscope.
+    pub input_units: [InputUnit; 2],
+    /// What the reading found that the user should know (poses the detector did not find
+    /// still).
+    pub warnings: Vec<String>,
+}
+
+impl Recording {
+    /// A recording of one sensor from plain slices: `timestamps_ns[i]` (any clock, in ns)
+    /// and `values[i]` (x, y, z in the declared unit). Rows with NaN, repeated or backward
+    /// timestamps are dropped and reported as findings.
+    pub fn from_samples(
+        sensor: SensorKind,
+        timestamps_ns: &[i64],
+        values: &[[f64; 3]],
+        units: DeclaredUnits,
+    ) -> Result<Self, CalibrateError> {
+        let mut log = Log::default();
+        add_stream(&mut log, sensor, timestamps_ns, values)?;
+        Self::from_log("samples", log, &units, &AnalysisOptions::default())
+    }
+
+    /// A recording of both sensors from plain slices, each on its own clock.
+    pub fn from_imu(
+        accelerometer: (&[i64], &[[f64; 3]]),
+        gyroscope: (&[i64], &[[f64; 3]]),
+        units: DeclaredUnits,
+    ) -> Result<Self, CalibrateError> {
+        let mut log = Log::default();
+        add_stream(
+            &mut log,
+            SensorKind::Accelerometer,
+            accelerometer.0,
+            accelerometer.1,
+        )?;
+        add_stream(&mut log, SensorKind::Gyroscope, gyroscope.0, gyroscope.1)?;
+        Self::from_log("samples", log, &units, &AnalysisOptions::default())
+    }
+
+    /// A recording from a log already in memory: units converted and checked, analysed.
+    pub fn from_log(
+        name: impl Into<String>,
+        mut log: Log,
+        units: &DeclaredUnits,
+        analysis: &AnalysisOptions,
+    ) -> Result<Self, CalibrateError> {
+        let name = name.into();
+        let input_units = convert_and_check(&name, &mut log, units)?;
+        let analysis_options = *analysis;
+        let analysis = analyse(&log, analysis);
+        Ok(Self {
+            name,
+            log,
+            analysis,
+            analysis_options,
+            input_units,
+            warnings: Vec::new(),
+        })
+    }
+
+    /// Reads a log file (and its `with` file), converts and checks its units, analyses it
+    /// and, with `settings.poses`, takes the user's poses instead of the detector's.
+    pub fn read(path: impl AsRef<Path>, settings: &ReadSettings) -> Result<Self, CalibrateError> {
+        Self::read_with_progress(path, settings, None)
+    }
+
+    /// [`Recording::read`], calling `progress(table, rows read, rows in all)` during long
+    /// reads.
+    pub fn read_with_progress(
+        path: impl AsRef<Path>,
+        settings: &ReadSettings,
+        progress: Option<imu_io_oars::Progress<'_>>,
+    ) -> Result<Self, CalibrateError> {
+        let path = path.as_ref();
+        let opts = ReadOptions {
+            progress,
+            ..Default::default()
+        };
+        let mut log = imu_io_oars::read_log(path, settings.format.clone(), &opts)?;
+        if let Some((with, format)) = &settings.with {
+            let other = imu_io_oars::read_log(with, format.clone(), &opts)?;
+            log.merge(other)?;
+        }
+        if let (Some(init), Some((t0, t1))) = (
+            settings.analysis.segment.initial_still_s,
+            log.stream_for(SensorKind::Accelerometer)
+                .and_then(|s| s.span_ns()),
+        ) {
+            let span_s = (t1 - t0) as f64 * 1e-9;
+            if init > span_s {
+                return Err(CalibrateError::InvalidInput(format!(
+                    "{}: --init-still {init} s is longer than the accelerometer's recording ({span_s:.1} s); give the length of the still period at its start",
+                    path.display()
+                )));
+            }
+        }
+        let mut rec = Self::from_log(
+            path.display().to_string(),
+            log,
+            &settings.units,
+            &settings.analysis,
+        )?;
+        if let Some(file) = &settings.poses {
+            let accel = rec.log.stream_for(SensorKind::Accelerometer).ok_or_else(|| {
+                CalibrateError::NoStream {
+                    source_name: rec.name.clone(),
+                    sensor: SensorKind::Accelerometer,
+                }
+            })?;
+            let spans = read_pose_file(file, accel, rec.time_origin_ns())?;
+            let name = file.display().to_string();
+            rec.set_poses(&spans, &name);
+        }
+        Ok(rec)
+    }
+
+    /// The unit a sensor's readings were read in (before conversion to SI).
+    pub fn input_unit(&self, sensor: SensorKind) -> InputUnit {
+        match sensor {
+            SensorKind::Accelerometer => self.input_units[0],
+            SensorKind::Gyroscope => self.input_units[1],
+        }
+    }
+
+    /// The still segments a sensor's poses come from: for the gyroscope those where both
+    /// sensors were still, for the accelerometer every accelerometer segment.
+    pub fn segments(&self, sensor: SensorKind) -> &[imu_io_oars::StaticSegment] {
+        self.analysis.segmentation.for_sensor(sensor)
+    }
+
+    /// The poses of a sensor: its samples inside each still segment.
+    pub fn poses(&self, sensor: SensorKind) -> Vec<imu_model::StaticPose> {
+        imu_io_oars::poses_for(&self.log, self.segments(sensor), sensor)
+    }
+
+    /// Where a pose file's seconds count from: the earliest sample for logs on the Unix
+    /// epoch (as `inspect` prints them), else 0.
+    pub fn time_origin_ns(&self) -> i64 {
+        let epoch = self
+            .log
+            .meta
+            .get("time_base")
+            .is_some_and(|t| t == "unix_epoch_ns");
+        if !epoch {
+            return 0;
+        }
+        self.log
+            .streams
+            .values()
+            .filter_map(|s| s.span_ns())
+            .map(|s| s.0)
+            .min()
+            .unwrap_or(0)
+    }
+
+    /// Replaces the detected still segments by the user's spans; a span the detector found
+    /// still in less than 80 % of is named in [`Recording::warnings`] (with `source`, where
+    /// the spans came from).
+    pub fn set_poses(&mut self, spans: &[PoseSpan], source: &str) {
+        let Some(accel) = self.log.stream_for(SensorKind::Accelerometer) else {
+            return;
+        };
+        let excluded = imu_io_oars::merged_spans(&self.analysis.excluded);
+        let (seg, still) = imu_io_oars::segments_from_spans(
+            accel,
+            self.log.stream_for(SensorKind::Gyroscope),
+            spans,
+            &excluded,
+            &self.analysis.segmentation,
+        );
+        for ((label, ..), f) in spans.iter().zip(&still) {
+            if *f < 0.8 {
+                self.warnings.push(format!(
+                    "pose `{label}` ({source}): the detector found the device still in only {:.0} % of it; check that it was not moved",
+                    f * 100.0
+                ));
+            }
+        }
+        self.analysis.segmentation = seg;
+    }
+}
+
+fn add_stream(
+    log: &mut Log,
+    sensor: SensorKind,
+    timestamps_ns: &[i64],
+    values: &[[f64; 3]],
+) -> Result<(), CalibrateError> {
+    if timestamps_ns.len() != values.len() {
+        return Err(CalibrateError::InvalidInput(format!(
+            "the {sensor}: {} timestamps but {} readings; give one timestamp per reading",
+            timestamps_ns.len(),
+            values.len()
+        )));
+    }
+    if values.len() < 2 {
+        return Err(CalibrateError::InvalidInput(format!(
+            "the {sensor}: {} readings; a calibration needs still poses of many samples each",
+            values.len()
+        )));
+    }
+    let kind = match sensor {
+        SensorKind::Accelerometer => StreamKind::Accelerometer,
+        SensorKind::Gyroscope => StreamKind::Gyroscope,
+    };
+    let samples: Vec<Vector3<f64>> = values.iter().map(|v| Vector3::from(*v)).collect();
+    let (stream, findings): (Stream, _) =
+        sanitize(kind, timestamps_ns.to_vec(), samples, Vec::new());
+    if stream.len() < 2 {
+        return Err(CalibrateError::InvalidInput(format!(
+            "the {sensor}: fewer than two usable readings (NaN values, repeated or backward timestamps)"
+        )));
+    }
+    log.findings.extend(findings);
+    log.streams.insert(kind, stream);
+    Ok(())
+}
+
+/// Reads a file of named still poses: a CSV (`label,start_s,end_s`, times in seconds from
+/// `origin_ns`, as `inspect` prints them; or `label,start_sample,end_sample`, indices of the
+/// accelerometer's samples) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`).
+/// Returns the spans in ns on the accelerometer's clock.
+pub fn read_pose_file(
+    file: &Path,
+    accel: &Stream,
+    origin_ns: i64,
+) -> Result<Vec<PoseSpan>, CalibrateError> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| CalibrateError::file(file, format!("cannot be read ({e})")))?;
+    let bad = |what: String| CalibrateError::file(file, what);
+    // Rows of (label, start, end, in samples?).
+    let mut rows: Vec<(String, f64, f64, bool)> = Vec::new();
+    if text.trim_start().starts_with('[') {
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        for (i, p) in v.as_array().into_iter().flatten().enumerate() {
+            let label = p["label"]
+                .as_str()
+                .map(str::to_string)
+                .ok_or_else(|| bad(format!("pose {}: no `label`", i + 1)))?;
+            let (s, e, samples) = match (
+                p.get("start_s"),
+                p.get("end_s"),
+                p.get("start_sample"),
+                p.get("end_sample"),
+            ) {
+                (Some(s), Some(e), _, _) => (s.as_f64(), e.as_f64(), false),
+                (_, _, Some(s), Some(e)) => (s.as_f64(), e.as_f64(), true),
+                _ => {
+                    return Err(bad(format!(
+                        "pose `{label}`: give start_s/end_s or start_sample/end_sample"
+                    )));
+                }
+            };
+            let (Some(s), Some(e)) = (s, e) else {
+                return Err(bad(format!(
+                    "pose `{label}`: the start and end must be numbers"
+                )));
+            };
+            rows.push((label, s, e, samples));
+        }
+    } else {
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let header: Vec<String> = reader
+            .headers()
+            .map_err(|e| bad(format!("not CSV ({e})")))?
+            .iter()
+            .map(|h| h.to_ascii_lowercase())
+            .collect();
+        if header.iter().all(String::is_empty) {
+            return Err(bad("empty".into()));
+        }
+        let col = |names: &[&str]| header.iter().position(|h| names.contains(&h.as_str()));
+        let label_c = col(&["label", "name", "pose"])
+            .ok_or_else(|| bad("the header has no `label` column".into()))?;
+        let (sc, ec, samples) = match (
+            col(&["start_s", "start", "t0"]),
+            col(&["end_s", "end", "t1"]),
+        ) {
+            (Some(s), Some(e)) => (s, e, false),
+            _ => match (col(&["start_sample"]), col(&["end_sample"])) {
+                (Some(s), Some(e)) => (s, e, true),
+                _ => {
+                    return Err(bad(
+                        "the header needs start_s,end_s or start_sample,end_sample".into(),
+                    ));
+                }
+            },
+        };
+        for record in reader.records() {
+            let record = record.map_err(|e| bad(format!("not CSV ({e})")))?;
+            if record.iter().all(str::is_empty) {
+                continue;
+            }
+            let row = record.position().map_or(0, |p| p.line());
+            let line = record.iter().collect::<Vec<_>>().join(",");
+            let get = |c: usize| -> Result<f64, CalibrateError> {
+                record
+                    .get(c)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "line {row}: `{line}`: not a number in column {}",
+                            c + 1
+                        ))
+                    })
+            };
+            let label = record.get(label_c).unwrap_or_default().to_string();
+            rows.push((label, get(sc)?, get(ec)?, samples));
+        }
+    }
+    if rows.is_empty() {
+        return Err(bad("no poses".into()));
+    }
+    rows.into_iter()
+        .map(|(label, s, e, samples)| {
+            let (a, b) = if samples {
+                let idx = |x: f64| -> Result<i64, CalibrateError> {
+                    let i = x as usize;
+                    if x < 0.0 || x.fract() != 0.0 || i >= accel.len() {
+                        return Err(bad(format!(
+                            "pose `{label}`: sample {x} is not one of the accelerometer's 0..{}",
+                            accel.len()
+                        )));
+                    }
+                    Ok(accel.timestamps_ns[i])
+                };
+                (idx(s)?, idx(e)?)
+            } else {
+                if !(s.is_finite() && e.is_finite() && s.abs() < 1e10 && e.abs() < 1e10) {
+                    return Err(bad(format!(
+                        "pose `{label}`: times must be finite seconds"
+                    )));
+                }
+                (
+                    origin_ns + (s * 1e9).round() as i64,
+                    origin_ns + (e * 1e9).round() as i64,
+                )
+            };
+            if b <= a {
+                return Err(bad(format!("pose `{label}`: it ends before it starts")));
+            }
+            Ok((label, a, b))
+        })
+        .collect()
+}

@@ -1,0 +1,580 @@
+//! The calibration report: everything a run found, serialisable (the CLI's `--json` is this
+//! report), and readable back.
+
+use std::collections::BTreeMap;
+
+use imu_io_oars::Finding;
+use imu_lsq::{CalibrationResult, InputKind, Method};
+use imu_model::{ErrorModel, InputUnit, SensorCalibration, SensorKind, Units};
+use serde::de::{MapAccess, Visitor};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::{CalibrateError, Recording, Settings};
+
+/// The version of the report's layout; 1 was the per-fit objects `calibrate --json` printed
+/// before the report existed.
+pub const REPORT_FORMAT_VERSION: u32 = 2;
+
+/// The program that wrote a file.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Tool {
+    /// `imu-calib`.
+    pub name: String,
+    /// The version of the `imu-calibrate` crate.
+    pub version: String,
+}
+
+impl Tool {
+    /// This build.
+    pub fn this() -> Self {
+        Self {
+            name: "imu-calib".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+}
+
+/// Values by parameter name, in the model's order (`bx by bz sx sy sz myx ...`); a JSON
+/// object.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NamedValues(pub Vec<(String, f64)>);
+
+impl NamedValues {
+    /// The value of a name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+
+    /// The values in order.
+    pub fn values(&self) -> Vec<f64> {
+        self.0.iter().map(|(_, v)| *v).collect()
+    }
+
+    /// The names and values as a map.
+    pub fn to_map(&self) -> BTreeMap<String, f64> {
+        self.0.iter().cloned().collect()
+    }
+
+    pub(crate) fn new(names: &[&str], values: &[f64]) -> Self {
+        Self(
+            names
+                .iter()
+                .zip(values)
+                .map(|(n, v)| (n.to_string(), *v))
+                .collect(),
+        )
+    }
+}
+
+impl Serialize for NamedValues {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for NamedValues {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = NamedValues;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object of parameter names and numbers")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<NamedValues, A::Error> {
+                let mut out = Vec::new();
+                while let Some((k, v)) = map.next_entry::<String, f64>()? {
+                    out.push((k, v));
+                }
+                Ok(NamedValues(out))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+/// A square matrix over the parameters, row-major, with their names.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct NamedMatrix {
+    /// The parameters, in the rows' (and columns') order.
+    pub names: Vec<String>,
+    /// Rows.
+    pub matrix: Vec<Vec<f64>>,
+}
+
+impl NamedMatrix {
+    pub(crate) fn new(names: &[&str], m: &imu_model::nalgebra::DMatrix<f64>) -> Self {
+        let n = names.len().min(m.nrows()).min(m.ncols());
+        Self {
+            names: names.iter().map(|s| s.to_string()).collect(),
+            matrix: (0..n)
+                .map(|i| (0..n).map(|j| m[(i, j)]).collect())
+                .collect(),
+        }
+    }
+}
+
+/// The chi-square test of `sigma0 = 1` where the weights are absolute.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct VarianceTestRecord {
+    /// `r sigma0^2`.
+    pub statistic: f64,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// Upper tail: small when the residuals are too large.
+    pub p_value: f64,
+    /// Lower tail: small when they are too small for the weights.
+    pub p_value_lower: f64,
+}
+
+/// Baarda's figures of one pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct PoseReliabilityRecord {
+    /// The pose's label.
+    pub pose: String,
+    /// Redundancy number.
+    pub redundancy: f64,
+    /// w-test statistic.
+    pub w: f64,
+    /// Minimal detectable bias of the pose's magnitude (`None` without redundancy).
+    pub mdb: Option<f64>,
+}
+
+/// What one fit estimated and how well.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Estimate {
+    /// Parameters by name (`raw = M true + B`).
+    pub parameters: NamedValues,
+    /// Their standard deviations (scaled by sigma0).
+    pub std: NamedValues,
+    /// Their covariance.
+    pub covariance: NamedMatrix,
+    /// Their correlations.
+    pub correlation: NamedMatrix,
+    /// A-posteriori standard deviation of unit weight.
+    pub sigma0: f64,
+    /// Observations minus determined unknowns.
+    pub redundancy: usize,
+    /// Iterations (RLS: updates).
+    pub iterations: usize,
+    /// Whether the iteration converged.
+    pub converged: bool,
+    /// Condition number of the unit-diagonal-scaled normal matrix (`None` if infinite).
+    pub condition_number: Option<f64>,
+    /// Poses in the estimate.
+    pub poses_used: usize,
+    /// Samples behind it (MD: behind the means).
+    pub samples_used: usize,
+    /// RMS of `|corrected| - r` over the samples of the poses used.
+    pub rmse_fit: f64,
+    /// The same over the check poses.
+    pub rmse_check: Option<f64>,
+    /// The chi-square test of `sigma0 = 1` where the weights are absolute.
+    pub variance_test: Option<VarianceTestRecord>,
+    /// `none`, `huber (k = 2.5)` or `tukey (c = 4.685)`.
+    pub robust: String,
+    /// SPS/RLS: `[face, pose label]` pairs.
+    pub faces: Vec<(String, String)>,
+    /// Per pose reliability (MP and SPS on pose means; empty elsewhere).
+    pub reliability: Vec<PoseReliabilityRecord>,
+    /// Poses this method left out (SPS/RLS: edges and corners), by label.
+    pub poses_left_out: Vec<String>,
+    /// What the user should know about this fit.
+    pub warnings: Vec<String>,
+}
+
+/// One method on one input: its estimate, or why it could not run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Fit {
+    /// The sensor.
+    pub sensor: SensorKind,
+    /// The method.
+    pub method: Method,
+    /// The input.
+    pub input: InputKind,
+    /// The error model.
+    pub model: ErrorModel,
+    /// Units of the biases (and of the readings the fit used).
+    pub units: Units,
+    /// The unit the readings were read in, before conversion to SI.
+    pub input_units: InputUnit,
+    /// `r`: local gravity or Earth rate (`None` for the rotation method).
+    pub reference_magnitude: Option<f64>,
+    /// Where `r` came from.
+    pub reference_source: String,
+    /// Why the fit could not run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// What it estimated.
+    #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<Estimate>,
+}
+
+impl Fit {
+    /// The calibration this fit estimated, with its sensor, model and units.
+    pub fn sensor_calibration(&self) -> Result<SensorCalibration, CalibrateError> {
+        let e = self.estimate.as_ref().ok_or_else(|| {
+            CalibrateError::Format(format!(
+                "{}/{} has no estimate: {}",
+                self.method,
+                self.input,
+                self.error.as_deref().unwrap_or("it did not run")
+            ))
+        })?;
+        let cal = imu_model::calibration_from_named(self.model, &e.parameters.to_map())?;
+        Ok(SensorCalibration::new(
+            self.sensor,
+            self.model,
+            self.units,
+            cal,
+        )?)
+    }
+}
+
+/// A still pose the fits used.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct PoseRecord {
+    /// Its label.
+    pub label: String,
+    /// Start, s, on the recording's clock.
+    pub start_s: f64,
+    /// End, s.
+    pub end_s: f64,
+    /// The sensor's samples in it.
+    pub samples: usize,
+}
+
+/// A stretch kept out of the calibration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct ExclusionRecord {
+    /// Start, s.
+    pub start_s: f64,
+    /// End, s.
+    pub end_s: f64,
+    /// Why (`ScreenOff`, `Gap`, `Burst`, ...).
+    pub reason: String,
+    /// The stream that showed it (`None` for events).
+    pub stream: Option<String>,
+}
+
+/// How the still segments came about: what the detector found and what it removed.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct SegmentationRecord {
+    /// Still spans of the accelerometer before any test.
+    pub still_spans: usize,
+    /// Spans lost to excluded stretches.
+    pub removed_by_exclusions: usize,
+    /// Spans shorter than the minimum duration after trimming.
+    pub removed_too_short: usize,
+    /// Accelerometer segments in which the gyroscope moved.
+    pub gyroscope_moving: usize,
+    /// Accelerometer segments.
+    pub accelerometer_segments: usize,
+    /// Segments with both sensors still.
+    pub both_still_segments: usize,
+}
+
+/// Everything a calibration run found.
+///
+/// ```
+/// use imu_calibrate::{calibrate, CalibrationReport, Recording, SensorKind, Settings};
+/// # let (t, v) = imu_calibrate::doc_support::attitudes();
+/// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+/// let report = calibrate(&rec, &Settings::new(SensorKind::Accelerometer))?;
+/// let fit = report.best().unwrap();
+/// let e = fit.estimate.as_ref().unwrap();
+/// assert_eq!(e.parameters.0.len(), 9);
+/// assert!(e.std.values().iter().all(|s| *s > 0.0));
+/// assert_eq!(report.poses.len(), 14);
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct CalibrationReport {
+    /// `imu-calib report`.
+    pub format: String,
+    /// [`REPORT_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// The program that made it.
+    pub tool: Tool,
+    /// The recording's name (its path).
+    pub recording: String,
+    /// The sensor.
+    pub sensor: SensorKind,
+    /// The error model.
+    pub model: ErrorModel,
+    /// Units of the biases.
+    pub units: Units,
+    /// The unit the readings were read in.
+    pub input_units: InputUnit,
+    /// `r` (`None` for the rotation method).
+    pub reference_magnitude: Option<f64>,
+    /// Where `r` came from.
+    pub reference_source: String,
+    /// The settings that produced it.
+    pub settings: Settings,
+    /// Where the noise figures of the weights came from, if given.
+    pub noise_from: Option<String>,
+    /// The still poses of the sensor.
+    pub poses: Vec<PoseRecord>,
+    /// How they came about.
+    pub segmentation: SegmentationRecord,
+    /// Stretches kept out.
+    pub exclusions: Vec<ExclusionRecord>,
+    /// What reading the recording found (dropped rows, gaps).
+    pub findings: Vec<String>,
+    /// What the user should know about the whole run.
+    pub warnings: Vec<String>,
+    /// One per method and input, in the settings' order.
+    pub fits: Vec<Fit>,
+}
+
+/// What every fit of a run shares.
+pub(crate) struct ReportContext<'a> {
+    pub recording: &'a Recording,
+    pub settings: &'a Settings,
+    pub model: ErrorModel,
+    pub input_unit: InputUnit,
+    pub reference: Option<f64>,
+    pub source: String,
+    pub noise: Option<String>,
+    pub warnings: Vec<String>,
+}
+
+fn estimate(r: &CalibrationResult) -> Estimate {
+    let names = r.model.param_names();
+    let mut left = Vec::new();
+    let mut warnings = Vec::new();
+    for w in &r.warnings {
+        match w {
+            imu_lsq::Warning::PoseLeftOut { label, .. } => left.push(label.clone()),
+            w => warnings.push(w.to_string()),
+        }
+    }
+    Estimate {
+        parameters: NamedValues::new(names, &r.params),
+        std: NamedValues::new(names, &r.std),
+        covariance: NamedMatrix::new(names, &r.covariance),
+        correlation: NamedMatrix::new(names, &r.correlation),
+        sigma0: r.sigma0,
+        redundancy: r.redundancy,
+        iterations: r.iterations,
+        converged: r.converged,
+        condition_number: r.condition_number.is_finite().then_some(r.condition_number),
+        poses_used: r.poses_used,
+        samples_used: r.samples_used,
+        rmse_fit: r.rmse_fit,
+        rmse_check: r.rmse_check,
+        variance_test: r.variance_test.map(|t| VarianceTestRecord {
+            statistic: t.statistic,
+            dof: t.dof,
+            p_value: t.p_value,
+            p_value_lower: t.p_value_lower,
+        }),
+        robust: r.robust.to_string(),
+        faces: r
+            .faces
+            .iter()
+            .map(|(f, l)| (f.to_string(), l.clone()))
+            .collect(),
+        reliability: r
+            .reliability
+            .iter()
+            .map(|p| PoseReliabilityRecord {
+                pose: p.label.clone(),
+                redundancy: p.redundancy,
+                w: p.w,
+                mdb: p.mdb.is_finite().then_some(p.mdb),
+            })
+            .collect(),
+        poses_left_out: left,
+        warnings,
+    }
+}
+
+impl CalibrationReport {
+    pub(crate) fn new(
+        ctx: &ReportContext<'_>,
+        outcomes: &[(Method, InputKind, Result<CalibrationResult, String>)],
+    ) -> Self {
+        let rec = ctx.recording;
+        let sensor = ctx.settings.sensor;
+        let units = ctx.input_unit.calibration_units(sensor);
+        let fits = outcomes
+            .iter()
+            .map(|(method, input, result)| Fit {
+                sensor,
+                method: *method,
+                input: *input,
+                model: result.as_ref().map_or(ctx.model, |r| r.model),
+                units,
+                input_units: ctx.input_unit,
+                reference_magnitude: ctx.reference,
+                reference_source: ctx.source.clone(),
+                error: result.as_ref().err().cloned(),
+                estimate: result.as_ref().ok().map(estimate),
+            })
+            .collect();
+        let stream = rec.log.stream_for(sensor);
+        let poses = rec
+            .segments(sensor)
+            .iter()
+            .enumerate()
+            .filter_map(|(i, seg)| {
+                let n = stream.map_or(0, |s| s.range(seg.start_ns, seg.end_ns).len());
+                (n > 0).then(|| PoseRecord {
+                    label: seg.label.clone().unwrap_or_else(|| {
+                        format!(
+                            "segment {} ({:.1}-{:.1} s)",
+                            i + 1,
+                            seg.start_ns as f64 * 1e-9,
+                            seg.end_ns as f64 * 1e-9
+                        )
+                    }),
+                    start_s: seg.start_ns as f64 * 1e-9,
+                    end_s: seg.end_ns as f64 * 1e-9,
+                    samples: n,
+                })
+            })
+            .collect();
+        let seg = &rec.analysis.segmentation;
+        Self {
+            format: "imu-calib report".into(),
+            format_version: REPORT_FORMAT_VERSION,
+            tool: Tool::this(),
+            recording: rec.name.clone(),
+            sensor,
+            model: ctx.model,
+            units,
+            input_units: ctx.input_unit,
+            reference_magnitude: ctx.reference,
+            reference_source: ctx.source.clone(),
+            settings: ctx.settings.clone(),
+            noise_from: ctx.noise.clone(),
+            poses,
+            segmentation: SegmentationRecord {
+                still_spans: seg.removed.still_spans,
+                removed_by_exclusions: seg.removed.by_exclusions,
+                removed_too_short: seg.removed.too_short,
+                gyroscope_moving: seg.removed.gyroscope_moving,
+                accelerometer_segments: seg.accel_segments.len(),
+                both_still_segments: seg.segments.len(),
+            },
+            exclusions: rec
+                .analysis
+                .excluded
+                .iter()
+                .map(|e| ExclusionRecord {
+                    start_s: e.start_ns as f64 * 1e-9,
+                    end_s: e.end_ns as f64 * 1e-9,
+                    reason: format!("{:?}", e.reason),
+                    stream: e.stream.map(|s| s.table().to_string()),
+                })
+                .collect(),
+            findings: rec.analysis.findings.iter().map(finding_text).collect(),
+            warnings: ctx.warnings.clone(),
+            fits,
+        }
+    }
+
+    /// The fit to use when one is wanted: MP before SPS before RLS, MD before DD before
+    /// RD, among those that ran.
+    pub fn best(&self) -> Option<&Fit> {
+        let rank = |f: &Fit| {
+            let m = match f.method {
+                Method::Mp | Method::Rotations => 0,
+                Method::Sps => 1,
+                Method::Rls => 2,
+            };
+            let i = match f.input {
+                InputKind::Mean => 0,
+                InputKind::Denoised => 1,
+                InputKind::Raw => 2,
+            };
+            m * 3 + i
+        };
+        self.fits
+            .iter()
+            .filter(|f| f.estimate.is_some())
+            .min_by_key(|f| rank(f))
+    }
+
+    /// The fit of a method on an input.
+    pub fn fit(&self, method: Method, input: InputKind) -> Option<&Fit> {
+        self.fits
+            .iter()
+            .find(|f| f.method == method && f.input == input)
+    }
+}
+
+/// One line for a finding of the reader.
+pub fn finding_text(f: &Finding) -> String {
+    match f {
+        Finding::NonFiniteRows {
+            stream,
+            count,
+            first_ns,
+        } => {
+            format!(
+                "{stream}: {count} rows with NaN/inf/NULL values dropped (first at {first_ns} ns)"
+            )
+        }
+        Finding::OutOfRangeRows {
+            stream,
+            count,
+            first_ns,
+            largest,
+        } => {
+            format!(
+                "{stream}: {count} rows with values beyond any sensor's range (up to {largest:.3e}) dropped (first at {first_ns} ns)"
+            )
+        }
+        Finding::DuplicateTimestamps {
+            stream,
+            count,
+            first_ns,
+        } => {
+            format!("{stream}: {count} rows repeating a timestamp dropped (first at {first_ns} ns)")
+        }
+        Finding::BackwardTimestamps {
+            stream,
+            count,
+            first_ns,
+        } => {
+            format!("{stream}: {count} rows stepping back in time dropped (first at {first_ns} ns)")
+        }
+        Finding::UnreadableRecords {
+            record,
+            count,
+            first_line,
+            detail,
+        } => format!(
+            "{count} `{record}` records could not be read and were left out (first at line {first_line}: {detail})"
+        ),
+        Finding::Gap {
+            stream,
+            start_ns,
+            end_ns,
+        } => {
+            format!(
+                "{stream}: gap of {:.3} s at {:.3} s",
+                (end_ns - start_ns) as f64 * 1e-9,
+                *start_ns as f64 * 1e-9
+            )
+        }
+        _ => format!("{f:?}"),
+    }
+}

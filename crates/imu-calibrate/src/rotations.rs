@@ -1,0 +1,137 @@
+//! The gyroscope's scale and misalignment from the rotations between still poses: the data
+//! plumbing for [`imu_lsq::gyro_rotations`] (accelerometer frame, bias, the motions).
+
+use imu_lsq::{CalibrationResult, InputKind, MpOptions, RotationOptions, RotationPair, Setup};
+use imu_model::nalgebra::{Matrix3, Vector3};
+use imu_model::{Calibration, ErrorModel, SensorKind};
+
+use crate::{GyroBiasSource, Recording, Settings};
+
+/// Runs the rotation method; the error is the reason it could not.
+pub(crate) fn run(
+    s: &Settings,
+    rec: &Recording,
+    accel_calibration: Option<&Calibration>,
+    model: ErrorModel,
+    warnings: &mut Vec<String>,
+) -> Result<CalibrationResult, String> {
+    if s.sensor != SensorKind::Gyroscope {
+        return Err("--method rotations calibrates the gyroscope: use --sensor gyro".into());
+    }
+    let segs = &rec.analysis.segmentation.segments;
+    let log = &rec.log;
+    let accel_poses = imu_io_oars::poses_for(log, segs, SensorKind::Accelerometer);
+    if accel_poses.len() != segs.len() {
+        return Err("some static segments hold no accelerometer samples".into());
+    }
+    let accel = match accel_calibration {
+        Some(c) => *c,
+        None => {
+            let g = imu_io_oars::local_gravity(&log.location)
+                .map_err(|e| e.to_string())?
+                .map(|g| g.value_mps2)
+                .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
+            let mut setup = Setup::new(SensorKind::Accelerometer, g);
+            setup.input = InputKind::Mean;
+            let r = imu_lsq::mp(&accel_poses, &setup, &MpOptions::default())
+                .map_err(|e| format!("calibrating the accelerometer first (MP, MD): {e}"))?;
+            warnings.push(format!("accelerometer calibrated first by mp/md on this log (RMSE fit {:.3e}); give --accel-calib to use another", r.rmse_fit));
+            r.calibration
+        }
+    };
+    let c = accel.corrector().map_err(|e| e.to_string())?;
+    let dirs: Vec<Vector3<f64>> = accel_poses
+        .iter()
+        .map(|p| {
+            c.correct(&(p.samples.iter().sum::<Vector3<f64>>() / p.len() as f64))
+                .normalize()
+        })
+        .collect();
+    let Some(gyro) = log.stream_for(SensorKind::Gyroscope) else {
+        return Err("the log has no gyroscope stream".into());
+    };
+    let first = gyro.range(segs[0].start_ns, segs[0].end_ns);
+    let n = first.len();
+    if n < 2 {
+        return Err(format!(
+            "the first static segment holds {n} gyroscope samples: too few for the bias"
+        ));
+    }
+    let g0 = &gyro.samples[first];
+    let mean = g0.iter().sum::<Vector3<f64>>() / n as f64;
+    let mut cov = Matrix3::zeros();
+    for v in g0 {
+        let d = v - mean;
+        cov += d * d.transpose();
+    }
+    let (bias, bias_cov) = match s.gyro_bias {
+        GyroBiasSource::First => {
+            warnings.push(format!("gyroscope bias from the first static segment ({n} samples; it holds that pose's share of Earth rate)"));
+            (mean, cov / ((n - 1) * n) as f64)
+        }
+        GyroBiasSource::Mp => {
+            let gyro_poses = imu_io_oars::poses_for(log, segs, SensorKind::Gyroscope);
+            let mut setup = Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS);
+            setup.input = InputKind::Mean;
+            let earth = crate::pipeline::earth_knowledge(s, rec, &gyro_poses)
+                .map_err(|e| e.to_string())?;
+            let r = imu_lsq::gyro_bias(
+                &gyro_poses,
+                &setup,
+                &earth,
+                &imu_lsq::GyroBiasOptions::default(),
+            )
+            .map_err(|e| format!("the gyroscope bias from the still poses (bias only, MD): {e}; try --gyro-bias first"))?;
+            warnings.push(format!(
+                "gyroscope bias from the {} still poses (bias only, MD)",
+                r.poses_used
+            ));
+            warnings.extend(r.warnings.iter().map(|w| w.to_string()));
+            let cov = Matrix3::from_fn(|i, j| r.covariance[(i, j)]);
+            (r.calibration.b, cov)
+        }
+    };
+    // A motion that crosses a stretch excluded for the gyroscope (screen off, a pause, or a
+    // gap, burst or rate drop of the gyroscope's own stream) would integrate bad samples, or
+    // none: it is left out, and said so. Stretches of another stream (the accelerometer's
+    // sample-to-sample noise while the device turns) do not touch the integration.
+    let mut pairs: Vec<RotationPair> = Vec::new();
+    for (k, (sg, d)) in segs.windows(2).zip(dirs.windows(2)).enumerate() {
+        let (t0, t1) = (sg[0].end_ns, sg[1].start_ns);
+        if let Some(e) = rec
+            .analysis
+            .excluded
+            .iter()
+            .find(|e| e.start_ns < t1 && e.end_ns > t0 && e.stream.is_none_or(|k| k == gyro.kind))
+        {
+            warnings.push(format!(
+                "motion {} (segments {} to {}, {:.1}-{:.1} s) left out: it crosses an excluded stretch ({:?}, {:.1}-{:.1} s)",
+                k + 1,
+                k + 1,
+                k + 2,
+                t0 as f64 * 1e-9,
+                t1 as f64 * 1e-9,
+                e.reason,
+                e.start_ns as f64 * 1e-9,
+                e.end_ns as f64 * 1e-9
+            ));
+            continue;
+        }
+        let r = gyro.range(t0, t1);
+        pairs.push(RotationPair {
+            before: d[0],
+            after: d[1],
+            timestamps_ns: gyro.timestamps_ns[r.clone()].to_vec(),
+            samples: gyro.samples[r].to_vec(),
+        });
+    }
+    imu_lsq::gyro_rotations(
+        &pairs,
+        model,
+        bias,
+        bias_cov,
+        Matrix3::identity() * s.gyro_scale_guess,
+        &RotationOptions::default(),
+    )
+    .map_err(|e| e.to_string())
+}

@@ -1,0 +1,256 @@
+//! What a calibration is asked to do: the settings that, with the recording, determine the
+//! report (and are written into it).
+
+use imu_lsq::{InputKind, Method, Robust};
+use imu_model::{ErrorModel, SensorKind};
+use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
+use serde::{Deserialize, Serialize};
+
+use crate::CalibrateError;
+
+/// Local gravity for the accelerometer's reference magnitude.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Gravity {
+    /// WGS84 normal gravity at the site of the recording's location fixes (with
+    /// [`Settings::height_m`] where they carry none), else at [`Settings::latitude_deg`],
+    /// else standard gravity with a warning.
+    #[default]
+    Auto,
+    /// A value in m/s^2 (e.g. from a gravity survey).
+    Given(f64),
+}
+
+/// Robust weights against taps and bursts within poses (and outlying poses, MP).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum RobustWeights {
+    /// Ordinary least squares.
+    #[default]
+    None,
+    /// Huber's weights (k = 2.5): bounded influence.
+    Huber,
+    /// Tukey's biweight (c = 4.685): redescending, removes outlying samples.
+    Tukey,
+}
+
+impl RobustWeights {
+    /// The estimators' setting.
+    pub fn robust(self) -> Robust {
+        match self {
+            Self::None => Robust::None,
+            Self::Huber => Robust::HUBER,
+            Self::Tukey => Robust::TUKEY,
+        }
+    }
+}
+
+/// Where the rotation method takes the gyroscope's bias from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum GyroBiasSource {
+    /// The bias-only multi-position fit on pose means (Earth rate removed).
+    #[default]
+    Mp,
+    /// The first static segment's mean (as imu_tk does; it holds that pose's Earth rate).
+    First,
+}
+
+/// The wavelet denoising of the DD input, by PyWavelets' names.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct DenoiseSettings {
+    /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5).
+    pub wavelet: String,
+    /// Signal-extension mode (`symmetric`, `periodization`, ...).
+    pub mode: String,
+    /// Decomposition level (default: the maximum for the length, at most 6).
+    pub level: Option<usize>,
+    /// `soft`, `hard` or `garrote`.
+    pub threshold: String,
+}
+
+impl Default for DenoiseSettings {
+    fn default() -> Self {
+        Self {
+            wavelet: "db4".into(),
+            mode: "symmetric".into(),
+            level: None,
+            threshold: "soft".into(),
+        }
+    }
+}
+
+impl DenoiseSettings {
+    /// The wavelet crate's options; an unknown name is an error that lists the known ones.
+    ///
+    /// ```
+    /// let mut d = imu_calibrate::DenoiseSettings::default();
+    /// assert!(d.options().is_ok());
+    /// d.threshold = "medium".into();
+    /// assert!(d.options().is_err());
+    /// ```
+    pub fn options(&self) -> Result<DenoiseOptions, CalibrateError> {
+        let rule = match self.threshold.as_str() {
+            "soft" => ThresholdRule::Soft,
+            "hard" => ThresholdRule::Hard,
+            "garrote" => ThresholdRule::Garrote,
+            other => {
+                return Err(CalibrateError::InvalidInput(format!(
+                    "threshold `{other}`: give soft, hard or garrote"
+                )));
+            }
+        };
+        if let Some(l) = self.level
+            && !(1..=32).contains(&l)
+        {
+            return Err(CalibrateError::InvalidInput(format!(
+                "denoising level {l}: give 1 to 32"
+            )));
+        }
+        Ok(DenoiseOptions {
+            wavelet: Wavelet::from_name(&self.wavelet)?,
+            mode: self.mode.parse::<Mode>()?,
+            level: self.level,
+            rule,
+            per_level_sigma: false,
+        })
+    }
+}
+
+/// What to calibrate and how: everything besides the recording that determines the report.
+///
+/// ```
+/// use imu_calibrate::{InputKind, Method, SensorKind, Settings};
+/// let mut s = Settings::new(SensorKind::Accelerometer);
+/// s.methods = vec![Method::Sps, Method::Mp];
+/// s.inputs = vec![InputKind::Mean];
+/// assert_eq!(s.model(), imu_calibrate::ErrorModel::NineParam);
+/// assert!(s.validate().is_ok());
+/// s.height_m = Some(20_000.0);
+/// assert!(s.validate().is_err());
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct Settings {
+    /// The sensor to calibrate.
+    pub sensor: SensorKind,
+    /// The methods, each run on every input (in this order in the report).
+    pub methods: Vec<Method>,
+    /// The inputs: RD (every sample), MD (pose means), DD (denoised samples).
+    pub inputs: Vec<InputKind>,
+    /// The error model; `None`: the sensor's default (9 parameters for the accelerometer,
+    /// bias only for the gyroscope; 12 for the rotation method).
+    pub error_model: Option<ErrorModel>,
+    /// Local gravity (the accelerometer's reference).
+    pub gravity: Gravity,
+    /// Height of the site above the WGS84 ellipsoid, m, where the location fixes carry none.
+    pub height_m: Option<f64>,
+    /// Latitude of the site, degrees, where the recording has no location fixes.
+    pub latitude_deg: Option<f64>,
+    /// RD: the std of one sample per axis in the readings' units; the weights become
+    /// absolute (sigma0 near 1 when the model fits).
+    pub sample_noise: Option<[f64; 3]>,
+    /// Robust weights.
+    pub robust: RobustWeights,
+    /// The wavelet denoising of DD.
+    pub denoise: DenoiseSettings,
+    /// The rotation method: start value of the gyroscope scale (1 for rad/s; the nominal
+    /// counts per rad/s for raw counts).
+    pub gyro_scale_guess: f64,
+    /// The rotation method: where the gyroscope bias comes from.
+    pub gyro_bias: GyroBiasSource,
+    /// Threads for the fits and within one MP fit (default: the available cores). The
+    /// results do not depend on it; not written into the report.
+    #[serde(skip)]
+    pub threads: Option<usize>,
+}
+
+impl Settings {
+    /// MP on pose means with the sensor's default model, gravity from the recording.
+    pub fn new(sensor: SensorKind) -> Self {
+        Self {
+            sensor,
+            methods: vec![Method::Mp],
+            inputs: vec![InputKind::Mean],
+            error_model: None,
+            gravity: Gravity::Auto,
+            height_m: None,
+            latitude_deg: None,
+            sample_noise: None,
+            robust: RobustWeights::None,
+            denoise: DenoiseSettings::default(),
+            gyro_scale_guess: 1.0,
+            gyro_bias: GyroBiasSource::Mp,
+            threads: None,
+        }
+    }
+
+    /// Every method (SPS, RLS, MP) on every input (RD, DD, MD), as the study's tables.
+    pub fn all(sensor: SensorKind) -> Self {
+        Self {
+            methods: Method::ALL.to_vec(),
+            inputs: InputKind::ALL.to_vec(),
+            ..Self::new(sensor)
+        }
+    }
+
+    /// The error model that will be estimated.
+    pub fn model(&self) -> ErrorModel {
+        match self.error_model {
+            Some(m) => m,
+            None if self.methods == [Method::Rotations] => ErrorModel::TwelveParam,
+            None => self.sensor.default_model(),
+        }
+    }
+
+    /// Checks every value's range; the message names the setting and its range.
+    pub fn validate(&self) -> Result<(), CalibrateError> {
+        let bad = |s: String| Err(CalibrateError::InvalidInput(s));
+        if self.methods.is_empty() || self.inputs.is_empty() {
+            return bad("give at least one method and one input".into());
+        }
+        if self.methods.contains(&Method::Rotations) && self.methods.len() > 1 {
+            return bad("the rotation method runs on its own: give it alone".into());
+        }
+        if let Gravity::Given(g) = self.gravity
+            && !(g > 0.0 && g <= 100.0)
+        {
+            return bad(format!(
+                "gravity {g} m/s^2 is out of range: give a value above 0 and at most 100"
+            ));
+        }
+        if let Some(h) = self.height_m
+            && !(-500.0..=9000.0).contains(&h)
+        {
+            return bad(format!(
+                "height {h} m is out of range: give a value from -500 to 9000"
+            ));
+        }
+        if let Some(l) = self.latitude_deg
+            && !(-90.0..=90.0).contains(&l)
+        {
+            return bad(format!(
+                "latitude {l} deg is out of range: give a value from -90 to 90"
+            ));
+        }
+        if let Some(s) = self.sample_noise
+            && !s.iter().all(|v| *v > 0.0 && *v <= 1e9)
+        {
+            return bad(format!(
+                "sample noise {s:?}: every axis must be above 0 and at most 1e9"
+            ));
+        }
+        let g = self.gyro_scale_guess;
+        if !(g.abs() >= 1e-6 && g.abs() <= 1e9) {
+            return bad(format!(
+                "gyroscope scale guess {g}: its magnitude must be 1e-6 to 1e9"
+            ));
+        }
+        self.denoise.options()?;
+        Ok(())
+    }
+}

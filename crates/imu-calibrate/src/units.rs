@@ -1,0 +1,231 @@
+//! The units of a recording's readings: declared by the user or assumed from the logger's
+//! convention, converted to SI on reading, and always checked against the data.
+//!
+//! A unit is never assumed silently: whatever [`DeclaredUnits::resolve`] settles on is
+//! checked by [`check_unit`] against what the readings look like, and a contradiction is an
+//! error that names the likely unit.
+//!
+//! ```
+//! use imu_calibrate::units::{check_unit, DeclaredUnits};
+//! use imu_calibrate::{InputUnit, SensorKind};
+//! use imu_calibrate::nalgebra::Vector3;
+//!
+//! // An accelerometer at rest that reads 1.0: g, not m/s^2.
+//! let still = vec![Vector3::new(0.0, 0.0, 1.0); 100];
+//! let err = check_unit("board.csv", SensorKind::Accelerometer, InputUnit::MetersPerSecondSquared, &still)
+//!     .unwrap_err();
+//! assert!(err.to_string().contains("--accel-units g"));
+//! assert!(check_unit("board.csv", SensorKind::Accelerometer, InputUnit::StandardGravity, &[Vector3::new(0.0, 0.0, 9.81)]).is_ok());
+//! # let _ = DeclaredUnits::default();
+//! ```
+
+use imu_io_oars::{Log, StreamKind};
+use imu_model::nalgebra::Vector3;
+use imu_model::{InputUnit, SensorKind};
+use serde::{Deserialize, Serialize};
+
+use crate::CalibrateError;
+
+/// The units the user declared for a recording; what is not declared follows the logger's
+/// convention (Sensor Logger on iOS writes the accelerometer in g), else SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct DeclaredUnits {
+    /// The accelerometer's unit (`--accel-units`).
+    pub accelerometer: Option<InputUnit>,
+    /// The gyroscope's unit (`--gyro-units`).
+    pub gyroscope: Option<InputUnit>,
+    /// Both sensors in raw counts unless declared otherwise (`--units counts`); `Some(false)`
+    /// (`--units si`) turns off the logger's convention.
+    pub all_counts: Option<bool>,
+}
+
+impl DeclaredUnits {
+    /// Both sensors in SI units (m/s^2, rad/s), whatever the logger's convention.
+    pub fn si() -> Self {
+        Self {
+            all_counts: Some(false),
+            ..Self::default()
+        }
+    }
+
+    /// Both sensors in raw counts.
+    pub fn counts() -> Self {
+        Self {
+            all_counts: Some(true),
+            ..Self::default()
+        }
+    }
+
+    /// These units with one sensor's unit declared.
+    ///
+    /// ```
+    /// use imu_calibrate::units::DeclaredUnits;
+    /// use imu_calibrate::{InputUnit, SensorKind};
+    /// let u = DeclaredUnits::default().with(SensorKind::Gyroscope, InputUnit::DegreesPerSecond);
+    /// assert_eq!(u.gyroscope, Some(InputUnit::DegreesPerSecond));
+    /// ```
+    pub fn with(mut self, sensor: SensorKind, unit: InputUnit) -> Self {
+        match sensor {
+            SensorKind::Accelerometer => self.accelerometer = Some(unit),
+            SensorKind::Gyroscope => self.gyroscope = Some(unit),
+        }
+        self
+    }
+
+    /// The unit a sensor's readings are in, as stored in `log`: the declared unit, else
+    /// counts for `all_counts`, else the logger's convention, else SI.
+    pub fn resolve(&self, sensor: SensorKind, log: &Log) -> InputUnit {
+        let declared = match sensor {
+            SensorKind::Accelerometer => self.accelerometer,
+            SensorKind::Gyroscope => self.gyroscope,
+        };
+        if let Some(u) = declared {
+            return u;
+        }
+        if self.all_counts == Some(true) {
+            return InputUnit::Counts;
+        }
+        let ios = log
+            .meta
+            .get("platform")
+            .is_some_and(|p| p.eq_ignore_ascii_case("ios"));
+        if ios && sensor == SensorKind::Accelerometer && self.all_counts.is_none() {
+            return InputUnit::StandardGravity;
+        }
+        InputUnit::si(sensor)
+    }
+}
+
+/// The stream kinds that hold a sensor's readings.
+pub(crate) fn streams_of(sensor: SensorKind) -> &'static [StreamKind] {
+    match sensor {
+        SensorKind::Accelerometer => &[
+            StreamKind::Accelerometer,
+            StreamKind::AccelerometerUncalibrated,
+        ],
+        SensorKind::Gyroscope => &[StreamKind::Gyroscope, StreamKind::GyroscopeUncalibrated],
+    }
+}
+
+/// Converts the streams read in g or deg/s to SI in place, then checks each sensor's unit
+/// against its data; returns the unit each sensor was read in (accelerometer, gyroscope).
+pub fn convert_and_check(
+    source_name: &str,
+    log: &mut Log,
+    units: &DeclaredUnits,
+) -> Result<[InputUnit; 2], CalibrateError> {
+    let mut out = [
+        InputUnit::si(SensorKind::Accelerometer),
+        InputUnit::si(SensorKind::Gyroscope),
+    ];
+    for (slot, sensor) in [SensorKind::Accelerometer, SensorKind::Gyroscope]
+        .into_iter()
+        .enumerate()
+    {
+        let unit = units.resolve(sensor, log);
+        unit.check_sensor(sensor)
+            .map_err(|e| CalibrateError::InvalidInput(format!("--{sensor}-units: {e}")))?;
+        if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
+            for kind in streams_of(sensor) {
+                if let Some(s) = log.streams.get_mut(kind) {
+                    for v in &mut s.samples {
+                        *v *= k;
+                    }
+                }
+            }
+        }
+        if let Some(s) = log.stream_for(sensor) {
+            check_unit(source_name, sensor, unit, &s.samples)?;
+        }
+        out[slot] = unit;
+    }
+    Ok(out)
+}
+
+/// The median of a slice (sorted in place); NaN when empty.
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Checks a sensor's declared (or assumed) unit against what its readings (already
+/// converted to SI where the unit is g or deg/s) look like, and refuses to go on when they
+/// contradict it, naming the likely unit and the flag.
+///
+/// The accelerometer: the median magnitude over all samples (a calibration log is mostly
+/// still) is about 9.8 in m/s^2, about 1 in g, and hundreds to tens of thousands in counts.
+/// The gyroscope: in rad/s no gyroscope reads beyond 40 rad/s (the largest ranges are
+/// 2000 deg/s = 35 rad/s), and a log whose median reading is above 2 rad/s (115 deg/s, all
+/// the time) is not a recording in rad/s; deg/s data with any hand turn break the first,
+/// counts usually both. (Deg/s data of a device that never turns fast can pass: declare
+/// them.)
+pub fn check_unit(
+    source_name: &str,
+    sensor: SensorKind,
+    unit: InputUnit,
+    samples: &[Vector3<f64>],
+) -> Result<(), CalibrateError> {
+    let mut mags: Vec<f64> = samples.iter().map(|v| v.norm()).collect();
+    if mags.is_empty() {
+        return Ok(());
+    }
+    let med = median(&mut mags);
+    let p999 = mags[((mags.len() - 1) as f64 * 0.999) as usize];
+    let flag = format!("--{sensor}-units");
+    let fail = |detail: String| {
+        Err(CalibrateError::Unit {
+            source_name: source_name.to_string(),
+            detail,
+        })
+    };
+    match (sensor, unit) {
+        (SensorKind::Accelerometer, InputUnit::Counts) => {
+            if (7.0..13.0).contains(&med) || (0.7..1.3).contains(&med) {
+                let like = if med > 5.0 { "m/s^2" } else { "g" };
+                return fail(format!(
+                    "the accelerometer was declared in counts but reads {med:.3} at rest, like {like}; pass {flag} {like}"
+                ));
+            }
+        }
+        (SensorKind::Accelerometer, u) => {
+            if !(7.0..13.0).contains(&med) {
+                let declared = if u == InputUnit::StandardGravity {
+                    "g (converted to m/s^2)"
+                } else {
+                    "m/s^2"
+                };
+                let k = u.to_si_factor().unwrap_or(1.0);
+                let likely = if (0.7..1.3).contains(&(med / k)) {
+                    "g: pass --accel-units g".to_string()
+                } else if med > 50.0 {
+                    "raw counts: pass --accel-units counts (or --units counts)".to_string()
+                } else if (7.0..13.0).contains(&(med / k)) {
+                    "m/s^2: pass --accel-units m/s^2".to_string()
+                } else {
+                    "none of m/s^2, g or counts: check the log and its columns".to_string()
+                };
+                return fail(format!(
+                    "the accelerometer reads {med:.4} at rest in {declared}, not about 9.8 m/s^2; the data look like {likely}"
+                ));
+            }
+        }
+        (SensorKind::Gyroscope, InputUnit::Counts) => {}
+        (SensorKind::Gyroscope, _) => {
+            if med > 2.0 || p999 > 40.0 {
+                let likely = if p999 > 40.0 * 57.3 || med > 2.0 * 57.3 {
+                    "raw counts: pass --gyro-units counts (or --units counts)"
+                } else {
+                    "deg/s: pass --gyro-units deg/s"
+                };
+                return fail(format!(
+                    "the gyroscope reads {med:.3} rad/s when still (median) and {p999:.1} rad/s at its fastest (99.9th percentile): no phone gyroscope does that in rad/s; the data look like {likely}"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
