@@ -208,7 +208,10 @@ impl DeviceCalibration {
             CalibrateError::Format("the report holds no fit that ran".to_string())
         })?;
         let mut d = Self::new();
-        d.set(report.sensor, SensorEntry::from_fit(fit, &report.recording)?);
+        d.set(
+            report.sensor,
+            SensorEntry::from_fit(fit, &report.recording)?,
+        );
         Ok(d)
     }
 
@@ -229,7 +232,10 @@ impl DeviceCalibration {
     }
 
     /// A sensor's calibration, ready to correct readings.
-    pub fn sensor_calibration(&self, sensor: SensorKind) -> Result<SensorCalibration, CalibrateError> {
+    pub fn sensor_calibration(
+        &self,
+        sensor: SensorKind,
+    ) -> Result<SensorCalibration, CalibrateError> {
         let e = self.sensor(sensor).ok_or_else(|| {
             CalibrateError::Format(format!(
                 "the file holds no {sensor} calibration{}",
@@ -303,9 +309,8 @@ impl DeviceCalibration {
     /// Version 1: one sensor's `{"sensor", "model", "units", "parameters"}` (with `std`,
     /// `input_units`, `method`, ... where `calibrate --out` wrote them).
     fn from_v1(v: serde_json::Value) -> Result<Self, CalibrateError> {
-        let c: SensorCalibration = serde_json::from_value(v.clone()).map_err(|e| {
-            CalibrateError::Format(format!("not a calibration file ({e})"))
-        })?;
+        let c: SensorCalibration = serde_json::from_value(v.clone())
+            .map_err(|e| CalibrateError::Format(format!("not a calibration file ({e})")))?;
         let units_in = v
             .get("input_units")
             .and_then(|u| serde_json::from_value::<InputUnit>(u.clone()).ok())

@@ -24,13 +24,14 @@
 //! ```
 
 use imu_model::nalgebra::{Matrix3, Vector3};
-use imu_model::{
-    Calibration, ErrorModel, InputUnit, SensorCalibration, SensorKind,
-};
+use imu_model::{Calibration, ErrorModel, InputUnit, SensorCalibration, SensorKind};
 use serde::{Deserialize, Serialize};
 
 use crate::CalibrateError;
 use crate::device::{DeviceCalibration, SensorEntry};
+
+/// One sensor in imucal's terms: `K`, `R`, `b`, the raw unit and the corrected unit.
+type Part = (Matrix3<f64>, Matrix3<f64>, [f64; 3], String, String);
 
 /// imucal's `FerrarisCalibrationInfo` as JSON.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -163,14 +164,20 @@ impl ImucalFerraris {
     /// the identity (and said so in the comment).
     pub fn from_device(dev: &DeviceCalibration) -> Result<Self, CalibrateError> {
         let mut missing = Vec::new();
-        let mut part = |sensor: SensorKind| -> Result<(Matrix3<f64>, Matrix3<f64>, [f64; 3], String, String), CalibrateError> {
+        let mut part = |sensor: SensorKind| -> Result<Part, CalibrateError> {
             let si = match sensor {
                 SensorKind::Accelerometer => "m/s^2",
                 SensorKind::Gyroscope => "rad/s",
             };
             let Some(e) = dev.sensor(sensor) else {
                 missing.push(sensor.to_string());
-                return Ok((Matrix3::identity(), Matrix3::identity(), [0.0; 3], si.into(), si.into()));
+                return Ok((
+                    Matrix3::identity(),
+                    Matrix3::identity(),
+                    [0.0; 3],
+                    si.into(),
+                    si.into(),
+                ));
             };
             let c = dev.sensor_calibration(sensor)?;
             let c_in = match e.units_in {
@@ -214,8 +221,9 @@ impl ImucalFerraris {
 
     /// Reads imucal's JSON.
     pub fn from_json(text: &str) -> Result<Self, CalibrateError> {
-        serde_json::from_str(text)
-            .map_err(|e| CalibrateError::Format(format!("not an imucal Ferraris calibration ({e})")))
+        serde_json::from_str(text).map_err(|e| {
+            CalibrateError::Format(format!("not an imucal Ferraris calibration ({e})"))
+        })
     }
 
     /// The JSON imucal reads (`FerrarisCalibrationInfo.from_json`).
@@ -226,4 +234,3 @@ impl ImucalFerraris {
         s
     }
 }
-

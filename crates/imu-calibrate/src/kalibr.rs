@@ -253,7 +253,8 @@ fn matrix(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
 pub fn lower_times_rotation(
     m: &Matrix3<f64>,
 ) -> Result<(Matrix3<f64>, Matrix3<f64>), CalibrateError> {
-    if !(m.determinant() > 0.0) {
+    let det = m.determinant();
+    if det.is_nan() || det <= 0.0 {
         return Err(CalibrateError::Format(format!(
             "M has determinant {:.3e}: not a scale times a rotation (axes mirrored?)",
             m.determinant()

@@ -2,6 +2,7 @@
 //! (a Kalibr `imu.yaml`), turned into the weights of a calibration.
 
 use imu_allan::AllanDeviation;
+use imu_io_oars::Log;
 use imu_model::SensorKind;
 use imu_model::nalgebra::Vector3;
 
@@ -48,17 +49,24 @@ pub enum NoiseSource {
 impl NoiseSource {
     /// The Allan curves of a still recording's sensor.
     pub fn from_still(still: &Recording, sensor: SensorKind) -> Result<Self, CalibrateError> {
-        let s = still
-            .log
+        Self::from_still_log(&still.name, &still.log, sensor)
+    }
+
+    /// The Allan curves of a sensor of a still log (read, units converted), named `name`.
+    pub fn from_still_log(
+        name: &str,
+        log: &Log,
+        sensor: SensorKind,
+    ) -> Result<Self, CalibrateError> {
+        let s = log
             .stream_for(sensor)
             .ok_or_else(|| CalibrateError::NoStream {
-                source_name: still.name.clone(),
+                source_name: name.to_string(),
                 sensor,
             })?;
         let st = imu_io_oars::stream_stats(s).ok_or_else(|| {
             CalibrateError::InvalidInput(format!(
-                "{}: the still recording has fewer than two samples",
-                still.name
+                "{name}: the still recording has fewer than two samples"
             ))
         })?;
         let mut curves = Vec::with_capacity(3);
@@ -71,7 +79,7 @@ impl NoiseSource {
             )?);
         }
         Ok(Self::Allan {
-            name: still.name.clone(),
+            name: name.to_string(),
             curves,
             rate_hz: st.rate_hz,
         })
@@ -94,6 +102,16 @@ impl NoiseSource {
     pub fn name(&self) -> &str {
         match self {
             Self::Allan { name, .. } | Self::Figures { name, .. } => name,
+        }
+    }
+
+    /// What a pose mean's variance is taken from, in words.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Allan { name, .. } => format!("the Allan variance of {name}"),
+            Self::Figures { name, .. } => {
+                format!("N^2/tau + K^2 tau/3 from the noise figures of {name}")
+            }
         }
     }
 
@@ -124,7 +142,9 @@ impl NoiseSource {
             Self::Allan { curves, .. } => {
                 let mut beyond = false;
                 let v = Vector3::from_fn(|a, _| {
-                    let (d, clamped) = curves.get(a).map_or((f64::NAN, true), |c| adev_at(c, tau_s));
+                    let (d, clamped) = curves
+                        .get(a)
+                        .map_or((f64::NAN, true), |c| adev_at(c, tau_s));
                     beyond |= clamped;
                     d * d
                 });

@@ -72,20 +72,7 @@ pub fn calibrate(
 ) -> Result<CalibrationReport, CalibrateError> {
     let run = Calibrator::new(settings).run(recording)?;
     if run.results.iter().all(Option::is_none) {
-        return Err(CalibrateError::NoFit(
-            run.report
-                .fits
-                .iter()
-                .map(|f| {
-                    format!(
-                        "{}/{}: {}",
-                        f.method,
-                        f.input,
-                        f.error.as_deref().unwrap_or("?")
-                    )
-                })
-                .collect(),
-        ));
+        return Err(CalibrateError::NoFit(run.report.failures()));
     }
     Ok(run.report)
 }
@@ -208,8 +195,8 @@ impl<'a> Calibrator<'a> {
             }
             if s.inputs.contains(&InputKind::Mean) {
                 warnings.push(format!(
-                    "MD weights: each pose mean's variance is the noise of {} at the pose's length (instead of the sample covariance over n)",
-                    n.name()
+                    "MD weights: each pose mean's variance is {} at the pose's length (instead of the sample covariance over n)",
+                    n.describe()
                 ));
                 if beyond {
                     warnings.push(
@@ -243,43 +230,44 @@ impl<'a> Calibrator<'a> {
             .iter()
             .flat_map(|m| s.inputs.iter().map(move |i| (*m, *i)))
             .collect();
-        let fit_one = |&(method, input): &(Method, InputKind)| -> Result<CalibrationResult, String> {
-            if sensor == SensorKind::Gyroscope && method != Method::Mp {
-                return Err(format!(
-                    "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
-                ));
-            }
-            // Check data are always judged on their raw samples.
-            let fit: &[StaticPose] = match (input, &denoised) {
-                (InputKind::Denoised, Some(Ok(d))) => d,
-                (InputKind::Denoised, Some(Err(e))) => return Err(e.clone()),
-                _ => &poses,
-            };
-            let mut setup = Setup::new(sensor, r);
-            setup.model = model;
-            setup.input = input;
-            setup.check_poses = &check_poses;
-            setup.sample_noise = sample_noise;
-            setup.robust = robust;
-            match method {
-                Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
-                Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
-                _ => {
-                    let mut o = MpOptions::default();
-                    o.iteration.threads = s.threads.unwrap_or(0);
-                    match &earth {
-                        // The gyroscope bias: the estimate the data support.
-                        Some(k) => {
-                            let mut g = imu_lsq::GyroBiasOptions::default();
-                            g.mp = o;
-                            imu_lsq::gyro_bias(fit, &setup, k, &g)
+        let fit_one =
+            |&(method, input): &(Method, InputKind)| -> Result<CalibrationResult, String> {
+                if sensor == SensorKind::Gyroscope && method != Method::Mp {
+                    return Err(format!(
+                        "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
+                    ));
+                }
+                // Check data are always judged on their raw samples.
+                let fit: &[StaticPose] = match (input, &denoised) {
+                    (InputKind::Denoised, Some(Ok(d))) => d,
+                    (InputKind::Denoised, Some(Err(e))) => return Err(e.clone()),
+                    _ => &poses,
+                };
+                let mut setup = Setup::new(sensor, r);
+                setup.model = model;
+                setup.input = input;
+                setup.check_poses = &check_poses;
+                setup.sample_noise = sample_noise;
+                setup.robust = robust;
+                match method {
+                    Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
+                    Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
+                    _ => {
+                        let mut o = MpOptions::default();
+                        o.iteration.threads = s.threads.unwrap_or(0);
+                        match &earth {
+                            // The gyroscope bias: the estimate the data support.
+                            Some(k) => {
+                                let mut g = imu_lsq::GyroBiasOptions::default();
+                                g.mp = o;
+                                imu_lsq::gyro_bias(fit, &setup, k, &g)
+                            }
+                            None => imu_lsq::mp(fit, &setup, &o),
                         }
-                        None => imu_lsq::mp(fit, &setup, &o),
                     }
                 }
-            }
-            .map_err(|e| e.to_string())
-        };
+                .map_err(|e| e.to_string())
+            };
         // Rough relative costs, so that the long fits start first: MP > RLS > SPS, samples
         // > means.
         let cost = |&(m, i): &(Method, InputKind)| {

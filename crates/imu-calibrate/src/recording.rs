@@ -174,12 +174,13 @@ impl Recording {
             &settings.analysis,
         )?;
         if let Some(file) = &settings.poses {
-            let accel = rec.log.stream_for(SensorKind::Accelerometer).ok_or_else(|| {
-                CalibrateError::NoStream {
+            let accel = rec
+                .log
+                .stream_for(SensorKind::Accelerometer)
+                .ok_or_else(|| CalibrateError::NoStream {
                     source_name: rec.name.clone(),
                     sensor: SensorKind::Accelerometer,
-                }
-            })?;
+                })?;
             let spans = read_pose_file(file, accel, rec.time_origin_ns())?;
             let name = file.display().to_string();
             rec.set_poses(&spans, &name);
@@ -405,9 +406,7 @@ pub fn read_pose_file(
                 (idx(s)?, idx(e)?)
             } else {
                 if !(s.is_finite() && e.is_finite() && s.abs() < 1e10 && e.abs() < 1e10) {
-                    return Err(bad(format!(
-                        "pose `{label}`: times must be finite seconds"
-                    )));
+                    return Err(bad(format!("pose `{label}`: times must be finite seconds")));
                 }
                 (
                     origin_ns + (s * 1e9).round() as i64,

@@ -512,6 +512,18 @@ impl CalibrationReport {
             .min_by_key(|f| rank(f))
     }
 
+    /// `method/input: reason` for every fit that could not run.
+    pub fn failures(&self) -> Vec<String> {
+        self.fits
+            .iter()
+            .filter_map(|f| {
+                f.error
+                    .as_ref()
+                    .map(|e| format!("{}/{}: {e}", f.method, f.input))
+            })
+            .collect()
+    }
+
     /// The fit of a method on an input.
     pub fn fit(&self, method: Method, input: InputKind) -> Option<&Fit> {
         self.fits

@@ -73,8 +73,8 @@ pub(crate) fn run(
             let gyro_poses = imu_io_oars::poses_for(log, segs, SensorKind::Gyroscope);
             let mut setup = Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS);
             setup.input = InputKind::Mean;
-            let earth = crate::pipeline::earth_knowledge(s, rec, &gyro_poses)
-                .map_err(|e| e.to_string())?;
+            let earth =
+                crate::pipeline::earth_knowledge(s, rec, &gyro_poses).map_err(|e| e.to_string())?;
             let r = imu_lsq::gyro_bias(
                 &gyro_poses,
                 &setup,
@@ -98,11 +98,10 @@ pub(crate) fn run(
     let mut pairs: Vec<RotationPair> = Vec::new();
     for (k, (sg, d)) in segs.windows(2).zip(dirs.windows(2)).enumerate() {
         let (t0, t1) = (sg[0].end_ns, sg[1].start_ns);
-        if let Some(e) = rec
-            .analysis
-            .excluded
-            .iter()
-            .find(|e| e.start_ns < t1 && e.end_ns > t0 && e.stream.is_none_or(|k| k == gyro.kind))
+        if let Some(e) =
+            rec.analysis.excluded.iter().find(|e| {
+                e.start_ns < t1 && e.end_ns > t0 && e.stream.is_none_or(|k| k == gyro.kind)
+            })
         {
             warnings.push(format!(
                 "motion {} (segments {} to {}, {:.1}-{:.1} s) left out: it crosses an excluded stretch ({:?}, {:.1}-{:.1} s)",

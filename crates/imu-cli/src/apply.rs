@@ -4,9 +4,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use imu_calibrate::device::DeviceCalibration;
 use imu_io_oars::{Correction, Log, ReadOptions, StreamKind, write_oars};
-use imu_model::SensorCalibration;
 use imu_model::nalgebra::Vector3;
+use imu_model::{SensorCalibration, SensorKind};
 
 use crate::errln;
 use crate::input::{FormatArg, LogArgs};
@@ -15,7 +16,8 @@ use crate::output::Guard;
 /// Arguments of `apply`.
 #[derive(Args, Debug)]
 pub struct ApplyArgs {
-    /// The calibration JSON (`calibrate --out`).
+    /// The calibration: a device file (`calibrate --out`, any format version) or imucal's
+    /// Ferraris JSON.
     pub calibration: PathBuf,
     /// The log to correct.
     pub log: PathBuf,
@@ -23,6 +25,9 @@ pub struct ApplyArgs {
     /// with the stream corrected and everything else as it was.
     #[arg(long)]
     pub out: PathBuf,
+    /// Correct only this sensor (default: every sensor the file calibrates).
+    #[arg(long, value_enum)]
+    pub sensor: Option<crate::calibrate::SensorArg>,
     #[command(flatten)]
     pub read: LogArgs,
 }
@@ -135,31 +140,19 @@ fn copies_snapshot(read: &LogArgs, src: &Path, out: &Path) -> Result<bool> {
         && imu_io_oars::is_sqlite(src).with_context(|| format!("reading {}", src.display()))?)
 }
 
-/// Reads a calibration file written by `calibrate --out`.
-pub fn read_calibration(path: &Path) -> Result<SensorCalibration> {
+/// Reads a calibration file: a device calibration (any version, `calibrate --out`) or
+/// imucal's Ferraris JSON.
+pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| {
-        match serde_json::from_str::<serde_json::Value>(&text) {
-            Ok(serde_json::Value::Array(v)) => anyhow::anyhow!(
-                "{}: holds {} results (the report `calibrate --json` prints for several fits), not one calibration; write the calibration file with `calibrate ... --out FILE.json` and give that",
-                path.display(),
-                v.len()
-            ),
-            Ok(v) if v.get("error").is_some() => anyhow::anyhow!(
-                "{}: the report of a fit that failed, not a calibration",
-                path.display()
-            ),
-            Ok(_) => anyhow::anyhow!(
-                "{}: not a calibration file written by `calibrate --out` ({e})",
-                path.display()
-            ),
-            Err(_) => anyhow::anyhow!(
-                "{}: not JSON ({e}); give the calibration file written by `calibrate --out`",
-                path.display()
-            ),
-        }
-    })
+    if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+        && v.get("cal_type").is_some()
+    {
+        return imu_calibrate::imucal::ImucalFerraris::from_json(&text)
+            .and_then(|f| f.to_device())
+            .with_context(|| format!("{}", path.display()));
+    }
+    DeviceCalibration::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
 /// Runs `apply`.
@@ -168,31 +161,65 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
     guard.input(&args.calibration);
     args.read.inputs(&args.log, &mut guard);
     guard.output(&args.out)?;
-    let cal = read_calibration(&args.calibration)?;
-    let c = cal.calibration.corrector()?;
-    let mut stream_len = 0;
-    let mut unit = imu_model::InputUnit::si(cal.sensor);
-    // The log's unit for the sensor (it must be the calibration's) and the stream to correct.
-    let target = |log: &Log| -> Result<(imu_model::InputUnit, StreamKind)> {
-        let u = args.read.unit(cal.sensor, log);
-        if u.calibration_units(cal.sensor) != cal.units {
-            bail!(
-                "{}: the calibration is in {} but the log's {} readings are {u}; give the log's unit (--{}-units) or a calibration made from such readings",
-                args.calibration.display(),
-                cal.units,
-                cal.sensor,
-                cal.sensor
-            );
-        }
-        let Some(stream) = log.stream_for(cal.sensor) else {
-            bail!(
-                "{}: the log has no {} stream to correct",
-                args.log.display(),
-                cal.sensor
-            );
-        };
-        Ok((u, stream.kind))
+    let dev = read_calibration(&args.calibration)?;
+    let sensors: Vec<SensorKind> = match args.sensor {
+        Some(s) => vec![s.kind()],
+        None => [SensorKind::Accelerometer, SensorKind::Gyroscope]
+            .into_iter()
+            .filter(|s| dev.sensor(*s).is_some())
+            .collect(),
     };
+    let cals: Vec<SensorCalibration> = sensors
+        .iter()
+        .map(|s| {
+            dev.sensor_calibration(*s)
+                .with_context(|| format!("{}", args.calibration.display()))
+        })
+        .collect::<Result<_>>()?;
+    if cals.is_empty() {
+        bail!("{}: holds no calibration", args.calibration.display());
+    }
+    let correctors = cals
+        .iter()
+        .map(|c| c.calibration.corrector())
+        .collect::<Result<Vec<_>, _>>()?;
+    // The log's unit of each sensor (it must be its calibration's) and the stream to
+    // correct; a sensor the log lacks is an error when asked for, else skipped with a note.
+    let targets = |log: &Log| -> Result<Vec<(usize, imu_model::InputUnit, StreamKind)>> {
+        let mut out = Vec::new();
+        for (i, cal) in cals.iter().enumerate() {
+            let Some(stream) = log.stream_for(cal.sensor) else {
+                if args.sensor.is_some() || cals.len() == 1 {
+                    bail!(
+                        "{}: the log has no {} stream to correct",
+                        args.log.display(),
+                        cal.sensor
+                    );
+                }
+                if !quiet {
+                    errln!(
+                        "note: the log has no {} stream; its calibration is not used",
+                        cal.sensor
+                    );
+                }
+                continue;
+            };
+            let u = args.read.unit(cal.sensor, log);
+            if u.calibration_units(cal.sensor) != cal.units {
+                bail!(
+                    "{}: the {} calibration is in {} but the log's {} readings are {u}; give the log's unit (--{}-units) or a calibration made from such readings",
+                    args.calibration.display(),
+                    cal.sensor,
+                    cal.units,
+                    cal.sensor,
+                    cal.sensor
+                );
+            }
+            out.push((i, u, stream.kind));
+        }
+        Ok(out)
+    };
+    let mut done: Vec<(usize, imu_model::InputUnit, usize)> = Vec::new();
     if copies_snapshot(&args.read, &args.log, &args.out)? {
         // Every reading of the stream's table is corrected, those the reader drops as
         // duplicates or out of order too: a corrected log never mixes raw and corrected rows.
@@ -201,34 +228,52 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
             let mut log = imu_io_oars::read_snapshot(&args.log, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", args.log.display()))?;
             args.read.convert_and_check(&args.log, &mut log)?;
-            let kind;
-            (unit, kind) = target(&log)?;
-            let k = unit.to_si_factor().unwrap_or(1.0);
-            (stream_len, left) = imu_io_oars::map_rows(tmp, kind, |v| c.correct(&(v * k)))
-                .with_context(|| format!("writing {}", args.out.display()))?;
+            for (i, unit, kind) in targets(&log)? {
+                let k = unit.to_si_factor().unwrap_or(1.0);
+                let c = &correctors[i];
+                let (n, l) = imu_io_oars::map_rows(tmp, kind, |v| c.correct(&(v * k)))
+                    .with_context(|| format!("writing {}", args.out.display()))?;
+                left += l;
+                done.push((i, unit, n));
+            }
             Ok(())
         })?;
         if left > 0 && !quiet {
             errln!("note: {left} rows with NaN, NULL or non-numeric values were left as they were");
         }
     } else {
+        if is_csv(&args.out) && cals.len() > 1 {
+            bail!(
+                "{}: holds both sensors' calibrations and a CSV output holds one stream: pass --sensor accel or --sensor gyro (or write an SQLite log)",
+                args.calibration.display()
+            );
+        }
         write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
-            let kind;
-            (unit, kind) = target(log)?;
-            let stream = &log.streams[&kind];
-            stream_len = stream.len();
-            let corrected = stream.samples.iter().map(|s| c.correct(s)).collect();
-            Ok(vec![(stream.kind, corrected)])
+            let mut updates = Vec::new();
+            for (i, unit, kind) in targets(log)? {
+                let stream = &log.streams[&kind];
+                let corrected = stream
+                    .samples
+                    .iter()
+                    .map(|s| correctors[i].correct(s))
+                    .collect();
+                done.push((i, unit, stream.len()));
+                updates.push((stream.kind, corrected));
+            }
+            Ok(updates)
         })?;
     }
     if !quiet {
-        errln!(
-            "corrected {stream_len} {} samples ({} model; readings in {unit}, written in {}) into {}",
-            cal.sensor,
-            cal.model,
-            cal.units,
-            args.out.display()
-        );
+        for (i, unit, n) in done {
+            let cal = &cals[i];
+            errln!(
+                "corrected {n} {} samples ({} model; readings in {unit}, written in {}) into {}",
+                cal.sensor,
+                cal.model,
+                imu_model::Units::si(cal.sensor),
+                args.out.display()
+            );
+        }
     }
     Ok(())
 }

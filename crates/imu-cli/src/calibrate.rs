@@ -4,17 +4,18 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use imu_io_oars::{local_gravity, poses_for};
-use imu_lsq::{CalibrationResult, InputKind, Method, MpOptions, RlsOptions, Setup, SpsOptions};
-use imu_model::{
-    EARTH_RATE_RADPS, ErrorModel, InputUnit, ReferenceSource, STANDARD_GRAVITY_MPS2, SensorKind,
-    StaticPose,
+use imu_calibrate::device::{DeviceCalibration, SensorEntry};
+use imu_calibrate::{
+    Calibrated, Calibrator, DenoiseSettings, Gravity, GyroBiasSource, NoiseSource, RobustWeights,
+    Settings,
 };
-use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet, denoise_xyz};
+use imu_lsq::{InputKind, Method};
+use imu_model::{ErrorModel, SensorKind};
+use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
 
 use crate::input::{LogArgs, count_in, in_range, positive_up_to};
 use crate::output::Guard;
-use crate::report::{self, Outcome};
+use crate::report;
 use crate::{errln, out, outln};
 
 /// The sensor to calibrate.
@@ -136,6 +137,21 @@ pub struct WaveletArgs {
 }
 
 impl WaveletArgs {
+    /// The library's denoising settings.
+    pub fn settings(&self) -> DenoiseSettings {
+        let mut d = DenoiseSettings::default();
+        d.wavelet = self.wavelet.clone();
+        d.mode = self.mode.clone();
+        d.level = self.level;
+        d.threshold = match self.threshold {
+            ThresholdArg::Soft => "soft",
+            ThresholdArg::Hard => "hard",
+            ThresholdArg::Garrote => "garrote",
+        }
+        .into();
+        d
+    }
+
     pub fn options(&self) -> Result<DenoiseOptions> {
         Ok(DenoiseOptions {
             wavelet: Wavelet::from_name(&self.wavelet)?,
@@ -189,9 +205,20 @@ pub struct CalibrateArgs {
     /// vertical component removed.
     #[arg(long, allow_hyphen_values = true, value_parser = in_range(-90.0, 90.0))]
     pub latitude: Option<f64>,
-    /// Write the calibration (MP preferred, MD preferred) as JSON for `apply`.
+    /// Write the device calibration file (JSON, format version 2) with the preferred fit
+    /// (MP before SPS before RLS; MD before DD before RD), for `apply` and the library.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// With --out: an earlier device calibration file whose other sensor is carried into
+    /// the new one (so that one file holds both sensors; the earlier file is not changed).
+    #[arg(long, requires = "out")]
+    pub add_to: Option<PathBuf>,
+    /// With --out: the device's name (model, serial) for the file.
+    #[arg(long, requires = "out")]
+    pub device: Option<String>,
+    /// With --out: a free comment for the file.
+    #[arg(long, requires = "out")]
+    pub comment: Option<String>,
     /// Write SVG figures into this folder.
     #[arg(long)]
     pub plots: Option<PathBuf>,
@@ -208,9 +235,10 @@ pub struct CalibrateArgs {
         conflicts_with = "noise_from"
     )]
     pub sample_noise: Option<Vec<f64>>,
-    /// A still recording's noise: for RD the per-sample noise from its Allan white-noise
-    /// density (sigma = N sqrt(rate) per axis); for MD each pose mean's variance is its
-    /// Allan variance at the pose's length, which holds the serial correlation (bias
+    /// The sensor's noise: a still recording (its Allan curves) or a Kalibr `imu.yaml` (its
+    /// noise density N and random walk K). RD gets the per-sample noise N sqrt(rate) per
+    /// axis; MD each pose mean's variance at the pose's length (the Allan variance; from
+    /// Kalibr's figures N^2/tau + K^2 tau/3), which holds the serial correlation (bias
     /// instability) that the default, sample covariance over n, ignores.
     #[arg(long)]
     pub noise_from: Option<PathBuf>,
@@ -271,180 +299,89 @@ fn scale_guess_arg(s: &str) -> std::result::Result<f64, String> {
     Ok(v)
 }
 
-/// Earth's normal gravity lies in 9.780-9.832 m/s^2 at sea level; heights and anomalies
-/// widen it a little.
-const EARTH_GRAVITY_MPS2: std::ops::RangeInclusive<f64> = 9.76..=9.84;
-
-/// What the log says about Earth's rotation in each gyroscope pose: the site's latitude
-/// (`--latitude`, else the location fixes) and each pose's "up" from the accelerometer.
-pub fn earth_knowledge(
-    args: &CalibrateArgs,
-    log: &imu_io_oars::Log,
-    segments: &[imu_io_oars::StaticSegment],
-    gyro_poses: &[StaticPose],
-) -> Result<imu_lsq::EarthRateKnowledge> {
-    let latitude = match args.latitude {
-        Some(l) => Some(l),
-        None => local_gravity(&log.location)?.and_then(|g| match g.source {
-            ReferenceSource::Location { latitude_deg, .. } => Some(latitude_deg),
-            _ => None,
-        }),
-    };
-    let accel = poses_for(log, segments, SensorKind::Accelerometer);
-    let means: Vec<Option<imu_model::nalgebra::Vector3<f64>>> = gyro_poses
-        .iter()
-        .map(|g| {
-            accel.iter().find(|a| a.label == g.label).map(|a| {
-                a.samples.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / a.len() as f64
-            })
-        })
-        .collect();
-    let mut k = imu_lsq::EarthRateKnowledge::from_accelerometer(latitude, &means);
-    if args.read.unit(SensorKind::Gyroscope, log) == InputUnit::Counts {
-        k.units_per_radps = args.gyro_scale_guess.abs();
-    }
-    Ok(k)
-}
-
-/// The reference magnitude and where it came from.
-fn reference(
-    args: &CalibrateArgs,
-    log: &imu_io_oars::Log,
-    warnings: &mut Vec<String>,
-) -> Result<(f64, ReferenceSource)> {
-    if args.sensor.kind() == SensorKind::Gyroscope {
-        return Ok((EARTH_RATE_RADPS, ReferenceSource::EarthRate));
-    }
-    if args.gravity != "auto" {
-        let g: f64 = args
-            .gravity
-            .parse()
-            .ok()
-            .filter(|g: &f64| *g > 0.0 && g.is_finite())
-            .with_context(|| {
-                format!(
-                    "--gravity `{}`: give `auto` or a value in m/s^2 such as 9.7943",
-                    args.gravity
-                )
-            })?;
-        if !EARTH_GRAVITY_MPS2.contains(&g) {
-            warnings.push(format!(
-                "--gravity {g} m/s^2 is outside what Earth's surface allows (about 9.76-9.84 m/s^2); check the value and its unit"
-            ));
+impl CalibrateArgs {
+    /// The library's settings from the flags.
+    pub fn settings(&self) -> Result<Settings> {
+        let sensor = self.sensor.kind();
+        let mut s = Settings::new(sensor);
+        s.methods = match self.method {
+            MethodArg::Sps => vec![Method::Sps],
+            MethodArg::Rls => vec![Method::Rls],
+            MethodArg::Mp => vec![Method::Mp],
+            MethodArg::All => Method::ALL.to_vec(),
+            MethodArg::Rotations => vec![Method::Rotations],
+        };
+        s.inputs = match self.input {
+            InputArg::Rd => vec![InputKind::Raw],
+            InputArg::Md => vec![InputKind::Mean],
+            InputArg::Dd => vec![InputKind::Denoised],
+            InputArg::All => InputKind::ALL.to_vec(),
+        };
+        if self.method == MethodArg::Rotations {
+            s.inputs = vec![InputKind::Raw];
         }
-        return Ok((g, ReferenceSource::Given));
-    }
-    match local_gravity(&log.location)? {
-        Some(g) => {
-            let ReferenceSource::Location { latitude_deg, .. } = g.source else {
-                return Ok((g.value_mps2, g.source));
-            };
-            if let Some(h) = args.height {
-                let v = imu_model::normal_gravity_mps2(latitude_deg, h)?;
-                return Ok((
-                    v,
-                    ReferenceSource::Location {
-                        fixes: log.location.len(),
-                        latitude_deg,
-                        height_m: h,
-                    },
-                ));
-            }
-            if g.fixes_with_height == 0 {
-                warnings.push(format!(
-                    "the location fixes carry no heights: gravity {:.6} m/s^2 is computed at 0 m (each 100 m of height lowers it by about 3.1e-4 m/s^2, and the scale factors with it); give --height METRES",
-                    g.value_mps2
-                ));
-            }
-            Ok((g.value_mps2, g.source))
-        }
-        None if args.latitude.is_some() => {
-            let lat = args.latitude.unwrap_or(0.0);
-            let h = args.height.unwrap_or(0.0);
-            if args.height.is_none() {
-                warnings.push(
-                    "no location fixes and no --height: gravity at --latitude is computed at 0 m; give --height METRES".to_string(),
+        s.error_model = self.model.map(ModelArg::model);
+        s.gravity = match self.gravity.as_str() {
+            "auto" => Gravity::Auto,
+            g => Gravity::Given(g.parse().with_context(|| {
+                format!("--gravity `{g}`: give `auto` or a value in m/s^2 such as 9.7943")
+            })?),
+        };
+        s.height_m = self.height;
+        s.latitude_deg = self.latitude;
+        if let Some(v) = &self.sample_noise {
+            let [x, y, z] = v[..] else {
+                bail!(
+                    "--sample-noise takes three values, SX,SY,SZ (one per axis); {} given",
+                    v.len()
                 );
-            }
-            Ok((
-                imu_model::normal_gravity_mps2(lat, h)?,
-                ReferenceSource::Position {
-                    latitude_deg: lat,
-                    height_m: h,
-                },
-            ))
+            };
+            s.sample_noise = Some([x, y, z]);
         }
-        None => {
-            warnings.push(format!(
-                "no location fixes in the log: using standard gravity {STANDARD_GRAVITY_MPS2} m/s^2; give --gravity for your site"
-            ));
-            Ok((STANDARD_GRAVITY_MPS2, ReferenceSource::StandardGravity))
-        }
+        s.robust = match self.robust {
+            None => RobustWeights::None,
+            Some(RobustKind::Huber) => RobustWeights::Huber,
+            Some(RobustKind::Tukey) => RobustWeights::Tukey,
+        };
+        s.denoise = self.wavelet.settings();
+        s.gyro_scale_guess = self.gyro_scale_guess;
+        s.gyro_bias = match self.gyro_bias {
+            GyroBiasArg::Mp => GyroBiasSource::Mp,
+            GyroBiasArg::First => GyroBiasSource::First,
+        };
+        s.threads = self.jobs;
+        s.validate()?;
+        Ok(s)
     }
 }
 
-fn denoised(
-    poses: &[StaticPose],
-    opts: &DenoiseOptions,
-    threads: Option<usize>,
-) -> Result<Vec<StaticPose>> {
-    run_jobs(
-        poses,
-        threads,
-        |p| u32::try_from(p.len()).unwrap_or(u32::MAX),
-        |p| -> Result<StaticPose> {
-            let (s, _) = denoise_xyz(&p.samples, opts)
-                .with_context(|| format!("denoising pose `{}`", p.label))?;
-            Ok(StaticPose::new(p.label.clone(), s))
-        },
-    )?
-    .into_iter()
-    .collect()
+/// Reads a device calibration file (any version).
+pub fn read_device_file(path: &Path) -> Result<DeviceCalibration> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    DeviceCalibration::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// Runs `work` on every job on up to `threads` threads (default: the available cores), the
-/// costliest first (by `cost`); the results come back in the jobs' order.
-fn run_jobs<J: Sync, T: Send>(
-    jobs: &[J],
-    threads: Option<usize>,
-    cost: impl Fn(&J) -> u32,
-    work: impl Fn(&J) -> T + Sync,
-) -> Result<Vec<T>> {
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by_key(|&i| std::cmp::Reverse(cost(&jobs[i])));
-    let threads = threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, jobs.len().max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut slots: Vec<Option<T>> = (0..jobs.len()).map(|_| None).collect();
-    std::thread::scope(|scope| -> Result<()> {
-        let handles: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(&i) = order.get(k) else { break };
-                        done.push((i, work(&jobs[i])));
-                    }
-                    done
-                })
-            })
-            .collect();
-        for h in handles {
-            let done = h
-                .join()
-                .map_err(|_| anyhow::anyhow!("internal error: a calibration thread panicked"))?;
-            for (i, t) in done {
-                slots[i] = Some(t);
-            }
-        }
-        Ok(())
-    })?;
-    slots
-        .into_iter()
-        .map(|s| s.ok_or_else(|| anyhow::anyhow!("internal error: a calibration job did not run")))
-        .collect()
+/// The noise of `--noise-from`: a Kalibr `imu.yaml`, or a still recording.
+fn noise_source(
+    args: &CalibrateArgs,
+    sensor: SensorKind,
+    quiet: bool,
+) -> Result<Option<NoiseSource>> {
+    let Some(path) = &args.noise_from else {
+        return Ok(None);
+    };
+    let name = path.display().to_string();
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"))
+    {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
+        let k = imu_calibrate::kalibr::KalibrImu::from_yaml(&text).with_context(|| name.clone())?;
+        return Ok(Some(k.noise_source(sensor, &name)));
+    }
+    let log = args.read.read(path, quiet)?;
+    Ok(Some(NoiseSource::from_still_log(&name, &log, sensor)?))
 }
 
 /// Runs `calibrate`.
@@ -454,62 +391,29 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     guard
         .maybe_input(args.check.as_deref())
         .maybe_input(args.noise_from.as_deref())
-        .maybe_input(args.accel_calib.as_deref());
+        .maybe_input(args.accel_calib.as_deref())
+        .maybe_input(args.add_to.as_deref());
     if let Some(o) = &args.out {
         guard.output(o)?;
     }
     if let Some(d) = &args.plots {
         guard.output_dir(d)?;
     }
-    if let Some(v) = &args.sample_noise
-        && v.len() != 3
-    {
-        bail!(
-            "--sample-noise takes three values, SX,SY,SZ (one per axis); {} given",
-            v.len()
-        );
-    }
-    let sensor = args.sensor.kind();
-    let model = args
-        .model
-        .map(ModelArg::model)
-        .unwrap_or(sensor.default_model());
-    let (log, analysis, pose_warnings) = args.read.load_checked(&args.log, quiet)?;
-    let model = if args.method == MethodArg::Rotations && args.model.is_none() {
-        ErrorModel::TwelveParam
-    } else {
-        model
-    };
-    if log.stream_for(sensor).is_none() {
+    let settings = args.settings()?;
+    let sensor = settings.sensor;
+    let earlier = args.add_to.as_deref().map(read_device_file).transpose()?;
+    let rec = args.read.recording(&args.log, quiet)?;
+    if rec.log.stream_for(sensor).is_none() {
         bail!("{}: the log has no {sensor} stream", args.log.display());
     }
-    let mut warnings = pose_warnings;
-    let (r, source) = reference(args, &log, &mut warnings)?;
     if verbose {
-        for e in &analysis.excluded {
-            warnings.push(format!(
-                "excluded {:.1}-{:.1} s ({:?}{})",
-                e.start_ns as f64 * 1e-9,
-                e.end_ns as f64 * 1e-9,
-                e.reason,
-                e.stream.map(|s| format!(", {s}")).unwrap_or_default()
-            ));
-        }
-    } else if let Some(line) = exclusion_summary(&analysis.excluded) {
-        warnings.push(line);
-    }
-    for f in &analysis.findings {
-        warnings.push(format!("log finding: {}", report::finding_text(f)));
-    }
-    let mut poses = poses_for(&log, analysis.segmentation.for_sensor(sensor), sensor);
-    if verbose {
-        let n: usize = log.streams.values().map(|s| s.len()).sum();
-        let rm = &analysis.segmentation.removed;
+        let n: usize = rec.log.streams.values().map(|s| s.len()).sum();
+        let rm = &rec.analysis.segmentation.removed;
         errln!(
-            "read {n} samples in {} streams; {} excluded stretches; {} findings; reference {r} ({source})",
-            log.streams.len(),
-            analysis.excluded.len(),
-            analysis.findings.len()
+            "read {n} samples in {} streams; {} excluded stretches; {} findings",
+            rec.log.streams.len(),
+            rec.analysis.excluded.len(),
+            rec.analysis.findings.len()
         );
         errln!(
             "poses: the accelerometer was still in {} spans; {} fell in excluded stretches, {} were shorter than {} s after trimming: {} accelerometer segments; the gyroscope moved in {} of them: {} segments with both still; {} {sensor} poses used",
@@ -517,260 +421,153 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             rm.by_exclusions,
             rm.too_short,
             args.read.min_duration,
-            analysis.segmentation.accel_segments.len(),
+            rec.analysis.segmentation.accel_segments.len(),
             rm.gyroscope_moving,
-            analysis.segmentation.segments.len(),
-            poses.len()
+            rec.analysis.segmentation.segments.len(),
+            rec.poses(sensor).len()
         );
     }
-    if poses.is_empty() {
-        bail!(
+    let check = args
+        .check
+        .as_deref()
+        .map(|p| args.read.recording(p, quiet))
+        .transpose()?;
+    let noise = noise_source(args, sensor, quiet)?;
+    let accel_calibration = match &args.accel_calib {
+        Some(p) => {
+            let c = read_device_file(p)?
+                .sensor_calibration(SensorKind::Accelerometer)
+                .with_context(|| {
+                    format!(
+                        "{}: --accel-calib needs the accelerometer's calibration",
+                        p.display()
+                    )
+                })?;
+            Some(c.calibration)
+        }
+        None => None,
+    };
+    let mut calibrator = Calibrator::new(&settings);
+    if let Some(c) = &check {
+        calibrator = calibrator.check(c);
+    }
+    if let Some(n) = &noise {
+        calibrator = calibrator.noise(n);
+    }
+    if let Some(c) = &accel_calibration {
+        calibrator = calibrator.accelerometer(c);
+    }
+    let single_md = settings.inputs == [InputKind::Mean] && settings.methods != [Method::Rotations];
+    let spin = crate::progress::spinner(
+        quiet || single_md,
+        &format!("{} fits", settings.methods.len() * settings.inputs.len()),
+    );
+    let started = std::time::Instant::now();
+    let run = calibrator.run(&rec).map_err(|e| match e {
+        imu_calibrate::CalibrateError::NoPoses { .. } => anyhow::anyhow!(
             "{}: no static segments found; the phone must lie still for at least {} s in each pose (see `imu-calib inspect`)",
             args.log.display(),
             args.read.min_duration
-        );
-    }
-    let check_poses = match &args.check {
-        Some(p) => {
-            let (clog, ca) = args.read.load(p, quiet)?;
-            let cp = poses_for(&clog, ca.segmentation.for_sensor(sensor), sensor);
-            if cp.is_empty() {
-                bail!("{}: the check log has no static segments", p.display());
-            }
-            cp
-        }
-        None => Vec::new(),
-    };
-    if args.method == MethodArg::Rotations {
-        let o = crate::rotations::run(args, &log, &analysis, model, &mut warnings, quiet)?;
-        let ctx = report::Context {
-            sensor,
-            model: o.result.as_ref().map(|r| r.model).unwrap_or(model),
-            units: args.read.unit(sensor, &log).calibration_units(sensor),
-            input_unit: args.read.unit(sensor, &log),
-            reference: f64::NAN,
-            source: ReferenceSource::AccelerometerDirections,
-            warnings: warnings.clone(),
-        };
-        let outcomes = vec![o];
-        if let Err(e) = &outcomes[0].result {
-            print_results(args, &ctx, &outcomes, quiet)?;
-            bail!("the rotation method could not run: {e}");
-        }
-        if let Some(out) = &args.out {
-            write_out(&mut guard, out, &ctx, &outcomes[0])?;
-        }
-        return print_results(args, &ctx, &outcomes, quiet);
-    }
-    let methods: Vec<Method> = match args.method {
-        MethodArg::Sps => vec![Method::Sps],
-        MethodArg::Rls => vec![Method::Rls],
-        MethodArg::Mp => vec![Method::Mp],
-        MethodArg::All => Method::ALL.to_vec(),
-        MethodArg::Rotations => unreachable!("handled above"),
-    };
-    let inputs: Vec<InputKind> = match args.input {
-        InputArg::Rd => vec![InputKind::Raw],
-        InputArg::Md => vec![InputKind::Mean],
-        InputArg::Dd => vec![InputKind::Denoised],
-        InputArg::All => InputKind::ALL.to_vec(),
-    };
-    let dd_opts = args.wavelet.options()?;
-    let (sample_noise, allan) = match sample_noise(args, sensor, quiet, &mut warnings)? {
-        Some((s, curves)) => (Some(s), curves),
-        None => (None, None),
-    };
-    // With a still log, each pose mean's variance is the Allan variance at the pose's length,
-    // which holds the sensor's serial correlation (bias instability): MD weighs by it (and
-    // the robust shift test judges a pose's mean by it). Set on the poses themselves, no copy.
-    if let (Some(curves), Some(stream)) = (&allan, log.stream_for(sensor)) {
-        let rate = imu_io_oars::stream_stats(stream).map_or(f64::NAN, |st| st.rate_hz);
-        let mut beyond = 0;
-        for p in &mut poses {
-            let tau = p.len() as f64 / rate;
-            let mut var = imu_model::nalgebra::Vector3::zeros();
-            for (a, curve) in curves.iter().enumerate() {
-                let (adev, clamped) = adev_at(curve, tau);
-                beyond += usize::from(clamped);
-                var[a] = adev * adev;
-            }
-            p.mean_covariance = Some(imu_model::nalgebra::Matrix3::from_diagonal(&var));
-        }
-        if inputs.contains(&InputKind::Mean) {
-            warnings.push(format!(
-                "MD weights: each pose mean's variance is the Allan variance of {} at the pose's length (instead of the sample covariance over n)",
-                args.noise_from.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
-            ));
-            if beyond > 0 {
-                warnings.push(
-                    "some poses are longer than the still log's longest cluster time: their variance is the last point's (record the still log longer)".to_string(),
-                );
-            }
-        }
-    }
-    let input_unit = args.read.unit(sensor, &log);
-    let units = input_unit.calibration_units(sensor);
-    let robust = match args.robust {
-        None => imu_lsq::Robust::None,
-        Some(RobustKind::Huber) => imu_lsq::Robust::HUBER,
-        Some(RobustKind::Tukey) => imu_lsq::Robust::TUKEY,
-    };
-    // Every method x input is one job. The DD samples are denoised once, before the fits.
-    let jobs: Vec<(Method, InputKind)> = methods
-        .iter()
-        .flat_map(|m| inputs.iter().map(move |i| (*m, *i)))
-        .collect();
-    let denoised_poses: Option<std::result::Result<Vec<StaticPose>, String>> = inputs
-        .contains(&InputKind::Denoised)
-        .then(|| denoised(&poses, &dd_opts, args.jobs).map_err(|e| format!("{e:#}")));
-    let earth = if sensor == SensorKind::Gyroscope && model == ErrorModel::BiasOnly {
-        Some(earth_knowledge(
-            args,
-            &log,
-            &analysis.segmentation.segments,
-            &poses,
-        )?)
-    } else {
-        None
-    };
-    let fit_one = |method: Method, input: InputKind| -> Result<CalibrationResult> {
-        if sensor == SensorKind::Gyroscope && method != Method::Mp {
-            bail!(
-                "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
-            );
-        }
-        // Check data are always judged on their raw samples.
-        let fit: &[StaticPose] = match (input, &denoised_poses) {
-            (InputKind::Denoised, Some(Ok(d))) => d,
-            (InputKind::Denoised, Some(Err(e))) => bail!("{e}"),
-            _ => &poses,
-        };
-        let setup = Setup {
-            model,
-            input,
-            check_poses: &check_poses,
-            sample_noise,
-            robust,
-            ..Setup::new(sensor, r)
-        };
-        Ok(match method {
-            Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
-            Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
-            Method::Mp => {
-                let mut o = MpOptions::default();
-                o.iteration.threads = args.jobs.unwrap_or(0);
-                match &earth {
-                    // The gyroscope bias: the estimate the data support.
-                    Some(k) => {
-                        let mut g = imu_lsq::GyroBiasOptions::default();
-                        g.mp = o;
-                        imu_lsq::gyro_bias(fit, &setup, k, &g)
-                    }
-                    None => imu_lsq::mp(fit, &setup, &o),
-                }
-            }
-            Method::Rotations => unreachable!("handled above"),
-        }?)
-    };
-    let spin = crate::progress::spinner(
-        quiet || inputs == [InputKind::Mean],
-        &format!("{} fits", jobs.len()),
-    );
-    // Rough relative costs, so that the long fits start first: MP > RLS > SPS, samples > means.
-    let cost = |&(m, i): &(Method, InputKind)| {
-        let m = match m {
-            Method::Mp => 3,
-            Method::Rls => 2,
-            _ => 1,
-        };
-        m * if i == InputKind::Mean { 1 } else { 10 }
-    };
-    let results = run_jobs(&jobs, args.jobs, cost, |&(method, input)| {
-        let started = std::time::Instant::now();
-        let result = fit_one(method, input);
-        if verbose {
-            errln!(
-                "{method}/{input}: {} in {:.1} ms",
-                if result.is_ok() { "done" } else { "failed" },
-                started.elapsed().as_secs_f64() * 1e3
-            );
-        }
-        result.map_err(|e| format!("{e:#}"))
+        ),
+        e => e.into(),
     })?;
     if let Some(s) = spin {
         s.finish_and_clear();
     }
-    let outcomes: Vec<Outcome> = jobs
-        .iter()
-        .zip(results)
-        .map(|(&(method, input), result)| Outcome {
-            method,
-            input,
-            result,
-        })
-        .collect();
-    let ran: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_ok()).collect();
-    let ctx = report::Context {
-        sensor,
-        model,
-        units,
-        input_unit,
-        reference: r,
-        source: source.clone(),
-        warnings: warnings.clone(),
-    };
+    if verbose {
+        errln!(
+            "reference {} ({}); {} fits in {:.1} ms",
+            run.report
+                .reference_magnitude
+                .map_or("-".to_string(), |r| r.to_string()),
+            run.report.reference_source,
+            run.report.fits.len(),
+            started.elapsed().as_secs_f64() * 1e3
+        );
+        for e in &run.report.exclusions {
+            errln!(
+                "excluded {:.1}-{:.1} s ({}{})",
+                e.start_s,
+                e.end_s,
+                e.reason,
+                e.stream
+                    .as_ref()
+                    .map(|s| format!(", {s}"))
+                    .unwrap_or_default()
+            );
+        }
+    }
+    let mut notes = run.report.warnings.clone();
+    if !verbose && let Some(line) = exclusion_summary(&rec.analysis.excluded) {
+        notes.push(line);
+    }
+    notes.extend(
+        run.report
+            .findings
+            .iter()
+            .map(|f| format!("log finding: {f}")),
+    );
     if !quiet {
-        for w in &warnings {
+        for w in &notes {
             errln!("warning: {w}");
         }
     }
     if let Some(dir) = &args.plots {
-        crate::plots::write_all(&mut guard, dir, &ctx, &outcomes, &poses)
+        crate::plots::write_all(&mut guard, dir, &run)
             .with_context(|| format!("writing plots to {}", dir.display()))?;
         if !quiet {
             errln!("plots written to {}", dir.display());
         }
     }
-    if ran.is_empty() {
-        let reasons: Vec<String> = outcomes
-            .iter()
-            .filter_map(|o| {
-                o.result
-                    .as_ref()
-                    .err()
-                    .map(|e| format!("{}/{}: {e}", o.method, o.input))
-            })
-            .collect();
-        print_results(args, &ctx, &outcomes, quiet)?;
+    let Some(best) = run.report.best() else {
+        let reasons = run.report.failures();
+        print_results(args, &run, &notes, quiet)?;
+        if settings.methods == [Method::Rotations] {
+            bail!(
+                "the rotation method could not run: {}",
+                reasons.join("; ").trim_start_matches("rotations/rd: ")
+            );
+        }
         bail!("no method could run: {}", reasons.join("; "));
-    }
+    };
     if let Some(out) = &args.out {
-        let best = preferred(&ran);
-        write_out(&mut guard, out, &ctx, best)?;
+        let mut dev = earlier.unwrap_or_default();
+        dev.format_version = imu_calibrate::device::DEVICE_FORMAT_VERSION;
+        dev.tool = imu_calibrate::Tool::this();
+        dev.created = DeviceCalibration::new().created;
+        if args.device.is_some() {
+            dev.device = args.device.clone();
+        }
+        if args.comment.is_some() {
+            dev.comment = args.comment.clone();
+        }
+        dev.set(sensor, SensorEntry::from_fit(best, &run.report.recording)?);
+        guard.write_bytes(out, dev.to_json().as_bytes())?;
         if !quiet {
             errln!(
-                "wrote the {}/{} calibration to {}",
+                "wrote the {}/{} {sensor} calibration to {}",
                 best.method,
                 best.input,
                 out.display()
             );
         }
     }
-    print_results(args, &ctx, &outcomes, quiet)
+    print_results(args, &run, &notes, quiet)
 }
 
-/// The table or the JSON on standard output (after the files: a reader that closes the
-/// pipe early costs no output file).
+/// The table or the JSON report on standard output (after the files: a reader that closes
+/// the pipe early costs no output file).
 fn print_results(
     args: &CalibrateArgs,
-    ctx: &report::Context,
-    outcomes: &[Outcome],
+    run: &Calibrated,
+    notes: &[String],
     quiet: bool,
 ) -> Result<()> {
     if args.json {
-        outln!("{}", report::json(ctx, outcomes)?)
+        outln!("{}", serde_json::to_string_pretty(&run.report)?)
     } else {
-        out!("{}", report::table(ctx, outcomes, !quiet))
+        let _ = notes;
+        out!("{}", report::table(&run.report, !quiet))
     }
 }
 
@@ -793,93 +590,4 @@ fn exclusion_summary(excluded: &[imu_io_oars::Excluded]) -> Option<String> {
         excluded.len(),
         kinds.join(", ")
     ))
-}
-
-/// The Allan deviation of a curve at `tau`, interpolated log-log between its points; the
-/// nearest end (and `true`) outside them.
-fn adev_at(a: &imu_allan::AllanDeviation, tau: f64) -> (f64, bool) {
-    let (t, d) = (&a.tau_s, &a.adev);
-    if t.is_empty() {
-        return (f64::NAN, true);
-    }
-    if tau <= t[0] {
-        return (d[0], tau < t[0]);
-    }
-    for i in 1..t.len() {
-        if tau <= t[i] {
-            let u = (tau.ln() - t[i - 1].ln()) / (t[i].ln() - t[i - 1].ln());
-            return ((d[i - 1].ln() * (1.0 - u) + d[i].ln() * u).exp(), false);
-        }
-    }
-    (d[d.len() - 1], true)
-}
-
-/// Allan curves of the three axes of a still log.
-type AllanCurves = Vec<imu_allan::AllanDeviation>;
-
-/// The per-sample noise from `--sample-noise` or `--noise-from` (with the still log's Allan
-/// curves, for the MD weights).
-fn sample_noise(
-    args: &CalibrateArgs,
-    sensor: SensorKind,
-    quiet: bool,
-    warnings: &mut Vec<String>,
-) -> Result<Option<(imu_model::nalgebra::Vector3<f64>, Option<AllanCurves>)>> {
-    if let Some(v) = &args.sample_noise {
-        return Ok(Some((
-            imu_model::nalgebra::Vector3::new(v[0], v[1], v[2]),
-            None,
-        )));
-    }
-    let Some(path) = &args.noise_from else {
-        return Ok(None);
-    };
-    let log = args.read.read(path, quiet)?;
-    let s = log
-        .stream_for(sensor)
-        .with_context(|| format!("{}: no {sensor} stream", path.display()))?;
-    let st = imu_io_oars::stream_stats(s).context("the still log has fewer than two samples")?;
-    let mut sigma = imu_model::nalgebra::Vector3::zeros();
-    let mut curves = Vec::with_capacity(3);
-    for axis in 0..3 {
-        let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
-        let a = imu_allan::overlapping_adev(&y, st.rate_hz, imu_allan::Taus::Octave)?;
-        sigma[axis] = imu_allan::fit_noise(&a).white_noise_density * st.rate_hz.sqrt();
-        curves.push(a);
-    }
-    warnings.push(format!(
-        "sample noise from the Allan white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
-        path.display(),
-        sigma.x,
-        sigma.y,
-        sigma.z
-    ));
-    Ok(Some((sigma, Some(curves))))
-}
-
-/// MP before SPS before RLS; MD before DD before RD.
-fn preferred<'a>(ran: &[&'a Outcome]) -> &'a Outcome {
-    let rank = |o: &Outcome| {
-        let m = match o.method {
-            Method::Mp | Method::Rotations => 0,
-            Method::Sps => 1,
-            Method::Rls => 2,
-        };
-        let i = match o.input {
-            InputKind::Mean => 0,
-            InputKind::Denoised => 1,
-            InputKind::Raw => 2,
-        };
-        m * 3 + i
-    };
-    ran.iter()
-        .min_by_key(|o| rank(o))
-        .copied()
-        .unwrap_or(ran[0])
-}
-
-fn write_out(guard: &mut Guard, path: &Path, ctx: &report::Context, o: &Outcome) -> Result<()> {
-    let v = report::outcome_json(ctx, o)?;
-    let text = serde_json::to_string_pretty(&v)? + "\n";
-    guard.write_bytes(path, text.as_bytes())
 }

@@ -25,9 +25,10 @@ pub struct InspectArgs {
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
-    let (log, a, pose_warnings) = args.read.load_checked(&args.log, quiet)?;
+    let rec = args.read.recording(&args.log, quiet)?;
+    let (log, a, pose_warnings) = (&rec.log, &rec.analysis, &rec.warnings);
     if !quiet {
-        for w in &pose_warnings {
+        for w in pose_warnings {
             crate::errln!("warning: {w}");
         }
     }

@@ -14,7 +14,6 @@ mod output;
 mod plots;
 mod progress;
 mod report;
-mod rotations;
 
 use std::process::ExitCode;
 
@@ -58,7 +57,7 @@ enum Command {
     #[command(
         after_help = "Example:\n  imu-calib calibrate fixtures/example.sqlite --sensor accel --method all --input all\n  imu-calib calibrate fixtures/example.sqlite --sensor accel --out accel.json"
     )]
-    Calibrate(calibrate::CalibrateArgs),
+    Calibrate(Box<calibrate::CalibrateArgs>),
     /// Correct a log with a calibration.
     #[command(
         after_help = "Example:\n  imu-calib apply accel.json fixtures/example.sqlite --out corrected.sqlite"

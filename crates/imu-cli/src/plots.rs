@@ -4,24 +4,20 @@
 use std::path::Path;
 
 use anyhow::Result;
+use imu_calibrate::{Calibrated, Fit};
 use imu_lsq::CalibrationResult;
-use imu_model::StaticPose;
-
-use crate::report::{Context, Outcome};
 
 /// Writes every figure into `dir`.
-pub fn write_all(
-    guard: &mut crate::output::Guard,
-    dir: &Path,
-    ctx: &Context,
-    outcomes: &[Outcome],
-    poses: &[StaticPose],
-) -> Result<()> {
+pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated) -> Result<()> {
+    let poses = &run.poses;
     std::fs::create_dir_all(dir)?;
     let mut files = Vec::new();
-    let runs: Vec<(&Outcome, &CalibrationResult)> = outcomes
+    let runs: Vec<(&Fit, &CalibrationResult)> = run
+        .report
+        .fits
         .iter()
-        .filter_map(|o| o.result.as_ref().ok().map(|r| (o, r)))
+        .zip(&run.results)
+        .filter_map(|(o, r)| r.as_ref().map(|r| (o, r)))
         .collect();
     for (o, _) in &runs {
         let tag = format!("{}_{}", o.method, o.input);
@@ -51,7 +47,7 @@ pub fn write_all(
                 ),
                 &format!(
                     "residual ({})",
-                    match ctx.sensor {
+                    match run.report.sensor {
                         imu_model::SensorKind::Accelerometer => "m/s^2",
                         imu_model::SensorKind::Gyroscope => "rad/s",
                     }
@@ -73,7 +69,11 @@ pub fn write_all(
             .map(|(o, r)| (format!("{}/{}", o.method, o.input), *r))
             .collect();
         guard.write(&dir.join("parameters.svg"), |p| {
-            Ok(imu_plot::parameters(p, ctx.units.symbol(), &labelled)?)
+            Ok(imu_plot::parameters(
+                p,
+                run.report.units.symbol(),
+                &labelled,
+            )?)
         })?;
     }
     Ok(())

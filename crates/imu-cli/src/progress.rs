@@ -17,6 +17,15 @@ pub fn bar(quiet: bool) -> Option<ProgressBar> {
     Some(b)
 }
 
+/// Moves a bar (if any) to `done` of `total` rows of `table`.
+pub fn advance(bar: &Option<ProgressBar>, table: &str, done: u64, total: u64) {
+    if let Some(b) = bar {
+        b.set_length(total);
+        b.set_position(done);
+        b.set_message(table.to_string());
+    }
+}
+
 /// A spinner for work of unknown length, or `None`.
 pub fn spinner(quiet: bool, msg: &str) -> Option<ProgressBar> {
     if quiet || !std::io::stderr().is_terminal() {

@@ -1,169 +1,12 @@
-//! Presenting results: the comparison table (the shape of the paper's tables 3 and 4) and
-//! the stable JSON.
+//! Presenting a calibration report: the comparison table (the shape of the paper's tables
+//! 3 and 4). The JSON is the library's report, serialised.
 
-use anyhow::Result;
+use imu_calibrate::{CalibrationReport, Estimate};
 use imu_io_oars::Finding;
-use imu_lsq::{CalibrationResult, InputKind, Method};
-use imu_model::{ErrorModel, ReferenceSource, SensorKind, Units};
-use serde::Serialize;
-use serde::ser::SerializeMap;
+use imu_model::{SensorKind, Units};
 use serde_json::Value;
 
-/// What every result of one `calibrate` run shares.
-pub struct Context {
-    pub sensor: SensorKind,
-    pub model: ErrorModel,
-    pub units: Units,
-    /// The unit the log's readings were declared or found in (before conversion to SI).
-    pub input_unit: imu_model::InputUnit,
-    pub reference: f64,
-    pub source: ReferenceSource,
-    pub warnings: Vec<String>,
-}
-
-/// One method on one input: a result, or why it could not run.
-pub struct Outcome {
-    pub method: Method,
-    pub input: InputKind,
-    pub result: std::result::Result<CalibrationResult, String>,
-}
-
-struct Named<'a>(Vec<(&'a str, f64)>);
-
-impl Serialize for Named<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            m.serialize_entry(k, v)?;
-        }
-        m.end()
-    }
-}
-
-#[derive(Serialize)]
-struct Correlation<'a> {
-    names: &'a [&'static str],
-    matrix: Vec<Vec<f64>>,
-}
-
-#[derive(Serialize)]
-struct CalibrationJson<'a> {
-    sensor: SensorKind,
-    method: &'static str,
-    input: &'static str,
-    model: ErrorModel,
-    units: Units,
-    input_units: imu_model::InputUnit,
-    reference_magnitude: f64,
-    reference_source: String,
-    parameters: Named<'a>,
-    std: Named<'a>,
-    correlation: Correlation<'a>,
-    sigma0: f64,
-    redundancy: usize,
-    iterations: usize,
-    converged: bool,
-    condition_number: f64,
-    poses_used: usize,
-    samples_used: usize,
-    rmse_fit: f64,
-    rmse_check: Option<f64>,
-    variance_test: Option<Value>,
-    robust: String,
-    faces: Vec<(String, String)>,
-    reliability: Vec<Value>,
-    warnings: Vec<String>,
-}
-
-#[derive(Serialize)]
-struct FailedJson<'a> {
-    sensor: SensorKind,
-    method: &'static str,
-    input: &'static str,
-    model: ErrorModel,
-    error: &'a str,
-}
-
-/// The JSON of one outcome.
-pub fn outcome_json(ctx: &Context, o: &Outcome) -> Result<Value> {
-    Ok(match &o.result {
-        Err(e) => serde_json::to_value(FailedJson {
-            sensor: ctx.sensor,
-            method: o.method.short_name(),
-            input: o.input.short_name(),
-            model: ctx.model,
-            error: e,
-        })?,
-        Ok(r) => {
-            let names = r.model.param_names();
-            let mut warnings = ctx.warnings.clone();
-            warnings.extend(r.warnings.iter().map(|w| w.to_string()));
-            let n = names.len();
-            serde_json::to_value(CalibrationJson {
-                sensor: r.sensor,
-                method: o.method.short_name(),
-                input: o.input.short_name(),
-                model: r.model,
-                units: ctx.units,
-                input_units: ctx.input_unit,
-                reference_magnitude: r.reference_magnitude,
-                reference_source: ctx.source.to_string(),
-                parameters: Named(
-                    names
-                        .iter()
-                        .copied()
-                        .zip(r.params.iter().copied())
-                        .collect(),
-                ),
-                std: Named(names.iter().copied().zip(r.std.iter().copied()).collect()),
-                correlation: Correlation {
-                    names,
-                    matrix: (0..n)
-                        .map(|i| (0..n).map(|j| r.correlation[(i, j)]).collect())
-                        .collect(),
-                },
-                sigma0: r.sigma0,
-                redundancy: r.redundancy,
-                iterations: r.iterations,
-                converged: r.converged,
-                condition_number: r.condition_number,
-                poses_used: r.poses_used,
-                samples_used: r.samples_used,
-                rmse_fit: r.rmse_fit,
-                rmse_check: r.rmse_check,
-                variance_test: r.variance_test.map(|t| serde_json::json!({"statistic": t.statistic, "dof": t.dof, "p_value": t.p_value, "p_value_lower": t.p_value_lower})),
-                robust: r.robust.to_string(),
-                faces: r
-                    .faces
-                    .iter()
-                    .map(|(f, l)| (f.to_string(), l.clone()))
-                    .collect(),
-                reliability: r
-                    .reliability
-                    .iter()
-                    .map(|p| {
-                        serde_json::json!({"pose": p.label, "redundancy": p.redundancy, "w": p.w,
-                        "mdb": p.mdb.is_finite().then_some(p.mdb)})
-                    })
-                    .collect(),
-                warnings,
-            })?
-        }
-    })
-}
-
-/// One object for one outcome, an array for several.
-pub fn json(ctx: &Context, outcomes: &[Outcome]) -> Result<String> {
-    let values = outcomes
-        .iter()
-        .map(|o| outcome_json(ctx, o))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(if values.len() == 1 {
-        serde_json::to_string_pretty(&values[0])?
-    } else {
-        serde_json::to_string_pretty(&values)?
-    })
-}
+pub use imu_calibrate::finding_text;
 
 fn unit_of(name: &str, units: Units) -> String {
     if name.starts_with('b') {
@@ -193,42 +36,43 @@ fn sig(v: f64) -> String {
     }
 }
 
-/// The comparison table.
-/// The comparison table; `notes` adds the warnings under it (not with `-q`).
-pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
+/// The comparison table; `notes_too` adds the warnings under it (not with `-q`).
+pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
+    let outcomes = &report.fits;
     let mut s = String::new();
-    let what = match ctx.sensor {
+    let what = match report.sensor {
         SensorKind::Accelerometer => "accelerometer",
         SensorKind::Gyroscope => "gyroscope",
     };
-    let readings = match ctx.input_unit {
+    let readings = match report.input_units {
         imu_model::InputUnit::Counts => ", readings in raw counts".to_string(),
-        u if u == imu_model::InputUnit::si(ctx.sensor) => String::new(),
-        u => format!(", readings in {u} converted to {}", ctx.units),
+        u if u == imu_model::InputUnit::si(report.sensor) => String::new(),
+        u => format!(", readings in {u} converted to {}", report.units),
     };
     let what = format!("{what}{readings}");
-    if !ctx.reference.is_finite() {
+    let reference = report.reference_magnitude.unwrap_or(f64::NAN);
+    if !reference.is_finite() {
         s += &format!(
             "{what}, {} model, from the rotations between still poses (reference: the calibrated accelerometer's gravity directions)\n\n",
-            ctx.model
+            report.model
         );
     } else {
         s += &format!(
             "{what}, {} model, reference {} {} ({})\n\n",
-            ctx.model,
-            sig(ctx.reference),
-            match ctx.sensor {
+            report.model,
+            sig(reference),
+            match report.sensor {
                 SensorKind::Accelerometer => "m/s^2",
                 SensorKind::Gyroscope => "rad/s",
             },
-            ctx.source
+            report.reference_source
         );
     }
     if let Some(r) = outcomes
         .iter()
-        .filter_map(|o| o.result.as_ref().ok())
-        .map(|r| r.robust)
-        .find(|r| *r != imu_lsq::Robust::None)
+        .filter_map(|o| o.estimate.as_ref())
+        .map(|e| e.robust.clone())
+        .find(|r| r != "none")
     {
         s.insert_str(s.len() - 2, &format!("; robust weights: {r}"));
     }
@@ -239,18 +83,25 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
         s += &format!("{:>w$}", format!("{}/{}", o.method, o.input));
     }
     s += "\n";
-    for (i, name) in ctx.model.param_names().iter().enumerate() {
-        s += &format!("{:<w0$}", format!("{name} ({})", unit_of(name, ctx.units)));
+    for (i, name) in report.model.param_names().iter().enumerate() {
+        s += &format!(
+            "{:<w0$}",
+            format!("{name} ({})", unit_of(name, report.units))
+        );
         for o in outcomes {
-            let cell = match &o.result {
-                Ok(r) => format!("{} ± {}", sig(r.params[i]), sig(r.std[i])),
-                Err(_) => "—".into(),
+            let cell = match &o.estimate {
+                Some(e) => format!(
+                    "{} ± {}",
+                    sig(e.parameters.0.get(i).map_or(f64::NAN, |p| p.1)),
+                    sig(e.std.0.get(i).map_or(f64::NAN, |p| p.1))
+                ),
+                None => "—".into(),
             };
             s += &format!("{cell:>w$}");
         }
         s += "\n";
     }
-    type Row = (&'static str, fn(&CalibrationResult) -> String);
+    type Row = (&'static str, fn(&Estimate) -> String);
     let rows: [Row; 8] = [
         ("RMSE check", |r| {
             r.rmse_check
@@ -282,9 +133,9 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
     for (label, f) in rows {
         s += &format!("{label:<w0$}");
         for o in outcomes {
-            let cell = match &o.result {
-                Ok(r) => f(r),
-                Err(_) => "—".into(),
+            let cell = match &o.estimate {
+                Some(e) => f(e),
+                None => "—".into(),
             };
             s += &format!("{cell:>w$}");
         }
@@ -299,17 +150,13 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
     };
     for o in outcomes {
         let tag = format!("{}/{}", o.method, o.input);
-        match &o.result {
-            Err(e) => add(format!("could not run: {e}"), tag),
-            Ok(r) => {
-                let left: Vec<&str> = r
-                    .warnings
-                    .iter()
-                    .filter_map(|w| match w {
-                        imu_lsq::Warning::PoseLeftOut { label, .. } => Some(label.as_str()),
-                        _ => None,
-                    })
-                    .collect();
+        match (&o.estimate, &o.error) {
+            (None, e) => add(
+                format!("could not run: {}", e.as_deref().unwrap_or("?")),
+                tag,
+            ),
+            (Some(r), _) => {
+                let left: Vec<&str> = r.poses_left_out.iter().map(String::as_str).collect();
                 if !left.is_empty() {
                     add(
                         format!(
@@ -320,12 +167,8 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
                         tag.clone(),
                     );
                 }
-                for wn in r
-                    .warnings
-                    .iter()
-                    .filter(|w| !matches!(w, imu_lsq::Warning::PoseLeftOut { .. }))
-                {
-                    add(wn.to_string(), tag.clone());
+                for wn in &r.warnings {
+                    add(wn.clone(), tag.clone());
                 }
             }
         }
@@ -337,65 +180,6 @@ pub fn table(ctx: &Context, outcomes: &[Outcome], notes_too: bool) -> String {
         }
     }
     s
-}
-
-/// One line for a finding.
-pub fn finding_text(f: &Finding) -> String {
-    match f {
-        Finding::NonFiniteRows {
-            stream,
-            count,
-            first_ns,
-        } => {
-            format!(
-                "{stream}: {count} rows with NaN/inf/NULL values dropped (first at {first_ns} ns)"
-            )
-        }
-        Finding::OutOfRangeRows {
-            stream,
-            count,
-            first_ns,
-            largest,
-        } => {
-            format!(
-                "{stream}: {count} rows with values beyond any sensor's range (up to {largest:.3e}) dropped (first at {first_ns} ns)"
-            )
-        }
-        Finding::DuplicateTimestamps {
-            stream,
-            count,
-            first_ns,
-        } => {
-            format!("{stream}: {count} rows repeating a timestamp dropped (first at {first_ns} ns)")
-        }
-        Finding::BackwardTimestamps {
-            stream,
-            count,
-            first_ns,
-        } => {
-            format!("{stream}: {count} rows stepping back in time dropped (first at {first_ns} ns)")
-        }
-        Finding::UnreadableRecords {
-            record,
-            count,
-            first_line,
-            detail,
-        } => format!(
-            "{count} `{record}` records could not be read and were left out (first at line {first_line}: {detail})"
-        ),
-        Finding::Gap {
-            stream,
-            start_ns,
-            end_ns,
-        } => {
-            format!(
-                "{stream}: gap of {:.3} s at {:.3} s",
-                (end_ns - start_ns) as f64 * 1e-9,
-                *start_ns as f64 * 1e-9
-            )
-        }
-        _ => format!("{f:?}"),
-    }
 }
 
 /// `(kind, stream, time_ns, count)` of a finding for the inspect JSON.

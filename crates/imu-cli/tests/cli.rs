@@ -1,5 +1,7 @@
 //! End-to-end tests of the built `imu-calib` binary on the shipped example logs.
 
+mod common;
+use common::fits;
 use std::path::PathBuf;
 
 use assert_cmd::Command;
@@ -22,7 +24,7 @@ fn run_json(args: &[&str]) -> Value {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    fits(serde_json::from_slice(&out.stdout).unwrap())
 }
 
 fn truth() -> Value {
@@ -93,12 +95,21 @@ fn mp_md_recovers_the_synthetic_truth() {
     assert!((rc - 0.012).abs() < 0.002, "rmse_check {rc}");
     let names = v["correlation"]["names"].as_array().unwrap();
     assert_eq!(names.len(), 9);
+    // The report names the stretches it kept out (the example's screen-off stretch).
+    let out = cli()
+        .args(["calibrate", fixture("example.sqlite").to_str().unwrap()])
+        .args(["--sensor", "accel", "--json", "-q"])
+        .output()
+        .unwrap();
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(
-        v["warnings"]
+        report["exclusions"]
             .as_array()
             .unwrap()
             .iter()
-            .any(|w| w.as_str().unwrap().contains("ScreenOff"))
+            .any(|e| e["reason"] == "ScreenOff"),
+        "{}",
+        report["exclusions"]
     );
 }
 
@@ -893,7 +904,7 @@ fn md_weights_from_a_still_logs_allan_variance() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let allan: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let allan: Value = fits(serde_json::from_slice(&out.stdout).unwrap());
     let (a, b) = (
         plain["sigma0"].as_f64().unwrap(),
         allan["sigma0"].as_f64().unwrap(),

@@ -1,6 +1,6 @@
-//! `docs/json.md` and the JSON `calibrate --json` prints are one: the test reads the
-//! documented table and checks real output against it, both ways, and the values where the
-//! table lists them.
+//! `docs/json.md` and the JSON `imu-calib` writes are one: the test reads each documented
+//! table (the report, each fit, the device file, each sensor of it) and checks real output
+//! against it, both ways, and the values where the table lists them.
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -12,11 +12,15 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// `key -> listed values` from the table rows of docs/json.md (`| `key` | ... |`).
-fn documented() -> Vec<(String, Vec<String>)> {
+/// `key -> listed values` from the table rows of docs/json.md (`| `key` | ... |`) of the
+/// `n`th table (0: the report, 1: each fit, 2: the device file, 3: each sensor).
+fn documented(n: usize) -> Vec<(String, Vec<String>)> {
     let text = std::fs::read_to_string(root().join("docs/json.md")).unwrap();
+    let tables: Vec<&str> = text.split("| key | meaning |").skip(1).collect();
+    assert_eq!(tables.len(), 4, "docs/json.md has four tables");
+    let table = tables[n].split("\n\n").next().unwrap();
     let mut out = Vec::new();
-    for line in text.lines().filter(|l| l.starts_with("| `")) {
+    for line in table.lines().filter(|l| l.starts_with("| `")) {
         let cells: Vec<&str> = line.split(" | ").collect();
         let keys = cells[0].trim_start_matches("| ");
         let meaning = cells.get(1).copied().unwrap_or("");
@@ -49,15 +53,71 @@ fn output(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
+/// Checks an object's keys against a table (`optional` keys may be missing), and its
+/// string values against the values the table lists.
+fn check(what: &str, v: &serde_json::Value, doc: &[(String, Vec<String>)], optional: &[&str]) {
+    let doc_keys: BTreeSet<&str> = doc.iter().map(|(k, _)| k.as_str()).collect();
+    let keys: BTreeSet<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    let undocumented: Vec<_> = keys.difference(&doc_keys).collect();
+    let missing: Vec<_> = doc_keys
+        .difference(&keys)
+        .filter(|k| !optional.contains(k))
+        .collect();
+    assert!(
+        undocumented.is_empty(),
+        "{what}: in the output, not in docs/json.md: {undocumented:?}"
+    );
+    assert!(
+        missing.is_empty(),
+        "{what}: in docs/json.md, not in the output: {missing:?}"
+    );
+    for (k, values) in doc {
+        if values.is_empty() {
+            continue;
+        }
+        // Only string values are listed; objects and numbers are described.
+        let serde_json::Value::String(got) = &v[k.as_str()] else {
+            continue;
+        };
+        assert!(
+            values
+                .iter()
+                .any(|x| x == got || x.strip_suffix("...").is_some_and(|p| got.starts_with(p))),
+            "{what}: `{k}` is {got}, docs/json.md lists {values:?}"
+        );
+    }
+}
+
+/// The keys of a fit that only a fit that ran has.
+const ESTIMATE_KEYS: [&str; 19] = [
+    "parameters",
+    "std",
+    "covariance",
+    "correlation",
+    "sigma0",
+    "redundancy",
+    "iterations",
+    "converged",
+    "condition_number",
+    "poses_used",
+    "samples_used",
+    "rmse_fit",
+    "rmse_check",
+    "variance_test",
+    "robust",
+    "faces",
+    "reliability",
+    "poses_left_out",
+    "warnings",
+];
+
 #[test]
 fn calibrate_json_matches_docs_json_md() {
-    let doc = documented();
-    let doc_keys: BTreeSet<&str> = doc.iter().map(|(k, _)| k.as_str()).collect();
-    assert!(doc_keys.len() > 20, "{doc_keys:?}");
+    let (report_doc, fit_doc) = (documented(0), documented(1));
+    assert!(fit_doc.len() > 20, "{fit_doc:?}");
     let log = root().join("fixtures/example.sqlite");
     let log = log.to_str().unwrap();
-    let mut objects = Vec::new();
-    let all = output(&[
+    let mut reports = vec![output(&[
         "calibrate",
         log,
         "--sensor",
@@ -68,42 +128,79 @@ fn calibrate_json_matches_docs_json_md() {
         "all",
         "--json",
         "-q",
-    ]);
-    objects.extend(all.as_array().unwrap().iter().cloned());
-    objects.push(output(&[
+    ])];
+    reports.push(output(&[
         "calibrate",
         log,
         "--sensor",
         "gyro",
+        "--method",
+        "all",
         "--json",
         "-q",
     ]));
-    for v in &objects {
-        let keys: BTreeSet<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        let undocumented: Vec<_> = keys.difference(&doc_keys).collect();
-        let missing: Vec<_> = doc_keys.difference(&keys).collect();
-        assert!(
-            undocumented.is_empty(),
-            "in the output, not in docs/json.md: {undocumented:?}"
-        );
-        assert!(
-            missing.is_empty(),
-            "in docs/json.md, not in the output: {missing:?}"
-        );
-        for (k, values) in &doc {
-            if values.is_empty() {
-                continue;
+    let mut failed = 0;
+    for r in &reports {
+        check("report", r, &report_doc, &[]);
+        for f in r["fits"].as_array().unwrap() {
+            if f.get("error").is_some() {
+                failed += 1;
+                // A failed fit: the common keys and the reason, none of the estimate's.
+                check("failed fit", f, &fit_doc, &ESTIMATE_KEYS);
+                for k in &ESTIMATE_KEYS {
+                    assert!(f.get(*k).is_none(), "a failed fit has `{k}`");
+                }
+            } else {
+                check("fit", f, &fit_doc, &["error"]);
             }
-            // Only string values are listed; objects and numbers are described.
-            let serde_json::Value::String(got) = &v[k.as_str()] else {
-                continue;
-            };
-            assert!(
-                values
-                    .iter()
-                    .any(|x| x == got || x.strip_suffix("...").is_some_and(|p| got.starts_with(p))),
-                "`{k}` is {got}, docs/json.md lists {values:?}"
-            );
         }
+    }
+    assert!(
+        failed > 0,
+        "the gyroscope's SPS/RLS fail: a failed fit is checked too"
+    );
+}
+
+#[test]
+fn device_file_matches_docs_json_md() {
+    let (file_doc, sensor_doc) = (documented(2), documented(3));
+    let dir = tempfile::tempdir().unwrap();
+    let log = root().join("fixtures/example.sqlite");
+    let accel = dir.path().join("accel.json");
+    let both = dir.path().join("both.json");
+    let run = |args: &[&std::ffi::OsStr]| {
+        let o = Command::new(BIN).args(args).arg("-q").output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[
+        "calibrate".as_ref(),
+        log.as_os_str(),
+        "--sensor".as_ref(),
+        "accel".as_ref(),
+        "--out".as_ref(),
+        accel.as_os_str(),
+        "--device".as_ref(),
+        "simulated phone".as_ref(),
+    ]);
+    run(&[
+        "calibrate".as_ref(),
+        log.as_os_str(),
+        "--sensor".as_ref(),
+        "gyro".as_ref(),
+        "--out".as_ref(),
+        both.as_os_str(),
+        "--add-to".as_ref(),
+        accel.as_os_str(),
+    ]);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&both).unwrap()).unwrap();
+    check("device file", &v, &file_doc, &[]);
+    assert_eq!(
+        v["device"], "simulated phone",
+        "--add-to keeps the earlier file's name"
+    );
+    for s in ["accelerometer", "gyroscope"] {
+        assert!(v[s].is_object(), "{s} is in the file: {v}");
+        check(s, &v[s], &sensor_doc, &[]);
     }
 }

@@ -2,6 +2,8 @@
 //! indices) replace the detector's, name the six-position faces by their labels, and are
 //! checked by the detector.
 
+mod common;
+use common::fits;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -24,7 +26,7 @@ fn run(dir: &Path, extra: &[&str]) -> Output {
 
 fn json(o: &Output) -> serde_json::Value {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).unwrap()
+    fits(serde_json::from_slice(&o.stdout).unwrap())
 }
 
 #[test]

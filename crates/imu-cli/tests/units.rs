@@ -2,6 +2,8 @@
 //! rewritten in g and deg/s (and raw-count-like values) must give the SI results when
 //! declared, and a clear refusal naming the likely unit when not.
 
+mod common;
+use common::fits;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -31,7 +33,7 @@ fn json(dir: &Path, args: &[&str]) -> serde_json::Value {
         "{args:?}: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    serde_json::from_slice(&o.stdout).unwrap()
+    fits(serde_json::from_slice(&o.stdout).unwrap())
 }
 
 fn stderr(o: &Output) -> String {

@@ -9,11 +9,9 @@ use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
 
 use crate::clean::sanitize;
-use crate::error::unreadable;
-pub(crate) use crate::files::{SQLITE_MAGIC, probe, read_text_file};
+use crate::files::probe;
 use crate::log::{Event, EventKind, LocationFix, Log, StreamKind};
 use crate::{IoError, ReadOptions};
-
 
 pub(crate) fn columns(conn: &Connection, path: &Path, table: &str) -> Result<Vec<String>, IoError> {
     let mut st = conn

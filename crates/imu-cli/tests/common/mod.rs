@@ -1,0 +1,28 @@
+//! Helpers shared by the crate-level tests.
+
+/// The fits of a `calibrate --json` report (docs/json.md): the one fit, or an array of
+/// several, each with the report's run-level warnings after its own; other JSON as it is.
+pub fn fits(mut report: serde_json::Value) -> serde_json::Value {
+    let Some(fits) = report
+        .get_mut("fits")
+        .and_then(|f| f.as_array_mut())
+        .map(std::mem::take)
+    else {
+        return report;
+    };
+    let run = report["warnings"].as_array().cloned().unwrap_or_default();
+    let mut fits: Vec<serde_json::Value> = fits
+        .into_iter()
+        .map(|mut f| {
+            let mut w = f["warnings"].as_array().cloned().unwrap_or_default();
+            w.extend(run.iter().cloned());
+            f["warnings"] = w.into();
+            f
+        })
+        .collect();
+    if fits.len() == 1 {
+        fits.remove(0)
+    } else {
+        serde_json::Value::Array(fits)
+    }
+}
