@@ -296,7 +296,8 @@ impl DeviceCalibration {
                 "format version {version}, written by a newer imu-calib than this one (reads up to {DEVICE_FORMAT_VERSION}): upgrade imu-calib"
             )));
         }
-        let d: Self = serde_json::from_value(v)
+        // From the text, not the value: the parameters keep the file's order.
+        let d: Self = serde_json::from_str(text)
             .map_err(|e| CalibrateError::Format(format!("not a valid device calibration ({e})")))?;
         for s in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
             if d.sensor(s).is_some() {

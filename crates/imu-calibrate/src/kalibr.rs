@@ -27,6 +27,7 @@ use imu_allan::{AllanDeviation, NoiseFit};
 use imu_model::nalgebra::Matrix3;
 use imu_model::{Calibration, ErrorModel, SensorKind, Units};
 use serde::{Deserialize, Serialize};
+use serde_saphyr::FlowSeq;
 
 use crate::device::DeviceCalibration;
 use crate::{CalibrateError, NoiseSource};
@@ -44,6 +45,15 @@ pub struct SensorNoise {
 }
 
 impl SensorNoise {
+    /// Figures given directly (the random walk measured, not a bound).
+    pub fn from_figures(white_noise_density: f64, random_walk: f64) -> Self {
+        Self {
+            white_noise_density,
+            random_walk,
+            random_walk_is_bound: false,
+        }
+    }
+
     /// The worst-axis figures of three axes' Allan curves and their fits.
     pub fn from_curves(curves: &[(AllanDeviation, NoiseFit)]) -> Result<Self, CalibrateError> {
         let worst = |g: &dyn Fn(&NoiseFit) -> Option<f64>| {
@@ -129,14 +139,14 @@ impl KalibrImu {
 
     /// The YAML, with `comment` (one line per `\n`) as `#` lines above it.
     pub fn to_yaml(&self, comment: &str) -> String {
-        let body = serde_norway::to_string(self)
+        let body = serde_saphyr::to_string(self)
             .unwrap_or_else(|e| unreachable!("plain numbers and a string serialise: {e}"));
         comment_lines(comment) + &body
     }
 
     /// Reads an `imu.yaml`; every figure must be positive and finite.
     pub fn from_yaml(text: &str) -> Result<Self, CalibrateError> {
-        let k: Self = serde_norway::from_str(strip_directive(text))
+        let k: Self = serde_saphyr::from_str(strip_directive(text))
             .map_err(|e| CalibrateError::Format(format!("not a Kalibr imu.yaml ({e})")))?;
         for (name, v) in [
             ("update_rate", k.update_rate),
@@ -198,7 +208,7 @@ fn strip_directive(text: &str) -> &str {
 pub struct OpenVinsImu {
     /// The body-to-IMU transform (identity).
     #[serde(rename = "T_i_b")]
-    pub t_i_b: [[f64; 4]; 4],
+    pub t_i_b: FlowSeq<[[f64; 4]; 4]>,
     /// m/s^2/sqrt(Hz).
     pub accelerometer_noise_density: f64,
     /// m/s^3/sqrt(Hz).
@@ -217,22 +227,24 @@ pub struct OpenVinsImu {
     pub model: String,
     /// `T_w`.
     #[serde(rename = "Tw")]
-    pub tw: [[f64; 3]; 3],
+    pub tw: FlowSeq<[[f64; 3]; 3]>,
     /// `R_IMUtoGYRO`.
     #[serde(rename = "R_IMUtoGYRO")]
-    pub r_imu_to_gyro: [[f64; 3]; 3],
+    pub r_imu_to_gyro: FlowSeq<[[f64; 3]; 3]>,
     /// `T_a`.
     #[serde(rename = "Ta")]
-    pub ta: [[f64; 3]; 3],
+    pub ta: FlowSeq<[[f64; 3]; 3]>,
     /// `R_IMUtoACC`.
     #[serde(rename = "R_IMUtoACC")]
-    pub r_imu_to_acc: [[f64; 3]; 3],
+    pub r_imu_to_acc: FlowSeq<[[f64; 3]; 3]>,
     /// `T_g` (g-sensitivity; zero: not estimated).
     #[serde(rename = "Tg")]
-    pub tg: [[f64; 3]; 3],
+    pub tg: FlowSeq<[[f64; 3]; 3]>,
 }
 
-/// The `kalibr_imu_chain.yaml` file: `imu0`.
+/// The `kalibr_imu_chain.yaml` file: `imu0`. Its matrices are written in flow style
+/// (`Ta: [[...], [...], [...]]`): OpenCV's YAML reader, which OpenVINS uses, refuses a
+/// block sequence at its key's indentation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct OpenVinsChain {
@@ -301,7 +313,7 @@ impl OpenVinsChain {
         }
         Ok(Self {
             imu0: OpenVinsImu {
-                t_i_b,
+                t_i_b: FlowSeq(t_i_b),
                 accelerometer_noise_density: imu.accelerometer_noise_density,
                 accelerometer_random_walk: imu.accelerometer_random_walk,
                 gyroscope_noise_density: imu.gyroscope_noise_density,
@@ -310,25 +322,29 @@ impl OpenVinsChain {
                 time_offset: 0.0,
                 update_rate: imu.update_rate,
                 model: "kalibr".into(),
-                tw: rows(&tw),
-                r_imu_to_gyro: rows(&rw),
-                ta: rows(&ta),
-                r_imu_to_acc: rows(&ra),
-                tg: [[0.0; 3]; 3],
+                tw: FlowSeq(rows(&tw)),
+                r_imu_to_gyro: FlowSeq(rows(&rw)),
+                ta: FlowSeq(rows(&ta)),
+                r_imu_to_acc: FlowSeq(rows(&ra)),
+                tg: FlowSeq([[0.0; 3]; 3]),
             },
         })
     }
 
     /// The file as OpenVINS reads it (OpenCV's `%YAML:1.0` first), with `comment` lines.
     pub fn to_yaml(&self, comment: &str) -> String {
-        let body = serde_norway::to_string(self)
+        let body = serde_saphyr::to_string(self)
             .unwrap_or_else(|e| unreachable!("numbers and strings serialise: {e}"));
-        format!("%YAML:1.0\n{}{body}", comment_lines(comment))
+        let mut s = format!("%YAML:1.0\n{}{body}", comment_lines(comment));
+        if !s.ends_with('\n') {
+            s.push('\n');
+        }
+        s
     }
 
     /// Reads the file.
     pub fn from_yaml(text: &str) -> Result<Self, CalibrateError> {
-        serde_norway::from_str(strip_directive(text))
+        serde_saphyr::from_str(strip_directive(text))
             .map_err(|e| CalibrateError::Format(format!("not a kalibr_imu_chain.yaml ({e})")))
     }
 
@@ -336,8 +352,8 @@ impl OpenVinsChain {
     /// has none): `M = T R`.
     pub fn calibration(&self, sensor: SensorKind, bias: [f64; 3]) -> Calibration {
         let (t, r) = match sensor {
-            SensorKind::Accelerometer => (&self.imu0.ta, &self.imu0.r_imu_to_acc),
-            SensorKind::Gyroscope => (&self.imu0.tw, &self.imu0.r_imu_to_gyro),
+            SensorKind::Accelerometer => (&self.imu0.ta.0, &self.imu0.r_imu_to_acc.0),
+            SensorKind::Gyroscope => (&self.imu0.tw.0, &self.imu0.r_imu_to_gyro.0),
         };
         Calibration {
             m: matrix(t) * matrix(r),

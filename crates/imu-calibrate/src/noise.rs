@@ -105,6 +105,41 @@ impl NoiseSource {
         }
     }
 
+    /// The figures per axis, for a device file: the white-noise density, and the random
+    /// walk and bias instability where every axis shows them.
+    pub fn figures(&self) -> crate::device::NoiseFigures {
+        match self {
+            Self::Allan { name, curves, .. } => {
+                let fits: Vec<imu_allan::NoiseFit> =
+                    curves.iter().map(imu_allan::fit_noise).collect();
+                let per_axis =
+                    |f: &dyn Fn(&imu_allan::NoiseFit) -> Option<f64>| -> Option<[f64; 3]> {
+                        let v: Vec<f64> = fits.iter().filter_map(f).collect();
+                        <[f64; 3]>::try_from(v).ok()
+                    };
+                crate::device::NoiseFigures {
+                    white_noise_density: per_axis(&|f| Some(f.white_noise_density))
+                        .unwrap_or([f64::NAN; 3]),
+                    random_walk: per_axis(&|f| f.rate_random_walk),
+                    bias_instability: per_axis(&|f| {
+                        f.minimum_reached.then_some(f.bias_instability)
+                    }),
+                    source: format!("Allan deviation of {name}"),
+                }
+            }
+            Self::Figures {
+                name,
+                white_noise_density,
+                random_walk,
+            } => crate::device::NoiseFigures {
+                white_noise_density: *white_noise_density,
+                random_walk: Some(*random_walk),
+                bias_instability: None,
+                source: name.clone(),
+            },
+        }
+    }
+
     /// What a pose mean's variance is taken from, in words.
     pub fn describe(&self) -> String {
         match self {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use imu_allan::{AllanDeviation, NoiseFit, Taus, fit_noise, overlapping_adev};
+use imu_calibrate::kalibr::{KalibrImu, SensorNoise};
 use imu_io_oars::stream_stats;
 use imu_model::SensorKind;
 use plotters::prelude::*;
@@ -32,9 +33,17 @@ pub struct AllanArgs {
     /// Write a log-log SVG plot with the fitted lines.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Write the noise figures as a Kalibr IMU configuration (YAML).
+    /// Write Kalibr's `imu.yaml`: both sensors' noise figures (the worst axis of each; a
+    /// random walk the recording does not show is written as its upper bound, never NaN),
+    /// with `rostopic` and `update_rate`. The log must hold both sensors.
     #[arg(long)]
     pub kalibr: Option<PathBuf>,
+    /// With --kalibr: the IMU's ROS topic.
+    #[arg(long, default_value = "/imu0", requires = "kalibr")]
+    pub rostopic: String,
+    /// With --kalibr: the IMU's message rate, Hz (default: the accelerometer's measured rate).
+    #[arg(long, requires = "kalibr", value_parser = crate::input::positive_up_to(1e6))]
+    pub update_rate: Option<f64>,
     #[command(flatten)]
     pub read: LogArgs,
 }
@@ -137,6 +146,30 @@ fn plot(path: &Path, sensor: SensorKind, curves: &[(AllanDeviation, NoiseFit)]) 
     Ok(())
 }
 
+/// Allan curves and noise fits of a sensor's three axes, with its stream's sample count
+/// and rate.
+type Curves = (Vec<(AllanDeviation, NoiseFit)>, usize, f64);
+
+fn curves_of(
+    log: &imu_io_oars::Log,
+    path: &Path,
+    sensor: SensorKind,
+    taus: Taus,
+) -> Result<Curves> {
+    let Some(s) = log.stream_for(sensor) else {
+        bail!("{}: the log has no {sensor} stream", path.display())
+    };
+    let st = stream_stats(s).context("the stream has fewer than two samples")?;
+    let mut curves = Vec::new();
+    for axis in 0..3 {
+        let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
+        let a = overlapping_adev(&y, st.rate_hz, taus)?;
+        let f = fit_noise(&a);
+        curves.push((a, f));
+    }
+    Ok((curves, s.len(), st.rate_hz))
+}
+
 /// Runs `allan`.
 pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
     let mut guard = Guard::new(force);
@@ -146,31 +179,14 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
     }
     let sensor = args.sensor.kind();
     let log = args.read.read(&args.log, quiet)?;
-    let Some(s) = log.stream_for(sensor) else {
-        bail!("{}: the log has no {sensor} stream", args.log.display())
-    };
-    let st = stream_stats(s).context("the stream has fewer than two samples")?;
     let taus = if args.per_octave <= 1 {
         Taus::Octave
     } else {
         Taus::PerOctave(args.per_octave)
     };
-    let mut curves = Vec::new();
-    for axis in 0..3 {
-        let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
-        let a = overlapping_adev(&y, st.rate_hz, taus)?;
-        let f = fit_noise(&a);
-        curves.push((a, f));
-    }
+    let (curves, samples, rate_hz) = curves_of(&log, &args.log, sensor, taus)?;
     let (u, nu, bu, ku) = units(sensor);
-    let worst = |g: fn(&NoiseFit) -> Option<f64>| {
-        curves
-            .iter()
-            .filter_map(|c| g(&c.1))
-            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
-    };
-    let n_max = worst(|f| Some(f.white_noise_density));
-    let k_max = worst(|f| f.rate_random_walk);
+    let kalibr_figures = SensorNoise::from_curves(&curves);
     let (kn, kk) = match sensor {
         SensorKind::Accelerometer => ("accelerometer_noise_density", "accelerometer_random_walk"),
         SensorKind::Gyroscope => ("gyroscope_noise_density", "gyroscope_random_walk"),
@@ -185,17 +201,19 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
         }
         let mut v = serde_json::Value::Object(axes);
         v["sensor"] = json!(sensor);
-        v["samples"] = json!(s.len());
-        v["rate_hz"] = json!(st.rate_hz);
+        v["samples"] = json!(samples);
+        v["rate_hz"] = json!(rate_hz);
         v["units"] = json!({"adev": u, "white_noise_density": nu, "bias_instability": bu, "rate_random_walk": ku});
-        v["kalibr"] = json!({kn: n_max, kk: k_max, "update_rate": st.rate_hz});
+        v["kalibr"] = match &kalibr_figures {
+            Ok(k) => json!({kn: k.white_noise_density, kk: k.random_walk,
+                "random_walk_is_upper_bound": k.random_walk_is_bound, "update_rate": rate_hz}),
+            Err(_) => serde_json::Value::Null,
+        };
         outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
         outln!(
-            "{sensor}: {} samples at {:.3} Hz ({:.1} s), overlapping Allan deviation",
-            s.len(),
-            st.rate_hz,
-            s.len() as f64 / st.rate_hz
+            "{sensor}: {samples} samples at {rate_hz:.3} Hz ({:.1} s), overlapping Allan deviation",
+            samples as f64 / rate_hz
         )?;
         for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
             outln!("\naxis {name}:")?;
@@ -224,13 +242,19 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
                 outln!("  {t:>10.3}   {d:.4e}")?;
             }
         }
-        outln!(
-            "\nKalibr: {kn}: {}, {kk}: {} (worst axis)",
-            n_max.map(|v| format!("{v:.4e}")).unwrap_or("-".into()),
-            k_max
-                .map(|v| format!("{v:.4e}"))
-                .unwrap_or("not visible".into())
-        )?;
+        match &kalibr_figures {
+            Ok(k) => outln!(
+                "\nKalibr: {kn}: {:.4e}, {kk}: {:.4e}{} (worst axis)",
+                k.white_noise_density,
+                k.random_walk,
+                if k.random_walk_is_bound {
+                    " (upper bound: not visible)"
+                } else {
+                    ""
+                }
+            )?,
+            Err(e) => outln!("\nKalibr: no figures ({e})")?,
+        }
     }
     if let Some(p) = &args.plot {
         guard
@@ -238,37 +262,45 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.kalibr {
-        // Where no axis shows a random walk, its largest value the curves allow: the line
-        // K sqrt(tau / 3) must stay below each curve at its longest cluster time.
-        let k_bound = curves
-            .iter()
-            .filter_map(|(a, _)| {
-                let (t, d) = (a.tau_s.last()?, a.adev.last()?);
-                Some(d * (3.0 / t).sqrt())
-            })
-            .fold(0.0, f64::max);
-        let (k_value, k_note) = match k_max {
-            Some(k) => (k, String::new()),
-            None => (
-                k_bound,
-                " (upper bound: no axis shows a random walk in this recording; record longer to measure it)"
-                    .to_string(),
-            ),
+        let other = match sensor {
+            SensorKind::Accelerometer => SensorKind::Gyroscope,
+            SensorKind::Gyroscope => SensorKind::Accelerometer,
         };
-        let Some(n_value) = n_max.filter(|v| v.is_finite()) else {
-            bail!("no finite white-noise density to write to {}", p.display());
+        let (other_curves, ..) = curves_of(&log, &args.log, other, taus).with_context(|| {
+            format!(
+                "{}: Kalibr's imu.yaml holds both sensors' figures",
+                p.display()
+            )
+        })?;
+        let accel_rate = match sensor {
+            SensorKind::Accelerometer => rate_hz,
+            SensorKind::Gyroscope => log
+                .stream_for(SensorKind::Accelerometer)
+                .and_then(stream_stats)
+                .map_or(rate_hz, |s| s.rate_hz),
         };
-        if !(k_value.is_finite() && k_value > 0.0) {
-            bail!("no finite random walk or bound to write to {}", p.display());
-        }
-        let text = format!(
-            "# from `imu-calib allan` on {} ({} samples at {:.3} Hz); the worst of the three axes\n{kn}: {n_value}   # {nu}\n{kk}: {k_value}   # {ku}{k_note}\nupdate_rate: {:.3}\n",
-            args.log.display(),
-            s.len(),
-            st.rate_hz,
-            st.rate_hz
+        let mut imu = KalibrImu::new(
+            args.rostopic.clone(),
+            args.update_rate.unwrap_or(accel_rate),
         );
-        guard.write_bytes(p, text.as_bytes())?;
+        let mut notes = vec![format!(
+            "from `imu-calib allan` on {} ({samples} {sensor} samples at {rate_hz:.3} Hz); each figure the worst of the three axes",
+            args.log.display()
+        )];
+        for (s, c) in [(sensor, &curves), (other, &other_curves)] {
+            let k = SensorNoise::from_curves(c)
+                .with_context(|| format!("the {s}'s figures for {}", p.display()))?;
+            if k.random_walk_is_bound {
+                notes.push(format!(
+                    "the {s}'s random walk is an upper bound: no axis shows one in this recording; record longer to measure it"
+                ));
+            }
+            imu.set(s, &k);
+        }
+        notes.push(
+            "units: noise densities m/s^2/sqrt(Hz) and rad/s/sqrt(Hz); random walks m/s^3/sqrt(Hz) and rad/s^2/sqrt(Hz)".into(),
+        );
+        guard.write_bytes(p, imu.to_yaml(&notes.join("\n")).as_bytes())?;
     }
     Ok(())
 }

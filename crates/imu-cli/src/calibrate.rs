@@ -541,7 +541,12 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         if args.comment.is_some() {
             dev.comment = args.comment.clone();
         }
-        dev.set(sensor, SensorEntry::from_fit(best, &run.report.recording)?);
+        let mut entry = SensorEntry::from_fit(best, &run.report.recording)?;
+        entry.noise = noise
+            .as_ref()
+            .map(NoiseSource::figures)
+            .filter(|f| f.white_noise_density.iter().all(|v| v.is_finite()));
+        dev.set(sensor, entry);
         guard.write_bytes(out, dev.to_json().as_bytes())?;
         if !quiet {
             errln!(

@@ -8,6 +8,7 @@ mod allan;
 mod apply;
 mod calibrate;
 mod denoise;
+mod export;
 mod input;
 mod inspect;
 mod output;
@@ -17,7 +18,7 @@ mod report;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Calibrate a MEMS IMU (a phone's accelerometer and gyroscope) from static poses.
 #[derive(Parser, Debug)]
@@ -73,6 +74,23 @@ enum Command {
         after_help = "Example:\n  imu-calib denoise fixtures/example.sqlite --out denoised.sqlite --wavelet db4\n  imu-calib denoise --text in.csv --out out.csv --wavelet sym8 --threshold hard"
     )]
     Denoise(denoise::DenoiseArgs),
+    /// Write a calibration in the files other tools read: OpenVINS's kalibr_imu_chain.yaml,
+    /// Kalibr's imu.yaml, imucal's JSON.
+    #[command(
+        after_help = "Example:\n  imu-calib export device.json --to openvins --noise imu.yaml --out kalibr_imu_chain.yaml\n  imu-calib export device.json --to imucal --out imucal.json"
+    )]
+    Export(export::ExportArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    #[command(
+        after_help = "Example:\n  imu-calib completions bash > ~/.local/share/bash-completion/completions/imu-calib"
+    )]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff) on stdout.
+    #[command(after_help = "Example:\n  imu-calib manpage > imu-calib.1 && man ./imu-calib.1")]
+    Manpage,
 }
 
 fn main() -> ExitCode {
@@ -86,6 +104,19 @@ fn main() -> ExitCode {
         Command::Apply(a) => apply::run(a, quiet, force),
         Command::Denoise(a) => denoise::run(a, quiet, force),
         Command::Allan(a) => allan::run(a, quiet, force),
+        Command::Export(a) => export::run(a, quiet, force),
+        Command::Completions { shell } => {
+            let mut buf = Vec::new();
+            clap_complete::generate(*shell, &mut Cli::command(), "imu-calib", &mut buf);
+            output::print(format_args!("{}", String::from_utf8_lossy(&buf)))
+        }
+        Command::Manpage => {
+            let mut buf = Vec::new();
+            match clap_mangen::Man::new(Cli::command()).render(&mut buf) {
+                Ok(()) => output::print(format_args!("{}", String::from_utf8_lossy(&buf))),
+                Err(e) => Err(e.into()),
+            }
+        }
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

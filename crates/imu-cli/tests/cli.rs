@@ -522,10 +522,35 @@ fn allan_on_a_still_log() {
     let v: Vec<Vector3<f64>> = (0..n)
         .map(|_| Vector3::new(0.02 * normal(), 0.02 * normal(), 9.8 + 0.02 * normal()))
         .collect();
+    // A gyroscope of white noise 0.001 rad/s at 100 Hz: density 1e-4 rad/s/sqrt(Hz).
+    let g: Vec<Vector3<f64>> = (0..n)
+        .map(|_| Vector3::new(0.001 * normal(), 0.001 * normal(), 0.001 * normal()))
+        .collect();
     let mut log = Log::default();
     log.streams.insert(
         StreamKind::Accelerometer,
-        Stream::new(StreamKind::Accelerometer, t, v),
+        Stream::new(StreamKind::Accelerometer, t.clone(), v),
+    );
+    // Kalibr's file needs both sensors: an accelerometer alone is refused, with the reason.
+    let alone = dir.path().join("accel-only.sqlite");
+    write_oars(&alone, &log).unwrap();
+    let out = cli()
+        .arg("allan")
+        .arg(&alone)
+        .args(["--sensor", "accel", "-q", "--kalibr"])
+        .arg(dir.path().join("never.yaml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("both sensors") && err.contains("no gyro"),
+        "{err}"
+    );
+    assert!(!dir.path().join("never.yaml").exists());
+    log.streams.insert(
+        StreamKind::Gyroscope,
+        Stream::new(StreamKind::Gyroscope, t, g),
     );
     write_oars(&path, &log).unwrap();
     let kalibr = dir.path().join("imu.yaml");
@@ -557,28 +582,30 @@ fn allan_on_a_still_log() {
         // White noise only: no rate random walk to see.
         assert!(v[axis]["rate_random_walk"].is_null(), "{axis}");
     }
-    // The YAML's figures are the JSON's, and finite (no NaN in a file Kalibr reads).
-    let yaml = std::fs::read_to_string(&kalibr).unwrap();
+    // The YAML's figures are the JSON's, and finite (no NaN in a file Kalibr reads); it
+    // holds every key Kalibr's IMU reader requires, for both sensors.
+    let yaml: serde_norway::Value =
+        serde_norway::from_str(&std::fs::read_to_string(&kalibr).unwrap()).unwrap();
     let figure = |key: &str| -> f64 {
-        let line = yaml
-            .lines()
-            .find(|l| l.starts_with(&format!("{key}:")))
-            .unwrap_or_else(|| panic!("no {key} in {yaml}"));
-        line[key.len() + 1..]
-            .split('#')
-            .next()
-            .unwrap()
-            .trim()
-            .parse()
-            .unwrap_or_else(|_| panic!("{line}"))
+        yaml[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("no number {key} in {yaml:?}"))
     };
+    assert_eq!(yaml["rostopic"].as_str(), Some("/imu0"));
+    assert!((figure("update_rate") - 100.0).abs() < 1e-6);
     let nd = figure("accelerometer_noise_density");
     let json_nd = v["kalibr"]["accelerometer_noise_density"].as_f64().unwrap();
     assert!((nd - json_nd).abs() <= 1e-12 * json_nd, "{nd} vs {json_nd}");
     assert!((nd - 0.002).abs() < 0.0001);
-    let rw = figure("accelerometer_random_walk");
-    assert!(rw.is_finite() && rw > 0.0, "{yaml}");
-    assert!(yaml.contains("upper bound"), "{yaml}");
+    let gd = figure("gyroscope_noise_density");
+    assert!((gd - 1e-4).abs() < 5e-6, "{gd}");
+    for key in ["accelerometer_random_walk", "gyroscope_random_walk"] {
+        let rw = figure(key);
+        assert!(rw.is_finite() && rw > 0.0, "{key}: {yaml:?}");
+    }
+    // White noise only: each random walk is the bound, and the file says so.
+    let text = std::fs::read_to_string(&kalibr).unwrap();
+    assert_eq!(text.matches("upper bound").count(), 2, "{text}");
     assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
 }
 
