@@ -1,6 +1,6 @@
 //! `cargo xtask`: maintainers' tasks for imu-calib.
 //!
-//! Run `cargo xtask help` for the list. The tidy checks live in `tests/tidy.rs` and run with
+//! Run `cargo xtask --help` for the list (and `cargo xtask TASK --help` for a task's flags). The tidy checks live in `tests/tidy.rs` and run with
 //! `cargo test`.
 
 mod peers;
@@ -11,31 +11,115 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use imu_model::nalgebra::Rotation3;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde_json::json;
 use synth::{Faults, Scenario, SensorSim, Site};
 
-const HELP: &str = "cargo xtask <task>
+/// Maintainers' tasks for imu-calib.
+#[derive(Parser, Debug)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", about, long_about = None)]
+struct Xtask {
+    #[command(subcommand)]
+    task: Task,
+}
 
-tasks:
-  synth          write a simulated phone log and its truth:
-                   cargo xtask synth --scenario session|sps|mp|check --seed N --out FILE.sqlite
-                   [--poses N] [--still S] [--turn S] [--level-deg D] [--screen-off] [--mark-events]
-                   [--nan N] [--dup N] [--counts] [--truth TRUTH.toml]
-  report         regenerate docs/report.md (simulated sessions and the real imu_tk set)
-                   [--seed N] [--monte-carlo N] [--sweep-seeds N]   (defaults 7, 24, 6: seconds;
-                   --monte-carlo 400 takes about a minute in release)
-                 --check: fail when the committed file (default settings) is not what the code
-                   produces now
-  peers          our MP, SPS, denoise and Allan against scipy, the imu-calib crate, imucal,
-                 PyWavelets, allantools (a local venv from PyPI), timed in one run on the same
-                 data -> the peers section of docs/benchmarks.md
-  example        regenerate fixtures/example.sqlite, example-check.sqlite and example-truth.json
-  gen-wavelets   regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 + PyWavelets)
-  fixtures       regenerate the reference fixtures under fixtures/ (needs python3 + numpy, scipy, PyWavelets)
-  help           this text";
+#[derive(Subcommand, Debug)]
+enum Task {
+    /// Write a simulated phone log and its truth (FILE.truth.json beside it).
+    Synth(SynthArgs),
+    /// Regenerate docs/report.md (simulated sessions and the real imu_tk set).
+    Report(ReportArgs),
+    /// Our MP, SPS, denoise and Allan against scipy, the imu-calib crate, imucal, PyWavelets
+    /// and allantools (a local venv from PyPI), timed in one run on the same data: the peers
+    /// section of docs/benchmarks.md.
+    Peers,
+    /// Regenerate fixtures/example.sqlite, example-check.sqlite and example.truth.json.
+    Example,
+    /// Regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 and
+    /// PyWavelets).
+    GenWavelets,
+    /// Regenerate the reference fixtures under fixtures/ (needs python3 with numpy, scipy,
+    /// PyWavelets, imucal).
+    Fixtures,
+}
+
+/// The scenarios of `synth`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ScenarioArg {
+    /// The six faces (levelling error --level-deg) and --poses edges and corners.
+    Session,
+    /// The six faces of the six-position test.
+    Sps,
+    /// --poses edges, corners and faces.
+    Mp,
+    /// --poses random attitudes, for check data.
+    Check,
+}
+
+#[derive(Args, Debug)]
+struct SynthArgs {
+    /// Which attitudes.
+    #[arg(long, value_enum, default_value_t = ScenarioArg::Session)]
+    scenario: ScenarioArg,
+    /// The random seed (the same seed gives the same log).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The log to write (an existing one is replaced: a maintainers' tool).
+    #[arg(long, default_value = "synth.sqlite")]
+    out: PathBuf,
+    /// Attitudes besides the faces (default: 6 for check, else 18).
+    #[arg(long)]
+    poses: Option<usize>,
+    /// Levelling error of the faces, degrees.
+    #[arg(long, default_value_t = 0.3)]
+    level_deg: f64,
+    /// Seconds still in each pose.
+    #[arg(long, default_value_t = 8.0)]
+    still: f64,
+    /// Seconds of each turn between poses.
+    #[arg(long, default_value_t = 2.0)]
+    turn: f64,
+    /// Seconds still before the first pose.
+    #[arg(long, default_value_t = 0.0)]
+    initial_still: f64,
+    /// True parameters (and noise, bias walk, rate) from a TOML file.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Rows of NaN values to add.
+    #[arg(long, default_value_t = 0)]
+    nan: usize,
+    /// Rows repeating a timestamp to add.
+    #[arg(long, default_value_t = 0)]
+    dup: usize,
+    /// A screen-off stretch in the middle.
+    #[arg(long)]
+    screen_off: bool,
+    /// Mark the screen-off stretch with events.
+    #[arg(long)]
+    mark_events: bool,
+    /// Write the accelerometer in raw counts (415 counts per m/s^2 around 33000).
+    #[arg(long)]
+    counts: bool,
+}
+
+#[derive(Args, Debug)]
+struct ReportArgs {
+    /// The simulated sessions' seed.
+    #[arg(long, conflicts_with = "check")]
+    seed: Option<u64>,
+    /// Monte Carlo runs (400 takes about a minute in release).
+    #[arg(long, conflicts_with = "check")]
+    monte_carlo: Option<u64>,
+    /// Seeds of the sweep.
+    #[arg(long, conflicts_with = "check")]
+    sweep_seeds: Option<u64>,
+    /// Fail when the committed file (default settings) is not what the code produces now.
+    #[arg(long)]
+    check: bool,
+}
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -61,13 +145,8 @@ fn python(script: &str) -> Result<()> {
 }
 
 fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        None | Some("help" | "--help" | "-h") => {
-            println!("{HELP}");
-            Ok(())
-        }
-        Some("gen-wavelets") => {
+    match Xtask::parse().task {
+        Task::GenWavelets => {
             python("crates/imu-wavelet/scripts/generate_filters.py")?;
             let status = Command::new("cargo")
                 .args(["fmt", "-p", "imu-wavelet"])
@@ -78,111 +157,62 @@ fn main() -> Result<()> {
             }
             Ok(())
         }
-        Some("synth") => synth_cmd(&args[1..]),
-        Some("example") => example(),
-        Some("peers") => peers::run(&root()),
-        Some("report") => {
-            if check_args(
-                "report",
-                &args[1..],
-                &["--seed", "--monte-carlo", "--sweep-seeds"],
-                &["--check"],
-            )? {
-                println!("{HELP}");
-                return Ok(());
-            }
-            let path = root().join("docs/report.md");
-            let check = flag(&args, "--check");
-            let figures = root().join("docs/figures");
-            if !check {
-                std::fs::create_dir_all(&figures)?;
-            }
-            // --check regenerates the text only; the figures are written by the full run.
-            // --check uses the defaults, as the committed file does.
-            let d = report::Settings::default();
-            let settings = if check {
-                d
-            } else {
-                report::Settings {
-                    seed: value(&args, "--seed", d.seed)?,
-                    monte_carlo: value(&args, "--monte-carlo", d.monte_carlo)?,
-                    sweep_seeds: value(&args, "--sweep-seeds", d.sweep_seeds)?,
-                }
-            };
-            let text = report::generate(&root(), &settings, (!check).then_some(figures.as_path()))?;
-            if check {
-                let committed = std::fs::read_to_string(&path).unwrap_or_default();
-                if let Some((i, (a, b))) = committed
-                    .lines()
-                    .zip(text.lines())
-                    .enumerate()
-                    .find(|(_, (a, b))| a != b)
-                {
-                    bail!(
-                        "docs/report.md is stale at line {}:\n  committed: {a}\n  now:       {b}\nrun `cargo xtask report`",
-                        i + 1
-                    );
-                }
-                if committed.lines().count() != text.lines().count() {
-                    bail!("docs/report.md is stale (length differs); run `cargo xtask report`");
-                }
-                println!("docs/report.md is current");
-                return Ok(());
-            }
-            std::fs::write(&path, text)?;
-            println!("wrote {}", path.display());
-            Ok(())
-        }
-        Some("fixtures") => {
+        Task::Synth(a) => synth_cmd(&a),
+        Task::Example => example(),
+        Task::Peers => peers::run(&root()),
+        Task::Report(a) => report_cmd(&a),
+        Task::Fixtures => {
             for s in [
                 "fixtures/gauss_helmert/generate.py",
                 "fixtures/wavelet/generate.py",
                 "fixtures/imu_tk_xsens/generate.py",
+                "fixtures/imucal/generate.py",
             ] {
                 python(s)?;
             }
             Ok(())
         }
-        Some(other) => bail!("unknown task `{other}`; run `cargo xtask help` for the list"),
     }
 }
 
-/// Refuses flags a task does not know (a typo must not run the task with defaults), and
-/// says whether help was asked for.
-fn check_args(task: &str, args: &[String], with_value: &[&str], switches: &[&str]) -> Result<bool> {
-    let mut i = 0;
-    while i < args.len() {
-        let a = args[i].as_str();
-        if a == "--help" || a == "-h" {
-            return Ok(true);
-        }
-        if with_value.contains(&a) {
-            if args.get(i + 1).is_none() {
-                bail!("{a} needs a value");
-            }
-            i += 2;
-            continue;
-        }
-        if !switches.contains(&a) {
-            bail!("`{a}` is not a flag of `cargo xtask {task}`; run `cargo xtask help`");
-        }
-        i += 1;
+fn report_cmd(args: &ReportArgs) -> Result<()> {
+    let path = root().join("docs/report.md");
+    let check = args.check;
+    let figures = root().join("docs/figures");
+    if !check {
+        std::fs::create_dir_all(&figures)?;
     }
-    Ok(false)
-}
-
-fn flag(args: &[String], name: &str) -> bool {
-    args.iter().any(|a| a == name)
-}
-
-fn value<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> Result<T> {
-    match args.iter().position(|a| a == name) {
-        None => Ok(default),
-        Some(i) => args
-            .get(i + 1)
-            .and_then(|v| v.parse().ok())
-            .with_context(|| format!("{name} needs a value")),
+    // --check regenerates the text only, with the defaults, as the committed file does; the
+    // figures are written by the full run.
+    let d = report::Settings::default();
+    let settings = report::Settings {
+        seed: args.seed.unwrap_or(d.seed),
+        monte_carlo: args.monte_carlo.unwrap_or(d.monte_carlo),
+        sweep_seeds: args.sweep_seeds.unwrap_or(d.sweep_seeds),
+    };
+    let text = report::generate(&root(), &settings, (!check).then_some(figures.as_path()))?;
+    if check {
+        let committed = std::fs::read_to_string(&path).unwrap_or_default();
+        if let Some((i, (a, b))) = committed
+            .lines()
+            .zip(text.lines())
+            .enumerate()
+            .find(|(_, (a, b))| a != b)
+        {
+            bail!(
+                "docs/report.md is stale at line {}:\n  committed: {a}\n  now:       {b}\nrun `cargo xtask report`",
+                i + 1
+            );
+        }
+        if committed.lines().count() != text.lines().count() {
+            bail!("docs/report.md is stale (length differs); run `cargo xtask report`");
+        }
+        println!("docs/report.md is current");
+        return Ok(());
     }
+    std::fs::write(&path, text)?;
+    println!("wrote {}", path.display());
+    Ok(())
 }
 
 fn site() -> Site {
@@ -300,49 +330,32 @@ fn write_synth(
     Ok(())
 }
 
-fn synth_cmd(args: &[String]) -> Result<()> {
-    let help = check_args(
-        "synth",
-        args,
-        &[
-            "--scenario",
-            "--seed",
-            "--out",
-            "--poses",
-            "--level-deg",
-            "--still",
-            "--turn",
-            "--initial-still",
-            "--truth",
-            "--nan",
-            "--dup",
-        ],
-        &["--screen-off", "--mark-events", "--counts"],
-    )?;
-    if help {
-        println!("{HELP}");
-        return Ok(());
-    }
-    let scenario: String = value(args, "--scenario", "session".to_string())?;
-    let seed: u64 = value(args, "--seed", 1)?;
-    let out: PathBuf = value(args, "--out", PathBuf::from("synth.sqlite"))?;
-    let poses: usize = value(args, "--poses", if scenario == "check" { 6 } else { 18 })?;
-    let level: f64 = value(args, "--level-deg", 0.3)?;
-    let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed);
+fn synth_cmd(args: &SynthArgs) -> Result<()> {
+    let scenario = match args.scenario {
+        ScenarioArg::Session => "session",
+        ScenarioArg::Sps => "sps",
+        ScenarioArg::Mp => "mp",
+        ScenarioArg::Check => "check",
+    };
+    let poses = args
+        .poses
+        .unwrap_or(if scenario == "check" { 6 } else { 18 });
+    let mut rng = StdRng::seed_from_u64(args.seed ^ 0x5eed);
     let sc = Scenario {
-        attitudes: attitudes(&scenario, poses, level, &mut rng)?,
-        still_s: value(args, "--still", 8.0)?,
-        turn_s: value(args, "--turn", 2.0)?,
-        initial_still_s: value(args, "--initial-still", 0.0)?,
+        attitudes: attitudes(scenario, poses, args.level_deg, &mut rng)?,
+        still_s: args.still,
+        turn_s: args.turn,
+        initial_still_s: args.initial_still,
     };
     let mut accel = synth::phone_accel();
     let mut gyro = synth::phone_gyro();
-    if let Some(i) = args.iter().position(|a| a == "--truth") {
-        let path = args.get(i + 1).context("--truth needs a TOML file")?;
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {path}"))?;
-        truth_from_toml(&text, &mut accel, &mut gyro).with_context(|| path.to_string())?;
+    if let Some(path) = &args.truth {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        truth_from_toml(&text, &mut accel, &mut gyro)
+            .with_context(|| path.display().to_string())?;
     }
-    if flag(args, "--counts") {
+    if args.counts {
         // Raw-count mode: 33000 counts of offset, 415 counts per m/s^2, 1-count steps.
         accel.truth.m *= 415.0;
         accel.truth.b =
@@ -352,12 +365,12 @@ fn synth_cmd(args: &[String]) -> Result<()> {
     }
     let dur = synth::duration(&sc);
     let faults = Faults {
-        screen_off: flag(args, "--screen-off").then_some((dur * 0.4, dur * 0.4 + 4.0)),
-        mark_screen_off: flag(args, "--mark-events"),
-        nan_rows: value(args, "--nan", 0)?,
-        duplicate_rows: value(args, "--dup", 0)?,
+        screen_off: args.screen_off.then_some((dur * 0.4, dur * 0.4 + 4.0)),
+        mark_screen_off: args.mark_events,
+        nan_rows: args.nan,
+        duplicate_rows: args.dup,
     };
-    write_synth(&out, seed, &scenario, &sc, &accel, &gyro, &faults)
+    write_synth(&args.out, args.seed, scenario, &sc, &accel, &gyro, &faults)
 }
 
 /// The shipped example: a session of the six table-2 faces (0.3 deg levelling error) and 18

@@ -191,7 +191,9 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
         SensorKind::Accelerometer => ("accelerometer_noise_density", "accelerometer_random_walk"),
         SensorKind::Gyroscope => ("gyroscope_noise_density", "gyroscope_random_walk"),
     };
-    if args.json {
+    if guard.stdout_taken() {
+        // `--plot -` or `--kalibr -`: that file is what standard output carries.
+    } else if args.json {
         let mut axes = serde_json::Map::new();
         for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
             axes.insert(name.to_string(), json!({"tau": a.tau_s, "adev": a.adev, "terms": a.terms,

@@ -21,8 +21,8 @@ pub struct ApplyArgs {
     pub calibration: PathBuf,
     /// The log to correct.
     pub log: PathBuf,
-    /// Output: `.csv` for the corrected stream as text, anything else for an OARS SQLite copy
-    /// with the stream corrected and everything else as it was.
+    /// Output: `.csv` (or `-`, standard output) for the corrected stream as text, anything
+    /// else for an OARS SQLite copy with the streams corrected and everything else as it was.
     #[arg(long)]
     pub out: PathBuf,
     /// Correct only this sensor (default: every sensor the file calibrates).
@@ -125,9 +125,12 @@ pub fn write_updated_log(
     Ok(written)
 }
 
+/// A `.csv` output, or standard output (`-`), which gets the CSV text.
 fn is_csv(out: &Path) -> bool {
-    out.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+    crate::output::is_stdout(out)
+        || out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
 }
 
 /// Whether `out` is written as a copy of an OARS source's snapshot (else as a new log or a
@@ -143,8 +146,7 @@ fn copies_snapshot(read: &LogArgs, src: &Path, out: &Path) -> Result<bool> {
 /// Reads a calibration file: a device calibration (any version, `calibrate --out`) or
 /// imucal's Ferraris JSON.
 pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = crate::output::read_input_text(path)?;
     if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
         && v.get("cal_type").is_some()
     {
@@ -157,6 +159,9 @@ pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
 
 /// Runs `apply`.
 pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
+    if crate::output::is_stdout(&args.calibration) && crate::output::is_stdout(&args.log) {
+        bail!("the calibration and the log cannot both be standard input (`-`)");
+    }
     let mut guard = Guard::new(force);
     guard.input(&args.calibration);
     args.read.inputs(&args.log, &mut guard);

@@ -178,56 +178,57 @@ pub struct CalibrateArgs {
     /// The log to calibrate from.
     pub log: PathBuf,
     /// The sensor.
-    #[arg(long, value_enum)]
+    #[arg(help_heading = "Fit", long, value_enum)]
     pub sensor: SensorArg,
     /// Method(s).
-    #[arg(long, value_enum, default_value_t = MethodArg::Mp)]
+    #[arg(help_heading = "Fit", long, value_enum, default_value_t = MethodArg::Mp)]
     pub method: MethodArg,
     /// Input kind(s).
-    #[arg(long, value_enum, default_value_t = InputArg::Md)]
+    #[arg(help_heading = "Fit", long, value_enum, default_value_t = InputArg::Md)]
     pub input: InputArg,
     /// Error model (default: 9 for accel, bias for gyro).
-    #[arg(long, value_enum)]
+    #[arg(help_heading = "Fit", long, value_enum)]
     pub model: Option<ModelArg>,
     /// A log of check poses to judge the calibration on (RMSE on check data).
-    #[arg(long)]
+    #[arg(help_heading = "Output", long)]
     pub check: Option<PathBuf>,
     /// Local gravity: `auto` (the log's location fixes, else 9.80665 with a warning) or m/s^2
     /// (above 0, at most 100; outside Earth's 9.76-9.84 with a warning).
-    #[arg(long, default_value = "auto", value_parser = gravity_arg)]
+    #[arg(help_heading = "Reference", long, default_value = "auto", value_parser = gravity_arg)]
     pub gravity: String,
     /// Height of the site above the WGS84 ellipsoid, m (-500 to 9000), where the location
     /// fixes carry none (gravity falls by about 3.1e-4 m/s^2 per 100 m).
-    #[arg(long, allow_hyphen_values = true, value_parser = in_range(-500.0, 9000.0))]
+    #[arg(help_heading = "Reference", long, allow_hyphen_values = true, value_parser = in_range(-500.0, 9000.0))]
     pub height: Option<f64>,
     /// Latitude of the site, degrees (-90 to 90), where the log has no location fixes: local
     /// gravity is computed there (with --height), and the gyroscope bias has Earth rate's
     /// vertical component removed.
-    #[arg(long, allow_hyphen_values = true, value_parser = in_range(-90.0, 90.0))]
+    #[arg(help_heading = "Reference", long, allow_hyphen_values = true, value_parser = in_range(-90.0, 90.0))]
     pub latitude: Option<f64>,
     /// Write the device calibration file (JSON, format version 2) with the preferred fit
-    /// (MP before SPS before RLS; MD before DD before RD), for `apply` and the library.
-    #[arg(long)]
+    /// (MP before SPS before RLS; MD before DD before RD), for `apply` and the library; `-`
+    /// writes it on standard output instead of the table.
+    #[arg(help_heading = "Output", long)]
     pub out: Option<PathBuf>,
     /// With --out: an earlier device calibration file whose other sensor is carried into
     /// the new one (so that one file holds both sensors; the earlier file is not changed).
-    #[arg(long, requires = "out")]
+    #[arg(help_heading = "Output", long, requires = "out")]
     pub add_to: Option<PathBuf>,
     /// With --out: the device's name (model, serial) for the file.
-    #[arg(long, requires = "out")]
+    #[arg(help_heading = "Output", long, requires = "out")]
     pub device: Option<String>,
     /// With --out: a free comment for the file.
-    #[arg(long, requires = "out")]
+    #[arg(help_heading = "Output", long, requires = "out")]
     pub comment: Option<String>,
     /// Write SVG figures into this folder.
-    #[arg(long)]
+    #[arg(help_heading = "Output", long)]
     pub plots: Option<PathBuf>,
     /// Print JSON instead of the table (an object for one result, an array for several).
-    #[arg(long)]
+    #[arg(help_heading = "Output", long)]
     pub json: bool,
     /// RD: the std of one sample per axis, `SX,SY,SZ` in the log's units; the weights become
     /// absolute (sigma0 near 1 when the model fits, chi-square test in the result).
-    #[arg(
+    #[arg(help_heading = "Weights", 
         long,
         value_delimiter = ',',
         num_args = 1..=3,
@@ -240,14 +241,14 @@ pub struct CalibrateArgs {
     /// axis; MD each pose mean's variance at the pose's length (the Allan variance; from
     /// Kalibr's figures N^2/tau + K^2 tau/3), which holds the serial correlation (bias
     /// instability) that the default, sample covariance over n, ignores.
-    #[arg(long)]
+    #[arg(help_heading = "Weights", long)]
     pub noise_from: Option<PathBuf>,
     /// Robust adjustment: every method down-weights outlying samples within a pose (a tap, a
     /// burst) with Tukey's biweight (c = 4.685, removes them) or Huber's weights (k = 2.5,
     /// bounds their pull); MP also down-weights outlying poses (Huber). Both are named in the
     /// warnings. SPS and RLS need all six faces, so a bumped face is flagged (sigma0's
     /// chi-square test), not removed. `--robust` alone means `--robust=tukey`.
-    #[arg(
+    #[arg(help_heading = "Fit", 
         long,
         value_enum,
         num_args = 0..=1,
@@ -257,24 +258,24 @@ pub struct CalibrateArgs {
     pub robust: Option<RobustKind>,
     /// Threads: fits to run at once, and threads within one MP fit (default: the available
     /// cores). The results do not depend on it.
-    #[arg(long, short = 'j', value_parser = count_in(1, 1024))]
+    #[arg(help_heading = "Fit", long, short = 'j', value_parser = count_in(1, 1024))]
     pub jobs: Option<usize>,
     /// For --method rotations: the accelerometer calibration that defines the frame
     /// (default: MP on pose means from this log).
-    #[arg(long)]
+    #[arg(help_heading = "Rotation method (--method rotations)", long)]
     pub accel_calib: Option<PathBuf>,
     /// For --method rotations: start value of the gyroscope scale (1 for rad/s; the nominal
     /// counts per rad/s for raw counts, e.g. 4770; 1e-6 to 1e9 in magnitude).
-    #[arg(long, default_value_t = 1.0, value_parser = scale_guess_arg)]
+    #[arg(help_heading = "Rotation method (--method rotations)", long, default_value_t = 1.0, value_parser = scale_guess_arg)]
     pub gyro_scale_guess: f64,
     /// For --method rotations: the gyroscope bias from `mp` (the bias-only multi-position
     /// fit on pose means, which removes Earth rate) or `first` (the mean of the first static
     /// segment, as imu_tk does; it holds that pose's share of Earth rate).
-    #[arg(long, value_enum, default_value_t = GyroBiasArg::Mp)]
+    #[arg(help_heading = "Rotation method (--method rotations)", long, value_enum, default_value_t = GyroBiasArg::Mp)]
     pub gyro_bias: GyroBiasArg,
-    #[command(flatten)]
+    #[command(flatten, next_help_heading = "Denoising (DD)")]
     pub wavelet: WaveletArgs,
-    #[command(flatten)]
+    #[command(flatten, next_help_heading = "Reading the log")]
     pub read: LogArgs,
 }
 
@@ -521,7 +522,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     }
     let Some(best) = run.report.best() else {
         let reasons = run.report.failures();
-        print_results(args, &run, &notes, quiet)?;
+        print_results(args, &run, quiet, guard.stdout_taken())?;
         if settings.methods == [Method::Rotations] {
             bail!(
                 "the rotation method could not run: {}",
@@ -557,7 +558,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             );
         }
     }
-    print_results(args, &run, &notes, quiet)
+    print_results(args, &run, quiet, guard.stdout_taken())
 }
 
 /// The table or the JSON report on standard output (after the files: a reader that closes
@@ -565,13 +566,16 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
 fn print_results(
     args: &CalibrateArgs,
     run: &Calibrated,
-    notes: &[String],
     quiet: bool,
+    stdout_taken: bool,
 ) -> Result<()> {
+    if stdout_taken {
+        // `--out -`: the file is what standard output carries.
+        return Ok(());
+    }
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&run.report)?)
     } else {
-        let _ = notes;
         out!("{}", report::table(&run.report, !quiet))
     }
 }

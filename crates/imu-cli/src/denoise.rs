@@ -71,7 +71,7 @@ impl Separator {
 
 /// The columns of a text table, with its header line (if any) and separator.
 fn read_table(input: &Path) -> Result<(Option<String>, Separator, Vec<Vec<f64>>)> {
-    let bytes = std::fs::read(input).with_context(|| format!("reading {}", input.display()))?;
+    let bytes = crate::output::read_input(input)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         anyhow::anyhow!(
@@ -202,7 +202,12 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
     if let Some(t) = &args.text {
         let th = denoise_text(&mut guard, t, &args.out, &opts)?;
         for (i, t) in th.iter().enumerate() {
-            outln!("column {}: threshold {t}", i + 1)?;
+            // With `--out -` the denoised table is standard output: the notes go to stderr.
+            if guard.stdout_taken() {
+                crate::errln!("column {}: threshold {t}", i + 1);
+            } else {
+                outln!("column {}: threshold {t}", i + 1)?;
+            }
         }
         return Ok(());
     }
@@ -237,7 +242,11 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
         Ok(updates)
     })?;
     for l in lines {
-        outln!("{l}")?;
+        if guard.stdout_taken() {
+            crate::errln!("{l}");
+        } else {
+            outln!("{l}")?;
+        }
     }
     Ok(())
 }

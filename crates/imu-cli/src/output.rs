@@ -77,6 +77,10 @@ impl Guard {
     /// skipped here (the reader reports it); an SQLite log's side files are added, and a
     /// folder's files.
     pub fn input(&mut self, path: &Path) -> &mut Self {
+        if is_stdout(path) {
+            // Standard input: nothing on disk to protect.
+            return self;
+        }
         let mut add = |p: &Path| {
             if let Ok(h) = same_file::Handle::from_path(p) {
                 self.inputs.push((p.to_path_buf(), h));
@@ -111,6 +115,13 @@ impl Guard {
     pub fn output(&mut self, out: &Path) -> Result<()> {
         if out.as_os_str().is_empty() {
             bail!("an output path is empty");
+        }
+        if is_stdout(out) {
+            if self.outputs.iter().any(|o| is_stdout(o)) {
+                bail!("`-` (standard output) named as two outputs of one command");
+            }
+            self.outputs.push(out.to_path_buf());
+            return Ok(());
         }
         self.refuse_input(out)?;
         if out.is_dir() {
@@ -174,6 +185,18 @@ impl Guard {
         if !self.outputs.iter().any(|o| o == out) {
             self.output(out)?;
         }
+        if is_stdout(out) {
+            // Made complete in a private folder first, then copied out: an error leaves
+            // nothing half-written on the pipe either.
+            let stage = tempfile::Builder::new()
+                .prefix(".imu-calib-")
+                .tempdir()
+                .context("cannot make a temporary folder")?;
+            let tmp = stage.path().join("stdout");
+            write(&tmp)?;
+            let bytes = std::fs::read(&tmp).context("reading the staged output")?;
+            return print_bytes(&bytes);
+        }
         let name = out
             .file_name()
             .with_context(|| format!("{}: not a file name", out.display()))?;
@@ -195,6 +218,12 @@ impl Guard {
         self.write(out, |tmp| {
             std::fs::write(tmp, bytes).with_context(|| format!("writing {}", out.display()))
         })
+    }
+
+    /// Whether one of the outputs is standard output (so that the command prints nothing
+    /// else there).
+    pub fn stdout_taken(&self) -> bool {
+        self.outputs.iter().any(|o| is_stdout(o))
     }
 
     fn commit(&self, tmp: &Path, out: &Path) -> Result<()> {
@@ -257,6 +286,47 @@ static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
 /// Writes to standard output. A closed pipe stops all further output quietly; any other
 /// error is returned.
+/// Whether a path names standard input or output (`-`).
+pub fn is_stdout(p: &Path) -> bool {
+    p.as_os_str() == "-"
+}
+
+/// Reads a whole input file, or standard input for `-`.
+pub fn read_input(path: &Path) -> Result<Vec<u8>> {
+    use std::io::Read;
+    if is_stdout(path) {
+        let mut b = Vec::new();
+        std::io::stdin()
+            .lock()
+            .read_to_end(&mut b)
+            .context("reading standard input")?;
+        return Ok(b);
+    }
+    std::fs::read(path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// [`read_input`] as UTF-8 text.
+pub fn read_input_text(path: &Path) -> Result<String> {
+    String::from_utf8(read_input(path)?)
+        .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text ({e})", path.display()))
+}
+
+/// Writes bytes to standard output (a closed pipe ends quietly, as in [`print()`]).
+pub fn print_bytes(bytes: &[u8]) -> Result<()> {
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return Ok(());
+    }
+    let mut o = std::io::stdout().lock();
+    match o.write_all(bytes).and_then(|()| o.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+            Ok(())
+        }
+        Err(e) => Err(anyhow::anyhow!("writing to standard output: {e}")),
+    }
+}
+
 pub fn print(args: fmt::Arguments<'_>) -> Result<()> {
     if STDOUT_CLOSED.load(Ordering::Relaxed) {
         return Ok(());

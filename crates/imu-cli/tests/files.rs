@@ -287,3 +287,80 @@ fn completions_and_man_page() {
     assert!(s.starts_with(".ie") || s.contains(".TH imu-calib 1"), "{s}");
     assert!(s.contains("calibrate"));
 }
+
+#[test]
+fn dash_is_standard_input_and_output() {
+    use assert_cmd::Command as Cmd;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ex = fixture("example.sqlite");
+    let ex = ex.to_str().unwrap();
+    let bin = || {
+        let mut c = Cmd::cargo_bin("imu-calib").unwrap();
+        c.current_dir(d).arg("-q");
+        c
+    };
+    // `--out -`: the device file is standard output, and nothing else is.
+    let o = bin()
+        .args(["calibrate", ex, "--sensor", "accel", "--out", "-"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    let dev = imu_calibrate::device::DeviceCalibration::from_json(&text).unwrap();
+    assert!(dev.accelerometer.is_some());
+    assert_eq!(
+        std::fs::read_dir(d).unwrap().count(),
+        0,
+        "no file, no staging folder"
+    );
+    // The calibration from standard input, the corrected stream (CSV) to standard output,
+    // as `apply` to a file writes it.
+    let o = bin()
+        .args(["apply", "-", ex, "--out", "-"])
+        .write_stdin(text.clone())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(d.join("dev.json"), &text).unwrap();
+    bin()
+        .args(["apply", "dev.json", ex, "--out", "file.csv"])
+        .assert()
+        .success();
+    assert_eq!(o.stdout, std::fs::read(d.join("file.csv")).unwrap());
+    // A text log from standard input: the same calibration as from the file.
+    let from_file = bin()
+        .args(["calibrate", "file.csv", "--sensor", "accel", "--json"])
+        .args(["--columns", "t_ns,ax,ay,az"])
+        .output()
+        .unwrap();
+    let from_stdin = bin()
+        .args([
+            "calibrate",
+            "-",
+            "--sensor",
+            "accel",
+            "--json",
+            "--columns",
+            "t_ns,ax,ay,az",
+        ])
+        .write_stdin(std::fs::read(d.join("file.csv")).unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        from_stdin.status.success(),
+        "{}",
+        String::from_utf8_lossy(&from_stdin.stderr)
+    );
+    let p = |o: &Output| -> serde_json::Value {
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["fits"][0]["parameters"]
+            .clone()
+    };
+    assert_eq!(p(&from_file), p(&from_stdin));
+    // Both inputs from standard input cannot be.
+    bin()
+        .args(["apply", "-", "-", "--out", "x.csv"])
+        .assert()
+        .failure()
+        .code(1);
+}

@@ -12,6 +12,9 @@ pub(crate) const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
 /// Checks that `path` exists and is readable, and whether it starts like an SQLite file.
 /// Only a regular file is opened (a pipe or FIFO is read once, by the text readers).
 pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
+    if is_stdin(path) {
+        return Ok(false);
+    }
     let meta = std::fs::metadata(path).map_err(|e| unreadable(path, e))?;
     if !meta.is_file() {
         return Ok(false);
@@ -26,7 +29,16 @@ pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
 /// is dropped), with `\r\n` and lone `\r` line ends turned into `\n`. An SQLite file is
 /// refused with the format to use.
 pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
-    let bytes = std::fs::read(path).map_err(|e| unreadable(path, e))?;
+    let bytes = if is_stdin(path) {
+        let mut b = Vec::new();
+        std::io::stdin()
+            .lock()
+            .read_to_end(&mut b)
+            .map_err(|e| unreadable(path, e))?;
+        b
+    } else {
+        std::fs::read(path).map_err(|e| unreadable(path, e))?
+    };
     if bytes.starts_with(SQLITE_MAGIC) {
         return Err(IoError::Unusable(format!(
             "{} is an SQLite database, not text: read it with --format oars (or auto)",
@@ -48,4 +60,9 @@ pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
         text = text.replace("\r\n", "\n").replace('\r', "\n");
     }
     Ok(text)
+}
+
+/// Whether a path is `-`: standard input, read by the text readers.
+pub(crate) fn is_stdin(path: &Path) -> bool {
+    path.as_os_str() == "-"
 }
