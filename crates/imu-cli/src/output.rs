@@ -284,8 +284,6 @@ fn register(dir: &Path, add: bool) {
 
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
-/// Writes to standard output. A closed pipe stops all further output quietly; any other
-/// error is returned.
 /// Whether a path names standard input or output (`-`).
 pub fn is_stdout(p: &Path) -> bool {
     p.as_os_str() == "-"
@@ -313,26 +311,25 @@ pub fn read_input_text(path: &Path) -> Result<String> {
 
 /// Writes bytes to standard output (a closed pipe ends quietly, as in [`print()`]).
 pub fn print_bytes(bytes: &[u8]) -> Result<()> {
-    if STDOUT_CLOSED.load(Ordering::Relaxed) {
-        return Ok(());
-    }
-    let mut o = std::io::stdout().lock();
-    match o.write_all(bytes).and_then(|()| o.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
-            STDOUT_CLOSED.store(true, Ordering::Relaxed);
-            Ok(())
-        }
-        Err(e) => Err(anyhow::anyhow!("writing to standard output: {e}")),
-    }
+    to_stdout(|o| o.write_all(bytes))
 }
 
+/// Writes to standard output. A closed pipe stops all further output quietly; any other
+/// error is returned.
 pub fn print(args: fmt::Arguments<'_>) -> Result<()> {
+    to_stdout(|o| o.write_fmt(args))
+}
+
+/// Runs a write on the locked standard output and flushes it: a closed pipe (the reader
+/// went away, as `| head` does) ends the output quietly, any other failure is an error.
+fn to_stdout(
+    write: impl FnOnce(&mut std::io::StdoutLock<'_>) -> std::io::Result<()>,
+) -> Result<()> {
     if STDOUT_CLOSED.load(Ordering::Relaxed) {
         return Ok(());
     }
     let mut o = std::io::stdout().lock();
-    match o.write_fmt(args).and_then(|()| o.flush()) {
+    match write(&mut o).and_then(|()| o.flush()) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
             STDOUT_CLOSED.store(true, Ordering::Relaxed);
