@@ -302,3 +302,8 @@ mod tests {
         assert!(overlapping_adev(&[1.0; 10], 0.0, Taus::Octave).is_err());
     }
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -315,3 +315,8 @@ pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
         segmentation,
     }
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -42,6 +42,7 @@
 //! ```
 
 mod calib;
+mod dense;
 mod error;
 mod gauss_helmert;
 mod gauss_markov;
@@ -63,3 +64,8 @@ pub use normal::{
     NormalEquations, NormalSolution, RANK_TOLERANCE, RankPolicy, correlation, describe_combination,
 };
 pub use rls::RecursiveLeastSquares;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

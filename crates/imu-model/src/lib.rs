@@ -46,3 +46,8 @@ pub use sensor::{InputUnit, MAX_ABS_READING, SensorKind, Units};
 
 /// Re-export of the nalgebra version this crate's types use.
 pub use nalgebra;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -38,3 +38,8 @@ pub use threshold::{
 };
 pub use transform::{Decomposition, dwt, dwt_coeff_len, dwt_max_level, idwt, wavedec, waverec};
 pub use wavelet::{Mode, Wavelet};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

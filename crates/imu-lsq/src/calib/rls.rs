@@ -234,19 +234,8 @@ fn run<const U: usize>(
     }
     let p = DMatrix::from_column_slice(U, U, p_orig.as_slice());
     let covariance = &jac * p * jac.transpose() * s0sq_l;
-    let cond = {
-        let info = DMatrix::from_column_slice(U, U, p_orig.as_slice()).try_inverse();
-        info.map(|n| {
-            let d = DMatrix::from_fn(
-                U,
-                U,
-                |i, j| if i == j { 1.0 / n[(i, i)].sqrt() } else { 0.0 },
-            );
-            let e = (&d * n * &d).symmetric_eigenvalues();
-            e.max() / e.min()
-        })
-        .unwrap_or(f64::INFINITY)
-    };
+    let cond = crate::dense::spd_inverse(&DMatrix::from_column_slice(U, U, p_orig.as_slice()))
+        .map_or(f64::INFINITY, |info| crate::dense::scaled_condition(&info));
     let iterations = filter.updates();
     Finish {
         setup,

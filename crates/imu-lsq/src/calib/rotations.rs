@@ -213,10 +213,8 @@ pub fn gyro_rotations(
         // Convergence on the undamped step, what the data still ask to change, in units of
         // each parameter's standard deviation (the integration's rounding leaves a step of
         // about 1e-8 of a parameter, far below its std), or relative to the parameter.
-        if let Some(ch) = jtj.clone().cholesky() {
-            let gn = ch.solve(&(-&g));
+        if let Some((gn, inv)) = crate::dense::spd_solve_inverse(&jtj, &(-&g)) {
             let s0sq = cost(&r) / (2 * pairs.len()).saturating_sub(u).max(1) as f64;
-            let inv = ch.inverse();
             last_step = gn
                 .iter()
                 .enumerate()
@@ -243,7 +241,7 @@ pub fn gyro_rotations(
             for d in 0..u {
                 a[(d, d)] += lambda * jtj[(d, d)].max(1e-300);
             }
-            let Some(step) = a.cholesky().map(|ch| ch.solve(&(-&g))) else {
+            let Some(step) = crate::dense::spd_solve(&a, &(-&g)) else {
                 lambda *= 10.0;
                 continue;
             };
@@ -277,7 +275,7 @@ pub fn gyro_rotations(
     let redundancy = (2 * pairs.len()).saturating_sub(u);
     let s0sq = cost(&r) / redundancy.max(1) as f64;
     let jtj = j.transpose() * &j;
-    let qxx = jtj.clone().try_inverse().ok_or(LsqError::RankDeficient {
+    let qxx = crate::dense::spd_inverse(&jtj).ok_or(LsqError::RankDeficient {
         rank: u - 1,
         unknowns: u,
         combinations: vec!["(the motions do not excite every axis: rotate about all three)".into()],
@@ -300,16 +298,7 @@ pub fn gyro_rotations(
             cov[(3 + a, 3 + b)] = qxx[(a, b)] * s0sq;
         }
     }
-    let eig = {
-        let d = DMatrix::from_fn(u, u, |i, k| {
-            if i == k {
-                1.0 / jtj[(i, i)].sqrt()
-            } else {
-                0.0
-            }
-        });
-        (&d * &jtj * &d).symmetric_eigenvalues()
-    };
+    let condition_number = crate::dense::scaled_condition(&jtj);
     let rms = (cost(&r) / n_obs as f64).sqrt();
     super::ensure_finite(&params, &cov, s0sq.sqrt())?;
     Ok(CalibrationResult {
@@ -327,7 +316,7 @@ pub fn gyro_rotations(
         redundancy,
         iterations,
         converged,
-        condition_number: eig.max() / eig.min(),
+        condition_number,
         poses_used: pairs.len() + 1,
         samples_used: pairs.iter().map(|p| p.samples.len()).sum(),
         rmse_fit: rms,

@@ -1,0 +1,141 @@
+//! The dense factorisations of the estimators, by faer: Cholesky solves and inverses of the
+//! (at most 12-wide) normal matrices, their scaled eigenvalues, and the SVD least squares
+//! of the ellipsoid start. nalgebra holds the small fixed-size 3-D algebra (vectors, 3x3
+//! matrices, rotations) and the matrices the API hands out; nothing here is the size of the
+//! number of samples squared.
+
+use faer::linalg::solvers::{DenseSolveCore, Solve};
+use faer::{Mat, Side};
+use nalgebra::{DMatrix, DVector};
+
+fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// `N^-1 b` and `N^-1` of a symmetric positive-definite `N` (Cholesky); `None` when `N` is
+/// not numerically positive definite.
+pub(crate) fn spd_solve_inverse(
+    n: &DMatrix<f64>,
+    b: &DVector<f64>,
+) -> Option<(DVector<f64>, DMatrix<f64>)> {
+    let u = n.nrows();
+    if n.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let llt = to_faer(n).llt(Side::Lower).ok()?;
+    let x = llt.solve(Mat::from_fn(u, 1, |i, _| b[i]));
+    let inv = llt.inverse();
+    Some((
+        DVector::from_fn(u, |i, _| x[(i, 0)]),
+        DMatrix::from_fn(u, u, |i, j| 0.5 * (inv[(i, j)] + inv[(j, i)])),
+    ))
+}
+
+/// `N^-1 b` of a symmetric positive-definite `N`.
+pub(crate) fn spd_solve(n: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
+    let u = n.nrows();
+    if n.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let llt = to_faer(n).llt(Side::Lower).ok()?;
+    let x = llt.solve(Mat::from_fn(u, 1, |i, _| b[i]));
+    Some(DVector::from_fn(u, |i, _| x[(i, 0)]))
+}
+
+/// The inverse of a symmetric positive-definite matrix.
+pub(crate) fn spd_inverse(n: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    spd_solve_inverse(n, &DVector::zeros(n.nrows())).map(|(_, inv)| inv)
+}
+
+/// The condition number of `D N D`, `D = diag(N)^-1/2` (the unit-diagonal scaling), from
+/// its eigenvalues; infinite when `N` is singular or has a non-positive diagonal.
+pub(crate) fn scaled_condition(n: &DMatrix<f64>) -> f64 {
+    let u = n.nrows();
+    if n.iter().any(|v| !v.is_finite()) || (0..u).any(|i| n[(i, i)] <= 0.0) {
+        return f64::INFINITY;
+    }
+    let d: Vec<f64> = (0..u).map(|i| 1.0 / n[(i, i)].sqrt()).collect();
+    let s = Mat::from_fn(u, u, |i, j| d[i] * n[(i, j)] * d[j]);
+    let Ok(e) = s.self_adjoint_eigenvalues(Side::Lower) else {
+        return f64::INFINITY;
+    };
+    let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    });
+    if lo > 0.0 { hi / lo } else { f64::INFINITY }
+}
+
+/// The least-squares solution of `A x = b` by the thin SVD, singular values below
+/// `rcond * s_max` treated as zero; with the largest and smallest singular values.
+pub(crate) struct Lstsq {
+    /// The solution.
+    pub x: DVector<f64>,
+    /// Largest singular value.
+    pub s_max: f64,
+    /// Smallest singular value.
+    pub s_min: f64,
+    /// Singular values above `rcond * s_max`.
+    pub rank: usize,
+}
+
+/// [`Lstsq`] of `A x = b`; `None` if the SVD fails (non-finite input).
+pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>, rcond: f64) -> Option<Lstsq> {
+    if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let (m, n) = (a.nrows(), a.ncols());
+    let svd = to_faer(a).thin_svd().ok()?;
+    let k = m.min(n);
+    let s: Vec<f64> = (0..k).map(|i| svd.S()[i]).collect();
+    let s_max = s.iter().copied().fold(0.0_f64, f64::max);
+    let s_min = s.iter().copied().fold(f64::INFINITY, f64::min);
+    let (u, v) = (svd.U(), svd.V());
+    let mut x = DVector::zeros(n);
+    let mut rank = 0;
+    for (i, &si) in s.iter().enumerate() {
+        if si <= rcond * s_max || si == 0.0 {
+            continue;
+        }
+        rank += 1;
+        let c = (0..m).map(|r| u[(r, i)] * b[r]).sum::<f64>() / si;
+        for j in 0..n {
+            x[j] += v[(j, i)] * c;
+        }
+    }
+    Some(Lstsq {
+        x,
+        s_max,
+        s_min,
+        rank,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lstsq_solves_an_overdetermined_system_exactly_when_consistent() {
+        // x = (1, -2): rows of A and b = A x.
+        let a = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 2.0, -1.0]);
+        let b = DVector::from_row_slice(&[1.0, -2.0, -1.0, 4.0]);
+        let s = lstsq(&a, &b, 1e-12).unwrap();
+        assert!((s.x[0] - 1.0).abs() < 1e-14 && (s.x[1] + 2.0).abs() < 1e-14);
+        assert_eq!(s.rank, 2);
+    }
+
+    #[test]
+    fn spd_inverse_and_condition_match_closed_forms() {
+        // [[4, 2], [2, 3]]: inverse [[3, -2], [-2, 4]] / 8; scaled [[1, 1/sqrt(3)], ...]
+        // has eigenvalues 1 +- 1/sqrt(3).
+        let n = DMatrix::from_row_slice(2, 2, &[4.0, 2.0, 2.0, 3.0]);
+        let inv = spd_inverse(&n).unwrap();
+        let want = DMatrix::from_row_slice(2, 2, &[3.0, -2.0, -2.0, 4.0]) / 8.0;
+        assert!((inv - want).norm() < 1e-15);
+        let r = 1.0 / 3f64.sqrt();
+        assert!((scaled_condition(&n) - (1.0 + r) / (1.0 - r)).abs() < 1e-12);
+        let singular = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
+        assert!(spd_inverse(&singular).is_none());
+        assert!(scaled_condition(&singular) > 1e12);
+    }
+}
