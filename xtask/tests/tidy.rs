@@ -67,6 +67,8 @@ fn library_crates_do_not_print_or_exit() {
         "imu-lsq",
         "imu-io-oars",
         "imu-allan",
+        "imu-plot",
+        "imu-calibrate",
     ] {
         let mut files = Vec::new();
         rust_files(&root.join("crates").join(krate).join("src"), &mut files);
@@ -101,4 +103,44 @@ fn library_crates_do_not_print_or_exit() {
         offenders.is_empty(),
         "library code prints or exits at {offenders:?}"
     );
+}
+
+/// The dependency rules of docs/ARCHITECTURE.md: each library crate depends only on the
+/// crates of ours its row allows (nothing beside it, nothing above it).
+#[test]
+fn crate_dependencies_point_one_way() {
+    let root = workspace_root();
+    let allowed: [(&str, &[&str]); 7] = [
+        ("imu-model", &[]),
+        ("imu-wavelet", &["imu-model"]),
+        ("imu-lsq", &["imu-model"]),
+        ("imu-io-oars", &["imu-model"]),
+        ("imu-allan", &[]),
+        ("imu-plot", &["imu-model", "imu-lsq"]),
+        (
+            "imu-calibrate",
+            &[
+                "imu-model",
+                "imu-lsq",
+                "imu-wavelet",
+                "imu-allan",
+                "imu-io-oars",
+            ],
+        ),
+    ];
+    for (krate, ok) in allowed {
+        let text = fs::read_to_string(root.join("crates").join(krate).join("Cargo.toml")).unwrap();
+        let manifest: toml::Value = toml::from_str(&text).unwrap();
+        let deps = manifest
+            .get("dependencies")
+            .and_then(|d| d.as_table())
+            .cloned()
+            .unwrap_or_default();
+        for name in deps.keys().filter(|n| n.starts_with("imu-")) {
+            assert!(
+                ok.contains(&name.as_str()),
+                "{krate} depends on {name}, which docs/ARCHITECTURE.md does not allow"
+            );
+        }
+    }
 }
