@@ -370,7 +370,18 @@ pub fn read_pose_file(
             if record.iter().all(str::is_empty) {
                 continue;
             }
-            let row = record.position().map_or(0, |p| p.line());
+            // The line from the byte offset (the csv crate does not count blank lines).
+            let mut at = record
+                .position()
+                .map_or(0, |p| p.byte() as usize)
+                .min(text.len());
+            while matches!(text.as_bytes().get(at), Some(b'\n' | b'\r')) {
+                at += 1;
+            }
+            let row = 1 + text.as_bytes()[..at]
+                .iter()
+                .filter(|b| **b == b'\n')
+                .count();
             let line = record.iter().collect::<Vec<_>>().join(",");
             let get = |c: usize| -> Result<f64, CalibrateError> {
                 record

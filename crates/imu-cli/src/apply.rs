@@ -35,14 +35,19 @@ pub struct ApplyArgs {
 /// New values for some streams of a log.
 pub type Updates = Vec<(StreamKind, Vec<Vector3<f64>>)>;
 
-/// Writes `timestamp_ns,x,y,z` at full precision.
+/// Writes `timestamp_ns,x,y,z` at full precision (shortest round-trip form), through the
+/// `csv` crate.
 fn write_csv(path: &Path, timestamps_ns: &[i64], values: &[Vector3<f64>]) -> Result<()> {
-    use std::io::Write;
-    let f = std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
-    let mut w = std::io::BufWriter::new(f);
-    writeln!(w, "timestamp_ns,x,y,z")?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+    w.write_record(["timestamp_ns", "x", "y", "z"])?;
     for (t, v) in timestamps_ns.iter().zip(values) {
-        writeln!(w, "{t},{},{},{}", v.x, v.y, v.z)?;
+        w.write_record([
+            t.to_string(),
+            v.x.to_string(),
+            v.y.to_string(),
+            v.z.to_string(),
+        ])?;
     }
     w.flush()?;
     Ok(())

@@ -126,15 +126,70 @@ impl Export {
     }
 }
 
+/// A CSV file read by the `csv` crate (quoted fields, a byte-order mark, spaces around
+/// fields): its header and its records with their line numbers.
+struct CsvTable {
+    header: Vec<String>,
+    rows: Vec<(usize, csv::StringRecord)>,
+}
+
+impl CsvTable {
+    fn read(path: &Path, text: &str) -> Result<Self, IoError> {
+        let mut r = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let bad = |e: csv::Error| IoError::Parse {
+            path: path.to_path_buf(),
+            line: e.position().map_or(0, |p| p.line() as usize),
+            column: "(csv)".into(),
+            detail: e.to_string(),
+        };
+        let header: Vec<String> = r
+            .headers()
+            .map_err(bad)?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        if header.iter().all(String::is_empty) {
+            return Err(IoError::EmptyTable {
+                path: path.to_path_buf(),
+                table: "(csv)".into(),
+            });
+        }
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(bad)?;
+            if rec.iter().all(str::is_empty) {
+                continue;
+            }
+            // The line from the byte offset (the csv crate does not count blank lines; its
+            // offset is where the blank lines before the record begin).
+            let mut at = rec
+                .position()
+                .map_or(0, |p| p.byte() as usize)
+                .min(text.len());
+            while matches!(text.as_bytes().get(at), Some(b'\n' | b'\r')) {
+                at += 1;
+            }
+            let line = 1 + text.as_bytes()[..at]
+                .iter()
+                .filter(|b| **b == b'\n')
+                .count();
+            rows.push((line, rec));
+        }
+        Ok(Self { header, rows })
+    }
+
+    fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|c| c == name)
+    }
+}
+
 /// Reads one Sensor Logger CSV (`time,seconds_elapsed,z,y,x`, in any column order).
 fn sensor_logger_csv(path: &Path, text: &str) -> Result<(Vec<i64>, Vec<Vector3<f64>>), IoError> {
-    let mut lines = text.lines().enumerate();
-    let (_, header) = lines.next().ok_or_else(|| IoError::EmptyTable {
-        path: path.to_path_buf(),
-        table: "(csv)".into(),
-    })?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    let find = |n: &str| cols.iter().position(|c| *c == n);
+    let table = CsvTable::read(path, text)?;
+    let find = |n: &str| table.column(n);
     let (Some(t), Some(x), Some(y), Some(z)) = (find("time"), find("x"), find("y"), find("z"))
     else {
         return Err(IoError::MissingColumns {
@@ -146,28 +201,24 @@ fn sensor_logger_csv(path: &Path, text: &str) -> Result<(Vec<i64>, Vec<Vector3<f
                 .copied()
                 .collect::<Vec<_>>()
                 .join(", "),
-            found: cols.join(", "),
+            found: table.header.join(", "),
         });
     };
     let (mut ts, mut v) = (Vec::new(), Vec::new());
-    for (i, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
+    for (line, f) in &table.rows {
         let get = |k: usize, name: &str| -> Result<&str, IoError> {
-            f.get(k).copied().ok_or_else(|| IoError::Parse {
+            f.get(k).ok_or_else(|| IoError::Parse {
                 path: path.to_path_buf(),
-                line: i + 1,
+                line: *line,
                 column: name.to_string(),
-                detail: format!("{} fields, the header has {}", f.len(), cols.len()),
+                detail: format!("{} fields, the header has {}", f.len(), table.header.len()),
             })
         };
-        ts.push(parse_i64(path, i + 1, "time", get(t, "time")?)?);
+        ts.push(parse_i64(path, *line, "time", get(t, "time")?)?);
         v.push(Vector3::new(
-            parse_f64(path, i + 1, "x", get(x, "x")?)?,
-            parse_f64(path, i + 1, "y", get(y, "y")?)?,
-            parse_f64(path, i + 1, "z", get(z, "z")?)?,
+            parse_f64(path, *line, "x", get(x, "x")?)?,
+            parse_f64(path, *line, "y", get(y, "y")?)?,
+            parse_f64(path, *line, "z", get(z, "z")?)?,
         ));
     }
     Ok((ts, v))
@@ -212,32 +263,24 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
     }
     let loc = export.path_of("Location.csv");
     if let Some(text) = export.read("Location.csv")? {
-        let mut lines = text.lines().enumerate();
-        if let Some((_, header)) = lines.next() {
-            let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-            let find = |n: &str| cols.iter().position(|c| *c == n);
-            if let (Some(t), Some(la), Some(lo)) =
-                (find("time"), find("latitude"), find("longitude"))
-            {
-                let alt = find("altitude");
-                let acc = find("horizontalAccuracy");
-                for (i, line) in lines {
-                    let f: Vec<&str> = line.split(',').collect();
-                    let (Some(tt), Some(lat), Some(lon)) = (f.get(t), f.get(la), f.get(lo)) else {
-                        continue;
-                    };
-                    let opt = |k: Option<usize>| {
-                        k.and_then(|k| f.get(k))
-                            .and_then(|s| s.trim().parse::<f64>().ok())
-                    };
-                    log.location.push(LocationFix {
-                        timestamp_ns: parse_i64(&loc, i + 1, "time", tt)?,
-                        latitude_deg: parse_f64(&loc, i + 1, "latitude", lat)?,
-                        longitude_deg: parse_f64(&loc, i + 1, "longitude", lon)?,
-                        altitude_m: opt(alt),
-                        horizontal_accuracy_m: opt(acc),
-                    });
-                }
+        let table = CsvTable::read(&loc, &text)?;
+        let find = |n: &str| table.column(n);
+        if let (Some(t), Some(la), Some(lo)) = (find("time"), find("latitude"), find("longitude")) {
+            let alt = find("altitude");
+            let acc = find("horizontalAccuracy");
+            for (line, f) in &table.rows {
+                let (Some(tt), Some(lat), Some(lon)) = (f.get(t), f.get(la), f.get(lo)) else {
+                    continue;
+                };
+                let opt =
+                    |k: Option<usize>| k.and_then(|k| f.get(k)).and_then(|s| s.parse::<f64>().ok());
+                log.location.push(LocationFix {
+                    timestamp_ns: parse_i64(&loc, *line, "time", tt)?,
+                    latitude_deg: parse_f64(&loc, *line, "latitude", lat)?,
+                    longitude_deg: parse_f64(&loc, *line, "longitude", lon)?,
+                    altitude_m: opt(alt),
+                    horizontal_accuracy_m: opt(acc),
+                });
             }
         }
     }
@@ -260,10 +303,11 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
         log.meta.insert("unread_files".into(), unread.join(", "));
     }
     if let Some(text) = export.read("Metadata.csv")? {
-        let mut lines = text.lines();
-        if let (Some(h), Some(v)) = (lines.next(), lines.next()) {
-            for (k, v) in h.split(',').zip(v.split(',')) {
-                log.meta.insert(k.trim().to_string(), v.trim().to_string());
+        // Quoted values (a device name with a comma) stay one value.
+        let table = CsvTable::read(&export.path_of("Metadata.csv"), &text)?;
+        if let Some((_, v)) = table.rows.first() {
+            for (k, v) in table.header.iter().zip(v.iter()) {
+                log.meta.insert(k.clone(), v.to_string());
             }
         }
         log.meta.insert("time_base".into(), "unix_epoch_ns".into());
@@ -497,4 +541,23 @@ pub(crate) fn looks_like_gnsslogger(text: &str) -> bool {
     text.lines().take(200).any(|l| {
         l.starts_with("# UncalAccel,") || l.starts_with("# Accel,") || l.starts_with("# Fix,")
     })
+}
+
+#[cfg(test)]
+mod csv_tests {
+    use super::*;
+
+    #[test]
+    fn csv_tables_take_quotes_a_bom_and_spaces() {
+        let text = "\u{feff}time, x ,y,z,name\n1,0.5, 1 ,2,\"a, b\"\n\n2,1,2,3,c\n";
+        let t = CsvTable::read(Path::new("t.csv"), text).unwrap();
+        assert_eq!(t.header, ["time", "x", "y", "z", "name"]);
+        assert_eq!(t.rows.len(), 2);
+        assert_eq!(t.rows[0].1.get(4), Some("a, b"));
+        assert_eq!(t.rows[0].1.get(2), Some("1"));
+        assert_eq!(t.rows[1].0, 4, "line numbers count the blank line");
+        let (ts, v) = sensor_logger_csv(Path::new("t.csv"), text).unwrap();
+        assert_eq!(ts, [1, 2]);
+        assert_eq!(v[1], Vector3::new(1.0, 2.0, 3.0));
+    }
 }
