@@ -1,0 +1,257 @@
+"""imu-calib from Python: calibrate a MEMS IMU (a phone's accelerometer and gyroscope)
+from static poses, with the numbers the ``imu-calib`` command prints.
+
+The core is Rust (the ``imu-calibrate`` crate); this package converts numpy arrays in and
+the report out. ::
+
+    import numpy as np, imu_calib
+    report = imu_calib.calibrate_log("fixtures/example.sqlite", sensor="accel")
+    fit = report["fits"][0]
+    print(fit["parameters"], fit["std"])            # dicts of floats
+    print(fit["correlation"]["matrix"].shape)       # numpy arrays
+
+Errors are :class:`ImuCalibError`: :class:`BadInputError` (samples, files, settings),
+:class:`NotEnoughPosesError`, :class:`NotConvergedError`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _native
+from ._native import BadInputError, ImuCalibError, NotConvergedError, NotEnoughPosesError
+
+__version__ = _native.__version__
+
+__all__ = [
+    "ImuCalibError",
+    "BadInputError",
+    "NotEnoughPosesError",
+    "NotConvergedError",
+    "read_log",
+    "calibrate",
+    "calibrate_log",
+    "apply",
+    "device_file",
+    "read_calibration",
+    "write_calibration",
+    "denoise",
+    "allan",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _times(t: Any, what: str) -> np.ndarray:
+    a = np.asarray(t)
+    if a.ndim != 1:
+        raise BadInputError(f"{what}: shape {a.shape}; give a 1-d array of timestamps")
+    if a.dtype.kind not in "iu":
+        raise BadInputError(
+            f"{what}: dtype {a.dtype}; timestamps are int64 nanoseconds "
+            f"(for seconds: (t * 1e9).round().astype(numpy.int64))"
+        )
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def _xyz(v: Any, what: str) -> np.ndarray:
+    a = np.asarray(v)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise BadInputError(f"{what}: shape {a.shape}; give an (n, 3) array of x, y, z")
+    if a.dtype.kind not in "fiu":
+        raise BadInputError(f"{what}: dtype {a.dtype}; give numbers")
+    # No copy when it is C-contiguous float64 already.
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _matrices(report: Dict[str, Any]) -> Dict[str, Any]:
+    for fit in report.get("fits", []):
+        for key in ("covariance", "correlation"):
+            if key in fit:
+                fit[key]["matrix"] = np.array(fit[key]["matrix"], dtype=np.float64)
+    return report
+
+
+# The settings both calibrate functions take, by their keyword names.
+_SETTINGS = (
+    "sensor", "method", "input", "model", "gravity", "latitude", "height", "accel_units",
+    "gyro_units", "sample_noise", "robust", "wavelet", "threads", "poses",
+)
+
+
+def _options(args: Dict[str, Any]) -> str:
+    """The native layer's options (JSON) from a function's keyword arguments."""
+    out = {k: args[k] for k in _SETTINGS if args.get(k) is not None}
+    for k in ("sample_noise", "poses"):
+        if k in out:
+            out[k] = [list(p) if isinstance(p, (tuple, list)) else p for p in out[k]]
+    return json.dumps(out)
+
+
+def read_log(
+    path: PathLike,
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+) -> Dict[str, Any]:
+    """Reads a log: its streams as ``{"t": int64 (n,), "values": float64 (n, 3)}`` by
+    table name (readings in SI units after conversion, or counts), the findings, the
+    location fixes ``(t_ns, lat, lon, alt)`` and the format."""
+    streams, findings, fixes, fmt = _native.read_log(
+        os.fspath(path), format, columns, rate, accel_units, gyro_units
+    )
+    return {
+        "streams": {k: {"t": t, "values": v} for k, t, v in streams},
+        "findings": findings,
+        "location": fixes,
+        "format": fmt,
+    }
+
+
+def calibrate(
+    t: Any,
+    values: Any,
+    gyro_t: Any = None,
+    gyro: Any = None,
+    *,
+    sensor: str = "accel",
+    method: str = "mp",
+    input: str = "md",
+    model: Union[None, str, int] = None,
+    gravity: Optional[float] = None,
+    latitude: Optional[float] = None,
+    height: Optional[float] = None,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+    sample_noise: Optional[Sequence[float]] = None,
+    robust: Optional[str] = None,
+    wavelet: Optional[str] = None,
+    threads: Optional[int] = None,
+    poses: Optional[Sequence[Tuple[str, float, float]]] = None,
+) -> Dict[str, Any]:
+    """Calibrates from arrays: ``t`` (int64 ns) and ``values`` ((n, 3)) of the
+    accelerometer, or of the gyroscope with ``sensor="gyro"`` (then ``gyro_t``/``gyro`` are
+    not needed); with both sensors give the gyroscope as ``gyro_t``/``gyro``. ``poses``
+    gives the still poses instead of the detector: ``(label, start_s, end_s)`` on ``t``'s
+    clock (labels such as ``"x_p"`` name the six faces). Returns the full report
+    (``docs/json.md``) as dicts, with numpy matrices."""
+    opts = _options(locals())
+    gt = _times(gyro_t, "gyro_t") if gyro_t is not None else None
+    g = _xyz(gyro, "gyro") if gyro is not None else None
+    text = _native.calibrate_arrays(_times(t, "t"), _xyz(values, "values"), gt, g, opts)
+    return _matrices(json.loads(text))
+
+
+def calibrate_log(
+    path: PathLike,
+    *,
+    sensor: str = "accel",
+    method: str = "mp",
+    input: str = "md",
+    model: Union[None, str, int] = None,
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+    noise_from: Optional[PathLike] = None,
+    gravity: Optional[float] = None,
+    latitude: Optional[float] = None,
+    height: Optional[float] = None,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+    sample_noise: Optional[Sequence[float]] = None,
+    robust: Optional[str] = None,
+    wavelet: Optional[str] = None,
+    threads: Optional[int] = None,
+) -> Dict[str, Any]:
+    """Calibrates a log file (as ``imu-calib calibrate LOG --json``)."""
+    opts = _options(locals())
+    text = _native.calibrate_log(
+        os.fspath(path),
+        format,
+        columns,
+        rate,
+        os.fspath(noise_from) if noise_from is not None else None,
+        opts,
+    )
+    return _matrices(json.loads(text))
+
+
+def _report_json(report: Dict[str, Any]) -> str:
+    def plain(o: Any) -> Any:
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        raise TypeError(type(o))
+
+    return json.dumps(report, default=plain)
+
+
+def device_file(report: Dict[str, Any]) -> Dict[str, Any]:
+    """The device calibration file (format 2) of a report's preferred fit."""
+    return json.loads(_native.device_file(_report_json(report)))
+
+
+def read_calibration(path: PathLike) -> Dict[str, Any]:
+    """Reads a calibration file of any version (or imucal's JSON), as format 2."""
+    with open(path, encoding="utf-8") as f:
+        return json.loads(_native.normalize_calibration(f.read()))
+
+
+def write_calibration(calibration: Dict[str, Any], path: PathLike) -> None:
+    """Writes a device calibration file; never over an existing file."""
+    text = _native.normalize_calibration(json.dumps(calibration))
+    with open(path, "x", encoding="utf-8") as f:
+        f.write(text)
+
+
+def apply(calibration: Union[Dict[str, Any], PathLike], values: Any, sensor: str = "accel") -> np.ndarray:
+    """Corrects readings ``(n, 3)`` (in the calibration's ``units_in``) with a device
+    calibration (a dict, or a file path); returns the corrected ``(n, 3)`` in SI."""
+    if isinstance(calibration, dict):
+        text = json.dumps(calibration)
+    else:
+        with open(calibration, encoding="utf-8") as f:
+            text = f.read()
+    return _native.apply(text, _xyz(values, "values"), sensor)
+
+
+def denoise(
+    x: Any,
+    wavelet: str = "db4",
+    level: Optional[int] = None,
+    mode: str = "symmetric",
+    threshold: str = "soft",
+) -> np.ndarray:
+    """Wavelet denoising as ``pywt.waverec`` of the thresholded ``pywt.wavedec`` (the
+    universal threshold from the finest level's median absolute deviation)."""
+    a = np.asarray(x)
+    if a.ndim != 1:
+        raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")
+    y, _ = _native.denoise(np.ascontiguousarray(a, dtype=np.float64), wavelet, level, mode, threshold)
+    return y
+
+
+def allan(x: Any, rate: float, taus: str = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+    """The overlapping Allan deviation as allantools' ``oadev(x, rate, data_type="freq",
+    taus="octave")`` returns it: ``(taus, adev, errors, counts)``, plus the noise figures."""
+    if taus != "octave":
+        raise BadInputError('taus: only "octave" is computed')
+    a = np.asarray(x)
+    if a.ndim != 1:
+        raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")
+    t, d, e, n, (wn, bi, bi_tau, reached, rrw) = _native.allan(
+        np.ascontiguousarray(a, dtype=np.float64), float(rate)
+    )
+    figures = {
+        "white_noise_density": wn,
+        "bias_instability": bi,
+        "bias_instability_tau": bi_tau,
+        "bias_instability_is_upper_bound": not reached,
+        "rate_random_walk": rrw,
+    }
+    return t, d, e, n, figures

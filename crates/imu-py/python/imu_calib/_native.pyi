@@ -1,0 +1,59 @@
+from typing import List, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class ImuCalibError(Exception): ...
+class BadInputError(ImuCalibError): ...
+class NotEnoughPosesError(ImuCalibError): ...
+class NotConvergedError(ImuCalibError): ...
+
+def calibrate_arrays(
+    t: npt.NDArray[np.int64],
+    acc: npt.NDArray[np.float64],
+    gyro_t: Optional[npt.NDArray[np.int64]] = None,
+    gyro: Optional[npt.NDArray[np.float64]] = None,
+    options_json: str = "{}",
+) -> str: ...
+def calibrate_log(
+    path: str,
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+    noise_from: Optional[str] = None,
+    options_json: str = "{}",
+) -> str: ...
+def read_log(
+    path: str,
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+) -> Tuple[
+    List[Tuple[str, npt.NDArray[np.int64], npt.NDArray[np.float64]]],
+    List[str],
+    List[Tuple[int, float, float, Optional[float]]],
+    str,
+]: ...
+def apply(calibration_json: str, values: npt.NDArray[np.float64], sensor: str = "accel") -> npt.NDArray[np.float64]: ...
+def device_file(report_json: str) -> str: ...
+def normalize_calibration(text: str) -> str: ...
+def denoise(
+    x: npt.NDArray[np.float64],
+    wavelet: str = "db4",
+    level: Optional[int] = None,
+    mode: str = "symmetric",
+    threshold: str = "soft",
+) -> Tuple[npt.NDArray[np.float64], List[float]]: ...
+def allan(
+    x: npt.NDArray[np.float64], rate: float, per_octave: int = 1
+) -> Tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.uint64],
+    Tuple[float, float, float, bool, Optional[float]],
+]: ...

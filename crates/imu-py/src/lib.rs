@@ -1,0 +1,663 @@
+//! # imu-py
+//!
+//! The Python bindings of imu-calib: a thin PyO3 layer over [`imu_calibrate`] (the same
+//! entry point as the `imu-calib` command, so a notebook gets the numbers the CLI prints),
+//! [`imu_wavelet`] and [`imu_allan`]. The Python package `imu_calib` (in `python/`) wraps
+//! this native module `imu_calib._native` with keyword arguments, numpy conversions and
+//! type stubs; build it with `pip install ./crates/imu-py` (maturin).
+//!
+//! Arrays come in without copies where numpy's layout allows (C-contiguous float64
+//! `(n, 3)` and int64 `(n,)`), the GIL is released while Rust computes, and errors become
+//! typed Python exceptions (`BadInputError`, `NotEnoughPosesError`, `NotConvergedError`,
+//! all `ImuCalibError`s) carrying the library's messages.
+//!
+//! The functions are plain Rust too (the `pyfunction`s wrap them), so the crate's own
+//! tests need no interpreter:
+//!
+//! ```
+//! let report = _native::calibrate_json(
+//!     &imu_calibrate::doc_support::attitudes().0,
+//!     &imu_calibrate::doc_support::attitudes().1,
+//!     None,
+//!     &_native::Options::default(),
+//! )?;
+//! assert!(report.contains("\"format\":\"imu-calib report\""));
+//! # Ok::<(), imu_calibrate::CalibrateError>(())
+//! ```
+
+use imu_calibrate::device::DeviceCalibration;
+use imu_calibrate::units::DeclaredUnits;
+use imu_calibrate::{
+    CalibrateError, Calibrator, Gravity, InputKind, Method, NoiseSource, ReadSettings, Recording,
+    RobustWeights, SensorKind, Settings,
+};
+use imu_model::InputUnit;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+
+pyo3::create_exception!(
+    _native,
+    ImuCalibError,
+    PyException,
+    "Every error of imu-calib."
+);
+pyo3::create_exception!(
+    _native,
+    BadInputError,
+    ImuCalibError,
+    "Samples, files or settings that cannot be used (lengths, units, ranges, formats)."
+);
+pyo3::create_exception!(
+    _native,
+    NotEnoughPosesError,
+    ImuCalibError,
+    "Too few still poses, or too few distinct ones, for the model."
+);
+pyo3::create_exception!(
+    _native,
+    NotConvergedError,
+    ImuCalibError,
+    "An iterated fit did not converge, or gave numbers that are not finite."
+);
+
+/// The Python exception for a library error.
+fn py_err(e: CalibrateError) -> PyErr {
+    use imu_lsq::LsqError;
+    let msg = e.to_string();
+    match &e {
+        CalibrateError::NoPoses { .. } => NotEnoughPosesError::new_err(msg),
+        CalibrateError::Lsq(l) => match l {
+            LsqError::TooFewPoses { .. } | LsqError::RankDeficient { .. } => {
+                NotEnoughPosesError::new_err(msg)
+            }
+            LsqError::NotConverged { .. } | LsqError::NonFinite(..) => {
+                NotConvergedError::new_err(msg)
+            }
+            _ => BadInputError::new_err(msg),
+        },
+        CalibrateError::NoFit(reasons) => {
+            if reasons
+                .iter()
+                .any(|r| r.contains("did not converge") || r.contains("not finite"))
+            {
+                NotConvergedError::new_err(msg)
+            } else if reasons
+                .iter()
+                .any(|r| r.contains("poses") || r.contains("unobservable"))
+            {
+                NotEnoughPosesError::new_err(msg)
+            } else {
+                ImuCalibError::new_err(msg)
+            }
+        }
+        _ => BadInputError::new_err(msg),
+    }
+}
+
+fn bad(msg: impl Into<String>) -> CalibrateError {
+    CalibrateError::InvalidInput(msg.into())
+}
+
+/// The calibration settings the Python functions take.
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct Options {
+    /// `accel` or `gyro`.
+    pub sensor: String,
+    /// `sps`, `rls`, `mp`, `all` or `rotations`.
+    pub method: String,
+    /// `rd`, `md`, `dd` or `all`.
+    pub input: String,
+    /// `bias`, `9`, `12` or `None` (the sensor's default).
+    pub model: Option<String>,
+    /// Local gravity in m/s^2; `None`: from the log's location fixes, else standard.
+    pub gravity: Option<f64>,
+    /// Site latitude, degrees.
+    pub latitude: Option<f64>,
+    /// Site height, m.
+    pub height: Option<f64>,
+    /// The accelerometer's unit (`m/s^2`, `g`, `counts`).
+    pub accel_units: Option<String>,
+    /// The gyroscope's unit (`rad/s`, `deg/s`, `counts`).
+    pub gyro_units: Option<String>,
+    /// RD: the std of one sample per axis.
+    pub sample_noise: Option<[f64; 3]>,
+    /// `None`, `huber` or `tukey`.
+    pub robust: Option<String>,
+    /// Wavelet of DD.
+    pub wavelet: String,
+    /// Threads (default: the cores).
+    pub threads: Option<usize>,
+    /// The still poses, given instead of detected: `(label, start_s, end_s)` on the
+    /// timestamps' clock (labels such as `x_p` or `z up` name the six faces).
+    pub poses: Option<Vec<(String, f64, f64)>>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            sensor: "accel".into(),
+            method: "mp".into(),
+            input: "md".into(),
+            model: None,
+            gravity: None,
+            latitude: None,
+            height: None,
+            accel_units: None,
+            gyro_units: None,
+            sample_noise: None,
+            robust: None,
+            wavelet: "db4".into(),
+            threads: None,
+            poses: None,
+        }
+    }
+}
+
+fn sensor_of(s: &str) -> Result<SensorKind, CalibrateError> {
+    match s {
+        "accel" | "accelerometer" => Ok(SensorKind::Accelerometer),
+        "gyro" | "gyroscope" => Ok(SensorKind::Gyroscope),
+        o => Err(bad(format!("sensor `{o}`: give \"accel\" or \"gyro\""))),
+    }
+}
+
+impl Options {
+    fn units(&self) -> Result<DeclaredUnits, CalibrateError> {
+        let mut u = DeclaredUnits::default();
+        for (sensor, unit) in [
+            (SensorKind::Accelerometer, &self.accel_units),
+            (SensorKind::Gyroscope, &self.gyro_units),
+        ] {
+            if let Some(name) = unit {
+                let parsed: InputUnit = name.parse()?;
+                u = u.with(sensor, parsed);
+            }
+        }
+        Ok(u)
+    }
+
+    fn settings(&self) -> Result<Settings, CalibrateError> {
+        let sensor = sensor_of(&self.sensor)?;
+        let mut s = Settings::new(sensor);
+        s.methods = match self.method.as_str() {
+            "all" => Method::ALL.to_vec(),
+            m => vec![m.parse::<Method>()?],
+        };
+        s.inputs = match (self.input.as_str(), self.method.as_str()) {
+            (_, "rotations") => vec![InputKind::Raw],
+            ("all", _) => InputKind::ALL.to_vec(),
+            (i, _) => vec![i.parse::<InputKind>()?],
+        };
+        s.error_model = self.model.as_deref().map(str::parse).transpose()?;
+        if let Some(g) = self.gravity {
+            s.gravity = Gravity::Given(g);
+        }
+        s.latitude_deg = self.latitude;
+        s.height_m = self.height;
+        s.sample_noise = self.sample_noise;
+        s.robust = match self.robust.as_deref() {
+            None | Some("none") => RobustWeights::None,
+            Some("huber") => RobustWeights::Huber,
+            Some("tukey") => RobustWeights::Tukey,
+            Some(o) => {
+                return Err(bad(format!(
+                    "robust `{o}`: give \"huber\", \"tukey\" or None"
+                )));
+            }
+        };
+        s.denoise.wavelet = self.wavelet.clone();
+        s.threads = self.threads;
+        s.validate()?;
+        Ok(s)
+    }
+}
+
+/// Calibrates from arrays: `accel` (timestamps ns, xyz) and optionally `gyro`; the report
+/// as JSON.
+pub fn calibrate_json(
+    t: &[i64],
+    xyz: &[[f64; 3]],
+    gyro: Option<(&[i64], &[[f64; 3]])>,
+    opts: &Options,
+) -> Result<String, CalibrateError> {
+    let units = opts.units()?;
+    let settings = opts.settings()?;
+    let mut rec = match (settings.sensor, gyro) {
+        (_, Some(g)) => Recording::from_imu((t, xyz), g, units)?,
+        (sensor, None) => Recording::from_samples(sensor, t, xyz, units)?,
+    };
+    if let Some(poses) = &opts.poses {
+        let mut spans = Vec::with_capacity(poses.len());
+        for (label, a, b) in poses {
+            if !(a.is_finite() && b.is_finite() && a < b && a.abs() < 1e10 && b.abs() < 1e10) {
+                return Err(bad(format!(
+                    "pose `{label}`: start {a} s and end {b} s must be finite, start before end"
+                )));
+            }
+            spans.push((
+                label.clone(),
+                (a * 1e9).round() as i64,
+                (b * 1e9).round() as i64,
+            ));
+        }
+        rec.set_poses(&spans, "poses");
+    }
+    report_json(&rec, &settings, None)
+}
+
+fn report_json(
+    rec: &Recording,
+    settings: &Settings,
+    noise: Option<&NoiseSource>,
+) -> Result<String, CalibrateError> {
+    let mut c = Calibrator::new(settings);
+    if let Some(n) = noise {
+        c = c.noise(n);
+    }
+    let run = c.run(rec)?;
+    if run.results.iter().all(Option::is_none) {
+        return Err(CalibrateError::NoFit(run.report.failures()));
+    }
+    serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))
+}
+
+fn read_settings(
+    format: &str,
+    columns: Option<&str>,
+    rate: Option<f64>,
+    units: DeclaredUnits,
+) -> Result<ReadSettings, CalibrateError> {
+    let format = match (format, columns) {
+        (_, Some(c)) => imu_io_oars::Format::Text {
+            spec: c.parse().map_err(CalibrateError::Io)?,
+            rate_hz: rate,
+        },
+        ("auto", None) => imu_io_oars::Format::Auto,
+        ("oars", None) => imu_io_oars::Format::Oars,
+        ("sensor-logger", None) => imu_io_oars::Format::SensorLogger,
+        ("gnsslogger", None) => imu_io_oars::Format::GnssLogger,
+        (o, None) => {
+            return Err(bad(format!(
+                "format `{o}`: give auto, oars, sensor-logger, gnsslogger, or columns=... for text"
+            )));
+        }
+    };
+    let mut s = ReadSettings::with_format(format);
+    s.units = units;
+    Ok(s)
+}
+
+/// The `(n, 3)` rows of a C-contiguous float64 array, without a copy.
+fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f64; 3]]> {
+    if a.shape()[1] != 3 {
+        return Err(BadInputError::new_err(format!(
+            "{what}: shape {:?}; give an (n, 3) array of x, y, z",
+            a.shape()
+        )));
+    }
+    let flat = a.as_slice().map_err(|_| {
+        BadInputError::new_err(format!(
+            "{what}: not C-contiguous; pass numpy.ascontiguousarray({what}, dtype=float)"
+        ))
+    })?;
+    let (rows, rest) = flat.as_chunks::<3>();
+    debug_assert!(rest.is_empty());
+    Ok(rows)
+}
+
+fn times<'a>(a: &'a PyReadonlyArray1<'_, i64>, what: &str) -> PyResult<&'a [i64]> {
+    a.as_slice().map_err(|_| {
+        BadInputError::new_err(format!(
+            "{what}: not contiguous; pass numpy.ascontiguousarray({what}, dtype=numpy.int64)"
+        ))
+    })
+}
+
+/// Calibrates from arrays; returns the report as JSON (the Python layer parses it).
+#[pyfunction]
+#[pyo3(signature = (t, acc, gyro_t=None, gyro=None, options_json="{}"))]
+fn calibrate_arrays(
+    py: Python<'_>,
+    t: PyReadonlyArray1<'_, i64>,
+    acc: PyReadonlyArray2<'_, f64>,
+    gyro_t: Option<PyReadonlyArray1<'_, i64>>,
+    gyro: Option<PyReadonlyArray2<'_, f64>>,
+    options_json: &str,
+) -> PyResult<String> {
+    let opts = options_from_json(options_json)?;
+    let (t, acc) = (times(&t, "t")?, rows(&acc, "values")?);
+    let g = match (&gyro_t, &gyro) {
+        (Some(gt), Some(g)) => Some((times(gt, "gyro_t")?, rows(g, "gyro")?)),
+        (None, None) => None,
+        _ => {
+            return Err(BadInputError::new_err(
+                "give both gyro_t and gyro, or neither",
+            ));
+        }
+    };
+    py.detach(|| calibrate_json(t, acc, g, &opts))
+        .map_err(py_err)
+}
+
+/// Calibrates a log file; returns the report as JSON.
+#[pyfunction]
+#[pyo3(signature = (path, format="auto", columns=None, rate=None, noise_from=None, options_json="{}"))]
+fn calibrate_log(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    format: &str,
+    columns: Option<&str>,
+    rate: Option<f64>,
+    noise_from: Option<std::path::PathBuf>,
+    options_json: &str,
+) -> PyResult<String> {
+    let opts = options_from_json(options_json)?;
+    py.detach(|| -> Result<String, CalibrateError> {
+        let units = opts.units()?;
+        let settings = opts.settings()?;
+        let rs = read_settings(format, columns, rate, units)?;
+        let rec = Recording::read(&path, &rs)?;
+        let noise = match &noise_from {
+            Some(p) => {
+                let still = Recording::read(p, &rs)?;
+                Some(NoiseSource::from_still(&still, settings.sensor)?)
+            }
+            None => None,
+        };
+        report_json(&rec, &settings, noise.as_ref())
+    })
+    .map_err(py_err)
+}
+
+/// The options of the Python layer, as JSON.
+fn options_from_json(text: &str) -> PyResult<Options> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| BadInputError::new_err(format!("options: {e}")))?;
+    let mut o = Options::default();
+    let s = |k: &str| v.get(k).and_then(|x| x.as_str()).map(str::to_string);
+    let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+    if let Some(x) = s("sensor") {
+        o.sensor = x;
+    }
+    if let Some(x) = s("method") {
+        o.method = x;
+    }
+    if let Some(x) = s("input") {
+        o.input = x;
+    }
+    if let Some(x) = v.get("model").filter(|m| !m.is_null()) {
+        o.model = Some(match x {
+            serde_json::Value::Number(n) => n.to_string(),
+            serde_json::Value::String(s) => s.clone(),
+            other => {
+                return Err(BadInputError::new_err(format!(
+                    "model {other}: give \"bias\", 9 or 12"
+                )));
+            }
+        });
+    }
+    o.gravity = f("gravity");
+    o.latitude = f("latitude");
+    o.height = f("height");
+    o.accel_units = s("accel_units");
+    o.gyro_units = s("gyro_units");
+    o.robust = s("robust");
+    if let Some(w) = s("wavelet") {
+        o.wavelet = w;
+    }
+    o.threads = v
+        .get("threads")
+        .and_then(serde_json::Value::as_u64)
+        .map(|n| n as usize);
+    if let Some(list) = v.get("poses").and_then(|a| a.as_array()) {
+        let mut poses = Vec::new();
+        for p in list {
+            let (Some(label), Some(a), Some(b)) = (
+                p.get(0).and_then(|l| l.as_str()),
+                p.get(1).and_then(serde_json::Value::as_f64),
+                p.get(2).and_then(serde_json::Value::as_f64),
+            ) else {
+                return Err(BadInputError::new_err(format!(
+                    "poses: {p}: give (label, start_s, end_s)"
+                )));
+            };
+            poses.push((label.to_string(), a, b));
+        }
+        o.poses = Some(poses);
+    }
+    if let Some(a) = v.get("sample_noise").and_then(|a| a.as_array()) {
+        let vals: Vec<f64> = a.iter().filter_map(serde_json::Value::as_f64).collect();
+        let [x, y, z] = vals[..] else {
+            return Err(BadInputError::new_err(
+                "sample_noise: give three numbers, one per axis",
+            ));
+        };
+        o.sample_noise = Some([x, y, z]);
+    }
+    Ok(o)
+}
+
+/// A log's streams: `(kind, timestamps_ns, values)` per stream, the findings (text), the
+/// location fixes `(t_ns, lat, lon, alt)`, and the format.
+type LogArrays<'py> = (
+    Vec<(String, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray2<f64>>)>,
+    Vec<String>,
+    Vec<(i64, f64, f64, Option<f64>)>,
+    String,
+);
+
+/// Reads a log into numpy arrays (readings in SI, or counts).
+#[pyfunction]
+#[pyo3(signature = (path, format="auto", columns=None, rate=None, accel_units=None, gyro_units=None))]
+fn read_log<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    format: &str,
+    columns: Option<&str>,
+    rate: Option<f64>,
+    accel_units: Option<String>,
+    gyro_units: Option<String>,
+) -> PyResult<LogArrays<'py>> {
+    let opts = Options {
+        accel_units,
+        gyro_units,
+        ..Options::default()
+    };
+    let rec = py
+        .detach(|| -> Result<Recording, CalibrateError> {
+            let rs = read_settings(format, columns, rate, opts.units()?)?;
+            Recording::read(&path, &rs)
+        })
+        .map_err(py_err)?;
+    let mut streams = Vec::new();
+    for (kind, s) in &rec.log.streams {
+        let t = s.timestamps_ns.clone().into_pyarray(py);
+        let flat: Vec<f64> = s.samples.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+        let v = flat.into_pyarray(py).reshape([s.len(), 3])?;
+        streams.push((kind.table().to_string(), t, v));
+    }
+    let findings = rec
+        .analysis
+        .findings
+        .iter()
+        .map(imu_calibrate::finding_text)
+        .collect();
+    let fixes = rec
+        .log
+        .location
+        .iter()
+        .map(|f| {
+            (
+                f.timestamp_ns,
+                f.latitude_deg,
+                f.longitude_deg,
+                f.altitude_m,
+            )
+        })
+        .collect();
+    Ok((streams, findings, fixes, rec.log.format.clone()))
+}
+
+/// Corrects readings `(n, 3)` with a device calibration (JSON text, any version, or imucal's).
+#[pyfunction]
+#[pyo3(signature = (calibration_json, values, sensor="accel"))]
+fn apply<'py>(
+    py: Python<'py>,
+    calibration_json: &str,
+    values: PyReadonlyArray2<'py, f64>,
+    sensor: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows = rows(&values, "values")?;
+    let out = py
+        .detach(|| -> Result<Vec<f64>, CalibrateError> {
+            let dev = parse_calibration(calibration_json)?;
+            let sensor = sensor_of(sensor)?;
+            let entry = dev
+                .sensor(sensor)
+                .ok_or_else(|| bad(format!("the calibration holds no {sensor}")))?;
+            let k = entry.units_in.to_si_factor().unwrap_or(1.0);
+            let c = dev.sensor_calibration(sensor)?.calibration.corrector()?;
+            Ok(rows
+                .iter()
+                .flat_map(|r| {
+                    let v = c.correct(&(imu_model::nalgebra::Vector3::from(*r) * k));
+                    [v.x, v.y, v.z]
+                })
+                .collect())
+        })
+        .map_err(py_err)?;
+    let n = rows.len();
+    out.into_pyarray(py).reshape([n, 3])
+}
+
+fn parse_calibration(text: &str) -> Result<DeviceCalibration, CalibrateError> {
+    let is_imucal = serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .is_some_and(|v| v.get("cal_type").is_some());
+    if is_imucal {
+        imu_calibrate::imucal::ImucalFerraris::from_json(text)?.to_device()
+    } else {
+        DeviceCalibration::from_json(text)
+    }
+}
+
+/// A device calibration file (JSON) from a report (JSON): its preferred fit.
+#[pyfunction]
+fn device_file(report_json: &str) -> PyResult<String> {
+    let report: imu_calibrate::CalibrationReport = serde_json::from_str(report_json)
+        .map_err(|e| BadInputError::new_err(format!("not a calibration report: {e}")))?;
+    Ok(DeviceCalibration::from_report(&report)
+        .map_err(py_err)?
+        .to_json())
+}
+
+/// Reads any version of a calibration file (or imucal's JSON); returns format 2 JSON.
+#[pyfunction]
+fn normalize_calibration(text: &str) -> PyResult<String> {
+    Ok(parse_calibration(text).map_err(py_err)?.to_json())
+}
+
+/// Denoises a signal as PyWavelets' `wavedec`, threshold and `waverec` do; returns the
+/// signal and the thresholds per level.
+#[pyfunction]
+#[pyo3(signature = (x, wavelet="db4", level=None, mode="symmetric", threshold="soft"))]
+fn denoise<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    wavelet: &str,
+    level: Option<usize>,
+    mode: &str,
+    threshold: &str,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<f64>)> {
+    let x = x.as_slice().map_err(|_| {
+        BadInputError::new_err("x: not contiguous; pass numpy.ascontiguousarray(x)")
+    })?;
+    let mut d = imu_calibrate::DenoiseSettings::default();
+    d.wavelet = wavelet.into();
+    d.level = level;
+    d.mode = mode.into();
+    d.threshold = threshold.into();
+    let opts = d.options().map_err(py_err)?;
+    let (y, report) = py
+        .detach(|| imu_wavelet::denoise(x, &opts))
+        .map_err(|e| py_err(CalibrateError::Wavelet(e)))?;
+    Ok((y.into_pyarray(py), report.thresholds))
+}
+
+/// The overlapping Allan deviation as allantools' `oadev` returns it (taus, deviations,
+/// errors `adev / sqrt(n)`, counts), and the noise figures.
+type AllanOut<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<u64>>,
+    (f64, f64, f64, bool, Option<f64>),
+);
+
+/// Allan deviation of a still signal at `rate` Hz; `per_octave` cluster times per octave.
+#[pyfunction]
+#[pyo3(signature = (x, rate, per_octave=1))]
+fn allan<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    rate: f64,
+    per_octave: usize,
+) -> PyResult<AllanOut<'py>> {
+    let x = x.as_slice().map_err(|_| {
+        BadInputError::new_err("x: not contiguous; pass numpy.ascontiguousarray(x)")
+    })?;
+    let taus = if per_octave <= 1 {
+        imu_allan::Taus::Octave
+    } else {
+        imu_allan::Taus::PerOctave(per_octave)
+    };
+    let a = py
+        .detach(|| imu_allan::overlapping_adev(x, rate, taus))
+        .map_err(|e| py_err(CalibrateError::Allan(e)))?;
+    let f = imu_allan::fit_noise(&a);
+    let err: Vec<f64> = a
+        .adev
+        .iter()
+        .zip(&a.terms)
+        .map(|(d, n)| d / (*n as f64).sqrt())
+        .collect();
+    let counts: Vec<u64> = a.terms.iter().map(|n| *n as u64).collect();
+    Ok((
+        a.tau_s.into_pyarray(py),
+        a.adev.into_pyarray(py),
+        err.into_pyarray(py),
+        counts.into_pyarray(py),
+        (
+            f.white_noise_density,
+            f.bias_instability,
+            f.bias_instability_tau_s,
+            f.minimum_reached,
+            f.rate_random_walk,
+        ),
+    ))
+}
+
+/// The native module `imu_calib._native`.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ImuCalibError", py.get_type::<ImuCalibError>())?;
+    m.add("BadInputError", py.get_type::<BadInputError>())?;
+    m.add("NotEnoughPosesError", py.get_type::<NotEnoughPosesError>())?;
+    m.add("NotConvergedError", py.get_type::<NotConvergedError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(calibrate_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate_log, m)?)?;
+    m.add_function(wrap_pyfunction!(read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(apply, m)?)?;
+    m.add_function(wrap_pyfunction!(device_file, m)?)?;
+    m.add_function(wrap_pyfunction!(normalize_calibration, m)?)?;
+    m.add_function(wrap_pyfunction!(denoise, m)?)?;
+    m.add_function(wrap_pyfunction!(allan, m)?)?;
+    Ok(())
+}

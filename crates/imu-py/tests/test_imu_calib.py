@@ -1,0 +1,195 @@
+"""imu_calib from Python against independent references: the CLI's own JSON (the same
+numbers to 1e-12), a simulated truth, PyWavelets, allantools and imucal."""
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+import imu_calib
+
+FACES = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], float)
+CORNERS = np.array([[a, b, c] for a in (1, -1) for b in (1, -1) for c in (1, -1)], float) / math.sqrt(3)
+G = 9.80665
+TRUTH_M = np.array([[0.9816, 0.0, 0.0], [0.0014, 0.9793, 0.0], [0.0150, -0.0239, 0.9917]])
+TRUTH_B = np.array([0.0695, 0.0338, 0.0078])
+
+
+def phone(dirs, still=500, turn=200, noise=0.01, seed=7, m=TRUTH_M, b=TRUTH_B):
+    """A phone's accelerometer still in each direction (100 Hz), turning between them."""
+    rng = np.random.default_rng(seed)
+    vals = []
+    for k, d in enumerate(dirs):
+        vals.append(np.repeat(d[None, :], still, axis=0))
+        if k + 1 < len(dirs):
+            u = np.linspace(0, 1, turn)[:, None]
+            path = d * (1 - u) + dirs[k + 1] * u + np.array([0.3, 0.2, 0.1]) * u * (1 - u)
+            vals.append(path / np.linalg.norm(path, axis=1, keepdims=True))
+    true = np.concatenate(vals) * G
+    raw = true @ m.T + b + rng.normal(0, noise, true.shape)
+    t = np.arange(len(raw), dtype=np.int64) * 10_000_000
+    return t, raw
+
+
+def test_the_log_gives_the_numbers_the_cli_prints(fixtures, cli):
+    log = str(fixtures / "example.sqlite")
+    for sensor, method in [("accel", "all"), ("gyro", "mp")]:
+        out = subprocess.run(
+            [cli, "calibrate", log, "--sensor", sensor, "--method", method, "--input", "all", "--json", "-q"],
+            check=True, capture_output=True, text=True,
+        ).stdout
+        theirs = json.loads(out)
+        ours = imu_calib.calibrate_log(log, sensor=sensor, method=method, input="all")
+        assert len(ours["fits"]) == len(theirs["fits"]) > 0
+        for a, b in zip(ours["fits"], theirs["fits"]):
+            assert (a["method"], a["input"]) == (b["method"], b["input"])
+            if "error" in b:
+                assert a["error"] == b["error"]
+                continue
+            for key in ("parameters", "std"):
+                for name, v in b[key].items():
+                    assert a[key][name] == pytest.approx(v, rel=1e-12, abs=1e-300), (a["method"], key, name)
+            np.testing.assert_allclose(a["correlation"]["matrix"], np.array(b["correlation"]["matrix"]), rtol=1e-12, atol=1e-15)
+            assert a["sigma0"] == pytest.approx(b["sigma0"], rel=1e-12)
+        assert ours["warnings"] == theirs["warnings"]
+
+
+def test_arrays_in_declared_units_recover_a_simulated_truth():
+    t, raw = phone(np.concatenate([FACES, CORNERS]))
+    # Declared in g: the same numbers as in m/s^2.
+    r_si = imu_calib.calibrate(t, raw, gravity=G, input="rd")
+    r_g = imu_calib.calibrate(t, raw / G, gravity=G, input="rd", accel_units="g")
+    e = r_si["fits"][0]
+    assert r_si["input_units"] == "m/s^2" and r_g["input_units"] == "g"
+    truth = dict(zip(["bx", "by", "bz", "sx", "sy", "sz", "myx", "mzx", "mzy"],
+                     [*TRUTH_B, TRUTH_M[0, 0], TRUTH_M[1, 1], TRUTH_M[2, 2], TRUTH_M[1, 0], TRUTH_M[2, 0], TRUTH_M[2, 1]]))
+    for name, v in truth.items():
+        est, std = e["parameters"][name], e["std"][name]
+        assert abs(est - v) < 4 * std, (name, est, v, std)
+        assert r_g["fits"][0]["parameters"][name] == pytest.approx(est, rel=1e-9, abs=1e-12)
+    assert e["covariance"]["matrix"].shape == (9, 9)
+    np.testing.assert_allclose(np.sqrt(np.diag(e["covariance"]["matrix"])), list(e["std"].values()), rtol=1e-12)
+    # The device file corrects readings back to |a| = g.
+    dev = imu_calib.device_file(r_si)
+    corrected = imu_calib.apply(dev, raw[:500])
+    assert np.abs(np.linalg.norm(corrected, axis=1) - G).mean() < 0.02
+
+
+def test_no_copy_needed_and_both_sensors():
+    t, raw = phone(np.concatenate([FACES, CORNERS]))
+    gt = t[::2] + 123
+    rng = np.random.default_rng(3)
+    gyro = np.asarray(rng.normal(0, 1e-3, (len(gt), 3)) + [2e-3, -1e-3, 5e-4], order="F")
+    r = imu_calib.calibrate(t, raw, gt, gyro, sensor="gyro")
+    bias = [r["fits"][0]["parameters"][k] for k in ("bx", "by", "bz")]
+    np.testing.assert_allclose(bias, [2e-3, -1e-3, 5e-4], atol=5e-5)
+
+
+def test_denoise_equals_pywavelets():
+    pywt = pytest.importorskip("pywt")
+    rng = np.random.default_rng(11)
+    for wavelet, mode, n, rule, level in [("db4", "symmetric", 1000, "soft", 6), ("sym8", "periodization", 777, "hard", 4), ("coif3", "reflect", 640, "garrote", 3)]:
+        x = 9.8 + 0.2 * np.sin(np.arange(n) / 30.0) + rng.normal(size=n) * 0.05
+        coeffs = pywt.wavedec(x, wavelet, mode, level=level)
+        sigma = np.median(np.abs(coeffs[-1])) / 0.6744897501960817
+        thr = sigma * np.sqrt(2 * np.log(n))
+        want = pywt.waverec([coeffs[0]] + [pywt.threshold(c, thr, mode=rule) for c in coeffs[1:]], wavelet, mode)[:n]
+        got = imu_calib.denoise(x, wavelet=wavelet, level=level, mode=mode, threshold=rule)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+
+
+def test_allan_equals_allantools():
+    allantools = pytest.importorskip("allantools")
+    rng = np.random.default_rng(5)
+    x = rng.normal(0, 0.01, 50_000) + np.cumsum(rng.normal(0, 1e-5, 50_000))
+    taus, adev, err, n, figures = imu_calib.allan(x, 100.0)
+    t2, d2, e2, n2 = allantools.oadev(x, rate=100.0, data_type="freq", taus="octave")
+    np.testing.assert_allclose(taus, t2, rtol=1e-12)
+    np.testing.assert_allclose(adev, d2, rtol=1e-9)
+    np.testing.assert_allclose(err, e2, rtol=1e-9)
+    np.testing.assert_array_equal(n, n2)
+    assert figures["white_noise_density"] == pytest.approx(0.001, rel=0.1)
+
+
+def test_sps_on_six_faces_is_imucal_ferraris():
+    imucal = pytest.importorskip("imucal")
+    from imucal import FerrarisCalibration
+    from imucal.ferraris_calibration import FerrarisSignalRegions
+
+    m = TRUTH_M + np.array([[0, 0.004, -0.003], [0, 0, 0.002], [0, 0, 0]])  # a full M
+    still, turn = 800, 150
+    t, raw = phone(FACES, still=still, turn=turn, m=m, seed=9)
+    # The same 6 s of each face for both (Ferraris's closed form averages each face with
+    # equal weight: the least squares of SPS on RD does the same when the faces hold equal
+    # numbers of samples).
+    names = ["z_p", "z_a", "x_p", "x_a", "y_p", "y_a"]
+    spans, regions = [], {}
+    for k, face in enumerate(names):
+        i0 = k * (still + turn) + 100
+        spans.append((face, t[i0] * 1e-9, t[i0 + 599] * 1e-9))
+        regions[f"acc_{face}"] = raw[i0 : i0 + 600]
+        regions[f"gyr_{face}"] = np.zeros((600, 3))
+    report = imu_calib.calibrate(t, raw, method="sps", input="rd", model=12, gravity=G, poses=spans)
+    fit = report["fits"][0]
+    assert fit["samples_used"] == 3600, fit
+    for k, axis in enumerate("xyz"):
+        # One turn of 360 deg about each axis in 10 s (imucal needs them for the gyroscope).
+        w = np.zeros((1000, 3))
+        w[:, k] = -36.0
+        regions[f"acc_{axis}_rot"] = np.zeros((1000, 3))
+        regions[f"gyr_{axis}_rot"] = w
+    info = FerrarisCalibration(grav=G, expected_angle=-360).compute(
+        FerrarisSignalRegions(**regions), 100.0, from_acc_unit="m/s^2", from_gyr_unit="deg/s"
+    )
+    theirs = info.K_a @ info.R_a
+    p = fit["parameters"]
+    ours = np.array([[p["sx"], p["mxy"], p["mxz"]], [p["myx"], p["sy"], p["myz"]], [p["mzx"], p["mzy"], p["sz"]]])
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-9)
+    # The bias: least squares averages each axis over all six faces (sum of a = 0), where
+    # Ferraris takes only the two faces along that axis (eq. 20): two estimators of it.
+    b = np.array([p["bx"], p["by"], p["bz"]])
+    six = np.mean([regions[f"acc_{f}"].mean(axis=0) for f in names], axis=0)
+    np.testing.assert_allclose(b, six, rtol=0, atol=1e-12)
+    std = np.array([fit["std"][k] for k in ("bx", "by", "bz")])
+    assert np.all(np.abs(b - info.b_a) < 4 * std * np.sqrt(3)), (b, info.b_a, std)
+
+
+def test_bad_input_raises_the_typed_exception():
+    t, raw = phone(FACES[:2])
+    with pytest.raises(imu_calib.BadInputError, match="int64 nanoseconds"):
+        imu_calib.calibrate(t.astype(float), raw)
+    with pytest.raises(imu_calib.BadInputError, match=r"\(n, 3\)"):
+        imu_calib.calibrate(t, raw[:, :2])
+    with pytest.raises(imu_calib.BadInputError, match="timestamps"):
+        imu_calib.calibrate(t[:-1], raw)
+    with pytest.raises(imu_calib.BadInputError, match="g"):
+        imu_calib.calibrate(t, raw / G)  # in g, declared m/s^2: the unit check
+    with pytest.raises(imu_calib.NotEnoughPosesError):
+        imu_calib.calibrate(t, raw)  # two poses for nine parameters
+    with pytest.raises(imu_calib.BadInputError, match="sensor"):
+        imu_calib.calibrate(t, raw, sensor="magnetometer")
+    with pytest.raises(imu_calib.ImuCalibError):
+        imu_calib.calibrate_log("/no/such/log.sqlite")
+    nan = raw.copy()
+    nan[:] = np.nan
+    with pytest.raises(imu_calib.BadInputError):
+        imu_calib.calibrate(t, nan)
+    assert issubclass(imu_calib.NotConvergedError, imu_calib.ImuCalibError)
+
+
+def test_read_log_and_calibration_files(fixtures, tmp_path):
+    log = imu_calib.read_log(fixtures / "example.sqlite")
+    acc = log["streams"]["accelerometer"]
+    assert acc["t"].dtype == np.int64 and acc["values"].shape == (len(acc["t"]), 3)
+    assert log["location"] and log["findings"]
+    old = imu_calib.read_calibration(fixtures / "calibration/v1-accel.json")
+    assert old["format_version"] == 2 and old["accelerometer"]["model"] == "9"
+    imu_calib.write_calibration(old, tmp_path / "dev.json")
+    with pytest.raises(FileExistsError):
+        imu_calib.write_calibration(old, tmp_path / "dev.json")
+    again = imu_calib.read_calibration(tmp_path / "dev.json")
+    assert again["accelerometer"]["parameters"] == old["accelerometer"]["parameters"]
+    corrected = imu_calib.apply(tmp_path / "dev.json", acc["values"][:10])
+    assert corrected.shape == (10, 3)
