@@ -193,3 +193,16 @@ def test_read_log_and_calibration_files(fixtures, tmp_path):
     assert again["accelerometer"]["parameters"] == old["accelerometer"]["parameters"]
     corrected = imu_calib.apply(tmp_path / "dev.json", acc["values"][:10])
     assert corrected.shape == (10, 3)
+
+
+def test_imucal_reads_the_file_we_write_and_corrects_alike(fixtures, cli, tmp_path):
+    imucal = pytest.importorskip("imucal")
+    src = fixtures / "calibration/v1-accel.json"
+    out = tmp_path / "imucal.json"
+    subprocess.run([cli, "export", str(src), "--to", "imucal", "--out", str(out), "-q"], check=True)
+    info = imucal.FerrarisCalibrationInfo.from_json_file(out)
+    rng = np.random.default_rng(2)
+    acc = rng.normal(0, 9.8, (50, 3))
+    gyr = rng.normal(0, 0.1, (50, 3))
+    acc_c, _ = info.calibrate(acc, gyr, info.from_acc_unit, info.from_gyr_unit)
+    np.testing.assert_allclose(acc_c, imu_calib.apply(src, acc), rtol=1e-12, atol=1e-12)

@@ -426,6 +426,7 @@ impl fmt::Display for Warning {
 
 /// One calibration with everything needed to judge it.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct CalibrationResult {
     /// The method.
     pub method: Method,
