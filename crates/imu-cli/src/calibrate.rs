@@ -431,7 +431,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     let check = args
         .check
         .as_deref()
-        .map(|p| args.read.recording(p, quiet))
+        .map(|p| args.read.other_recording(p, quiet))
         .transpose()?;
     let noise = noise_source(args, sensor, quiet)?;
     let accel_calibration = match &args.accel_calib {

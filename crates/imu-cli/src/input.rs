@@ -296,17 +296,33 @@ impl LogArgs {
     /// Reads, converts, checks and analyses a recording (with `--poses`, the user's poses
     /// replace the detector's), with a progress bar on a terminal.
     pub fn recording(&self, path: &Path, quiet: bool) -> Result<Recording> {
+        self.recording_with(path, quiet, self.settings()?)
+    }
+
+    /// [`LogArgs::recording`] of another file of the run (`--check`): `--poses` describes
+    /// the log, not it, so its poses are detected.
+    pub fn other_recording(&self, path: &Path, quiet: bool) -> Result<Recording> {
+        let mut s = self.settings()?;
+        s.poses = None;
+        self.recording_with(path, quiet, s)
+    }
+
+    fn recording_with(
+        &self,
+        path: &Path,
+        quiet: bool,
+        settings: ReadSettings,
+    ) -> Result<Recording> {
         let bar = crate::progress::bar(quiet);
         let cb =
             |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
-        let rec = Recording::read_with_progress(path, &self.settings()?, Some(&cb)).map_err(
-            |e| match e {
+        let rec =
+            Recording::read_with_progress(path, &settings, Some(&cb)).map_err(|e| match e {
                 imu_calibrate::CalibrateError::Io(_) => {
                     anyhow::Error::from(e).context(format!("reading {}", path.display()))
                 }
                 e => e.into(),
-            },
-        )?;
+            })?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }

@@ -112,3 +112,33 @@ fn user_poses_by_label_seconds_samples_and_json() {
         );
     }
 }
+
+/// The pose file describes the log, not the --check log (which ends at 37 s, before every
+/// span of this file): the check log's poses are detected.
+#[test]
+fn user_poses_do_not_apply_to_the_check_log() {
+    let d = tempfile::tempdir().unwrap();
+    let starts = [
+        46.1, 52.6, 65.6, 72.1, 78.6, 85.1, 91.7, 98.1, 104.7, 111.1, 117.7, 124.1,
+    ];
+    let mut csv = String::from("label,start_s,end_s\n");
+    for (i, a) in starts.iter().enumerate() {
+        csv += &format!("p{i},{},{}\n", a + 0.3, a + 3.3);
+    }
+    std::fs::write(d.path().join("p.csv"), csv).unwrap();
+    let check = example().with_file_name("example-check.sqlite");
+    let o = Command::new(BIN)
+        .arg("calibrate")
+        .arg(example())
+        .args([
+            "--sensor", "accel", "--json", "-q", "--poses", "p.csv", "--check",
+        ])
+        .arg(&check)
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    let v = json(&o);
+    assert_eq!(v["poses_used"], 12);
+    let rc = v["rmse_check"].as_f64().unwrap();
+    assert!(rc > 0.0 && rc < 0.05, "rmse_check {rc}");
+}
