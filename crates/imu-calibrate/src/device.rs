@@ -307,6 +307,19 @@ impl DeviceCalibration {
         Ok(d)
     }
 
+    /// Reads a calibration in any format the project reads: a device file of any version
+    /// ([`DeviceCalibration::from_json`]) or imucal's Ferraris JSON (by its `cal_type`).
+    pub fn from_any_json(text: &str) -> Result<Self, CalibrateError> {
+        let is_imucal = serde_json::from_str::<serde_json::Value>(text)
+            .ok()
+            .is_some_and(|v| v.get("cal_type").is_some());
+        if is_imucal {
+            crate::imucal::ImucalFerraris::from_json(text)?.to_device()
+        } else {
+            Self::from_json(text)
+        }
+    }
+
     /// Version 1: one sensor's `{"sensor", "model", "units", "parameters"}` (with `std`,
     /// `input_units`, `method`, ... where `calibrate --out` wrote them).
     fn from_v1(v: serde_json::Value) -> Result<Self, CalibrateError> {

@@ -158,14 +158,15 @@ impl<'a> Calibrator<'a> {
             return Ok(finish(&ctx, outcome, poses));
         }
         let (r, source) = reference(s, rec, &mut warnings)?;
+        // The sensor's actual rate, from the analysis (no second pass over the samples).
+        let rate = rec
+            .log
+            .stream_for(sensor)
+            .and_then(|st| rec.analysis.stats.get(&st.kind))
+            .map_or(f64::NAN, |st| st.rate_hz);
         let sample_noise = match (s.sample_noise, self.noise) {
             (Some(v), _) => Some(Vector3::from(v)),
             (None, Some(n)) => {
-                let rate = rec
-                    .log
-                    .stream_for(sensor)
-                    .and_then(imu_io_oars::stream_stats)
-                    .map_or(f64::NAN, |st| st.rate_hz);
                 let sigma = n.sample_std(rate);
                 warnings.push(format!(
                     "sample noise from the white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
@@ -182,11 +183,6 @@ impl<'a> Calibrator<'a> {
         // pose's length, which holds the serial correlation (bias instability): MD weighs
         // by it. Set on the poses themselves, no copy.
         if let Some(n) = self.noise {
-            let rate = rec
-                .log
-                .stream_for(sensor)
-                .and_then(imu_io_oars::stream_stats)
-                .map_or(f64::NAN, |st| st.rate_hz);
             let mut beyond = false;
             for p in &mut poses {
                 let (var, clamped) = n.mean_variance(p.len() as f64 / rate);

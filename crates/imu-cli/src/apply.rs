@@ -152,14 +152,7 @@ fn copies_snapshot(read: &LogArgs, src: &Path, out: &Path) -> Result<bool> {
 /// imucal's Ferraris JSON.
 pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
     let text = crate::output::read_input_text(path)?;
-    if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-        && v.get("cal_type").is_some()
-    {
-        return imu_calibrate::imucal::ImucalFerraris::from_json(&text)
-            .and_then(|f| f.to_device())
-            .with_context(|| format!("{}", path.display()));
-    }
-    DeviceCalibration::from_json(&text).with_context(|| format!("{}", path.display()))
+    DeviceCalibration::from_any_json(&text).with_context(|| format!("{}", path.display()))
 }
 
 /// Runs `apply`.

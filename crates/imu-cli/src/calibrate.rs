@@ -464,14 +464,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         &format!("{} fits", settings.methods.len() * settings.inputs.len()),
     );
     let started = std::time::Instant::now();
-    let run = calibrator.run(&rec).map_err(|e| match e {
-        imu_calibrate::CalibrateError::NoPoses { .. } => anyhow::anyhow!(
-            "{}: no static segments found; the phone must lie still for at least {} s in each pose (see `imu-calib inspect`)",
-            args.log.display(),
-            args.read.min_duration
-        ),
-        e => e.into(),
-    })?;
+    let run = calibrator.run(&rec)?;
     if let Some(s) = spin {
         s.finish_and_clear();
     }

@@ -75,11 +75,10 @@ fn noise(args: &ExportArgs, dev: &DeviceCalibration) -> Result<KalibrImu> {
                     .ok_or_else(missing)?;
                 let rw = f.random_walk.ok_or_else(missing)?;
                 let worst = |v: [f64; 3]| v.into_iter().fold(0.0, f64::max);
-                let mut n = imu_calibrate::kalibr::SensorNoise::from_figures(
+                let n = imu_calibrate::kalibr::SensorNoise::from_figures(
                     worst(f.white_noise_density),
                     worst(rw),
                 );
-                n.random_walk_is_bound = false;
                 imu.set(sensor, &n);
             }
             imu

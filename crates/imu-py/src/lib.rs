@@ -515,7 +515,7 @@ fn apply<'py>(
     let rows = rows(&values, "values")?;
     let out = py
         .detach(|| -> Result<Vec<f64>, CalibrateError> {
-            let dev = parse_calibration(calibration_json)?;
+            let dev = DeviceCalibration::from_any_json(calibration_json)?;
             let sensor = sensor_of(sensor)?;
             let entry = dev
                 .sensor(sensor)
@@ -535,17 +535,6 @@ fn apply<'py>(
     out.into_pyarray(py).reshape([n, 3])
 }
 
-fn parse_calibration(text: &str) -> Result<DeviceCalibration, CalibrateError> {
-    let is_imucal = serde_json::from_str::<serde_json::Value>(text)
-        .ok()
-        .is_some_and(|v| v.get("cal_type").is_some());
-    if is_imucal {
-        imu_calibrate::imucal::ImucalFerraris::from_json(text)?.to_device()
-    } else {
-        DeviceCalibration::from_json(text)
-    }
-}
-
 /// A device calibration file (JSON) from a report (JSON): its preferred fit.
 #[pyfunction]
 fn device_file(report_json: &str) -> PyResult<String> {
@@ -559,7 +548,9 @@ fn device_file(report_json: &str) -> PyResult<String> {
 /// Reads any version of a calibration file (or imucal's JSON); returns format 2 JSON.
 #[pyfunction]
 fn normalize_calibration(text: &str) -> PyResult<String> {
-    Ok(parse_calibration(text).map_err(py_err)?.to_json())
+    Ok(DeviceCalibration::from_any_json(text)
+        .map_err(py_err)?
+        .to_json())
 }
 
 /// Denoises a signal as PyWavelets' `wavedec`, threshold and `waverec` do; returns the
