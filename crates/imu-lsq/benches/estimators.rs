@@ -76,13 +76,20 @@ fn bench_mp(c: &mut Criterion) {
         }
     }
     group.finish();
-    let mut rng = Lcg(2);
-    let dirs = mp_directions(&mut rng);
-    let p = poses(&dirs, 1000, &mut rng);
+    // MP on the 23 pose means, timed from the samples (pose statistics included), at the
+    // sizes of the peer table in docs/benchmarks.md (the crates.io `imu-calib` crate's row).
+    let mut group = c.benchmark_group("mp_md_23_poses");
     let setup = Setup::new(SensorKind::Accelerometer, G);
-    c.bench_function("mp_md_23_poses", |b| {
-        b.iter(|| mp(black_box(&p), &setup, &MpOptions::default()).unwrap())
-    });
+    for per_pose in [100usize, 1000, 10_000] {
+        let mut rng = Lcg(2);
+        let dirs = mp_directions(&mut rng);
+        let p = poses(&dirs, per_pose, &mut rng);
+        group.throughput(Throughput::Elements((per_pose * 23) as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(per_pose), &p, |b, p| {
+            b.iter(|| mp(black_box(p), &setup, &MpOptions::default()).unwrap())
+        });
+    }
+    group.finish();
 }
 
 fn bench_linear(c: &mut Criterion) {

@@ -1,11 +1,12 @@
-//! The dense factorisations of the estimators, by faer: Cholesky solves and inverses of the
-//! (at most 12-wide) normal matrices, their scaled eigenvalues, and the SVD least squares
-//! of the ellipsoid start. nalgebra holds the small fixed-size 3-D algebra (vectors, 3x3
-//! matrices, rotations) and the matrices the API hands out; nothing here is the size of the
-//! number of samples squared.
+//! The dense factorisations of the estimators. The normal matrices are at most 12 wide, and
+//! at that size the per-call cost is what counts: nalgebra's unblocked Cholesky (solve and
+//! inverse) and symmetric eigenvalues take 1.7 us and 4 us for 9 x 9 where faer's blocked
+//! ones take 2.8 us and 7 us (measured; `docs/benchmarks.md`). faer does the rank-revealing
+//! work that runs only when a cheap test cannot decide: the SVD least squares of the
+//! ellipsoid start and the eigenvectors of a possibly rank-deficient normal matrix.
+//! Nothing here is the size of the number of samples squared.
 
-use faer::linalg::solvers::{DenseSolveCore, Solve};
-use faer::{Mat, Side};
+use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 
 fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
@@ -18,33 +19,37 @@ pub(crate) fn spd_solve_inverse(
     n: &DMatrix<f64>,
     b: &DVector<f64>,
 ) -> Option<(DVector<f64>, DMatrix<f64>)> {
-    let u = n.nrows();
     if n.iter().chain(b.iter()).any(|v| !v.is_finite()) {
         return None;
     }
-    let llt = to_faer(n).llt(Side::Lower).ok()?;
-    let x = llt.solve(Mat::from_fn(u, 1, |i, _| b[i]));
+    let llt = n.clone().cholesky()?;
+    let x = llt.solve(b);
     let inv = llt.inverse();
+    let u = n.nrows();
     Some((
-        DVector::from_fn(u, |i, _| x[(i, 0)]),
+        x,
         DMatrix::from_fn(u, u, |i, j| 0.5 * (inv[(i, j)] + inv[(j, i)])),
     ))
 }
 
 /// `N^-1 b` of a symmetric positive-definite `N`.
 pub(crate) fn spd_solve(n: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
-    let u = n.nrows();
     if n.iter().chain(b.iter()).any(|v| !v.is_finite()) {
         return None;
     }
-    let llt = to_faer(n).llt(Side::Lower).ok()?;
-    let x = llt.solve(Mat::from_fn(u, 1, |i, _| b[i]));
-    Some(DVector::from_fn(u, |i, _| x[(i, 0)]))
+    Some(n.clone().cholesky()?.solve(b))
 }
 
 /// The inverse of a symmetric positive-definite matrix.
 pub(crate) fn spd_inverse(n: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    spd_solve_inverse(n, &DVector::zeros(n.nrows())).map(|(_, inv)| inv)
+    if n.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let inv = n.clone().cholesky()?.inverse();
+    let u = n.nrows();
+    Some(DMatrix::from_fn(u, u, |i, j| {
+        0.5 * (inv[(i, j)] + inv[(j, i)])
+    }))
 }
 
 /// The condition number of `D N D`, `D = diag(N)^-1/2` (the unit-diagonal scaling), from
@@ -55,10 +60,16 @@ pub(crate) fn scaled_condition(n: &DMatrix<f64>) -> f64 {
         return f64::INFINITY;
     }
     let d: Vec<f64> = (0..u).map(|i| 1.0 / n[(i, i)].sqrt()).collect();
-    let s = Mat::from_fn(u, u, |i, j| d[i] * n[(i, j)] * d[j]);
-    let Ok(e) = s.self_adjoint_eigenvalues(Side::Lower) else {
+    unit_diagonal_condition(&DMatrix::from_fn(u, u, |i, j| d[i] * n[(i, j)] * d[j]))
+}
+
+/// The condition number `lambda_max / lambda_min` of a symmetric matrix already scaled to
+/// unit diagonal; infinite when it is not positive definite.
+pub(crate) fn unit_diagonal_condition(s: &DMatrix<f64>) -> f64 {
+    if s.iter().any(|v| !v.is_finite()) {
         return f64::INFINITY;
-    };
+    }
+    let e = s.clone().symmetric_eigenvalues();
     let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
         (lo.min(*v), hi.max(*v))
     });
@@ -110,6 +121,31 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>, rcond: f64) -> Option<Ls
     })
 }
 
+/// The least-squares solution of `A x = b` by Householder QR, when its factor `R` shows
+/// `kappa_2(A) < max_condition` (by `kappa_2 <= ||R||_F ||R^-1||_F`); `None` when it cannot
+/// (then the SVD, [`lstsq`], must decide the rank) or for fewer rows than columns.
+pub(crate) fn well_conditioned_lstsq(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    max_condition: f64,
+) -> Option<DVector<f64>> {
+    let (m, n) = (a.nrows(), a.ncols());
+    if m < n || a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let qr = a.clone().qr();
+    let r = qr.r();
+    let r_inv = r.clone().try_inverse()?;
+    let kappa = r.norm() * r_inv.norm();
+    if kappa.is_nan() || kappa >= max_condition {
+        return None;
+    }
+    let mut qtb = b.clone();
+    qr.q_tr_mul(&mut qtb);
+    let x = r_inv * qtb.rows(0, n);
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +158,32 @@ mod tests {
         let s = lstsq(&a, &b, 1e-12).unwrap();
         assert!((s.x[0] - 1.0).abs() < 1e-14 && (s.x[1] + 2.0).abs() < 1e-14);
         assert_eq!(s.rank, 2);
+    }
+
+    #[test]
+    fn qr_least_squares_matches_the_svd_and_refuses_near_singular_designs() {
+        // A full-rank 5 x 3 design: both give the same solution of an inconsistent system.
+        let a = DMatrix::from_row_slice(
+            5,
+            3,
+            &[
+                1.0, 0.0, 2.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 2.0, -1.0, 1.0, 0.5, 0.5, 0.5,
+            ],
+        );
+        let b = DVector::from_row_slice(&[1.0, 2.0, 0.5, -1.0, 3.0]);
+        let qr = well_conditioned_lstsq(&a, &b, 1e9).unwrap();
+        let svd = lstsq(&a, &b, 1e-12).unwrap().x;
+        assert!((qr - svd).norm() < 1e-13);
+        // A third column equal to the sum of the others, to 1e-12: the QR test declines.
+        let mut c = a.clone();
+        for i in 0..5 {
+            c[(i, 2)] = c[(i, 0)] + c[(i, 1)] + 1e-12 * i as f64;
+        }
+        assert!(well_conditioned_lstsq(&c, &b, 1e9).is_none());
+        assert!(
+            well_conditioned_lstsq(&a.rows(0, 2).into_owned(), &b.rows(0, 2).into_owned(), 1e9)
+                .is_none()
+        );
     }
 
     #[test]

@@ -26,7 +26,7 @@ use nalgebra::{DVector, SMatrix, SVector};
 
 use crate::LsqError;
 use crate::gauss_markov::Adjustment;
-use crate::normal::{NormalEquations, RankPolicy, solve_normal};
+use crate::normal::{NormalEquations, RankPolicy, solve_normal_with};
 
 /// Condition equations `f(x, l) = 0`, one scalar condition per `D`-dimensional observation.
 ///
@@ -147,7 +147,7 @@ fn per_block<const D: usize, T: Send>(
 }
 
 /// Contiguous ranges of blocks, one per thread, with about equal observation counts.
-fn partition(counts: &[usize], threads: usize) -> Vec<std::ops::Range<usize>> {
+pub(crate) fn partition(counts: &[usize], threads: usize) -> Vec<std::ops::Range<usize>> {
     let total: usize = counts.iter().sum();
     let threads = threads.clamp(1, counts.len().max(1));
     let mut ranges = Vec::with_capacity(threads);
@@ -296,7 +296,8 @@ impl GaussHelmert {
                 };
                 ne.merge(&block);
             }
-            let sol = solve_normal(&ne.matrix(), &ne.rhs(), opts.rank_policy, names)?;
+            let n_matrix = ne.matrix();
+            let sol = solve_normal_with(&n_matrix, &ne.rhs(), opts.rank_policy, names, false)?;
             let dx = sol.x;
             // Pass 2: corrections to the observations, and v^T P v, per block.
             let pass2 = |k: usize, vb: &mut [SVector<f64, D>]| -> f64 {
@@ -341,6 +342,12 @@ impl GaussHelmert {
             x += &dx;
             corrections.push(scaled);
             if scaled <= opts.tolerance {
+                // The condition number is reported once, of the last normal matrix.
+                let condition_number = if sol.condition_number.is_nan() {
+                    crate::dense::scaled_condition(&n_matrix)
+                } else {
+                    sol.condition_number
+                };
                 return Ok(GaussHelmertSolution {
                     adjustment: Adjustment {
                         x,
@@ -349,7 +356,7 @@ impl GaussHelmert {
                         vtpv,
                         redundancy,
                         observations: n_obs,
-                        condition_number: sol.condition_number,
+                        condition_number,
                         unobservable: sol.unobservable,
                     },
                     iterations: iteration,

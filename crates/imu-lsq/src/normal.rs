@@ -209,6 +209,45 @@ pub fn describe_combination(c: &DVector<f64>, names: &[&str]) -> String {
     s
 }
 
+/// The solution when the Cholesky factor of the scaled matrix proves full rank (see
+/// [`solve_normal_with`]); `None` to go the way of the rank analysis.
+fn full_rank_solution(
+    n: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    condition: bool,
+) -> Option<NormalSolution> {
+    let u = n.nrows();
+    if (0..u).any(|i| n[(i, i)].is_nan() || n[(i, i)] <= 0.0) {
+        return None;
+    }
+    let d = DVector::from_fn(u, |i, _| 1.0 / n[(i, i)].sqrt());
+    let s = DMatrix::from_fn(u, u, |i, j| d[i] * n[(i, j)] * d[j]);
+    let s_inv = crate::dense::spd_inverse(&s)?;
+    let trace = s_inv.trace();
+    if !(trace.is_finite() && u as f64 * trace * RANK_TOLERANCE < 1.0) {
+        return None;
+    }
+    // N^-1 = D S^-1 D.
+    let cofactor = DMatrix::from_fn(u, u, |i, j| {
+        0.5 * d[i] * (s_inv[(i, j)] + s_inv[(j, i)]) * d[j]
+    });
+    let x = &cofactor * rhs;
+    if x.iter().chain(cofactor.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let condition_number = if condition {
+        crate::dense::unit_diagonal_condition(&s)
+    } else {
+        f64::NAN
+    };
+    Some(NormalSolution {
+        x,
+        cofactor,
+        condition_number,
+        unobservable: Vec::new(),
+    })
+}
+
 fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
@@ -221,9 +260,29 @@ pub(crate) fn solve_normal(
     policy: RankPolicy,
     names: &[&str],
 ) -> Result<NormalSolution, LsqError> {
+    solve_normal_with(n, rhs, policy, names, true)
+}
+
+/// [`solve_normal`]; without `condition` the condition number is left NaN where the
+/// factorisation alone shows full rank (an iteration that only needs the step).
+///
+/// The rank analysis (an eigen-decomposition) runs only where the Cholesky factorisation
+/// of the scaled matrix `S = D N D` cannot rule a deficiency out: with unit diagonal,
+/// `lambda_max <= u` and `lambda_min >= 1 / trace(S^-1)`, so
+/// `u trace(S^-1) < 1 / RANK_TOLERANCE` proves every eigenvalue above the tolerance.
+pub(crate) fn solve_normal_with(
+    n: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    policy: RankPolicy,
+    names: &[&str],
+    condition: bool,
+) -> Result<NormalSolution, LsqError> {
     let u = n.nrows();
     if n.iter().chain(rhs.iter()).any(|v| !v.is_finite()) {
         return Err(LsqError::NonFinite("normal equations"));
+    }
+    if let Some(sol) = full_rank_solution(n, rhs, condition) {
+        return Ok(sol);
     }
     // Scale to unit diagonal: S = D N D, D = diag(N)^-1/2. A zero diagonal is a parameter
     // no observation touches.

@@ -842,6 +842,49 @@ fn mp_rd_is_bitwise_the_same_on_any_number_of_threads() {
     assert_within(&one, &truth.params(ErrorModel::NineParam).unwrap());
 }
 
+/// The passes over the samples of an MD fit (the poses' moments, the fit RMS) split the
+/// poses across threads from `PARALLEL_MIN_SAMPLES` samples on; the result is the same to the
+/// last bit, and equals the textbook two-pass statistics' fit to rounding.
+#[test]
+fn mp_md_sample_passes_are_bitwise_the_same_on_any_number_of_threads() {
+    let mut rng = rng(607);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let dirs = random_directions(&mut rng, 23);
+    let per_pose = imu_lsq::PARALLEL_MIN_SAMPLES / 23 + 100;
+    let p = poses(&mut rng, &truth, &dirs, G, per_pose, 0.01);
+    let fit = |threads: usize| {
+        let mut s = setup(ErrorModel::NineParam, InputKind::Mean);
+        s.threads = threads;
+        mp(&p, &s, &MpOptions::default()).unwrap()
+    };
+    let one = fit(1);
+    for threads in [0, 2, 3, 7] {
+        let many = fit(threads);
+        assert!(
+            one.params == many.params
+                && one.std == many.std
+                && one.rmse_fit.to_bits() == many.rmse_fit.to_bits(),
+            "{threads} threads differ"
+        );
+    }
+    // The fit RMS against a plain per-sample evaluation of |M^-1 (l - B)| - r.
+    let c = one.calibration.corrector().unwrap();
+    let (mut ss, mut n) = (0.0, 0usize);
+    for q in &p {
+        for l in &q.samples {
+            ss += (c.correct(l).norm() - G).powi(2);
+            n += 1;
+        }
+    }
+    let plain = (ss / n as f64).sqrt();
+    assert!(
+        ((one.rmse_fit - plain) / plain).abs() < 1e-12,
+        "{} vs {plain}",
+        one.rmse_fit
+    );
+    assert_within(&one, &truth.params(ErrorModel::NineParam).unwrap());
+}
+
 /// SPS on samples runs on exact per-face sums; it must equal the adjustment with every
 /// sample its own observation (built here from the public Gauss-Markov API), with and
 /// without robust weights.

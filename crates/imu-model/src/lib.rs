@@ -40,7 +40,7 @@ pub use gravity::{
     EARTH_RATE_RADPS, ReferenceSource, STANDARD_GRAVITY_MPS2, normal_gravity_mps2, wgs84,
 };
 pub use model::{Calibration, Corrector, ErrorModel, PARAMETER_NAMES};
-pub use pose::{PoseStatistics, SpsFace, StaticPose};
+pub use pose::{Moments, PoseStatistics, SpsFace, StaticPose, moments};
 pub use record::{SensorCalibration, calibration_from_named};
 pub use sensor::{InputUnit, MAX_ABS_READING, SensorKind, Units};
 

@@ -295,6 +295,11 @@ impl Corrector {
         &self.m_inv
     }
 
+    /// The bias `B` subtracted before `M^-1` is applied.
+    pub fn bias(&self) -> &Vector3<f64> {
+        &self.b
+    }
+
     /// Corrects one observation.
     #[inline]
     pub fn correct(&self, l: &Vector3<f64>) -> Vector3<f64> {

@@ -167,6 +167,10 @@ pub struct Setup<'a> {
     /// Robust weights: Huber's or Tukey's for outlying samples within a pose (every method),
     /// Huber's for outlying poses (MP); see [`Robust`].
     pub robust: Robust,
+    /// Threads for the passes over the samples (pose statistics and the fit RMS; MP's
+    /// iterations take [`crate::GaussHelmertOptions::threads`]): 0 means the available
+    /// cores. Used from [`PARALLEL_MIN_SAMPLES`] samples on; the result does not depend on it.
+    pub threads: usize,
 }
 
 impl<'a> Setup<'a> {
@@ -187,6 +191,7 @@ impl<'a> Setup<'a> {
             check_poses: &[],
             sample_noise: None,
             robust: Robust::None,
+            threads: 0,
         }
     }
 
@@ -657,8 +662,16 @@ pub(crate) fn mean_observation(
             label: label.to_string(),
         });
     }
-    let eig = c.symmetric_eigenvalues();
-    let (lo, hi) = (eig.min(), eig.max());
+    // Eigenvalues only when the cheap bound cannot clear the covariance: with
+    // `l_hi <= tr` and `l_mid l_hi <= tr^2 / 4`, `l_lo >= 4 det / tr^2`.
+    let det = c.determinant();
+    let clear = det.is_finite() && 4.0 * det / (trace * trace) > 1e-10 * trace;
+    let (lo, hi) = if clear {
+        (1.0, 1.0)
+    } else {
+        let eig = c.symmetric_eigenvalues();
+        (eig.min(), eig.max())
+    };
     if lo <= 1e-10 * hi {
         c += Matrix3::identity() * (1e-6 * trace / 3.0).max(hi * 1e-10);
         warnings.push(Warning::CovarianceRegularised {
@@ -682,20 +695,83 @@ pub(crate) fn magnitude_residuals(c: &Corrector, poses: &[&StaticPose], r: f64) 
 
 /// RMS of `|corrected| - r` over every sample of the poses, without storing them; NaN
 /// without samples.
-pub(crate) fn magnitude_rms(c: &Corrector, poses: &[&StaticPose], r: f64) -> f64 {
-    let (mut ss, mut n) = (0.0, 0usize);
-    for p in poses {
-        for s in &p.samples {
-            let e = c.correct(s).norm() - r;
-            ss += e * e;
-        }
-        n += p.len();
-    }
+pub(crate) fn magnitude_rms(c: &Corrector, poses: &[&StaticPose], r: f64, threads: usize) -> f64 {
+    let n: usize = poses.iter().map(|p| p.len()).sum();
     if n == 0 {
-        f64::NAN
-    } else {
-        (ss / n as f64).sqrt()
+        return f64::NAN;
     }
+    let per_pose = map_poses(poses, threads, &|p: &StaticPose| {
+        magnitude_square_sum(c.m_inverse(), c.bias(), &p.samples, r)
+    });
+    (per_pose.iter().sum::<f64>() / n as f64).sqrt()
+}
+
+/// Below this many samples the passes over them run on the calling thread.
+pub const PARALLEL_MIN_SAMPLES: usize = 100_000;
+
+/// `f` of every pose, in pose order: on up to `threads` threads (0: the available cores),
+/// each a contiguous run of poses with about equal sample counts, when there are at least
+/// [`PARALLEL_MIN_SAMPLES`] samples. The result does not depend on the threads.
+pub(crate) fn map_poses<T: Send>(
+    poses: &[&StaticPose],
+    threads: usize,
+    f: &(dyn Fn(&StaticPose) -> T + Sync),
+) -> Vec<T> {
+    let counts: Vec<usize> = poses.iter().map(|p| p.len()).collect();
+    let total: usize = counts.iter().sum();
+    if threads == 1 || poses.len() < 2 || total < PARALLEL_MIN_SAMPLES {
+        return poses.iter().map(|p| f(p)).collect();
+    }
+    let threads = match threads {
+        // Asked only here: it reads the cgroup files (tens of microseconds).
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    };
+    let ranges = crate::gauss_helmert::partition(&counts, threads);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = ranges
+            .into_iter()
+            .map(|r| {
+                let part = &poses[r];
+                s.spawn(move || part.iter().map(|p| f(p)).collect::<Vec<T>>())
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
+}
+
+/// `sum (|Q (s - b)| - r)^2` over `samples`: eight samples at a time in lanes, so that the
+/// square roots vectorise, compiled a second time for AVX2 (chosen at run time).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn magnitude_square_sum(
+    q: &Matrix3<f64>,
+    b: &Vector3<f64>,
+    samples: &[Vector3<f64>],
+    r: f64,
+) -> f64 {
+    const L: usize = 8;
+    let mut ss = [0.0f64; L];
+    let mut chunks = samples.chunks_exact(L);
+    for ch in &mut chunks {
+        let x: [f64; L] = std::array::from_fn(|k| ch[k].x - b.x);
+        let y: [f64; L] = std::array::from_fn(|k| ch[k].y - b.y);
+        let z: [f64; L] = std::array::from_fn(|k| ch[k].z - b.z);
+        for k in 0..L {
+            let ax = q.m11 * x[k] + q.m12 * y[k] + q.m13 * z[k];
+            let ay = q.m21 * x[k] + q.m22 * y[k] + q.m23 * z[k];
+            let az = q.m31 * x[k] + q.m32 * y[k] + q.m33 * z[k];
+            let e = (ax * ax + ay * ay + az * az).sqrt() - r;
+            ss[k] += e * e;
+        }
+    }
+    for s in chunks.remainder() {
+        let e = (q * (s - b)).norm() - r;
+        ss[0] += e * e;
+    }
+    ss.iter().sum()
 }
 
 /// Root mean square; NaN for an empty slice.
@@ -747,7 +823,7 @@ impl Finish<'_> {
         ensure_finite(&params, &covariance, sigma0)?;
         let corrector = calibration.corrector()?;
         let r = setup.reference_magnitude;
-        let rmse_fit = magnitude_rms(&corrector, &self.used, r);
+        let rmse_fit = magnitude_rms(&corrector, &self.used, r, setup.threads);
         let check_refs: Vec<&StaticPose> = setup.check_poses.iter().collect();
         validate_poses(setup.check_poses)?;
         let check_residuals = magnitude_residuals(&corrector, &check_refs, r);

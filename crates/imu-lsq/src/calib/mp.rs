@@ -16,7 +16,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use super::start::rough_center;
 use super::{
     Finish, InputKind, Method, PoseWeighting, Robust, Setup, Warning, ellipsoid_start,
-    mean_observation, validate_poses,
+    mean_observation,
 };
 use crate::gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions};
 use crate::normal::{RankPolicy, describe_combination};
@@ -184,7 +184,7 @@ pub fn mp(
     options: &MpOptions,
 ) -> Result<CalibrationResult, LsqError> {
     setup.validate()?;
-    validate_poses(poses)?;
+    // The readings are checked in the pass that takes the poses' moments (PoseWeighting).
     let model = setup.model;
     let u = model.param_count();
     let r = setup.reference_magnitude;
@@ -202,7 +202,7 @@ pub fn mp(
     let PoseWeighting {
         weights: sample_weights,
         stats,
-    } = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
+    } = PoseWeighting::new(&used, setup.robust, setup.threads, &mut warnings)?;
     let mean_vectors: Vec<Vector3<f64>> = stats.iter().map(|s| s.mean).collect();
     let is_gyro = setup.sensor == SensorKind::Gyroscope;
     if !is_gyro {

@@ -382,20 +382,30 @@ pub(crate) struct PoseWeighting {
 }
 
 impl PoseWeighting {
-    /// Computes the statistics of every pose; with robust weights, robustly, and names in
+    /// Checks the readings of every pose (as [`super::validate_poses`]) and computes their
+    /// statistics; with robust weights, robustly, and names in
     /// `warnings` the poses whose robust mean is more than three standard errors (widened for
     /// correlated samples) from the plain one: the samples the weights took out would have
     /// pulled the pose.
     pub fn new(
         poses: &[&StaticPose],
         robust: Robust,
+        threads: usize,
         warnings: &mut Vec<Warning>,
     ) -> Result<Self, LsqError> {
         robust.validate()?;
         let mut weights = Vec::with_capacity(poses.len());
         let mut stats = Vec::with_capacity(poses.len());
-        for p in poses {
-            let plain = p.statistics()?;
+        // One pass: the readings' check (that of [`super::validate_poses`]) and the moments
+        // together.
+        let moments = super::map_poses(poses, threads, &|p: &StaticPose| {
+            imu_model::moments(&p.samples)
+        });
+        for (p, m) in poses.iter().zip(moments) {
+            if !m.in_range {
+                super::check_readings(&p.label, &p.samples)?;
+            }
+            let plain = p.statistics_from(&m)?;
             match robust {
                 Robust::None => {
                     weights.push(None);
@@ -582,7 +592,7 @@ mod tests {
         let named = |samples: &[Vector3<f64>]| {
             let pose = StaticPose::new("p", samples.to_vec());
             let mut warnings = Vec::new();
-            PoseWeighting::new(&[&pose], Robust::TUKEY, &mut warnings).unwrap();
+            PoseWeighting::new(&[&pose], Robust::TUKEY, 1, &mut warnings).unwrap();
             warnings.len()
         };
         let d = Normal::new(0.0, 0.01).unwrap();

@@ -81,17 +81,23 @@ pub fn ellipsoid_start(
         }
     });
     let ones = DVector::repeat(n, 1.0);
-    let fit = crate::dense::lstsq(&a, &ones, 1e-12)
-        .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?;
-    if fit.s_min.is_nan() || fit.s_min <= 1e-9 * fit.s_max || a.nrows() < a.ncols() {
-        let rank = crate::dense::lstsq(&a, &ones, 1e-9).map_or(0, |f| f.rank);
-        return Err(LsqError::TooFewPoses {
-            needed: 9,
-            got: rank,
-            distinct: true,
-        });
-    }
-    let t = fit.x;
+    let t = match crate::dense::well_conditioned_lstsq(&a, &ones, 1e9) {
+        Some(x) => x,
+        None => {
+            // The QR factor could not show `s_max / s_min < 1e9`: the SVD decides.
+            let fit = crate::dense::lstsq(&a, &ones, 1e-12)
+                .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?;
+            if fit.s_min.is_nan() || fit.s_min <= 1e-9 * fit.s_max || a.nrows() < a.ncols() {
+                let rank = crate::dense::lstsq(&a, &ones, 1e-9).map_or(0, |f| f.rank);
+                return Err(LsqError::TooFewPoses {
+                    needed: 9,
+                    got: rank,
+                    distinct: true,
+                });
+            }
+            fit.x
+        }
+    };
     let aq = Matrix3::new(t[0], t[3], t[4], t[3], t[1], t[5], t[4], t[5], t[2]);
     let g = Vector3::new(t[6], t[7], t[8]);
     let aq_inv = aq
@@ -132,9 +138,14 @@ fn sphere_fit(means: &[Vector3<f64>], c: Vector3<f64>) -> Result<(Vector3<f64>, 
         }
     });
     let y = DVector::from_fn(n, |i, _| (means[i] - c).norm_squared());
-    let sol = crate::dense::lstsq(&a, &y, 1e-12)
-        .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?
-        .x;
+    let sol = match crate::dense::well_conditioned_lstsq(&a, &y, 1e9) {
+        Some(x) => x,
+        None => {
+            crate::dense::lstsq(&a, &y, 1e-12)
+                .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?
+                .x
+        }
+    };
     let b = Vector3::new(sol[0], sol[1], sol[2]);
     let rho2 = sol[3] + b.norm_squared();
     if rho2.is_nan() || rho2 <= 0.0 {
