@@ -18,7 +18,8 @@
 //! are taken in one after the other as scalar observations, which is the same update in exact
 //! arithmetic: with `p = P~ h^T`, `s = h p + r`, `k = p / s`, the Joseph form is applied as
 //! two rank-one corrections, `M = P~ - k p^T`, `P_n = M - (M h^T) k^T + r k k^T`: `O(U^2)`
-//! work per component instead of the `O(U^3)` matrix products.
+//! work per component instead of the `O(U^3)` matrix products, and `p` and `M h^T` cost only
+//! the non-zero entries of `h` (two to four of a calibration design row's nine or twelve).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -131,33 +132,98 @@ impl<const U: usize> RecursiveLeastSquares<U> {
         z: &SVector<f64, K>,
         r: &SMatrix<f64, K, K>,
     ) -> Result<(), LsqError> {
-        let mut p = self.p / self.lambda;
+        // lambda is in (0, 1]; at 1 (no forgetting) the division is skipped.
+        let mut p = if self.lambda < 1.0 {
+            self.p * (1.0 / self.lambda)
+        } else {
+            self.p
+        };
         let mut x = self.x;
-        for i in 0..K {
-            let hi = h.row(i).transpose();
-            let ri = r[(i, i)];
-            let ph = p * hi;
-            let s = hi.dot(&ph) + ri;
-            if !(s > 0.0 && s.is_finite()) {
-                return Err(LsqError::NonFinite(
-                    "RLS innovation variance is not positive",
-                ));
-            }
-            let k = ph / s;
-            x += k * (z[i] - hi.dot(&x));
-            // Joseph form as two rank-one corrections: M = (I - k h) P, P' = M (I - k h)^T + r k k^T.
-            let m = p - k * ph.transpose();
-            let mh = m * hi;
-            p = m - mh * k.transpose() + k * k.transpose() * ri;
-            p = (p + p.transpose()) * 0.5;
-        }
-        if x.iter().chain(p.iter()).any(|v| !v.is_finite()) {
+        components(&mut p, &mut x, h, z, r)?;
+        // Over the slices: nalgebra's strided iterators cost more than the update.
+        if !x
+            .as_slice()
+            .iter()
+            .chain(p.as_slice())
+            .all(|v| v.is_finite())
+        {
             return Err(LsqError::NonFinite("RLS state"));
         }
         self.x = x;
         self.p = p;
         self.updates += 1;
         Ok(())
+    }
+}
+
+/// The Joseph update `P' = (I - k h) P (I - k h)^T + r k k^T` for one scalar observation
+/// `h` (with `ph = P h^T`, `k = ph / s`) as two rank-one corrections: `M = P - k ph^T`, then
+/// `P' = M - (M h^T) k^T + r k k^T`. `M h^T` is `r k` in exact arithmetic; formed from the
+/// computed `M` it takes out the rounding of the first correction, which is what keeps the
+/// filter on the batch solution after a vague start (multiplied out to
+/// `P - (ph k^T + k ph^T) + s k k^T`, the same algebra, it drifts 2.5 times further:
+/// measured on the test below). `M h^T` costs only the non-zero entries of `h`; the
+/// caller symmetrises once per observation.
+/// The scalar updates of [`RecursiveLeastSquares::update`] for a diagonal `r`, one
+/// component after the other, then `P` symmetrised; compiled a second time for AVX2 (chosen
+/// at run time), where the column operations vectorise.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn components<const U: usize, const K: usize>(
+    p: &mut SMatrix<f64, U, U>,
+    x: &mut SVector<f64, U>,
+    h: &SMatrix<f64, K, U>,
+    z: &SVector<f64, K>,
+    r: &SMatrix<f64, K, K>,
+) -> Result<(), LsqError> {
+    for i in 0..K {
+        let hi = h.row(i).transpose();
+        let ri = r[(i, i)];
+        // p h over the non-zero entries of h only (a design row of the calibration
+        // models has two to four of its nine or twelve entries set).
+        let mut ph = SVector::<f64, U>::zeros();
+        let mut hx = 0.0;
+        for (j, &hj) in hi.iter().enumerate() {
+            if hj != 0.0 {
+                ph.axpy(hj, &p.column(j), 1.0);
+                hx += hj * x[j];
+            }
+        }
+        let s = hi.dot(&ph) + ri;
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(LsqError::NonFinite(
+                "RLS innovation variance is not positive",
+            ));
+        }
+        let k = ph / s;
+        x.axpy(z[i] - hx, &k, 1.0);
+        joseph_rank_one(p, &hi, &ph, &k, ri);
+    }
+    *p = (*p + p.transpose()) * 0.5;
+    Ok(())
+}
+
+#[inline(always)]
+fn joseph_rank_one<const U: usize>(
+    p: &mut SMatrix<f64, U, U>,
+    h: &SVector<f64, U>,
+    ph: &SVector<f64, U>,
+    k: &SVector<f64, U>,
+    r: f64,
+) {
+    // M = P - k ph^T, column by column (vectorises).
+    for (j, &phj) in ph.iter().enumerate() {
+        p.column_mut(j).axpy(-phj, k, 1.0);
+    }
+    let mut mh = SVector::<f64, U>::zeros();
+    for (j, &hj) in h.iter().enumerate() {
+        if hj != 0.0 {
+            mh.axpy(hj, &p.column(j), 1.0);
+        }
+    }
+    // P' = M - mh k^T + r k k^T = M + (r k - mh) k^T.
+    let c = k * r - mh;
+    for (j, &kj) in k.iter().enumerate() {
+        p.column_mut(j).axpy(kj, &c, 1.0);
     }
 }
 
@@ -233,7 +299,13 @@ mod tests {
         let xb = n.clone().lu().solve(&b).unwrap();
         let pb = n.try_inverse().unwrap();
         for i in 0..9 {
-            assert!((diag.x()[i] - xb[i]).abs() <= 1e-9 * xb.norm(), "x{i}");
+            assert!(
+                (diag.x()[i] - xb[i]).abs() <= 1e-9 * xb.norm(),
+                "x{i}: {} vs {} ({})",
+                diag.x()[i],
+                xb[i],
+                (diag.x()[i] - xb[i]).abs() / xb.norm()
+            );
             for j in 0..9 {
                 assert!(
                     (diag.p()[(i, j)] - pb[(i, j)]).abs() <= 1e-9 * pb.norm(),

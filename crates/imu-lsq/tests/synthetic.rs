@@ -974,6 +974,83 @@ fn sps_rd_equals_the_per_sample_adjustment() {
     }
 }
 
+/// RLS on samples, one update per sample from a vague start, ends on the batch solution of
+/// its inverse model `a = Q l - B'` (every sample its own observation, the public
+/// Gauss-Markov API), carried to `(M, B) = (Q^-1, Q^-1 B')`: to 1e-9 relative.
+#[test]
+fn rls_rd_equals_the_batch_solution_of_its_model() {
+    use imu_lsq::{LinearObservations, ObservationBlock, RankPolicy, Weight, gauss_markov};
+    use imu_model::{Calibration, SpsFace, StaticPose};
+    use nalgebra::{Matrix3, Vector3};
+    struct Inverse<'a> {
+        model: ErrorModel,
+        faces: Vec<(Vector3<f64>, &'a StaticPose)>,
+    }
+    impl LinearObservations for Inverse<'_> {
+        fn unknowns(&self) -> usize {
+            self.model.param_count()
+        }
+        fn for_each_block(&self, f: &mut dyn FnMut(ObservationBlock<'_>)) {
+            let u = self.unknowns();
+            for (a, pose) in &self.faces {
+                for l in &pose.samples {
+                    let mut design = vec![0.0; 3 * u];
+                    for r in 0..3 {
+                        design[r * u + r] = -1.0;
+                    }
+                    for i in 3..u {
+                        if let Some((r, c)) = ErrorModel::m_position(i) {
+                            design[r * u + i] = l[c];
+                        }
+                    }
+                    f(ObservationBlock {
+                        design: &design,
+                        values: a.as_slice(),
+                        weight: Weight::Diagonal(&[1.0; 3]),
+                    });
+                }
+            }
+        }
+    }
+    let mut rng = rng(708);
+    for model in [ErrorModel::NineParam, ErrorModel::TwelveParam] {
+        let truth = phone_truth(model);
+        let six = sps_poses(&mut rng, &truth, 0.3, 400, 0.01);
+        let s = setup(model, InputKind::Raw);
+        let ours = rls(&six, &s, &RlsOptions::default()).unwrap();
+        let obs = Inverse {
+            model,
+            faces: SpsFace::ALL
+                .iter()
+                .zip(&six)
+                .map(|(f, p)| (f.reference(G), p))
+                .collect(),
+        };
+        let batch = gauss_markov(&obs, RankPolicy::Error, &[]).unwrap();
+        let mut q = Matrix3::zeros();
+        let mut bp = Vector3::zeros();
+        for i in 0..model.param_count() {
+            match ErrorModel::m_position(i) {
+                None => bp[i] = batch.x[i],
+                Some((r, c)) => q[(r, c)] = batch.x[i],
+            }
+        }
+        let m = q.try_inverse().unwrap();
+        let want = Calibration { m, b: m * bp }.params(model).unwrap();
+        // The filter's vague prior (P0 = 1e8 in its scaled units) is the one difference:
+        // against the data's information it moves the estimate by about 1e-8 of a std.
+        for (i, w) in want.iter().enumerate() {
+            assert!(
+                (ours.params[i] - w).abs() <= 1e-9 * (1.0 + w.abs())
+                    && (ours.params[i] - w).abs() <= 1e-7 * ours.std[i],
+                "{model} param {i}: {} vs {w} (std {})",
+                ours.params[i],
+                ours.std[i]
+            );
+        }
+    }
+}
+
 /// A face recorded twice is two observations of that face: SPS and RLS on RD use both,
 /// which for unit-weighted samples is exactly the fit with the two poses' samples pooled
 /// into one (the normal equations are the same), and the result names both poses.

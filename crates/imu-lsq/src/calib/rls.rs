@@ -131,7 +131,7 @@ fn run<const U: usize>(
                         // A zero robust weight (Tukey) drops the sample.
                         let w = weighting.weight(k, s);
                         if w > 0.0 {
-                            f(s, a, &(sample_r / w))?;
+                            f(s, a, &(sample_r * w.recip()))?;
                         }
                     }
                 }
@@ -156,15 +156,20 @@ fn run<const U: usize>(
         None => 1.0,
         Some((_, c)) => col_rms[c],
     });
-    let d_inv = SMatrix::<f64, U, U>::from_diagonal(&d.map(|v| 1.0 / v));
+    let d_inv_v = d.map(|v| 1.0 / v);
+    let r_scale_inv = r_scale.recip();
+    let d_inv = SMatrix::<f64, U, U>::from_diagonal(&d_inv_v);
     let mut filter =
         RecursiveLeastSquares::<U>::new(x0.component_mul(&d), options.p0, options.forgetting)?;
     for_each(&mut |l, a, r| {
         // Unknowns scaled by D, cofactors by 1/c; observations as they are. A common factor
-        // on every cofactor leaves the estimate unchanged.
-        let h = inverse_design::<U>(model, l) * d_inv;
+        // on every cofactor leaves the estimate unchanged. (H D^-1: column j by 1 / d_j.)
+        let mut h = inverse_design::<U>(model, l);
+        for (j, dj) in d_inv_v.iter().enumerate() {
+            h.column_mut(j).scale_mut(*dj);
+        }
         let z = a - fixed_q * l;
-        filter.update(&h, &z, &(r / r_scale))
+        filter.update(&h, &z, &(r * r_scale_inv))
     })?;
     let phi = d_inv * filter.x();
     // P' = (sum H'^T (R/c)^-1 H')^-1 = D N^-1 D / c, so N^-1 = c D^-1 P' D^-1.
@@ -186,14 +191,24 @@ fn run<const U: usize>(
     // propagated weights.
     let (mut vtpv_l, mut vtpv) = (0.0, 0.0);
     let mut n_obs = 0usize;
+    // The weights of the last cofactor seen: a pose's samples share one (up to a robust
+    // weight, which only scales it).
+    let mut cached: Option<(Matrix3<f64>, Matrix3<f64>, Matrix3<f64>)> = None;
     for_each(&mut |l, a, r| {
         let e = a - fixed_q * l - inverse_design::<U>(model, l) * phi;
-        let w_l = r
-            .try_inverse()
-            .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
-        let w = (q * r * q.transpose())
-            .try_inverse()
-            .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
+        let (w_l, w) = match &cached {
+            Some((rc, w_l, w)) if rc == r => (*w_l, *w),
+            _ => {
+                let w_l = r
+                    .try_inverse()
+                    .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
+                let w = (q * r * q.transpose())
+                    .try_inverse()
+                    .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
+                cached = Some((*r, w_l, w));
+                (w_l, w)
+            }
+        };
         vtpv_l += (e.transpose() * w_l * e)[(0, 0)];
         vtpv += (e.transpose() * w * e)[(0, 0)];
         n_obs += 3;
