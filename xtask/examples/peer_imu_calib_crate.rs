@@ -87,12 +87,33 @@ fn main() -> anyhow::Result<()> {
         ours = Some(imu_lsq::mp(&ours_poses, &setup, &MpOptions::default())?);
         times.push(t0.elapsed().as_secs_f64());
     }
+    let ours_median = median(times);
     let ours = ours.ok_or_else(|| anyhow::anyhow!("no repeats"))?;
+    // The floor: one pass over the same samples (a sum of every component), what any method
+    // that reads them all must pay.
+    let mut times = Vec::new();
+    let mut total = 0.0;
+    for _ in 0..reps.max(5) {
+        let t0 = Instant::now();
+        let mut acc = [0.0f64; 4];
+        for p in &ours_poses {
+            for s in &p.samples {
+                acc[0] += s.x;
+                acc[1] += s.y;
+                acc[2] += s.z;
+            }
+        }
+        total += std::hint::black_box(acc).iter().sum::<f64>();
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(total);
+    let one_pass = median(times);
     println!(
         "{}",
         serde_json::json!({
             "theirs": {"params": their_params, "median_s": their_median, "rms_residual": theirs.rms_residual},
-            "ours": {"params": ours.params, "std": ours.std, "median_s": median(times), "rmse_fit": ours.rmse_fit},
+            "ours": {"params": ours.params, "std": ours.std, "median_s": ours_median, "rmse_fit": ours.rmse_fit},
+            "one_pass_s": one_pass,
         })
     );
     Ok(())

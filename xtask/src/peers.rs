@@ -273,7 +273,7 @@ fn mp_vs_scipy(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<(
 fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
     writeln!(
         out,
-        "### Multi-position fit vs the crates.io `imu-calib` crate\n\nThe same 23-pose sets. `imu-calib` 0.3.1 (`estimate_accel_intrinsics`, Levenberg-Marquardt on pose means with unit weights, `M^-1` lower-triangular: the same 9-parameter model) against our MP on MD, both timed from the samples, in one process (`xtask/examples/peer_imu_calib_crate.rs`; the crate is a dev-dependency of xtask only).\n\n| samples per pose | ours (ms) | imu-calib (ms) | ratio | max abs difference / std | max error vs truth / std: ours | imu-calib |\n|---|---|---|---|---|---|---|"
+        "### Multi-position fit vs the crates.io `imu-calib` crate\n\nThe same 23-pose sets. `imu-calib` 0.3.1 (`estimate_accel_intrinsics`, Levenberg-Marquardt on pose means with unit weights, `M^-1` lower-triangular: the same 9-parameter model) against our MP on MD, both timed from the samples, in one process (`xtask/examples/peer_imu_calib_crate.rs`; the crate is a dev-dependency of xtask only).\n\n| samples per pose | ours (ms) | imu-calib (ms) | ratio | one pass over the samples (ms) | ours / one pass | max abs difference / std | max error vs truth / std: ours | imu-calib |\n|---|---|---|---|---|---|---|---|---|"
     )?;
     // The same 1000-sample set as a 16-bit sensor reports it: counts = k l + offset.
     let k = Vector3::new(414.4, 412.1, 414.5);
@@ -333,9 +333,10 @@ fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
         let v: Value = serde_json::from_slice(&o.stdout)?;
         let (ours, theirs) = (floats(&v["ours"]["params"]), floats(&v["theirs"]["params"]));
         let std = floats(&v["ours"]["std"]);
-        let (ts, tt) = (
+        let (ts, tt, t1) = (
             v["ours"]["median_s"].as_f64().unwrap_or(f64::NAN),
             v["theirs"]["median_s"].as_f64().unwrap_or(f64::NAN),
+            v["one_pass_s"].as_f64().unwrap_or(f64::NAN),
         );
         let label = if per_pose == 0 {
             "1000, raw counts".to_string()
@@ -344,10 +345,12 @@ fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
         };
         writeln!(
             out,
-            "| {label} | {:.3} | {:.3} | {} | {} | {} | {} |",
+            "| {label} | {:.3} | {:.3} | {} | {:.3} | {:.1} | {} | {} | {} |",
             ts * 1e3,
             tt * 1e3,
             ratio(ts, tt),
+            t1 * 1e3,
+            ts / t1,
             stds(max_std(&ours, &theirs, &std)),
             stds(max_std(&ours, &truth, &std)),
             stds(max_std(&theirs, &truth, &std))
@@ -355,7 +358,7 @@ fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
     }
     writeln!(
         out,
-        "\nIn SI units both recover the truth; the answers differ by a fraction of a std because the crate weighs every pose alike while our MD weights each mean by its covariance (nearly equal here: every pose has the same noise and length). The last row is the same data in ADC counts (414 counts per m/s^2, offsets near 33,000, as the Xsens set in docs/report.md): the crate's Levenberg-Marquardt starts at the identity and ends far from the truth without an error; ours starts from the closed-form ellipsoid fit and converges. **We lose on time** on this small problem, 2.5-5x: per fit we pay fixed costs the crate does not (the SVD ellipsoid start, an eigen-decomposition of the normal matrix in every iteration for the rank analysis, the covariance and the chi-square test: about 0.06 ms), and per sample a full 3x3 covariance for every pose and the fit RMS over every sample (the crate takes per-axis variances and no fit RMS). The crate reports no standard deviations or correlations. Note the name: our binary is also `imu-calib`, which collides with this crate's name on crates.io; we should not publish under it.\n"
+        "\nIn SI units both recover the truth; the answers differ by a fraction of a std because the crate weighs every pose alike while our MD weights each mean by its covariance (nearly equal here: every pose has the same noise and length). The raw-counts row is the same data in ADC counts (414 counts per m/s^2, offsets near 33,000, as the Xsens set in docs/report.md): the crate's Levenberg-Marquardt starts at the identity and ends far from the truth without an error; ours starts from the closed-form ellipsoid fit and converges. Ours also computes what the crate does not: the full covariance of each mean, standard deviations, correlations, sigma0 and its chi-square test, the condition number, each pose's redundancy, w-test and MDB, and the fit RMS over every sample. That costs two passes over the samples (one for each pose's mean and covariance, with the readings' check; one for the fit RMS at the solution), both vectorised with an AVX2 clone chosen at run time, and a fixed part of about 30 us (three Gauss-Helmert iterations on Cholesky factors, the rank analysis only where the factor cannot prove full rank, a QR start). The crate does one pass with per-axis variances. The last columns put our time against one plain pass over the same samples, the floor for anything that reads them. Note the name: our binary is also `imu-calib`, which collides with this crate's name on crates.io; we do not publish under it.\n"
     )?;
     Ok(())
 }
@@ -583,7 +586,7 @@ fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resu
     }
     writeln!(
         out,
-        "\nThe issue aimed at 2x at 10M samples. Both are single-threaded and bound by memory traffic there (each level streams its input once and writes two outputs; the median of |d1| needs a copy of half the samples), so the ratio falls with size.\n"
+        "\nOurs with the default `threads: 0` (the machine's cores): the long steps (the first analysis level and the last synthesis level, from 2^18 outputs on) are split into chunks of outputs on the cores, each output computed as in one piece, so the result is the same to the last bit on any number of threads; the two approximation buffers of the decomposition serve as the median's scratch and the reconstruction's intermediate levels, so that the only fresh memory is the details and the output (page faults and the kernel's zeroing of new pages were a quarter of the time). PyWavelets is single-threaded. The two cores of this machine share one physical core's units, so the second thread buys less than it would on a desktop.\n"
     )?;
     Ok(())
 }

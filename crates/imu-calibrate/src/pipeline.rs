@@ -202,7 +202,9 @@ impl<'a> Calibrator<'a> {
             }
         }
         let robust = s.robust.robust();
-        let dd_opts = s.denoise.options()?;
+        let mut dd_opts = s.denoise.options()?;
+        // The poses are denoised in parallel already (one job each).
+        dd_opts.threads = 1;
         let denoised: Option<Result<Vec<StaticPose>, String>> =
             s.inputs.contains(&InputKind::Denoised).then(|| {
                 crate::jobs::run(

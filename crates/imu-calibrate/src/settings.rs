@@ -117,6 +117,7 @@ impl DenoiseSettings {
             level: self.level,
             rule,
             per_level_sigma: false,
+            threads: 0,
         })
     }
 }

@@ -159,6 +159,7 @@ impl WaveletArgs {
             level: self.level,
             rule: self.threshold.rule(),
             per_level_sigma: false,
+            threads: 0,
         })
     }
 }

@@ -36,7 +36,9 @@ pub use threshold::{
     DEFAULT_MAX_LEVEL, DenoiseOptions, DenoiseReport, MAD_NORMAL, ThresholdRule, denoise,
     denoise_xyz,
 };
-pub use transform::{Decomposition, dwt, dwt_coeff_len, dwt_max_level, idwt, wavedec, waverec};
+pub use transform::{
+    Decomposition, PARALLEL_MIN_LEN, dwt, dwt_coeff_len, dwt_max_level, idwt, wavedec, waverec,
+};
 pub use wavelet::{Mode, Wavelet};
 
 /// The README's example, compiled and run as a doctest.

@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use imu_model::nalgebra::Vector3;
 
-use crate::{Mode, Wavelet, WaveletError, dwt_max_level, wavedec};
+use crate::{Mode, Wavelet, WaveletError, dwt_max_level};
 
 /// `median(|d|) / 0.6744897501960817` estimates the noise std from the finest details
 /// (0.6744897501960817 is the 0.75 quantile of the standard normal).
@@ -106,6 +106,9 @@ pub struct DenoiseOptions {
     /// Estimate sigma on every detail level from that level's own coefficients, instead of
     /// once from the finest.
     pub per_level_sigma: bool,
+    /// Threads for the long transform steps (from [`crate::PARALLEL_MIN_LEN`] outputs on):
+    /// 0 means the available cores. The output does not depend on it, to the last bit.
+    pub threads: usize,
 }
 
 impl Default for DenoiseOptions {
@@ -116,6 +119,7 @@ impl Default for DenoiseOptions {
             level: None,
             rule: ThresholdRule::Soft,
             per_level_sigma: false,
+            threads: 0,
         }
     }
 }
@@ -132,8 +136,17 @@ pub struct DenoiseReport {
 }
 
 /// Median of `|v|` (the mean of the two middle values for an even count, as numpy).
+#[cfg(test)]
 fn median_abs(v: &[f64]) -> f64 {
-    let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+    median_abs_in(v, &mut Vec::new())
+}
+
+/// [`median_abs`] with `scratch` as the working copy (a buffer already in memory costs no
+/// page faults).
+fn median_abs_in(v: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(v.iter().map(|x| x.abs()));
+    let a = scratch;
     let n = a.len();
     if n == 0 {
         return 0.0;
@@ -181,20 +194,52 @@ pub fn denoise(
             filter_len: opts.wavelet.filter_len(),
         });
     }
-    let mut dec = wavedec(x, &opts.wavelet, opts.mode, Some(level))?;
+    crate::transform::check_signal(x, opts.mode)?;
+    let max = dwt_max_level(x.len(), opts.wavelet.filter_len());
+    if level > max {
+        return Err(WaveletError::LevelTooHigh {
+            level,
+            max,
+            len: x.len(),
+            wavelet: opts.wavelet.name(),
+            filter_len: opts.wavelet.filter_len(),
+        });
+    }
+    let (w, mode, threads) = (&opts.wavelet, opts.mode, opts.threads);
+    // Decomposition (as `wavedec`), details finest first; two approximation buffers
+    // ping-pong, and are reused below for the median and the reconstruction, so that the
+    // only fresh memory is the details and the output.
+    let mut details: Vec<Vec<f64>> = Vec::with_capacity(level);
+    let (mut a, mut spare) = (Vec::new(), Vec::new());
+    for lvl in 0..level {
+        let mut d = Vec::new();
+        let src: &[f64] = if lvl == 0 { x } else { &a };
+        crate::transform::dwt_into(src, w, mode, &mut spare, &mut d, threads);
+        details.push(d);
+        std::mem::swap(&mut a, &mut spare);
+    }
+    // The larger buffer (the first level's approximation, as long as the finest details)
+    // serves as the median's scratch and holds the last approximation of the
+    // reconstruction; the approximation itself (x.len() / 2^level) moves where needed.
+    let move_approximation = |a: &mut Vec<f64>, spare: &mut Vec<f64>| {
+        spare.clear();
+        spare.extend_from_slice(a);
+        std::mem::swap(a, spare);
+    };
+    if spare.capacity() < a.capacity() {
+        move_approximation(&mut a, &mut spare);
+    }
     let n = x.len() as f64;
     let factor = (2.0 * n.ln()).sqrt();
-    let finest = dec
-        .details
-        .last()
-        .map(|d| median_abs(d) / MAD_NORMAL)
+    let finest = details
+        .first()
+        .map(|d| median_abs_in(d, &mut spare) / MAD_NORMAL)
         .unwrap_or(0.0);
-    // details are deepest first; report finest first.
     let mut sigma = Vec::with_capacity(level);
     let mut thresholds = Vec::with_capacity(level);
-    for d in dec.details.iter_mut().rev() {
+    for d in details.iter_mut() {
         let s = if opts.per_level_sigma {
-            median_abs(d) / MAD_NORMAL
+            median_abs_in(d, &mut spare) / MAD_NORMAL
         } else {
             finest
         };
@@ -205,7 +250,32 @@ pub fn denoise(
         sigma.push(s);
         thresholds.push(t);
     }
-    let y = dec.reconstruct()?;
+    // Reconstruction (as `waverec`), deepest first; the last step writes the output. The
+    // intermediate steps alternate between the two buffers starting with `spare`; the last
+    // of them (level - 1 steps) must land in the larger one.
+    if (level % 2 == 0) != (spare.capacity() >= a.capacity()) {
+        move_approximation(&mut a, &mut spare);
+    }
+    let mut y = Vec::new();
+    for (i, d) in details.iter().enumerate().rev() {
+        // pywt.waverec: an approximation one longer than the next detail is trimmed.
+        if a.len() == d.len() + 1 {
+            a.pop();
+        } else if a.len() != d.len() {
+            return Err(WaveletError::CoefficientShape(format!(
+                "approximation of {} coefficients does not fit detail of {}",
+                a.len(),
+                d.len()
+            )));
+        }
+        if i == 0 {
+            crate::transform::idwt_into(&a, d, w, mode, &mut y, threads)?;
+        } else {
+            crate::transform::idwt_into(&a, d, w, mode, &mut spare, threads)?;
+            std::mem::swap(&mut a, &mut spare);
+        }
+    }
+    y.truncate(x.len());
     Ok((
         y,
         DenoiseReport {
@@ -231,12 +301,31 @@ pub fn denoise_xyz(
     opts: &DenoiseOptions,
 ) -> Result<(Vec<Vector3<f64>>, [DenoiseReport; 3]), WaveletError> {
     let mut out = vec![Vector3::zeros(); samples.len()];
+    let axis = |k: usize, opts: &DenoiseOptions| {
+        let x: Vec<f64> = samples.iter().map(|s| s[k]).collect();
+        denoise(&x, opts)
+    };
+    // The axes are independent: on three threads when the stream is long, each axis then on
+    // one (the output is the same either way).
+    let results: Vec<Result<(Vec<f64>, DenoiseReport), WaveletError>> =
+        if opts.threads != 1 && samples.len() >= crate::PARALLEL_MIN_LEN {
+            let one = DenoiseOptions {
+                threads: 1,
+                ..*opts
+            };
+            std::thread::scope(|s| {
+                let handles: Vec<_> = (0..3).map(|k| s.spawn(move || axis(k, &one))).collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    .collect()
+            })
+        } else {
+            (0..3).map(|k| axis(k, opts)).collect()
+        };
     let mut reports = Vec::with_capacity(3);
-    let mut axis = Vec::with_capacity(samples.len());
-    for k in 0..3 {
-        axis.clear();
-        axis.extend(samples.iter().map(|s| s[k]));
-        let (y, r) = denoise(&axis, opts)?;
+    for (k, r) in results.into_iter().enumerate() {
+        let (y, r) = r?;
         for (o, v) in out.iter_mut().zip(y) {
             o[k] = v;
         }

@@ -52,7 +52,7 @@ pub fn dwt_coeff_len(len: usize, filter_len: usize, mode: Mode) -> usize {
     }
 }
 
-fn check_signal(x: &[f64], mode: Mode) -> Result<(), WaveletError> {
+pub(crate) fn check_signal(x: &[f64], mode: Mode) -> Result<(), WaveletError> {
     if x.is_empty() {
         return Err(WaveletError::Empty);
     }
@@ -99,18 +99,70 @@ fn dot2(lo: &[f64], hi: &[f64], w: &[f64]) -> (f64, f64) {
     (sa, sd)
 }
 
-/// One analysis step into reused buffers (cleared and filled).
-pub(crate) fn dwt_into(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut Vec<f64>, cd: &mut Vec<f64>) {
-    let (lo, hi) = (w.dec_lo(), w.dec_hi());
-    let f = lo.len();
-    let (lo_r, hi_r) = (reversed(lo), reversed(hi));
-    let (lo_r, hi_r) = (&lo_r[..f], &hi_r[..f]);
+/// Below this many outputs a transform step runs on the calling thread.
+pub const PARALLEL_MIN_LEN: usize = 1 << 18;
+
+/// The number of threads for `threads` (0: the available cores) and a step of `len`
+/// outputs.
+fn step_threads(threads: usize, len: usize) -> usize {
+    if threads == 1 || len < PARALLEL_MIN_LEN {
+        return 1;
+    }
+    let t = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    };
+    t.clamp(1, len / (PARALLEL_MIN_LEN / 2))
+}
+
+/// A step's work on one chunk: `(first output, chunk of cA, chunk of cD)`.
+type ChunkWork<'a> = dyn Fn(usize, &mut [f64], &mut [f64]) + Sync + 'a;
+
+/// Runs `work(start, chunk_a, chunk_b)` over `threads` contiguous chunks of two equally
+/// long output slices. Every output element is computed the same way whatever the chunks,
+/// so the result does not depend on the threads, to the last bit.
+fn in_chunks(a: &mut [f64], b: &mut [f64], threads: usize, work: &ChunkWork<'_>) {
+    if threads <= 1 {
+        work(0, a, b);
+        return;
+    }
+    let size = a.len().div_ceil(threads);
+    std::thread::scope(|s| {
+        for (k, (ca, cb)) in a.chunks_mut(size).zip(b.chunks_mut(size)).enumerate() {
+            s.spawn(move || work(k * size, ca, cb));
+        }
+    });
+}
+
+/// One analysis step into reused buffers (cleared and filled), on up to `threads` threads.
+pub(crate) fn dwt_into(
+    x: &[f64],
+    w: &Wavelet,
+    mode: Mode,
+    ca: &mut Vec<f64>,
+    cd: &mut Vec<f64>,
+    threads: usize,
+) {
+    let f = w.dec_lo().len();
     let n = x.len();
     let out = dwt_coeff_len(n, f, mode);
     ca.clear();
     cd.clear();
     ca.resize(out, 0.0);
     cd.resize(out, 0.0);
+    let threads = step_threads(threads, out);
+    in_chunks(ca, cd, threads, &|start, a, d| {
+        dwt_range(x, w, mode, start, a, d);
+    });
+}
+
+/// Outputs `start .. start + ca.len()` of one analysis step.
+fn dwt_range(x: &[f64], w: &Wavelet, mode: Mode, start: usize, ca: &mut [f64], cd: &mut [f64]) {
+    let (lo, hi) = (w.dec_lo(), w.dec_hi());
+    let f = lo.len();
+    let (lo_r, hi_r) = (reversed(lo), reversed(hi));
+    let (lo_r, hi_r) = (&lo_r[..f], &hi_r[..f]);
+    let n = x.len();
     // Output o reads x at indices first(o) - (f - 1) ..= first(o).
     let (first0, period) = match mode {
         Mode::Periodization => (f / 2, n + n % 2),
@@ -124,12 +176,13 @@ pub(crate) fn dwt_into(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut Vec<f64>, cd
             mode.extend(x, idx)
         }
     };
-    for o in 0..out {
+    for (k, (ca, cd)) in ca.iter_mut().zip(cd.iter_mut()).enumerate() {
+        let o = start + k;
         let i = first0 + 2 * o;
         if i + 1 >= f && i < n {
             let (a, d) = dot2(lo_r, hi_r, &x[i + 1 - f..=i]);
-            ca[o] = a;
-            cd[o] = d;
+            *ca = a;
+            *cd = d;
         } else {
             let (mut a, mut d) = (0.0, 0.0);
             for j in 0..f {
@@ -137,8 +190,8 @@ pub(crate) fn dwt_into(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut Vec<f64>, cd
                 a += lo[j] * v;
                 d += hi[j] * v;
             }
-            ca[o] = a;
-            cd[o] = d;
+            *ca = a;
+            *cd = d;
         }
     }
 }
@@ -155,7 +208,7 @@ pub(crate) fn dwt_into(x: &[f64], w: &Wavelet, mode: Mode, ca: &mut Vec<f64>, cd
 pub fn dwt(x: &[f64], w: &Wavelet, mode: Mode) -> Result<(Vec<f64>, Vec<f64>), WaveletError> {
     check_signal(x, mode)?;
     let (mut a, mut d) = (Vec::new(), Vec::new());
-    dwt_into(x, w, mode, &mut a, &mut d);
+    dwt_into(x, w, mode, &mut a, &mut d, 1);
     Ok((a, d))
 }
 
@@ -173,13 +226,14 @@ fn idwt_len(m: usize, f: usize, mode: Mode) -> Result<usize, WaveletError> {
     Ok(len)
 }
 
-/// One synthesis step into a reused buffer.
+/// One synthesis step into a reused buffer, on up to `threads` threads.
 pub(crate) fn idwt_into(
     ca: &[f64],
     cd: &[f64],
     w: &Wavelet,
     mode: Mode,
     y: &mut Vec<f64>,
+    threads: usize,
 ) -> Result<(), WaveletError> {
     if ca.len() != cd.len() {
         return Err(WaveletError::CoefficientShape(format!(
@@ -188,37 +242,86 @@ pub(crate) fn idwt_into(
             cd.len()
         )));
     }
+    let f = w.rec_lo().len();
+    let len = idwt_len(ca.len(), f, mode)?;
+    y.clear();
+    y.resize(len, 0.0);
+    let threads = step_threads(threads, len);
+    if threads <= 1 {
+        idwt_range(ca, cd, w, mode, len, 0, y);
+        return Ok(());
+    }
+    let size = len.div_ceil(threads);
+    std::thread::scope(|s| {
+        for (k, chunk) in y.chunks_mut(size).enumerate() {
+            s.spawn(move || idwt_range(ca, cd, w, mode, len, k * size, chunk));
+        }
+    });
+    Ok(())
+}
+
+/// Outputs `t0 .. t0 + y.len()` of a synthesis step of `len` outputs (`y` zeroed).
+///
+/// Each output is the sum of the contributions of the coefficients `k` that reach it, added
+/// in increasing `k` as the scatter over all of `y` adds them: a chunk's outputs are
+/// bitwise those of the whole.
+fn idwt_range(
+    ca: &[f64],
+    cd: &[f64],
+    w: &Wavelet,
+    mode: Mode,
+    len: usize,
+    t0: usize,
+    y: &mut [f64],
+) {
     let (lo, hi) = (w.rec_lo(), w.rec_hi());
     let f = lo.len();
     let m = ca.len();
-    let len = idwt_len(m, f, mode)?;
-    y.clear();
-    y.resize(len, 0.0);
+    let t1 = t0 + y.len();
     let shift: isize = match mode {
         Mode::Periodization => f as isize / 2 - 1,
         _ => f as isize - 2,
     };
-    for k in 0..m {
+    // Coefficients whose unwrapped footprint `base .. base + f` meets `t0 .. t1`, and (for
+    // periodization) those that wrap around an end, in increasing k.
+    let base = |k: usize| 2 * k as isize - shift;
+    let k_first = ((t0 as isize + shift - f as isize + 1).max(0) as usize)
+        .div_ceil(2)
+        .min(m);
+    let k_end = (((t1 as isize + shift - 1).max(-1) + 2) as usize / 2).min(m);
+    let wraps = |k: usize| base(k) < 0 || base(k) as usize + f > len;
+    let mut ks: Vec<std::ops::Range<usize>> = Vec::with_capacity(3);
+    if mode == Mode::Periodization {
+        let lead = (0..m).take_while(|&k| wraps(k)).count();
+        let tail = (0..m).rev().take_while(|&k| wraps(k)).count();
+        ks.push(0..lead.min(k_first));
+        ks.push(k_first..k_end);
+        ks.push((m - tail).max(k_end)..m);
+    } else {
+        ks.push(k_first..k_end);
+    }
+    for k in ks.into_iter().flatten() {
         let (a, d) = (ca[k], cd[k]);
-        let base = 2 * k as isize - shift;
-        if base >= 0 && base as usize + f <= len {
-            let dst = &mut y[base as usize..base as usize + f];
+        let b = base(k);
+        if b >= t0 as isize && b as usize + f <= t1 {
+            let dst = &mut y[b as usize - t0..b as usize - t0 + f];
             for j in 0..f {
                 dst[j] += a * lo[j] + d * hi[j];
             }
         } else {
             for j in 0..f {
-                let t = base + j as isize;
+                let t = b + j as isize;
                 let t = match mode {
                     Mode::Periodization => t.rem_euclid(len as isize),
                     _ if (0..len as isize).contains(&t) => t,
                     _ => continue,
                 };
-                y[t as usize] += a * lo[j] + d * hi[j];
+                if (t0 as isize..t1 as isize).contains(&t) {
+                    y[t as usize - t0] += a * lo[j] + d * hi[j];
+                }
             }
         }
     }
-    Ok(())
 }
 
 /// One level of synthesis, as `pywt.idwt`.
@@ -233,7 +336,7 @@ pub(crate) fn idwt_into(
 /// ```
 pub fn idwt(ca: &[f64], cd: &[f64], w: &Wavelet, mode: Mode) -> Result<Vec<f64>, WaveletError> {
     let mut y = Vec::new();
-    idwt_into(ca, cd, w, mode, &mut y)?;
+    idwt_into(ca, cd, w, mode, &mut y, 1)?;
     Ok(y)
 }
 
@@ -316,7 +419,7 @@ pub fn wavedec(
     for lvl in 0..level {
         let mut d = Vec::new();
         let src: &[f64] = if lvl == 0 { x } else { &a };
-        dwt_into(src, w, mode, &mut next, &mut d);
+        dwt_into(src, w, mode, &mut next, &mut d, 1);
         details.push(d);
         std::mem::swap(&mut a, &mut next);
     }
@@ -352,7 +455,7 @@ fn reconstruct(
                 d.len()
             )));
         }
-        idwt_into(&a, d, w, mode, &mut next)?;
+        idwt_into(&a, d, w, mode, &mut next, 1)?;
         std::mem::swap(&mut a, &mut next);
     }
     Ok(a)
@@ -375,4 +478,64 @@ pub fn waverec(coeffs: &[Vec<f64>], w: &Wavelet, mode: Mode) -> Result<Vec<f64>,
         .split_first()
         .ok_or_else(|| WaveletError::CoefficientShape("no coefficient arrays".into()))?;
     reconstruct(first, rest, w, mode)
+}
+
+#[cfg(test)]
+mod chunk_tests {
+    use super::*;
+
+    /// Any split of a step's outputs into chunks gives the whole step's outputs to the last
+    /// bit, in every mode, for short and long filters and odd and even lengths.
+    #[test]
+    fn chunks_are_bitwise_the_whole() {
+        let modes = [
+            Mode::Zero,
+            Mode::Constant,
+            Mode::Symmetric,
+            Mode::Reflect,
+            Mode::Periodic,
+            Mode::Smooth,
+            Mode::Antisymmetric,
+            Mode::Antireflect,
+            Mode::Periodization,
+        ];
+        for name in ["haar", "db4", "sym8", "coif3"] {
+            let w = Wavelet::from_name(name).unwrap();
+            for mode in modes {
+                for n in [w.filter_len() + 3, 57, 64] {
+                    let x: Vec<f64> = (0..n)
+                        .map(|i| ((i * 7919) % 101) as f64 / 7.0 - 3.0)
+                        .collect();
+                    let (mut a, mut d) = (Vec::new(), Vec::new());
+                    dwt_into(&x, &w, mode, &mut a, &mut d, 1);
+                    let mut y = Vec::new();
+                    idwt_into(&a, &d, &w, mode, &mut y, 1).unwrap();
+                    for split in [1, 2, 5, a.len() / 2, a.len().saturating_sub(1)] {
+                        let split = split.clamp(1, a.len());
+                        let (mut ca, mut cd) = (vec![0.0; a.len()], vec![0.0; a.len()]);
+                        let (a1, a2) = ca.split_at_mut(split);
+                        let (d1, d2) = cd.split_at_mut(split);
+                        dwt_range(&x, &w, mode, 0, a1, d1);
+                        dwt_range(&x, &w, mode, split, a2, d2);
+                        assert!(
+                            ca.iter().zip(&a).all(|(p, q)| p.to_bits() == q.to_bits())
+                                && cd.iter().zip(&d).all(|(p, q)| p.to_bits() == q.to_bits()),
+                            "{name} {mode:?} n {n} dwt split {split}"
+                        );
+                    }
+                    for split in [1, 3, y.len() / 2, y.len() - 1] {
+                        let split = split.clamp(1, y.len());
+                        let mut z = vec![0.0; y.len()];
+                        let (z1, z2) = z.split_at_mut(split);
+                        idwt_range(&a, &d, &w, mode, y.len(), 0, z1);
+                        idwt_range(&a, &d, &w, mode, y.len(), split, z2);
+                        assert!(
+                            z.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()),
+                            "{name} {mode:?} n {n} idwt split {split}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

@@ -78,6 +78,7 @@ fn denoise_matches_pywavelets() {
                 .parse::<ThresholdRule>()
                 .unwrap(),
             per_level_sigma: false,
+            threads: 1,
         };
         let x = floats(&c["x"]);
         let (y, report) = denoise(&x, &opts).unwrap();
@@ -123,6 +124,7 @@ fn per_level_sigma_thresholds_each_level_by_its_own_noise() {
         level: Some(4),
         rule: ThresholdRule::Soft,
         per_level_sigma: true,
+        threads: 1,
     };
     let (y, report) = denoise(&x, &opts).unwrap();
     let mut dec = wavedec(&x, &opts.wavelet, opts.mode, Some(4)).unwrap();
@@ -159,4 +161,93 @@ fn per_level_sigma_thresholds_each_level_by_its_own_noise() {
     for (a, b) in y.iter().zip(&want) {
         assert!((a - b).abs() < 1e-12);
     }
+}
+
+/// A long signal (its first steps split across threads) denoises to the same bits on one
+/// thread and on several, and to the same bits as the public decomposition, the universal
+/// threshold by hand and the public reconstruction (the path the PyWavelets fixtures check).
+#[test]
+fn long_denoising_is_the_same_on_any_number_of_threads() {
+    use imu_wavelet::{MAD_NORMAL, Mode, PARALLEL_MIN_LEN, wavedec};
+    let n = 2 * PARALLEL_MIN_LEN + 12_345;
+    let mut state = 3u64;
+    let x: Vec<f64> = (0..n)
+        .map(|i| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            9.8 + (i as f64 * 1e-4).sin()
+                + 0.02 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+        })
+        .collect();
+    for mode in [Mode::Symmetric, Mode::Periodization] {
+        let opts = |threads| DenoiseOptions {
+            mode,
+            threads,
+            ..DenoiseOptions::default()
+        };
+        let (one, report) = denoise(&x, &opts(1)).unwrap();
+        for threads in [0, 2, 3] {
+            let (many, _) = denoise(&x, &opts(threads)).unwrap();
+            assert!(
+                one.iter()
+                    .zip(&many)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{mode:?}: {threads} threads differ"
+            );
+        }
+        let mut dec = wavedec(&x, &opts(1).wavelet, mode, Some(report.level)).unwrap();
+        let mut d1: Vec<f64> = dec
+            .details
+            .last()
+            .unwrap()
+            .iter()
+            .map(|v| v.abs())
+            .collect();
+        d1.sort_by(f64::total_cmp);
+        let m = d1.len();
+        let median = if m % 2 == 1 {
+            d1[m / 2]
+        } else {
+            0.5 * (d1[m / 2 - 1] + d1[m / 2])
+        };
+        let t = median / MAD_NORMAL * (2.0 * (n as f64).ln()).sqrt();
+        assert_eq!(t.to_bits(), report.thresholds[0].to_bits());
+        for d in &mut dec.details {
+            for c in d.iter_mut() {
+                *c = ThresholdRule::Soft.apply(*c, t);
+            }
+        }
+        let want = dec.reconstruct().unwrap();
+        assert_eq!(want.len(), one.len());
+        assert!(
+            want.iter()
+                .zip(&one)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{mode:?}: differs from wavedec / waverec"
+        );
+    }
+    // Three axes, each on its own thread: the same as one after the other, and each axis
+    // as denoised alone.
+    use imu_model::nalgebra::Vector3;
+    use imu_wavelet::denoise_xyz;
+    let xyz: Vec<Vector3<f64>> = x
+        .iter()
+        .map(|v| Vector3::new(*v, -0.5 * v, 2.0 - v))
+        .collect();
+    let opts = |threads| DenoiseOptions {
+        threads,
+        ..DenoiseOptions::default()
+    };
+    let (one, _) = denoise_xyz(&xyz, &opts(1)).unwrap();
+    let (many, _) = denoise_xyz(&xyz, &opts(0)).unwrap();
+    assert!(one.iter().zip(&many).all(|(a, b)| a == b));
+    let z: Vec<f64> = xyz.iter().map(|s| s.z).collect();
+    let (alone, _) = denoise(&z, &opts(1)).unwrap();
+    assert!(
+        alone
+            .iter()
+            .zip(&many)
+            .all(|(a, b)| a.to_bits() == b.z.to_bits())
+    );
 }
