@@ -247,7 +247,6 @@ impl<'a> Calibrator<'a> {
                 setup.check_poses = &check_poses;
                 setup.sample_noise = sample_noise;
                 setup.robust = robust;
-                setup.threads = s.threads.unwrap_or(0);
                 match method {
                     Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
                     Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),

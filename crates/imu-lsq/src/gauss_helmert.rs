@@ -147,7 +147,7 @@ fn per_block<const D: usize, T: Send>(
 }
 
 /// Contiguous ranges of blocks, one per thread, with about equal observation counts.
-pub(crate) fn partition(counts: &[usize], threads: usize) -> Vec<std::ops::Range<usize>> {
+fn partition(counts: &[usize], threads: usize) -> Vec<std::ops::Range<usize>> {
     let total: usize = counts.iter().sum();
     let threads = threads.clamp(1, counts.len().max(1));
     let mut ranges = Vec::with_capacity(threads);

@@ -51,9 +51,9 @@ mod rls;
 
 pub use calib::{
     CalibrationResult, EarthRateKnowledge, FaceMatch, GyroBiasOptions, InputKind, MDB_DELTA_0,
-    Method, MpOptions, PARALLEL_MIN_SAMPLES, PoseReliability, RlsOptions, Robust, RotationOptions,
-    RotationPair, SampleWeights, Setup, SpsOptions, VarianceTest, W_TEST_CRITICAL, Warning,
-    ellipsoid_start, gyro_bias, gyro_rotations, integrate, match_faces, mp, rls, sps,
+    Method, MpOptions, PoseReliability, RlsOptions, Robust, RotationOptions, RotationPair,
+    SampleWeights, Setup, SpsOptions, VarianceTest, W_TEST_CRITICAL, Warning, ellipsoid_start,
+    gyro_bias, gyro_rotations, integrate, match_faces, mp, rls, sps,
 };
 pub use error::LsqError;
 pub use gauss_helmert::{

@@ -842,31 +842,24 @@ fn mp_rd_is_bitwise_the_same_on_any_number_of_threads() {
     assert_within(&one, &truth.params(ErrorModel::NineParam).unwrap());
 }
 
-/// The passes over the samples of an MD fit (the poses' moments, the fit RMS) split the
-/// poses across threads from `PARALLEL_MIN_SAMPLES` samples on; the result is the same to the
-/// last bit, and equals the textbook two-pass statistics' fit to rounding.
+/// The fit RMS of an MD fit (a vectorised pass, eight samples in lanes) against a plain
+/// per-sample evaluation of `|M^-1 (l - B)| - r`, on poses whose lengths leave every
+/// remainder of the lanes.
 #[test]
-fn mp_md_sample_passes_are_bitwise_the_same_on_any_number_of_threads() {
+fn mp_md_fit_rms_is_the_plain_per_sample_rms() {
     let mut rng = rng(607);
     let truth = phone_truth(ErrorModel::NineParam);
     let dirs = random_directions(&mut rng, 23);
-    let per_pose = imu_lsq::PARALLEL_MIN_SAMPLES / 23 + 100;
-    let p = poses(&mut rng, &truth, &dirs, G, per_pose, 0.01);
-    let fit = |threads: usize| {
-        let mut s = setup(ErrorModel::NineParam, InputKind::Mean);
-        s.threads = threads;
-        mp(&p, &s, &MpOptions::default()).unwrap()
-    };
-    let one = fit(1);
-    for threads in [0, 2, 3, 7] {
-        let many = fit(threads);
-        assert!(
-            one.params == many.params
-                && one.std == many.std
-                && one.rmse_fit.to_bits() == many.rmse_fit.to_bits(),
-            "{threads} threads differ"
-        );
+    let mut p = poses(&mut rng, &truth, &dirs, G, 1000, 0.01);
+    for (k, q) in p.iter_mut().enumerate() {
+        q.samples.truncate(1000 - k % 8);
     }
+    let one = mp(
+        &p,
+        &setup(ErrorModel::NineParam, InputKind::Mean),
+        &MpOptions::default(),
+    )
+    .unwrap();
     // The fit RMS against a plain per-sample evaluation of |M^-1 (l - B)| - r.
     let c = one.calibration.corrector().unwrap();
     let (mut ss, mut n) = (0.0, 0usize);

@@ -191,8 +191,7 @@ pub fn gyro_bias(
     let si = (earth.units_per_radps - 1.0).abs() < 1e-12;
     let used: Vec<&StaticPose> = poses.iter().collect();
     let mut warnings = Vec::new();
-    let PoseWeighting { stats, .. } =
-        PoseWeighting::new(&used, setup.robust, setup.threads, &mut warnings)?;
+    let PoseWeighting { stats, .. } = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     // RMS per-axis standard error of the pose means.
     let mean_noise = (stats
         .iter()

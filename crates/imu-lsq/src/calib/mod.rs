@@ -167,10 +167,6 @@ pub struct Setup<'a> {
     /// Robust weights: Huber's or Tukey's for outlying samples within a pose (every method),
     /// Huber's for outlying poses (MP); see [`Robust`].
     pub robust: Robust,
-    /// Threads for the passes over the samples (pose statistics and the fit RMS; MP's
-    /// iterations take [`crate::GaussHelmertOptions::threads`]): 0 means the available
-    /// cores. Used from [`PARALLEL_MIN_SAMPLES`] samples on; the result does not depend on it.
-    pub threads: usize,
 }
 
 impl<'a> Setup<'a> {
@@ -191,7 +187,6 @@ impl<'a> Setup<'a> {
             check_poses: &[],
             sample_noise: None,
             robust: Robust::None,
-            threads: 0,
         }
     }
 
@@ -695,52 +690,17 @@ pub(crate) fn magnitude_residuals(c: &Corrector, poses: &[&StaticPose], r: f64) 
 
 /// RMS of `|corrected| - r` over every sample of the poses, without storing them; NaN
 /// without samples.
-pub(crate) fn magnitude_rms(c: &Corrector, poses: &[&StaticPose], r: f64, threads: usize) -> f64 {
-    let n: usize = poses.iter().map(|p| p.len()).sum();
+pub(crate) fn magnitude_rms(c: &Corrector, poses: &[&StaticPose], r: f64) -> f64 {
+    let (mut ss, mut n) = (0.0, 0usize);
+    for p in poses {
+        ss += magnitude_square_sum(c.m_inverse(), c.bias(), &p.samples, r);
+        n += p.len();
+    }
     if n == 0 {
-        return f64::NAN;
+        f64::NAN
+    } else {
+        (ss / n as f64).sqrt()
     }
-    let per_pose = map_poses(poses, threads, &|p: &StaticPose| {
-        magnitude_square_sum(c.m_inverse(), c.bias(), &p.samples, r)
-    });
-    (per_pose.iter().sum::<f64>() / n as f64).sqrt()
-}
-
-/// Below this many samples the passes over them run on the calling thread.
-pub const PARALLEL_MIN_SAMPLES: usize = 100_000;
-
-/// `f` of every pose, in pose order: on up to `threads` threads (0: the available cores),
-/// each a contiguous run of poses with about equal sample counts, when there are at least
-/// [`PARALLEL_MIN_SAMPLES`] samples. The result does not depend on the threads.
-pub(crate) fn map_poses<T: Send>(
-    poses: &[&StaticPose],
-    threads: usize,
-    f: &(dyn Fn(&StaticPose) -> T + Sync),
-) -> Vec<T> {
-    let counts: Vec<usize> = poses.iter().map(|p| p.len()).collect();
-    let total: usize = counts.iter().sum();
-    if threads == 1 || poses.len() < 2 || total < PARALLEL_MIN_SAMPLES {
-        return poses.iter().map(|p| f(p)).collect();
-    }
-    let threads = match threads {
-        // Asked only here: it reads the cgroup files (tens of microseconds).
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        t => t,
-    };
-    let ranges = crate::gauss_helmert::partition(&counts, threads);
-    std::thread::scope(|s| {
-        let handles: Vec<_> = ranges
-            .into_iter()
-            .map(|r| {
-                let part = &poses[r];
-                s.spawn(move || part.iter().map(|p| f(p)).collect::<Vec<T>>())
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
-    })
 }
 
 /// `sum (|Q (s - b)| - r)^2` over `samples`: eight samples at a time in lanes, so that the
@@ -823,7 +783,7 @@ impl Finish<'_> {
         ensure_finite(&params, &covariance, sigma0)?;
         let corrector = calibration.corrector()?;
         let r = setup.reference_magnitude;
-        let rmse_fit = magnitude_rms(&corrector, &self.used, r, setup.threads);
+        let rmse_fit = magnitude_rms(&corrector, &self.used, r);
         let check_refs: Vec<&StaticPose> = setup.check_poses.iter().collect();
         validate_poses(setup.check_poses)?;
         let check_residuals = magnitude_residuals(&corrector, &check_refs, r);

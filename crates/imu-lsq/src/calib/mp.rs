@@ -202,7 +202,7 @@ pub fn mp(
     let PoseWeighting {
         weights: sample_weights,
         stats,
-    } = PoseWeighting::new(&used, setup.robust, setup.threads, &mut warnings)?;
+    } = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     let mean_vectors: Vec<Vector3<f64>> = stats.iter().map(|s| s.mean).collect();
     let is_gyro = setup.sensor == SensorKind::Gyroscope;
     if !is_gyro {

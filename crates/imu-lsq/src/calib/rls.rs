@@ -115,7 +115,7 @@ fn run<const U: usize>(
     let mut count = 0usize;
     // Observations as (l, z, R): every sample (R = I) or every pose mean (R = C_mean).
     let sample_r = setup.sample_cofactor();
-    let weighting = PoseWeighting::new(&used, setup.robust, setup.threads, &mut warnings)?;
+    let weighting = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     let means = match setup.input {
         InputKind::Mean => Some(mean_observations(&used, &weighting.stats, &mut warnings)?),
         InputKind::Raw | InputKind::Denoised => None,

@@ -390,7 +390,6 @@ impl PoseWeighting {
     pub fn new(
         poses: &[&StaticPose],
         robust: Robust,
-        threads: usize,
         warnings: &mut Vec<Warning>,
     ) -> Result<Self, LsqError> {
         robust.validate()?;
@@ -398,10 +397,8 @@ impl PoseWeighting {
         let mut stats = Vec::with_capacity(poses.len());
         // One pass: the readings' check (that of [`super::validate_poses`]) and the moments
         // together.
-        let moments = super::map_poses(poses, threads, &|p: &StaticPose| {
-            imu_model::moments(&p.samples)
-        });
-        for (p, m) in poses.iter().zip(moments) {
+        for p in poses {
+            let m = imu_model::moments(&p.samples);
             if !m.in_range {
                 super::check_readings(&p.label, &p.samples)?;
             }
@@ -592,7 +589,7 @@ mod tests {
         let named = |samples: &[Vector3<f64>]| {
             let pose = StaticPose::new("p", samples.to_vec());
             let mut warnings = Vec::new();
-            PoseWeighting::new(&[&pose], Robust::TUKEY, 1, &mut warnings).unwrap();
+            PoseWeighting::new(&[&pose], Robust::TUKEY, &mut warnings).unwrap();
             warnings.len()
         };
         let d = Normal::new(0.0, 0.01).unwrap();

@@ -139,7 +139,7 @@ pub fn sps(
         refs,
         mut warnings,
     } = six_faces(poses, setup, options.face_tolerance_deg)?;
-    let weighting = PoseWeighting::new(&used, setup.robust, setup.threads, &mut warnings)?;
+    let weighting = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
     face_tilts(&used, &faces, options.tilt_warning_deg, &mut warnings);
     let fixed_m = if setup.model == ErrorModel::BiasOnly {
         Matrix3::identity()
