@@ -53,6 +53,7 @@ mod jobs;
 pub mod kalibr;
 mod noise;
 mod pipeline;
+pub mod plan;
 mod recording;
 mod report;
 mod rotations;

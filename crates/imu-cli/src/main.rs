@@ -12,6 +12,7 @@ mod export;
 mod input;
 mod inspect;
 mod output;
+mod plan;
 mod plots;
 mod progress;
 mod report;
@@ -74,6 +75,12 @@ enum Command {
         after_help = "Example:\n  imu-calib denoise fixtures/example.sqlite --out denoised.sqlite --wavelet db4\n  imu-calib denoise --text in.csv --out out.csv --wavelet sym8 --threshold hard"
     )]
     Denoise(denoise::DenoiseArgs),
+    /// Which attitudes to record next for MP, and the std of every parameter they lead to
+    /// (from nothing, or after the poses of a log).
+    #[command(
+        after_help = "Example:\n  imu-calib plan --poses 14 --avoid-hard\n  imu-calib plan fixtures/example.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005"
+    )]
+    Plan(Box<plan::PlanArgs>),
     /// Write a calibration in the files other tools read: OpenVINS's kalibr_imu_chain.yaml,
     /// Kalibr's imu.yaml, imucal's JSON.
     #[command(
@@ -105,6 +112,7 @@ fn main() -> ExitCode {
         Command::Denoise(a) => denoise::run(a, quiet, force),
         Command::Allan(a) => allan::run(a, quiet, force),
         Command::Export(a) => export::run(a, quiet, force),
+        Command::Plan(a) => plan::run(a, quiet),
         Command::Completions { shell } => {
             let mut buf = Vec::new();
             clap_complete::generate(*shell, &mut Cli::command(), "imu-calib", &mut buf);

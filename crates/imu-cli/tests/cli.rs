@@ -950,3 +950,55 @@ fn md_weights_from_a_still_logs_allan_variance() {
         allan["warnings"]
     );
 }
+
+/// `plan` from scratch: the asked-for number of attitudes, in words, the predicted stds
+/// falling as poses are added and every parameter determined by the end; without the
+/// attitudes that need a jig on request; after the example log's 23 poses its targets are
+/// met at once and nothing more is asked for.
+#[test]
+fn plan_designs_a_session_and_knows_when_a_log_is_enough() {
+    let out = cli()
+        .args(["plan", "--poses", "14", "--avoid-hard", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let next = v["next"].as_array().unwrap();
+    assert_eq!(next.len(), 14);
+    let worst = |p: &Value| {
+        p["std"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(&next[13]) < 1e-3, "{}", worst(&next[13]));
+    assert!(worst(&next[13]) <= worst(&next[9]));
+    assert!(next.iter().all(|p| p["attitude"]["hold"] != "on_corner"));
+    assert!(
+        next.iter()
+            .all(|p| !p["attitude"]["words"].as_str().unwrap().is_empty())
+    );
+    let example = fixture("example.sqlite");
+    let v: Value = serde_json::from_slice(
+        &cli()
+            .args([
+                "plan",
+                example.to_str().unwrap(),
+                "--target-std",
+                "bias=0.002,scale=0.0005,misalignment=0.0005",
+                "--json",
+            ])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    assert_eq!(v["targets_met"], true);
+    assert!(v["next"].as_array().unwrap().is_empty());
+}

@@ -50,10 +50,11 @@ mod normal;
 mod rls;
 
 pub use calib::{
-    CalibrationResult, EarthRateKnowledge, FaceMatch, GyroBiasOptions, InputKind, MDB_DELTA_0,
-    Method, MpOptions, PoseReliability, RlsOptions, Robust, RotationOptions, RotationPair,
-    SampleWeights, Setup, SpsOptions, VarianceTest, W_TEST_CRITICAL, Warning, ellipsoid_start,
-    gyro_bias, gyro_rotations, integrate, match_faces, mp, rls, sps,
+    CalibrationResult, DesignCriterion, DesignStep, EarthRateKnowledge, FaceMatch, GyroBiasOptions,
+    InputKind, MDB_DELTA_0, Method, MpOptions, PoseReliability, RlsOptions, Robust,
+    RotationOptions, RotationPair, SampleWeights, Setup, SpsOptions, VarianceTest, W_TEST_CRITICAL,
+    Warning, ellipsoid_start, greedy_design, gyro_bias, gyro_rotations, integrate, match_faces, mp,
+    pose_information, predicted_std, rls, sps,
 };
 pub use error::LsqError;
 pub use gauss_helmert::{

@@ -8,6 +8,7 @@
 mod faces;
 mod gyro_bias;
 mod mp;
+mod plan;
 mod rls;
 mod robust;
 mod rotations;
@@ -26,6 +27,7 @@ pub use faces::{FaceMatch, match_faces};
 use faces::{SixFaces, six_faces};
 pub use gyro_bias::{EarthRateKnowledge, GyroBiasOptions, gyro_bias};
 pub use mp::{MpOptions, mp};
+pub use plan::{DesignCriterion, DesignStep, greedy_design, pose_information, predicted_std};
 pub use rls::{RlsOptions, rls};
 pub(crate) use robust::PoseWeighting;
 pub use robust::{Robust, SampleWeights};

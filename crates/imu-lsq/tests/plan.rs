@@ -1,0 +1,152 @@
+//! The planner's predicted stds against the scatter of real MP fits on simulated sessions of
+//! the planned design (Monte Carlo: the independent truth for a covariance).
+
+mod common;
+use common::*;
+use imu_lsq::{DesignCriterion, InputKind, MpOptions, Setup, greedy_design, mp};
+use imu_model::{ErrorModel, SensorKind};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+fn cube() -> Vec<Vector3<f64>> {
+    let mut d = Vec::new();
+    for x in -1i32..=1 {
+        for y in -1i32..=1 {
+            for z in -1i32..=1 {
+                if (x, y, z) != (0, 0, 0) {
+                    d.push(Vector3::new(x as f64, y as f64, z as f64).normalize());
+                }
+            }
+        }
+    }
+    d
+}
+
+#[test]
+fn predicted_std_is_the_scatter_of_mp_on_the_planned_design() {
+    let (sigma, per_pose, runs) = (0.01, 200usize, 300usize);
+    // Nine parameters: the twelve-parameter model's rotation is not observable from
+    // magnitudes, which the planner reports as stds that stay at the prior's scale.
+    for model in [ErrorModel::NineParam] {
+        let truth = phone_truth(model);
+        let u = model.param_count();
+        let cands = cube();
+        let mean_cov = Matrix3::identity() * (sigma * sigma / per_pose as f64);
+        let plan = greedy_design(
+            model,
+            &truth,
+            G,
+            &mean_cov,
+            &DMatrix::zeros(u, u),
+            &cands,
+            u + 6,
+            &DesignCriterion::DOptimal,
+            |_| false,
+        )
+        .unwrap();
+        let dirs: Vec<Vector3<f64>> = plan.iter().map(|s| cands[s.candidate]).collect();
+        let predicted = &plan.last().unwrap().std;
+        let want = truth.params(model).unwrap();
+        let mut rng = rng(2020);
+        let mut s = Setup::new(SensorKind::Accelerometer, G);
+        s.model = model;
+        s.input = InputKind::Mean;
+        let mut sum2 = vec![0.0; u];
+        let mut reported = vec![0.0; u];
+        for _ in 0..runs {
+            let p = poses(&mut rng, &truth, &dirs, G, per_pose, sigma);
+            let r = mp(&p, &s, &MpOptions::default()).unwrap();
+            for i in 0..u {
+                sum2[i] += (r.params[i] - want[i]).powi(2);
+                reported[i] += r.std[i] / runs as f64;
+            }
+        }
+        for i in 0..u {
+            let observed = (sum2[i] / runs as f64).sqrt();
+            let ratio = observed / predicted[i];
+            // 300 runs: the observed std is within 4 % (1 sigma) of the true one.
+            assert!(
+                (0.8..1.25).contains(&ratio),
+                "{model} param {i}: observed {observed:.3e}, predicted {:.3e}",
+                predicted[i]
+            );
+            // MP's own std (from the sample covariances) agrees with the prediction.
+            assert!(
+                (reported[i] / predicted[i] - 1.0).abs() < 0.1,
+                "{model} param {i}: reported {:.3e}, predicted {:.3e}",
+                reported[i],
+                predicted[i]
+            );
+        }
+    }
+}
+
+/// A D-optimal design from scratch is never worse than the six faces plus corners users
+/// record by habit, pose for pose, in the determinant it maximises; and with targets the
+/// design stops at the first pose that meets them all.
+#[test]
+fn greedy_designs_beat_a_fixed_recipe_and_stop_at_their_targets() {
+    let model = ErrorModel::NineParam;
+    let truth = phone_truth(model);
+    let cands = cube();
+    let c = Matrix3::identity() * 1e-6;
+    let zero = DMatrix::zeros(9, 9);
+    let plan = greedy_design(
+        model,
+        &truth,
+        G,
+        &c,
+        &zero,
+        &cands,
+        14,
+        &DesignCriterion::DOptimal,
+        |_| false,
+    )
+    .unwrap();
+    let info = |dirs: &[Vector3<f64>]| {
+        dirs.iter().fold(DMatrix::<f64>::zeros(9, 9), |n, d| {
+            n + imu_lsq::pose_information(model, &truth, G, d, &c).unwrap()
+        })
+    };
+    let planned: Vec<Vector3<f64>> = plan.iter().map(|s| cands[s.candidate]).collect();
+    // The habit: six faces, then corners.
+    let habit: Vec<Vector3<f64>> = cands
+        .iter()
+        .filter(|d| d.iter().filter(|v| v.abs() > 0.1).count() != 2)
+        .copied()
+        .take(14)
+        .collect();
+    assert_eq!(habit.len(), 14);
+    let logdet = |n: DMatrix<f64>| {
+        n.cholesky()
+            .unwrap()
+            .l()
+            .diagonal()
+            .iter()
+            .map(|v| 2.0 * v.ln())
+            .sum::<f64>()
+    };
+    assert!(logdet(info(&planned)) >= logdet(info(&habit)) - 1e-9);
+    // Targets of 1.2x the D-optimal design's final stds: met, and the design stops there.
+    let targets: Vec<f64> = plan.last().unwrap().std.iter().map(|s| 1.2 * s).collect();
+    let t2 = targets.clone();
+    let t3 = targets.clone();
+    let worst = greedy_design(
+        model,
+        &truth,
+        G,
+        &c,
+        &zero,
+        &cands,
+        40,
+        &DesignCriterion::WorstStd(targets),
+        move |s| s.iter().zip(&t2).all(|(a, b)| a <= b),
+    )
+    .unwrap();
+    let last = &worst.last().unwrap().std;
+    assert!(last.iter().zip(&t3).all(|(a, b)| a <= b));
+    if worst.len() > 1 {
+        let before = &worst[worst.len() - 2].std;
+        assert!(before.iter().zip(&t3).any(|(a, b)| a > b));
+    }
+    assert!(worst.len() < 40);
+}
