@@ -120,7 +120,8 @@ pub fn predicted_std(n: &DMatrix<f64>, prior_sigma: f64) -> Result<Vec<f64>, Lsq
 }
 
 /// Up to `count` next poses chosen greedily from `candidates` (directions in the sensor
-/// frame; a candidate may be chosen again), starting from the information `start` (zero
+/// frame; a candidate may be chosen again once the design holds as many distinct ones as
+/// there are unknowns, MP's rule), starting from the information `start` (zero
 /// for a session from scratch). Stops early once `stop` holds for the predicted stds.
 ///
 /// ```
@@ -184,7 +185,21 @@ pub fn greedy_design(
             "the planned information is not positive definite",
         ))?;
         let mut best: Option<(usize, f64, DMatrix<f64>)> = None;
+        // MP asks for as many distinct attitudes as unknowns: no candidate is taken twice
+        // before that many are in the design.
+        let distinct = {
+            let mut seen: Vec<usize> = steps.iter().map(|s: &DesignStep| s.candidate).collect();
+            seen.sort_unstable();
+            seen.dedup();
+            seen
+        };
         for (k, (a, m)) in rows.iter().enumerate() {
+            if distinct.len() < u
+                && distinct.len() < rows.len()
+                && distinct.binary_search(&k).is_ok()
+            {
+                continue;
+            }
             // Sherman-Morrison: C' = C - C a a^T C / (m + a^T C a).
             let ca = &c * a;
             let q = a.dot(&ca);
