@@ -42,9 +42,9 @@ pub struct PlanArgs {
     /// Local gravity in m/s^2 (default 9.80665 without a log).
     #[arg(long)]
     pub gravity: Option<f64>,
-    /// The log's units when it does not declare them: `si` or `counts` (never assumed).
-    #[arg(long)]
-    pub units: Option<String>,
+    /// The log's units when it does not declare them (never assumed).
+    #[arg(long, value_enum)]
+    pub units: Option<crate::input::UnitsArg>,
     /// Print the plan as JSON.
     #[arg(long)]
     pub json: bool,
@@ -73,15 +73,15 @@ fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
     Ok(model
         .param_names()
         .iter()
+        // A group without a target never stops the plan (the criterion needs finite ones).
         .map(|n| {
             match &n[..1] {
                 "b" => bias,
                 "s" => scale,
                 _ => mis,
             }
-            .unwrap_or(f64::INFINITY)
+            .unwrap_or(f64::MAX)
         })
-        .map(|t| if t.is_finite() { t } else { 1e300 })
         .collect())
 }
 
@@ -107,11 +107,14 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     let mut g = a.gravity.unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
     if let Some(path) = &a.log {
         let mut settings = imu_calibrate::ReadSettings::default();
-        match a.units.as_deref() {
+        match a.units {
             None => {}
-            Some("si") => settings.units = imu_calibrate::units::DeclaredUnits::si(),
-            Some("counts") => settings.units = imu_calibrate::units::DeclaredUnits::counts(),
-            Some(u) => bail!("plan: --units `{u}`: use si or counts"),
+            Some(crate::input::UnitsArg::Si) => {
+                settings.units = imu_calibrate::units::DeclaredUnits::si()
+            }
+            Some(crate::input::UnitsArg::Counts) => {
+                settings.units = imu_calibrate::units::DeclaredUnits::counts()
+            }
         }
         let rec = imu_calibrate::Recording::read(path, &settings)
             .with_context(|| format!("reading {}", path.display()))?;
@@ -192,7 +195,7 @@ fn print_plan(p: &Plan, recorded: usize) {
     println!("poses recorded: {recorded}; worst predicted std now (bias, scale, misalignment):");
     println!("     {}", group(&p.std_now));
     println!(
-        "\n  # {:<52} {:>24}  {:<9} {:>12} {:>12} {:>12}",
+        "\n  # {:<58} {:>24}  {:<9} {:>12} {:>12} {:>12}",
         "attitude", "up axis (x y z)", "hold", "bias", "scale", "misalign."
     );
     for (k, pose) in p.next.iter().enumerate() {
@@ -204,7 +207,7 @@ fn print_plan(p: &Plan, recorded: usize) {
             _ => "JIG",
         };
         println!(
-            "{:>3} {:<52} {:>7.3} {:>7.3} {:>7.3}  {:<9} {}",
+            "{:>3} {:<58} {:>7.3} {:>7.3} {:>7.3}  {:<9} {}",
             recorded + k + 1,
             pose.attitude.words,
             u[0],
