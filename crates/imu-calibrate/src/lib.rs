@@ -48,6 +48,7 @@
 
 pub mod device;
 mod error;
+pub mod follow;
 pub mod imucal;
 mod jobs;
 pub mod kalibr;

@@ -142,9 +142,9 @@ fn is_csv(out: &Path) -> bool {
 /// CSV file).
 fn copies_snapshot(read: &LogArgs, src: &Path, out: &Path) -> Result<bool> {
     Ok(!is_csv(out)
-        && read.with.is_none()
-        && matches!(read.format, FormatArg::Oars | FormatArg::Auto)
-        && read.columns.is_none()
+        && read.source.with.is_none()
+        && matches!(read.source.format, FormatArg::Oars | FormatArg::Auto)
+        && read.source.columns.is_none()
         && imu_io_oars::is_sqlite(src).with_context(|| format!("reading {}", src.display()))?)
 }
 

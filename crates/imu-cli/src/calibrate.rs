@@ -422,7 +422,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             rm.still_spans,
             rm.by_exclusions,
             rm.too_short,
-            args.read.min_duration,
+            args.read.detect.min_duration,
             rec.analysis.segmentation.accel_segments.len(),
             rm.gyroscope_moving,
             rec.analysis.segmentation.segments.len(),

@@ -44,6 +44,22 @@ fn unit_arg(s: &str) -> Result<InputUnit, String> {
 /// How to read a log and find its poses.
 #[derive(Args, Clone, Debug)]
 pub struct LogArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    #[command(flatten)]
+    pub detect: DetectArgs,
+    /// The still poses, given instead of detected: a CSV (`label,start_s,end_s`, times in
+    /// seconds as `inspect` prints them; or `label,start_sample,end_sample`, indices of the
+    /// accelerometer's samples) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`).
+    /// Labels such as `x_p`/`x_a` or `z up` name the six-position faces. The detector
+    /// checks them: a pose it did not find still is named.
+    #[arg(long)]
+    pub poses: Option<PathBuf>,
+}
+
+/// How to read a log: its reader and its units.
+#[derive(Args, Clone, Debug)]
+pub struct SourceArgs {
     /// Log format.
     #[arg(long, value_enum, default_value_t = FormatArg::Auto)]
     pub format: FormatArg,
@@ -56,20 +72,6 @@ pub struct LogArgs {
     /// Sample rate of a text file without a time column, Hz (0.001 to 1e6).
     #[arg(long, value_parser = in_range(imu_io_oars::MIN_RATE_HZ, imu_io_oars::MAX_RATE_HZ))]
     pub rate: Option<f64>,
-    /// Moving-variance window of the static detector, s (above 0, at most 600).
-    #[arg(long, default_value_t = 1.0, value_parser = positive_up_to(600.0))]
-    pub window: f64,
-    /// Still when the moving variance is below this many times the still-noise level
-    /// (above 0, at most 1e6).
-    #[arg(long, default_value_t = 6.0, value_parser = positive_up_to(1e6))]
-    pub threshold_factor: f64,
-    /// Take the still-noise level from an initial still period of this many seconds (above
-    /// 0, at most 1e6).
-    #[arg(long, value_parser = positive_up_to(1e6))]
-    pub init_still: Option<f64>,
-    /// Shortest static segment kept, s (above 0, at most 1e6).
-    #[arg(long, default_value_t = 2.0, value_parser = positive_up_to(1e6))]
-    pub min_duration: f64,
     /// Another file of the same recording, on the same clock, whose streams join the log's
     /// (for sets that write each sensor to its own file, e.g. the accelerometer in the log
     /// and the gyroscope here). Read with --with-columns when given, else like the log.
@@ -87,17 +89,29 @@ pub struct LogArgs {
     /// checked against the data.
     #[arg(long, value_parser = unit_arg)]
     pub accel_units: Option<InputUnit>,
-    /// The still poses, given instead of detected: a CSV (`label,start_s,end_s`, times in
-    /// seconds as `inspect` prints them; or `label,start_sample,end_sample`, indices of the
-    /// accelerometer's samples) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`).
-    /// Labels such as `x_p`/`x_a` or `z up` name the six-position faces. The detector
-    /// checks them: a pose it did not find still is named.
-    #[arg(long)]
-    pub poses: Option<PathBuf>,
     /// The gyroscope's unit: rad/s, deg/s (converted to rad/s on reading) or counts.
     /// Default: rad/s; always checked against the data.
     #[arg(long, value_parser = unit_arg)]
     pub gyro_units: Option<InputUnit>,
+}
+
+/// How the static detector finds the still poses.
+#[derive(Args, Clone, Debug)]
+pub struct DetectArgs {
+    /// Moving-variance window of the static detector, s (above 0, at most 600).
+    #[arg(long, default_value_t = 1.0, value_parser = positive_up_to(600.0))]
+    pub window: f64,
+    /// Still when the moving variance is below this many times the still-noise level
+    /// (above 0, at most 1e6).
+    #[arg(long, default_value_t = 6.0, value_parser = positive_up_to(1e6))]
+    pub threshold_factor: f64,
+    /// Take the still-noise level from an initial still period of this many seconds (above
+    /// 0, at most 1e6).
+    #[arg(long, value_parser = positive_up_to(1e6))]
+    pub init_still: Option<f64>,
+    /// Shortest static segment kept, s (above 0, at most 1e6).
+    #[arg(long, default_value_t = 2.0, value_parser = positive_up_to(1e6))]
+    pub min_duration: f64,
 }
 
 /// A number parsed from a flag: finite, with the flag's own range checked by the callers.
@@ -161,14 +175,22 @@ pub fn count_in(
     }
 }
 
-impl LogArgs {
-    /// Registers the files this reads (the log, --with, --mapping) as inputs of `guard`.
-    pub fn inputs(&self, log: &Path, guard: &mut Guard) {
+impl SourceArgs {
+    /// Registers the files this reads besides the log (--with, --mapping) as inputs of `guard`.
+    pub fn inputs(&self, guard: &mut Guard) {
         guard
-            .input(log)
             .maybe_input(self.with.as_deref())
-            .maybe_input(self.mapping.as_deref())
-            .maybe_input(self.poses.as_deref());
+            .maybe_input(self.mapping.as_deref());
+    }
+
+    /// The reading settings (reader, --with file, units); analysis and poses by default.
+    pub fn settings(&self) -> Result<ReadSettings> {
+        let mut s = ReadSettings::with_format(self.format()?);
+        if let Some(w) = &self.with {
+            s.with = Some((w.clone(), self.with_format()?));
+        }
+        s.units = self.declared();
+        Ok(s)
     }
 
     /// The reader the flags name.
@@ -238,18 +260,6 @@ impl LogArgs {
         Ok(())
     }
 
-    /// Everything the library needs to read a recording.
-    pub fn settings(&self) -> Result<ReadSettings> {
-        let mut s = ReadSettings::with_format(self.format()?);
-        if let Some(w) = &self.with {
-            s.with = Some((w.clone(), self.with_format()?));
-        }
-        s.units = self.declared();
-        s.analysis = self.analysis();
-        s.poses = self.poses.clone();
-        Ok(s)
-    }
-
     /// Reads the log (and the --with file), with a progress bar on a terminal; readings in
     /// g or deg/s come back in SI units, and every sensor's unit is checked against its data.
     pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
@@ -278,7 +288,9 @@ impl LogArgs {
         }
         Ok(log)
     }
+}
 
+impl DetectArgs {
     /// Analysis options from the flags.
     pub fn analysis(&self) -> AnalysisOptions {
         AnalysisOptions {
@@ -291,6 +303,38 @@ impl LogArgs {
             },
             ..Default::default()
         }
+    }
+}
+
+impl LogArgs {
+    /// Registers the files this reads (the log, --with, --mapping, --poses) as inputs of
+    /// `guard`.
+    pub fn inputs(&self, log: &Path, guard: &mut Guard) {
+        guard.input(log).maybe_input(self.poses.as_deref());
+        self.source.inputs(guard);
+    }
+
+    /// Everything the library needs to read a recording.
+    pub fn settings(&self) -> Result<ReadSettings> {
+        let mut s = self.source.settings()?;
+        s.analysis = self.detect.analysis();
+        s.poses = self.poses.clone();
+        Ok(s)
+    }
+
+    /// [`SourceArgs::read`].
+    pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
+        self.source.read(path, quiet)
+    }
+
+    /// [`SourceArgs::unit`].
+    pub fn unit(&self, sensor: SensorKind, log: &Log) -> InputUnit {
+        self.source.unit(sensor, log)
+    }
+
+    /// [`SourceArgs::convert_and_check`].
+    pub fn convert_and_check(&self, path: &Path, log: &mut Log) -> Result<()> {
+        self.source.convert_and_check(path, log)
     }
 
     /// Reads, converts, checks and analyses a recording (with `--poses`, the user's poses

@@ -206,24 +206,68 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
             } else {
                 // Read once: the file may be a pipe.
                 let text = files::read_text_file(path)?;
-                if csvlike::looks_like_gnsslogger(&text) {
-                    csvlike::read_gnsslogger_text(path, &text)
-                } else if let Some(spec) = text
-                    .lines()
-                    .map(str::trim)
-                    .find(|l| !l.is_empty() && !l.starts_with('#'))
-                    .and_then(|h| {
-                        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-                        ColumnSpec::from_header(h, &name.unwrap_or_default())
-                    })
-                {
-                    text::read_header_table(path, &text, spec)
-                } else {
-                    Err(IoError::NotSqlite(path.to_path_buf()))
-                }
+                auto_text(path, &text)
             }
         }
     }
+}
+
+/// A text log whose reader the text tells: GnssLogger's, or a table whose header names its
+/// columns.
+fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
+    if csvlike::looks_like_gnsslogger(text) {
+        csvlike::read_gnsslogger_text(path, text)
+    } else if let Some(spec) = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .and_then(|h| {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            ColumnSpec::from_header(h, &name.unwrap_or_default())
+        })
+    {
+        text::read_header_table(path, text, spec)
+    } else {
+        Err(IoError::NotSqlite(path.to_path_buf()))
+    }
+}
+
+/// Reads a log from text already in memory (a stream on standard input, say): columns by
+/// [`Format::Text`], or with [`Format::Auto`] a GnssLogger file or a table whose header
+/// names its columns. `name` names the text in messages. Other formats are files, not text.
+///
+/// ```
+/// use imu_io_oars::{read_log_text, Format, StreamKind};
+/// let text = "t,ax,ay,az\n0.00,0,0,9.8\n0.01,0,0,9.8\n0.02,0,0,9.8\n";
+/// let log = read_log_text("-", text, Format::Auto)?;
+/// assert_eq!(log.streams[&StreamKind::Accelerometer].len(), 3);
+/// let spec = "t ax ay az".parse()?;
+/// let log = read_log_text("-", "0 0 0 9.8\n1 0 0 9.8\n", Format::Text { spec, rate_hz: None })?;
+/// assert_eq!(log.streams[&StreamKind::Accelerometer].timestamps_ns[1], 1_000_000_000);
+/// assert!(read_log_text("-", "", Format::Oars).is_err());
+/// # Ok::<(), imu_io_oars::IoError>(())
+/// ```
+pub fn read_log_text(name: impl AsRef<Path>, text: &str, format: Format) -> Result<Log, IoError> {
+    let path = name.as_ref();
+    let mut log = match &format {
+        Format::Text { spec, rate_hz } => text::read_text_columns(path, text, spec, *rate_hz)?,
+        Format::Auto => auto_text(path, text)?,
+        Format::GnssLogger => csvlike::read_gnsslogger_text(path, text)?,
+        _ => {
+            return Err(IoError::Unusable(format!(
+                "{}: this format is read from a file, not from text; give text columns (--columns) or a header line",
+                path.display()
+            )));
+        }
+    };
+    if log.format.is_empty() {
+        log.format = match format {
+            Format::Text { spec, .. } => format!("text, columns {spec}"),
+            Format::GnssLogger => "GnssLogger text".into(),
+            _ => "text".into(),
+        };
+    }
+    Ok(log)
 }
 
 #[cfg(feature = "sqlite")]
@@ -301,11 +345,9 @@ pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
             &opts.segment,
         ),
         None => Segmentation {
-            segments: Vec::new(),
-            accel_segments: Vec::new(),
-            removed: SegmentsRemoved::default(),
             accel_level: f64::NAN,
             accel_threshold: f64::NAN,
+            ..Segmentation::default()
         },
     };
     Analysis {

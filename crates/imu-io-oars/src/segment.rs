@@ -70,7 +70,7 @@ pub struct StaticSegment {
 }
 
 /// What the segmentation found and how.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Segmentation {
     /// The segments where the accelerometer and the gyroscope (when there is one) are both
     /// still, in time order: the gyroscope's poses.
@@ -83,6 +83,11 @@ pub struct Segmentation {
     pub accel_level: f64,
     /// The accelerometer threshold.
     pub accel_threshold: f64,
+    /// The accelerometer's still spans `(start, end)` in ns, excluded stretches cut out,
+    /// before trimming and the minimum duration: what a guided recording watches (a span
+    /// that ends and resumes at the same attitude was a tap).
+    #[serde(skip)]
+    pub accel_still_spans: Vec<(i64, i64)>,
 }
 
 /// How many of the accelerometer's still spans each test removed (`-v` prints them).
@@ -259,6 +264,7 @@ pub fn find_static_segments(
         .filter(|(a, b)| (b - trim) - (a + trim) >= min)
         .count();
     let accel_segments = to_segments(kept.clone());
+    let accel_still_spans = kept.clone();
     let segments = to_segments(subtract(&both_spans, excluded));
     let overlapping_kept = accel_spans
         .iter()
@@ -283,6 +289,7 @@ pub fn find_static_segments(
         removed,
         accel_level: level,
         accel_threshold: threshold,
+        accel_still_spans,
     }
 }
 
@@ -357,12 +364,11 @@ pub fn distinct_attitudes(segments: &[StaticSegment], tol_deg: f64) -> Vec<usize
 /// span in which the device moved can be named.
 ///
 /// ```
-/// use imu_io_oars::{segments_from_spans, Segmentation, SegmentsRemoved, Stream, StreamKind};
+/// use imu_io_oars::{segments_from_spans, Segmentation, Stream, StreamKind};
 /// use imu_model::nalgebra::Vector3;
 /// let t: Vec<i64> = (0..300).map(|i| i * 10_000_000).collect();
 /// let a = Stream::new(StreamKind::Accelerometer, t, vec![Vector3::new(0.0, 0.0, 9.8); 300]);
-/// let none = Segmentation { segments: vec![], accel_segments: vec![],
-///     removed: SegmentsRemoved::default(), accel_level: 0.0, accel_threshold: 0.0 };
+/// let none = Segmentation::default();
 /// let (seg, still) = segments_from_spans(&a, None, &[("z_p".into(), 0, 2_000_000_000)], &[], &none);
 /// assert_eq!(seg.accel_segments[0].label.as_deref(), Some("z_p"));
 /// assert_eq!(seg.accel_segments[0].samples, 201);
@@ -412,6 +418,7 @@ pub fn segments_from_spans(
             removed: SegmentsRemoved::default(),
             accel_level: detected.accel_level,
             accel_threshold: detected.accel_threshold,
+            accel_still_spans: detected.accel_still_spans.clone(),
         },
         still,
     )
