@@ -85,6 +85,9 @@ pub enum PoseEvent {
         segments: usize,
         /// Its end, s (on the recording's time origin, as `inspect` prints times).
         end_s: f64,
+        /// Its end, ns on the accelerometer's clock: the segments up to it are the
+        /// session's poses so far (a planner should not count the pose in progress).
+        end_ns: i64,
     },
     /// A pose finished without a segment long enough to use: record it again.
     TooShort {
@@ -119,7 +122,6 @@ pub struct PoseWatcher {
     /// Start of the last disturbance reported.
     disturbed_until_ns: i64,
     kept: usize,
-    kept_until_ns: i64,
 }
 
 struct HoldSpans {
@@ -135,19 +137,12 @@ impl PoseWatcher {
             finished_until_ns: i64::MIN,
             disturbed_until_ns: i64::MIN,
             kept: 0,
-            kept_until_ns: i64::MIN,
         }
     }
 
     /// Poses kept so far.
     pub fn kept(&self) -> usize {
         self.kept
-    }
-
-    /// The end (ns) of the last kept pose: the segments up to it are the session's poses so
-    /// far (a planner should not count the pose in progress).
-    pub fn kept_until_ns(&self) -> i64 {
-        self.kept_until_ns
     }
 
     /// The events since the last update, from `rec`: the whole recording so far, analysed
@@ -259,7 +254,6 @@ impl PoseWatcher {
                 });
             } else {
                 self.kept += 1;
-                self.kept_until_ns = end;
                 events.push(PoseEvent::Kept {
                     pose: self.kept,
                     still_s: segments
@@ -269,6 +263,7 @@ impl PoseWatcher {
                     up: [h.up.x, h.up.y, h.up.z],
                     segments: segments.len(),
                     end_s: secs(end),
+                    end_ns: end,
                 });
             }
         }

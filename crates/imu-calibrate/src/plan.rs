@@ -146,6 +146,10 @@ pub struct PlanSettings {
     pub targets: Option<Vec<f64>>,
     /// Leave out the attitudes that need a jig.
     pub avoid_hard: bool,
+    /// The targets count as met only once the session holds this many poses more than the
+    /// model has unknowns (default 3): without redundancy MP has no sigma0, no variance
+    /// test and no w-test that could catch a bad pose, and it takes a few to say which.
+    pub min_redundancy: usize,
 }
 
 impl PlanSettings {
@@ -165,6 +169,7 @@ impl PlanSettings {
             poses,
             targets: None,
             avoid_hard: false,
+            min_redundancy: 3,
         }
     }
 }
@@ -222,12 +227,15 @@ pub fn plan(
         Some(t) => DesignCriterion::WorstStd(t.clone()),
         None => DesignCriterion::DOptimal,
     };
-    let met = |std: &[f64]| {
-        s.targets
-            .as_ref()
-            .is_some_and(|t| std.iter().zip(t).all(|(a, b)| a <= b))
+    let met = |std: &[f64], poses: usize| {
+        poses >= u + s.min_redundancy
+            && s.targets
+                .as_ref()
+                .is_some_and(|t| std.iter().zip(t).all(|(a, b)| a <= b))
     };
-    let already = met(&std_now);
+    let already = met(&std_now, recorded.len());
+    // The stop rule sees the poses one at a time, in order.
+    let planned = std::cell::Cell::new(recorded.len());
     let steps = if already {
         Vec::new()
     } else {
@@ -240,13 +248,17 @@ pub fn plan(
             &dirs,
             s.poses,
             &criterion,
-            met,
+            |std| {
+                planned.set(planned.get() + 1);
+                met(std, planned.get())
+            },
         )?
     };
-    let targets_met = s
-        .targets
-        .as_ref()
-        .map(|_| steps.last().map_or(already, |last| met(&last.std)));
+    let targets_met = s.targets.as_ref().map(|_| {
+        steps
+            .last()
+            .map_or(already, |last| met(&last.std, recorded.len() + steps.len()))
+    });
     Ok(Plan {
         names: s.model.param_names().to_vec(),
         std_now,

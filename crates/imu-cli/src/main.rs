@@ -9,6 +9,7 @@ mod apply;
 mod calibrate;
 mod denoise;
 mod export;
+mod follow;
 mod input;
 mod inspect;
 mod output;
@@ -76,9 +77,9 @@ enum Command {
     )]
     Denoise(denoise::DenoiseArgs),
     /// Which attitudes to record next for MP, and the std of every parameter they lead to
-    /// (from nothing, or after the poses of a log).
+    /// (from nothing, or after the poses of a log); with --follow, a guided recording.
     #[command(
-        after_help = "Example:\n  imu-calib plan --poses 14 --avoid-hard\n  imu-calib plan fixtures/example.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005"
+        after_help = "Example:\n  imu-calib plan --poses 14 --avoid-hard\n  imu-calib plan fixtures/example.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005\n  imu-calib plan --follow session.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005\n  logger | imu-calib plan --follow - --columns t,ax,ay,az --poses 14"
     )]
     Plan(Box<plan::PlanArgs>),
     /// Write a calibration in the files other tools read: OpenVINS's kalibr_imu_chain.yaml,

@@ -1,4 +1,6 @@
-//! `imu-calib plan`: the next attitudes to record for MP, with the stds they lead to.
+//! `imu-calib plan`: the next attitudes to record for MP, with the stds they lead to; with
+//! `--follow`, a guided recording: each pose reported as it finishes, the next one asked
+//! for, and the calibration at the end.
 
 use std::path::PathBuf;
 
@@ -6,14 +8,35 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use imu_calibrate::nalgebra::{Matrix3, Vector3};
 use imu_calibrate::plan::{Plan, PlanSettings, plan};
-use imu_calibrate::{Calibration, ErrorModel, InputKind, SensorKind};
+use imu_calibrate::{Calibration, ErrorModel, InputKind, ReadSettings, Recording, SensorKind};
 use imu_lsq::{MpOptions, Setup};
+
+use crate::{errln, outln};
 
 /// Arguments of `plan`.
 #[derive(Args, Debug)]
 pub struct PlanArgs {
     /// A log recorded so far (its still poses count); without it, a session from scratch.
+    #[arg(conflicts_with = "follow")]
     pub log: Option<PathBuf>,
+    /// Guide a recording: follow this log while a logger writes it (a file, re-read every
+    /// --poll seconds, or `-`: a text stream on standard input, e.g. `t,ax,ay,az` lines
+    /// after a header line or with --columns), report each still pose as it finishes, and
+    /// a disturbed one at once, ask for the next attitude until the targets (or --poses)
+    /// are met, then calibrate. Standard input is not stored: pipe it through `tee` to keep
+    /// the recording.
+    #[arg(long, help_heading = "Guided recording")]
+    pub follow: Option<PathBuf>,
+    /// With --follow FILE: seconds between reads of the file.
+    #[arg(long, default_value_t = 1.0, help_heading = "Guided recording", value_parser = crate::input::positive_up_to(60.0))]
+    pub poll: f64,
+    /// With --follow FILE: stop when the file has not grown for this many seconds.
+    #[arg(long, default_value_t = 60.0, help_heading = "Guided recording", value_parser = crate::input::positive_up_to(86400.0))]
+    pub idle: f64,
+    /// With --follow: still again at the same attitude within this many seconds means the
+    /// pose was disturbed (a tap), not left.
+    #[arg(long, default_value_t = 3.0, help_heading = "Guided recording", value_parser = crate::input::positive_up_to(60.0))]
+    pub settle: f64,
     /// The sensor: only the accelerometer is planned so far.
     #[arg(long, default_value = "accel")]
     pub sensor: String,
@@ -42,12 +65,14 @@ pub struct PlanArgs {
     /// Local gravity in m/s^2 (default 9.80665 without a log).
     #[arg(long)]
     pub gravity: Option<f64>,
-    /// The log's units when it does not declare them (never assumed).
-    #[arg(long, value_enum)]
-    pub units: Option<crate::input::UnitsArg>,
-    /// Print the plan as JSON.
+    /// Print the plan as JSON (with --follow: one JSON object a line, each pose event and
+    /// plan, then the calibration report).
     #[arg(long)]
     pub json: bool,
+    #[command(flatten, next_help_heading = "Reading the log")]
+    pub source: crate::input::SourceArgs,
+    #[command(flatten, next_help_heading = "Reading the log")]
+    pub detect: crate::input::DetectArgs,
 }
 
 fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
@@ -85,19 +110,36 @@ fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
         .collect())
 }
 
-/// Runs `plan`.
-pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
+fn model_of(a: &PlanArgs) -> Result<ErrorModel> {
     if a.sensor != "accel" && a.sensor != "accelerometer" {
         bail!("plan: only the accelerometer is planned so far (--sensor accel)");
     }
-    let model = match a.model.as_str() {
-        "9" => ErrorModel::NineParam,
-        "12" => ErrorModel::TwelveParam,
-        m => bail!("plan: model `{m}`: use 9 or 12"),
-    };
     if a.poses == 0 || a.samples == 0 {
         bail!("plan: --poses and --samples must be at least 1");
     }
+    Ok(match a.model.as_str() {
+        "9" => ErrorModel::NineParam,
+        "12" => ErrorModel::TwelveParam,
+        m => bail!("plan: model `{m}`: use 9 or 12"),
+    })
+}
+
+/// How to read the log: the shared reading and detection flags.
+pub(crate) fn read_settings(a: &PlanArgs) -> Result<ReadSettings> {
+    let mut s = a.source.settings()?;
+    s.analysis = a.detect.analysis();
+    Ok(s)
+}
+
+/// The plan after the accelerometer poses of `rec` that end by `until_ns` (all of them
+/// with `None`; a session from scratch without a recording), and how many poses that is.
+pub(crate) fn plan_after(
+    a: &PlanArgs,
+    model: ErrorModel,
+    rec: Option<&Recording>,
+    until_ns: Option<i64>,
+    quiet: bool,
+) -> Result<(Plan, usize)> {
     let mut estimate = Calibration {
         m: Matrix3::identity(),
         b: Vector3::zeros(),
@@ -105,20 +147,14 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     let mut recorded = Vec::new();
     let mut noise = a.noise;
     let mut g = a.gravity.unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
-    if let Some(path) = &a.log {
-        let mut settings = imu_calibrate::ReadSettings::default();
-        match a.units {
-            None => {}
-            Some(crate::input::UnitsArg::Si) => {
-                settings.units = imu_calibrate::units::DeclaredUnits::si()
-            }
-            Some(crate::input::UnitsArg::Counts) => {
-                settings.units = imu_calibrate::units::DeclaredUnits::counts()
-            }
-        }
-        let rec = imu_calibrate::Recording::read(path, &settings)
-            .with_context(|| format!("reading {}", path.display()))?;
-        let poses = rec.poses(SensorKind::Accelerometer);
+    if let Some(rec) = rec {
+        let poses: Vec<_> = rec
+            .poses(SensorKind::Accelerometer)
+            .into_iter()
+            .zip(rec.segments(SensorKind::Accelerometer))
+            .filter(|(_, seg)| until_ns.is_none_or(|u| seg.end_ns <= u))
+            .map(|(p, _)| p)
+            .collect();
         if a.gravity.is_none()
             && let Some(lg) = imu_io_oars::local_gravity(&rec.log.location)?
         {
@@ -142,7 +178,7 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
             s.input = InputKind::Mean;
             match imu_lsq::mp(&poses, &s, &MpOptions::default()) {
                 Ok(r) => estimate = r.calibration,
-                Err(e) if !quiet => eprintln!(
+                Err(e) if !quiet => errln!(
                     "plan: the poses so far do not fit yet ({e}); planning around the nominal sensor"
                 ),
                 Err(_) => {}
@@ -158,13 +194,28 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     if let Some(t) = &a.target_std {
         s.targets = Some(targets(t, model)?);
     }
-    let p = plan(&estimate, &recorded, &s)?;
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&p)?);
-    } else {
-        print_plan(&p, recorded.len());
+    Ok((plan(&estimate, &recorded, &s)?, recorded.len()))
+}
+
+/// Runs `plan`.
+pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
+    let model = model_of(a)?;
+    if let Some(src) = &a.follow {
+        return crate::follow::run(a, model, src, quiet);
     }
-    Ok(())
+    let rec = match &a.log {
+        Some(path) => Some(
+            Recording::read(path, &read_settings(a)?)
+                .with_context(|| format!("reading {}", path.display()))?,
+        ),
+        None => None,
+    };
+    let (p, recorded) = plan_after(a, model, rec.as_ref(), None, quiet)?;
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&p)?)
+    } else {
+        print_plan(&p, recorded)
+    }
 }
 
 fn worst(names: &[&str], std: &[f64], prefix: char) -> f64 {
@@ -176,52 +227,63 @@ fn worst(names: &[&str], std: &[f64], prefix: char) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn print_plan(p: &Plan, recorded: usize) {
-    let group = |std: &[f64]| {
-        let f = |v: f64| {
-            if v > 0.1 {
-                "undetermined".to_string()
-            } else {
-                format!("{v:.2e}")
-            }
-        };
-        format!(
-            "{:>12} {:>12} {:>12}",
-            f(worst(&p.names, std, 'b')),
-            f(worst(&p.names, std, 's')),
-            f(worst(&p.names, std, 'm'))
-        )
+/// The worst std of each group (bias, scale, misalignment), "undetermined" above 0.1.
+pub(crate) fn groups(p: &Plan, std: &[f64]) -> String {
+    let f = |v: f64| {
+        if v > 0.1 {
+            "undetermined".to_string()
+        } else {
+            format!("{v:.2e}")
+        }
     };
-    println!("poses recorded: {recorded}; worst predicted std now (bias, scale, misalignment):");
-    println!("     {}", group(&p.std_now));
-    println!(
+    format!(
+        "{:>12} {:>12} {:>12}",
+        f(worst(&p.names, std, 'b')),
+        f(worst(&p.names, std, 's')),
+        f(worst(&p.names, std, 'm'))
+    )
+}
+
+/// How an attitude is held, in one word.
+pub(crate) fn hold_word(h: imu_calibrate::plan::Hold) -> &'static str {
+    match h {
+        imu_calibrate::plan::Hold::Flat => "flat",
+        imu_calibrate::plan::Hold::OnEdge => "on edge",
+        imu_calibrate::plan::Hold::Tilted => "tilted",
+        _ => "JIG",
+    }
+}
+
+fn print_plan(p: &Plan, recorded: usize) -> Result<()> {
+    outln!("poses recorded: {recorded}; worst predicted std now (bias, scale, misalignment):")?;
+    outln!("     {}", groups(p, &p.std_now))?;
+    outln!(
         "\n  # {:<58} {:>24}  {:<9} {:>12} {:>12} {:>12}",
-        "attitude", "up axis (x y z)", "hold", "bias", "scale", "misalign."
-    );
+        "attitude",
+        "up axis (x y z)",
+        "hold",
+        "bias",
+        "scale",
+        "misalign."
+    )?;
     for (k, pose) in p.next.iter().enumerate() {
         let u = pose.attitude.up;
-        let hold = match pose.attitude.hold {
-            imu_calibrate::plan::Hold::Flat => "flat",
-            imu_calibrate::plan::Hold::OnEdge => "on edge",
-            imu_calibrate::plan::Hold::Tilted => "tilted",
-            _ => "JIG",
-        };
-        println!(
+        outln!(
             "{:>3} {:<58} {:>7.3} {:>7.3} {:>7.3}  {:<9} {}",
             recorded + k + 1,
             pose.attitude.words,
             u[0],
             u[1],
             u[2],
-            hold,
-            group(&pose.std)
-        );
+            hold_word(pose.attitude.hold),
+            groups(p, &pose.std)
+        )?;
     }
     match p.targets_met {
-        Some(true) => println!("\ntargets met."),
+        Some(true) => outln!("\ntargets met."),
         Some(false) => {
-            println!("\ntargets not met within the poses asked for: ask for more (--poses).")
+            outln!("\ntargets not met within the poses asked for: ask for more (--poses).")
         }
-        None => {}
+        None => Ok(()),
     }
 }

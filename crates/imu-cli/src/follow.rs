@@ -1,0 +1,385 @@
+//! `imu-calib plan --follow`: a guided recording. The log is read again as it grows (a file
+//! every `--poll` seconds, or the lines arriving on standard input), analysed as
+//! `calibrate` analyses it, each finished pose reported (kept, too short, disturbed), the
+//! next attitude asked for until the targets are met, and the calibration run at the end.
+
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::{Context, Result, bail};
+use imu_calibrate::follow::{FollowOptions, PoseEvent, PoseWatcher};
+use imu_calibrate::nalgebra::Vector3;
+use imu_calibrate::plan::{Plan, attitude};
+use imu_calibrate::{
+    Calibrator, ErrorModel, Format, Gravity, InputKind, Method, ReadSettings, Recording,
+    SensorKind, Settings,
+};
+
+use crate::plan::{PlanArgs, groups, hold_word, plan_after, read_settings};
+use crate::{errln, out, outln};
+
+/// Seconds of accelerometer data before the first analysis (the detector's level needs
+/// some still samples).
+const FIRST_ANALYSIS_S: f64 = 3.0;
+
+/// Where the growing log comes from.
+enum Feed {
+    /// Lines of text on standard input, read on a thread of their own.
+    Stdin {
+        lines: Receiver<std::io::Result<String>>,
+        text: String,
+        format: Format,
+        ended: bool,
+    },
+    /// A file a logger is writing, read again whenever it (or its `-wal`) changes.
+    File {
+        path: PathBuf,
+        poll: Duration,
+        idle: Duration,
+        seen: Option<Signature>,
+        changed_at: Instant,
+        last_error: Option<anyhow::Error>,
+    },
+}
+
+/// Length and modification time of the log and of its SQLite write-ahead log.
+type Signature = [(u64, Option<SystemTime>); 2];
+
+fn signature(path: &Path) -> Signature {
+    let one = |p: &Path| {
+        std::fs::metadata(p)
+            .map(|m| (m.len(), m.modified().ok()))
+            .unwrap_or((0, None))
+    };
+    let mut wal = path.as_os_str().to_owned();
+    wal.push("-wal");
+    [one(path), one(Path::new(&wal))]
+}
+
+impl Feed {
+    /// The recording so far once it has grown, or `None` when it has ended (standard input
+    /// closed, or the file idle for `--idle` seconds).
+    fn next(&mut self, name: &str, settings: &ReadSettings) -> Result<Option<Recording>> {
+        match self {
+            Feed::Stdin {
+                lines,
+                text,
+                format,
+                ended,
+            } => loop {
+                if *ended {
+                    return Ok(None);
+                }
+                // Wait for a line, then take every line already there.
+                let mut got = false;
+                let take = |r: std::io::Result<String>, text: &mut String| -> Result<()> {
+                    text.push_str(&r.context("reading standard input")?);
+                    text.push('\n');
+                    Ok(())
+                };
+                match lines.recv() {
+                    Ok(r) => {
+                        take(r, text)?;
+                        got = true;
+                    }
+                    Err(_) => *ended = true,
+                }
+                loop {
+                    match lines.try_recv() {
+                        Ok(r) => {
+                            take(r, text)?;
+                            got = true;
+                        }
+                        Err(TryRecvError::Empty) => break,
+                        Err(TryRecvError::Disconnected) => {
+                            *ended = true;
+                            break;
+                        }
+                    }
+                }
+                if !got {
+                    return Ok(None);
+                }
+                let log = match imu_io_oars::read_log_text(name, text, format.clone()) {
+                    Ok(log) => log,
+                    // A header line and no samples yet.
+                    Err(imu_io_oars::IoError::EmptyTable { .. }) if !*ended => continue,
+                    Err(e) => return Err(anyhow::Error::from(e).context(format!("reading {name}"))),
+                };
+                return Ok(Some(Recording::from_log(
+                    name,
+                    log,
+                    &settings.units,
+                    &settings.analysis,
+                )?));
+            },
+            Feed::File {
+                path,
+                poll,
+                idle,
+                seen,
+                changed_at,
+                last_error,
+            } => loop {
+                let now = signature(path);
+                if seen.as_ref() != Some(&now) {
+                    *seen = Some(now);
+                    *changed_at = Instant::now();
+                    match Recording::read(&*path, settings) {
+                        Ok(rec) => {
+                            *last_error = None;
+                            return Ok(Some(rec));
+                        }
+                        // A logger may not have written the first rows, or a whole last
+                        // line, yet: read it again when it changes.
+                        Err(e) => *last_error = Some(e.into()),
+                    }
+                }
+                if changed_at.elapsed() >= *idle {
+                    if let Some(e) = last_error.take() {
+                        return Err(e.context(format!(
+                            "{}: the log did not become readable within --idle {} s",
+                            path.display(),
+                            idle.as_secs_f64()
+                        )));
+                    }
+                    return Ok(None);
+                }
+                std::thread::sleep(*poll);
+            },
+        }
+    }
+}
+
+fn accel_seconds(rec: &Recording) -> f64 {
+    rec.log
+        .stream_for(SensorKind::Accelerometer)
+        .and_then(|s| s.span_ns())
+        .map_or(0.0, |(a, b)| (b - a) as f64 * 1e-9)
+}
+
+/// Prints a line, or with `--json` one JSON object.
+fn say(json: bool, text: &str, value: serde_json::Value) -> Result<()> {
+    if json {
+        outln!("{value}")
+    } else {
+        outln!("{text}")
+    }
+}
+
+/// Announces the plan's next pose (number `k`), or that the session is complete; returns
+/// whether it is.
+fn announce(a: &PlanArgs, p: &Plan, k: usize, kept: usize) -> Result<bool> {
+    let by_count = a.target_std.is_none() && kept >= a.poses;
+    let met = p.targets_met == Some(true) && p.next.is_empty();
+    if met || by_count {
+        let why = if met {
+            format!("targets met with {kept} poses")
+        } else {
+            format!("{kept} poses recorded, as asked (--poses {})", a.poses)
+        };
+        say(
+            a.json,
+            &format!(
+                "{why}; worst std (bias, scale, misalignment): {}",
+                groups(p, &p.std_now).trim()
+            ),
+            serde_json::json!({"event": "complete", "poses": kept, "std": p.std_now, "names": p.names}),
+        )?;
+        return Ok(true);
+    }
+    let Some(next) = p.next.first() else {
+        bail!("the planner proposed no pose");
+    };
+    let u = next.attitude.up;
+    say(
+        a.json,
+        &format!(
+            "next: pose {k}: {} (up {:.3} {:.3} {:.3}; {}); worst std then: {}",
+            next.attitude.words,
+            u[0],
+            u[1],
+            u[2],
+            hold_word(next.attitude.hold),
+            groups(p, &next.std).trim()
+        ),
+        serde_json::json!({"event": "next", "pose": k, "attitude": next.attitude, "std": next.std, "names": p.names}),
+    )?;
+    Ok(false)
+}
+
+/// Runs `plan --follow`.
+pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<()> {
+    let settings = read_settings(a)?;
+    let stdin = src == Path::new("-");
+    let name = if stdin {
+        "standard input".to_string()
+    } else {
+        src.display().to_string()
+    };
+    let mut feed = if stdin {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::stdin().lock().lines() {
+                let stop = line.is_err();
+                if tx.send(line).is_err() || stop {
+                    break;
+                }
+            }
+        });
+        Feed::Stdin {
+            lines: rx,
+            text: String::new(),
+            format: settings.format.clone(),
+            ended: false,
+        }
+    } else {
+        if !src.exists() {
+            bail!(
+                "{}: no such file; start the logger first, then follow its file",
+                src.display()
+            );
+        }
+        Feed::File {
+            path: src.to_path_buf(),
+            poll: Duration::from_secs_f64(a.poll),
+            idle: Duration::from_secs_f64(a.idle),
+            seen: None,
+            changed_at: Instant::now(),
+            last_error: None,
+        }
+    };
+    if !quiet && !a.json {
+        errln!(
+            "following {name}: hold each pose still for {:.0} s or more, then move to the next",
+            (a.samples as f64 / 100.0).max(settings.analysis.segment.min_duration_s + 1.5)
+        );
+    }
+    let mut options = FollowOptions::default();
+    options.settle_s = a.settle;
+    let mut watcher = PoseWatcher::new(options);
+    let (mut planned, _) = plan_after(a, model, None, None, quiet)?;
+    let mut done = announce(a, &planned, 1, 0)?;
+    let mut last: Option<Recording> = None;
+    while !done {
+        let Some(rec) = feed.next(&name, &settings)? else {
+            break;
+        };
+        if accel_seconds(&rec) < FIRST_ANALYSIS_S {
+            continue;
+        }
+        for e in watcher.update(&rec) {
+            report_event(a, &e, planned.next.first().map(|p| p.attitude.up))?;
+            if let PoseEvent::Kept { pose, end_ns, .. } = e {
+                (planned, _) = plan_after(a, model, Some(&rec), Some(end_ns), quiet)?;
+                done = announce(a, &planned, pose + 1, pose)?;
+                if done {
+                    break;
+                }
+            } else if let PoseEvent::TooShort { pose, .. } = e {
+                // The same attitude again.
+                announce(a, &planned, pose, watcher.kept())?;
+            }
+        }
+        last = Some(rec);
+    }
+    if !done {
+        say(
+            a.json,
+            &format!(
+                "{name} ended after {} kept poses, before the {}",
+                watcher.kept(),
+                if a.target_std.is_some() {
+                    "targets were met".to_string()
+                } else {
+                    format!("{} poses asked for (--poses)", a.poses)
+                }
+            ),
+            serde_json::json!({"event": "ended", "poses": watcher.kept()}),
+        )?;
+    }
+    let Some(rec) = last else {
+        bail!("{name}: no accelerometer data to calibrate from");
+    };
+    calibrate(a, model, &rec, quiet)
+}
+
+fn report_event(a: &PlanArgs, e: &PoseEvent, planned_up: Option<[f64; 3]>) -> Result<()> {
+    let value = serde_json::to_value(e)?;
+    let text = match e {
+        PoseEvent::Kept {
+            pose, still_s, up, ..
+        } => {
+            let off = planned_up
+                .map(|p| {
+                    Vector3::from(p)
+                        .dot(&Vector3::from(*up))
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees()
+                })
+                .filter(|d| *d > 10.0)
+                .map(|d| {
+                    format!("; {d:.0} degrees from the attitude asked for, planning around it")
+                })
+                .unwrap_or_default();
+            format!(
+                "pose {pose}: {still_s:.1} s still, kept ({}{off})",
+                attitude(&Vector3::from(*up)).words
+            )
+        }
+        PoseEvent::TooShort {
+            pose,
+            still_s,
+            needed_s,
+        } => format!(
+            "pose {pose}: only {still_s:.1} s still, too short (the detector keeps {needed_s:.1} s or more): record it again, longer"
+        ),
+        PoseEvent::Disturbed {
+            pose,
+            at_s,
+            still_before_s,
+            cause,
+        } => format!(
+            "pose {pose}: disturbed at {at_s:.1} s after {still_before_s:.1} s still ({cause}): hold it still again"
+        ),
+        _ => format!("{value}"),
+    };
+    say(a.json, &text, value)
+}
+
+/// MP on pose means of the whole recording with the plan's model: the calibration the
+/// session was for.
+fn calibrate(a: &PlanArgs, model: ErrorModel, rec: &Recording, quiet: bool) -> Result<()> {
+    let mut s = Settings::new(SensorKind::Accelerometer);
+    s.methods = vec![Method::Mp];
+    s.inputs = vec![InputKind::Mean];
+    s.error_model = Some(model);
+    if let Some(g) = a.gravity {
+        s.gravity = Gravity::Given(g);
+    }
+    s.validate()?;
+    let run = Calibrator::new(&s).run(rec)?;
+    if !quiet {
+        for w in &run.report.warnings {
+            errln!("warning: {w}");
+        }
+    }
+    if run.report.best().is_none() {
+        bail!(
+            "the calibration could not run: {}",
+            run.report.failures().join("; ")
+        );
+    }
+    if a.json {
+        outln!(
+            "{}",
+            serde_json::json!({"event": "calibration", "report": run.report})
+        )
+    } else {
+        outln!()?;
+        out!("{}", crate::report::table(&run.report, !quiet))
+    }
+}
