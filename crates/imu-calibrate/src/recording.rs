@@ -365,23 +365,13 @@ pub fn read_pose_file(
                 }
             },
         };
+        let mut lines = imu_io_oars::CsvLines::default();
         for record in reader.records() {
             let record = record.map_err(|e| bad(format!("not CSV ({e})")))?;
             if record.iter().all(str::is_empty) {
                 continue;
             }
-            // The line from the byte offset (the csv crate does not count blank lines).
-            let mut at = record
-                .position()
-                .map_or(0, |p| p.byte() as usize)
-                .min(text.len());
-            while matches!(text.as_bytes().get(at), Some(b'\n' | b'\r')) {
-                at += 1;
-            }
-            let row = 1 + text.as_bytes()[..at]
-                .iter()
-                .filter(|b| **b == b'\n')
-                .count();
+            let row = lines.line(&text, record.position().map_or(0, |p| p.byte() as usize));
             let line = record.iter().collect::<Vec<_>>().join(",");
             let get = |c: usize| -> Result<f64, CalibrateError> {
                 record

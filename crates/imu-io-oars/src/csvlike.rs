@@ -126,6 +126,44 @@ impl Export {
     }
 }
 
+/// The line number of each CSV record from its byte offset, counted incrementally (one
+/// pass over the text for records in order). The `csv` crate does not count blank lines,
+/// and its offset is where the blank lines before a record begin: they are skipped.
+///
+/// ```
+/// use imu_io_oars::CsvLines;
+/// let text = "a,b\n\n1,2\n3,4\n";
+/// let mut lines = CsvLines::default();
+/// assert_eq!(lines.line(text, 4), 3); // the blank line 2 skipped
+/// assert_eq!(lines.line(text, 9), 4);
+/// assert_eq!(lines.line(text, 0), 1); // backwards: counted again from the start
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct CsvLines {
+    counted_to: usize,
+    newlines: usize,
+}
+
+impl CsvLines {
+    /// The 1-based line of the record at byte `offset` of `text`.
+    pub fn line(&mut self, text: &str, offset: usize) -> usize {
+        let bytes = text.as_bytes();
+        let mut at = offset.min(bytes.len());
+        while matches!(bytes.get(at), Some(b'\n' | b'\r')) {
+            at += 1;
+        }
+        if at < self.counted_to {
+            *self = Self::default();
+        }
+        self.newlines += bytes[self.counted_to..at]
+            .iter()
+            .filter(|b| **b == b'\n')
+            .count();
+        self.counted_to = at;
+        1 + self.newlines
+    }
+}
+
 /// A CSV file read by the `csv` crate (quoted fields, a byte-order mark, spaces around
 /// fields): its header and its records with their line numbers.
 struct CsvTable {
@@ -158,24 +196,13 @@ impl CsvTable {
             });
         }
         let mut rows = Vec::new();
+        let mut lines = CsvLines::default();
         for rec in r.records() {
             let rec = rec.map_err(bad)?;
             if rec.iter().all(str::is_empty) {
                 continue;
             }
-            // The line from the byte offset (the csv crate does not count blank lines; its
-            // offset is where the blank lines before the record begin).
-            let mut at = rec
-                .position()
-                .map_or(0, |p| p.byte() as usize)
-                .min(text.len());
-            while matches!(text.as_bytes().get(at), Some(b'\n' | b'\r')) {
-                at += 1;
-            }
-            let line = 1 + text.as_bytes()[..at]
-                .iter()
-                .filter(|b| **b == b'\n')
-                .count();
+            let line = lines.line(text, rec.position().map_or(0, |p| p.byte() as usize));
             rows.push((line, rec));
         }
         Ok(Self { header, rows })

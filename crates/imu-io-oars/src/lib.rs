@@ -64,6 +64,7 @@ pub use clean::{
     CleanOptions, StreamStats, detect_trouble, event_exclusions, find_gaps, merged_spans, sanitize,
     stream_stats,
 };
+pub use csvlike::CsvLines;
 pub use error::IoError;
 pub use gravity::{LocalGravity, local_gravity};
 pub use log::{
