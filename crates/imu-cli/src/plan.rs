@@ -37,9 +37,20 @@ pub struct PlanArgs {
     /// pose was disturbed (a tap), not left.
     #[arg(long, default_value_t = 3.0, help_heading = "Guided recording", value_parser = crate::input::positive_up_to(60.0))]
     pub settle: f64,
-    /// The sensor: only the accelerometer is planned so far.
+    /// The sensor: `accel` (the attitudes for MP) or `gyro` (the turns between still poses
+    /// for `calibrate --method rotations`, from scratch).
     #[arg(long, default_value = "accel")]
     pub sensor: String,
+    /// With --sensor gyro: the gyroscope's noise, rad/s per sample (a phone's: about 0.003).
+    #[arg(long, default_value_t = 0.003, help_heading = "Gyroscope turns (--sensor gyro)", value_parser = crate::input::positive_up_to(10.0))]
+    pub gyro_noise: f64,
+    /// With --sensor gyro: the gyroscope's sample rate, Hz.
+    #[arg(long, default_value_t = 100.0, help_heading = "Gyroscope turns (--sensor gyro)", value_parser = crate::input::positive_up_to(1e5))]
+    pub gyro_rate: f64,
+    /// With --sensor gyro: how fast the device is turned, rad/s (keep it well inside the
+    /// gyroscope's range).
+    #[arg(long, default_value_t = 1.0, help_heading = "Gyroscope turns (--sensor gyro)", value_parser = crate::input::positive_up_to(30.0))]
+    pub turn_rate: f64,
     /// Error model: 9 or 12 (12's rotation is not observable from magnitudes and stays
     /// undetermined).
     #[arg(long, default_value = "9")]
@@ -111,8 +122,11 @@ fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
 }
 
 fn model_of(a: &PlanArgs) -> Result<ErrorModel> {
-    if a.sensor != "accel" && a.sensor != "accelerometer" {
-        bail!("plan: only the accelerometer is planned so far (--sensor accel)");
+    if !matches!(
+        a.sensor.as_str(),
+        "accel" | "accelerometer" | "gyro" | "gyroscope"
+    ) {
+        bail!("plan: --sensor `{}`: use accel or gyro", a.sensor);
     }
     if a.poses == 0 || a.samples == 0 {
         bail!("plan: --poses and --samples must be at least 1");
@@ -200,6 +214,9 @@ pub(crate) fn plan_after(
 /// Runs `plan`.
 pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     let model = model_of(a)?;
+    if a.sensor.starts_with("gyro") {
+        return turns(a, model);
+    }
     if let Some(src) = &a.follow {
         return crate::follow::run(a, model, src, quiet);
     }
@@ -283,6 +300,87 @@ fn print_plan(p: &Plan, recorded: usize) -> Result<()> {
         Some(true) => outln!("\ntargets met."),
         Some(false) => {
             outln!("\ntargets not met within the poses asked for: ask for more (--poses).")
+        }
+        None => Ok(()),
+    }
+}
+
+/// `plan --sensor gyro`: the turns for the rotation method.
+fn turns(a: &PlanArgs, model: ErrorModel) -> Result<()> {
+    if a.log.is_some() || a.follow.is_some() {
+        bail!(
+            "plan --sensor gyro plans a session from scratch; it does not read a log yet (drop the log, or plan the accelerometer)"
+        );
+    }
+    let g = a.gravity.unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
+    let mut noise = imu_lsq::TurnNoise::new(
+        a.noise.unwrap_or(0.01),
+        a.samples,
+        g,
+        a.gyro_noise,
+        a.gyro_rate,
+    );
+    noise.turn_rate_radps = a.turn_rate;
+    let targets = a
+        .target_std
+        .as_deref()
+        .map(|t| targets(t, model).map(|v| v[3..].to_vec()))
+        .transpose()?;
+    let p = imu_calibrate::plan::plan_turns(model, &noise, a.poses, targets.as_deref())?;
+    if a.json {
+        return outln!("{}", serde_json::to_string_pretty(&p)?);
+    }
+    let worst = |std: &[f64], prefix: char| {
+        let v = p
+            .names
+            .iter()
+            .zip(std)
+            .filter(|(n, _)| n.starts_with(prefix))
+            .map(|(_, s)| *s)
+            .fold(0.0, f64::max);
+        if v > 0.1 {
+            "undetermined".to_string()
+        } else {
+            format!("{v:.2e}")
+        }
+    };
+    outln!(
+        "turns for `calibrate --sensor gyro --method rotations` ({model} model): start {}; hold each pose still, then turn at about {} rad/s",
+        p.start.words,
+        a.turn_rate
+    )?;
+    outln!(
+        "\n  # {:<64} {:<58} {:>12} {:>12}",
+        "turn",
+        "then hold",
+        "scale",
+        "misalign."
+    )?;
+    for (k, t) in p.turns.iter().enumerate() {
+        outln!(
+            "{:>3} {:<64} {:<58} {:>12} {:>12}",
+            k + 1,
+            t.words,
+            t.then.words,
+            worst(&t.std, 's'),
+            worst(&t.std, 'm')
+        )?;
+    }
+    let determined = p
+        .turns
+        .iter()
+        .position(|t| t.std.iter().all(|s| *s <= 0.1))
+        .map(|k| k + 1);
+    match determined {
+        Some(k) => outln!("\nevery scale and misalignment is determined after {k} turns."),
+        None => outln!(
+            "\nnot every scale and misalignment is determined within these turns: ask for more (--poses)."
+        ),
+    }?;
+    match p.targets_met {
+        Some(true) => outln!("targets met."),
+        Some(false) => {
+            outln!("targets not met within the turns asked for: ask for more (--poses).")
         }
         None => Ok(()),
     }

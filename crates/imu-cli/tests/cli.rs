@@ -27,6 +27,17 @@ fn run_json(args: &[&str]) -> Value {
     fits(serde_json::from_slice(&out.stdout).unwrap())
 }
 
+/// `imu-calib plan ARGS --json`, which must succeed.
+fn plan_json(args: &[&str]) -> Value {
+    let out = cli().arg("plan").args(args).arg("--json").output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 fn truth() -> Value {
     serde_json::from_str(&std::fs::read_to_string(fixture("example.truth.json")).unwrap()).unwrap()
 }
@@ -957,16 +968,7 @@ fn md_weights_from_a_still_logs_allan_variance() {
 /// met at once and nothing more is asked for.
 #[test]
 fn plan_designs_a_session_and_knows_when_a_log_is_enough() {
-    let out = cli()
-        .args(["plan", "--poses", "14", "--avoid-hard", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = plan_json(&["--poses", "14", "--avoid-hard"]);
     let next = v["next"].as_array().unwrap();
     assert_eq!(next.len(), 14);
     let worst = |p: &Value| {
@@ -1001,4 +1003,71 @@ fn plan_designs_a_session_and_knows_when_a_log_is_enough() {
     .unwrap();
     assert_eq!(v["targets_met"], true);
     assert!(v["next"].as_array().unwrap().is_empty());
+}
+
+/// `plan --sensor gyro`: turns for the rotation method. Each turn ends in the attitude the
+/// rigid-body rotation gives (checked here by Rodrigues' formula, independently of the
+/// planner), every axis is turned about, the stop rule holds, and a log is refused.
+#[test]
+fn plan_gyro_turns_are_rigid_rotations_that_reach_the_targets() {
+    let v = plan_json(&[
+        "--sensor",
+        "gyro",
+        "--poses",
+        "12",
+        "--target-std",
+        "scale=0.0005,misalignment=0.0005",
+    ]);
+    assert_eq!(v["targets_met"], true);
+    let turns = v["turns"].as_array().unwrap();
+    // Six M entries, two constraints a turn: at least four turns (the method's minimum).
+    assert!((4..=12).contains(&turns.len()), "{}", turns.len());
+    let vec3 = |x: &Value| -> [f64; 3] {
+        let a = x.as_array().unwrap();
+        [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+    };
+    let mut up = vec3(&v["start"]["up"]);
+    assert!(
+        up[2] > 0.999_999 && up[0].abs() + up[1].abs() < 1e-9,
+        "{up:?}"
+    );
+    let mut axes = [false; 3];
+    for t in turns {
+        let k = vec3(&t["axis"]);
+        let theta = -t["angle_deg"].as_f64().unwrap().to_radians();
+        // Rodrigues: v cos + (k x v) sin + k (k.v)(1 - cos); gravity turns the other way.
+        let kv = k[0] * up[0] + k[1] * up[1] + k[2] * up[2];
+        let cross = [
+            k[1] * up[2] - k[2] * up[1],
+            k[2] * up[0] - k[0] * up[2],
+            k[0] * up[1] - k[1] * up[0],
+        ];
+        let next: [f64; 3] = [0, 1, 2].map(|i| {
+            up[i] * theta.cos() + cross[i] * theta.sin() + k[i] * kv * (1.0 - theta.cos())
+        });
+        let then = vec3(&t["then"]["up"]);
+        for i in 0..3 {
+            assert!((then[i] - next[i]).abs() < 1e-9, "{t}");
+        }
+        for (i, a) in k.iter().enumerate() {
+            axes[i] |= a.abs() > 0.5;
+        }
+        up = then;
+    }
+    assert_eq!(axes, [true; 3], "every axis turned about");
+    let last: Vec<f64> = turns.last().unwrap()["std"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_f64().unwrap())
+        .collect();
+    assert!(last.iter().all(|s| *s <= 5e-4), "{last:?}");
+    let refused = cli()
+        .arg("plan")
+        .arg(fixture("example.sqlite"))
+        .args(["--sensor", "gyro"])
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("from scratch"));
 }

@@ -40,6 +40,15 @@ pub(crate) fn spd_solve(n: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f6
     Some(n.clone().cholesky()?.solve(b))
 }
 
+/// `ln det N` of a symmetric positive-definite `N` (twice the log of the Cholesky diagonal).
+pub(crate) fn spd_log_det(n: &DMatrix<f64>) -> Option<f64> {
+    if n.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let l = n.clone().cholesky()?;
+    Some(2.0 * l.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>())
+}
+
 /// The inverse of a symmetric positive-definite matrix.
 pub(crate) fn spd_inverse(n: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if n.iter().any(|v| !v.is_finite()) {

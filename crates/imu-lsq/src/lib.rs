@@ -52,9 +52,10 @@ mod rls;
 pub use calib::{
     CalibrationResult, DesignCriterion, DesignStep, EarthRateKnowledge, FaceMatch, GyroBiasOptions,
     InputKind, MDB_DELTA_0, Method, MpOptions, PoseReliability, RlsOptions, Robust,
-    RotationOptions, RotationPair, SampleWeights, Setup, SpsOptions, VarianceTest, W_TEST_CRITICAL,
-    Warning, ellipsoid_start, greedy_design, gyro_bias, gyro_rotations, integrate, match_faces, mp,
-    pose_information, predicted_std, rls, sps,
+    RotationOptions, RotationPair, SampleWeights, Setup, SpsOptions, Turn, TurnNoise, TurnStep,
+    VarianceTest, W_TEST_CRITICAL, Warning, ellipsoid_start, greedy_design, greedy_turns,
+    gyro_bias, gyro_rotations, integrate, match_faces, mp, pose_information, predicted_std, rls,
+    sps, turn_information,
 };
 pub use error::LsqError;
 pub use gauss_helmert::{

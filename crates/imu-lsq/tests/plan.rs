@@ -150,3 +150,148 @@ fn greedy_designs_beat_a_fixed_recipe_and_stop_at_their_targets() {
     }
     assert!(worst.len() < 40);
 }
+
+/// The turn planner for the rotation method: its predicted stds against the scatter of
+/// `gyro_rotations` on simulated sessions of the planned turns (each pose's up direction
+/// from a noisy accelerometer mean, the gyroscope's samples noisy), and its design against
+/// turns about the vertical, which teach the 9-parameter model nothing.
+#[test]
+fn predicted_turn_std_is_the_scatter_of_the_rotation_method() {
+    use imu_lsq::{RotationOptions, RotationPair, Turn, TurnNoise, greedy_turns, gyro_rotations};
+    use rand_distr::{Distribution, Normal};
+    let model = ErrorModel::NineParam;
+    let (accel_std, samples, gyro_std, rate) = (0.01, 500usize, 0.003, 100.0);
+    let noise = TurnNoise::new(accel_std, samples, G, gyro_std, rate);
+    let plan = greedy_turns(
+        model,
+        &Matrix3::identity(),
+        &Vector3::z(),
+        10,
+        &noise,
+        &DesignCriterion::DOptimal,
+        |_| false,
+    )
+    .unwrap();
+    let predicted = &plan.last().unwrap().std;
+    // The simulated gyroscope: scale and misalignment of a phone's.
+    #[rustfmt::skip]
+    let m = Matrix3::new(
+        1.012, 0.0, 0.0,
+        0.006, 0.991, 0.0,
+        -0.012, 0.008, 1.004,
+    );
+    let truth = [
+        m[(0, 0)],
+        m[(1, 1)],
+        m[(2, 2)],
+        m[(1, 0)],
+        m[(2, 0)],
+        m[(2, 1)],
+    ];
+    let runs = 200;
+    let dir_noise = Normal::new(0.0, noise.direction_variance.sqrt()).unwrap();
+    let gyro_noise = Normal::new(0.0, gyro_std).unwrap();
+    let mut est = vec![Vec::new(); 6];
+    for run in 0..runs {
+        let mut rng = rng(9000 + run);
+        let mut ups = vec![Vector3::z()];
+        for s in &plan {
+            ups.push(s.turn.up_after());
+        }
+        let measured: Vec<Vector3<f64>> = ups
+            .iter()
+            .map(|u| {
+                let e = Vector3::new(
+                    dir_noise.sample(&mut rng),
+                    dir_noise.sample(&mut rng),
+                    dir_noise.sample(&mut rng),
+                );
+                (u + e).normalize()
+            })
+            .collect();
+        let pairs: Vec<RotationPair> = plan
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let Turn {
+                    axis, angle_rad, ..
+                } = &s.turn;
+                let duration = angle_rad.abs() / noise.turn_rate_radps;
+                let n = (duration * rate).ceil() as usize + 1;
+                let w = axis * angle_rad.signum() * noise.turn_rate_radps;
+                let dt = duration / (n - 1) as f64;
+                RotationPair {
+                    before: measured[k],
+                    after: measured[k + 1],
+                    timestamps_ns: (0..n)
+                        .map(|i| (i as f64 * dt * 1e9).round() as i64)
+                        .collect(),
+                    samples: (0..n)
+                        .map(|_| {
+                            m * w
+                                + Vector3::new(
+                                    gyro_noise.sample(&mut rng),
+                                    gyro_noise.sample(&mut rng),
+                                    gyro_noise.sample(&mut rng),
+                                )
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        let r = gyro_rotations(
+            &pairs,
+            model,
+            Vector3::zeros(),
+            Matrix3::identity() * 1e-12,
+            Matrix3::identity(),
+            &RotationOptions::default(),
+        )
+        .unwrap();
+        for (e, p) in est.iter_mut().zip(&r.params[3..]) {
+            e.push(*p);
+        }
+    }
+    let n = runs as f64;
+    for i in 0..6 {
+        let mean = est[i].iter().sum::<f64>() / n;
+        let sd = (est[i].iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let ratio = sd / predicted[i];
+        let name = model.param_names()[3 + i];
+        // The sampling error of a std from 200 runs is 5 %: 4 of those either side.
+        let half = 4.0 / (2.0 * (n - 1.0)).sqrt();
+        assert!(
+            (1.0 - half..=1.0 + half).contains(&ratio),
+            "{name}: scatter {sd:.3e}, predicted {:.3e} (ratio {ratio:.2})",
+            predicted[i]
+        );
+        assert!(
+            (mean - truth[i]).abs() < 4.0 * sd / n.sqrt(),
+            "{name}: mean {mean} vs truth {}",
+            truth[i]
+        );
+    }
+    // Every step's predicted std is the one after all turns so far: non-increasing.
+    for w in plan.windows(2) {
+        assert!(
+            w[1].std
+                .iter()
+                .zip(&w[0].std)
+                .all(|(a, b)| *a <= *b * (1.0 + 1e-9))
+        );
+    }
+    // Lying flat and turned about the vertical only, nothing is learnt (the prior's std).
+    let about_up: Vec<Turn> = (0..10)
+        .map(|_| Turn {
+            up_before: Vector3::z(),
+            axis: Vector3::z(),
+            angle_rad: std::f64::consts::FRAC_PI_2,
+        })
+        .collect();
+    let mut info = DMatrix::<f64>::zeros(6, 6);
+    for t in &about_up {
+        info += imu_lsq::turn_information(model, &Matrix3::identity(), t, &noise).unwrap();
+    }
+    let flat = imu_lsq::predicted_std(&info, 1.0).unwrap();
+    assert!(flat.iter().all(|s| *s > 0.99), "{flat:?}");
+}

@@ -27,7 +27,10 @@ pub use faces::{FaceMatch, match_faces};
 use faces::{SixFaces, six_faces};
 pub use gyro_bias::{EarthRateKnowledge, GyroBiasOptions, gyro_bias};
 pub use mp::{MpOptions, mp};
-pub use plan::{DesignCriterion, DesignStep, greedy_design, pose_information, predicted_std};
+pub use plan::{
+    DesignCriterion, DesignStep, Turn, TurnNoise, TurnStep, greedy_design, greedy_turns,
+    pose_information, predicted_std, turn_information,
+};
 pub use rls::{RlsOptions, rls};
 pub(crate) use robust::PoseWeighting;
 pub use robust::{Robust, SampleWeights};

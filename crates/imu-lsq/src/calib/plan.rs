@@ -226,3 +226,247 @@ pub fn greedy_design(
     }
     Ok(steps)
 }
+
+/// A turn between two still poses, as the rotation method ([`crate::gyro_rotations`]) sees
+/// it: from the pose whose up direction is `up_before`, about `axis`, by `angle_rad`
+/// (right-handed, device frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Turn {
+    /// The up direction (unit; the accelerometer's reading direction) before the turn.
+    pub up_before: Vector3<f64>,
+    /// The axis turned about (unit).
+    pub axis: Vector3<f64>,
+    /// The angle, rad.
+    pub angle_rad: f64,
+}
+
+impl Turn {
+    /// The up direction after the turn: gravity stays put in the world, so in the device
+    /// frame it turns the other way, `R(axis, -angle) up`.
+    ///
+    /// ```
+    /// use imu_lsq::Turn;
+    /// use nalgebra::Vector3;
+    /// let t = Turn { up_before: Vector3::z(), axis: Vector3::y(), angle_rad: std::f64::consts::FRAC_PI_2 };
+    /// // Screen up, turned a quarter about the long axis: the left edge is now up.
+    /// assert!((t.up_after() - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
+    /// ```
+    pub fn up_after(&self) -> Vector3<f64> {
+        let r = nalgebra::UnitQuaternion::from_scaled_axis(self.axis.normalize() * self.angle_rad);
+        r.inverse() * self.up_before
+    }
+}
+
+/// The noise and timing a planned turn is predicted with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct TurnNoise {
+    /// Variance of one component of a still pose's up direction (the accelerometer's sample
+    /// variance over `g^2 N`).
+    pub direction_variance: f64,
+    /// The gyroscope's white noise, rad/s per sample.
+    pub gyro_std_radps: f64,
+    /// The gyroscope's sample rate, Hz.
+    pub rate_hz: f64,
+    /// How fast the device is turned, rad/s.
+    pub turn_rate_radps: f64,
+}
+
+impl TurnNoise {
+    /// Noise of a phone: accelerometer `accel_std` (m/s^2 per sample) over `samples` per
+    /// pose at gravity `g`, gyroscope `gyro_std` (rad/s per sample) at `rate_hz`, turned at
+    /// 1 rad/s.
+    pub fn new(accel_std: f64, samples: usize, g: f64, gyro_std: f64, rate_hz: f64) -> Self {
+        Self {
+            direction_variance: accel_std * accel_std / (g * g * samples.max(1) as f64),
+            gyro_std_radps: gyro_std,
+            rate_hz,
+            turn_rate_radps: 1.0,
+        }
+    }
+
+    /// Variance of one component of a turn's residual `D^T u_before - u_after`: both poses'
+    /// directions, and the angle the gyroscope's noise integrates to over the turn
+    /// (`sigma_g^2 T / rate`).
+    fn residual_variance(&self, angle_rad: f64) -> f64 {
+        let t = angle_rad.abs() / self.turn_rate_radps;
+        2.0 * self.direction_variance + self.gyro_std_radps.powi(2) * t / self.rate_hz
+    }
+}
+
+/// The information `J^T J / sigma^2` one turn adds to the rotation method's estimate of
+/// the gyroscope's `M` entries (`u x u`, `u` = 6 for the 9-parameter model, 9 for the
+/// 12-parameter), at the gyroscope `m` (the identity for a nominal one). The Jacobian is
+/// [`crate::gyro_rotations`]' own, of a turn simulated at a constant rate.
+///
+/// ```
+/// use imu_lsq::{turn_information, Turn, TurnNoise};
+/// use imu_model::ErrorModel;
+/// use nalgebra::{Matrix3, Vector3};
+/// let noise = TurnNoise::new(0.01, 500, 9.81, 0.003, 100.0);
+/// let ideal = Matrix3::identity();
+/// let info = |axis| {
+///     let t = Turn { up_before: Vector3::z(), axis, angle_rad: 1.5708 };
+///     turn_information(ErrorModel::NineParam, &ideal, &t, &noise).unwrap()
+/// };
+/// // Lying flat and turned about the vertical, gravity stays where it was whatever the
+/// // gyroscope's z axis reads: nothing learnt. Tipped over about x, the x scale is seen.
+/// let (about_up, about_x) = (info(Vector3::z()), info(Vector3::x()));
+/// assert!(about_up.abs().max() < 1e-6 * about_x[(0, 0)]);
+/// assert!(about_x[(0, 0)] > 0.0);
+/// ```
+pub fn turn_information(
+    model: ErrorModel,
+    m: &Matrix3<f64>,
+    turn: &Turn,
+    noise: &TurnNoise,
+) -> Result<DMatrix<f64>, LsqError> {
+    let pos = super::rotations::m_positions(model);
+    if pos.is_empty() {
+        return Err(LsqError::InvalidOption(
+            "the rotation method estimates scale and misalignment: use the 9- or 12-parameter model".into(),
+        ));
+    }
+    let ok = |v: f64| v > 0.0 && v.is_finite();
+    if !(ok(noise.rate_hz)
+        && ok(noise.turn_rate_radps)
+        && noise.direction_variance >= 0.0
+        && noise.gyro_std_radps >= 0.0
+        && turn.angle_rad.is_finite()
+        && turn.angle_rad != 0.0
+        && ok(turn.axis.norm())
+        && ok(turn.up_before.norm()))
+    {
+        return Err(LsqError::InvalidOption(format!(
+            "a planned turn needs an axis, a non-zero angle, an up direction and positive rates: {turn:?}, {noise:?}"
+        )));
+    }
+    let axis = turn.axis.normalize();
+    let duration = turn.angle_rad.abs() / noise.turn_rate_radps;
+    let n = ((duration * noise.rate_hz).ceil() as usize).max(2) + 1;
+    let dt_ns = duration * 1e9 / (n - 1) as f64;
+    let w = axis * (turn.angle_rad.signum() * noise.turn_rate_radps);
+    let reading = m * w;
+    let pair = super::RotationPair {
+        before: turn.up_before.normalize(),
+        after: Turn {
+            up_before: turn.up_before.normalize(),
+            axis,
+            angle_rad: turn.angle_rad,
+        }
+        .up_after(),
+        timestamps_ns: (0..n).map(|i| (i as f64 * dt_ns).round() as i64).collect(),
+        samples: vec![reading; n],
+    };
+    let x: Vec<f64> = pos.iter().map(|(r, c)| m[(*r, *c)]).collect();
+    let j = super::rotations::jacobian(std::slice::from_ref(&pair), &x, &pos, &Vector3::zeros())
+        .ok_or(LsqError::NonFinite("Jacobian of a planned turn"))?;
+    let var = noise.residual_variance(turn.angle_rad);
+    if !ok(var) {
+        return Err(LsqError::InvalidOption(
+            "a planned turn needs some noise (accelerometer or gyroscope) to weigh it".into(),
+        ));
+    }
+    Ok(j.transpose() * j / var)
+}
+
+/// One turn of a [`greedy_turns`] sequence and the predicted std of every `M` entry after
+/// it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TurnStep {
+    /// The turn.
+    pub turn: Turn,
+    /// Predicted std of each `M` entry after it (with those before), in the order of the
+    /// model's parameters from the fourth on.
+    pub std: Vec<f64>,
+}
+
+/// Up to `count` turns for the rotation method, each starting where the one before ended
+/// (the first at `start_up`), chosen greedily among quarter and half turns about the device
+/// axes x, y, z: D-optimal, or the smallest worst std/target with
+/// [`DesignCriterion::WorstStd`] (one target per `M` entry). Stops early once `stop` holds
+/// for the predicted stds. The prior is the same weak one as [`greedy_design`]'s.
+///
+/// ```
+/// use imu_lsq::{greedy_turns, DesignCriterion, TurnNoise};
+/// use imu_model::ErrorModel;
+/// use nalgebra::{Matrix3, Vector3};
+/// let noise = TurnNoise::new(0.01, 500, 9.81, 0.003, 100.0);
+/// let plan = greedy_turns(ErrorModel::NineParam, &Matrix3::identity(), &Vector3::z(), 8,
+///     &noise, &DesignCriterion::DOptimal, |_| false).unwrap();
+/// assert_eq!(plan.len(), 8);
+/// // Every axis turned about at least once: every scale determined.
+/// for a in 0..3 {
+///     assert!(plan.iter().any(|s| s.turn.axis[a].abs() > 0.5));
+/// }
+/// assert!(plan[7].std.iter().all(|s| *s < 5e-3));
+/// ```
+pub fn greedy_turns(
+    model: ErrorModel,
+    m: &Matrix3<f64>,
+    start_up: &Vector3<f64>,
+    count: usize,
+    noise: &TurnNoise,
+    criterion: &DesignCriterion,
+    stop: impl Fn(&[f64]) -> bool,
+) -> Result<Vec<TurnStep>, LsqError> {
+    let u = super::rotations::m_positions(model).len();
+    if let DesignCriterion::WorstStd(t) = criterion
+        && (t.len() != u || t.iter().any(|v| v.is_nan() || *v <= 0.0 || v.is_infinite()))
+    {
+        return Err(LsqError::InvalidOption(format!(
+            "the worst-std criterion needs {u} positive targets (one per M entry), got {t:?}"
+        )));
+    }
+    let prior = DMatrix::<f64>::identity(u, u);
+    let mut n = DMatrix::<f64>::zeros(u, u);
+    let mut up = start_up
+        .try_normalize(f64::MIN_POSITIVE)
+        .ok_or_else(|| LsqError::InvalidOption("the first pose needs an up direction".into()))?;
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let mut steps = Vec::new();
+    for _ in 0..count {
+        // (worst std/target, log det, turn, information) of every candidate.
+        let mut scored: Vec<(f64, f64, Turn, DMatrix<f64>)> = Vec::new();
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            for angle in [quarter, -quarter, 2.0 * quarter] {
+                let turn = Turn {
+                    up_before: up,
+                    axis,
+                    angle_rad: angle,
+                };
+                let info = &n + turn_information(model, m, &turn, noise)?;
+                let log_det = crate::dense::spd_log_det(&(&info + &prior))
+                    .ok_or(LsqError::NonFinite("the planned information"))?;
+                let worst = match criterion {
+                    DesignCriterion::DOptimal => 0.0,
+                    DesignCriterion::WorstStd(t) => predicted_std(&info, 1.0)?
+                        .iter()
+                        .zip(t)
+                        .map(|(s, t)| s / t)
+                        .fold(0.0, f64::max),
+                };
+                scored.push((worst, log_det, turn, info));
+            }
+        }
+        // The smallest worst ratio; among turns that tie on it (no single turn lowers the
+        // worst std while several entries are still undetermined), the largest determinant.
+        let least = scored.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
+        let Some((_, _, turn, info)) = scored
+            .into_iter()
+            .filter(|s| s.0 <= least * (1.0 + 1e-6))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            break;
+        };
+        n = info;
+        up = turn.up_after();
+        let std = predicted_std(&n, 1.0)?;
+        let done = stop(&std);
+        steps.push(TurnStep { turn, std });
+        if done {
+            break;
+        }
+    }
+    Ok(steps)
+}

@@ -89,7 +89,7 @@ pub fn integrate(
     UnitQuaternion::new_normalize(q)
 }
 
-fn m_positions(model: ErrorModel) -> Vec<(usize, usize)> {
+pub(crate) fn m_positions(model: ErrorModel) -> Vec<(usize, usize)> {
     (3..model.param_count())
         .filter_map(ErrorModel::m_position)
         .collect()
@@ -116,7 +116,7 @@ fn residuals(
     Some(out)
 }
 
-fn jacobian(
+pub(crate) fn jacobian(
     pairs: &[RotationPair],
     x: &[f64],
     pos: &[(usize, usize)],
