@@ -246,13 +246,23 @@ fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
 /// let log = read_log_text("-", "0 0 0 9.8\n1 0 0 9.8\n", Format::Text { spec, rate_hz: None })?;
 /// assert_eq!(log.streams[&StreamKind::Accelerometer].timestamps_ns[1], 1_000_000_000);
 /// assert!(read_log_text("-", "", Format::Oars).is_err());
+/// let e = read_log_text("-", "0 0 0 9.8\n", Format::Auto).unwrap_err();
+/// assert!(e.to_string().contains("--columns"), "{e}");
 /// # Ok::<(), imu_io_oars::IoError>(())
 /// ```
 pub fn read_log_text(name: impl AsRef<Path>, text: &str, format: Format) -> Result<Log, IoError> {
     let path = name.as_ref();
     let mut log = match &format {
         Format::Text { spec, rate_hz } => text::read_text_columns(path, text, spec, *rate_hz)?,
-        Format::Auto => auto_text(path, text)?,
+        Format::Auto => match auto_text(path, text) {
+            Err(IoError::NotSqlite(_)) => {
+                return Err(IoError::Unusable(format!(
+                    "{}: no header line names the columns (such as `t,ax,ay,az`): give the columns (--columns t,ax,ay,az)",
+                    path.display()
+                )));
+            }
+            r => r?,
+        },
         Format::GnssLogger => csvlike::read_gnsslogger_text(path, text)?,
         _ => {
             return Err(IoError::Unusable(format!(
