@@ -35,6 +35,17 @@ pub enum LsqError {
         /// Number of unknowns.
         unknowns: usize,
     },
+    /// As many pose means as unknowns: the fit would have no redundancy, so no sigma0 to
+    /// scale its covariance and no test that could catch a bad pose.
+    #[error(
+        "{poses} pose means for {unknowns} unknowns: the fit has no redundancy (no sigma0, no test of any pose); record at least one more attitude, or fit the samples (raw input)"
+    )]
+    NoRedundancy {
+        /// Poses used.
+        poses: usize,
+        /// Unknowns of the model.
+        unknowns: usize,
+    },
     /// Too few (distinct) poses for the model.
     #[error("{got} {} poses given, but {needed} are needed for this model: record more attitudes (a cube has 26: faces, edges and corners)", if *distinct { "distinct" } else { "static" })]
     TooFewPoses {

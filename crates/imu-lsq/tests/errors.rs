@@ -206,3 +206,35 @@ fn robust_weights_keep_the_errors_typed() {
     let err = mp(&single, &s, &MpOptions::default()).unwrap_err();
     assert!(matches!(err, LsqError::InvalidOption(_)), "{err}");
 }
+
+/// As many pose means as unknowns: no redundancy, refused with the reason (it used to come
+/// out as a non-finite covariance); one pose more fits, and the samples of the same nine
+/// poses fit too (their redundancy is in the samples).
+#[test]
+fn exactly_as_many_pose_means_as_unknowns_is_refused_by_name() {
+    let mut rng = rng(11);
+    let truth = phone_truth(ErrorModel::NineParam);
+    let dirs = random_directions(&mut rng, 10);
+    let p = poses(&mut rng, &truth, &dirs, G, 200, 0.01);
+    let s = Setup::new(SensorKind::Accelerometer, G);
+    let err = mp(&p[..9], &s, &MpOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LsqError::NoRedundancy {
+                poses: 9,
+                unknowns: 9
+            }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .contains("record at least one more attitude")
+    );
+    let ten = mp(&p, &s, &MpOptions::default()).unwrap();
+    assert_eq!(ten.redundancy, 1);
+    let mut raw = Setup::new(SensorKind::Accelerometer, G);
+    raw.input = InputKind::Raw;
+    assert!(mp(&p[..9], &raw, &MpOptions::default()).is_ok());
+}

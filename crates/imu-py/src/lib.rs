@@ -71,9 +71,9 @@ fn py_err(e: CalibrateError) -> PyErr {
     match &e {
         CalibrateError::NoPoses { .. } => NotEnoughPosesError::new_err(msg),
         CalibrateError::Lsq(l) => match l {
-            LsqError::TooFewPoses { .. } | LsqError::RankDeficient { .. } => {
-                NotEnoughPosesError::new_err(msg)
-            }
+            LsqError::TooFewPoses { .. }
+            | LsqError::RankDeficient { .. }
+            | LsqError::NoRedundancy { .. } => NotEnoughPosesError::new_err(msg),
             LsqError::NotConverged { .. } | LsqError::NonFinite(..) => {
                 NotConvergedError::new_err(msg)
             }

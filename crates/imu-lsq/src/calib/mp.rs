@@ -319,6 +319,12 @@ pub fn mp(
         }
     }
     let adj = &sol.adjustment;
+    if adj.redundancy == 0 && matches!(conditions.source, Source::Means(_)) {
+        return Err(LsqError::NoRedundancy {
+            poses: used.len(),
+            unknowns: u,
+        });
+    }
     for c in &adj.unobservable {
         warnings.push(Warning::Unobservable {
             combination: describe_combination(c, model.param_names()),
