@@ -38,7 +38,7 @@
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
 //! ```
 
-use imu_io_oars::{ExclusionReason, merged_spans};
+use imu_io_oars::ExclusionReason;
 use imu_model::SensorKind;
 use imu_model::nalgebra::Vector3;
 
@@ -160,7 +160,6 @@ impl PoseWatcher {
         let secs = |t: i64| (t - origin) as f64 * 1e-9;
         let seg = &rec.analysis.segmentation;
         let excluded = &rec.analysis.excluded;
-        let excluded_spans = merged_spans(excluded);
         let cos_tol = o.same_attitude_deg.to_radians().cos();
         let mut holds: Vec<HoldSpans> = Vec::new();
         for &(a, b) in &seg.accel_still_spans {
@@ -237,13 +236,8 @@ impl PoseWatcher {
             let segments: Vec<_> = seg
                 .accel_segments
                 .iter()
+                // The detector has cut the excluded stretches out of its segments already.
                 .filter(|s| s.start_ns <= end && s.end_ns >= start)
-                .filter(|s| {
-                    // Not in an excluded stretch (the detector cut those out already).
-                    !excluded_spans
-                        .iter()
-                        .any(|(a, b)| *a <= s.start_ns && *b >= s.end_ns)
-                })
                 .collect();
             if segments.is_empty() {
                 let longest = h.spans.iter().map(|(a, b)| b - a).max().unwrap_or(0);
