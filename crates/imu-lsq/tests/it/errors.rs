@@ -1,6 +1,6 @@
 //! Bad input gives typed errors with clear messages, never a panic or a NaN.
 
-mod common;
+use crate::common;
 
 use common::*;
 use imu_lsq::{

@@ -1,6 +1,6 @@
 //! End-to-end tests of the built `imu-calib` binary on the shipped example logs.
 
-mod common;
+use crate::common;
 use common::fits;
 use std::path::PathBuf;
 

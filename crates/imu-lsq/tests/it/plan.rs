@@ -1,7 +1,7 @@
 //! The planner's predicted stds against the scatter of real MP fits on simulated sessions of
 //! the planned design (Monte Carlo: the independent truth for a covariance).
 
-mod common;
+use crate::common;
 use common::*;
 use imu_lsq::{DesignCriterion, InputKind, MpOptions, Setup, greedy_design, mp};
 use imu_model::{ErrorModel, SensorKind};

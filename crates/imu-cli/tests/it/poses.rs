@@ -2,7 +2,7 @@
 //! indices) replace the detector's, name the six-position faces by their labels, and are
 //! checked by the detector.
 
-mod common;
+use crate::common;
 use common::fits;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -2,7 +2,7 @@
 //! noise per sample), where the observations' units and the true values' units differ by
 //! the scale: every method must compare and weigh in consistent units.
 
-mod common;
+use crate::common;
 
 use common::{cube_attitudes, pose, rng};
 use imu_lsq::{InputKind, LsqError, MpOptions, RlsOptions, Setup, SpsOptions, mp, rls, sps};

@@ -4,7 +4,7 @@
 //! Earth rate), with random attitudes and headings: the bias always comes out, within its
 //! stated std, and says which estimate it is.
 
-mod common;
+use crate::common;
 
 use common::rng;
 use imu_lsq::{EarthRateKnowledge, GyroBiasOptions, InputKind, Setup, Warning, gyro_bias};

@@ -2,7 +2,7 @@
 //! rewritten in g and deg/s (and raw-count-like values) must give the SI results when
 //! declared, and a clear refusal naming the likely unit when not.
 
-mod common;
+use crate::common;
 use common::fits;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,7 +1,7 @@
 //! Each method recovers a known synthetic truth within a few reported standard deviations,
 //! and the reported standard deviations match the scatter over many seeds.
 
-mod common;
+use crate::common;
 
 use common::*;
 use imu_lsq::{

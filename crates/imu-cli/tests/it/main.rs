@@ -1,0 +1,10 @@
+//! End-to-end tests of the `imu-calib` binary, one test binary (one link) with a module a subject.
+
+mod cli;
+mod common;
+mod files;
+mod follow;
+mod hostile;
+mod json_schema;
+mod poses;
+mod units;

@@ -1,0 +1,10 @@
+//! The estimators' behaviour against known truth and references, one test binary (one link) with a module a subject.
+
+mod common;
+mod errors;
+mod gyro_bias;
+mod plan;
+mod properties;
+mod raw_counts;
+mod reference;
+mod synthetic;
