@@ -259,7 +259,8 @@ pub enum Warning {
         /// The model asked for.
         model: ErrorModel,
     },
-    /// A pose's mean covariance was singular and was regularised.
+    /// A pose's mean covariance was singular (an axis read one value throughout): that
+    /// direction was given one sample's variance of the pose's noisiest axis.
     CovarianceRegularised {
         /// The pose's label.
         label: String,
@@ -359,7 +360,7 @@ impl fmt::Display for Warning {
             ),
             Self::CovarianceRegularised { label } => write!(
                 f,
-                "pose `{label}`: the covariance of its mean was singular (quantised or stuck axis) and was regularised"
+                "pose `{label}`: the covariance of its mean was singular (a stuck or coarsely quantised axis); that axis is weighted as one reading of the noisiest axis, since averaging does not make it more precise"
             ),
             Self::ModelMisfit { sigma0, p_value } => write!(
                 f,
@@ -673,7 +674,16 @@ pub(crate) fn mean_observation(
         (eig.min(), eig.max())
     };
     if lo <= 1e-10 * hi {
-        c += Matrix3::identity() * (1e-6 * trace / 3.0).max(hi * 1e-10);
+        // An axis that reads one value throughout (stuck, or quantised coarser than its
+        // noise) is not made more precise by averaging: its mean is as uncertain as one
+        // reading. Each such direction gets one sample's variance of the noisiest axis.
+        let one_sample = st.covariance.symmetric_eigenvalues().max();
+        let eig = c.symmetric_eigen();
+        let floor = 1e-10 * eig.eigenvalues.max();
+        let values = eig
+            .eigenvalues
+            .map(|l| if l <= floor { one_sample.max(l) } else { l });
+        c = eig.eigenvectors * Matrix3::from_diagonal(&values) * eig.eigenvectors.transpose();
         warnings.push(Warning::CovarianceRegularised {
             label: label.to_string(),
         });

@@ -55,9 +55,13 @@ fn constant_pose_in_md_is_an_error_not_an_infinite_weight() {
 fn one_stuck_axis_is_regularised_with_a_warning() {
     let mut rng = rng(3);
     let truth = phone_truth(ErrorModel::NineParam);
-    let mut p = poses(&mut rng, &truth, &cube_attitudes(), G, 10, 0.01);
-    let z = p[5].samples[0].z;
-    for s in &mut p[5].samples {
+    let dirs = cube_attitudes();
+    let mut p = poses(&mut rng, &truth, &dirs, G, 10, 0.01);
+    // The stuck axis is the one gravity lies along in pose 13 (screen up): there it is the
+    // whole of the pose's condition.
+    assert_eq!(dirs[13], Vector3::z());
+    let z = p[13].samples[0].z;
+    for s in &mut p[13].samples {
         s.z = z;
     }
     let res = mp(
@@ -69,9 +73,27 @@ fn one_stuck_axis_is_regularised_with_a_warning() {
     assert!(
         res.warnings
             .iter()
-            .any(|w| matches!(w, Warning::CovarianceRegularised { label } if label == "pose 5"))
+            .any(|w| matches!(w, Warning::CovarianceRegularised { label } if label == "pose 13"))
     );
-    assert!(res.std.iter().all(|s| s.is_finite()));
+    // The stuck axis must not turn one reading into a near-infinite weight: the weights stay
+    // honest (the global test accepts sigma0) and the estimate lies within its a-priori
+    // stds of the truth, as with a healthy pose. (The stated stds are scaled by sigma0, so
+    // a dishonest weight would widen them: they are no measure here.)
+    let test = res.variance_test.expect("MD weights are absolute");
+    assert!(
+        test.p_value > 1e-3 && test.p_value_lower > 1e-3,
+        "sigma0 {}: the regularised pose's weight is not honest ({test:?})",
+        res.sigma0
+    );
+    let truth = truth.params(ErrorModel::NineParam).unwrap();
+    for (i, ((name, est, _), tru)) in res.named().into_iter().zip(&truth).enumerate() {
+        let prior_std = (res.covariance[(i, i)] / (res.sigma0 * res.sigma0)).sqrt();
+        assert!(
+            (est - tru).abs() <= Z_1E5 * prior_std,
+            "{name}: {est} vs truth {tru} ({:.2} a-priori std)",
+            (est - tru) / prior_std
+        );
+    }
 }
 
 #[test]
