@@ -14,7 +14,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use imu_model::nalgebra::Rotation3;
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand_chacha::ChaCha12Rng;
 use serde_json::json;
 use synth::{Faults, Scenario, SensorSim, Site};
 
@@ -228,7 +228,7 @@ fn attitudes(
     scenario: &str,
     poses: usize,
     level_deg: f64,
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
 ) -> Result<Vec<Rotation3<f64>>> {
     let faces: Vec<Rotation3<f64>> = (0..6)
         .map(|k| synth::face_attitude(k / 2, if k % 2 == 0 { 1.0 } else { -1.0 }))
@@ -340,7 +340,7 @@ fn synth_cmd(args: &SynthArgs) -> Result<()> {
     let poses = args
         .poses
         .unwrap_or(if scenario == "check" { 6 } else { 18 });
-    let mut rng = StdRng::seed_from_u64(args.seed ^ 0x5eed);
+    let mut rng = ChaCha12Rng::seed_from_u64(args.seed ^ 0x5eed);
     let sc = Scenario {
         attitudes: attitudes(scenario, poses, args.level_deg, &mut rng)?,
         still_s: args.still,
@@ -378,7 +378,7 @@ fn synth_cmd(args: &SynthArgs) -> Result<()> {
 /// rows; and a check log of six random attitudes.
 fn example() -> Result<()> {
     let dir = root().join("fixtures");
-    let mut rng = StdRng::seed_from_u64(2026);
+    let mut rng = ChaCha12Rng::seed_from_u64(2026);
     let sc = Scenario {
         attitudes: attitudes("session", 18, 0.3, &mut rng)?,
         still_s: 5.0,

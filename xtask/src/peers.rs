@@ -16,7 +16,7 @@ use imu_lsq::{InputKind, MpOptions, Setup, SpsOptions};
 use imu_model::nalgebra::{Matrix3, Rotation3, Vector3};
 use imu_model::{Calibration, ErrorModel, SensorKind, SpsFace, StaticPose};
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 use serde_json::Value;
 
@@ -134,7 +134,7 @@ fn phone_truth(model: ErrorModel) -> Result<Calibration> {
 }
 
 fn noisy_pose(
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     label: String,
     truth: &Calibration,
     dir: &Vector3<f64>,
@@ -153,7 +153,7 @@ fn noisy_pose(
 /// 23 random attitudes of the 9-parameter phone, `per_pose` samples each.
 fn mp_poses(seed: u64, per_pose: usize) -> Result<(Vec<StaticPose>, Vec<f64>)> {
     let truth = phone_truth(ErrorModel::NineParam)?;
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let n = Normal::new(0.0, 1.0)?;
     let p = (0..23)
         .map(|k| {
@@ -368,7 +368,7 @@ fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
 /// one -360 deg turn about each axis, deg/s).
 fn ferraris_session(seed: u64, level_deg: f64, n: usize) -> Result<(Vec<StaticPose>, Value)> {
     let truth = phone_truth(ErrorModel::TwelveParam)?;
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let tilt = Normal::new(0.0, level_deg.to_radians().max(1e-300))?;
     let poses: Vec<StaticPose> = SpsFace::ALL
         .iter()

@@ -1,6 +1,6 @@
 //! `cargo xtask report`: the methods on simulated sessions with known truth, and on the real
 //! imu_tk session, written to `docs/report.md`. Deterministic: the same settings give the
-//! same text, which `tests/report.rs` checks against the committed file.
+//! same text, which `tests/it/report.rs` checks against the committed file.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -14,7 +14,7 @@ use imu_model::nalgebra::Matrix3;
 use imu_model::{ErrorModel, SensorKind, StaticPose};
 use imu_wavelet::{DenoiseOptions, denoise_xyz};
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand_chacha::ChaCha12Rng;
 
 use crate::synth::{self, Faults, Scenario};
 
@@ -47,7 +47,7 @@ struct Session {
 }
 
 fn session(seed: u64, level_deg: f64) -> Result<Session> {
-    let mut rng = StdRng::seed_from_u64(seed ^ 0x5eed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed ^ 0x5eed);
     let sc = Scenario {
         attitudes: crate::attitudes("session", 18, level_deg, &mut rng)?,
         still_s: 6.0,
@@ -444,7 +444,7 @@ fn planner(out: &mut String, st: &Settings) -> Result<()> {
         "| design | poses | predicted std: bias | scale | misalignment | observed / predicted: bias | scale | misalignment |"
     )?;
     writeln!(out, "|---|---|---|---|---|---|---|---|")?;
-    let mut rng = StdRng::seed_from_u64(st.seed ^ 0x91a0);
+    let mut rng = ChaCha12Rng::seed_from_u64(st.seed ^ 0x91a0);
     let noise = Normal::new(0.0, sigma)?;
     let unit = Normal::new(0.0, 1.0)?;
     let mut setup = Setup::new(SensorKind::Accelerometer, g);

@@ -16,8 +16,8 @@
 use imu_io_oars::{Event, EventKind, LocationFix, Log, Stream, StreamKind};
 use imu_model::nalgebra::{Rotation3, Vector3};
 use imu_model::{Calibration, EARTH_RATE_RADPS, ErrorModel};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
@@ -112,7 +112,7 @@ pub fn cube_attitudes() -> Vec<Rotation3<f64>> {
 }
 
 /// Tilts an attitude by a random small rotation of `std_deg` per axis (levelling error).
-pub fn perturb(r: &Rotation3<f64>, std_deg: f64, rng: &mut StdRng) -> Rotation3<f64> {
+pub fn perturb(r: &Rotation3<f64>, std_deg: f64, rng: &mut ChaCha12Rng) -> Rotation3<f64> {
     if std_deg <= 0.0 {
         return *r;
     }
@@ -164,7 +164,7 @@ pub fn duration(sc: &Scenario) -> f64 {
 fn simulate(
     sim: &SensorSim,
     duration_s: f64,
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     f: impl Fn(f64) -> Vector3<f64>,
 ) -> (Vec<i64>, Vec<Vector3<f64>>) {
     let period = 1.0 / sim.rate_hz;
@@ -210,7 +210,7 @@ pub fn simulate_log(
     seed: u64,
 ) -> anyhow::Result<Log> {
     let g = imu_model::normal_gravity_mps2(site.latitude_deg, site.height_m)?;
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let dur = duration(sc);
     let (mut ta, mut va) = simulate(accel, dur, &mut rng, |t| truth_at(sc, site, g, t).0);
     let (tg, vg) = simulate(gyro, dur, &mut rng, |t| truth_at(sc, site, g, t).1);

@@ -457,11 +457,11 @@ impl PoseWeighting {
 mod tests {
     use super::*;
     use rand::SeedableRng;
-    use rand::rngs::StdRng;
+    use rand_chacha::ChaCha12Rng;
     use rand_distr::{Distribution, Normal};
 
     fn gaussian(n: usize, sigma: f64, seed: u64) -> Vec<Vector3<f64>> {
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let d = Normal::new(0.0, sigma).unwrap();
         (0..n)
             .map(|_| {
@@ -596,7 +596,7 @@ mod tests {
         let rho: f64 = 0.998;
         let (mut smooth_named, mut tapped_named) = (0, 0);
         for seed in 0..20 {
-            let mut rng = StdRng::seed_from_u64(seed);
+            let mut rng = ChaCha12Rng::seed_from_u64(seed);
             let mut e = Vector3::zeros();
             let smooth: Vec<Vector3<f64>> = (0..20_000)
                 .map(|_| {

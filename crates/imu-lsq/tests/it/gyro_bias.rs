@@ -10,7 +10,7 @@ use common::rng;
 use imu_lsq::{EarthRateKnowledge, GyroBiasOptions, InputKind, Setup, Warning, gyro_bias};
 use imu_model::{EARTH_RATE_RADPS, SensorKind, StaticPose};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rand::rngs::StdRng;
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 
 const LAT_DEG: f64 = 35.7025;
@@ -18,7 +18,7 @@ const LAT_DEG: f64 = 35.7025;
 /// One still session: `k` random attitudes (uniform rotations, so random headings), the
 /// gyroscope's samples `b + R^T w_n + noise` and the accelerometer's "up" `R^T z`.
 fn session(
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     b: Vector3<f64>,
     sigma: f64,
     samples: usize,
@@ -51,7 +51,7 @@ fn session(
     (poses, ups)
 }
 
-fn random_bias(rng: &mut StdRng, times_earth_rate: f64) -> Vector3<f64> {
+fn random_bias(rng: &mut ChaCha12Rng, times_earth_rate: f64) -> Vector3<f64> {
     let nd = Normal::new(0.0, 1.0).unwrap();
     let d = Vector3::new(nd.sample(rng), nd.sample(rng), nd.sample(rng)).normalize();
     d * times_earth_rate * EARTH_RATE_RADPS

@@ -5,14 +5,14 @@
 
 use imu_model::{Calibration, ErrorModel, SpsFace, StaticPose};
 use nalgebra::{Rotation3, Vector3};
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 
 pub const G: f64 = 9.794263;
 
-pub fn rng(seed: u64) -> StdRng {
-    StdRng::seed_from_u64(seed)
+pub fn rng(seed: u64) -> ChaCha12Rng {
+    ChaCha12Rng::seed_from_u64(seed)
 }
 
 /// Phone-sized truth (biases ~0.1 m/s^2, scale 0.97-1.01, misalignment +-0.03).
@@ -40,7 +40,7 @@ pub fn cube_attitudes() -> Vec<Vector3<f64>> {
 }
 
 /// `n` random unit directions, uniform on the sphere.
-pub fn random_directions(rng: &mut StdRng, n: usize) -> Vec<Vector3<f64>> {
+pub fn random_directions(rng: &mut ChaCha12Rng, n: usize) -> Vec<Vector3<f64>> {
     let nd = Normal::new(0.0, 1.0).unwrap();
     (0..n)
         .map(|_| Vector3::new(nd.sample(rng), nd.sample(rng), nd.sample(rng)).normalize())
@@ -50,7 +50,7 @@ pub fn random_directions(rng: &mut StdRng, n: usize) -> Vec<Vector3<f64>> {
 /// A static pose: `samples` outputs of `truth` for the true value `dir * r`, with white
 /// noise of std `sigma` per axis.
 pub fn pose(
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     label: String,
     truth: &Calibration,
     dir: &Vector3<f64>,
@@ -67,7 +67,7 @@ pub fn pose(
 }
 
 pub fn poses(
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     truth: &Calibration,
     dirs: &[Vector3<f64>],
     r: f64,
@@ -82,7 +82,7 @@ pub fn poses(
 
 /// The six table-2 faces, each tilted by a random levelling error of `level_deg` (std).
 pub fn sps_poses(
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     truth: &Calibration,
     level_deg: f64,
     samples: usize,
@@ -104,7 +104,7 @@ pub fn sps_poses(
 }
 
 /// Draws a value in [lo, hi).
-pub fn uniform(rng: &mut StdRng, lo: f64, hi: f64) -> f64 {
+pub fn uniform(rng: &mut ChaCha12Rng, lo: f64, hi: f64) -> f64 {
     rng.random_range(lo..hi)
 }
 
