@@ -57,4 +57,56 @@ mod tests {
             assert_eq!(out, jobs.iter().map(|j| j * j).collect::<Vec<_>>());
         }
     }
+
+    /// With two threads the two costliest jobs run at the same time: the costliest waits
+    /// (up to a minute) for the second to start, which only another thread can do.
+    #[cfg(feature = "parallel")]
+    #[test]
+    fn two_threads_run_two_jobs_at_once() {
+        use std::sync::Mutex;
+        use std::sync::mpsc::channel;
+        use std::time::Duration;
+        let (started, wait) = channel::<()>();
+        let (started, wait) = (Mutex::new(started), Mutex::new(wait));
+        let jobs = [1u64, 5, 2, 9];
+        let out = super::run(
+            &jobs,
+            Some(2),
+            |j| *j as usize,
+            |j| match j {
+                9 => wait
+                    .lock()
+                    .unwrap()
+                    .recv_timeout(Duration::from_secs(60))
+                    .is_ok(),
+                5 => started.lock().unwrap().send(()).is_ok(),
+                _ => true,
+            },
+        );
+        assert_eq!(
+            out,
+            [true, true, true, true],
+            "the costliest job never saw the second one start"
+        );
+    }
+
+    /// Without the `parallel` feature every job runs on the calling thread, in order.
+    #[cfg(not(feature = "parallel"))]
+    #[test]
+    fn without_threads_jobs_run_in_order_on_the_calling_thread() {
+        use std::sync::Mutex;
+        let me = std::thread::current().id();
+        let seen = Mutex::new(Vec::new());
+        let jobs = [3u64, 1, 2];
+        super::run(
+            &jobs,
+            Some(4),
+            |j| *j as usize,
+            |j| {
+                assert_eq!(std::thread::current().id(), me);
+                seen.lock().unwrap().push(*j);
+            },
+        );
+        assert_eq!(*seen.lock().unwrap(), jobs);
+    }
 }

@@ -9,7 +9,8 @@ use imu_calibrate::imucal::ImucalFerraris;
 use imu_calibrate::kalibr::{KalibrImu, OpenVinsChain, lower_times_rotation};
 use imu_calibrate::nalgebra::{Matrix3, Vector3};
 use imu_calibrate::{
-    Calibration, ErrorModel, InputUnit, Recording, SensorCalibration, SensorKind, Settings, Units,
+    CalibrateError, Calibration, ErrorModel, InputUnit, Recording, SensorCalibration, SensorKind,
+    Settings, Units,
 };
 
 fn fixture(name: &str) -> std::path::PathBuf {
@@ -241,7 +242,11 @@ fn openvins_chain_corrects_readings_as_openvins_does() {
 #[test]
 fn a_mirrored_matrix_has_no_lower_times_rotation() {
     let m = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
-    assert!(lower_times_rotation(&m).is_err());
+    let err = lower_times_rotation(&m).unwrap_err();
+    assert!(
+        matches!(&err, CalibrateError::Format(m) if m.contains("determinant -1.000e0")),
+        "{err}"
+    );
 }
 
 #[test]

@@ -16,8 +16,10 @@ def fixtures() -> pathlib.Path:
 
 @pytest.fixture
 def cli() -> str:
-    """The `imu-calib` binary the Rust tests built (IMU_CALIB_BIN, else target/*/imu-calib)."""
-    for c in [os.environ.get("IMU_CALIB_BIN"), ROOT / "target/debug/imu-calib", ROOT / "target/release/imu-calib"]:
+    """The `imu-calib` binary the Rust tests built: IMU_CALIB_BIN, else debug/ or release/
+    under CARGO_TARGET_DIR (default: the workspace's target/), else one on PATH."""
+    target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target")
+    for c in [os.environ.get("IMU_CALIB_BIN"), target / "debug/imu-calib", target / "release/imu-calib"]:
         if c and pathlib.Path(c).is_file():
             return str(c)
     found = shutil.which("imu-calib")

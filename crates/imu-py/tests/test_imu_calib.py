@@ -3,7 +3,9 @@ numbers to 1e-12), a simulated truth, PyWavelets, allantools and imucal."""
 
 import json
 import math
+import sqlite3
 import subprocess
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -77,12 +79,28 @@ def test_arrays_in_declared_units_recover_a_simulated_truth():
     assert np.abs(np.linalg.norm(corrected, axis=1) - G).mean() < 0.02
 
 
-def test_no_copy_needed_and_both_sensors():
-    t, raw = phone(np.concatenate([FACES, CORNERS]))
+def test_c_contiguous_float64_is_read_in_place_and_both_sensors():
+    """A C-contiguous float64 array reaches the native layer as it lies: calibrating makes no
+    copy of it. numpy's data allocations are traced by tracemalloc (the Rust side's are
+    not); the same arrays in Fortran order, which must be copied, show what a copy costs."""
+    t, raw = phone(np.concatenate([FACES, CORNERS]), still=5000)
     gt = t[::2] + 123
     rng = np.random.default_rng(3)
-    gyro = np.asarray(rng.normal(0, 1e-3, (len(gt), 3)) + [2e-3, -1e-3, 5e-4], order="F")
-    r = imu_calib.calibrate(t, raw, gt, gyro, sensor="gyro")
+    gyro = rng.normal(0, 1e-3, (len(gt), 3)) + [2e-3, -1e-3, 5e-4]
+    assert raw.flags.c_contiguous and gyro.flags.c_contiguous and raw.dtype == gyro.dtype == np.float64
+
+    def calibrate_traced(acc, gyr):
+        tracemalloc.start()
+        try:
+            r = imu_calib.calibrate(t, acc, gt, gyr, sensor="gyro")
+            return r, tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    r, in_place = calibrate_traced(raw, gyro)
+    _, copied = calibrate_traced(np.asfortranarray(raw), np.asfortranarray(gyro))
+    assert copied >= raw.nbytes + gyro.nbytes, (copied, raw.nbytes, gyro.nbytes)
+    assert in_place < gyro.nbytes / 4, f"{in_place} bytes allocated by numpy: an input was copied"
     bias = [r["fits"][0]["parameters"][k] for k in ("bx", "by", "bz")]
     np.testing.assert_allclose(bias, [2e-3, -1e-3, 5e-4], atol=5e-5)
 
@@ -180,10 +198,27 @@ def test_bad_input_raises_the_typed_exception():
 
 
 def test_read_log_and_calibration_files(fixtures, tmp_path):
-    log = imu_calib.read_log(fixtures / "example.sqlite")
+    path = fixtures / "example.sqlite"
+    log = imu_calib.read_log(path)
     acc = log["streams"]["accelerometer"]
     assert acc["t"].dtype == np.int64 and acc["values"].shape == (len(acc["t"]), 3)
-    assert log["location"] and log["findings"]
+    # The same rows as Python's own sqlite3 reads from the file, less the rows the reader
+    # says it dropped: those with a non-finite value and those repeating a timestamp.
+    with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
+        rows = db.execute("SELECT timestamp_ns, x, y, z FROM accelerometer ORDER BY rowid").fetchall()
+        fixes = db.execute("SELECT timestamp_ns, latitude_deg, longitude_deg, altitude_m FROM location").fetchall()
+    finite = [r for r in rows if all(v is not None and math.isfinite(v) for v in r[1:])]
+    kept, seen = [], set()
+    for r in sorted(finite, key=lambda r: r[0]):
+        if r[0] not in seen:
+            seen.add(r[0])
+            kept.append(r)
+    assert len(rows) - len(finite) == 3 and len(finite) - len(kept) == 2
+    np.testing.assert_array_equal(acc["t"], [r[0] for r in kept])
+    np.testing.assert_array_equal(acc["values"], [r[1:] for r in kept])
+    said = " ".join(str(f) for f in log["findings"])
+    assert "3 rows with NaN/inf/NULL values dropped" in said and "2 rows repeating a timestamp dropped" in said, said
+    assert [tuple(f) for f in log["location"]] == [tuple(f) for f in fixes]
     old = imu_calib.read_calibration(fixtures / "calibration/v1-accel.json")
     assert old["format_version"] == 2 and old["accelerometer"]["model"] == "9"
     imu_calib.write_calibration(old, tmp_path / "dev.json")

@@ -84,6 +84,11 @@ fn stderr(o: &Output) -> String {
 /// Runs a command that may succeed or fail, and checks the promises either way; `outputs`
 /// are the files it may create. Returns the exit code.
 fn check_run(s: &Scratch, args: &[&str], outputs: &[&str]) -> i32 {
+    check_run_output(s, args, outputs).0
+}
+
+/// [`check_run`], also returning the command's standard error.
+fn check_run_output(s: &Scratch, args: &[&str], outputs: &[&str]) -> (i32, String) {
     let before = s.snapshot();
     let o = s.run(args);
     let code = o.status.code().unwrap_or(-1);
@@ -122,14 +127,12 @@ fn check_run(s: &Scratch, args: &[&str], outputs: &[&str]) -> i32 {
             "{err}"
         );
     }
-    code
+    (code, err)
 }
 
 /// A failure with one clear line that contains `needle`.
 fn check_fails(s: &Scratch, args: &[&str], needle: &str) {
-    let code = check_run(s, args, &[]);
-    let o = s.run(args);
-    let err = stderr(&o);
+    let (code, err) = check_run_output(s, args, &[]);
     assert!(
         code == 1 || code == 2,
         "{args:?}: exit {code}, expected a failure"

@@ -310,13 +310,21 @@ mod tests {
         };
         let mut s = Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS);
         s.model = ErrorModel::NineParam;
-        assert!(gyro_bias(&p, &s, &know, &GyroBiasOptions::default()).is_err());
+        let err = gyro_bias(&p, &s, &know, &GyroBiasOptions::default()).unwrap_err();
+        assert!(
+            matches!(&err, LsqError::InvalidOption(m) if m.contains("bias-only model")),
+            "{err}"
+        );
         let s = Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS);
         let short = EarthRateKnowledge {
             latitude_deg: Some(100.0),
             up: vec![None; 3],
             ..Default::default()
         };
-        assert!(gyro_bias(&p, &s, &short, &GyroBiasOptions::default()).is_err());
+        let err = gyro_bias(&p, &s, &short, &GyroBiasOptions::default()).unwrap_err();
+        assert!(
+            matches!(&err, LsqError::InvalidOption(m) if m.contains("latitude 100")),
+            "{err}"
+        );
     }
 }

@@ -5,7 +5,8 @@ use crate::common;
 
 use common::*;
 use imu_lsq::{
-    InputKind, LsqError, MpOptions, RlsOptions, Setup, SpsOptions, Warning, mp, rls, sps,
+    InputKind, LsqError, MpOptions, PARALLEL_MIN_OBSERVATIONS, RlsOptions, Setup, SpsOptions,
+    Warning, mp, rls, sps,
 };
 use imu_model::{EARTH_RATE_RADPS, ErrorModel, SensorKind};
 
@@ -822,7 +823,11 @@ fn mp_rd_is_bitwise_the_same_on_any_number_of_threads() {
     let mut rng = rng(606);
     let truth = phone_truth(ErrorModel::NineParam);
     let dirs = random_directions(&mut rng, 23);
-    let p = poses(&mut rng, &truth, &dirs, G, 1000, 0.01);
+    // A quarter more samples than the passes need before they use threads at all, so the
+    // test keeps testing threads whatever the threshold is.
+    let per_pose = (PARALLEL_MIN_OBSERVATIONS * 5 / 4).div_ceil(dirs.len());
+    assert!(per_pose * dirs.len() > PARALLEL_MIN_OBSERVATIONS);
+    let p = poses(&mut rng, &truth, &dirs, G, per_pose, 0.01);
     let s = setup(ErrorModel::NineParam, InputKind::Raw);
     let fit = |threads: usize| {
         let mut o = MpOptions::default();
