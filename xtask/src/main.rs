@@ -1,6 +1,6 @@
 //! `cargo xtask`: maintainers' tasks for imu-calib.
 //!
-//! Run `cargo xtask --help` for the list (and `cargo xtask TASK --help` for a task's flags). The tidy checks live in `tests/tidy.rs` and run with
+//! Run `cargo xtask --help` for the list (and `cargo xtask TASK --help` for a task's flags). The tidy checks live in `tests/it/tidy.rs` and run with
 //! `cargo test`.
 
 mod peers;
@@ -44,6 +44,11 @@ enum Task {
     /// Regenerate the reference fixtures under fixtures/ (needs python3 with numpy, scipy,
     /// PyWavelets, imucal).
     Fixtures,
+    /// Before a release: every library crate packaged and built as crates.io builds it
+    /// (`cargo publish --workspace --dry-run` in a fresh target directory) and the Python
+    /// wheel built in release (needs maturin on PATH). Takes several minutes; `.ci/run` runs
+    /// the quick part (`cargo package --no-verify`) on every change.
+    ReleaseCheck,
 }
 
 /// The scenarios of `synth`.
@@ -161,6 +166,7 @@ fn main() -> Result<()> {
         Task::Example => example(),
         Task::Peers => peers::run(&root()),
         Task::Report(a) => report_cmd(&a),
+        Task::ReleaseCheck => release_check(),
         Task::Fixtures => {
             for s in [
                 "fixtures/gauss_helmert/generate.py",
@@ -173,6 +179,51 @@ fn main() -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Runs `cargo` (or another program) in the workspace root, failing on a non-zero exit.
+fn run(program: &str, args: &[&str]) -> Result<()> {
+    println!("== {program} {}", args.join(" "));
+    let status = Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .status()
+        .with_context(|| format!("running {program}: is it on PATH?"))?;
+    if !status.success() {
+        bail!("{program} {} failed ({status})", args.join(" "));
+    }
+    Ok(())
+}
+
+fn release_check() -> Result<()> {
+    // A target directory of its own, new each time: cargo extracts the packaged crates from
+    // a temporary registry under it into CARGO_HOME, keyed by that registry's path, and
+    // never extracts them again, so a path used before would verify an earlier packaging.
+    let target = tempfile::tempdir()?;
+    let target_dir = target.path().to_string_lossy().into_owned();
+    run(
+        "cargo",
+        &[
+            "publish",
+            "--workspace",
+            "--dry-run",
+            "--target-dir",
+            &target_dir,
+        ],
+    )?;
+    run(
+        "maturin",
+        &[
+            "build",
+            "--release",
+            "--manifest-path",
+            "crates/imu-py/Cargo.toml",
+            "--out",
+            &format!("{target_dir}/wheels"),
+        ],
+    )?;
+    println!("release check passed");
+    Ok(())
 }
 
 fn report_cmd(args: &ReportArgs) -> Result<()> {

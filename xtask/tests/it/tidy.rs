@@ -144,3 +144,66 @@ fn crate_dependencies_point_one_way() {
         }
     }
 }
+
+/// A library crate's code includes no file from outside its own folder, except in a
+/// `#[cfg(doctest)]` item (doctests run from the workspace, never from the package). CI
+/// packages the crates without building them (`cargo package --no-verify`); this is the
+/// failure a build of the package alone would catch that the file list does not.
+#[test]
+fn library_code_includes_only_files_of_its_own_package() {
+    let root = workspace_root();
+    let mut offenders = Vec::new();
+    let mut includes = 0;
+    for krate in [
+        "imu-model",
+        "imu-wavelet",
+        "imu-lsq",
+        "imu-io-oars",
+        "imu-allan",
+        "imu-plot",
+        "imu-calibrate",
+        "imu-cli",
+    ] {
+        let dir = root.join("crates").join(krate);
+        let mut files = Vec::new();
+        rust_files(&dir.join("src"), &mut files);
+        for f in files {
+            let text = fs::read_to_string(&f).unwrap_or_default();
+            let lines: Vec<&str> = text.lines().collect();
+            for (i, line) in lines.iter().enumerate() {
+                for mac in ["include_str!(\"", "include_bytes!(\"", "include!(\""] {
+                    let Some(at) = line.find(mac) else { continue };
+                    includes += 1;
+                    let rel = &line[at + mac.len()..];
+                    let rel = &rel[..rel.find('"').unwrap_or(rel.len())];
+                    let target = f.parent().unwrap().join(rel);
+                    let inside = fs::canonicalize(&target)
+                        .map(|t| t.starts_with(fs::canonicalize(&dir).unwrap()))
+                        .unwrap_or(false);
+                    let doctest_only = lines[..i]
+                        .iter()
+                        .rev()
+                        .take_while(|l| {
+                            l.trim_start().starts_with("#[") || l.trim_start().starts_with("///")
+                        })
+                        .any(|l| l.contains("#[cfg(doctest)]"));
+                    if !inside && !doctest_only {
+                        offenders.push(format!(
+                            "{}:{} includes {rel}",
+                            f.strip_prefix(&root).unwrap_or(&f).display(),
+                            i + 1
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        includes > 0,
+        "no include found: the check reads the wrong files"
+    );
+    assert!(
+        offenders.is_empty(),
+        "these includes leave the package (they build in the workspace, not from crates.io): {offenders:?}"
+    );
+}
