@@ -207,7 +207,8 @@ def test_read_log_and_calibration_files(fixtures, tmp_path):
     with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
         rows = db.execute("SELECT timestamp_ns, x, y, z FROM accelerometer ORDER BY rowid").fetchall()
         fixes = db.execute("SELECT timestamp_ns, latitude_deg, longitude_deg, altitude_m FROM location").fetchall()
-    finite = [r for r in rows if all(v is not None and math.isfinite(v) for v in r[1:])]
+    # SQLite keeps a value it cannot read as a number ("NaN") as text.
+    finite = [r for r in rows if all(isinstance(v, (int, float)) and math.isfinite(v) for v in r[1:])]
     kept, seen = [], set()
     for r in sorted(finite, key=lambda r: r[0]):
         if r[0] not in seen:
