@@ -150,13 +150,12 @@ impl NoiseSource {
         }
     }
 
-    /// The std of one sample taken at `rate_hz`: the white noise density times
-    /// `sqrt(rate)` (for Allan curves, the density and the rate of the still recording).
+    /// The std of one sample taken at `rate_hz` (the calibration recording's rate): the
+    /// white noise density `N` times `sqrt(rate_hz)`. `N` is the sensor's, whatever rate
+    /// the still recording had; only the per-sample std depends on the rate.
     pub fn sample_std(&self, rate_hz: f64) -> Vector3<f64> {
         match self {
-            Self::Allan {
-                curves, rate_hz, ..
-            } => Vector3::from_fn(|a, _| {
+            Self::Allan { curves, .. } => Vector3::from_fn(|a, _| {
                 curves
                     .get(a)
                     .map_or(f64::NAN, |c| imu_allan::fit_noise(c).white_noise_density)
@@ -219,6 +218,42 @@ pub(crate) fn adev_at(a: &AllanDeviation, tau: f64) -> (f64, bool) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// White noise of density `N` recorded still at 100 Hz: one sample at 400 Hz has the
+    /// std `N sqrt(400)`, twice a 100 Hz sample's.
+    #[test]
+    fn sample_std_is_the_density_at_the_calibration_rate() {
+        let (density, still_rate) = (2e-3, 100.0);
+        let sigma = density * f64::sqrt(still_rate);
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(11);
+        let draw = Normal::new(0.0, sigma).unwrap();
+        let mut normal = move || draw.sample(&mut rng);
+        let n = 200_000i64;
+        let t: Vec<i64> = (0..n).map(|i| i * 10_000_000).collect();
+        let v: Vec<Vector3<f64>> = (0..n)
+            .map(|_| Vector3::new(normal(), normal(), 9.8 + normal()))
+            .collect();
+        let mut log = Log::default();
+        log.streams.insert(
+            imu_io_oars::StreamKind::Accelerometer,
+            imu_io_oars::Stream::new(imu_io_oars::StreamKind::Accelerometer, t, v),
+        );
+        let noise = NoiseSource::from_still_log("still", &log, SensorKind::Accelerometer).unwrap();
+        for rate in [100.0, 400.0] {
+            let got = noise.sample_std(rate);
+            let want = density * f64::sqrt(rate);
+            for a in 0..3 {
+                // The white-noise fit of 200,000 samples: a few percent.
+                assert!(
+                    (got[a] / want - 1.0).abs() < 0.05,
+                    "axis {a} at {rate} Hz: {} per sample, want {want}",
+                    got[a]
+                );
+            }
+        }
+    }
 
     #[test]
     fn adev_interpolates_log_log() {
