@@ -305,15 +305,24 @@ impl TurnNoise {
 /// use nalgebra::{Matrix3, Vector3};
 /// let noise = TurnNoise::new(0.01, 500, 9.81, 0.003, 100.0);
 /// let ideal = Matrix3::identity();
-/// let info = |axis| {
-///     let t = Turn { up_before: Vector3::z(), axis, angle_rad: 1.5708 };
+/// let info = |up_before, axis| {
+///     let t = Turn { up_before, axis, angle_rad: 1.5708 };
 ///     turn_information(ErrorModel::NineParam, &ideal, &t, &noise).unwrap()
 /// };
-/// // Lying flat and turned about the vertical, gravity stays where it was whatever the
-/// // gyroscope's z axis reads: nothing learnt. Tipped over about x, the x scale is seen.
-/// let (about_up, about_x) = (info(Vector3::z()), info(Vector3::x()));
-/// assert!(about_up.abs().max() < 1e-6 * about_x[(0, 0)]);
-/// assert!(about_x[(0, 0)] > 0.0);
+/// // Lying flat and tipped over about x: the x scale is seen.
+/// let tipped = info(Vector3::z(), Vector3::x());
+/// let unit = tipped[(0, 0)];
+/// assert!(unit > 0.0);
+/// // Turned about the vertical, gravity stays put but for the tilt a misalignment gives
+/// // the axis the gyroscope reports; a scale only changes the angle. The entries seen, of
+/// // (sx, sy, sz, myx, mzx, mzy):
+/// let seen = |up: Vector3<f64>| -> Vec<usize> {
+///     let m = info(up, up);
+///     (0..6).filter(|&i| m[(i, i)] > 1e-6 * unit).collect()
+/// };
+/// assert_eq!(seen(Vector3::z()), Vec::<usize>::new()); // z up: nothing, sz included
+/// assert_eq!(seen(Vector3::x()), [3, 4]); // x up: myx and mzx
+/// assert_eq!(seen(Vector3::y()), [5]); // y up: mzy
 /// ```
 pub fn turn_information(
     model: ErrorModel,
