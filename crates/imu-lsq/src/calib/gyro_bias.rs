@@ -257,9 +257,6 @@ pub fn gyro_bias(
         })
         .sum();
     let sigma0 = (ss / dof as f64).sqrt();
-    // Where the means scatter more than their noise and Earth rate explain (bias instability,
-    // a moved pose), the std grows with sigma0; it never shrinks below the a-priori one.
-    let cov = cov * sigma0.max(1.0).powi(2);
     let unresolved = match lat {
         Some(phi) if vertical_removed == ys.len() => w_ie * phi.cos().abs(),
         _ => w_ie,
@@ -286,6 +283,7 @@ pub fn gyro_bias(
             b,
         },
         covariance,
+        sigma0 * sigma0,
         sigma0,
         dof,
         1,

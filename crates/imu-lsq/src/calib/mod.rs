@@ -404,7 +404,7 @@ impl fmt::Display for Warning {
             ),
             Self::WeightsTooPessimistic { sigma0, p_value } => write!(
                 f,
-                "sigma0 = {sigma0:.3} (chi-square lower tail p = {p_value:.1e}): the residuals are smaller than the weights claim; the given sample noise is too large (or the samples are not independent); the stds are scaled by sigma0 and rest on the residuals alone"
+                "sigma0 = {sigma0:.3} (chi-square lower tail p = {p_value:.1e}): the residuals are smaller than the weights claim; the given sample noise is too large (or the samples are not independent); the stds are the a-priori ones, which are then pessimistic"
             ),
             Self::PoseFailsWTest { label, w, mdb } => write!(
                 f,
@@ -781,11 +781,21 @@ pub(crate) struct Finish<'a> {
 }
 
 impl Finish<'_> {
+    /// The result of a fit whose parameters have the a-priori covariance (or, with relative
+    /// weights, the cofactor) `apriori` and the a-posteriori variance factor
+    /// `variance_factor` (`sigma0^2`; `sigma0` as reported).
+    ///
+    /// The covariance is `variance_factor * apriori` with relative weights. With absolute
+    /// weights sigma0 is a test statistic, not an estimate to rescale by: the covariance is
+    /// `max(1, sigma0^2) * apriori`, the a-priori one unless the residuals are larger than
+    /// the weights allow. Scaling by a sigma0 below 1 would shrink every std by chance
+    /// (with 3 degrees of freedom, 14 % of sessions by half or more).
     #[allow(clippy::too_many_arguments)]
     pub fn result(
         self,
         calibration: Calibration,
-        covariance: DMatrix<f64>,
+        apriori: DMatrix<f64>,
+        variance_factor: f64,
         sigma0: f64,
         redundancy: usize,
         iterations: usize,
@@ -794,6 +804,13 @@ impl Finish<'_> {
         warnings: Vec<Warning>,
     ) -> Result<CalibrationResult, LsqError> {
         let setup = self.setup;
+        // NaN (no redundancy) stays NaN: `NaN < 1` is false.
+        let factor = if setup.absolute_weights() && variance_factor < 1.0 {
+            1.0
+        } else {
+            variance_factor
+        };
+        let covariance = apriori * factor;
         let params = calibration.params(setup.model)?;
         ensure_finite(&params, &covariance, sigma0)?;
         let corrector = calibration.corrector()?;

@@ -343,7 +343,8 @@ pub fn mp(
     }
     .result(
         calibration,
-        adj.covariance(),
+        adj.cofactor.clone(),
+        adj.sigma0_squared,
         adj.sigma0_squared.sqrt(),
         adj.redundancy,
         sol.iterations,

@@ -248,7 +248,10 @@ fn run<const U: usize>(
         }
     }
     let p = DMatrix::from_column_slice(U, U, p_orig.as_slice());
-    let covariance = &jac * p * jac.transpose() * s0sq_l;
+    // `P` carries the filter's weights in the units of `l`, and `s0sq_l` the same factor
+    // inverted, so `J P J^T s0sq_l` is the covariance; divided by the variance factor of the
+    // propagated weights it is the a-priori covariance.
+    let apriori = &jac * p * jac.transpose() * (s0sq_l / s0sq);
     let cond = crate::dense::spd_inverse(&DMatrix::from_column_slice(U, U, p_orig.as_slice()))
         .map_or(f64::INFINITY, |info| crate::dense::scaled_condition(&info));
     let iterations = filter.updates();
@@ -259,7 +262,8 @@ fn run<const U: usize>(
     }
     .result(
         calibration,
-        covariance,
+        apriori,
+        s0sq,
         s0sq.sqrt(),
         redundancy,
         iterations,

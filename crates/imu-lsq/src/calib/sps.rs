@@ -203,7 +203,6 @@ pub fn sps(
     let reliability = face_reliability(setup.model, &md_faces, &used, &adj);
     super::name_worst_pose(&reliability, &mut warnings);
     let sigma0 = adj.sigma0_squared.sqrt();
-    let covariance = adj.covariance();
     if setup.sensor == imu_model::SensorKind::Gyroscope && setup.model != ErrorModel::BiasOnly {
         warnings.push(Warning::PoseLeftOut {
             label: "(all)".into(),
@@ -217,7 +216,8 @@ pub fn sps(
     }
     .result(
         calibration,
-        covariance,
+        adj.cofactor.clone(),
+        adj.sigma0_squared,
         sigma0,
         adj.redundancy,
         1,

@@ -57,7 +57,8 @@ fn predicted_std_is_the_scatter_of_mp_on_the_planned_design() {
             let r = mp(&p, &s, &MpOptions::default()).unwrap();
             for i in 0..u {
                 sum2[i] += (r.params[i] - want[i]).powi(2);
-                reported[i] += r.std[i] / runs as f64;
+                // The a-priori part: the stated std is max(1, sigma0) times it.
+                reported[i] += r.std[i] / r.sigma0.max(1.0) / runs as f64;
             }
         }
         for i in 0..u {
@@ -69,7 +70,7 @@ fn predicted_std_is_the_scatter_of_mp_on_the_planned_design() {
                 "{model} param {i}: observed {observed:.3e}, predicted {:.3e}",
                 predicted[i]
             );
-            // MP's own std (from the sample covariances) agrees with the prediction.
+            // MP's own a-priori std (from the sample covariances) agrees with the prediction.
             assert!(
                 (reported[i] / predicted[i] - 1.0).abs() < 0.1,
                 "{model} param {i}: reported {:.3e}, predicted {:.3e}",
@@ -154,7 +155,9 @@ fn greedy_designs_beat_a_fixed_recipe_and_stop_at_their_targets() {
 /// The turn planner for the rotation method: its predicted stds against the scatter of
 /// `gyro_rotations` on simulated sessions of the planned turns (each pose's up direction
 /// from a noisy accelerometer mean, the gyroscope's samples noisy), and its design against
-/// turns about the vertical, which teach the 9-parameter model nothing.
+/// turns about the vertical with the device lying flat (z up), which teach the 9-parameter
+/// model nothing (about a vertical x or y they do inform misalignments: the doctest of
+/// `turn_information`).
 #[test]
 fn predicted_turn_std_is_the_scatter_of_the_rotation_method() {
     use imu_lsq::{RotationOptions, RotationPair, Turn, TurnNoise, greedy_turns, gyro_rotations};

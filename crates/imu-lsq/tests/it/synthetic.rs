@@ -169,6 +169,68 @@ fn monte_carlo(method: &str, input: InputKind, seeds: u64, samples: usize) {
     }
 }
 
+/// With absolute weights the stated stds never shrink below the a-priori ones by chance.
+/// Over `sessions` simulated sessions with few degrees of freedom, the RMS over sessions of
+/// `(estimate - truth) / stated std` lies within four sampling errors of 1 for every
+/// parameter. (Scaled by a sigma0 below 1 as well, the RMS is 1.73 at 3 degrees of freedom
+/// and 1.22 at 6: the stds of 14 % and 4 % of sessions halved or worse.)
+fn standardised_errors_rms(method: &str, sessions: u64) {
+    let model = if method == "sps" {
+        ErrorModel::TwelveParam
+    } else {
+        ErrorModel::NineParam
+    };
+    let truth = phone_truth(model);
+    let want = truth.params(model).unwrap();
+    let u = model.param_count();
+    let mut sum_z2 = vec![0.0; u];
+    let mut redundancy = 0;
+    for seed in 0..sessions {
+        let mut rng = rng(7000 + seed);
+        let s = setup(model, InputKind::Mean);
+        let res = if method == "sps" {
+            sps(
+                &sps_poses(&mut rng, &truth, 0.0, 50, 0.01),
+                &s,
+                &SpsOptions::default(),
+            )
+            .unwrap()
+        } else {
+            let dirs = random_directions(&mut rng, 12);
+            mp(
+                &poses(&mut rng, &truth, &dirs, G, 100, 0.01),
+                &s,
+                &MpOptions::default(),
+            )
+            .unwrap()
+        };
+        redundancy = res.redundancy;
+        for i in 0..u {
+            sum_z2[i] += ((res.params[i] - want[i]) / res.std[i]).powi(2);
+        }
+    }
+    assert_eq!(redundancy, if method == "sps" { 6 } else { 3 });
+    let n = sessions as f64;
+    let half = 4.0 / (2.0 * (n - 1.0)).sqrt();
+    for (name, z2) in model.param_names().iter().zip(&sum_z2) {
+        let rms = (z2 / n).sqrt();
+        assert!(
+            (1.0 - half..=1.0 + half).contains(&rms),
+            "{method} md {name}: RMS standardised error {rms:.3} over {sessions} sessions of {redundancy} degrees of freedom (limit 1 +- {half:.3})"
+        );
+    }
+}
+
+#[test]
+fn mp_md_stds_hold_at_three_degrees_of_freedom() {
+    standardised_errors_rms("mp", 400);
+}
+
+#[test]
+fn sps_md_stds_hold_at_six_degrees_of_freedom() {
+    standardised_errors_rms("sps", 600);
+}
+
 #[test]
 fn monte_carlo_mp_md() {
     monte_carlo("mp", InputKind::Mean, 200, 100);
