@@ -31,6 +31,9 @@
 
 use serde::Serialize;
 
+mod confidence;
+pub use confidence::{PowerLawNoise, edf_simple, upper_confidence_limit};
+
 /// What can go wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

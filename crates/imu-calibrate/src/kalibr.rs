@@ -6,9 +6,11 @@
 //! (m/s^3/sqrt(Hz)), `gyroscope_noise_density` (rad/s/sqrt(Hz)) and `gyroscope_random_walk`
 //! (rad/s^2/sqrt(Hz)), one number per sensor: the worst of the three axes is written.
 //! Where a recording shows no random walk (its Allan curve never rises again), the value
-//! written is the largest the curve allows (the line `K sqrt(tau/3)` through its longest
-//! cluster time), marked as a bound in [`SensorNoise::random_walk_is_bound`]: finite,
-//! conservative, and never NaN.
+//! written is an upper bound at 95 % confidence ([`random_walk_bound`]), marked so in
+//! [`SensorNoise::random_walk_is_bound`]: the `+1/2` line `K sqrt(tau/3)` under the curve's
+//! upper confidence limits. (The curve's longest cluster time alone rests on about one
+//! degree of freedom: its value lies below the true `K` more often than not.) Finite,
+//! conservative, never NaN.
 //!
 //! ```
 //! use imu_calibrate::kalibr::KalibrImu;
@@ -23,7 +25,7 @@
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
 //! ```
 
-use imu_allan::{AllanDeviation, NoiseFit};
+use imu_allan::{AllanDeviation, NoiseFit, PowerLawNoise};
 use imu_model::nalgebra::Matrix3;
 use imu_model::{Calibration, ErrorModel, SensorKind, Units};
 use serde::{Deserialize, Serialize};
@@ -31,6 +33,52 @@ use serde_saphyr::FlowSeq;
 
 use crate::device::DeviceCalibration;
 use crate::{CalibrateError, NoiseSource};
+
+/// The confidence of the random walk written where a recording shows none: the true `K`
+/// lies below it with this probability.
+pub const RANDOM_WALK_BOUND_CONFIDENCE: f64 = 0.95;
+
+/// An upper bound on the rate random walk `K` of a curve that shows none: true `K` lies
+/// below it with probability [`RANDOM_WALK_BOUND_CONFIDENCE`].
+///
+/// Random walk adds `K^2 tau / 3` to the Allan variance at every cluster time, so each
+/// point's upper confidence limit `U_i` bounds `K` by `U_i sqrt(3 / tau_i)`; the bound is the
+/// least of these over the curve's `k` points, each limit at confidence
+/// `1 - (1 - RANDOM_WALK_BOUND_CONFIDENCE) / k` (Bonferroni: all hold together at
+/// [`RANDOM_WALK_BOUND_CONFIDENCE`]), with the fewest degrees of freedom of white, flicker
+/// and random walk frequency noise at that point. The longest cluster times rest on one or
+/// two degrees of freedom: their values alone bound nothing. `None` for a curve of fewer
+/// than two points.
+pub fn random_walk_bound(a: &AllanDeviation) -> Option<f64> {
+    let k = a.tau_s.len().min(a.adev.len());
+    let confidence = 1.0 - (1.0 - RANDOM_WALK_BOUND_CONFIDENCE) / k as f64;
+    // A point's bound is at least the line through its own value, so the points are taken
+    // in that order and the (costly) chi-square quantiles stop once no point can do better.
+    let line = |i: usize| a.adev[i] * (3.0 / a.tau_s[i]).sqrt();
+    let mut order: Vec<usize> = (0..k).filter(|&i| line(i).is_finite()).collect();
+    order.sort_by(|&i, &j| line(i).total_cmp(&line(j)));
+    let mut best: Option<f64> = None;
+    for i in order {
+        if best.is_some_and(|b| line(i) >= b) {
+            break;
+        }
+        let edf = [
+            PowerLawNoise::WhiteFrequency,
+            PowerLawNoise::FlickerFrequency,
+            PowerLawNoise::RandomWalkFrequency,
+        ]
+        .into_iter()
+        .filter_map(|noise| a.edf(i, noise))
+        .filter(|e| *e > 0.0)
+        .fold(f64::INFINITY, f64::min);
+        let bound = imu_allan::upper_confidence_limit(a.adev[i], edf, confidence)
+            * (3.0 / a.tau_s[i]).sqrt();
+        if bound.is_finite() && best.is_none_or(|b| bound < b) {
+            best = Some(bound);
+        }
+    }
+    best
+}
 
 /// One sensor's figures for Kalibr: the worst axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +88,8 @@ pub struct SensorNoise {
     pub white_noise_density: f64,
     /// Random walk, the largest axis that shows one; else the bound.
     pub random_walk: f64,
-    /// Whether no axis showed a random walk, so that `random_walk` is an upper bound.
+    /// Whether no axis showed a random walk, so that `random_walk` is an upper bound (at
+    /// [`RANDOM_WALK_BOUND_CONFIDENCE`]).
     pub random_walk_is_bound: bool,
 }
 
@@ -71,10 +120,7 @@ impl SensorNoise {
             None => (
                 curves
                     .iter()
-                    .filter_map(|(a, _)| {
-                        let (t, d) = (a.tau_s.last()?, a.adev.last()?);
-                        Some(d * (3.0 / t).sqrt())
-                    })
+                    .filter_map(|(a, _)| random_walk_bound(a))
                     .fold(0.0, f64::max),
                 true,
             ),

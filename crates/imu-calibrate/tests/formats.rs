@@ -371,3 +371,48 @@ fn reports_and_device_files_round_trip_through_json() {
     let err = DeviceCalibration::from_json(&json).unwrap_err().to_string();
     assert!(err.contains("--out"), "{err}");
 }
+
+/// Kalibr's random walk where a recording shows none: an upper bound the true `K` lies
+/// below in 95 % of recordings. Monte Carlo on rate random walk alone (11 minutes at
+/// 100 Hz, `K` known): the bound falls below `K` in at most 5 % of 200 runs, within four
+/// sampling errors, and its median is within 3 `K`. (The line through the curve's last
+/// point, about one degree of freedom, falls below `K` in a large share of runs.)
+#[test]
+fn random_walk_bound_holds_at_its_confidence() {
+    use imu_calibrate::kalibr::{RANDOM_WALK_BOUND_CONFIDENCE, random_walk_bound};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let (k, rate, n, runs) = (2e-4, 100.0, 66_000usize, 200);
+    let step = Normal::new(0.0, k / f64::sqrt(rate)).unwrap();
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(31);
+    let (mut below, mut last_point_below) = (0, 0);
+    let mut ratios = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        let mut y = 0.0;
+        let samples: Vec<f64> = (0..n)
+            .map(|_| {
+                y += step.sample(&mut rng);
+                y
+            })
+            .collect();
+        let a = imu_allan::overlapping_adev(&samples, rate, imu_allan::Taus::Octave).unwrap();
+        let bound = random_walk_bound(&a).unwrap();
+        let last = a.tau_s.len() - 1;
+        below += usize::from(bound < k);
+        last_point_below += usize::from(a.adev[last] * (3.0 / a.tau_s[last]).sqrt() < k);
+        ratios.push(bound / k);
+    }
+    let p = 1.0 - RANDOM_WALK_BOUND_CONFIDENCE;
+    let limit = p + 4.0 * (p * (1.0 - p) / runs as f64).sqrt();
+    let share = below as f64 / runs as f64;
+    assert!(
+        share <= limit,
+        "the bound fell below K in {below} of {runs} runs (at most {limit:.3} expected)"
+    );
+    // What the bound replaces: the last point alone is no bound.
+    assert!(last_point_below > runs / 3, "{last_point_below}");
+    // Conservative, not absurd: the median bound within three times K.
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[runs / 2];
+    assert!(median < 3.0, "median bound {median} K");
+}

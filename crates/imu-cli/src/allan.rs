@@ -250,7 +250,7 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
                 k.white_noise_density,
                 k.random_walk,
                 if k.random_walk_is_bound {
-                    " (upper bound: not visible)"
+                    " (upper bound at 95 % confidence: not visible)"
                 } else {
                     ""
                 }
@@ -294,7 +294,7 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
                 .with_context(|| format!("the {s}'s figures for {}", p.display()))?;
             if k.random_walk_is_bound {
                 notes.push(format!(
-                    "the {s}'s random walk is an upper bound: no axis shows one in this recording; record longer to measure it"
+                    "the {s}'s random walk is an upper bound (95 % confidence): no axis shows one in this recording; record longer to measure it"
                 ));
             }
             imu.set(s, &k);
