@@ -42,7 +42,7 @@ enum Task {
     /// PyWavelets).
     GenWavelets,
     /// Regenerate the reference fixtures under fixtures/ (needs python3 with numpy, scipy,
-    /// PyWavelets, imucal).
+    /// PyWavelets, imucal, allantools).
     Fixtures,
     /// Before a release: every library crate packaged and built as crates.io builds it
     /// (`cargo publish --workspace --dry-run` in a fresh target directory) and the Python
@@ -173,6 +173,8 @@ fn main() -> Result<()> {
                 "fixtures/wavelet/generate.py",
                 "fixtures/imu_tk_xsens/generate.py",
                 "fixtures/imucal/generate.py",
+                "fixtures/allan/generate.py",
+                "fixtures/allan/generate_edf.py",
             ] {
                 python(s)?;
             }
