@@ -679,7 +679,7 @@ pub(crate) fn mean_observation(
         // reading. Each such direction gets one sample's variance of the noisiest axis.
         let one_sample = st.covariance.symmetric_eigenvalues().max();
         let eig = c.symmetric_eigen();
-        let floor = 1e-10 * eig.eigenvalues.max();
+        let floor = 1e-10 * hi;
         let values = eig
             .eigenvalues
             .map(|l| if l <= floor { one_sample.max(l) } else { l });

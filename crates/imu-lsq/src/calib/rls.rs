@@ -251,7 +251,10 @@ fn run<const U: usize>(
     // `P` carries the filter's weights in the units of `l`, and `s0sq_l` the same factor
     // inverted, so `J P J^T s0sq_l` is the covariance; divided by the variance factor of the
     // propagated weights it is the a-priori covariance.
-    let apriori = &jac * p * jac.transpose() * (s0sq_l / s0sq);
+    // (Residuals of exactly zero, noise-free data, leave no ratio: the covariance is then
+    // zero with relative weights whatever it is.)
+    let ratio = if s0sq > 0.0 { s0sq_l / s0sq } else { 1.0 };
+    let apriori = &jac * p * jac.transpose() * ratio;
     let cond = crate::dense::spd_inverse(&DMatrix::from_column_slice(U, U, p_orig.as_slice()))
         .map_or(f64::INFINITY, |info| crate::dense::scaled_condition(&info));
     let iterations = filter.updates();
