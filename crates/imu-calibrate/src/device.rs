@@ -27,7 +27,7 @@ use imu_model::{ErrorModel, InputUnit, SensorCalibration, SensorKind, Units};
 use serde::{Deserialize, Serialize};
 
 use crate::report::{Fit, NamedMatrix, NamedValues, Tool};
-use crate::{CalibrateError, CalibrationReport};
+use crate::{CalibrateError, CalibrationReport, Hint, Setting};
 
 /// The version [`DeviceCalibration::to_json`] writes.
 pub const DEVICE_FORMAT_VERSION: u32 = 2;
@@ -106,7 +106,9 @@ impl SensorEntry {
                 "{}/{} did not run: {}",
                 fit.method,
                 fit.input,
-                fit.error.as_deref().unwrap_or("no estimate")
+                fit.error
+                    .as_ref()
+                    .map_or("no estimate", |e| e.message.as_str())
             ))
         })?;
         Ok(Self {
@@ -262,22 +264,22 @@ impl DeviceCalibration {
     pub fn from_json(text: &str) -> Result<Self, CalibrateError> {
         let v: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| CalibrateError::Format(format!("not JSON ({e})")))?;
+        let report_given = |detail: &str| CalibrateError::NeedsSetting {
+            detail: format!(
+                "{detail}, not a calibration file: use the calibration file a calibration writes (the device file made from its report)"
+            ),
+            hint: Hint::new(Setting::CalibrationFile),
+        };
         let Some(obj) = v.as_object() else {
-            return Err(CalibrateError::Format(
-                if v.is_array() {
-                    "a JSON array (the output of `calibrate --json` with several fits?), not a calibration file: write one with `calibrate --out FILE`"
-                } else {
-                    "not a calibration file (a JSON object is expected)"
-                }
-                .into(),
-            ));
+            return Err(if v.is_array() {
+                report_given("a JSON array (a list of fits or reports?)")
+            } else {
+                CalibrateError::Format("not a calibration file (a JSON object is expected)".into())
+            });
         };
         match obj.get("format").and_then(|f| f.as_str()) {
             Some("imu-calib report") => {
-                return Err(CalibrateError::Format(
-                    "a calibration report (`calibrate --json`), not a calibration file: write one with `calibrate --out FILE`"
-                        .into(),
-                ));
+                return Err(report_given("a calibration report"));
             }
             Some(FORMAT_NAME) => {}
             Some(other) => {
@@ -321,7 +323,7 @@ impl DeviceCalibration {
     }
 
     /// Version 1: one sensor's `{"sensor", "model", "units", "parameters"}` (with `std`,
-    /// `input_units`, `method`, ... where `calibrate --out` wrote them).
+    /// `input_units`, `method`, ... where the calibration wrote them).
     fn from_v1(v: serde_json::Value) -> Result<Self, CalibrateError> {
         let c: SensorCalibration = serde_json::from_value(v.clone())
             .map_err(|e| CalibrateError::Format(format!("not a calibration file ({e})")))?;

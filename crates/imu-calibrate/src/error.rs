@@ -2,16 +2,25 @@
 
 use std::path::PathBuf;
 
-use imu_model::SensorKind;
+use imu_io_oars::IoError;
+use imu_lsq::LsqError;
+use imu_model::{InputUnit, SensorKind};
+
+use crate::{ErrorCode, ErrorRecord, Hint, Setting};
 
 /// Everything that can stop a calibration, a reading or a file conversion.
 ///
-/// The message says what was wrong, where, and what to do:
+/// The message says what was wrong, where, and what to do, in the domain's words; where a
+/// setting would help, [`CalibrateError::hint`] says which (and each front end words it:
+/// no message names a flag or a keyword). [`CalibrateError::code`] is its stable kind:
 ///
 /// ```
-/// use imu_calibrate::{CalibrateError, Recording, SensorKind};
+/// use imu_calibrate::{CalibrateError, ErrorCode, Recording, SensorKind};
 /// let empty = Recording::from_samples(SensorKind::Accelerometer, &[], &[], Default::default());
-/// assert!(matches!(empty, Err(CalibrateError::InvalidInput(_))));
+/// let err = empty.unwrap_err();
+/// assert!(matches!(err, CalibrateError::InvalidInput(_)));
+/// assert_eq!(err.code(), ErrorCode::InvalidInput);
+/// assert_eq!(err.hint(), None);
 /// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -36,12 +45,24 @@ pub enum CalibrateError {
     Unit {
         /// The recording.
         source_name: String,
-        /// What the data look like and the unit to declare.
+        /// The sensor.
+        sensor: SensorKind,
+        /// What the data look like.
         detail: String,
+        /// The unit they look like, where one of the known units fits.
+        likely: Option<InputUnit>,
     },
     /// Samples or settings that cannot be used (lengths that differ, a value out of range).
     #[error("{0}")]
     InvalidInput(String),
+    /// A setting that does not suit the recording, or one the recording needs.
+    #[error("{detail}")]
+    NeedsSetting {
+        /// What is wrong, in the domain's words.
+        detail: String,
+        /// The setting to give (and its value, where known).
+        hint: Hint,
+    },
     /// The recording has no stream of the sensor to calibrate.
     #[error("{source_name}: the recording has no {sensor} stream")]
     NoStream {
@@ -52,7 +73,7 @@ pub enum CalibrateError {
     },
     /// No still pose was found.
     #[error(
-        "{source_name}: no static segments found; the device must lie still for at least {min_duration_s} s in each pose (see `imu-calib inspect`)"
+        "{source_name}: no static segments found; the device must lie still for at least {min_duration_s} s in each pose (inspect the recording to see what the detector found)"
     )]
     NoPoses {
         /// The recording.
@@ -71,12 +92,84 @@ pub enum CalibrateError {
     /// A file in a format this crate reads, with content it cannot use.
     #[error("{0}")]
     Format(String),
-    /// Every requested fit failed; each reason is given.
-    #[error("no method could run: {}", .0.join("; "))]
-    NoFit(Vec<String>),
+    /// Every requested fit failed; each reason is given (prefixed `method/input: `).
+    #[error("no method could run: {}", join(.0))]
+    NoFit(Vec<ErrorRecord>),
+}
+
+fn join(reasons: &[ErrorRecord]) -> String {
+    let texts: Vec<&str> = reasons.iter().map(|r| r.message.as_str()).collect();
+    texts.join("; ")
 }
 
 impl CalibrateError {
+    /// The error's stable kind.
+    pub fn code(&self) -> ErrorCode {
+        match self {
+            Self::Io(e) => match e {
+                IoError::NotFound(_)
+                | IoError::Unreadable { .. }
+                | IoError::NotText { .. }
+                | IoError::NotSqlite(_)
+                | IoError::SqliteDisabled(_)
+                | IoError::FolderWithoutLog(_)
+                | IoError::SqliteAsText(_) => ErrorCode::File,
+                IoError::Spec(_)
+                | IoError::NoTimeBase { .. }
+                | IoError::NoColumnNames(_)
+                | IoError::NotFromText(_)
+                | IoError::DuplicateStream { .. } => ErrorCode::InvalidInput,
+                IoError::OutputExists(_) | IoError::Write { .. } => ErrorCode::Output,
+                _ => ErrorCode::BadLog,
+            },
+            Self::Lsq(e) => match e {
+                LsqError::TooFewPoses { .. }
+                | LsqError::RankDeficient { .. }
+                | LsqError::NoRedundancy { .. }
+                | LsqError::MissingFaces { .. }
+                | LsqError::TooFewObservations { .. } => ErrorCode::NotEnoughPoses,
+                LsqError::NotConverged { .. } | LsqError::NonFinite(_) => ErrorCode::NotConverged,
+                _ => ErrorCode::InvalidInput,
+            },
+            Self::Model(_) => ErrorCode::Model,
+            Self::Wavelet(_) => ErrorCode::Denoise,
+            Self::Allan(_) => ErrorCode::Allan,
+            Self::Unit { .. } => ErrorCode::Units,
+            Self::InvalidInput(_) | Self::NeedsSetting { .. } => ErrorCode::InvalidInput,
+            Self::NoStream { .. } => ErrorCode::BadLog,
+            Self::NoPoses { .. } => ErrorCode::NotEnoughPoses,
+            Self::File { .. } | Self::Format(_) => ErrorCode::File,
+            Self::NoFit(reasons) => no_fit_code(reasons),
+        }
+    }
+
+    /// The setting (and value) that would address the error, for a front end to word.
+    pub fn hint(&self) -> Option<Hint> {
+        match self {
+            Self::Io(e) => crate::diagnostics::io_hint(e),
+            Self::Unit {
+                sensor,
+                likely: Some(u),
+                ..
+            } => Some(Hint::with_value(
+                match sensor {
+                    SensorKind::Accelerometer => Setting::AccelUnits,
+                    SensorKind::Gyroscope => Setting::GyroUnits,
+                },
+                u.to_string(),
+            )),
+            Self::NeedsSetting { hint, .. } => Some(hint.clone()),
+            Self::NoFit(reasons) => {
+                let first = reasons.first()?.hint.clone()?;
+                reasons
+                    .iter()
+                    .all(|r| r.hint.as_ref() == Some(&first))
+                    .then_some(first)
+            }
+            _ => None,
+        }
+    }
+
     /// A [`CalibrateError::File`] error.
     pub(crate) fn file(path: impl Into<PathBuf>, detail: impl Into<String>) -> Self {
         Self::File {
@@ -84,4 +177,17 @@ impl CalibrateError {
             detail: detail.into(),
         }
     }
+}
+
+/// The kind of a run in which no fit could run: the reasons' kind where they agree, else the
+/// most telling of theirs.
+fn no_fit_code(reasons: &[ErrorRecord]) -> ErrorCode {
+    let first = reasons.first().map_or(ErrorCode::InvalidInput, |r| r.code);
+    if reasons.iter().all(|r| r.code == first) {
+        return first;
+    }
+    [ErrorCode::NotEnoughPoses, ErrorCode::NotConverged]
+        .into_iter()
+        .find(|c| reasons.iter().any(|r| r.code == *c))
+        .unwrap_or(ErrorCode::InvalidInput)
 }

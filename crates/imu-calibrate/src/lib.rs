@@ -47,6 +47,7 @@
 //! bit, whatever the thread count). Both are off by default; the CLI turns both on.
 
 pub mod device;
+mod diagnostics;
 mod error;
 pub mod follow;
 pub mod imucal;
@@ -61,6 +62,7 @@ mod rotations;
 mod settings;
 pub mod units;
 
+pub use diagnostics::{ErrorCode, ErrorRecord, Hint, Setting, Warning, WarningCode, hint_of};
 pub use error::CalibrateError;
 pub use noise::NoiseSource;
 pub use pipeline::{Calibrated, Calibrator, calibrate};

@@ -12,7 +12,10 @@ use imu_model::{
 };
 
 use crate::report::{CalibrationReport, ReportContext};
-use crate::{CalibrateError, Gravity, NoiseSource, Recording, Settings};
+use crate::{
+    CalibrateError, ErrorRecord, Gravity, Hint, NoiseSource, Recording, Setting, Settings, Warning,
+    WarningCode,
+};
 
 /// Earth's normal gravity lies in 9.780-9.832 m/s^2 at sea level; heights and anomalies
 /// widen it a little.
@@ -168,12 +171,15 @@ impl<'a> Calibrator<'a> {
             (Some(v), _) => Some(Vector3::from(v)),
             (None, Some(n)) => {
                 let sigma = n.sample_std(rate);
-                warnings.push(format!(
-                    "sample noise from the white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
-                    n.name(),
-                    sigma.x,
-                    sigma.y,
-                    sigma.z
+                warnings.push(Warning::new(
+                    WarningCode::SampleNoiseFromDensity,
+                    format!(
+                        "sample noise from the white-noise density of {}: {:.3e} / {:.3e} / {:.3e} per sample",
+                        n.name(),
+                        sigma.x,
+                        sigma.y,
+                        sigma.z
+                    ),
                 ));
                 Some(sigma)
             }
@@ -190,14 +196,18 @@ impl<'a> Calibrator<'a> {
                 p.mean_covariance = Some(Matrix3::from_diagonal(&var));
             }
             if s.inputs.contains(&InputKind::Mean) {
-                warnings.push(format!(
-                    "MD weights: each pose mean's variance is {} at the pose's length (instead of the sample covariance over n)",
-                    n.describe()
+                warnings.push(Warning::new(
+                    WarningCode::MeanWeightsFromAllan,
+                    format!(
+                        "MD weights: each pose mean's variance is {} at the pose's length (instead of the sample covariance over n)",
+                        n.describe()
+                    ),
                 ));
                 if beyond {
-                    warnings.push(
-                        "some poses are longer than the still log's longest cluster time: their variance is the last point's (record the still log longer)".to_string(),
-                    );
+                    warnings.push(Warning::new(
+                        WarningCode::PosesBeyondStillLog,
+                        "some poses are longer than the still log's longest cluster time: their variance is the last point's (record the still log longer)",
+                    ));
                 }
             }
         }
@@ -205,7 +215,7 @@ impl<'a> Calibrator<'a> {
         let mut dd_opts = s.denoise.options()?;
         // The poses are denoised in parallel already (one job each).
         dd_opts.threads = 1;
-        let denoised: Option<Result<Vec<StaticPose>, String>> =
+        let denoised: Option<Result<Vec<StaticPose>, ErrorRecord>> =
             s.inputs.contains(&InputKind::Denoised).then(|| {
                 crate::jobs::run(
                     &poses,
@@ -214,7 +224,10 @@ impl<'a> Calibrator<'a> {
                     |p| {
                         imu_wavelet::denoise_xyz(&p.samples, &dd_opts)
                             .map(|(d, _)| StaticPose::new(p.label.clone(), d))
-                            .map_err(|e| format!("denoising pose `{}`: {e}", p.label))
+                            .map_err(|e| {
+                                ErrorRecord::of(e)
+                                    .prefixed(&format!("denoising pose `{}`", p.label))
+                            })
                     },
                 )
                 .into_iter()
@@ -229,11 +242,14 @@ impl<'a> Calibrator<'a> {
             .flat_map(|m| s.inputs.iter().map(move |i| (*m, *i)))
             .collect();
         let fit_one =
-            |&(method, input): &(Method, InputKind)| -> Result<CalibrationResult, String> {
+            |&(method, input): &(Method, InputKind)| -> Result<CalibrationResult, ErrorRecord> {
                 if sensor == SensorKind::Gyroscope && method != Method::Mp {
-                    return Err(format!(
-                        "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
-                    ));
+                    return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
+                        detail: format!(
+                            "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
+                        ),
+                        hint: Hint::with_value(Setting::Method, "mp"),
+                    }));
                 }
                 // Check data are always judged on their raw samples.
                 let fit: &[StaticPose] = match (input, &denoised) {
@@ -264,7 +280,7 @@ impl<'a> Calibrator<'a> {
                         }
                     }
                 }
-                .map_err(|e| e.to_string())
+                .map_err(ErrorRecord::of)
             };
         // Rough relative costs, so that the long fits start first: MP > RLS > SPS, samples
         // > means.
@@ -298,7 +314,7 @@ impl<'a> Calibrator<'a> {
 
 fn finish(
     ctx: &ReportContext<'_>,
-    outcomes: Vec<(Method, InputKind, Result<CalibrationResult, String>)>,
+    outcomes: Vec<(Method, InputKind, Result<CalibrationResult, ErrorRecord>)>,
     poses: Vec<StaticPose>,
 ) -> Calibrated {
     let report = CalibrationReport::new(ctx, &outcomes);
@@ -349,15 +365,18 @@ pub(crate) fn earth_knowledge(
 fn reference(
     s: &Settings,
     rec: &Recording,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<Warning>,
 ) -> Result<(f64, ReferenceSource), CalibrateError> {
     if s.sensor == SensorKind::Gyroscope {
         return Ok((EARTH_RATE_RADPS, ReferenceSource::EarthRate));
     }
     if let Gravity::Given(g) = s.gravity {
         if !EARTH_GRAVITY_MPS2.contains(&g) {
-            warnings.push(format!(
-                "gravity {g} m/s^2 is outside what Earth's surface allows (about 9.76-9.84 m/s^2); check the value and its unit"
+            warnings.push(Warning::new(
+                WarningCode::GravityImplausible,
+                format!(
+                    "gravity {g} m/s^2 is outside what Earth's surface allows (about 9.76-9.84 m/s^2); check the value and its unit"
+                ),
             ));
         }
         return Ok((g, ReferenceSource::Given));
@@ -379,10 +398,13 @@ fn reference(
                 ));
             }
             if g.fixes_with_height == 0 {
-                warnings.push(format!(
-                    "the location fixes carry no heights: gravity {:.6} m/s^2 is computed at 0 m (each 100 m of height lowers it by about 3.1e-4 m/s^2, and the scale factors with it); give --height METRES",
-                    g.value_mps2
-                ));
+                warnings.push(Warning::new(
+                    WarningCode::NoHeight,
+                    format!(
+                        "the location fixes carry no heights: gravity {:.6} m/s^2 is computed at 0 m (each 100 m of height lowers it by about 3.1e-4 m/s^2, and the scale factors with it); give the site's height",
+                        g.value_mps2
+                    ),
+                ).with_hint(Hint::new(Setting::Height)));
             }
             Ok((g.value_mps2, g.source))
         }
@@ -390,9 +412,10 @@ fn reference(
             Some(lat) => {
                 let h = s.height_m.unwrap_or(0.0);
                 if s.height_m.is_none() {
-                    warnings.push(
-                        "no location fixes and no --height: gravity at --latitude is computed at 0 m; give --height METRES".to_string(),
-                    );
+                    warnings.push(Warning::new(
+                        WarningCode::NoHeight,
+                        "no location fixes and no height: gravity at the given latitude is computed at 0 m; give the site's height",
+                    ).with_hint(Hint::new(Setting::Height)));
                 }
                 Ok((
                     imu_model::normal_gravity_mps2(lat, h)?,
@@ -403,9 +426,12 @@ fn reference(
                 ))
             }
             None => {
-                warnings.push(format!(
-                    "no location fixes in the log: using standard gravity {STANDARD_GRAVITY_MPS2} m/s^2; give --gravity for your site"
-                ));
+                warnings.push(Warning::new(
+                    WarningCode::StandardGravity,
+                    format!(
+                        "no location fixes in the log: using standard gravity {STANDARD_GRAVITY_MPS2} m/s^2; give local gravity (or the site's latitude)"
+                    ),
+                ).with_hint(Hint::new(Setting::Gravity)));
                 Ok((STANDARD_GRAVITY_MPS2, ReferenceSource::StandardGravity))
             }
         },

@@ -9,8 +9,8 @@ use imu_io_oars::{
 use imu_model::nalgebra::Vector3;
 use imu_model::{InputUnit, SensorKind};
 
-use crate::CalibrateError;
 use crate::units::{DeclaredUnits, convert_and_check};
+use crate::{CalibrateError, Hint, Setting, Warning, WarningCode};
 
 /// How to read a log file into a [`Recording`].
 #[derive(Clone, Debug, Default)]
@@ -75,7 +75,7 @@ pub struct Recording {
     pub input_units: [InputUnit; 2],
     /// What the reading found that the user should know (poses the detector did not find
     /// still).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 impl Recording {
@@ -161,10 +161,13 @@ impl Recording {
         ) {
             let span_s = (t1 - t0) as f64 * 1e-9;
             if init > span_s {
-                return Err(CalibrateError::InvalidInput(format!(
-                    "{}: --init-still {init} s is longer than the accelerometer's recording ({span_s:.1} s); give the length of the still period at its start",
-                    path.display()
-                )));
+                return Err(CalibrateError::NeedsSetting {
+                    detail: format!(
+                        "{}: an initial still period of {init} s is longer than the accelerometer's recording ({span_s:.1} s); give the length of the still period at its start",
+                        path.display()
+                    ),
+                    hint: Hint::new(Setting::InitStill),
+                });
             }
         }
         let mut rec = Self::from_log(
@@ -244,9 +247,12 @@ impl Recording {
         );
         for ((label, ..), f) in spans.iter().zip(&still) {
             if *f < 0.8 {
-                self.warnings.push(format!(
-                    "pose `{label}` ({source}): the detector found the device still in only {:.0} % of it; check that it was not moved",
-                    f * 100.0
+                self.warnings.push(Warning::new(
+                    WarningCode::PoseNotStill,
+                    format!(
+                        "pose `{label}` ({source}): the detector found the device still in only {:.0} % of it; check that it was not moved",
+                        f * 100.0
+                    ),
                 ));
             }
         }

@@ -10,11 +10,12 @@ use serde::de::{MapAccess, Visitor};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::{CalibrateError, Recording, Settings};
+use crate::{CalibrateError, ErrorRecord, Recording, Settings, Warning};
 
-/// The version of the report's layout; 1 was the per-fit objects `calibrate --json` printed
-/// before the report existed.
-pub const REPORT_FORMAT_VERSION: u32 = 2;
+/// The version of the report's layout. 3: warnings and errors are `{code, message, hint}`
+/// objects (2 held their messages; it reads back, with codes `other` and `invalid_input`);
+/// 1 was a list of per-fit objects.
+pub const REPORT_FORMAT_VERSION: u32 = 3;
 
 /// The program that wrote a file.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -189,7 +190,7 @@ pub struct Estimate {
     /// Poses this method left out (SPS/RLS: edges and corners), by label.
     pub poses_left_out: Vec<String>,
     /// What the user should know about this fit.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 /// One method on one input: its estimate, or why it could not run.
@@ -214,7 +215,7 @@ pub struct Fit {
     pub reference_source: String,
     /// Why the fit could not run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub error: Option<String>,
+    pub error: Option<ErrorRecord>,
     /// What it estimated.
     #[serde(default, flatten, skip_serializing_if = "Option::is_none")]
     pub estimate: Option<Estimate>,
@@ -228,7 +229,9 @@ impl Fit {
                 "{}/{} has no estimate: {}",
                 self.method,
                 self.input,
-                self.error.as_deref().unwrap_or("it did not run")
+                self.error
+                    .as_ref()
+                    .map_or("it did not run", |e| e.message.as_str())
             ))
         })?;
         let cal = imu_model::calibration_from_named(self.model, &e.parameters.to_map())?;
@@ -263,7 +266,7 @@ pub struct ExclusionRecord {
     pub start_s: f64,
     /// End, s.
     pub end_s: f64,
-    /// Why (`ScreenOff`, `Gap`, `Burst`, ...).
+    /// Why (`screen_off`, `paused`, `gap`, `noise_burst`, `rate_drop`).
     pub reason: String,
     /// The stream that showed it (`None` for events).
     pub stream: Option<String>,
@@ -337,7 +340,7 @@ pub struct CalibrationReport {
     /// What reading the recording found (dropped rows, gaps).
     pub findings: Vec<String>,
     /// What the user should know about the whole run.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
     /// One per method and input, in the settings' order.
     pub fits: Vec<Fit>,
 }
@@ -351,7 +354,7 @@ pub(crate) struct ReportContext<'a> {
     pub reference: Option<f64>,
     pub source: String,
     pub noise: Option<String>,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
 }
 
 fn estimate(r: &CalibrationResult) -> Estimate {
@@ -361,7 +364,7 @@ fn estimate(r: &CalibrationResult) -> Estimate {
     for w in &r.warnings {
         match w {
             imu_lsq::Warning::PoseLeftOut { label, .. } => left.push(label.clone()),
-            w => warnings.push(w.to_string()),
+            w => warnings.push(Warning::from(w)),
         }
     }
     Estimate {
@@ -408,7 +411,7 @@ fn estimate(r: &CalibrationResult) -> Estimate {
 impl CalibrationReport {
     pub(crate) fn new(
         ctx: &ReportContext<'_>,
-        outcomes: &[(Method, InputKind, Result<CalibrationResult, String>)],
+        outcomes: &[(Method, InputKind, Result<CalibrationResult, ErrorRecord>)],
     ) -> Self {
         let rec = ctx.recording;
         let sensor = ctx.settings.sensor;
@@ -480,7 +483,7 @@ impl CalibrationReport {
                 .map(|e| ExclusionRecord {
                     start_s: e.start_ns as f64 * 1e-9,
                     end_s: e.end_ns as f64 * 1e-9,
-                    reason: format!("{:?}", e.reason),
+                    reason: e.reason.to_string(),
                     stream: e.stream.map(|s| s.table().to_string()),
                 })
                 .collect(),
@@ -512,14 +515,14 @@ impl CalibrationReport {
             .min_by_key(|f| rank(f))
     }
 
-    /// `method/input: reason` for every fit that could not run.
-    pub fn failures(&self) -> Vec<String> {
+    /// Why each fit that could not run did not, its message prefixed `method/input: `.
+    pub fn failures(&self) -> Vec<ErrorRecord> {
         self.fits
             .iter()
             .filter_map(|f| {
                 f.error
-                    .as_ref()
-                    .map(|e| format!("{}/{}: {e}", f.method, f.input))
+                    .clone()
+                    .map(|e| e.prefixed(&format!("{}/{}", f.method, f.input)))
             })
             .collect()
     }

@@ -5,7 +5,10 @@ use imu_lsq::{CalibrationResult, InputKind, MpOptions, RotationOptions, Rotation
 use imu_model::nalgebra::{Matrix3, Vector3};
 use imu_model::{Calibration, ErrorModel, SensorKind};
 
-use crate::{GyroBiasSource, Recording, Settings};
+use crate::{
+    CalibrateError, ErrorRecord, GyroBiasSource, Hint, Recording, Setting, Settings, Warning,
+    WarningCode,
+};
 
 /// Runs the rotation method; the error is the reason it could not.
 pub(crate) fn run(
@@ -13,33 +16,49 @@ pub(crate) fn run(
     rec: &Recording,
     accel_calibration: Option<&Calibration>,
     model: ErrorModel,
-    warnings: &mut Vec<String>,
-) -> Result<CalibrationResult, String> {
+    warnings: &mut Vec<Warning>,
+) -> Result<CalibrationResult, ErrorRecord> {
+    let invalid = |s: String| ErrorRecord::of(CalibrateError::InvalidInput(s));
     if s.sensor != SensorKind::Gyroscope {
-        return Err("--method rotations calibrates the gyroscope: use --sensor gyro".into());
+        return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
+            detail: "the rotation method calibrates the gyroscope: calibrate the gyroscope".into(),
+            hint: Hint::with_value(Setting::Sensor, "gyro"),
+        }));
     }
     let segs = &rec.analysis.segmentation.segments;
     let log = &rec.log;
     let accel_poses = imu_io_oars::poses_for(log, segs, SensorKind::Accelerometer);
     if accel_poses.len() != segs.len() {
-        return Err("some static segments hold no accelerometer samples".into());
+        return Err(invalid(
+            "some static segments hold no accelerometer samples".into(),
+        ));
     }
     let accel = match accel_calibration {
         Some(c) => *c,
         None => {
             let g = imu_io_oars::local_gravity(&log.location)
-                .map_err(|e| e.to_string())?
+                .map_err(ErrorRecord::of)?
                 .map(|g| g.value_mps2)
                 .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
             let mut setup = Setup::new(SensorKind::Accelerometer, g);
             setup.input = InputKind::Mean;
-            let r = imu_lsq::mp(&accel_poses, &setup, &MpOptions::default())
-                .map_err(|e| format!("calibrating the accelerometer first (MP, MD): {e}"))?;
-            warnings.push(format!("accelerometer calibrated first by mp/md on this log (RMSE fit {:.3e}); give --accel-calib to use another", r.rmse_fit));
+            let r = imu_lsq::mp(&accel_poses, &setup, &MpOptions::default()).map_err(|e| {
+                ErrorRecord::of(e).prefixed("calibrating the accelerometer first (MP, MD)")
+            })?;
+            warnings.push(
+                Warning::new(
+                    WarningCode::AccelerometerCalibratedHere,
+                    format!(
+                        "accelerometer calibrated first by mp/md on this log (RMSE fit {:.3e}); give an accelerometer calibration to use another",
+                        r.rmse_fit
+                    ),
+                )
+                .with_hint(Hint::new(Setting::AccelCalibration)),
+            );
             r.calibration
         }
     };
-    let c = accel.corrector().map_err(|e| e.to_string())?;
+    let c = accel.corrector().map_err(ErrorRecord::of)?;
     let dirs: Vec<Vector3<f64>> = accel_poses
         .iter()
         .map(|p| {
@@ -48,14 +67,14 @@ pub(crate) fn run(
         })
         .collect();
     let Some(gyro) = log.stream_for(SensorKind::Gyroscope) else {
-        return Err("the log has no gyroscope stream".into());
+        return Err(invalid("the log has no gyroscope stream".into()));
     };
     let first = gyro.range(segs[0].start_ns, segs[0].end_ns);
     let n = first.len();
     if n < 2 {
-        return Err(format!(
+        return Err(invalid(format!(
             "the first static segment holds {n} gyroscope samples: too few for the bias"
-        ));
+        )));
     }
     let g0 = &gyro.samples[first];
     let mean = g0.iter().sum::<Vector3<f64>>() / n as f64;
@@ -66,7 +85,12 @@ pub(crate) fn run(
     }
     let (bias, bias_cov) = match s.gyro_bias {
         GyroBiasSource::First => {
-            warnings.push(format!("gyroscope bias from the first static segment ({n} samples; it holds that pose's share of Earth rate)"));
+            warnings.push(Warning::new(
+                WarningCode::GyroBiasSource,
+                format!(
+                    "gyroscope bias from the first static segment ({n} samples; it holds that pose's share of Earth rate)"
+                ),
+            ));
             (mean, cov / ((n - 1) * n) as f64)
         }
         GyroBiasSource::Mp => {
@@ -74,19 +98,29 @@ pub(crate) fn run(
             let mut setup = Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS);
             setup.input = InputKind::Mean;
             let earth =
-                crate::pipeline::earth_knowledge(s, rec, &gyro_poses).map_err(|e| e.to_string())?;
+                crate::pipeline::earth_knowledge(s, rec, &gyro_poses).map_err(ErrorRecord::of)?;
             let r = imu_lsq::gyro_bias(
                 &gyro_poses,
                 &setup,
                 &earth,
                 &imu_lsq::GyroBiasOptions::default(),
             )
-            .map_err(|e| format!("the gyroscope bias from the still poses (bias only, MD): {e}; try --gyro-bias first"))?;
-            warnings.push(format!(
-                "gyroscope bias from the {} still poses (bias only, MD)",
-                r.poses_used
+            .map_err(|e| {
+                let mut rec = ErrorRecord::of(e)
+                    .prefixed("the gyroscope bias from the still poses (bias only, MD)");
+                rec.message
+                    .push_str("; try the first static segment's mean as the bias");
+                rec.hint = Some(Hint::with_value(Setting::GyroBias, "first"));
+                rec
+            })?;
+            warnings.push(Warning::new(
+                WarningCode::GyroBiasSource,
+                format!(
+                    "gyroscope bias from the {} still poses (bias only, MD)",
+                    r.poses_used
+                ),
             ));
-            warnings.extend(r.warnings.iter().map(|w| w.to_string()));
+            warnings.extend(r.warnings.iter().map(Warning::from));
             let cov = Matrix3::from_fn(|i, j| r.covariance[(i, j)]);
             (r.calibration.b, cov)
         }
@@ -103,8 +137,8 @@ pub(crate) fn run(
                 e.start_ns < t1 && e.end_ns > t0 && e.stream.is_none_or(|k| k == gyro.kind)
             })
         {
-            warnings.push(format!(
-                "motion {} (segments {} to {}, {:.1}-{:.1} s) left out: it crosses an excluded stretch ({:?}, {:.1}-{:.1} s)",
+            warnings.push(Warning::new(WarningCode::MotionLeftOut, format!(
+                "motion {} (segments {} to {}, {:.1}-{:.1} s) left out: it crosses an excluded stretch ({}, {:.1}-{:.1} s)",
                 k + 1,
                 k + 1,
                 k + 2,
@@ -113,7 +147,7 @@ pub(crate) fn run(
                 e.reason,
                 e.start_ns as f64 * 1e-9,
                 e.end_ns as f64 * 1e-9
-            ));
+            )));
             continue;
         }
         let r = gyro.range(t0, t1);
@@ -132,5 +166,5 @@ pub(crate) fn run(
         Matrix3::identity() * s.gyro_scale_guess,
         &RotationOptions::default(),
     )
-    .map_err(|e| e.to_string())
+    .map_err(ErrorRecord::of)
 }

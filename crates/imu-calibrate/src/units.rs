@@ -14,7 +14,9 @@
 //! let still = vec![Vector3::new(0.0, 0.0, 1.0); 100];
 //! let err = check_unit("board.csv", SensorKind::Accelerometer, InputUnit::MetersPerSecondSquared, &still)
 //!     .unwrap_err();
-//! assert!(err.to_string().contains("--accel-units g"));
+//! assert!(err.to_string().contains("declare the accelerometer's units as g"));
+//! let hint = err.hint().unwrap();
+//! assert_eq!((hint.setting, hint.value.as_deref()), (imu_calibrate::Setting::AccelUnits, Some("g")));
 //! assert!(check_unit("board.csv", SensorKind::Accelerometer, InputUnit::StandardGravity, &[Vector3::new(0.0, 0.0, 9.81)]).is_ok());
 //! # let _ = DeclaredUnits::default();
 //! ```
@@ -31,12 +33,12 @@ use crate::CalibrateError;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct DeclaredUnits {
-    /// The accelerometer's unit (`--accel-units`).
+    /// The accelerometer's unit.
     pub accelerometer: Option<InputUnit>,
-    /// The gyroscope's unit (`--gyro-units`).
+    /// The gyroscope's unit.
     pub gyroscope: Option<InputUnit>,
-    /// Both sensors in raw counts unless declared otherwise (`--units counts`); `Some(false)`
-    /// (`--units si`) turns off the logger's convention.
+    /// Both sensors in raw counts unless declared otherwise (`Some(true)`); `Some(false)`
+    /// (SI) turns off the logger's convention.
     pub all_counts: Option<bool>,
 }
 
@@ -154,7 +156,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Checks a sensor's declared (or assumed) unit against what its readings (already
 /// converted to SI where the unit is g or deg/s) look like, and refuses to go on when they
-/// contradict it, naming the likely unit and the flag.
+/// contradict it, naming the likely unit (the error's [`CalibrateError::hint`]).
 ///
 /// The accelerometer: the median magnitude over all samples (a calibration log is mostly
 /// still) is about 9.8 in m/s^2, about 1 in g, and hundreds to tens of thousands in counts.
@@ -175,20 +177,28 @@ pub fn check_unit(
     }
     let med = median(&mut mags);
     let p999 = mags[((mags.len() - 1) as f64 * 0.999) as usize];
-    let flag = format!("--{sensor}-units");
-    let fail = |detail: String| {
+    let fail = |detail: String, likely: Option<InputUnit>| {
         Err(CalibrateError::Unit {
             source_name: source_name.to_string(),
+            sensor,
             detail,
+            likely,
         })
     };
     match (sensor, unit) {
         (SensorKind::Accelerometer, InputUnit::Counts) => {
             if (7.0..13.0).contains(&med) || (0.7..1.3).contains(&med) {
-                let like = if med > 5.0 { "m/s^2" } else { "g" };
-                return fail(format!(
-                    "the accelerometer was declared in counts but reads {med:.3} at rest, like {like}; pass {flag} {like}"
-                ));
+                let like = if med > 5.0 {
+                    InputUnit::MetersPerSecondSquared
+                } else {
+                    InputUnit::StandardGravity
+                };
+                return fail(
+                    format!(
+                        "the accelerometer was declared in counts but reads {med:.3} at rest, like {like}; declare the accelerometer's units as {like}"
+                    ),
+                    Some(like),
+                );
             }
         }
         (SensorKind::Accelerometer, u) => {
@@ -200,30 +210,43 @@ pub fn check_unit(
                 };
                 let k = u.to_si_factor().unwrap_or(1.0);
                 let likely = if (0.7..1.3).contains(&(med / k)) {
-                    "g: pass --accel-units g".to_string()
+                    Some(InputUnit::StandardGravity)
                 } else if med > 50.0 {
-                    "raw counts: pass --accel-units counts (or --units counts)".to_string()
+                    Some(InputUnit::Counts)
                 } else if (7.0..13.0).contains(&(med / k)) {
-                    "m/s^2: pass --accel-units m/s^2".to_string()
+                    Some(InputUnit::MetersPerSecondSquared)
                 } else {
-                    "none of m/s^2, g or counts: check the log and its columns".to_string()
+                    None
                 };
-                return fail(format!(
-                    "the accelerometer reads {med:.4} at rest in {declared}, not about 9.8 m/s^2; the data look like {likely}"
-                ));
+                let like = match likely {
+                    Some(InputUnit::Counts) => {
+                        "raw counts: declare the accelerometer's units as counts".to_string()
+                    }
+                    Some(l) => format!("{l}: declare the accelerometer's units as {l}"),
+                    None => "none of m/s^2, g or counts: check the log and its columns".to_string(),
+                };
+                return fail(
+                    format!(
+                        "the accelerometer reads {med:.4} at rest in {declared}, not about 9.8 m/s^2; the data look like {like}"
+                    ),
+                    likely,
+                );
             }
         }
         (SensorKind::Gyroscope, InputUnit::Counts) => {}
         (SensorKind::Gyroscope, _) => {
             if med > 2.0 || p999 > 40.0 {
-                let likely = if p999 > 40.0 * 57.3 || med > 2.0 * 57.3 {
-                    "raw counts: pass --gyro-units counts (or --units counts)"
+                let (likely, like) = if p999 > 40.0 * 57.3 || med > 2.0 * 57.3 {
+                    (InputUnit::Counts, "raw counts")
                 } else {
-                    "deg/s: pass --gyro-units deg/s"
+                    (InputUnit::DegreesPerSecond, "deg/s")
                 };
-                return fail(format!(
-                    "the gyroscope reads {med:.3} rad/s when still (median) and {p999:.1} rad/s at its fastest (99.9th percentile): no phone gyroscope does that in rad/s; the data look like {likely}"
-                ));
+                return fail(
+                    format!(
+                        "the gyroscope reads {med:.3} rad/s when still (median) and {p999:.1} rad/s at its fastest (99.9th percentile): no phone gyroscope does that in rad/s; the data look like {like}: declare the gyroscope's units as {likely}"
+                    ),
+                    Some(likely),
+                );
             }
         }
     }

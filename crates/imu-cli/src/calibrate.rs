@@ -492,7 +492,12 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             );
         }
     }
-    let mut notes = run.report.warnings.clone();
+    let mut notes: Vec<String> = run
+        .report
+        .warnings
+        .iter()
+        .map(crate::hint::warning_line)
+        .collect();
     if !verbose && let Some(line) = exclusion_summary(&rec.analysis.excluded) {
         notes.push(line);
     }
@@ -515,15 +520,14 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         }
     }
     let Some(best) = run.report.best() else {
-        let reasons = run.report.failures();
         print_results(args, &run, quiet, guard.stdout_taken())?;
-        if settings.methods == [Method::Rotations] {
-            bail!(
-                "the rotation method could not run: {}",
-                reasons.join("; ").trim_start_matches("rotations/rd: ")
-            );
+        if let [only] = &run.report.fits[..]
+            && only.method == Method::Rotations
+            && let Some(e) = &only.error
+        {
+            return Err(anyhow::Error::new(e.clone()).context("the rotation method could not run"));
         }
-        bail!("no method could run: {}", reasons.join("; "));
+        return Err(imu_calibrate::CalibrateError::NoFit(run.report.failures()).into());
     };
     if let Some(out) = &args.out {
         let mut dev = earlier.unwrap_or_default();
@@ -581,7 +585,7 @@ fn exclusion_summary(excluded: &[imu_io_oars::Excluded]) -> Option<String> {
     }
     let mut kinds: std::collections::BTreeMap<String, usize> = Default::default();
     for e in excluded {
-        *kinds.entry(format!("{:?}", e.reason)).or_default() += 1;
+        *kinds.entry(e.reason.to_string()).or_default() += 1;
     }
     let seconds: f64 = imu_io_oars::merged_spans(excluded)
         .iter()

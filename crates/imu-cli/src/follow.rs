@@ -364,14 +364,14 @@ fn calibrate(a: &PlanArgs, model: ErrorModel, rec: &Recording, quiet: bool) -> R
     let run = Calibrator::new(&s).run(rec)?;
     if !quiet {
         for w in &run.report.warnings {
-            errln!("warning: {w}");
+            errln!("warning: {}", crate::hint::warning_line(w));
         }
     }
     if run.report.best().is_none() {
-        bail!(
-            "the calibration could not run: {}",
-            run.report.failures().join("; ")
-        );
+        return Err(anyhow::Error::new(imu_calibrate::CalibrateError::NoFit(
+            run.report.failures(),
+        ))
+        .context("the calibration could not run"));
     }
     if a.json {
         outln!(

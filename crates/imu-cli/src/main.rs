@@ -10,6 +10,7 @@ mod calibrate;
 mod denoise;
 mod export;
 mod follow;
+mod hint;
 mod input;
 mod inspect;
 mod output;
@@ -138,6 +139,9 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             errln!("error: {}", error_line(&e));
+            if let Some(h) = imu_calibrate::hint_of(e.as_ref()) {
+                errln!("hint: {}", hint::words(&h));
+            }
             ExitCode::from(1)
         }
     }

@@ -152,7 +152,10 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         let tag = format!("{}/{}", o.method, o.input);
         match (&o.estimate, &o.error) {
             (None, e) => add(
-                format!("could not run: {}", e.as_deref().unwrap_or("?")),
+                format!(
+                    "could not run: {}",
+                    e.as_ref().map_or("?", |e| e.message.as_str())
+                ),
                 tag,
             ),
             (Some(r), _) => {
@@ -168,7 +171,7 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
                     );
                 }
                 for wn in &r.warnings {
-                    add(wn.clone(), tag.clone());
+                    add(crate::hint::warning_line(wn), tag.clone());
                 }
             }
         }

@@ -37,9 +37,39 @@ pub enum IoError {
     },
     /// The file is not an SQLite database.
     #[error(
-        "{0}: not an SQLite database; name the format with --format (oars, sensor-logger, gnsslogger, text)"
+        "{0}: not an SQLite database; name the log's format (oars, sensor-logger, gnsslogger, or text with its column layout)"
     )]
     NotSqlite(PathBuf),
+    /// A folder that holds no log this crate recognises.
+    #[error(
+        "{0} is a folder without TotalAcceleration.csv or Gyroscope.csv: give a log file, or name the log's format"
+    )]
+    FolderWithoutLog(PathBuf),
+    /// An SQLite database given as text.
+    #[error(
+        "{0} is an SQLite database, not text: read it as an OARS log (or let the format be found)"
+    )]
+    SqliteAsText(PathBuf),
+    /// Text columns without a time base.
+    #[error("{}", if *index_column {
+        "a sample-index column needs the sample rate to be a time base"
+    } else {
+        "no time column: give the sample rate, or a time column (t, t_ms, t_ns)"
+    })]
+    NoTimeBase {
+        /// Whether a sample-index column was given (which a sample rate turns into times).
+        index_column: bool,
+    },
+    /// Text whose columns no header line names, read without a column layout.
+    #[error(
+        "{0}: no header line names the columns (such as `t,ax,ay,az`): give the column layout (e.g. t,ax,ay,az)"
+    )]
+    NoColumnNames(PathBuf),
+    /// Text given for a format that is read from files only.
+    #[error(
+        "{0}: this format is read from a file, not from text; give the text's column layout, or a header line"
+    )]
+    NotFromText(PathBuf),
     /// The database file is damaged.
     #[error(
         "{path}: the SQLite database is corrupt or truncated ({detail}); copy the log from the phone again"
@@ -134,7 +164,7 @@ pub enum IoError {
     },
     /// Two files of one recording both hold a stream of this kind.
     #[error(
-        "both files have the {kind} stream; the second file (--with) may only add streams the log lacks"
+        "both files have the {kind} stream; the second file of a recording may only add streams the first lacks"
     )]
     DuplicateStream {
         /// The stream kind.
@@ -155,7 +185,7 @@ fn unreadable_hint(e: &std::io::Error) -> &'static str {
     use std::io::ErrorKind;
     match e.kind() {
         ErrorKind::PermissionDenied => "; check the file's permissions",
-        ErrorKind::IsADirectory => "; give a file, or the format of a folder with --format",
+        ErrorKind::IsADirectory => "; give a file, or name the folder's format",
         ErrorKind::ResourceBusy | ErrorKind::WouldBlock => {
             "; another program holds it locked: try again when it is done"
         }

@@ -40,10 +40,7 @@ pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
         std::fs::read(path).map_err(|e| unreadable(path, e))?
     };
     if bytes.starts_with(SQLITE_MAGIC) {
-        return Err(IoError::Unusable(format!(
-            "{} is an SQLite database, not text: read it with --format oars (or auto)",
-            path.display()
-        )));
+        return Err(IoError::SqliteAsText(path.to_path_buf()));
     }
     let mut text = String::from_utf8(bytes).map_err(|e| {
         let offset = e.utf8_error().valid_up_to();

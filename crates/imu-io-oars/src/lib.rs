@@ -200,10 +200,7 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
             {
                 csvlike::read_sensor_logger(path)
             } else if path.is_dir() {
-                Err(IoError::Unusable(format!(
-                    "{} is a folder without TotalAcceleration.csv or Gyroscope.csv: give a log file, or name the format with --format",
-                    path.display()
-                )))
+                Err(IoError::FolderWithoutLog(path.to_path_buf()))
             } else {
                 // Read once: the file may be a pipe.
                 let text = files::read_text_file(path)?;
@@ -228,8 +225,15 @@ fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
         })
     {
         text::read_header_table(path, text, spec)
-    } else {
+    } else if path.extension().is_some_and(|e| {
+        ["sqlite", "sqlite3", "db"]
+            .iter()
+            .any(|x| e.eq_ignore_ascii_case(x))
+    }) {
+        // Named as a database, and not one: say that, not how to read text.
         Err(IoError::NotSqlite(path.to_path_buf()))
+    } else {
+        Err(IoError::NoColumnNames(path.to_path_buf()))
     }
 }
 
@@ -247,28 +251,20 @@ fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
 /// assert_eq!(log.streams[&StreamKind::Accelerometer].timestamps_ns[1], 1_000_000_000);
 /// assert!(read_log_text("-", "", Format::Oars).is_err());
 /// let e = read_log_text("-", "0 0 0 9.8\n", Format::Auto).unwrap_err();
-/// assert!(e.to_string().contains("--columns"), "{e}");
+/// assert!(matches!(e, imu_io_oars::IoError::NoColumnNames(_)), "{e}");
 /// # Ok::<(), imu_io_oars::IoError>(())
 /// ```
 pub fn read_log_text(name: impl AsRef<Path>, text: &str, format: Format) -> Result<Log, IoError> {
     let path = name.as_ref();
     let mut log = match &format {
         Format::Text { spec, rate_hz } => text::read_text_columns(path, text, spec, *rate_hz)?,
-        Format::Auto => match auto_text(path, text) {
-            Err(IoError::NotSqlite(_)) => {
-                return Err(IoError::Unusable(format!(
-                    "{}: no header line names the columns (such as `t,ax,ay,az`): give the columns (--columns t,ax,ay,az)",
-                    path.display()
-                )));
-            }
-            r => r?,
-        },
+        Format::Auto => auto_text(path, text).map_err(|e| match e {
+            IoError::NotSqlite(p) => IoError::NoColumnNames(p),
+            e => e,
+        })?,
         Format::GnssLogger => csvlike::read_gnsslogger_text(path, text)?,
         _ => {
-            return Err(IoError::Unusable(format!(
-                "{}: this format is read from a file, not from text; give text columns (--columns) or a header line",
-                path.display()
-            )));
+            return Err(IoError::NotFromText(path.to_path_buf()));
         }
     };
     if log.format.is_empty() {

@@ -281,6 +281,30 @@ pub enum ExclusionReason {
     RateDrop,
 }
 
+impl ExclusionReason {
+    /// The reason's one spelling (as serialised): `screen_off`, `paused`, `gap`,
+    /// `noise_burst`, `rate_drop`.
+    ///
+    /// ```
+    /// assert_eq!(imu_io_oars::ExclusionReason::ScreenOff.to_string(), "screen_off");
+    /// ```
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::ScreenOff => "screen_off",
+            Self::Paused => "paused",
+            Self::Gap => "gap",
+            Self::NoiseBurst => "noise_burst",
+            Self::RateDrop => "rate_drop",
+        }
+    }
+}
+
+impl std::fmt::Display for ExclusionReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// A stretch of time kept out of calibration.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Excluded {

@@ -141,15 +141,12 @@ pub(crate) fn read_text_columns(
     let index_col = spec.columns.iter().position(|c| *c == Column::Index);
     match (time_col, rate_hz) {
         (None, None) if index_col.is_some() => {
-            return Err(IoError::Spec(
-                "a sample-index column needs the sample rate (--rate HZ) to be a time base".into(),
-            ));
+            return Err(IoError::NoTimeBase { index_column: true });
         }
         (None, None) => {
-            return Err(IoError::Spec(
-                "no time column: give the sample rate (--rate HZ) or a time column (t, t_ms, t_ns)"
-                    .into(),
-            ));
+            return Err(IoError::NoTimeBase {
+                index_column: false,
+            });
         }
         (_, Some(r)) if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&r) => {
             return Err(IoError::Spec(format!(

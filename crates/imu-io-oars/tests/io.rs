@@ -865,7 +865,7 @@ fn csv_with_a_header_is_read_by_its_names() {
     let p = write("d.csv", "time,a,b,c", ",", &secs, false);
     assert!(matches!(
         read_log(&p, Format::Auto, &ReadOptions::default()),
-        Err(IoError::NotSqlite(_))
+        Err(IoError::NoColumnNames(_))
     ));
 }
 

@@ -28,8 +28,8 @@
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{
-    CalibrateError, Calibrator, Gravity, InputKind, Method, NoiseSource, ReadSettings, Recording,
-    RobustWeights, SensorKind, Settings,
+    CalibrateError, Calibrator, ErrorCode, Gravity, Hint, InputKind, Method, NoiseSource,
+    ReadSettings, Recording, RobustWeights, SensorKind, Setting, Settings,
 };
 use imu_model::InputUnit;
 use numpy::{
@@ -38,6 +38,7 @@ use numpy::{
 };
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
+use serde::Deserialize;
 
 pyo3::create_exception!(
     _native,
@@ -64,37 +65,60 @@ pyo3::create_exception!(
     "An iterated fit did not converge, or gave numbers that are not finite."
 );
 
-/// The Python exception for a library error.
+/// The Python exception for a library error: its class by the error's code, the hint
+/// worded as a keyword argument; `code`, `setting` and `value` as attributes.
 fn py_err(e: CalibrateError) -> PyErr {
-    use imu_lsq::LsqError;
-    let msg = e.to_string();
-    match &e {
-        CalibrateError::NoPoses { .. } => NotEnoughPosesError::new_err(msg),
-        CalibrateError::Lsq(l) => match l {
-            LsqError::TooFewPoses { .. }
-            | LsqError::RankDeficient { .. }
-            | LsqError::NoRedundancy { .. } => NotEnoughPosesError::new_err(msg),
-            LsqError::NotConverged { .. } | LsqError::NonFinite(..) => {
-                NotConvergedError::new_err(msg)
-            }
-            _ => BadInputError::new_err(msg),
-        },
-        CalibrateError::NoFit(reasons) => {
-            if reasons
-                .iter()
-                .any(|r| r.contains("did not converge") || r.contains("not finite"))
-            {
-                NotConvergedError::new_err(msg)
-            } else if reasons
-                .iter()
-                .any(|r| r.contains("poses") || r.contains("unobservable"))
-            {
-                NotEnoughPosesError::new_err(msg)
-            } else {
-                ImuCalibError::new_err(msg)
-            }
-        }
+    let mut msg = e.to_string();
+    let hint = e.hint();
+    if let Some(h) = &hint {
+        msg = format!("{msg} ({})", keyword_words(h));
+    }
+    let err = match e.code() {
+        ErrorCode::NotEnoughPoses => NotEnoughPosesError::new_err(msg),
+        ErrorCode::NotConverged => NotConvergedError::new_err(msg),
         _ => BadInputError::new_err(msg),
+    };
+    Python::attach(|py| {
+        let v = err.value(py);
+        let code = serde_json::to_value(e.code()).ok();
+        let _ = v.setattr("code", code.as_ref().and_then(|c| c.as_str()));
+        let setting = hint.as_ref().and_then(|h| keyword(h.setting));
+        let _ = v.setattr("setting", setting);
+        let _ = v.setattr("value", hint.and_then(|h| h.value));
+    });
+    err
+}
+
+/// The keyword argument of a setting, where the Python functions take one.
+fn keyword(s: Setting) -> Option<&'static str> {
+    Some(match s {
+        Setting::AccelUnits => "accel_units",
+        Setting::GyroUnits => "gyro_units",
+        Setting::SampleRate => "rate",
+        Setting::Columns => "columns",
+        Setting::Format => "format",
+        Setting::Latitude => "latitude",
+        Setting::Height => "height",
+        Setting::Gravity => "gravity",
+        Setting::Model => "model",
+        Setting::Sensor => "sensor",
+        Setting::Method => "method",
+        _ => return None,
+    })
+}
+
+/// `pass accel_units="g"`: a hint in Python's words.
+fn keyword_words(h: &Hint) -> String {
+    let Some(k) = keyword(h.setting) else {
+        return match h.setting {
+            Setting::CalibrationFile => "make it with device_file(report)".into(),
+            s => format!("set {s}"),
+        };
+    };
+    match h.value.as_deref() {
+        Some(v) if v.parse::<f64>().is_ok() => format!("pass {k}={v}"),
+        Some(v) => format!("pass {k}=\"{v}\""),
+        None => format!("pass {k}=..."),
     }
 }
 
@@ -102,8 +126,10 @@ fn bad(msg: impl Into<String>) -> CalibrateError {
     CalibrateError::InvalidInput(msg.into())
 }
 
-/// The calibration settings the Python functions take.
-#[derive(Clone, Debug)]
+/// The calibration settings the Python functions take (as JSON, from their keywords); an
+/// unknown key is refused here too.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
 pub struct Options {
     /// `accel` or `gyro`.
@@ -112,7 +138,8 @@ pub struct Options {
     pub method: String,
     /// `rd`, `md`, `dd` or `all`.
     pub input: String,
-    /// `bias`, `9`, `12` or `None` (the sensor's default).
+    /// `bias`, `9`, `12` (a string or a number) or `None` (the sensor's default).
+    #[serde(deserialize_with = "text_or_number")]
     pub model: Option<String>,
     /// Local gravity in m/s^2; `None`: from the log's location fixes, else standard.
     pub gravity: Option<f64>,
@@ -135,6 +162,20 @@ pub struct Options {
     /// The still poses, given instead of detected: `(label, start_s, end_s)` on the
     /// timestamps' clock (labels such as `x_p` or `z up` name the six faces).
     pub poses: Option<Vec<(String, f64, f64)>>,
+}
+
+/// `"12"` or `12`: a model's name as text.
+fn text_or_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    #[derive(serde::Deserialize)]
+    #[serde(untagged)]
+    enum Name {
+        Text(String),
+        Number(u32),
+    }
+    Ok(Option::<Name>::deserialize(d)?.map(|n| match n {
+        Name::Text(s) => s,
+        Name::Number(n) => n.to_string(),
+    }))
 }
 
 impl Default for Options {
@@ -376,70 +417,7 @@ fn calibrate_log(
 
 /// The options of the Python layer, as JSON.
 fn options_from_json(text: &str) -> PyResult<Options> {
-    let v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| BadInputError::new_err(format!("options: {e}")))?;
-    let mut o = Options::default();
-    let s = |k: &str| v.get(k).and_then(|x| x.as_str()).map(str::to_string);
-    let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
-    if let Some(x) = s("sensor") {
-        o.sensor = x;
-    }
-    if let Some(x) = s("method") {
-        o.method = x;
-    }
-    if let Some(x) = s("input") {
-        o.input = x;
-    }
-    if let Some(x) = v.get("model").filter(|m| !m.is_null()) {
-        o.model = Some(match x {
-            serde_json::Value::Number(n) => n.to_string(),
-            serde_json::Value::String(s) => s.clone(),
-            other => {
-                return Err(BadInputError::new_err(format!(
-                    "model {other}: give \"bias\", 9 or 12"
-                )));
-            }
-        });
-    }
-    o.gravity = f("gravity");
-    o.latitude = f("latitude");
-    o.height = f("height");
-    o.accel_units = s("accel_units");
-    o.gyro_units = s("gyro_units");
-    o.robust = s("robust");
-    if let Some(w) = s("wavelet") {
-        o.wavelet = w;
-    }
-    o.threads = v
-        .get("threads")
-        .and_then(serde_json::Value::as_u64)
-        .map(|n| n as usize);
-    if let Some(list) = v.get("poses").and_then(|a| a.as_array()) {
-        let mut poses = Vec::new();
-        for p in list {
-            let (Some(label), Some(a), Some(b)) = (
-                p.get(0).and_then(|l| l.as_str()),
-                p.get(1).and_then(serde_json::Value::as_f64),
-                p.get(2).and_then(serde_json::Value::as_f64),
-            ) else {
-                return Err(BadInputError::new_err(format!(
-                    "poses: {p}: give (label, start_s, end_s)"
-                )));
-            };
-            poses.push((label.to_string(), a, b));
-        }
-        o.poses = Some(poses);
-    }
-    if let Some(a) = v.get("sample_noise").and_then(|a| a.as_array()) {
-        let vals: Vec<f64> = a.iter().filter_map(serde_json::Value::as_f64).collect();
-        let [x, y, z] = vals[..] else {
-            return Err(BadInputError::new_err(
-                "sample_noise: give three numbers, one per axis",
-            ));
-        };
-        o.sample_noise = Some([x, y, z]);
-    }
-    Ok(o)
+    serde_json::from_str(text).map_err(|e| BadInputError::new_err(format!("options: {e}")))
 }
 
 /// A log's streams: `(kind, timestamps_ns, values)` per stream, the findings (text), the

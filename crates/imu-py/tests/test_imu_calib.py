@@ -197,6 +197,40 @@ def test_bad_input_raises_the_typed_exception():
     assert issubclass(imu_calib.NotConvergedError, imu_calib.ImuCalibError)
 
 
+def test_hints_are_worded_as_keywords_and_errors_carry_their_code(tmp_path):
+    """The same g-unit log the CLI answers with ``--accel-units g``: here the keyword, and
+    no flag; the exception's class, code and setting come from the library's error kind,
+    not from its words."""
+    t, raw = phone(np.concatenate([FACES, CORNERS]))
+    with pytest.raises(imu_calib.BadInputError) as e:
+        imu_calib.calibrate(t, raw / G)
+    msg = str(e.value)
+    assert "declare the accelerometer's units as g" in msg
+    assert msg.endswith('(pass accel_units="g")'), msg
+    assert "--" not in msg
+    assert (e.value.code, e.value.setting, e.value.value) == ("units", "accel_units", "g")
+    # With the keyword it says, the same samples calibrate.
+    r = imu_calib.calibrate(t, raw / G, accel_units="g", gravity=G)
+    assert r["input_units"] == "g"
+    # A text log without a time column: the sample rate, as the keyword `rate`.
+    text = tmp_path / "no_time.txt"
+    np.savetxt(text, raw)
+    with pytest.raises(imu_calib.BadInputError) as e:
+        imu_calib.calibrate_log(text, columns="ax,ay,az")
+    assert e.value.setting == "rate" and "pass rate=..." in str(e.value), str(e.value)
+    # Two poses for nine parameters: the class by the error's code.
+    with pytest.raises(imu_calib.NotEnoughPosesError) as e:
+        imu_calib.calibrate(*phone(FACES[:2]))
+    assert e.value.code == "not_enough_poses" and e.value.setting is None
+
+
+def test_an_unknown_option_is_refused_by_the_native_layer():
+    """The Python signatures refuse a misspelt keyword; the options beneath them too."""
+    t, raw = phone(FACES)
+    with pytest.raises(imu_calib.BadInputError, match="unknown field `gravty`"):
+        imu_calib._native.calibrate_arrays(t, raw, None, None, '{"gravty": 9.8}')
+
+
 def test_read_log_and_calibration_files(fixtures, tmp_path):
     path = fixtures / "example.sqlite"
     log = imu_calib.read_log(path)

@@ -61,15 +61,7 @@ fn every_rust_file_opens_with_a_module_doc() {
 fn library_crates_do_not_print_or_exit() {
     let root = workspace_root();
     let mut offenders = Vec::new();
-    for krate in [
-        "imu-model",
-        "imu-wavelet",
-        "imu-lsq",
-        "imu-io-oars",
-        "imu-allan",
-        "imu-plot",
-        "imu-calibrate",
-    ] {
+    for krate in LIBRARY_CRATES {
         let mut files = Vec::new();
         rust_files(&root.join("crates").join(krate).join("src"), &mut files);
         for f in files {
@@ -154,16 +146,7 @@ fn library_code_includes_only_files_of_its_own_package() {
     let root = workspace_root();
     let mut offenders = Vec::new();
     let mut includes = 0;
-    for krate in [
-        "imu-model",
-        "imu-wavelet",
-        "imu-lsq",
-        "imu-io-oars",
-        "imu-allan",
-        "imu-plot",
-        "imu-calibrate",
-        "imu-cli",
-    ] {
+    for krate in LIBRARY_CRATES.iter().chain(&["imu-cli"]) {
         let dir = root.join("crates").join(krate);
         let mut files = Vec::new();
         rust_files(&dir.join("src"), &mut files);
@@ -207,3 +190,58 @@ fn library_code_includes_only_files_of_its_own_package() {
         "these includes leave the package (they build in the workspace, not from crates.io): {offenders:?}"
     );
 }
+
+/// No library message names a command-line flag: a library error or warning says which
+/// setting would help ([`imu_calibrate::Hint`]) and each front end words it (a flag, a
+/// Python keyword). Any `--word` outside a comment of a library crate's source is a flag in
+/// a message.
+#[test]
+fn library_messages_name_no_flag() {
+    let root = workspace_root();
+    let mut offenders = Vec::new();
+    let mut lines_seen = 0;
+    for krate in LIBRARY_CRATES {
+        let mut files = Vec::new();
+        rust_files(&root.join("crates").join(krate).join("src"), &mut files);
+        for f in files {
+            let text = fs::read_to_string(&f).unwrap_or_default();
+            for (i, line) in text.lines().enumerate() {
+                if line.trim_start().starts_with("//") {
+                    continue;
+                }
+                lines_seen += 1;
+                let flag = line.match_indices("--").any(|(at, _)| {
+                    line[at + 2..]
+                        .chars()
+                        .next()
+                        .is_some_and(|c| c.is_ascii_lowercase())
+                });
+                if flag {
+                    offenders.push(format!(
+                        "{}:{}: {}",
+                        f.strip_prefix(&root).unwrap_or(&f).display(),
+                        i + 1,
+                        line.trim()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(lines_seen > 1000, "tidy read only {lines_seen} lines");
+    assert!(
+        offenders.is_empty(),
+        "library code names flags (give the error a hint instead):\n{}",
+        offenders.join("\n")
+    );
+}
+
+/// The crates whose code is a library (every front end's, not the command line's).
+const LIBRARY_CRATES: [&str; 7] = [
+    "imu-model",
+    "imu-wavelet",
+    "imu-lsq",
+    "imu-io-oars",
+    "imu-allan",
+    "imu-plot",
+    "imu-calibrate",
+];

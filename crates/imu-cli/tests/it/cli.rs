@@ -118,7 +118,7 @@ fn mp_md_recovers_the_synthetic_truth() {
             .as_array()
             .unwrap()
             .iter()
-            .any(|e| e["reason"] == "ScreenOff"),
+            .any(|e| e["reason"] == "screen_off"),
         "{}",
         report["exclusions"]
     );
@@ -230,7 +230,16 @@ fn all_methods_make_an_array_and_failures_keep_their_reason() {
     ]);
     let a = v.as_array().unwrap();
     assert_eq!(a.len(), 3);
-    assert!(a[0]["error"].as_str().unwrap().contains("rate table"));
+    // The reason keeps its kind and the setting that would do: the method.
+    assert!(
+        a[0]["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("rate table")
+    );
+    assert_eq!(a[0]["error"]["code"], "invalid_input");
+    assert_eq!(a[0]["error"]["hint"]["setting"], "method");
+    assert_eq!(a[0]["error"]["hint"]["value"], "mp");
     assert_eq!(a[2]["method"], "mp");
     assert!(a[2]["parameters"]["bx"].is_number());
     let table = cli()
@@ -1180,7 +1189,8 @@ fn md_weights_from_a_still_logs_allan_variance() {
             .as_array()
             .unwrap()
             .iter()
-            .any(|w| w.as_str().unwrap().contains("Allan variance")),
+            .any(|w| w["code"] == "mean_weights_from_allan"
+                && w["message"].as_str().unwrap().contains("Allan variance")),
         "{}",
         right["warnings"]
     );

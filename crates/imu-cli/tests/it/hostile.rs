@@ -122,10 +122,13 @@ fn check_run_output(s: &Scratch, args: &[&str], outputs: &[&str]) -> (i32, Strin
     if code == 1 {
         let errors = err.lines().filter(|l| l.starts_with("error")).count();
         assert_eq!(errors, 1, "{args:?}: one error line expected\n{err}");
-        assert!(
-            err.lines().last().unwrap_or("").starts_with("error: "),
-            "{err}"
-        );
+        // The error ends the output, or its hint line after it.
+        let mut last = err.lines().rev();
+        let end = match last.next().unwrap_or("") {
+            h if h.starts_with("hint: ") => last.next().unwrap_or(""),
+            l => l,
+        };
+        assert!(end.starts_with("error: "), "{err}");
     }
     (code, err)
 }
@@ -1046,7 +1049,7 @@ fn text_logs_encodings_line_ends_pipes_and_links() {
     check_fails(
         &s,
         &["apply", "report.json", "log.sqlite", "--out", "o.sqlite"],
-        "calibrate --json",
+        "hint: write the calibration file with `imu-calib calibrate LOG --out FILE`",
     );
     check_fails(
         &s,

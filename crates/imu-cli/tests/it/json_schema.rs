@@ -17,7 +17,7 @@ fn root() -> PathBuf {
 fn documented(n: usize) -> Vec<(String, Vec<String>)> {
     let text = std::fs::read_to_string(root().join("docs/json.md")).unwrap();
     let tables: Vec<&str> = text.split("| key | meaning |").skip(1).collect();
-    assert_eq!(tables.len(), 4, "docs/json.md has four tables");
+    assert_eq!(tables.len(), 5, "docs/json.md has five tables");
     let table = tables[n].split("\n\n").next().unwrap();
     let mut out = Vec::new();
     for line in table.lines().filter(|l| l.starts_with("| `")) {
@@ -139,9 +139,37 @@ fn calibrate_json_matches_docs_json_md() {
         "--json",
         "-q",
     ]));
+    let notice_doc = documented(4);
+    let (codes, settings) = (&notice_doc[0].1, &notice_doc[2].1);
+    assert!(codes.len() > 30 && settings.len() > 10, "{notice_doc:?}");
+    // A warning or an error: its keys, its code among those listed, its hint's setting too.
+    let notice = |what: &str, n: &serde_json::Value| {
+        check(what, n, &notice_doc, &["hint"]);
+        let code = n["code"].as_str().unwrap();
+        assert!(codes.iter().any(|c| c == code), "{what}: code {code}");
+        if let Some(h) = n.get("hint") {
+            let s = h["setting"].as_str().unwrap();
+            assert!(settings.iter().any(|x| x == s), "{what}: setting {s}");
+        }
+    };
+    let mut notices = 0;
     let mut failed = 0;
     for r in &reports {
         check("report", r, &report_doc, &[]);
+        for w in r["warnings"].as_array().unwrap() {
+            notice("warning", w);
+            notices += 1;
+        }
+        for f in r["fits"].as_array().unwrap() {
+            for w in f["warnings"].as_array().into_iter().flatten() {
+                notice("fit warning", w);
+                notices += 1;
+            }
+            if let Some(e) = f.get("error") {
+                notice("error", e);
+                notices += 1;
+            }
+        }
         for f in r["fits"].as_array().unwrap() {
             if f.get("error").is_some() {
                 failed += 1;
@@ -159,6 +187,7 @@ fn calibrate_json_matches_docs_json_md() {
         failed > 0,
         "the gyroscope's SPS/RLS fail: a failed fit is checked too"
     );
+    assert!(notices > 3, "only {notices} warnings and errors checked");
 }
 
 #[test]

@@ -67,14 +67,17 @@ fn declared_units_give_the_si_results_and_wrong_ones_are_refused() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();
     scaled_copy(dir);
-    // Undeclared: refused, with the likely unit and the flag.
+    // Undeclared: refused, with the likely unit, and the flag on a hint line of its own
+    // (the library's message names the setting, never a flag).
     let o = run(dir, &["calibrate", "scaled.sqlite", "--sensor", "accel"]);
     assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
     assert!(
-        stderr(&o).contains("look like g: pass --accel-units g"),
-        "{}",
-        stderr(&o)
+        e.contains("look like g: declare the accelerometer's units as g"),
+        "{e}"
     );
+    assert_eq!(e.lines().last(), Some("hint: pass --accel-units g"), "{e}");
+    assert_eq!(e.matches("--").count(), 1, "{e}");
     let o = run(
         dir,
         &[
@@ -88,7 +91,12 @@ fn declared_units_give_the_si_results_and_wrong_ones_are_refused() {
     );
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        stderr(&o).contains("look like deg/s: pass --gyro-units deg/s"),
+        stderr(&o).contains("look like deg/s: declare the gyroscope's units as deg/s"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).contains("hint: pass --gyro-units deg/s"),
         "{}",
         stderr(&o)
     );

@@ -374,7 +374,7 @@ impl fmt::Display for Warning {
                 if *vertical_removed {
                     f.write_str("gyroscope bias from the pose means with Earth rate's vertical component (w_ie sin(latitude), along the accelerometer's up) removed")?;
                 } else {
-                    f.write_str("gyroscope bias from the plain pose means (Earth rate not removed: no latitude, or no accelerometer in some pose; give --latitude)")?;
+                    f.write_str("gyroscope bias from the plain pose means (Earth rate not removed: no latitude, or no accelerometer in some pose; give the site's latitude)")?;
                 }
                 write!(
                     f,
@@ -400,7 +400,7 @@ impl fmt::Display for Warning {
                 sigma0_twelve,
             } => write!(
                 f,
-                "the 12-parameter model fits these faces markedly better (sigma0 {sigma0_nine:.3} with 9 parameters, {sigma0_twelve:.3} with 12): the sensor has an upper misalignment the 9-parameter model lacks; use --model 12"
+                "the 12-parameter model fits these faces markedly better (sigma0 {sigma0_nine:.3} with 9 parameters, {sigma0_twelve:.3} with 12): the sensor has an upper misalignment the 9-parameter model lacks; use the 12-parameter model"
             ),
             Self::WeightsTooPessimistic { sigma0, p_value } => write!(
                 f,

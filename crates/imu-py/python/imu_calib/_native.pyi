@@ -5,7 +5,14 @@ import numpy.typing as npt
 
 __version__: str
 
-class ImuCalibError(Exception): ...
+class ImuCalibError(Exception):
+    code: Optional[str]
+    """The library's error code (``units``, ``file``, ``not_enough_poses``, ...)."""
+    setting: Optional[str]
+    """The keyword argument that would address it (``accel_units``, ``rate``, ...)."""
+    value: Optional[str]
+    """The value to give it, where known (``"g"``)."""
+
 class BadInputError(ImuCalibError): ...
 class NotEnoughPosesError(ImuCalibError): ...
 class NotConvergedError(ImuCalibError): ...

@@ -369,7 +369,10 @@ fn reports_and_device_files_round_trip_through_json() {
     assert!(err.contains("newer") && err.contains("upgrade"), "{err}");
     // The report itself is not a calibration file, and says which is.
     let err = DeviceCalibration::from_json(&json).unwrap_err().to_string();
-    assert!(err.contains("--out"), "{err}");
+    assert!(
+        err.contains("a calibration report, not a calibration file"),
+        "{err}"
+    );
 }
 
 /// Kalibr's random walk where a recording shows none: an upper bound the true `K` lies

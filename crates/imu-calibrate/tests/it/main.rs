@@ -1,0 +1,5 @@
+//! The library's behaviour as a caller sees it, one test binary (one link) with a module a
+//! subject.
+
+mod diagnostics;
+mod formats;

@@ -1,0 +1,69 @@
+//! The command line's words for the library's hints: each [`Setting`] is a flag.
+
+use imu_calibrate::{Hint, Setting, Warning};
+
+/// The flag of a setting and the placeholder of its value.
+pub fn flag(setting: Setting) -> (&'static str, &'static str) {
+    match setting {
+        Setting::AccelUnits => ("--accel-units", "UNIT"),
+        Setting::GyroUnits => ("--gyro-units", "UNIT"),
+        Setting::SampleRate => ("--rate", "HZ"),
+        Setting::Columns => ("--columns", "t,ax,ay,az"),
+        Setting::Format => ("--format", "FORMAT"),
+        Setting::Latitude => ("--latitude", "DEG"),
+        Setting::Height => ("--height", "METRES"),
+        Setting::Gravity => ("--gravity", "M/S^2"),
+        Setting::Model => ("--model", "MODEL"),
+        Setting::Sensor => ("--sensor", "SENSOR"),
+        Setting::Method => ("--method", "METHOD"),
+        Setting::InitStill => ("--init-still", "SECONDS"),
+        Setting::AccelCalibration => ("--accel-calib", "FILE"),
+        Setting::GyroBias => ("--gyro-bias", "SOURCE"),
+        Setting::CalibrationFile => ("--out", "FILE"),
+        // A setting newer than this front end: its description, not a flag.
+        _ => ("", ""),
+    }
+}
+
+/// `pass --accel-units g` (or `pass --latitude DEG` where the value is the user's).
+pub fn words(hint: &Hint) -> String {
+    match flag(hint.setting) {
+        ("", _) => format!("set {}", hint.setting),
+        _ if hint.setting == Setting::CalibrationFile => {
+            "write the calibration file with `imu-calib calibrate LOG --out FILE`".into()
+        }
+        (flag, placeholder) => format!(
+            "pass {flag} {}",
+            hint.value.as_deref().unwrap_or(placeholder)
+        ),
+    }
+}
+
+/// A warning's line: its message, and the flag that would address it.
+pub fn warning_line(w: &Warning) -> String {
+    match &w.hint {
+        Some(h) => format!("{} ({})", w.message, words(h)),
+        None => w.message.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every setting the library can hint at is worded as a flag some subcommand takes.
+    #[test]
+    fn every_setting_is_a_flag_of_the_cli() {
+        let cmd = crate::Cli::command();
+        let longs: Vec<String> = cmd
+            .get_subcommands()
+            .flat_map(|s| s.get_arguments())
+            .filter_map(|a| a.get_long().map(|l| format!("--{l}")))
+            .collect();
+        for s in Setting::ALL {
+            let (f, _) = flag(s);
+            assert!(longs.iter().any(|l| l == f), "{s:?}: `{f}` is no flag");
+        }
+    }
+}
