@@ -4,7 +4,7 @@
 //! "format_version": 2, "tool", "created", "device", "comment", "accelerometer",
 //! "gyroscope"}`, each sensor with its units in and out, model, parameters with std and
 //! covariance, how it was estimated, the reference (gravity and where it came from) and the
-//! noise figures when known. Version 1 is the one-sensor file that `calibrate --out` wrote
+//! noise figures when known. Version 1 is the one-sensor file that the calibration wrote
 //! before (`{"sensor", "model", "units", "parameters", ...}`): it is read as a device file
 //! with that one sensor.
 //!
@@ -204,17 +204,47 @@ impl DeviceCalibration {
         }
     }
 
-    /// A file with the preferred fit of a report ([`CalibrationReport::best`]).
+    /// A file with the preferred fit of a report ([`CalibrationReport::preferred`]).
     pub fn from_report(report: &CalibrationReport) -> Result<Self, CalibrateError> {
-        let fit = report.best().ok_or_else(|| {
-            CalibrateError::Format("the report holds no fit that ran".to_string())
-        })?;
-        let mut d = Self::new();
-        d.set(
-            report.sensor,
-            SensorEntry::from_fit(fit, &report.recording)?,
-        );
-        Ok(d)
+        Self::new().with_report(report, None)
+    }
+
+    /// This file with the preferred fit of `report` as its sensor's entry, and that
+    /// sensor's noise figures from `noise` where every axis has a finite white-noise
+    /// density; the other sensor's entry, the device and the comment are kept, and the
+    /// file becomes this build's (format version, tool, time).
+    ///
+    /// ```
+    /// use imu_calibrate::device::DeviceCalibration;
+    /// use imu_calibrate::{calibrate, NoiseSource, Recording, SensorKind, Settings};
+    /// # let (t, v) = imu_calibrate::doc_support::attitudes();
+    /// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+    /// let report = calibrate(&rec, &Settings::new(SensorKind::Accelerometer))?;
+    /// let noise = NoiseSource::from_figures("imu.yaml", [2e-3; 3], [3e-4; 3]);
+    /// let mut file = DeviceCalibration::new();
+    /// file.device = Some("phone".into());
+    /// let file = file.with_report(&report, Some(&noise))?;
+    /// let entry = file.sensor(SensorKind::Accelerometer).unwrap();
+    /// assert_eq!(entry.noise.as_ref().unwrap().white_noise_density, [2e-3; 3]);
+    /// assert_eq!(file.device.as_deref(), Some("phone"));
+    /// # Ok::<(), imu_calibrate::CalibrateError>(())
+    /// ```
+    pub fn with_report(
+        mut self,
+        report: &CalibrationReport,
+        noise: Option<&crate::NoiseSource>,
+    ) -> Result<Self, CalibrateError> {
+        let mut entry = SensorEntry::from_fit(report.preferred()?, &report.recording)?;
+        entry.noise = noise
+            .map(crate::NoiseSource::figures)
+            .filter(|f| f.white_noise_density.iter().all(|v| v.is_finite()));
+        let now = Self::new();
+        self.format = now.format;
+        self.format_version = now.format_version;
+        self.tool = now.tool;
+        self.created = now.created;
+        self.set(report.sensor, entry);
+        Ok(self)
     }
 
     /// Sets a sensor's entry (replacing the one there).

@@ -6,7 +6,9 @@ use imu_io_oars::Log;
 use imu_model::SensorKind;
 use imu_model::nalgebra::Vector3;
 
-use crate::{CalibrateError, Recording};
+use std::path::Path;
+
+use crate::{CalibrateError, ReadSettings, Recording};
 
 /// A sensor's noise, for the weights: RD gets the std of one sample, MD each pose mean's
 /// variance at the pose's length (which holds the serial correlation, bias instability, that
@@ -47,6 +49,38 @@ pub enum NoiseSource {
 }
 
 impl NoiseSource {
+    /// A sensor's noise from a file: a Kalibr `imu.yaml` (named `.yaml` or `.yml`: its
+    /// figures, the same on every axis), else a still recording read with `settings` (its
+    /// Allan curves).
+    ///
+    /// ```
+    /// use imu_calibrate::{NoiseSource, ReadSettings, SensorKind};
+    /// let dir = tempfile::tempdir().unwrap();
+    /// let yaml = dir.path().join("imu.yaml");
+    /// std::fs::write(&yaml, "accelerometer_noise_density: 2.0e-3\naccelerometer_random_walk: 3.0e-4\ngyroscope_noise_density: 1.7e-4\ngyroscope_random_walk: 2.0e-5\nrostopic: /imu0\nupdate_rate: 200.0\n").unwrap();
+    /// let n = NoiseSource::read(&yaml, &ReadSettings::default(), SensorKind::Gyroscope)?;
+    /// assert_eq!(n.figures().white_noise_density, [1.7e-4; 3]);
+    /// # Ok::<(), imu_calibrate::CalibrateError>(())
+    /// ```
+    pub fn read(
+        path: impl AsRef<Path>,
+        settings: &ReadSettings,
+        sensor: SensorKind,
+    ) -> Result<Self, CalibrateError> {
+        let path = path.as_ref();
+        let yaml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
+        if !yaml {
+            return Self::from_still(&Recording::read(path, settings)?, sensor);
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CalibrateError::file(path, format!("cannot read it ({e})")))?;
+        let k = crate::kalibr::KalibrImu::from_yaml(&text)
+            .map_err(|e| CalibrateError::file(path, e.to_string()))?;
+        Ok(k.noise_source(sensor, &path.display().to_string()))
+    }
+
     /// The Allan curves of a still recording's sensor.
     pub fn from_still(still: &Recording, sensor: SensorKind) -> Result<Self, CalibrateError> {
         Self::from_still_log(&still.name, &still.log, sensor)

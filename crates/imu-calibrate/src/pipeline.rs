@@ -74,9 +74,7 @@ pub fn calibrate(
     settings: &Settings,
 ) -> Result<CalibrationReport, CalibrateError> {
     let run = Calibrator::new(settings).run(recording)?;
-    if run.results.iter().all(Option::is_none) {
-        return Err(CalibrateError::NoFit(run.report.failures()));
-    }
+    run.report.preferred()?;
     Ok(run.report)
 }
 

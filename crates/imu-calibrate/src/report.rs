@@ -515,6 +515,13 @@ impl CalibrationReport {
             .min_by_key(|f| rank(f))
     }
 
+    /// The fit to use ([`CalibrationReport::best`]), or, when none ran, the error that says
+    /// why each could not: the one place a front end learns that a run gave no result.
+    pub fn preferred(&self) -> Result<&Fit, CalibrateError> {
+        self.best()
+            .ok_or_else(|| CalibrateError::NoFit(self.failures()))
+    }
+
     /// Why each fit that could not run did not, its message prefixed `method/input: `.
     pub fn failures(&self) -> Vec<ErrorRecord> {
         self.fits

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use imu_calibrate::device::{DeviceCalibration, SensorEntry};
+use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::{
     Calibrated, Calibrator, DenoiseSettings, Gravity, GyroBiasSource, NoiseSource, RobustWeights,
     Settings,
@@ -364,26 +364,15 @@ pub fn read_device_file(path: &Path) -> Result<DeviceCalibration> {
     DeviceCalibration::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// The noise of `--noise-from`: a Kalibr `imu.yaml`, or a still recording.
-fn noise_source(
-    args: &CalibrateArgs,
-    sensor: SensorKind,
-    quiet: bool,
-) -> Result<Option<NoiseSource>> {
+/// The noise of `--noise-from`: a Kalibr `imu.yaml`, or a still recording read as the log
+/// is (its format and units; its own segments).
+fn noise_source(args: &CalibrateArgs, sensor: SensorKind) -> Result<Option<NoiseSource>> {
     let Some(path) = &args.noise_from else {
         return Ok(None);
     };
-    let name = path.display().to_string();
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"))
-    {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
-        let k = imu_calibrate::kalibr::KalibrImu::from_yaml(&text).with_context(|| name.clone())?;
-        return Ok(Some(k.noise_source(sensor, &name)));
-    }
-    let log = args.read.read(path, quiet)?;
-    Ok(Some(NoiseSource::from_still_log(&name, &log, sensor)?))
+    let mut still = args.read.source.settings()?;
+    still.with = None;
+    Ok(Some(NoiseSource::read(path, &still, sensor)?))
 }
 
 /// Runs `calibrate`.
@@ -434,7 +423,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         .as_deref()
         .map(|p| args.read.other_recording(p, quiet))
         .transpose()?;
-    let noise = noise_source(args, sensor, quiet)?;
+    let noise = noise_source(args, sensor)?;
     let accel_calibration = match &args.accel_calib {
         Some(p) => {
             let c = read_device_file(p)?
@@ -519,33 +508,30 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             errln!("plots written to {}", dir.display());
         }
     }
-    let Some(best) = run.report.best() else {
-        print_results(args, &run, quiet, guard.stdout_taken())?;
-        if let [only] = &run.report.fits[..]
-            && only.method == Method::Rotations
-            && let Some(e) = &only.error
-        {
-            return Err(anyhow::Error::new(e.clone()).context("the rotation method could not run"));
+    let best = match run.report.preferred() {
+        Ok(best) => best,
+        Err(e) => {
+            print_results(args, &run, quiet, guard.stdout_taken())?;
+            if let [only] = &run.report.fits[..]
+                && only.method == Method::Rotations
+                && let Some(e) = &only.error
+            {
+                return Err(
+                    anyhow::Error::new(e.clone()).context("the rotation method could not run")
+                );
+            }
+            return Err(e.into());
         }
-        return Err(imu_calibrate::CalibrateError::NoFit(run.report.failures()).into());
     };
     if let Some(out) = &args.out {
         let mut dev = earlier.unwrap_or_default();
-        dev.format_version = imu_calibrate::device::DEVICE_FORMAT_VERSION;
-        dev.tool = imu_calibrate::Tool::this();
-        dev.created = DeviceCalibration::new().created;
         if args.device.is_some() {
             dev.device = args.device.clone();
         }
         if args.comment.is_some() {
             dev.comment = args.comment.clone();
         }
-        let mut entry = SensorEntry::from_fit(best, &run.report.recording)?;
-        entry.noise = noise
-            .as_ref()
-            .map(NoiseSource::figures)
-            .filter(|f| f.white_noise_density.iter().all(|v| v.is_finite()));
-        dev.set(sensor, entry);
+        let dev = dev.with_report(&run.report, noise.as_ref())?;
         guard.write_bytes(out, dev.to_json().as_bytes())?;
         if !quiet {
             errln!(

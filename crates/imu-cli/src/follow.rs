@@ -367,11 +367,8 @@ fn calibrate(a: &PlanArgs, model: ErrorModel, rec: &Recording, quiet: bool) -> R
             errln!("warning: {}", crate::hint::warning_line(w));
         }
     }
-    if run.report.best().is_none() {
-        return Err(anyhow::Error::new(imu_calibrate::CalibrateError::NoFit(
-            run.report.failures(),
-        ))
-        .context("the calibration could not run"));
+    if let Err(e) = run.report.preferred() {
+        return Err(anyhow::Error::new(e).context("the calibration could not run"));
     }
     if a.json {
         outln!(

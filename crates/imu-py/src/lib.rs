@@ -301,9 +301,7 @@ fn report_json(
         c = c.noise(n);
     }
     let run = c.run(rec)?;
-    if run.results.iter().all(Option::is_none) {
-        return Err(CalibrateError::NoFit(run.report.failures()));
-    }
+    run.report.preferred()?;
     serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))
 }
 
@@ -403,13 +401,9 @@ fn calibrate_log(
         let settings = opts.settings()?;
         let rs = read_settings(format, columns, rate, units)?;
         let rec = Recording::read(&path, &rs)?;
-        let noise = match &noise_from {
-            Some(p) => {
-                let still = Recording::read(p, &rs)?;
-                Some(NoiseSource::from_still(&still, settings.sensor)?)
-            }
-            None => None,
-        };
+        let noise = noise_from
+            .map(|p| NoiseSource::read(p, &rs, settings.sensor))
+            .transpose()?;
         report_json(&rec, &settings, noise.as_ref())
     })
     .map_err(py_err)
@@ -513,14 +507,29 @@ fn apply<'py>(
     out.into_pyarray(py).reshape([n, 3])
 }
 
-/// A device calibration file (JSON) from a report (JSON): its preferred fit.
+/// A device calibration file (JSON) from a report (JSON): its preferred fit, with the
+/// sensor's noise figures from `noise_from` (a Kalibr `imu.yaml`, or a still log read in the
+/// report's units).
 #[pyfunction]
-fn device_file(report_json: &str) -> PyResult<String> {
+#[pyo3(signature = (report_json, noise_from=None))]
+fn device_file(
+    py: Python<'_>,
+    report_json: &str,
+    noise_from: Option<std::path::PathBuf>,
+) -> PyResult<String> {
     let report: imu_calibrate::CalibrationReport = serde_json::from_str(report_json)
         .map_err(|e| BadInputError::new_err(format!("not a calibration report: {e}")))?;
-    Ok(DeviceCalibration::from_report(&report)
-        .map_err(py_err)?
-        .to_json())
+    py.detach(|| -> Result<String, CalibrateError> {
+        let mut rs = ReadSettings::default();
+        rs.units = DeclaredUnits::default().with(report.sensor, report.input_units);
+        let noise = noise_from
+            .map(|p| NoiseSource::read(p, &rs, report.sensor))
+            .transpose()?;
+        Ok(DeviceCalibration::new()
+            .with_report(&report, noise.as_ref())?
+            .to_json())
+    })
+    .map_err(py_err)
 }
 
 /// Reads any version of a calibration file (or imucal's JSON); returns format 2 JSON.

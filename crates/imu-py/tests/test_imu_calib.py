@@ -224,6 +224,39 @@ def test_hints_are_worded_as_keywords_and_errors_carry_their_code(tmp_path):
     assert e.value.code == "not_enough_poses" and e.value.setting is None
 
 
+KALIBR = """accelerometer_noise_density: {n}
+accelerometer_random_walk: 1.0e-9
+gyroscope_noise_density: 1.7e-4
+gyroscope_random_walk: 2.0e-5
+rostopic: /imu0
+update_rate: 100.0
+"""
+
+
+def test_kalibr_noise_weighs_the_fit_and_reaches_the_device_file(tmp_path):
+    """A Kalibr imu.yaml as the noise: with the simulator's true density (0.01 per sample
+    at 100 Hz: N = 1e-3 /sqrt(Hz)) RD's sigma0 is near 1, with twice it near 1/2; the
+    device file holds the file's figures."""
+    t, raw = phone(np.concatenate([FACES, CORNERS]), noise=0.01, seed=11)
+    log = tmp_path / "log.csv"
+    np.savetxt(log, np.column_stack([t * 1e-9, raw]), delimiter=",", header="t,ax,ay,az", comments="")
+    sigma0 = {}
+    for n in (1e-3, 2e-3):
+        yaml = tmp_path / f"imu_{n}.yaml"
+        yaml.write_text(KALIBR.format(n=n))
+        r = imu_calib.calibrate_log(log, input="rd", gravity=G, noise_from=yaml)
+        sigma0[n] = r["fits"][0]["sigma0"]
+        assert r["noise_from"] == str(yaml)
+    # phone() draws normal noise of std 0.01 per sample: N sqrt(100 Hz) = 0.01.
+    assert abs(sigma0[1e-3] - 1.0) < 0.05, sigma0
+    assert abs(sigma0[2e-3] / sigma0[1e-3] - 0.5) < 1e-6, sigma0
+    dev = imu_calib.device_file(r, noise_from=yaml)
+    noise = dev["accelerometer"]["noise"]
+    assert noise["white_noise_density"] == [2e-3] * 3
+    assert noise["random_walk"] == [1e-9] * 3
+    assert imu_calib.device_file(r)["accelerometer"]["noise"] is None
+
+
 def test_an_unknown_option_is_refused_by_the_native_layer():
     """The Python signatures refuse a misspelt keyword; the options beneath them too."""
     t, raw = phone(FACES)

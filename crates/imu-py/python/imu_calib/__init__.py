@@ -169,7 +169,9 @@ def calibrate_log(
     wavelet: Optional[str] = None,
     threads: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """Calibrates a log file (as ``imu-calib calibrate LOG --json``)."""
+    """Calibrates a log file (as ``imu-calib calibrate LOG --json``). ``noise_from`` weighs
+    by the sensor's noise: a Kalibr ``imu.yaml`` (its white-noise density and random walk)
+    or a still log (its Allan deviation)."""
     opts = _options(locals())
     text = _native.calibrate_log(
         os.fspath(path),
@@ -191,9 +193,13 @@ def _report_json(report: Dict[str, Any]) -> str:
     return json.dumps(report, default=plain)
 
 
-def device_file(report: Dict[str, Any]) -> Dict[str, Any]:
-    """The device calibration file (format 2) of a report's preferred fit."""
-    return json.loads(_native.device_file(_report_json(report)))
+def device_file(report: Dict[str, Any], noise_from: Optional[PathLike] = None) -> Dict[str, Any]:
+    """The device calibration file (format 2) of a report's preferred fit; with
+    ``noise_from`` (a Kalibr ``imu.yaml``, or a still log read in the report's units) the
+    sensor's noise figures too, as ``imu-calib calibrate --noise-from F --out FILE`` writes
+    them."""
+    noise = os.fspath(noise_from) if noise_from is not None else None
+    return json.loads(_native.device_file(_report_json(report), noise))
 
 
 def read_calibration(path: PathLike) -> Dict[str, Any]:
