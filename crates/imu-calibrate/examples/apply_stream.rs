@@ -27,13 +27,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let entry = device
         .sensor(SensorKind::Accelerometer)
         .ok_or("the file holds no accelerometer calibration")?;
-    let corrector = device
-        .sensor_calibration(SensorKind::Accelerometer)?
-        .calibration
-        .corrector()?;
-    // Readings must come in the unit the calibration was made from; g and deg/s convert
-    // to SI first, as `imu-calib apply` does.
-    let to_si = entry.units_in.to_si_factor().unwrap_or(1.0);
+    // Readings in the unit the calibration was made from (g and deg/s are converted to SI
+    // first, as `imu-calib apply` does); another unit would be checked against it.
+    let corrector = device.corrector(SensorKind::Accelerometer, None)?;
     eprintln!(
         "correcting {} readings ({} model, from {path}) into {}",
         entry.units_in, entry.model, entry.units_out
@@ -43,7 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let mut n = 0usize;
     let mut correct = |t: i64, raw: Vector3<f64>, out: &mut dyn Write| -> std::io::Result<()> {
-        let a = corrector.correct(&(raw * to_si));
+        let a = corrector.correct(&raw);
         n += 1;
         writeln!(out, "{t},{},{},{}", a.x, a.y, a.z)
     };

@@ -46,6 +46,7 @@
 //! of one calibration on several threads with rayon (the results are the same, bit for
 //! bit, whatever the thread count). Both are off by default; the CLI turns both on.
 
+mod apply;
 pub mod device;
 mod diagnostics;
 mod error;
@@ -62,6 +63,7 @@ mod rotations;
 mod settings;
 pub mod units;
 
+pub use apply::ReadingCorrector;
 pub use diagnostics::{ErrorCode, ErrorRecord, Hint, Setting, Warning, WarningCode, hint_of};
 pub use error::CalibrateError;
 pub use noise::NoiseSource;

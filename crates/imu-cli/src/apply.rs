@@ -4,10 +4,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use imu_calibrate::ReadingCorrector;
 use imu_calibrate::device::DeviceCalibration;
 use imu_io_oars::{Correction, Log, ReadOptions, StreamKind, write_oars};
+use imu_model::SensorKind;
 use imu_model::nalgebra::Vector3;
-use imu_model::{SensorCalibration, SensorKind};
 
 use crate::errln;
 use crate::input::{FormatArg, LogArgs};
@@ -172,57 +173,41 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
             .filter(|s| dev.sensor(*s).is_some())
             .collect(),
     };
-    let cals: Vec<SensorCalibration> = sensors
-        .iter()
-        .map(|s| {
-            dev.sensor_calibration(*s)
-                .with_context(|| format!("{}", args.calibration.display()))
-        })
-        .collect::<Result<_>>()?;
-    if cals.is_empty() {
+    // Each sensor's calibration, checked now (a file that cannot be used fails before the
+    // log is read); its corrector is made for the log's unit once the log is read.
+    for s in &sensors {
+        dev.corrector(*s, None)
+            .with_context(|| format!("{}", args.calibration.display()))?;
+    }
+    if sensors.is_empty() {
         bail!("{}: holds no calibration", args.calibration.display());
     }
-    let correctors = cals
-        .iter()
-        .map(|c| c.calibration.corrector())
-        .collect::<Result<Vec<_>, _>>()?;
-    // The log's unit of each sensor (it must be its calibration's) and the stream to
-    // correct; a sensor the log lacks is an error when asked for, else skipped with a note.
-    let targets = |log: &Log| -> Result<Vec<(usize, imu_model::InputUnit, StreamKind)>> {
+    // The corrector of each sensor for the log's unit (refused where it is not the
+    // calibration's) and the stream to correct; a sensor the log lacks is an error when
+    // asked for, else skipped with a note.
+    let targets = |log: &Log| -> Result<Vec<(ReadingCorrector, StreamKind)>> {
         let mut out = Vec::new();
-        for (i, cal) in cals.iter().enumerate() {
-            let Some(stream) = log.stream_for(cal.sensor) else {
-                if args.sensor.is_some() || cals.len() == 1 {
+        for sensor in &sensors {
+            let Some(stream) = log.stream_for(*sensor) else {
+                if args.sensor.is_some() || sensors.len() == 1 {
                     bail!(
-                        "{}: the log has no {} stream to correct",
+                        "{}: the log has no {sensor} stream to correct",
                         args.log.display(),
-                        cal.sensor
                     );
                 }
                 if !quiet {
-                    errln!(
-                        "note: the log has no {} stream; its calibration is not used",
-                        cal.sensor
-                    );
+                    errln!("note: the log has no {sensor} stream; its calibration is not used");
                 }
                 continue;
             };
-            let u = args.read.unit(cal.sensor, log);
-            if u.calibration_units(cal.sensor) != cal.units {
-                bail!(
-                    "{}: the {} calibration is in {} but the log's {} readings are {u}; give the log's unit (--{}-units) or a calibration made from such readings",
-                    args.calibration.display(),
-                    cal.sensor,
-                    cal.units,
-                    cal.sensor,
-                    cal.sensor
-                );
-            }
-            out.push((i, u, stream.kind));
+            let c = dev
+                .corrector(*sensor, Some(args.read.unit(*sensor, log)))
+                .with_context(|| format!("{}", args.calibration.display()))?;
+            out.push((c, stream.kind));
         }
         Ok(out)
     };
-    let mut done: Vec<(usize, imu_model::InputUnit, usize)> = Vec::new();
+    let mut done: Vec<(ReadingCorrector, usize)> = Vec::new();
     if copies_snapshot(&args.read, &args.log, &args.out)? {
         // Every reading of the stream's table is corrected, those the reader drops as
         // duplicates or out of order too: a corrected log never mixes raw and corrected rows.
@@ -231,13 +216,11 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
             let mut log = imu_io_oars::read_snapshot(&args.log, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", args.log.display()))?;
             args.read.convert_and_check(&args.log, &mut log)?;
-            for (i, unit, kind) in targets(&log)? {
-                let k = unit.to_si_factor().unwrap_or(1.0);
-                let c = &correctors[i];
-                let (n, l) = imu_io_oars::map_rows(tmp, kind, |v| c.correct(&(v * k)))
+            for (c, kind) in targets(&log)? {
+                let (n, l) = imu_io_oars::map_rows(tmp, kind, |v| c.correct(&v))
                     .with_context(|| format!("writing {}", args.out.display()))?;
                 left += l;
-                done.push((i, unit, n));
+                done.push((c, n));
             }
             Ok(())
         })?;
@@ -245,7 +228,7 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
             errln!("note: {left} rows with NaN, NULL or non-numeric values were left as they were");
         }
     } else {
-        if is_csv(&args.out) && cals.len() > 1 {
+        if is_csv(&args.out) && sensors.len() > 1 {
             bail!(
                 "{}: holds both sensors' calibrations and a CSV output holds one stream: pass --sensor accel or --sensor gyro (or write an SQLite log)",
                 args.calibration.display()
@@ -253,27 +236,27 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
         }
         write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
             let mut updates = Vec::new();
-            for (i, unit, kind) in targets(log)? {
+            for (c, kind) in targets(log)? {
                 let stream = &log.streams[&kind];
                 let corrected = stream
                     .samples
                     .iter()
-                    .map(|s| correctors[i].correct(s))
+                    .map(|s| c.correct_converted(s))
                     .collect();
-                done.push((i, unit, stream.len()));
+                done.push((c, stream.len()));
                 updates.push((stream.kind, corrected));
             }
             Ok(updates)
         })?;
     }
     if !quiet {
-        for (i, unit, n) in done {
-            let cal = &cals[i];
+        for (c, n) in done {
             errln!(
-                "corrected {n} {} samples ({} model; readings in {unit}, written in {}) into {}",
-                cal.sensor,
-                cal.model,
-                imu_model::Units::si(cal.sensor),
+                "corrected {n} {} samples ({} model; readings in {}, written in {}) into {}",
+                c.sensor(),
+                c.model(),
+                c.readings_unit(),
+                imu_model::Units::si(c.sensor()),
                 args.out.display()
             );
         }

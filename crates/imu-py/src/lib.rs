@@ -488,19 +488,8 @@ fn apply<'py>(
     let out = py
         .detach(|| -> Result<Vec<f64>, CalibrateError> {
             let dev = DeviceCalibration::from_any_json(calibration_json)?;
-            let sensor = sensor_of(sensor)?;
-            let entry = dev
-                .sensor(sensor)
-                .ok_or_else(|| bad(format!("the calibration holds no {sensor}")))?;
-            let k = entry.units_in.to_si_factor().unwrap_or(1.0);
-            let c = dev.sensor_calibration(sensor)?.calibration.corrector()?;
-            Ok(rows
-                .iter()
-                .flat_map(|r| {
-                    let v = c.correct(&(imu_model::nalgebra::Vector3::from(*r) * k));
-                    [v.x, v.y, v.z]
-                })
-                .collect())
+            let c = dev.corrector(sensor_of(sensor)?, None)?;
+            Ok(c.correct_rows(rows).into_flattened())
         })
         .map_err(py_err)?;
     let n = rows.len();

@@ -202,20 +202,43 @@ fn declared_units_give_the_si_results_and_wrong_ones_are_refused() {
         }
     }
     // A calibration in SI units on a log declared in counts: refused.
-    let o = run(
-        dir,
-        &[
-            "apply",
-            "cal.json",
-            "si.sqlite",
-            "--out",
-            "x.sqlite",
-            "--accel-units",
-            "counts",
-        ],
+    let as_counts = |log: &str| {
+        let o = run(
+            dir,
+            &[
+                "apply",
+                "cal.json",
+                log,
+                "--out",
+                "x.sqlite",
+                "--accel-units",
+                "counts",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(1));
+        assert!(!dir.join("x.sqlite").exists());
+        stderr(&o)
+    };
+    as_counts("si.sqlite");
+    // Readings that are counts (the SI log times 1000), declared so: the calibration in
+    // m/s^2 does not suit them, and the unit is the setting to look at.
+    std::fs::copy(dir.join("si.sqlite"), dir.join("counts.sqlite")).unwrap();
+    rusqlite::Connection::open(dir.join("counts.sqlite"))
+        .unwrap()
+        .execute_batch(&format!(
+            "UPDATE accelerometer SET x = x * 1000, y = y * 1000, z = z * 1000 {REAL};"
+        ))
+        .unwrap();
+    let e = as_counts("counts.sqlite");
+    assert!(
+        e.contains("the accelerometer calibration is in m/s^2 but the readings are in counts"),
+        "{e}"
     );
-    assert_eq!(o.status.code(), Some(1));
-    assert!(!dir.join("x.sqlite").exists());
+    assert_eq!(
+        e.lines().last(),
+        Some("hint: pass --accel-units UNIT"),
+        "{e}"
+    );
 }
 
 /// Sensor Logger on iOS writes the accelerometer in g: read as g without a flag, while the
