@@ -61,6 +61,7 @@ mod recording;
 mod report;
 mod rotations;
 mod settings;
+pub mod still;
 pub mod units;
 
 pub use apply::ReadingCorrector;

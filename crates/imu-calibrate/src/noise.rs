@@ -92,30 +92,12 @@ impl NoiseSource {
         log: &Log,
         sensor: SensorKind,
     ) -> Result<Self, CalibrateError> {
-        let s = log
-            .stream_for(sensor)
-            .ok_or_else(|| CalibrateError::NoStream {
-                source_name: name.to_string(),
-                sensor,
-            })?;
-        let st = imu_io_oars::stream_stats(s).ok_or_else(|| {
-            CalibrateError::InvalidInput(format!(
-                "{name}: the still recording has fewer than two samples"
-            ))
-        })?;
-        let mut curves = Vec::with_capacity(3);
-        for axis in 0..3 {
-            let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
-            curves.push(imu_allan::overlapping_adev(
-                &y,
-                st.rate_hz,
-                imu_allan::Taus::Octave,
-            )?);
-        }
+        let (fits, _, rate_hz) = crate::still::curves(log, name, sensor, imu_allan::Taus::Octave)?;
+        let curves = fits.into_iter().map(|(a, _)| a).collect();
         Ok(Self::Allan {
             name: name.to_string(),
             curves,
-            rate_hz: st.rate_hz,
+            rate_hz,
         })
     }
 

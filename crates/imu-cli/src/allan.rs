@@ -2,14 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
-use imu_allan::{AllanDeviation, NoiseFit, Taus, fit_noise, overlapping_adev};
-use imu_calibrate::kalibr::{KalibrImu, SensorNoise};
-use imu_io_oars::stream_stats;
+use imu_allan::{AllanDeviation, NoiseFit};
+use imu_calibrate::still::{KalibrFigures, NoiseUnits, StillNoise, Taus, kalibr_file};
 use imu_model::SensorKind;
 use plotters::prelude::*;
-use serde_json::json;
 
 use crate::calibrate::SensorArg;
 use crate::input::{LogArgs, count_in};
@@ -48,29 +46,12 @@ pub struct AllanArgs {
     pub read: LogArgs,
 }
 
-fn units(sensor: SensorKind) -> (&'static str, &'static str, &'static str, &'static str) {
-    // (sample, white-noise density, bias instability, rate random walk)
-    match sensor {
-        SensorKind::Accelerometer => (
-            "m/s^2",
-            "m/s^2/sqrt(Hz) (= m/s/sqrt(s), velocity random walk)",
-            "m/s^2",
-            "m/s^3/sqrt(Hz)",
-        ),
-        SensorKind::Gyroscope => (
-            "rad/s",
-            "rad/s/sqrt(Hz) (= rad/sqrt(s), angle random walk)",
-            "rad/s",
-            "rad/s^2/sqrt(Hz)",
-        ),
-    }
-}
-
+/// The three axes' Allan curves with their white-noise and random-walk lines, as SVG.
 fn plot(path: &Path, sensor: SensorKind, curves: &[(AllanDeviation, NoiseFit)]) -> Result<()> {
     fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
         anyhow::anyhow!("plot: {x}")
     }
-    let (u, ..) = units(sensor);
+    let u = NoiseUnits::of(sensor).adev;
     let root = SVGBackend::new(path, (860, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let tmin = curves
@@ -146,31 +127,7 @@ fn plot(path: &Path, sensor: SensorKind, curves: &[(AllanDeviation, NoiseFit)]) 
     Ok(())
 }
 
-/// Allan curves and noise fits of a sensor's three axes, with its stream's sample count
-/// and rate.
-type Curves = (Vec<(AllanDeviation, NoiseFit)>, usize, f64);
-
-fn curves_of(
-    log: &imu_io_oars::Log,
-    path: &Path,
-    sensor: SensorKind,
-    taus: Taus,
-) -> Result<Curves> {
-    let Some(s) = log.stream_for(sensor) else {
-        bail!("{}: the log has no {sensor} stream", path.display())
-    };
-    let st = stream_stats(s).context("the stream has fewer than two samples")?;
-    let mut curves = Vec::new();
-    for axis in 0..3 {
-        let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
-        let a = overlapping_adev(&y, st.rate_hz, taus)?;
-        let f = fit_noise(&a);
-        curves.push((a, f));
-    }
-    Ok((curves, s.len(), st.rate_hz))
-}
-
-/// Runs `allan`.
+/// Runs `allan`: the noise of a still log (printed, or as JSON), its plot and Kalibr's file.
 pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
     let mut guard = Guard::new(force);
     args.read.inputs(&args.log, &mut guard);
@@ -184,53 +141,39 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
     } else {
         Taus::PerOctave(args.per_octave)
     };
-    let (curves, samples, rate_hz) = curves_of(&log, &args.log, sensor, taus)?;
-    let (u, nu, bu, ku) = units(sensor);
-    let kalibr_figures = SensorNoise::from_curves(&curves);
-    let (kn, kk) = match sensor {
-        SensorKind::Accelerometer => ("accelerometer_noise_density", "accelerometer_random_walk"),
-        SensorKind::Gyroscope => ("gyroscope_noise_density", "gyroscope_random_walk"),
-    };
+    let name = args.log.display().to_string();
+    let noise = StillNoise::of(&log, &name, sensor, taus)?;
+    let (samples, rate_hz) = (noise.samples, noise.rate_hz);
+    let u = &noise.units;
+    let (nu, bu, ku) = (
+        u.white_noise_density,
+        u.bias_instability,
+        u.rate_random_walk,
+    );
+    let (kn, kk) = KalibrFigures::keys(sensor);
     if guard.stdout_taken() {
         // `--plot -` or `--kalibr -`: that file is what standard output carries.
     } else if args.json {
-        let mut axes = serde_json::Map::new();
-        for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
-            axes.insert(name.to_string(), json!({"tau": a.tau_s, "adev": a.adev, "terms": a.terms,
-                "white_noise_density": f.white_noise_density, "bias_instability": f.bias_instability,
-                "bias_instability_tau": f.bias_instability_tau_s, "bias_instability_is_upper_bound": !f.minimum_reached,
-                "rate_random_walk": f.rate_random_walk}));
-        }
-        let mut v = serde_json::Value::Object(axes);
-        v["sensor"] = json!(sensor);
-        v["samples"] = json!(samples);
-        v["rate_hz"] = json!(rate_hz);
-        v["units"] = json!({"adev": u, "white_noise_density": nu, "bias_instability": bu, "rate_random_walk": ku});
-        v["kalibr"] = match &kalibr_figures {
-            Ok(k) => json!({kn: k.white_noise_density, kk: k.random_walk,
-                "random_walk_is_upper_bound": k.random_walk_is_bound, "update_rate": rate_hz}),
-            Err(_) => serde_json::Value::Null,
-        };
-        outln!("{}", serde_json::to_string_pretty(&v)?)?;
+        outln!("{}", serde_json::to_string_pretty(&noise)?)?;
     } else {
         outln!(
             "{sensor}: {samples} samples at {rate_hz:.3} Hz ({:.1} s), overlapping Allan deviation",
             samples as f64 / rate_hz
         )?;
-        for (name, (a, f)) in ["x", "y", "z"].iter().zip(&curves) {
+        for (name, f) in ["x", "y", "z"].iter().zip(noise.axes()) {
             outln!("\naxis {name}:")?;
             outln!("  white-noise density  {:.4e} {nu}", f.white_noise_density)?;
-            if f.minimum_reached {
+            if !f.bias_instability_is_upper_bound {
                 outln!(
                     "  bias instability     {:.4e} {bu} (minimum at tau {:.3} s)",
                     f.bias_instability,
-                    f.bias_instability_tau_s
+                    f.bias_instability_tau
                 )?;
             } else {
                 outln!(
                     "  bias instability     < {:.4e} {bu} (upper bound: the curve still falls at the longest tau, {:.1} s; record longer)",
                     f.bias_instability,
-                    f.bias_instability_tau_s
+                    f.bias_instability_tau
                 )?;
             }
             match f.rate_random_walk {
@@ -239,70 +182,39 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
                     "  rate random walk     not visible (the curve does not rise after its minimum)"
                 )?,
             }
-            outln!("  tau (s)      adev ({u})")?;
-            for (t, d) in a.tau_s.iter().zip(&a.adev) {
+            outln!("  tau (s)      adev ({})", u.adev)?;
+            for (t, d) in f.tau.iter().zip(&f.adev) {
                 outln!("  {t:>10.3}   {d:.4e}")?;
             }
         }
-        match &kalibr_figures {
-            Ok(k) => outln!(
+        match (&noise.kalibr, &noise.kalibr_error) {
+            (Some(k), _) => outln!(
                 "\nKalibr: {kn}: {:.4e}, {kk}: {:.4e}{} (worst axis)",
-                k.white_noise_density,
-                k.random_walk,
-                if k.random_walk_is_bound {
+                k.noise.white_noise_density,
+                k.noise.random_walk,
+                if k.noise.random_walk_is_bound {
                     " (upper bound at 95 % confidence: not visible)"
                 } else {
                     ""
                 }
             )?,
-            Err(e) => outln!("\nKalibr: no figures ({e})")?,
+            (None, e) => outln!("\nKalibr: no figures ({})", e.as_deref().unwrap_or("?"))?,
         }
     }
     if let Some(p) = &args.plot {
         guard
-            .write(p, |tmp| plot(tmp, sensor, &curves))
+            .write(p, |tmp| plot(tmp, sensor, &noise.curves))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.kalibr {
-        let other = match sensor {
-            SensorKind::Accelerometer => SensorKind::Gyroscope,
-            SensorKind::Gyroscope => SensorKind::Accelerometer,
-        };
-        let (other_curves, ..) = curves_of(&log, &args.log, other, taus).with_context(|| {
-            format!(
-                "{}: Kalibr's imu.yaml holds both sensors' figures",
-                p.display()
-            )
-        })?;
-        let accel_rate = match sensor {
-            SensorKind::Accelerometer => rate_hz,
-            SensorKind::Gyroscope => log
-                .stream_for(SensorKind::Accelerometer)
-                .and_then(stream_stats)
-                .map_or(rate_hz, |s| s.rate_hz),
-        };
-        let mut imu = KalibrImu::new(
-            args.rostopic.clone(),
-            args.update_rate.unwrap_or(accel_rate),
-        );
-        let mut notes = vec![format!(
-            "from `imu-calib allan` on {} ({samples} {sensor} samples at {rate_hz:.3} Hz); each figure the worst of the three axes",
-            args.log.display()
-        )];
-        for (s, c) in [(sensor, &curves), (other, &other_curves)] {
-            let k = SensorNoise::from_curves(c)
-                .with_context(|| format!("the {s}'s figures for {}", p.display()))?;
-            if k.random_walk_is_bound {
-                notes.push(format!(
-                    "the {s}'s random walk is an upper bound (95 % confidence): no axis shows one in this recording; record longer to measure it"
-                ));
-            }
-            imu.set(s, &k);
-        }
-        notes.push(
-            "units: noise densities m/s^2/sqrt(Hz) and rad/s/sqrt(Hz); random walks m/s^3/sqrt(Hz) and rad/s^2/sqrt(Hz)".into(),
-        );
-        guard.write_bytes(p, imu.to_yaml(&notes.join("\n")).as_bytes())?;
+        let (imu, comment) = kalibr_file(&log, &name, taus, &args.rostopic, args.update_rate)
+            .with_context(|| {
+                format!(
+                    "{}: Kalibr's imu.yaml holds both sensors' figures",
+                    p.display()
+                )
+            })?;
+        guard.write_bytes(p, imu.to_yaml(&comment).as_bytes())?;
     }
     Ok(())
 }

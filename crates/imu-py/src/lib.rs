@@ -609,6 +609,52 @@ fn allan<'py>(
     ))
 }
 
+/// A still log's noise: the sensor's per-axis Allan curves and figures (JSON, as
+/// `imu-calib allan --json`), and Kalibr's `imu.yaml` of both sensors where asked for.
+#[pyfunction]
+#[pyo3(signature = (path, sensor="gyro", format="auto", columns=None, rate=None, per_octave=1, rostopic=None, update_rate=None))]
+#[allow(clippy::too_many_arguments)]
+fn still_noise(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    sensor: &str,
+    format: &str,
+    columns: Option<&str>,
+    rate: Option<f64>,
+    per_octave: usize,
+    rostopic: Option<String>,
+    update_rate: Option<f64>,
+) -> PyResult<(String, Option<String>)> {
+    py.detach(|| -> Result<(String, Option<String>), CalibrateError> {
+        let sensor = sensor_of(sensor)?;
+        let rec = Recording::read(
+            &path,
+            &read_settings(format, columns, rate, Default::default())?,
+        )?;
+        let taus = match per_octave {
+            0 | 1 => imu_calibrate::still::Taus::Octave,
+            n => imu_calibrate::still::Taus::PerOctave(n.min(64)),
+        };
+        let noise = imu_calibrate::still::StillNoise::of(&rec.log, &rec.name, sensor, taus)?;
+        let yaml = match rostopic {
+            Some(topic) => {
+                let (imu, comment) = imu_calibrate::still::kalibr_file(
+                    &rec.log,
+                    &rec.name,
+                    taus,
+                    &topic,
+                    update_rate,
+                )?;
+                Some(imu.to_yaml(&comment))
+            }
+            None => None,
+        };
+        let json = serde_json::to_string(&noise).map_err(|e| bad(format!("the noise: {e}")))?;
+        Ok((json, yaml))
+    })
+    .map_err(py_err)
+}
+
 /// The native module `imu_calib._native`.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -626,5 +672,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(normalize_calibration, m)?)?;
     m.add_function(wrap_pyfunction!(denoise, m)?)?;
     m.add_function(wrap_pyfunction!(allan, m)?)?;
+    m.add_function(wrap_pyfunction!(still_noise, m)?)?;
     Ok(())
 }

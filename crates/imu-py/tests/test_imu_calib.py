@@ -257,6 +257,37 @@ def test_kalibr_noise_weighs_the_fit_and_reaches_the_device_file(tmp_path):
     assert imu_calib.device_file(r)["accelerometer"]["noise"] is None
 
 
+def test_still_noise_and_kalibr_yaml_recover_a_known_density(tmp_path):
+    """A still log of white noise with a known density (N = sigma / sqrt(rate)): the
+    per-axis white-noise density within 10 % of it, Kalibr's worst axis of both sensors in
+    the imu.yaml, the random walk an upper bound said so (pure white noise has none)."""
+    rng = np.random.default_rng(5)
+    n, rate = 60_000, 200.0
+    sigma_a = np.array([0.02, 0.03, 0.04])  # m/s^2 per sample
+    sigma_g = np.array([0.002, 0.001, 0.003])  # rad/s per sample
+    acc = rng.normal(0, 1, (n, 3)) * sigma_a + [0.0, 0.0, G]
+    gyr = rng.normal(0, 1, (n, 3)) * sigma_g
+    log = tmp_path / "still.csv"
+    np.savetxt(log, np.column_stack([np.arange(n) / rate, acc, gyr]), delimiter=",",
+               header="t,ax,ay,az,gx,gy,gz", comments="")
+    noise = imu_calib.still_noise(log, "accel")
+    for axis, s in zip("xyz", sigma_a):
+        got = noise[axis]["white_noise_density"]
+        assert abs(got / (s / math.sqrt(rate)) - 1) < 0.1, (axis, got)
+    assert noise["samples"] == n and abs(noise["rate_hz"] - rate) < 1e-6
+    yaml = imu_calib.kalibr_imu_yaml(log, rostopic="/imu1")
+    fields = dict(
+        line.split(": ", 1) for line in yaml.splitlines() if line and not line.startswith("#")
+    )
+    assert fields["rostopic"].strip("'\"") == "/imu1"
+    n_acc = float(fields["accelerometer_noise_density"])
+    n_gyr = float(fields["gyroscope_noise_density"])
+    assert abs(n_acc / (sigma_a.max() / math.sqrt(rate)) - 1) < 0.1, n_acc
+    assert abs(n_gyr / (sigma_g.max() / math.sqrt(rate)) - 1) < 0.1, n_gyr
+    assert abs(float(fields["update_rate"]) - rate) < 1e-6
+    assert "random walk is an upper bound" in yaml
+
+
 def test_an_unknown_option_is_refused_by_the_native_layer():
     """The Python signatures refuse a misspelt keyword; the options beneath them too."""
     t, raw = phone(FACES)

@@ -17,7 +17,7 @@ fn root() -> PathBuf {
 fn documented(n: usize) -> Vec<(String, Vec<String>)> {
     let text = std::fs::read_to_string(root().join("docs/json.md")).unwrap();
     let tables: Vec<&str> = text.split("| key | meaning |").skip(1).collect();
-    assert_eq!(tables.len(), 5, "docs/json.md has five tables");
+    assert_eq!(tables.len(), 6, "docs/json.md has six tables");
     let table = tables[n].split("\n\n").next().unwrap();
     let mut out = Vec::new();
     for line in table.lines().filter(|l| l.starts_with("| `")) {
@@ -231,5 +231,43 @@ fn device_file_matches_docs_json_md() {
     for s in ["accelerometer", "gyroscope"] {
         assert!(v[s].is_object(), "{s} is in the file: {v}");
         check(s, &v[s], &sensor_doc, &[]);
+    }
+}
+
+#[test]
+fn allan_json_matches_docs_json_md() {
+    let doc = documented(5);
+    // The axis object's keys: the `{...}` the `x, y, z` row lists first.
+    let axis_keys: BTreeSet<String> = doc.iter().find(|(k, _)| k == "x").unwrap().1[0]
+        .trim_matches(['{', '}'])
+        .split(", ")
+        .map(str::to_string)
+        .collect();
+    assert_eq!(axis_keys.len(), 8, "{axis_keys:?}");
+    let log = root().join("fixtures/example.sqlite");
+    for sensor in ["accel", "gyro"] {
+        let v = output(&[
+            "allan",
+            log.to_str().unwrap(),
+            "--sensor",
+            sensor,
+            "--json",
+            "-q",
+        ]);
+        // The axes are objects, not listed values: checked by their keys below.
+        check("allan", &v, &doc, &[]);
+        assert_eq!(v["sensor"], sensor);
+        for axis in ["x", "y", "z"] {
+            let keys: BTreeSet<String> = v[axis].as_object().unwrap().keys().cloned().collect();
+            assert_eq!(keys, axis_keys, "allan `{axis}`");
+        }
+        let k = v["kalibr"].as_object().unwrap();
+        let prefix = if sensor == "accel" {
+            "accelerometer"
+        } else {
+            "gyroscope"
+        };
+        assert!(k.contains_key(&format!("{prefix}_noise_density")), "{k:?}");
+        assert!(k.contains_key(&format!("{prefix}_random_walk")), "{k:?}");
     }
 }

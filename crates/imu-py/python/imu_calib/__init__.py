@@ -41,6 +41,8 @@ __all__ = [
     "write_calibration",
     "denoise",
     "allan",
+    "still_noise",
+    "kalibr_imu_yaml",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -261,3 +263,40 @@ def allan(x: Any, rate: float, taus: str = "octave") -> Tuple[np.ndarray, np.nda
         "rate_random_walk": rrw,
     }
     return t, d, e, n, figures
+
+
+def still_noise(
+    path: PathLike,
+    sensor: str = "gyro",
+    *,
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+    per_octave: int = 1,
+) -> Dict[str, Any]:
+    """The noise of a still log's sensor, as ``imu-calib allan LOG --sensor S --json``:
+    per axis (``"x"``, ``"y"``, ``"z"``) the Allan curve (``tau``, ``adev``, ``terms``) and
+    its figures (``white_noise_density``, ``bias_instability``, ``rate_random_walk``), and
+    Kalibr's worst-axis figures under ``"kalibr"``."""
+    text, _ = _native.still_noise(os.fspath(path), sensor, format, columns, rate, per_octave)
+    return json.loads(text)
+
+
+def kalibr_imu_yaml(
+    path: PathLike,
+    *,
+    rostopic: str = "/imu0",
+    update_rate: Optional[float] = None,
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+) -> str:
+    """Kalibr's ``imu.yaml`` of a still log holding both sensors (the worst axis of each;
+    a random walk no axis shows is an upper bound, said in the file's comment), as
+    ``imu-calib allan LOG --kalibr imu.yaml`` writes it; ``update_rate`` defaults to the
+    accelerometer's rate."""
+    _, yaml = _native.still_noise(
+        os.fspath(path), "gyro", format, columns, rate, 1, rostopic, update_rate
+    )
+    assert yaml is not None
+    return yaml

@@ -47,6 +47,16 @@ def read_log(
 ]: ...
 def apply(calibration_json: str, values: npt.NDArray[np.float64], sensor: str = "accel") -> npt.NDArray[np.float64]: ...
 def device_file(report_json: str, noise_from: Optional[str] = None) -> str: ...
+def still_noise(
+    path: str,
+    sensor: str = "gyro",
+    format: str = "auto",
+    columns: Optional[str] = None,
+    rate: Optional[float] = None,
+    per_octave: int = 1,
+    rostopic: Optional[str] = None,
+    update_rate: Optional[float] = None,
+) -> Tuple[str, Optional[str]]: ...
 def normalize_calibration(text: str) -> str: ...
 def denoise(
     x: npt.NDArray[np.float64],
