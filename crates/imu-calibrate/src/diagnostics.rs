@@ -234,6 +234,8 @@ pub enum WarningCode {
     GyroBiasSource,
     /// A motion between poses was left out of the rotation method.
     MotionLeftOut,
+    /// A plan's poses so far do not fit yet: it plans around the nominal sensor.
+    PosesDoNotFitYet,
     /// A warning of an estimator this version does not code.
     Other,
 }

@@ -6,9 +6,9 @@
 
 use imu_lsq::{DesignCriterion, greedy_design, pose_information};
 use imu_model::nalgebra::{DMatrix, Matrix3, Vector3};
-use imu_model::{Calibration, ErrorModel};
+use imu_model::{Calibration, ErrorModel, SensorKind};
 
-use crate::CalibrateError;
+use crate::{CalibrateError, Recording, Warning, WarningCode};
 
 /// How hard an attitude is to hold without a jig.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -197,8 +197,177 @@ pub struct Plan {
     pub targets_met: Option<bool>,
 }
 
-/// Plans the next poses after `recorded` (the up directions and mean covariances of the
-/// poses recorded so far, at `estimate`; empty for a session from scratch).
+/// A pose recorded so far, as the planner sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct RecordedPose {
+    /// Its "up": the mean reading, corrected by the estimate so far.
+    pub up: Vector3<f64>,
+    /// The covariance of its mean, in the readings' units.
+    pub mean_covariance: Matrix3<f64>,
+}
+
+impl RecordedPose {
+    /// A recorded pose.
+    pub fn new(up: Vector3<f64>, mean_covariance: Matrix3<f64>) -> Self {
+        Self {
+            up,
+            mean_covariance,
+        }
+    }
+}
+
+/// What a plan is asked for besides the recording: the model, what is known of the site
+/// and the sensor, and how many poses or which targets.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct PlanRequest {
+    /// The error model.
+    pub model: ErrorModel,
+    /// Local gravity, m/s^2 (`None`: the recording's location fixes, else standard).
+    pub gravity_mps2: Option<f64>,
+    /// The std of one sample per axis (`None`: the recorded poses' own scatter, else
+    /// 0.01 m/s^2).
+    pub sample_noise: Option<f64>,
+    /// Samples per planned pose.
+    pub samples_per_pose: usize,
+    /// At most this many further poses.
+    pub poses: usize,
+    /// Leave out the attitudes that need a jig.
+    pub avoid_hard: bool,
+    /// Target std per parameter, in the model's order (`None`: D-optimal).
+    pub targets: Option<Vec<f64>>,
+}
+
+impl PlanRequest {
+    /// 12 poses of 500 samples (5 s at 100 Hz), D-optimal, gravity and noise from the
+    /// recording.
+    pub fn new(model: ErrorModel) -> Self {
+        Self {
+            model,
+            gravity_mps2: None,
+            sample_noise: None,
+            samples_per_pose: 500,
+            poses: 12,
+            avoid_hard: false,
+            targets: None,
+        }
+    }
+}
+
+/// A plan after the poses of a recording.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct PlanAfter {
+    /// The plan.
+    pub plan: Plan,
+    /// The poses it counted as recorded.
+    pub recorded: usize,
+    /// What the user should know (the poses so far did not fit yet).
+    pub warnings: Vec<Warning>,
+}
+
+/// Plans the next accelerometer poses after those of `recording` that end by `until_ns`
+/// (all of them with `None`; from scratch without a recording): gravity from the request,
+/// else the recording's location, else standard; the sample noise from the request, else
+/// the poses' own scatter; the sensor as MP on the pose means so far estimates it (the
+/// nominal sensor until enough poses fit).
+///
+/// ```
+/// use imu_calibrate::plan::{plan_after, PlanRequest};
+/// use imu_calibrate::{ErrorModel, Recording, SensorKind};
+/// # let (t, v) = imu_calibrate::doc_support::attitudes();
+/// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+/// let mut req = PlanRequest::new(ErrorModel::NineParam);
+/// req.poses = 4;
+/// let after = plan_after(Some(&rec), None, &req)?;
+/// assert_eq!(after.recorded, 14);
+/// assert_eq!(after.plan.next.len(), 4);
+/// // Fourteen poses of 500 samples determine every parameter well below the prior.
+/// assert!(after.plan.std_now.iter().all(|s| *s < 1e-2));
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+pub fn plan_after(
+    recording: Option<&Recording>,
+    until_ns: Option<i64>,
+    request: &PlanRequest,
+) -> Result<PlanAfter, CalibrateError> {
+    let model = request.model;
+    let mut estimate = Calibration {
+        m: Matrix3::identity(),
+        b: Vector3::zeros(),
+    };
+    let mut recorded = Vec::new();
+    let mut warnings = Vec::new();
+    let mut noise = request.sample_noise;
+    let mut g = request
+        .gravity_mps2
+        .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
+    if let Some(rec) = recording {
+        let poses: Vec<_> = rec
+            .poses(SensorKind::Accelerometer)
+            .into_iter()
+            .zip(rec.segments(SensorKind::Accelerometer))
+            .filter(|(_, seg)| until_ns.is_none_or(|u| seg.end_ns <= u))
+            .map(|(p, _)| p)
+            .collect();
+        if request.gravity_mps2.is_none()
+            && let Some(lg) = imu_io_oars::local_gravity(&rec.log.location)?
+        {
+            g = lg.value_mps2;
+        }
+        let stats = poses
+            .iter()
+            .map(|p| p.statistics())
+            .collect::<Result<Vec<_>, _>>()?;
+        if noise.is_none() && !stats.is_empty() {
+            let var: f64 = stats
+                .iter()
+                .map(|s| s.covariance.trace() / 3.0)
+                .sum::<f64>()
+                / stats.len() as f64;
+            noise = Some(var.sqrt());
+        }
+        if poses.len() >= model.param_count() {
+            let mut s = imu_lsq::Setup::new(SensorKind::Accelerometer, g);
+            s.model = model;
+            s.input = imu_lsq::InputKind::Mean;
+            match imu_lsq::mp(&poses, &s, &imu_lsq::MpOptions::default()) {
+                Ok(r) => estimate = r.calibration,
+                Err(e) => warnings.push(Warning::new(
+                    WarningCode::PosesDoNotFitYet,
+                    format!(
+                        "the poses so far do not fit yet ({e}); planning around the nominal sensor"
+                    ),
+                )),
+            }
+        }
+        let c = estimate.corrector()?;
+        for st in &stats {
+            recorded.push(RecordedPose::new(
+                c.correct(&st.mean),
+                st.covariance_of_mean,
+            ));
+        }
+    }
+    let mut s = PlanSettings::new(
+        model,
+        g,
+        noise.unwrap_or(0.01),
+        request.samples_per_pose,
+        request.poses,
+    );
+    s.avoid_hard = request.avoid_hard;
+    s.targets = request.targets.clone();
+    Ok(PlanAfter {
+        plan: plan(&estimate, &recorded, &s)?,
+        recorded: recorded.len(),
+        warnings,
+    })
+}
+
+/// Plans the next poses after `recorded` (the poses recorded so far, at `estimate`; empty
+/// for a session from scratch).
 ///
 /// ```
 /// use imu_calibrate::plan::{plan, PlanSettings};
@@ -212,13 +381,13 @@ pub struct Plan {
 /// ```
 pub fn plan(
     estimate: &Calibration,
-    recorded: &[(Vector3<f64>, Matrix3<f64>)],
+    recorded: &[RecordedPose],
     s: &PlanSettings,
 ) -> Result<Plan, CalibrateError> {
     let u = s.model.param_count();
     let mut n = DMatrix::<f64>::zeros(u, u);
-    for (dir, cov) in recorded {
-        n += pose_information(s.model, estimate, s.reference, dir, cov)?;
+    for p in recorded {
+        n += pose_information(s.model, estimate, s.reference, &p.up, &p.mean_covariance)?;
     }
     let std_now = imu_lsq::predicted_std(&n, 1.0)?;
     let attitudes = candidate_attitudes(s.avoid_hard);

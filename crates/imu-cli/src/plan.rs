@@ -6,10 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use imu_calibrate::nalgebra::{Matrix3, Vector3};
-use imu_calibrate::plan::{Plan, PlanSettings, plan};
-use imu_calibrate::{Calibration, ErrorModel, InputKind, ReadSettings, Recording, SensorKind};
-use imu_lsq::{MpOptions, Setup};
+use imu_calibrate::plan::{Plan, PlanRequest};
+use imu_calibrate::{ErrorModel, ReadSettings, Recording};
 
 use crate::{errln, outln};
 
@@ -154,61 +152,22 @@ pub(crate) fn plan_after(
     until_ns: Option<i64>,
     quiet: bool,
 ) -> Result<(Plan, usize)> {
-    let mut estimate = Calibration {
-        m: Matrix3::identity(),
-        b: Vector3::zeros(),
-    };
-    let mut recorded = Vec::new();
-    let mut noise = a.noise;
-    let mut g = a.gravity.unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
-    if let Some(rec) = rec {
-        let poses: Vec<_> = rec
-            .poses(SensorKind::Accelerometer)
-            .into_iter()
-            .zip(rec.segments(SensorKind::Accelerometer))
-            .filter(|(_, seg)| until_ns.is_none_or(|u| seg.end_ns <= u))
-            .map(|(p, _)| p)
-            .collect();
-        if a.gravity.is_none()
-            && let Some(lg) = imu_io_oars::local_gravity(&rec.log.location)?
-        {
-            g = lg.value_mps2;
-        }
-        let stats = poses
-            .iter()
-            .map(|p| p.statistics())
-            .collect::<Result<Vec<_>, _>>()?;
-        if noise.is_none() && !stats.is_empty() {
-            let var: f64 = stats
-                .iter()
-                .map(|s| s.covariance.trace() / 3.0)
-                .sum::<f64>()
-                / stats.len() as f64;
-            noise = Some(var.sqrt());
-        }
-        if poses.len() >= model.param_count() {
-            let mut s = Setup::new(SensorKind::Accelerometer, g);
-            s.model = model;
-            s.input = InputKind::Mean;
-            match imu_lsq::mp(&poses, &s, &MpOptions::default()) {
-                Ok(r) => estimate = r.calibration,
-                Err(e) if !quiet => errln!(
-                    "plan: the poses so far do not fit yet ({e}); planning around the nominal sensor"
-                ),
-                Err(_) => {}
-            }
-        }
-        let c = estimate.corrector()?;
-        for st in &stats {
-            recorded.push((c.correct(&st.mean), st.covariance_of_mean));
-        }
-    }
-    let mut s = PlanSettings::new(model, g, noise.unwrap_or(0.01), a.samples, a.poses);
-    s.avoid_hard = a.avoid_hard;
+    let mut req = PlanRequest::new(model);
+    req.gravity_mps2 = a.gravity;
+    req.sample_noise = a.noise;
+    req.samples_per_pose = a.samples;
+    req.poses = a.poses;
+    req.avoid_hard = a.avoid_hard;
     if let Some(t) = &a.target_std {
-        s.targets = Some(targets(t, model)?);
+        req.targets = Some(targets(t, model)?);
     }
-    Ok((plan(&estimate, &recorded, &s)?, recorded.len()))
+    let after = imu_calibrate::plan::plan_after(rec, until_ns, &req)?;
+    if !quiet {
+        for w in &after.warnings {
+            errln!("plan: {}", crate::hint::warning_line(w));
+        }
+    }
+    Ok((after.plan, after.recorded))
 }
 
 /// Runs `plan`.
