@@ -52,6 +52,7 @@ mod diagnostics;
 mod error;
 pub mod follow;
 pub mod imucal;
+pub mod inspect;
 mod jobs;
 pub mod kalibr;
 mod noise;

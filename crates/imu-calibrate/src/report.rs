@@ -13,8 +13,9 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use crate::{CalibrateError, ErrorRecord, Recording, Settings, Warning};
 
 /// The version of the report's layout. 3: warnings and errors are `{code, message, hint}`
-/// objects (2 held their messages; it reads back, with codes `other` and `invalid_input`);
-/// 1 was a list of per-fit objects.
+/// objects and findings `{kind, ..., message}` records (2 held their messages; it reads
+/// back, with codes `other` and `invalid_input` and kind `other`); 1 was a list of per-fit
+/// objects.
 pub const REPORT_FORMAT_VERSION: u32 = 3;
 
 /// The program that wrote a file.
@@ -338,7 +339,7 @@ pub struct CalibrationReport {
     /// Stretches kept out.
     pub exclusions: Vec<ExclusionRecord>,
     /// What reading the recording found (dropped rows, gaps).
-    pub findings: Vec<String>,
+    pub findings: Vec<crate::inspect::FindingRecord>,
     /// What the user should know about the whole run.
     pub warnings: Vec<Warning>,
     /// One per method and input, in the settings' order.
@@ -487,7 +488,12 @@ impl CalibrationReport {
                     stream: e.stream.map(|s| s.table().to_string()),
                 })
                 .collect(),
-            findings: rec.analysis.findings.iter().map(finding_text).collect(),
+            findings: rec
+                .analysis
+                .findings
+                .iter()
+                .map(crate::inspect::FindingRecord::from)
+                .collect(),
             warnings: ctx.warnings.clone(),
             fits,
         }

@@ -2,11 +2,7 @@
 //! 3 and 4). The JSON is the library's report, serialised.
 
 use imu_calibrate::{CalibrationReport, Estimate};
-use imu_io_oars::Finding;
 use imu_model::{SensorKind, Units};
-use serde_json::Value;
-
-pub use imu_calibrate::finding_text;
 
 fn unit_of(name: &str, units: Units) -> String {
     if name.starts_with('b') {
@@ -183,43 +179,4 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         }
     }
     s
-}
-
-/// `(kind, stream, time_ns, count)` of a finding for the inspect JSON.
-pub fn finding_json(f: &Finding) -> Value {
-    let (kind, stream, t, count, end) = match f {
-        Finding::NonFiniteRows {
-            stream,
-            count,
-            first_ns,
-        } => ("non_finite_rows", stream, *first_ns, *count, None),
-        Finding::OutOfRangeRows {
-            stream,
-            count,
-            first_ns,
-            ..
-        } => ("out_of_range_rows", stream, *first_ns, *count, None),
-        Finding::DuplicateTimestamps {
-            stream,
-            count,
-            first_ns,
-        } => ("duplicate_timestamps", stream, *first_ns, *count, None),
-        Finding::BackwardTimestamps {
-            stream,
-            count,
-            first_ns,
-        } => ("backward_timestamps", stream, *first_ns, *count, None),
-        Finding::Gap {
-            stream,
-            start_ns,
-            end_ns,
-        } => ("gap", stream, *start_ns, 1, Some(*end_ns)),
-        _ => return serde_json::to_value(f).unwrap_or(Value::Null),
-    };
-    let mut v =
-        serde_json::json!({"kind": kind, "stream": stream.table(), "time_ns": t, "count": count});
-    if let Some(e) = end {
-        v["end_ns"] = e.into();
-    }
-    v
 }

@@ -147,9 +147,15 @@ fn warnings_have_codes_and_hints_and_old_reports_read_back() {
     let mut old = serde_json::to_value(&report).unwrap();
     old["format_version"] = 2.into();
     old["warnings"] = serde_json::json!(["no location fixes in the log"]);
+    old["findings"] = serde_json::json!(["accelerometer: gap of 0.500 s at 1.000 s"]);
     let back: CalibrationReport = serde_json::from_value(old).unwrap();
     assert_eq!(back.warnings[0].code, WarningCode::Other);
     assert_eq!(back.warnings[0].message, "no location fixes in the log");
+    assert_eq!(back.findings[0].kind, "other");
+    assert_eq!(
+        back.findings[0].message,
+        "accelerometer: gap of 0.500 s at 1.000 s"
+    );
     // An unknown key inside a coded warning is refused, not read as text.
     let mut bad = serde_json::to_value(&report).unwrap();
     bad["warnings"] = serde_json::json!([{"code": "standard_gravity", "message": "m", "hnit": {}}]);

@@ -154,8 +154,25 @@ fn calibrate_json_matches_docs_json_md() {
     };
     let mut notices = 0;
     let mut failed = 0;
+    // A finding record's keys: the `{...}` the `findings` row lists.
+    let finding_keys: BTreeSet<String> =
+        report_doc.iter().find(|(k, _)| k == "findings").unwrap().1[0]
+            .trim_matches(['{', '}'])
+            .split(", ")
+            .map(str::to_string)
+            .collect();
     for r in &reports {
         check("report", r, &report_doc, &[]);
+        let findings = r["findings"].as_array().unwrap();
+        assert!(!findings.is_empty(), "the example's findings are checked");
+        for f in findings {
+            let keys: BTreeSet<String> = f.as_object().unwrap().keys().cloned().collect();
+            assert!(keys.is_subset(&finding_keys), "finding {keys:?}");
+            assert!(
+                keys.contains("kind") && keys.contains("message"),
+                "{keys:?}"
+            );
+        }
         for w in r["warnings"].as_array().unwrap() {
             notice("warning", w);
             notices += 1;
