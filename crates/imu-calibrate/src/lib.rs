@@ -61,6 +61,7 @@ pub mod plan;
 mod recording;
 mod report;
 mod rotations;
+pub mod session;
 mod settings;
 pub mod still;
 pub mod units;

@@ -9,15 +9,13 @@ use std::sync::mpsc::{Receiver, TryRecvError};
 use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::{Context, Result, bail};
-use imu_calibrate::follow::{FollowOptions, PoseEvent, PoseWatcher};
+use imu_calibrate::follow::{FollowOptions, PoseEvent};
 use imu_calibrate::nalgebra::Vector3;
 use imu_calibrate::plan::{Plan, attitude};
-use imu_calibrate::{
-    Calibrator, ErrorModel, Format, Gravity, InputKind, Method, ReadSettings, Recording,
-    SensorKind, Settings,
-};
+use imu_calibrate::session::{GuidedSession, SessionEvent};
+use imu_calibrate::{ErrorModel, Format, ReadSettings, Recording, SensorKind};
 
-use crate::plan::{PlanArgs, groups, hold_word, plan_after, read_settings};
+use crate::plan::{PlanArgs, groups, hold_word, plan_request, read_settings};
 use crate::{errln, out, outln};
 
 /// Seconds of accelerometer data before the first analysis (the detector's level needs
@@ -169,45 +167,55 @@ fn say(json: bool, text: &str, value: serde_json::Value) -> Result<()> {
     }
 }
 
-/// Announces the plan's next pose (number `k`), or that the session is complete; returns
-/// whether it is.
-fn announce(a: &PlanArgs, p: &Plan, k: usize, kept: usize) -> Result<bool> {
-    let by_count = a.target_std.is_none() && kept >= a.poses;
-    let met = p.targets_met == Some(true) && p.next.is_empty();
-    if met || by_count {
-        let why = if met {
-            format!("targets met with {kept} poses")
-        } else {
-            format!("{kept} poses recorded, as asked (--poses {})", a.poses)
-        };
-        say(
-            a.json,
-            &format!(
-                "{why}; worst std (bias, scale, misalignment): {}",
-                groups(p, &p.std_now).trim()
-            ),
-            serde_json::json!({"event": "complete", "poses": kept, "std": p.std_now, "names": p.names}),
-        )?;
-        return Ok(true);
+/// Says a session event: a pose's fate, the next pose, or that the session is complete.
+/// `asked_up` is the attitude the pose in progress was asked for.
+fn tell(a: &PlanArgs, e: &SessionEvent, p: &Plan, asked_up: Option<[f64; 3]>) -> Result<()> {
+    let value = serde_json::to_value(e)?;
+    match e {
+        SessionEvent::Pose(pe) => report_event(a, pe, asked_up),
+        SessionEvent::Next {
+            pose,
+            attitude,
+            std,
+            ..
+        } => {
+            let u = attitude.up;
+            say(
+                a.json,
+                &format!(
+                    "next: pose {pose}: {} (up {:.3} {:.3} {:.3}; {}); worst std then: {}",
+                    attitude.words,
+                    u[0],
+                    u[1],
+                    u[2],
+                    hold_word(attitude.hold),
+                    groups(p, std).trim()
+                ),
+                value,
+            )
+        }
+        SessionEvent::Complete {
+            poses,
+            std,
+            targets_met,
+            ..
+        } => {
+            let why = if *targets_met {
+                format!("targets met with {poses} poses")
+            } else {
+                format!("{poses} poses recorded, as asked (--poses {})", a.poses)
+            };
+            say(
+                a.json,
+                &format!(
+                    "{why}; worst std (bias, scale, misalignment): {}",
+                    groups(p, std).trim()
+                ),
+                value,
+            )
+        }
+        _ => say(a.json, &value.to_string(), value),
     }
-    let Some(next) = p.next.first() else {
-        bail!("the planner proposed no pose");
-    };
-    let u = next.attitude.up;
-    say(
-        a.json,
-        &format!(
-            "next: pose {k}: {} (up {:.3} {:.3} {:.3}; {}); worst std then: {}",
-            next.attitude.words,
-            u[0],
-            u[1],
-            u[2],
-            hold_word(next.attitude.hold),
-            groups(p, &next.std).trim()
-        ),
-        serde_json::json!({"event": "next", "pose": k, "attitude": next.attitude, "std": next.std, "names": p.names}),
-    )?;
-    Ok(false)
 }
 
 /// Runs `plan --follow`.
@@ -259,51 +267,55 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
     }
     let mut options = FollowOptions::default();
     options.settle_s = a.settle;
-    let mut watcher = PoseWatcher::new(options);
-    let (mut planned, _) = plan_after(a, model, None, None, quiet)?;
-    let mut done = announce(a, &planned, 1, 0)?;
+    let (mut session, first) = GuidedSession::new(plan_request(a, model)?, options)?;
+    let mut asked_up = None;
+    let mut tell_all = |session: &mut GuidedSession, events: &[SessionEvent]| -> Result<()> {
+        if !quiet {
+            for w in session.take_warnings() {
+                errln!("plan: {}", crate::hint::warning_line(&w));
+            }
+        }
+        for e in events {
+            tell(a, e, session.plan(), asked_up)?;
+            if let SessionEvent::Next { attitude, .. } = e {
+                asked_up = Some(attitude.up);
+            }
+        }
+        Ok(())
+    };
+    tell_all(&mut session, &first)?;
     let mut last: Option<Recording> = None;
-    while !done {
+    while !session.is_complete() {
         let Some(rec) = feed.next(&name, &settings)? else {
             break;
         };
         if accel_seconds(&rec) < FIRST_ANALYSIS_S {
             continue;
         }
-        for e in watcher.update(&rec) {
-            report_event(a, &e, planned.next.first().map(|p| p.attitude.up))?;
-            if let PoseEvent::Kept { pose, end_ns, .. } = e {
-                (planned, _) = plan_after(a, model, Some(&rec), Some(end_ns), quiet)?;
-                done = announce(a, &planned, pose + 1, pose)?;
-                if done {
-                    break;
-                }
-            } else if let PoseEvent::TooShort { pose, .. } = e {
-                // The same attitude again.
-                announce(a, &planned, pose, watcher.kept())?;
-            }
-        }
+        let events = session.update(&rec)?;
+        tell_all(&mut session, &events)?;
         last = Some(rec);
     }
+    let done = session.is_complete();
     if !done {
         say(
             a.json,
             &format!(
                 "{name} ended after {} kept poses, before the {}",
-                watcher.kept(),
+                session.kept(),
                 if a.target_std.is_some() {
                     "targets were met".to_string()
                 } else {
                     format!("{} poses asked for (--poses)", a.poses)
                 }
             ),
-            serde_json::json!({"event": "ended", "poses": watcher.kept()}),
+            serde_json::json!({"event": "ended", "poses": session.kept()}),
         )?;
     }
     let Some(rec) = last else {
         bail!("{name}: no accelerometer data to calibrate from");
     };
-    calibrate(a, model, &rec, quiet)
+    calibrate(a, &session, &rec, quiet)
 }
 
 fn report_event(a: &PlanArgs, e: &PoseEvent, planned_up: Option<[f64; 3]>) -> Result<()> {
@@ -350,33 +362,23 @@ fn report_event(a: &PlanArgs, e: &PoseEvent, planned_up: Option<[f64; 3]>) -> Re
     say(a.json, &text, value)
 }
 
-/// MP on pose means of the whole recording with the plan's model: the calibration the
-/// session was for.
-fn calibrate(a: &PlanArgs, model: ErrorModel, rec: &Recording, quiet: bool) -> Result<()> {
-    let mut s = Settings::new(SensorKind::Accelerometer);
-    s.methods = vec![Method::Mp];
-    s.inputs = vec![InputKind::Mean];
-    s.error_model = Some(model);
-    if let Some(g) = a.gravity {
-        s.gravity = Gravity::Given(g);
-    }
-    s.validate()?;
-    let run = Calibrator::new(&s).run(rec)?;
+/// The calibration the session was for (MP on the pose means of the whole recording).
+fn calibrate(a: &PlanArgs, session: &GuidedSession, rec: &Recording, quiet: bool) -> Result<()> {
+    let report = session
+        .calibrate(rec)
+        .context("the calibration could not run")?;
     if !quiet {
-        for w in &run.report.warnings {
+        for w in &report.warnings {
             errln!("warning: {}", crate::hint::warning_line(w));
         }
-    }
-    if let Err(e) = run.report.preferred() {
-        return Err(anyhow::Error::new(e).context("the calibration could not run"));
     }
     if a.json {
         outln!(
             "{}",
-            serde_json::json!({"event": "calibration", "report": run.report})
+            serde_json::json!({"event": "calibration", "report": report})
         )
     } else {
         outln!()?;
-        out!("{}", crate::report::table(&run.report, !quiet))
+        out!("{}", crate::report::table(&report, !quiet))
     }
 }

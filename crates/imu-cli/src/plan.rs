@@ -143,15 +143,8 @@ pub(crate) fn read_settings(a: &PlanArgs) -> Result<ReadSettings> {
     Ok(s)
 }
 
-/// The plan after the accelerometer poses of `rec` that end by `until_ns` (all of them
-/// with `None`; a session from scratch without a recording), and how many poses that is.
-pub(crate) fn plan_after(
-    a: &PlanArgs,
-    model: ErrorModel,
-    rec: Option<&Recording>,
-    until_ns: Option<i64>,
-    quiet: bool,
-) -> Result<(Plan, usize)> {
+/// The planner's request from the flags.
+pub(crate) fn plan_request(a: &PlanArgs, model: ErrorModel) -> Result<PlanRequest> {
     let mut req = PlanRequest::new(model);
     req.gravity_mps2 = a.gravity;
     req.sample_noise = a.noise;
@@ -161,13 +154,7 @@ pub(crate) fn plan_after(
     if let Some(t) = &a.target_std {
         req.targets = Some(targets(t, model)?);
     }
-    let after = imu_calibrate::plan::plan_after(rec, until_ns, &req)?;
-    if !quiet {
-        for w in &after.warnings {
-            errln!("plan: {}", crate::hint::warning_line(w));
-        }
-    }
-    Ok((after.plan, after.recorded))
+    Ok(req)
 }
 
 /// Runs `plan`.
@@ -186,7 +173,13 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
         ),
         None => None,
     };
-    let (p, recorded) = plan_after(a, model, rec.as_ref(), None, quiet)?;
+    let after = imu_calibrate::plan::plan_after(rec.as_ref(), None, &plan_request(a, model)?)?;
+    if !quiet {
+        for w in &after.warnings {
+            errln!("plan: {}", crate::hint::warning_line(w));
+        }
+    }
+    let (p, recorded) = (after.plan, after.recorded);
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&p)?)
     } else {
