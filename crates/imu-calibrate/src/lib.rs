@@ -80,10 +80,41 @@ pub use report::{
 pub use settings::{DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings};
 
 // The types of the signatures, so that a user needs no version of these crates of their own.
-pub use imu_io_oars::{AnalysisOptions, Format, Log, SegmentOptions};
-pub use imu_lsq::{CalibrationResult, InputKind, Method};
+pub use imu_io_oars::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};
+pub use imu_lsq::{CalibrationResult, InputKind, Method, TurnNoise};
 pub use imu_model::nalgebra;
-pub use imu_model::{Calibration, ErrorModel, InputUnit, SensorCalibration, SensorKind, Units};
+pub use imu_model::{
+    Calibration, ErrorModel, InputUnit, STANDARD_GRAVITY_MPS2, SensorCalibration, SensorKind,
+    StaticPose, Units,
+};
+
+/// Reading and writing logs beyond [`Recording`]: a front end's file operations
+/// (re-exported from `imu-io-oars`).
+pub mod io {
+    pub use imu_io_oars::{
+        Excluded, IoError, MAX_RATE_HZ, MIN_RATE_HZ, StreamKind, is_sqlite, merged_spans,
+        read_log, read_log_text,
+    };
+    /// Writing SQLite logs (feature `sqlite`).
+    #[cfg(feature = "sqlite")]
+    pub use imu_io_oars::{Correction, map_rows, read_snapshot, update_rows, write_oars};
+}
+
+/// Wavelet denoising of samples and columns (re-exported from `imu-wavelet`).
+pub mod wavelet {
+    pub use imu_wavelet::{
+        DenoiseOptions, Mode, ThresholdRule, Wavelet, WaveletError, denoise, denoise_xyz,
+    };
+}
+
+/// The Allan deviation of a series (re-exported from `imu-allan`).
+pub mod allan {
+    pub use imu_allan::{AllanDeviation, AllanError, NoiseFit, Taus, fit_noise, overlapping_adev};
+}
+
+/// The figures (re-exported from `imu-plot`; feature `plot`).
+#[cfg(feature = "plot")]
+pub use imu_plot as plot;
 
 /// Simulated recordings for the examples in these docs (not part of the API).
 #[doc(hidden)]

@@ -1,13 +1,11 @@
 //! `imu-calib allan`: noise characterisation of a still recording (Allan deviation).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use imu_allan::{AllanDeviation, NoiseFit};
-use imu_calibrate::still::{KalibrFigures, NoiseUnits, StillNoise, Taus, kalibr_file};
-use imu_model::SensorKind;
-use plotters::prelude::*;
+use imu_calibrate::plot::{AllanCurve, allan_deviation};
+use imu_calibrate::still::{KalibrFigures, StillNoise, Taus, kalibr_file};
 
 use crate::calibrate::SensorArg;
 use crate::input::{LogArgs, count_in};
@@ -44,87 +42,6 @@ pub struct AllanArgs {
     pub update_rate: Option<f64>,
     #[command(flatten)]
     pub read: LogArgs,
-}
-
-/// The three axes' Allan curves with their white-noise and random-walk lines, as SVG.
-fn plot(path: &Path, sensor: SensorKind, curves: &[(AllanDeviation, NoiseFit)]) -> Result<()> {
-    fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
-        anyhow::anyhow!("plot: {x}")
-    }
-    let u = NoiseUnits::of(sensor).adev;
-    let root = SVGBackend::new(path, (860, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let tmin = curves
-        .iter()
-        .map(|c| c.0.tau_s[0])
-        .fold(f64::INFINITY, f64::min);
-    let tmax = curves
-        .iter()
-        .map(|c| *c.0.tau_s.last().unwrap_or(&1.0))
-        .fold(0.0, f64::max);
-    let amin = curves
-        .iter()
-        .flat_map(|c| c.0.adev.iter().copied())
-        .fold(f64::INFINITY, f64::min)
-        * 0.5;
-    let amax = curves
-        .iter()
-        .flat_map(|c| c.0.adev.iter().copied())
-        .fold(0.0, f64::max)
-        * 2.0;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Overlapping Allan deviation, {sensor}"),
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d((tmin..tmax).log_scale(), (amin..amax).log_scale())
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("cluster time tau (s)")
-        .y_desc(format!("Allan deviation ({u})"))
-        .y_label_formatter(&|v| format!("{v:.1e}"))
-        .draw()
-        .map_err(e)?;
-    for ((a, f), (name, color)) in curves.iter().zip([("x", RED), ("y", GREEN), ("z", BLUE)]) {
-        chart
-            .draw_series(LineSeries::new(
-                a.tau_s.iter().copied().zip(a.adev.iter().copied()),
-                color.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(format!(
-                "{name}: N {:.2e}, B {:.2e}",
-                f.white_noise_density, f.bias_instability
-            ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        let n = f.white_noise_density;
-        chart
-            .draw_series(LineSeries::new(
-                a.tau_s.iter().map(|t| (*t, n / t.sqrt())),
-                color.mix(0.4),
-            ))
-            .map_err(e)?;
-        if let Some(k) = f.rate_random_walk {
-            chart
-                .draw_series(LineSeries::new(
-                    a.tau_s.iter().map(|t| (*t, k * (t / 3.0).sqrt())),
-                    color.mix(0.4),
-                ))
-                .map_err(e)?;
-        }
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
 }
 
 /// Runs `allan`: the noise of a still log (printed, or as JSON), its plot and Kalibr's file.
@@ -203,7 +120,22 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
     }
     if let Some(p) = &args.plot {
         guard
-            .write(p, |tmp| plot(tmp, sensor, &noise.curves))
+            .write(p, |tmp| {
+                let curves: Vec<AllanCurve<'_>> = ["x", "y", "z"]
+                    .iter()
+                    .zip(noise.axes())
+                    .map(|(label, a)| AllanCurve {
+                        label,
+                        tau_s: &a.tau,
+                        adev: &a.adev,
+                        white_noise_density: a.white_noise_density,
+                        bias_instability: a.bias_instability,
+                        rate_random_walk: a.rate_random_walk,
+                    })
+                    .collect();
+                let title = format!("Overlapping Allan deviation, {sensor}");
+                Ok(allan_deviation(tmp, &title, noise.units.adev, &curves)?)
+            })
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.kalibr {

@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use imu_calibrate::ReadingCorrector;
+use imu_calibrate::SensorKind;
 use imu_calibrate::device::DeviceCalibration;
-use imu_io_oars::{Correction, Log, ReadOptions, StreamKind, write_oars};
-use imu_model::SensorKind;
-use imu_model::nalgebra::Vector3;
+use imu_calibrate::io::{Correction, StreamKind, write_oars};
+use imu_calibrate::nalgebra::Vector3;
+use imu_calibrate::{Log, ReadOptions};
 
 use crate::errln;
 use crate::input::{FormatArg, LogArgs};
@@ -72,7 +73,7 @@ pub fn write_updated_log(
     let mut written = 0;
     if copies_snapshot(read, src, out)? {
         guard.write(out, |tmp| {
-            let mut log = imu_io_oars::read_snapshot(src, tmp, &ReadOptions::default())
+            let mut log = imu_calibrate::io::read_snapshot(src, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", src.display()))?;
             read.convert_and_check(src, &mut log)?;
             let updates = update(&log)?;
@@ -86,7 +87,7 @@ pub fn write_updated_log(
                     values,
                 });
             }
-            imu_io_oars::update_rows(tmp, &corr)
+            imu_calibrate::io::update_rows(tmp, &corr)
                 .with_context(|| format!("writing {}", out.display()))
         })?;
         return Ok(written);
@@ -146,7 +147,8 @@ fn copies_snapshot(read: &LogArgs, src: &Path, out: &Path) -> Result<bool> {
         && read.source.with.is_none()
         && matches!(read.source.format, FormatArg::Oars | FormatArg::Auto)
         && read.source.columns.is_none()
-        && imu_io_oars::is_sqlite(src).with_context(|| format!("reading {}", src.display()))?)
+        && imu_calibrate::io::is_sqlite(src)
+            .with_context(|| format!("reading {}", src.display()))?)
 }
 
 /// Reads a calibration file: a device calibration (any version, `calibrate --out`) or
@@ -213,11 +215,11 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
         // duplicates or out of order too: a corrected log never mixes raw and corrected rows.
         let mut left = 0;
         guard.write(&args.out, |tmp| {
-            let mut log = imu_io_oars::read_snapshot(&args.log, tmp, &ReadOptions::default())
+            let mut log = imu_calibrate::io::read_snapshot(&args.log, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", args.log.display()))?;
             args.read.convert_and_check(&args.log, &mut log)?;
             for (c, kind) in targets(&log)? {
-                let (n, l) = imu_io_oars::map_rows(tmp, kind, |v| c.correct(&v))
+                let (n, l) = imu_calibrate::io::map_rows(tmp, kind, |v| c.correct(&v))
                     .with_context(|| format!("writing {}", args.out.display()))?;
                 left += l;
                 done.push((c, n));
@@ -256,7 +258,7 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
                 c.sensor(),
                 c.model(),
                 c.readings_unit(),
-                imu_model::Units::si(c.sensor()),
+                imu_calibrate::Units::si(c.sensor()),
                 args.out.display()
             );
         }

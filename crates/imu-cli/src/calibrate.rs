@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use imu_calibrate::device::DeviceCalibration;
+use imu_calibrate::wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
 use imu_calibrate::{
     Calibrated, Calibrator, DenoiseSettings, Gravity, GyroBiasSource, NoiseSource, RobustWeights,
     Settings,
 };
-use imu_lsq::{InputKind, Method};
-use imu_model::{ErrorModel, SensorKind};
-use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
+use imu_calibrate::{ErrorModel, SensorKind};
+use imu_calibrate::{InputKind, Method};
 
 use crate::input::{LogArgs, count_in, in_range, positive_up_to};
 use crate::output::Guard;
@@ -565,7 +565,7 @@ fn print_results(
 }
 
 /// One line for the excluded stretches: how many, of which kinds, how long in all.
-fn exclusion_summary(excluded: &[imu_io_oars::Excluded]) -> Option<String> {
+fn exclusion_summary(excluded: &[imu_calibrate::io::Excluded]) -> Option<String> {
     if excluded.is_empty() {
         return None;
     }
@@ -573,7 +573,7 @@ fn exclusion_summary(excluded: &[imu_io_oars::Excluded]) -> Option<String> {
     for e in excluded {
         *kinds.entry(e.reason.to_string()).or_default() += 1;
     }
-    let seconds: f64 = imu_io_oars::merged_spans(excluded)
+    let seconds: f64 = imu_calibrate::io::merged_spans(excluded)
         .iter()
         .map(|(a, b)| (b - a) as f64 * 1e-9)
         .sum();

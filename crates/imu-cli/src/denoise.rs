@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use imu_wavelet::{DenoiseOptions, denoise, denoise_xyz};
+use imu_calibrate::wavelet::{DenoiseOptions, denoise, denoise_xyz};
 
 use crate::calibrate::WaveletArgs;
 use crate::input::LogArgs;
@@ -218,8 +218,8 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
     crate::apply::write_updated_log(&mut guard, &args.read, path, &args.out, quiet, |log| {
         let mut updates = Vec::new();
         for sensor in [
-            imu_model::SensorKind::Accelerometer,
-            imu_model::SensorKind::Gyroscope,
+            imu_calibrate::SensorKind::Accelerometer,
+            imu_calibrate::SensorKind::Gyroscope,
         ] {
             if let Some(s) = log.stream_for(sensor) {
                 let (mut y, reports) = denoise_xyz(&s.samples, &opts)

@@ -5,10 +5,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
+use imu_calibrate::SensorKind;
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::imucal::ImucalFerraris;
 use imu_calibrate::kalibr::{KalibrImu, OpenVinsChain};
-use imu_model::SensorKind;
 
 use crate::errln;
 use crate::output::Guard;

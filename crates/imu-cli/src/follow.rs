@@ -100,10 +100,10 @@ impl Feed {
                 if !got {
                     return Ok(None);
                 }
-                let log = match imu_io_oars::read_log_text(name, text, format.clone()) {
+                let log = match imu_calibrate::io::read_log_text(name, text, format.clone()) {
                     Ok(log) => log,
                     // A header line and no samples yet.
-                    Err(imu_io_oars::IoError::EmptyTable { .. }) if !*ended => continue,
+                    Err(imu_calibrate::io::IoError::EmptyTable { .. }) if !*ended => continue,
                     Err(e) => return Err(anyhow::Error::from(e).context(format!("reading {name}"))),
                 };
                 return Ok(Some(Recording::from_log(

@@ -7,9 +7,9 @@ use anyhow::{Context, Result, bail};
 use crate::output::Guard;
 use clap::{Args, ValueEnum};
 use imu_calibrate::units::DeclaredUnits;
+use imu_calibrate::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};
+use imu_calibrate::{InputUnit, SensorKind};
 use imu_calibrate::{ReadSettings, Recording};
-use imu_io_oars::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};
-use imu_model::{InputUnit, SensorKind};
 
 /// The formats `--format` names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -70,7 +70,7 @@ pub struct SourceArgs {
     #[arg(long)]
     pub mapping: Option<PathBuf>,
     /// Sample rate of a text file without a time column, Hz (0.001 to 1e6).
-    #[arg(long, value_parser = in_range(imu_io_oars::MIN_RATE_HZ, imu_io_oars::MAX_RATE_HZ))]
+    #[arg(long, value_parser = in_range(imu_calibrate::io::MIN_RATE_HZ, imu_calibrate::io::MAX_RATE_HZ))]
     pub rate: Option<f64>,
     /// Another file of the same recording, on the same clock, whose streams join the log's
     /// (for sets that write each sensor to its own file, e.g. the accelerometer in the log
@@ -281,7 +281,7 @@ impl SourceArgs {
             progress: Some(&cb),
             ..Default::default()
         };
-        let log = imu_io_oars::read_log(path, format, &opts)
+        let log = imu_calibrate::io::read_log(path, format, &opts)
             .with_context(|| format!("reading {}", path.display()))?;
         if let Some(b) = bar {
             b.finish_and_clear();

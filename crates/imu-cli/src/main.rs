@@ -1,8 +1,8 @@
 //! `imu-calib`: calibrate a phone's accelerometer and gyroscope from a static recording.
 //!
-//! The binary composes the library crates (imu-io-oars reads and segments, imu-wavelet
-//! denoises, imu-lsq estimates, imu-model holds the calibration) and holds no numerics of
-//! its own.
+//! A front end of `imu-calibrate`, the only crate of ours it depends on: it parses the
+//! flags into the library's settings, words the library's hints as flags, prints, and
+//! writes every output safely (`output.rs`); it holds no numerics of its own.
 
 mod allan;
 mod apply;

@@ -264,8 +264,8 @@ fn turns(a: &PlanArgs, model: ErrorModel) -> Result<()> {
             "plan --sensor gyro plans a session from scratch; it does not read a log yet (drop the log, or plan the accelerometer)"
         );
     }
-    let g = a.gravity.unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
-    let mut noise = imu_lsq::TurnNoise::new(
+    let g = a.gravity.unwrap_or(imu_calibrate::STANDARD_GRAVITY_MPS2);
+    let mut noise = imu_calibrate::TurnNoise::new(
         a.noise.unwrap_or(0.01),
         a.samples,
         g,

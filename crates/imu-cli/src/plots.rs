@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use anyhow::Result;
+use imu_calibrate::CalibrationResult;
 use imu_calibrate::{Calibrated, Fit};
-use imu_lsq::CalibrationResult;
 
 /// Writes every figure into `dir`.
 pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated) -> Result<()> {
@@ -34,12 +34,12 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
     for (o, r) in &runs {
         let tag = format!("{}_{}", o.method, o.input);
         let (res, what) = if r.check_residuals.is_empty() {
-            (imu_plot::fit_residuals(r, poses), "fit samples")
+            (imu_calibrate::plot::fit_residuals(r, poses), "fit samples")
         } else {
             (r.check_residuals.clone(), "check samples")
         };
         guard.write(&dir.join(format!("residuals_{tag}.svg")), |p| {
-            Ok(imu_plot::histogram(
+            Ok(imu_calibrate::plot::histogram(
                 p,
                 &format!(
                     "{}/{}: |corrected| - reference over the {what}",
@@ -48,15 +48,15 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
                 &format!(
                     "residual ({})",
                     match run.report.sensor {
-                        imu_model::SensorKind::Accelerometer => "m/s^2",
-                        imu_model::SensorKind::Gyroscope => "rad/s",
+                        imu_calibrate::SensorKind::Accelerometer => "m/s^2",
+                        imu_calibrate::SensorKind::Gyroscope => "rad/s",
                     }
                 ),
                 &res,
             )?)
         })?;
         guard.write(&dir.join(format!("correlation_{tag}.svg")), |p| {
-            Ok(imu_plot::heatmap(
+            Ok(imu_calibrate::plot::heatmap(
                 p,
                 &format!("{}/{}: parameter correlation", o.method, o.input),
                 r,
@@ -69,7 +69,7 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
             .map(|(o, r)| (format!("{}/{}", o.method, o.input), *r))
             .collect();
         guard.write(&dir.join("parameters.svg"), |p| {
-            Ok(imu_plot::parameters(
+            Ok(imu_calibrate::plot::parameters(
                 p,
                 run.report.units.symbol(),
                 &labelled,

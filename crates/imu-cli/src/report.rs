@@ -2,7 +2,7 @@
 //! 3 and 4). The JSON is the library's report, serialised.
 
 use imu_calibrate::{CalibrationReport, Estimate};
-use imu_model::{SensorKind, Units};
+use imu_calibrate::{SensorKind, Units};
 
 fn unit_of(name: &str, units: Units) -> String {
     if name.starts_with('b') {
@@ -41,8 +41,8 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         SensorKind::Gyroscope => "gyroscope",
     };
     let readings = match report.input_units {
-        imu_model::InputUnit::Counts => ", readings in raw counts".to_string(),
-        u if u == imu_model::InputUnit::si(report.sensor) => String::new(),
+        imu_calibrate::InputUnit::Counts => ", readings in raw counts".to_string(),
+        u if u == imu_calibrate::InputUnit::si(report.sensor) => String::new(),
         u => format!(", readings in {u} converted to {}", report.units),
     };
     let what = format!("{what}{readings}");

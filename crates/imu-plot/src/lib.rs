@@ -2,8 +2,9 @@
 //!
 //! The figures of a calibration report, as SVG files (plotters): residual histograms (the
 //! study's fig. 9 and 13), every parameter across methods with its error bar (fig. 10-12)
-//! and the parameters' correlation matrix as a heat map (fig. 8). The `imu-calib` CLI
-//! (`--plots DIR`) and `cargo xtask report` draw with it.
+//! and the parameters' correlation matrix as a heat map (fig. 8), and a still recording's
+//! Allan deviation curves. The `imu-calib` CLI (`--plots DIR`, `allan --plot`) and `cargo
+//! xtask report` draw with it.
 //!
 //! ```
 //! use imu_lsq::{mp, MpOptions, Setup};
@@ -24,6 +25,11 @@
 //! imu_plot::parameters(&dir.path().join("p.svg"), "m/s^2", &[("mp/md".to_string(), &r)]).unwrap();
 //! imu_plot::histogram(&dir.path().join("h.svg"), "residuals", "m/s^2",
 //!     &imu_plot::fit_residuals(&r, &poses)).unwrap();
+//! let (tau, adev) = ([0.01, 0.1, 1.0, 10.0], [1e-2, 3.2e-3, 1e-3, 4e-4]);
+//! let curve = imu_plot::AllanCurve { label: "x", tau_s: &tau, adev: &adev,
+//!     white_noise_density: 1e-3, bias_instability: 3e-4, rate_random_walk: None };
+//! imu_plot::allan_deviation(&dir.path().join("a.svg"), "Allan deviation", "rad/s", &[curve]).unwrap();
+//! assert!(std::fs::read_to_string(dir.path().join("a.svg")).unwrap().contains("<svg"));
 //! ```
 
 use std::path::Path;
@@ -250,6 +256,93 @@ pub fn heatmap(path: &Path, title: &str, r: &CalibrationResult) -> Result<(), Pl
                     .pos(Pos::new(HPos::Center, VPos::Center)),
             )
         }))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// One axis's Allan curve and the noise terms read off it, for [`allan_deviation`].
+#[derive(Clone, Copy, Debug)]
+pub struct AllanCurve<'a> {
+    /// The legend's name (`x`).
+    pub label: &'a str,
+    /// Cluster times, s.
+    pub tau_s: &'a [f64],
+    /// The Allan deviation at each.
+    pub adev: &'a [f64],
+    /// White-noise density `N` (drawn as `N / sqrt(tau)`).
+    pub white_noise_density: f64,
+    /// Bias instability (in the legend).
+    pub bias_instability: f64,
+    /// Rate random walk `K` (drawn as `K sqrt(tau / 3)`), where the curve shows one.
+    pub rate_random_walk: Option<f64>,
+}
+
+/// Allan deviation curves on log-log axes with each one's white-noise and random-walk
+/// lines, as SVG; `unit` is the deviation's.
+pub fn allan_deviation(
+    path: &Path,
+    title: &str,
+    unit: &str,
+    curves: &[AllanCurve<'_>],
+) -> Result<(), PlotError> {
+    let points = || curves.iter().flat_map(|c| c.tau_s.iter().zip(c.adev));
+    let tmin = points().map(|(t, _)| *t).fold(f64::INFINITY, f64::min);
+    let tmax = points().map(|(t, _)| *t).fold(0.0, f64::max);
+    let amin = points().map(|(_, a)| *a).fold(f64::INFINITY, f64::min) * 0.5;
+    let amax = points().map(|(_, a)| *a).fold(0.0, f64::max) * 2.0;
+    if !(tmin < tmax && amin > 0.0 && amin < amax) {
+        return Err(PlotError("no Allan deviation to plot".into()));
+    }
+    let root = SVGBackend::new(path, (860, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d((tmin..tmax).log_scale(), (amin..amax).log_scale())
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("cluster time tau (s)")
+        .y_desc(format!("Allan deviation ({unit})"))
+        .y_label_formatter(&|v| format!("{v:.1e}"))
+        .draw()
+        .map_err(err)?;
+    for (c, color) in curves.iter().zip([RED, GREEN, BLUE].into_iter().cycle()) {
+        chart
+            .draw_series(LineSeries::new(
+                c.tau_s.iter().copied().zip(c.adev.iter().copied()),
+                color.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(format!(
+                "{}: N {:.2e}, B {:.2e}",
+                c.label, c.white_noise_density, c.bias_instability
+            ))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        let n = c.white_noise_density;
+        chart
+            .draw_series(LineSeries::new(
+                c.tau_s.iter().map(|t| (*t, n / t.sqrt())),
+                color.mix(0.4),
+            ))
+            .map_err(err)?;
+        if let Some(k) = c.rate_random_walk {
+            chart
+                .draw_series(LineSeries::new(
+                    c.tau_s.iter().map(|t| (*t, k * (t / 3.0).sqrt())),
+                    color.mix(0.4),
+                ))
+                .map_err(err)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
         .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())

@@ -2,14 +2,15 @@
 //!
 //! The Python bindings of imu-calib: a thin PyO3 layer over [`imu_calibrate`] (the same
 //! entry point as the `imu-calib` command, so a notebook gets the numbers the CLI prints),
-//! [`imu_wavelet`] and [`imu_allan`]. The Python package `imu_calib` (in `python/`) wraps
+//! the only crate of ours it depends on. The Python package `imu_calib` (in `python/`) wraps
 //! this native module `imu_calib._native` with keyword arguments, numpy conversions and
 //! type stubs; build it with `pip install ./crates/imu-py` (maturin).
 //!
 //! Arrays come in without copies where numpy's layout allows (C-contiguous float64
 //! `(n, 3)` and int64 `(n,)`), the GIL is released while Rust computes, and errors become
 //! typed Python exceptions (`BadInputError`, `NotEnoughPosesError`, `NotConvergedError`,
-//! all `ImuCalibError`s) carrying the library's messages.
+//! all `ImuCalibError`s) chosen by the library error's code, carrying its message with the
+//! hint worded as a keyword argument.
 //!
 //! The functions are plain Rust too (the `pyfunction`s wrap them), so the crate's own
 //! tests need no interpreter:
@@ -25,13 +26,13 @@
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
 //! ```
 
+use imu_calibrate::InputUnit;
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{
     CalibrateError, Calibrator, ErrorCode, Gravity, Hint, InputKind, Method, NoiseSource,
     ReadSettings, Recording, RobustWeights, SensorKind, Setting, Settings,
 };
-use imu_model::InputUnit;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
@@ -312,14 +313,14 @@ fn read_settings(
     units: DeclaredUnits,
 ) -> Result<ReadSettings, CalibrateError> {
     let format = match (format, columns) {
-        (_, Some(c)) => imu_io_oars::Format::Text {
+        (_, Some(c)) => imu_calibrate::Format::Text {
             spec: c.parse().map_err(CalibrateError::Io)?,
             rate_hz: rate,
         },
-        ("auto", None) => imu_io_oars::Format::Auto,
-        ("oars", None) => imu_io_oars::Format::Oars,
-        ("sensor-logger", None) => imu_io_oars::Format::SensorLogger,
-        ("gnsslogger", None) => imu_io_oars::Format::GnssLogger,
+        ("auto", None) => imu_calibrate::Format::Auto,
+        ("oars", None) => imu_calibrate::Format::Oars,
+        ("sensor-logger", None) => imu_calibrate::Format::SensorLogger,
+        ("gnsslogger", None) => imu_calibrate::Format::GnssLogger,
         (o, None) => {
             return Err(bad(format!(
                 "format `{o}`: give auto, oars, sensor-logger, gnsslogger, or columns=... for text"
@@ -551,7 +552,7 @@ fn denoise<'py>(
     d.threshold = threshold.into();
     let opts = d.options().map_err(py_err)?;
     let (y, report) = py
-        .detach(|| imu_wavelet::denoise(x, &opts))
+        .detach(|| imu_calibrate::wavelet::denoise(x, &opts))
         .map_err(|e| py_err(CalibrateError::Wavelet(e)))?;
     Ok((y.into_pyarray(py), report.thresholds))
 }
@@ -579,14 +580,14 @@ fn allan<'py>(
         BadInputError::new_err("x: not contiguous; pass numpy.ascontiguousarray(x)")
     })?;
     let taus = if per_octave <= 1 {
-        imu_allan::Taus::Octave
+        imu_calibrate::allan::Taus::Octave
     } else {
-        imu_allan::Taus::PerOctave(per_octave)
+        imu_calibrate::allan::Taus::PerOctave(per_octave)
     };
     let a = py
-        .detach(|| imu_allan::overlapping_adev(x, rate, taus))
+        .detach(|| imu_calibrate::allan::overlapping_adev(x, rate, taus))
         .map_err(|e| py_err(CalibrateError::Allan(e)))?;
-    let f = imu_allan::fit_noise(&a);
+    let f = imu_calibrate::allan::fit_noise(&a);
     let err: Vec<f64> = a
         .adev
         .iter()

@@ -97,44 +97,54 @@ fn library_crates_do_not_print_or_exit() {
     );
 }
 
-/// The dependency rules of docs/ARCHITECTURE.md: each library crate depends only on the
-/// crates of ours its row allows (nothing beside it, nothing above it).
+/// The dependency table of docs/ARCHITECTURE.md: every dependency of every crate (ours
+/// and third-party) is named in its row; ours point one way (a library crate on none
+/// beside or above it); the front ends depend on no crate of ours but `imu-calibrate`.
 #[test]
-fn crate_dependencies_point_one_way() {
+fn dependencies_are_those_of_the_architecture_table() {
     let root = workspace_root();
-    let allowed: [(&str, &[&str]); 7] = [
-        ("imu-model", &[]),
-        ("imu-wavelet", &["imu-model"]),
-        ("imu-lsq", &["imu-model"]),
-        ("imu-io-oars", &["imu-model"]),
-        ("imu-allan", &[]),
-        ("imu-plot", &["imu-model", "imu-lsq"]),
-        (
-            "imu-calibrate",
-            &[
-                "imu-model",
-                "imu-lsq",
-                "imu-wavelet",
-                "imu-allan",
-                "imu-io-oars",
-            ],
-        ),
-    ];
-    for (krate, ok) in allowed {
-        let text = fs::read_to_string(root.join("crates").join(krate).join("Cargo.toml")).unwrap();
-        let manifest: toml::Value = toml::from_str(&text).unwrap();
+    let text = fs::read_to_string(root.join("docs/ARCHITECTURE.md")).unwrap();
+    let table = text
+        .split("| crate | may depend on |")
+        .nth(1)
+        .expect("docs/ARCHITECTURE.md has the dependency table");
+    let table = table.split("\n\n").next().unwrap();
+    let mut rows = 0;
+    for line in table.lines().filter(|l| l.starts_with("| `")) {
+        let (krate, allowed) = line[3..].split_once("` | ").unwrap();
+        let words: Vec<&str> = allowed
+            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '-' || c == '_'))
+            .collect();
+        let dir = if krate == "xtask" {
+            root.join("xtask")
+        } else {
+            root.join("crates").join(krate)
+        };
+        let manifest: toml::Value =
+            toml::from_str(&fs::read_to_string(dir.join("Cargo.toml")).unwrap()).unwrap();
         let deps = manifest
             .get("dependencies")
             .and_then(|d| d.as_table())
             .cloned()
             .unwrap_or_default();
-        for name in deps.keys().filter(|n| n.starts_with("imu-")) {
+        assert!(!deps.is_empty(), "{krate}: no dependencies read");
+        for name in deps.keys() {
             assert!(
-                ok.contains(&name.as_str()),
-                "{krate} depends on {name}, which docs/ARCHITECTURE.md does not allow"
+                words.contains(&name.as_str()),
+                "{krate} depends on {name}, which its row of docs/ARCHITECTURE.md does not name"
             );
         }
+        if matches!(krate, "imu-cli" | "imu-py") {
+            let ours: Vec<&String> = deps.keys().filter(|n| n.starts_with("imu-")).collect();
+            assert_eq!(
+                ours,
+                ["imu-calibrate"],
+                "{krate}: a front end of imu-calibrate alone"
+            );
+        }
+        rows += 1;
     }
+    assert_eq!(rows, 10, "a row for every crate of the workspace");
 }
 
 /// A library crate's code includes no file from outside its own folder, except in a
