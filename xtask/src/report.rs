@@ -6,13 +6,14 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use imu_calibrate::units::DeclaredUnits;
+use imu_calibrate::{Calibrator, InputUnit, ReadSettings, Recording};
 use imu_io_oars::{
     AnalysisOptions, ColumnSpec, Format, ReadOptions, SegmentOptions, analyse, poses_for, read_log,
 };
-use imu_lsq::{CalibrationResult, InputKind, Method, MpOptions, RlsOptions, Setup, SpsOptions};
+use imu_lsq::{CalibrationResult, InputKind, Method, MpOptions, Setup};
 use imu_model::nalgebra::Matrix3;
 use imu_model::{ErrorModel, SensorKind, StaticPose};
-use imu_wavelet::{DenoiseOptions, denoise_xyz};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
@@ -39,9 +40,10 @@ impl Default for Settings {
     }
 }
 
+/// A simulated session as a user's recording, and a check recording of other attitudes.
 struct Session {
-    poses: Vec<StaticPose>,
-    check: Vec<StaticPose>,
+    rec: Recording,
+    check: Recording,
     g: f64,
     truth: Vec<f64>,
 }
@@ -57,12 +59,6 @@ fn session(seed: u64, level_deg: f64) -> Result<Session> {
     let accel = synth::phone_accel();
     let gyro = synth::phone_gyro();
     let log = synth::simulate_log(&sc, &crate::site(), &accel, &gyro, &Faults::default(), seed)?;
-    let a = analyse(&log, &AnalysisOptions::default());
-    let poses = poses_for(
-        &log,
-        a.segmentation.for_sensor(SensorKind::Accelerometer),
-        SensorKind::Accelerometer,
-    );
     let csc = Scenario {
         attitudes: crate::attitudes("check", 6, 0.0, &mut rng)?,
         still_s: 6.0,
@@ -77,54 +73,44 @@ fn session(seed: u64, level_deg: f64) -> Result<Session> {
         &Faults::default(),
         seed + 1_000_000,
     )?;
-    let ca = analyse(&clog, &AnalysisOptions::default());
-    let check = poses_for(
-        &clog,
-        ca.segmentation.for_sensor(SensorKind::Accelerometer),
-        SensorKind::Accelerometer,
-    );
-    let s = crate::site();
+    let recording = |name: &str, log| {
+        Recording::from_log(
+            name,
+            log,
+            &DeclaredUnits::default(),
+            &AnalysisOptions::default(),
+        )
+    };
+    let rec = recording("session", log)?;
+    let g = imu_io_oars::local_gravity(&rec.log.location)?
+        .context("the simulated log has location fixes")?
+        .value_mps2;
     Ok(Session {
-        poses,
-        check,
-        g: imu_model::normal_gravity_mps2(s.latitude_deg, s.height_m)?,
+        check: recording("check", clog)?,
+        rec,
+        g,
         truth: accel.truth.params(ErrorModel::NineParam)?,
     })
 }
 
+/// One method on one input, as a user's calibration runs it (`imu_calibrate::Calibrator`:
+/// the reference from the log's location fixes, the check recording's poses, DD's
+/// denoising).
 fn run(
     s: &Session,
     method: Method,
     input: InputKind,
     model: ErrorModel,
 ) -> Result<CalibrationResult> {
-    let fit = if input == InputKind::Denoised {
-        s.poses
-            .iter()
-            .map(|p| {
-                Ok(StaticPose::new(
-                    p.label.clone(),
-                    denoise_xyz(&p.samples, &DenoiseOptions::default())?.0,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?
-    } else {
-        s.poses.clone()
-    };
-    let setup = Setup {
-        model,
-        input,
-        check_poses: &s.check,
-        ..Setup::new(SensorKind::Accelerometer, s.g)
-    };
-    Ok(match method {
-        Method::Sps => imu_lsq::sps(&fit, &setup, &SpsOptions::default())?,
-        Method::Rls => imu_lsq::rls(&fit, &setup, &RlsOptions::default())?,
-        Method::Mp => imu_lsq::mp(&fit, &setup, &MpOptions::default())?,
-        Method::Rotations => anyhow::bail!(
-            "the rotation method calibrates gyroscopes; the report runs it in section 5"
-        ),
-    })
+    let mut settings = imu_calibrate::Settings::new(SensorKind::Accelerometer);
+    settings.methods = vec![method];
+    settings.inputs = vec![input];
+    settings.error_model = Some(model);
+    let mut run = Calibrator::new(&settings).check(&s.check).run(&s.rec)?;
+    match run.results.pop().flatten() {
+        Some(r) => Ok(r),
+        None => Err(imu_calibrate::CalibrateError::NoFit(run.report.failures()).into()),
+    }
 }
 
 fn g4(v: f64) -> String {
@@ -148,7 +134,7 @@ fn tables(out: &mut String, st: &Settings, figures: Option<&Path>) -> Result<()>
     writeln!(out, "## 1. One session: the study's tables 3 and 4\n")?;
     writeln!(
         out,
-        "Simulated phone (`xtask/src/synth.rs`, seed {}): the six table-2 faces with 0.3 deg levelling error, 18 edge and corner attitudes (3 deg perturbation), 6 s still each, 100 Hz, white noise 0.012 m/s^2; six check attitudes in a separate log. Gravity {:.6} m/s^2 (WGS84, 35.7025 N, 1190 m). Every estimate with its standard deviation and its error against the truth.\n",
+        "Simulated phone (`xtask/src/synth.rs`, seed {}): the six table-2 faces with 0.3 deg levelling error, 18 edge and corner attitudes (3 deg perturbation), 6 s still each, 100 Hz, white noise 0.012 m/s^2; six check attitudes in a separate log. Gravity {:.6} m/s^2 (WGS84 normal gravity at the log's location fixes, about 35.7025 N, 1190 m), the calibration run as a user's is (`imu_calibrate::Calibrator`). Every estimate with its standard deviation and its error against the truth.\n",
         st.seed, s.g
     )?;
     let combos: Vec<(Method, InputKind)> = vec![
@@ -704,31 +690,25 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
             full.display()
         );
     }
-    let (poses, source) = {
-        let spec: ColumnSpec = "t,ax,ay,az".parse()?;
-        let log = read_log(
-            &full,
-            Format::Text {
-                spec,
-                rate_hz: None,
-            },
-            &ReadOptions::default(),
-        )?;
-        let opts = imu_tk_segmentation();
-        let a = analyse(&log, &opts);
-        (
-            poses_for(
-                &log,
-                a.segmentation.for_sensor(SensorKind::Accelerometer),
-                SensorKind::Accelerometer,
-            ),
-            "`fixtures/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)",
-        )
-    };
+    // As a user calibrates it: the text log read with its columns in raw counts, imu_tk's
+    // segmentation, MP on every sample and on the pose means at imu_tk's gravity.
+    let mut rs = ReadSettings::with_format(Format::Text {
+        spec: "t,ax,ay,az".parse::<ColumnSpec>()?,
+        rate_hz: None,
+    });
+    rs.units = DeclaredUnits::default().with(SensorKind::Accelerometer, InputUnit::Counts);
+    rs.analysis = imu_tk_segmentation();
+    let rec = Recording::read(&full, &rs)?;
+    let source = "`fixtures/imu_tk_xsens/xsens_acc.txt`, segmented by imu-io-oars (1.01 s window, level from the first 50 s, factor 6)";
+    let mut settings = imu_calibrate::Settings::new(SensorKind::Accelerometer);
+    settings.inputs = vec![InputKind::Raw, InputKind::Mean];
+    settings.error_model = Some(ErrorModel::NineParam);
+    settings.gravity = imu_calibrate::Gravity::Given(9.81744);
+    let run = Calibrator::new(&settings).run(&rec)?;
     writeln!(
         out,
         "Input: {source}: {} static poses. Gravity 9.81744 m/s^2 (imu_tk's). MP, 9 parameters, next to imu_tk's lower-triangular fit (`fixtures/README.md`).\n",
-        poses.len()
+        run.poses.len()
     )?;
     writeln!(
         out,
@@ -739,14 +719,8 @@ fn xsens(out: &mut String, root: &Path) -> Result<()> {
         out,
         "| imu_tk reference | 414.478 | 412.102 | 414.538 | -0.00354989 | -0.00890444 | -0.0213032 | (33124.18) | (33275.18) | (32364.42) | 0.0082 |"
     )?;
-    for input in [InputKind::Raw, InputKind::Mean] {
-        let setup = Setup {
-            model: ErrorModel::NineParam,
-            input,
-            check_poses: &[],
-            ..Setup::new(SensorKind::Accelerometer, 9.81744)
-        };
-        let r = imu_lsq::mp(&poses, &setup, &MpOptions::default())?;
+    for (input, r) in settings.inputs.iter().zip(&run.results) {
+        let r = r.as_ref().context("MP on the Xsens set")?;
         let m = r.calibration.m;
         let t =
             m.try_inverse().unwrap_or_else(Matrix3::zeros) * Matrix3::from_diagonal(&m.diagonal());
