@@ -172,7 +172,9 @@ pub(crate) fn io_hint(e: &imu_io_oars::IoError) -> Option<Hint> {
     match e {
         IoError::NoTimeBase { .. } => Some(Hint::new(Setting::SampleRate)),
         IoError::NoColumnNames(_) | IoError::NotFromText(_) => Some(Hint::new(Setting::Columns)),
-        IoError::NotSqlite(_) | IoError::FolderWithoutLog(_) => Some(Hint::new(Setting::Format)),
+        IoError::NotSqlite(_) | IoError::FolderWithoutLog(_) | IoError::UnknownFormat(_) => {
+            Some(Hint::new(Setting::Format))
+        }
         IoError::SqliteAsText(_) => Some(Hint::with_value(Setting::Format, "oars")),
         IoError::Unreadable { source, .. } if source.kind() == std::io::ErrorKind::IsADirectory => {
             Some(Hint::new(Setting::Format))

@@ -118,6 +118,7 @@ impl CalibrateError {
                 | IoError::NoTimeBase { .. }
                 | IoError::NoColumnNames(_)
                 | IoError::NotFromText(_)
+                | IoError::UnknownFormat(_)
                 | IoError::DuplicateStream { .. } => ErrorCode::InvalidInput,
                 IoError::OutputExists(_) | IoError::Write { .. } => ErrorCode::Output,
                 _ => ErrorCode::BadLog,

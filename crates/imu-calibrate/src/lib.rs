@@ -77,7 +77,9 @@ pub use report::{
     PoseReliabilityRecord, REPORT_FORMAT_VERSION, SegmentationRecord, Tool, VarianceTestRecord,
     finding_text,
 };
-pub use settings::{DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings};
+pub use settings::{
+    DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings, inputs_named, methods_named,
+};
 
 // The types of the signatures, so that a user needs no version of these crates of their own.
 pub use imu_io_oars::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};

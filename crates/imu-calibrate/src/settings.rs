@@ -37,6 +37,9 @@ pub enum RobustWeights {
 }
 
 impl RobustWeights {
+    /// The names the settings take: `none`, `huber`, `tukey`.
+    pub const NAMES: [&'static str; 3] = ["none", "huber", "tukey"];
+
     /// The estimators' setting.
     pub fn robust(self) -> Robust {
         match self {
@@ -45,6 +48,60 @@ impl RobustWeights {
             Self::Tukey => Robust::TUKEY,
         }
     }
+}
+
+impl std::str::FromStr for RobustWeights {
+    type Err = CalibrateError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "none" => Ok(Self::None),
+            "huber" => Ok(Self::Huber),
+            "tukey" => Ok(Self::Tukey),
+            o => Err(CalibrateError::InvalidInput(format!(
+                "robust weights `{o}`: give none, huber or tukey"
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Display for RobustWeights {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::None => "none",
+            Self::Huber => "huber",
+            Self::Tukey => "tukey",
+        })
+    }
+}
+
+/// The methods a name selects, as both front ends take it: `sps`, `rls`, `mp`,
+/// `rotations`, or `all` (SPS, RLS and MP, the study's three).
+///
+/// ```
+/// use imu_calibrate::{methods_named, Method};
+/// assert_eq!(methods_named("all").unwrap(), Method::ALL);
+/// assert_eq!(methods_named("MP").unwrap(), [Method::Mp]);
+/// assert!(methods_named("mpp").is_err());
+/// ```
+pub fn methods_named(name: &str) -> Result<Vec<Method>, CalibrateError> {
+    if name.trim().eq_ignore_ascii_case("all") {
+        return Ok(Method::ALL.to_vec());
+    }
+    Ok(vec![name.parse::<Method>()?])
+}
+
+/// The inputs a name selects: `rd`, `md`, `dd`, or `all` (RD, DD and MD).
+///
+/// ```
+/// use imu_calibrate::{inputs_named, InputKind};
+/// assert_eq!(inputs_named("all").unwrap(), InputKind::ALL);
+/// assert_eq!(inputs_named("md").unwrap(), [InputKind::Mean]);
+/// ```
+pub fn inputs_named(name: &str) -> Result<Vec<InputKind>, CalibrateError> {
+    if name.trim().eq_ignore_ascii_case("all") {
+        return Ok(InputKind::ALL.to_vec());
+    }
+    Ok(vec![name.parse::<InputKind>()?])
 }
 
 /// Where the rotation method takes the gyroscope's bias from.
@@ -171,6 +228,18 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// The methods and inputs of a selection by name ([`methods_named`], [`inputs_named`]);
+    /// the rotation method runs on the raw samples whatever the input.
+    pub fn select(&mut self, methods: &str, inputs: &str) -> Result<(), CalibrateError> {
+        self.methods = methods_named(methods)?;
+        self.inputs = if self.methods == [Method::Rotations] {
+            vec![InputKind::Raw]
+        } else {
+            inputs_named(inputs)?
+        };
+        Ok(())
+    }
+
     /// MP on pose means with the sensor's default model, gravity from the recording.
     pub fn new(sensor: SensorKind) -> Self {
         Self {

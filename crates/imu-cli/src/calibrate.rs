@@ -18,6 +18,13 @@ use crate::output::Guard;
 use crate::report;
 use crate::{errln, out, outln};
 
+/// The name a flag's value is given by (`all`, `md`, ...).
+pub(crate) fn value_name(v: impl ValueEnum) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
 /// The sensor to calibrate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SensorArg {
@@ -306,22 +313,8 @@ impl CalibrateArgs {
     pub fn settings(&self) -> Result<Settings> {
         let sensor = self.sensor.kind();
         let mut s = Settings::new(sensor);
-        s.methods = match self.method {
-            MethodArg::Sps => vec![Method::Sps],
-            MethodArg::Rls => vec![Method::Rls],
-            MethodArg::Mp => vec![Method::Mp],
-            MethodArg::All => Method::ALL.to_vec(),
-            MethodArg::Rotations => vec![Method::Rotations],
-        };
-        s.inputs = match self.input {
-            InputArg::Rd => vec![InputKind::Raw],
-            InputArg::Md => vec![InputKind::Mean],
-            InputArg::Dd => vec![InputKind::Denoised],
-            InputArg::All => InputKind::ALL.to_vec(),
-        };
-        if self.method == MethodArg::Rotations {
-            s.inputs = vec![InputKind::Raw];
-        }
+        // The flags' names are the library's: one vocabulary.
+        s.select(&value_name(self.method), &value_name(self.input))?;
         s.error_model = self.model.map(ModelArg::model);
         s.gravity = match self.gravity.as_str() {
             "auto" => Gravity::Auto,
@@ -342,8 +335,7 @@ impl CalibrateArgs {
         }
         s.robust = match self.robust {
             None => RobustWeights::None,
-            Some(RobustKind::Huber) => RobustWeights::Huber,
-            Some(RobustKind::Tukey) => RobustWeights::Tukey,
+            Some(k) => value_name(k).parse()?,
         };
         s.denoise = self.wavelet.settings();
         s.gyro_scale_guess = self.gyro_scale_guess;

@@ -52,6 +52,33 @@ mod tests {
     use super::*;
     use clap::CommandFactory;
 
+    /// The values the flags take are the library's names: each parses there (one
+    /// vocabulary for both front ends).
+    #[test]
+    fn every_flag_value_is_a_library_name() {
+        use crate::calibrate::{InputArg, MethodArg, RobustKind, value_name};
+        use crate::input::FormatArg;
+        use clap::ValueEnum;
+        for m in MethodArg::value_variants() {
+            imu_calibrate::methods_named(&value_name(*m)).unwrap();
+        }
+        for i in InputArg::value_variants() {
+            imu_calibrate::inputs_named(&value_name(*i)).unwrap();
+        }
+        for r in RobustKind::value_variants() {
+            value_name(*r)
+                .parse::<imu_calibrate::RobustWeights>()
+                .unwrap();
+        }
+        for f in FormatArg::value_variants() {
+            let name = value_name(*f);
+            // Text and mapping need their columns or file, given by flags of their own.
+            if !matches!(f, FormatArg::Text | FormatArg::Mapping) {
+                imu_calibrate::Format::named(&name).unwrap();
+            }
+        }
+    }
+
     /// Every setting the library can hint at is worded as a flag some subcommand takes.
     #[test]
     fn every_setting_is_a_flag_of_the_cli() {

@@ -138,6 +138,9 @@ pub enum IoError {
         /// What was wrong.
         detail: String,
     },
+    /// A format name no reader has, or one that needs more than its name.
+    #[error("{0}")]
+    UnknownFormat(String),
     /// A column specification or mapping that cannot be used.
     #[error("invalid column specification or mapping: {0}")]
     Spec(String),

@@ -105,6 +105,35 @@ pub enum Format {
     },
 }
 
+impl Format {
+    /// The reader a name names, as the front ends take it: `auto`, `oars`, `sensor-logger`
+    /// or `gnsslogger`; text needs its column layout and a mapping its file, so they have
+    /// constructors of their own, not a name.
+    ///
+    /// ```
+    /// use imu_io_oars::Format;
+    /// assert_eq!(Format::named("sensor-logger").unwrap(), Format::SensorLogger);
+    /// assert!(Format::named("text").is_err());
+    /// ```
+    pub fn named(name: &str) -> Result<Self, IoError> {
+        match name.trim().to_ascii_lowercase().as_str() {
+            "auto" => Ok(Self::Auto),
+            "oars" => Ok(Self::Oars),
+            "sensor-logger" | "sensor_logger" => Ok(Self::SensorLogger),
+            "gnsslogger" => Ok(Self::GnssLogger),
+            "text" => Err(IoError::UnknownFormat(
+                "the text format needs its column layout (t,ax,ay,az, ...)".into(),
+            )),
+            "mapping" => Err(IoError::UnknownFormat(
+                "the mapping format needs its mapping file (TOML)".into(),
+            )),
+            o => Err(IoError::UnknownFormat(format!(
+                "format `{o}`: give auto, oars, sensor-logger or gnsslogger, or a text log's column layout"
+            ))),
+        }
+    }
+}
+
 /// Called during long reads with `(table, rows read, rows in all)`.
 pub type Progress<'a> = &'a dyn Fn(&str, u64, u64);
 

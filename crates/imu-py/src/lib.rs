@@ -30,8 +30,8 @@ use imu_calibrate::InputUnit;
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{
-    CalibrateError, Calibrator, ErrorCode, Gravity, Hint, InputKind, Method, NoiseSource,
-    ReadSettings, Recording, RobustWeights, SensorKind, Setting, Settings,
+    CalibrateError, Calibrator, ErrorCode, Format, Gravity, Hint, NoiseSource, ReadSettings,
+    Recording, SensorKind, Setting, Settings,
 };
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
@@ -201,11 +201,8 @@ impl Default for Options {
 }
 
 fn sensor_of(s: &str) -> Result<SensorKind, CalibrateError> {
-    match s {
-        "accel" | "accelerometer" => Ok(SensorKind::Accelerometer),
-        "gyro" | "gyroscope" => Ok(SensorKind::Gyroscope),
-        o => Err(bad(format!("sensor `{o}`: give \"accel\" or \"gyro\""))),
-    }
+    s.parse::<SensorKind>()
+        .map_err(|_| bad(format!("sensor `{s}`: give \"accel\" or \"gyro\"")))
 }
 
 impl Options {
@@ -224,17 +221,8 @@ impl Options {
     }
 
     fn settings(&self) -> Result<Settings, CalibrateError> {
-        let sensor = sensor_of(&self.sensor)?;
-        let mut s = Settings::new(sensor);
-        s.methods = match self.method.as_str() {
-            "all" => Method::ALL.to_vec(),
-            m => vec![m.parse::<Method>()?],
-        };
-        s.inputs = match (self.input.as_str(), self.method.as_str()) {
-            (_, "rotations") => vec![InputKind::Raw],
-            ("all", _) => InputKind::ALL.to_vec(),
-            (i, _) => vec![i.parse::<InputKind>()?],
-        };
+        let mut s = Settings::new(sensor_of(&self.sensor)?);
+        s.select(&self.method, &self.input)?;
         s.error_model = self.model.as_deref().map(str::parse).transpose()?;
         if let Some(g) = self.gravity {
             s.gravity = Gravity::Given(g);
@@ -242,16 +230,7 @@ impl Options {
         s.latitude_deg = self.latitude;
         s.height_m = self.height;
         s.sample_noise = self.sample_noise;
-        s.robust = match self.robust.as_deref() {
-            None | Some("none") => RobustWeights::None,
-            Some("huber") => RobustWeights::Huber,
-            Some("tukey") => RobustWeights::Tukey,
-            Some(o) => {
-                return Err(bad(format!(
-                    "robust `{o}`: give \"huber\", \"tukey\" or None"
-                )));
-            }
-        };
+        s.robust = self.robust.as_deref().unwrap_or("none").parse()?;
         s.denoise.wavelet = self.wavelet.clone();
         s.threads = self.threads;
         s.validate()?;
@@ -312,20 +291,12 @@ fn read_settings(
     rate: Option<f64>,
     units: DeclaredUnits,
 ) -> Result<ReadSettings, CalibrateError> {
-    let format = match (format, columns) {
-        (_, Some(c)) => imu_calibrate::Format::Text {
+    let format = match columns {
+        Some(c) => Format::Text {
             spec: c.parse().map_err(CalibrateError::Io)?,
             rate_hz: rate,
         },
-        ("auto", None) => imu_calibrate::Format::Auto,
-        ("oars", None) => imu_calibrate::Format::Oars,
-        ("sensor-logger", None) => imu_calibrate::Format::SensorLogger,
-        ("gnsslogger", None) => imu_calibrate::Format::GnssLogger,
-        (o, None) => {
-            return Err(bad(format!(
-                "format `{o}`: give auto, oars, sensor-logger, gnsslogger, or columns=... for text"
-            )));
-        }
+        None => Format::named(format)?,
     };
     let mut s = ReadSettings::with_format(format);
     s.units = units;

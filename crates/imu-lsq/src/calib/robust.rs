@@ -1,4 +1,4 @@
-//! Robust adjustment (issue 9): M-estimator weights within each pose, and (MP) between poses.
+//! Robust adjustment: M-estimator weights within each pose, and (MP) between poses.
 //!
 //! Two kinds of trouble pull a calibration, and they need different cures:
 //!

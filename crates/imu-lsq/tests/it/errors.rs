@@ -229,8 +229,8 @@ fn robust_weights_keep_the_errors_typed() {
     assert!(matches!(err, LsqError::InvalidOption(_)), "{err}");
 }
 
-/// As many pose means as unknowns: no redundancy, refused with the reason (it used to come
-/// out as a non-finite covariance); one pose more fits, and the samples of the same nine
+/// As many pose means as unknowns: no redundancy, refused with the reason (not a
+/// non-finite covariance); one pose more fits, and the samples of the same nine
 /// poses fit too (their redundancy is in the samples).
 #[test]
 fn exactly_as_many_pose_means_as_unknowns_is_refused_by_name() {
