@@ -54,6 +54,8 @@ mod log;
 mod mapping;
 #[cfg(feature = "sqlite")]
 mod oars;
+#[cfg(feature = "sqlite")]
+mod oars_write;
 mod segment;
 mod text;
 
@@ -73,9 +75,9 @@ pub use log::{
 #[cfg(feature = "sqlite")]
 pub use mapping::{MappedLocation, MappedStream, Mapping};
 #[cfg(feature = "sqlite")]
-pub use oars::{
-    Correction, map_rows, read_snapshot, update_rows, write_corrected_copy, write_oars,
-};
+pub use oars::read_snapshot;
+#[cfg(feature = "sqlite")]
+pub use oars_write::{Correction, map_rows, update_rows, write_corrected_copy, write_oars};
 pub use segment::{
     SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
     find_static_segments, moving_variance_norm, poses_for, segments_from_spans,
