@@ -29,8 +29,10 @@ pub(crate) fn value_name(v: impl ValueEnum) -> String {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SensorArg {
     /// The accelerometer (reference: local gravity).
+    #[value(alias = "accelerometer")]
     Accel,
     /// The gyroscope (reference: Earth rate).
+    #[value(alias = "gyroscope")]
     Gyro,
 }
 

@@ -9,6 +9,7 @@ use clap::Args;
 use imu_calibrate::plan::{Plan, PlanRequest};
 use imu_calibrate::{ErrorModel, ReadSettings, Recording};
 
+use crate::calibrate::{ModelArg, SensorArg};
 use crate::{errln, outln};
 
 /// Arguments of `plan`.
@@ -37,8 +38,8 @@ pub struct PlanArgs {
     pub settle: f64,
     /// The sensor: `accel` (the attitudes for MP) or `gyro` (the turns between still poses
     /// for `calibrate --method rotations`, from scratch).
-    #[arg(long, default_value = "accel")]
-    pub sensor: String,
+    #[arg(long, value_enum, default_value = "accel")]
+    pub sensor: SensorArg,
     /// With --sensor gyro: the gyroscope's noise, rad/s per sample (a phone's: about 0.003).
     #[arg(long, default_value_t = 0.003, help_heading = "Gyroscope turns (--sensor gyro)", value_parser = crate::input::positive_up_to(10.0))]
     pub gyro_noise: f64,
@@ -51,8 +52,8 @@ pub struct PlanArgs {
     pub turn_rate: f64,
     /// Error model: 9 or 12 (12's rotation is not observable from magnitudes and stays
     /// undetermined).
-    #[arg(long, default_value = "9")]
-    pub model: String,
+    #[arg(long, value_enum, default_value = "9")]
+    pub model: ModelArg,
     /// At most this many further poses.
     #[arg(long, default_value_t = 12)]
     pub poses: usize,
@@ -120,20 +121,15 @@ fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
 }
 
 fn model_of(a: &PlanArgs) -> Result<ErrorModel> {
-    if !matches!(
-        a.sensor.as_str(),
-        "accel" | "accelerometer" | "gyro" | "gyroscope"
-    ) {
-        bail!("plan: --sensor `{}`: use accel or gyro", a.sensor);
-    }
     if a.poses == 0 || a.samples == 0 {
         bail!("plan: --poses and --samples must be at least 1");
     }
-    Ok(match a.model.as_str() {
-        "9" => ErrorModel::NineParam,
-        "12" => ErrorModel::TwelveParam,
-        m => bail!("plan: model `{m}`: use 9 or 12"),
-    })
+    match a.model.model() {
+        ErrorModel::BiasOnly => {
+            bail!("plan: --model bias: a plan is for scale and misalignment; use 9 or 12")
+        }
+        m => Ok(m),
+    }
 }
 
 /// How to read the log: the shared reading and detection flags.
@@ -160,7 +156,7 @@ pub(crate) fn plan_request(a: &PlanArgs, model: ErrorModel) -> Result<PlanReques
 /// Runs `plan`.
 pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     let model = model_of(a)?;
-    if a.sensor.starts_with("gyro") {
+    if a.sensor == SensorArg::Gyro {
         return turns(a, model);
     }
     if let Some(src) = &a.follow {

@@ -1305,3 +1305,33 @@ fn plan_gyro_turns_are_rigid_rotations_that_reach_the_targets() {
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("from scratch"));
 }
+
+/// `plan` takes the same sensor and model values as `calibrate` (the same enums): the long
+/// sensor names too, a model it cannot plan for refused by name, an unknown one by clap.
+#[test]
+fn plan_takes_calibrates_sensor_and_model_values() {
+    let ok = cli()
+        .args([
+            "plan",
+            "--sensor",
+            "accelerometer",
+            "--model",
+            "12",
+            "--poses",
+            "2",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let bias = cli().args(["plan", "--model", "bias"]).output().unwrap();
+    assert_eq!(bias.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bias.stderr).contains("--model bias"));
+    let unknown = cli().args(["plan", "--model", "7"]).output().unwrap();
+    assert_eq!(unknown.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("[possible values: bias, 9, 12]"));
+}
