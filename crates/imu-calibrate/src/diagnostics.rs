@@ -55,11 +55,15 @@ pub enum Setting {
     GyroBias,
     /// The calibration file a calibration writes (not its report).
     CalibrationFile,
+    /// The IMU's message rate for Kalibr's files, Hz.
+    UpdateRate,
+    /// Kalibr's `imu.yaml` of the sensors' noise figures.
+    KalibrNoise,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 15] = [
+    pub const ALL: [Setting; 17] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -75,6 +79,8 @@ impl Setting {
         Self::AccelCalibration,
         Self::GyroBias,
         Self::CalibrationFile,
+        Self::UpdateRate,
+        Self::KalibrNoise,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -95,6 +101,8 @@ impl Setting {
             Self::AccelCalibration => "the accelerometer calibration",
             Self::GyroBias => "the gyroscope bias source",
             Self::CalibrationFile => "the calibration file",
+            Self::UpdateRate => "the IMU's message rate",
+            Self::KalibrNoise => "Kalibr's noise figures (imu.yaml)",
         }
     }
 }

@@ -50,6 +50,7 @@ mod apply;
 pub mod device;
 mod diagnostics;
 mod error;
+pub mod export;
 pub mod follow;
 pub mod imucal;
 pub mod inspect;

@@ -20,6 +20,8 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::AccelCalibration => ("--accel-calib", "FILE"),
         Setting::GyroBias => ("--gyro-bias", "SOURCE"),
         Setting::CalibrationFile => ("--out", "FILE"),
+        Setting::UpdateRate => ("--update-rate", "HZ"),
+        Setting::KalibrNoise => ("--noise", "imu.yaml"),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }
@@ -31,6 +33,10 @@ pub fn words(hint: &Hint) -> String {
         ("", _) => format!("set {}", hint.setting),
         _ if hint.setting == Setting::CalibrationFile => {
             "write the calibration file with `imu-calib calibrate LOG --out FILE`".into()
+        }
+        _ if hint.setting == Setting::KalibrNoise => {
+            "pass --noise imu.yaml, as `imu-calib allan --kalibr imu.yaml STILL_LOG` writes it"
+                .into()
         }
         (flag, placeholder) => format!(
             "pass {flag} {}",

@@ -104,6 +104,7 @@ fn keyword(s: Setting) -> Option<&'static str> {
         Setting::Model => "model",
         Setting::Sensor => "sensor",
         Setting::Method => "method",
+        Setting::UpdateRate => "update_rate",
         _ => return None,
     })
 }
@@ -113,6 +114,7 @@ fn keyword_words(h: &Hint) -> String {
     let Some(k) = keyword(h.setting) else {
         return match h.setting {
             Setting::CalibrationFile => "make it with device_file(report)".into(),
+            Setting::KalibrNoise => "make it with kalibr_imu_yaml(still_log)".into(),
             s => format!("set {s}"),
         };
     };
@@ -627,6 +629,35 @@ fn still_noise(
     .map_err(py_err)
 }
 
+/// A device calibration (JSON, any version) in the file another tool reads: `openvins`,
+/// `kalibr` or `imucal`; `noise_yaml` is the text of a Kalibr imu.yaml (else the device
+/// file's own figures).
+#[pyfunction]
+#[pyo3(signature = (calibration_json, to, noise_yaml=None, rostopic=None, update_rate=None))]
+fn export(
+    calibration_json: &str,
+    to: &str,
+    noise_yaml: Option<&str>,
+    rostopic: Option<String>,
+    update_rate: Option<f64>,
+) -> PyResult<String> {
+    use imu_calibrate::export::{ExportOptions, export};
+    (|| -> Result<String, CalibrateError> {
+        let dev = DeviceCalibration::from_any_json(calibration_json)?;
+        let mut o = ExportOptions::new(format!(
+            "from imu_calib.export (imu-calib {})",
+            env!("CARGO_PKG_VERSION")
+        ));
+        o.noise = noise_yaml
+            .map(imu_calibrate::kalibr::KalibrImu::from_yaml)
+            .transpose()?;
+        o.rostopic = rostopic;
+        o.update_rate_hz = update_rate;
+        export(&dev, to.parse()?, &o)
+    })()
+    .map_err(py_err)
+}
+
 /// The native module `imu_calib._native`.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -645,5 +676,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(denoise, m)?)?;
     m.add_function(wrap_pyfunction!(allan, m)?)?;
     m.add_function(wrap_pyfunction!(still_noise, m)?)?;
+    m.add_function(wrap_pyfunction!(export, m)?)?;
     Ok(())
 }

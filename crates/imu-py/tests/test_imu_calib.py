@@ -288,6 +288,31 @@ def test_still_noise_and_kalibr_yaml_recover_a_known_density(tmp_path):
     assert "random walk is an upper bound" in yaml
 
 
+def test_export_kalibr_takes_the_worst_axis_of_the_device_files_noise(tmp_path):
+    """Kalibr's imu.yaml from a device file's own noise figures: each sensor's worst axis
+    (the largest N and K); without the gyroscope's figures it is refused, with the
+    Python way to make them."""
+    t, raw = phone(np.concatenate([FACES, CORNERS]))
+    dev = imu_calib.device_file(imu_calib.calibrate(t, raw, gravity=G))
+    with pytest.raises(imu_calib.BadInputError) as e:
+        imu_calib.export(dev, "kalibr", update_rate=100.0)
+    assert "kalibr_imu_yaml(still_log)" in str(e.value) and "--" not in str(e.value)
+    acc = dev["accelerometer"]
+    acc["noise"] = {"white_noise_density": [1e-3, 3e-3, 2e-3], "random_walk": [4e-4, 1e-4, 2e-4],
+                    "bias_instability": None, "source": "test"}
+    gyr = dict(acc, units="rad/s", units_in="rad/s", units_out="rad/s")
+    gyr["noise"] = {"white_noise_density": [2e-4, 1e-4, 5e-4], "random_walk": [1e-5, 3e-5, 2e-5],
+                    "bias_instability": None, "source": "test"}
+    dev["gyroscope"] = gyr
+    yaml = imu_calib.export(dev, "kalibr", update_rate=200.0, rostopic="/imu3")
+    fields = dict(l.split(": ", 1) for l in yaml.splitlines() if l and not l.startswith("#"))
+    assert float(fields["accelerometer_noise_density"]) == 3e-3
+    assert float(fields["accelerometer_random_walk"]) == 4e-4
+    assert float(fields["gyroscope_noise_density"]) == 5e-4
+    assert float(fields["gyroscope_random_walk"]) == 3e-5
+    assert float(fields["update_rate"]) == 200.0 and fields["rostopic"].strip("'\"") == "/imu3"
+
+
 def test_an_unknown_option_is_refused_by_the_native_layer():
     """The Python signatures refuse a misspelt keyword; the options beneath them too."""
     t, raw = phone(FACES)

@@ -47,6 +47,13 @@ def read_log(
 ]: ...
 def apply(calibration_json: str, values: npt.NDArray[np.float64], sensor: str = "accel") -> npt.NDArray[np.float64]: ...
 def device_file(report_json: str, noise_from: Optional[str] = None) -> str: ...
+def export(
+    calibration_json: str,
+    to: str,
+    noise_yaml: Optional[str] = None,
+    rostopic: Optional[str] = None,
+    update_rate: Optional[float] = None,
+) -> str: ...
 def still_noise(
     path: str,
     sensor: str = "gyro",

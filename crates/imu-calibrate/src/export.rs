@@ -1,0 +1,152 @@
+//! A device calibration in the files other tools read: OpenVINS's `kalibr_imu_chain.yaml`,
+//! Kalibr's `imu.yaml` and imucal's JSON, one call for every front end.
+//!
+//! ```
+//! use imu_calibrate::device::DeviceCalibration;
+//! use imu_calibrate::export::{export, ExportOptions, ExportTarget};
+//! use imu_calibrate::{calibrate, NoiseSource, Recording, SensorKind, Settings};
+//! # let (t, v) = imu_calibrate::doc_support::attitudes();
+//! let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+//! let report = calibrate(&rec, &Settings::new(SensorKind::Accelerometer))?;
+//! let dev = DeviceCalibration::from_report(&report)?;
+//! let json = export(&dev, ExportTarget::Imucal, &ExportOptions::new("from a doctest"))?;
+//! assert!(json.contains("acc_unit"));
+//! // Kalibr's file needs both sensors' noise figures: this device file holds none.
+//! assert!(export(&dev, ExportTarget::Kalibr, &ExportOptions::new("x")).is_err());
+//! # Ok::<(), imu_calibrate::CalibrateError>(())
+//! ```
+
+use imu_model::SensorKind;
+
+use crate::device::DeviceCalibration;
+use crate::imucal::ImucalFerraris;
+use crate::kalibr::{KalibrImu, OpenVinsChain, SensorNoise};
+use crate::{CalibrateError, Hint, Setting};
+
+/// The file to write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ExportTarget {
+    /// OpenVINS's `kalibr_imu_chain.yaml` (intrinsics and noise).
+    OpenVins,
+    /// Kalibr's `imu.yaml` (noise figures).
+    Kalibr,
+    /// imucal's Ferraris JSON.
+    Imucal,
+}
+
+impl std::str::FromStr for ExportTarget {
+    type Err = CalibrateError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "openvins" => Ok(Self::OpenVins),
+            "kalibr" => Ok(Self::Kalibr),
+            "imucal" => Ok(Self::Imucal),
+            o => Err(CalibrateError::InvalidInput(format!(
+                "export to `{o}`: give openvins, kalibr or imucal"
+            ))),
+        }
+    }
+}
+
+/// What an export draws on besides the device file.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct ExportOptions {
+    /// Kalibr's noise figures (else the device file's, the worst axis of each sensor).
+    pub noise: Option<KalibrImu>,
+    /// The IMU's ROS topic (default: the noise file's, else `/imu0`).
+    pub rostopic: Option<String>,
+    /// Its message rate, Hz (default: the noise file's; needed without one).
+    pub update_rate_hz: Option<f64>,
+    /// Where the file came from, for its comment.
+    pub source: String,
+}
+
+impl ExportOptions {
+    /// Options with the device file's own noise figures and a comment naming `source`.
+    pub fn new(source: impl Into<String>) -> Self {
+        Self {
+            noise: None,
+            rostopic: None,
+            update_rate_hz: None,
+            source: source.into(),
+        }
+    }
+}
+
+/// The file's text.
+pub fn export(
+    dev: &DeviceCalibration,
+    to: ExportTarget,
+    o: &ExportOptions,
+) -> Result<String, CalibrateError> {
+    if dev.accelerometer.is_none() && dev.gyroscope.is_none() {
+        return Err(CalibrateError::Format(
+            "the device file holds no calibration".into(),
+        ));
+    }
+    Ok(match to {
+        ExportTarget::Imucal => ImucalFerraris::from_device(dev)?.to_json(),
+        ExportTarget::Kalibr => kalibr_noise(dev, o)?.to_yaml(&o.source),
+        ExportTarget::OpenVins => {
+            let imu = kalibr_noise(dev, o)?;
+            let chain = OpenVinsChain::from_device(dev, &imu)?;
+            let mut comment = vec![o.source.clone()];
+            for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+                match dev.sensor_calibration(sensor) {
+                    Ok(c) => {
+                        let b = c.calibration.b;
+                        comment.push(format!(
+                            "{sensor} bias (not a key of this file; OpenVINS estimates it online): [{:e}, {:e}, {:e}] {}",
+                            b.x, b.y, b.z, c.units
+                        ));
+                    }
+                    Err(_) => comment.push(format!("no {sensor} calibration: identity written")),
+                }
+            }
+            chain.to_yaml(&comment.join("\n"))
+        }
+    })
+}
+
+/// Kalibr's figures: the options' file, else the device file's worst axis of each sensor;
+/// the topic and rate from the options where given.
+fn kalibr_noise(dev: &DeviceCalibration, o: &ExportOptions) -> Result<KalibrImu, CalibrateError> {
+    let mut imu = match &o.noise {
+        Some(k) => k.clone(),
+        None => {
+            let rate = o.update_rate_hz.ok_or_else(|| CalibrateError::NeedsSetting {
+                detail: "Kalibr's file needs the IMU's message rate (or a Kalibr imu.yaml, which has it)".into(),
+                hint: Hint::new(Setting::UpdateRate),
+            })?;
+            let mut imu = KalibrImu::new("/imu0", rate);
+            for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+                let missing = || CalibrateError::NeedsSetting {
+                    detail: format!(
+                        "the device file holds no {sensor} noise figures (white noise and random walk): give Kalibr's imu.yaml of the sensors (from their Allan deviation), or calibrate with the sensor's noise"
+                    ),
+                    hint: Hint::new(Setting::KalibrNoise),
+                };
+                let f = dev
+                    .sensor(sensor)
+                    .and_then(|e| e.noise.as_ref())
+                    .ok_or_else(missing)?;
+                let rw = f.random_walk.ok_or_else(missing)?;
+                let worst = |v: [f64; 3]| v.into_iter().fold(0.0, f64::max);
+                imu.set(
+                    sensor,
+                    &SensorNoise::from_figures(worst(f.white_noise_density), worst(rw)),
+                );
+            }
+            imu
+        }
+    };
+    if let Some(t) = &o.rostopic {
+        imu.rostopic = t.clone();
+    }
+    if let Some(r) = o.update_rate_hz {
+        imu.update_rate = r;
+    }
+    Ok(imu)
+}
