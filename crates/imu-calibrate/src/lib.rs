@@ -57,6 +57,7 @@ pub mod inspect;
 mod jobs;
 pub mod kalibr;
 mod noise;
+pub mod options;
 mod pipeline;
 pub mod plan;
 mod recording;

@@ -218,7 +218,7 @@ pub(crate) fn read_oars(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoEr
 /// `src` and with committed rows still in its `-wal` file. The copy is in rollback-journal
 /// mode. Refuses an existing `dst`; on failure `dst` is removed.
 ///
-/// With [`update_rows`] this is how a corrected copy of a log is made.
+/// With [`update_rows`](crate::update_rows) this is how a corrected copy of a log is made.
 ///
 /// ```
 /// use imu_io_oars::{read_snapshot, write_oars, Log, ReadOptions, Stream, StreamKind};

@@ -20,18 +20,18 @@
 //!     &imu_calibrate::doc_support::attitudes().0,
 //!     &imu_calibrate::doc_support::attitudes().1,
 //!     None,
-//!     &_native::Options::default(),
+//!     &_native::CalibrationOptions::default(),
 //! )?;
 //! assert!(report.contains("\"format\":\"imu-calib report\""));
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
 //! ```
 
-use imu_calibrate::InputUnit;
 use imu_calibrate::device::DeviceCalibration;
+use imu_calibrate::options::CalibrationOptions;
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{
-    CalibrateError, Calibrator, ErrorCode, Format, Gravity, Hint, NoiseSource, ReadSettings,
-    Recording, SensorKind, Setting, Settings,
+    CalibrateError, Calibrator, ErrorCode, Format, Hint, NoiseSource, ReadSettings, Recording,
+    SensorKind, Setting, Settings,
 };
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
@@ -39,7 +39,6 @@ use numpy::{
 };
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use serde::Deserialize;
 
 pyo3::create_exception!(
     _native,
@@ -129,115 +128,9 @@ fn bad(msg: impl Into<String>) -> CalibrateError {
     CalibrateError::InvalidInput(msg.into())
 }
 
-/// The calibration settings the Python functions take (as JSON, from their keywords); an
-/// unknown key is refused here too.
-#[derive(Clone, Debug, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-#[non_exhaustive]
-pub struct Options {
-    /// `accel` or `gyro`.
-    pub sensor: String,
-    /// `sps`, `rls`, `mp`, `all` or `rotations`.
-    pub method: String,
-    /// `rd`, `md`, `dd` or `all`.
-    pub input: String,
-    /// `bias`, `9`, `12` (a string or a number) or `None` (the sensor's default).
-    #[serde(deserialize_with = "text_or_number")]
-    pub model: Option<String>,
-    /// Local gravity in m/s^2; `None`: from the log's location fixes, else standard.
-    pub gravity: Option<f64>,
-    /// Site latitude, degrees.
-    pub latitude: Option<f64>,
-    /// Site height, m.
-    pub height: Option<f64>,
-    /// The accelerometer's unit (`m/s^2`, `g`, `counts`).
-    pub accel_units: Option<String>,
-    /// The gyroscope's unit (`rad/s`, `deg/s`, `counts`).
-    pub gyro_units: Option<String>,
-    /// RD: the std of one sample per axis.
-    pub sample_noise: Option<[f64; 3]>,
-    /// `None`, `huber` or `tukey`.
-    pub robust: Option<String>,
-    /// Wavelet of DD.
-    pub wavelet: String,
-    /// Threads (default: the cores).
-    pub threads: Option<usize>,
-    /// The still poses, given instead of detected: `(label, start_s, end_s)` on the
-    /// timestamps' clock (labels such as `x_p` or `z up` name the six faces).
-    pub poses: Option<Vec<(String, f64, f64)>>,
-}
-
-/// `"12"` or `12`: a model's name as text.
-fn text_or_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
-    #[derive(serde::Deserialize)]
-    #[serde(untagged)]
-    enum Name {
-        Text(String),
-        Number(u32),
-    }
-    Ok(Option::<Name>::deserialize(d)?.map(|n| match n {
-        Name::Text(s) => s,
-        Name::Number(n) => n.to_string(),
-    }))
-}
-
-impl Default for Options {
-    fn default() -> Self {
-        Self {
-            sensor: "accel".into(),
-            method: "mp".into(),
-            input: "md".into(),
-            model: None,
-            gravity: None,
-            latitude: None,
-            height: None,
-            accel_units: None,
-            gyro_units: None,
-            sample_noise: None,
-            robust: None,
-            wavelet: "db4".into(),
-            threads: None,
-            poses: None,
-        }
-    }
-}
-
 fn sensor_of(s: &str) -> Result<SensorKind, CalibrateError> {
     s.parse::<SensorKind>()
         .map_err(|_| bad(format!("sensor `{s}`: give \"accel\" or \"gyro\"")))
-}
-
-impl Options {
-    fn units(&self) -> Result<DeclaredUnits, CalibrateError> {
-        let mut u = DeclaredUnits::default();
-        for (sensor, unit) in [
-            (SensorKind::Accelerometer, &self.accel_units),
-            (SensorKind::Gyroscope, &self.gyro_units),
-        ] {
-            if let Some(name) = unit {
-                let parsed: InputUnit = name.parse()?;
-                u = u.with(sensor, parsed);
-            }
-        }
-        Ok(u)
-    }
-
-    fn settings(&self) -> Result<Settings, CalibrateError> {
-        let mut s = Settings::new(sensor_of(&self.sensor)?);
-        s.select(&self.method, &self.input)?;
-        s.error_model = self.model.as_deref().map(str::parse).transpose()?;
-        if let Some(g) = self.gravity {
-            s.gravity = Gravity::Given(g);
-        }
-        s.latitude_deg = self.latitude;
-        s.height_m = self.height;
-        s.sample_noise = self.sample_noise;
-        s.robust = self.robust.as_deref().unwrap_or("none").parse()?;
-        s.denoise.wavelet = self.wavelet.clone();
-        s.threads = self.threads;
-        s.validate()?;
-        Ok(s)
-    }
 }
 
 /// Calibrates from arrays: `accel` (timestamps ns, xyz) and optionally `gyro`; the report
@@ -246,7 +139,7 @@ pub fn calibrate_json(
     t: &[i64],
     xyz: &[[f64; 3]],
     gyro: Option<(&[i64], &[[f64; 3]])>,
-    opts: &Options,
+    opts: &CalibrationOptions,
 ) -> Result<String, CalibrateError> {
     let units = opts.units()?;
     let settings = opts.settings()?;
@@ -254,20 +147,7 @@ pub fn calibrate_json(
         (_, Some(g)) => Recording::from_imu((t, xyz), g, units)?,
         (sensor, None) => Recording::from_samples(sensor, t, xyz, units)?,
     };
-    if let Some(poses) = &opts.poses {
-        let mut spans = Vec::with_capacity(poses.len());
-        for (label, a, b) in poses {
-            if !(a.is_finite() && b.is_finite() && a < b && a.abs() < 1e10 && b.abs() < 1e10) {
-                return Err(bad(format!(
-                    "pose `{label}`: start {a} s and end {b} s must be finite, start before end"
-                )));
-            }
-            spans.push((
-                label.clone(),
-                (a * 1e9).round() as i64,
-                (b * 1e9).round() as i64,
-            ));
-        }
+    if let Some(spans) = opts.pose_spans()? {
         rec.set_poses(&spans, "poses");
     }
     report_json(&rec, &settings, None)
@@ -384,7 +264,7 @@ fn calibrate_log(
 }
 
 /// The options of the Python layer, as JSON.
-fn options_from_json(text: &str) -> PyResult<Options> {
+fn options_from_json(text: &str) -> PyResult<CalibrationOptions> {
     serde_json::from_str(text).map_err(|e| BadInputError::new_err(format!("options: {e}")))
 }
 
@@ -409,11 +289,9 @@ fn read_log<'py>(
     accel_units: Option<String>,
     gyro_units: Option<String>,
 ) -> PyResult<LogArrays<'py>> {
-    let opts = Options {
-        accel_units,
-        gyro_units,
-        ..Options::default()
-    };
+    let mut opts = CalibrationOptions::default();
+    opts.accel_units = accel_units;
+    opts.gyro_units = gyro_units;
     let rec = py
         .detach(|| -> Result<Recording, CalibrateError> {
             let rs = read_settings(format, columns, rate, opts.units()?)?;
