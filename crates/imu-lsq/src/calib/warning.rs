@@ -92,7 +92,7 @@ pub enum Warning {
         shift_sigma: f64,
     },
     /// The gyroscope bias is the pose means less the known part of Earth rate, because the
-    /// magnitude condition cannot resolve it ([`gyro_bias`]).
+    /// magnitude condition cannot resolve it ([`gyro_bias`](crate::gyro_bias)).
     GyroBiasFromPoseMeans {
         /// Why the magnitude condition was not used.
         reason: String,
