@@ -47,6 +47,7 @@
 //! bit, whatever the thread count). Both are off by default; the CLI turns both on.
 
 mod apply;
+pub mod denoise;
 pub mod device;
 mod diagnostics;
 mod error;
@@ -107,7 +108,8 @@ pub mod io {
 /// Wavelet denoising of samples and columns (re-exported from `imu-wavelet`).
 pub mod wavelet {
     pub use imu_wavelet::{
-        DenoiseOptions, Mode, ThresholdRule, Wavelet, WaveletError, denoise, denoise_xyz,
+        DenoiseOptions, DenoiseReport, Mode, ThresholdRule, Wavelet, WaveletError, denoise,
+        denoise_xyz,
     };
 }
 

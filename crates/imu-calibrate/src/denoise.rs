@@ -1,0 +1,245 @@
+//! Denoising whole recordings and tables: a log's inertial streams, each axis, written
+//! back in the unit it was read in; a text table of numbers, each column (the CLI's
+//! `denoise`).
+//!
+//! ```
+//! use imu_calibrate::denoise::denoise_table;
+//! use imu_calibrate::wavelet::DenoiseOptions;
+//! let rows: String = (0..256).map(|i| format!("{},{}\n", i, (i as f64 * 0.1).sin())).collect();
+//! let out = denoise_table("t.csv", &format!("t,y\n{rows}"), &DenoiseOptions::default())?;
+//! assert!(out.text.starts_with("t,y\n"));
+//! assert_eq!(out.text.lines().count(), 257);
+//! assert_eq!(out.thresholds.len(), 2);
+//! # Ok::<(), imu_calibrate::CalibrateError>(())
+//! ```
+
+use imu_io_oars::{Log, StreamKind};
+use imu_model::SensorKind;
+use imu_model::nalgebra::Vector3;
+use imu_wavelet::{DenoiseOptions, DenoiseReport};
+
+use crate::CalibrateError;
+
+macro_rules! fail {
+    ($($t:tt)*) => {
+        return Err(CalibrateError::InvalidInput(format!($($t)*)))
+    };
+}
+
+/// A denoised table: its text (the header line kept, the separator the input's) and the
+/// threshold each column was denoised with.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct DenoisedTable {
+    /// The table.
+    pub text: String,
+    /// Each column's threshold at its finest level.
+    pub thresholds: Vec<f64>,
+}
+
+/// Denoises every column of a text table of numbers (commas, semicolons, tabs or spaces;
+/// a header line kept), named `name` in messages.
+pub fn denoise_table(
+    name: &str,
+    text: &str,
+    opts: &DenoiseOptions,
+) -> Result<DenoisedTable, CalibrateError> {
+    let table = read_table(name, text)?;
+    let mut thresholds = Vec::new();
+    let mut outcols = Vec::new();
+    for (k, c) in table.columns.iter().enumerate() {
+        let (y, r) = imu_wavelet::denoise(c, opts)
+            .map_err(|e| CalibrateError::InvalidInput(format!("{name}: column {}: {e}", k + 1)))?;
+        thresholds.push(r.thresholds[0]);
+        outcols.push(y);
+    }
+    let mut s = String::new();
+    if let Some(h) = table.header {
+        s.push_str(&h);
+        s.push('\n');
+    }
+    for i in 0..outcols[0].len() {
+        let row: Vec<String> = outcols.iter().map(|c| format!("{}", c[i])).collect();
+        s.push_str(&row.join(table.separator.join()));
+        s.push('\n');
+    }
+    Ok(DenoisedTable {
+        text: s,
+        thresholds,
+    })
+}
+
+/// A stream denoised.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct DenoisedStream {
+    /// The stream.
+    pub kind: StreamKind,
+    /// Its samples, denoised, in the unit they were read in.
+    pub samples: Vec<Vector3<f64>>,
+    /// What denoising did to each axis, x, y, z.
+    pub reports: [DenoiseReport; 3],
+}
+
+/// A log's accelerometer and gyroscope streams denoised, each axis, in the unit each was
+/// read in (`to_si` of a sensor: the factor its readings were converted by; denoising
+/// commutes with a scale), with each axis's report.
+pub fn denoise_log(
+    log: &Log,
+    to_si: impl Fn(SensorKind) -> Option<f64>,
+    opts: &DenoiseOptions,
+) -> Result<Vec<DenoisedStream>, CalibrateError> {
+    let mut out = Vec::new();
+    for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+        if let Some(s) = log.stream_for(sensor) {
+            let (mut y, reports) = imu_wavelet::denoise_xyz(&s.samples, opts).map_err(|e| {
+                CalibrateError::InvalidInput(format!("denoising the {} stream: {e}", s.kind))
+            })?;
+            if let Some(k) = to_si(sensor) {
+                for v in &mut y {
+                    *v /= k;
+                }
+            }
+            out.push(DenoisedStream {
+                kind: s.kind,
+                samples: y,
+                reports,
+            });
+        }
+    }
+    Ok(out)
+}
+
+struct Table {
+    header: Option<String>,
+    separator: Separator,
+    columns: Vec<Vec<f64>>,
+}
+
+/// The separator of a text table, from its first data line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Separator {
+    Comma,
+    Semicolon,
+    Tab,
+    Space,
+}
+
+impl Separator {
+    fn of(line: &str) -> Self {
+        if line.contains(',') && !line.contains(';') {
+            Self::Comma
+        } else if line.contains(';') {
+            Self::Semicolon
+        } else if line.contains('\t') {
+            Self::Tab
+        } else {
+            Self::Space
+        }
+    }
+    fn split(self, line: &str) -> Vec<&str> {
+        match self {
+            Self::Comma => line.split(',').map(str::trim).collect(),
+            Self::Semicolon => line.split(';').map(str::trim).collect(),
+            Self::Tab => line.split('\t').map(str::trim).collect(),
+            Self::Space => line.split_whitespace().collect(),
+        }
+    }
+    fn join(self) -> &'static str {
+        match self {
+            Self::Comma => ",",
+            Self::Semicolon => ";",
+            Self::Tab => "\t",
+            Self::Space => " ",
+        }
+    }
+}
+
+/// The columns of a text table, with its header line (if any) and separator.
+fn read_table(name: &str, text: &str) -> Result<Table, CalibrateError> {
+    let text = text
+        .trim_start_matches('\u{feff}')
+        .replace("\r\n", "\n")
+        .replace('\r', "\n");
+    let mut header: Option<String> = None;
+    let mut sep: Option<Separator> = None;
+    let mut cols: Vec<Vec<f64>> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let s = *sep.get_or_insert_with(|| Separator::of(line));
+        let fields = s.split(line);
+        let bad = fields.iter().position(|f| f.parse::<f64>().is_err());
+        match bad {
+            Some(_) if header.is_none() && cols.is_empty() => header = Some(line.to_string()),
+            Some(c) => {
+                let f = fields[c];
+                let hint = if f.contains(',') && s != Separator::Comma {
+                    " (decimal commas are not read: use a decimal point)"
+                } else {
+                    ""
+                };
+                fail!(
+                    "{}:{}: column {}: `{f}` is not a number{hint}",
+                    name,
+                    i + 1,
+                    c + 1
+                );
+            }
+            None => {
+                if cols.is_empty() {
+                    cols = vec![Vec::new(); fields.len()];
+                    if header
+                        .as_deref()
+                        .is_some_and(|h| s.split(h).len() != fields.len())
+                    {
+                        // The first line has another number of fields: a separator mismatch.
+                        fail!(
+                            "{}:{}: {} {:?}-separated fields, the header line has another count; the separator is taken from line 1",
+                            name,
+                            i + 1,
+                            fields.len(),
+                            s
+                        );
+                    }
+                }
+                if fields.len() != cols.len() {
+                    fail!(
+                        "{}:{}: {} columns, the first data line has {}",
+                        name,
+                        i + 1,
+                        fields.len(),
+                        cols.len()
+                    );
+                }
+                for (c, f) in cols.iter_mut().zip(fields) {
+                    c.push(f.parse::<f64>().unwrap_or(f64::NAN));
+                }
+            }
+        }
+    }
+    if cols.is_empty() || cols[0].is_empty() {
+        fail!(
+            "{}: no numeric rows (a table of numbers separated by commas, semicolons, tabs or spaces)",
+            name
+        );
+    }
+    if let Some((c, r)) = cols
+        .iter()
+        .enumerate()
+        .find_map(|(c, v)| v.iter().position(|x| !x.is_finite()).map(|r| (c, r)))
+    {
+        fail!(
+            "{}: column {} data row {}: not a finite number; denoising needs every value",
+            name,
+            c + 1,
+            r + 1
+        );
+    }
+    Ok(Table {
+        header,
+        separator: sep.unwrap_or(Separator::Comma),
+        columns: cols,
+    })
+}
