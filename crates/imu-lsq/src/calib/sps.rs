@@ -200,7 +200,7 @@ pub fn sps(
         };
     }
     let calibration = Calibration::from_params(setup.model, adj.x.as_slice())?;
-    let reliability = face_reliability(setup.model, &md_faces, &used, &adj);
+    let reliability = face_reliability(setup.model, &md_faces, &obs.fixed_m, &used, &adj);
     super::name_worst_pose(&reliability, &mut warnings);
     let sigma0 = adj.sigma0_squared.sqrt();
     if setup.sensor == imu_model::SensorKind::Gyroscope && setup.model != ErrorModel::BiasOnly {
@@ -251,12 +251,17 @@ pub fn sps(
 }
 
 /// Baarda's figures of each face on MD input ([`super::PoseReliability`]): the face's
-/// redundancy `3 - trace(A Q_x A^T W)` (its three components'), and the w-test and minimal
-/// detectable bias of its worst component, `w_i = v_i / sqrt(Q_v,ii)` with
-/// `Q_v = C - A Q_x A^T`, `MDB_i = delta_0 sqrt(C_ii / r_i)`, `r_i = Q_v,ii / C_ii`.
+/// redundancy `trace(Q_v P)` (its three components', `3 - trace(A Q_x A^T P)`), and the
+/// w-test and minimal detectable bias of its worst component for a face mean whose
+/// covariance `C` (weight `P = C^-1`) correlates the axes: an error along component `i`
+/// gives `w_i = (P v)_i / sqrt((P Q_v P)_ii)` and `MDB_i = delta_0 / sqrt((P Q_v P)_ii)`,
+/// with `Q_v = C - A Q_x A^T` (for a diagonal `C`, `v_i / sqrt(Q_v,ii)` and
+/// `delta_0 sqrt(C_ii / r_i)`). `fixed_m a`, the part of the observation not estimated
+/// (the reference itself for the bias-only model), is in the fitted mean.
 fn face_reliability(
     model: ErrorModel,
     faces: &[(Vector3<f64>, Vector3<f64>, Matrix3<f64>)],
+    fixed_m: &Matrix3<f64>,
     used: &[&StaticPose],
     adj: &crate::Adjustment,
 ) -> Vec<super::PoseReliability> {
@@ -266,25 +271,27 @@ fn face_reliability(
         let mut buf = [0.0; 36];
         super::design_rows(model, a, 1.0, &mut buf);
         let design = nalgebra::DMatrix::from_row_slice(3, u, &buf[..3 * u]);
-        let fitted = &design * &adj.x;
+        let estimated = &design * &adj.x;
+        let fitted = fixed_m * a + Vector3::new(estimated[0], estimated[1], estimated[2]);
         let h = &design * &adj.cofactor * design.transpose();
-        let Some(w) = c.try_inverse() else {
+        let h = Matrix3::from_fn(|i, j| h[(i, j)]);
+        let Some(p) = c.try_inverse() else {
             continue;
         };
-        let hw: Matrix3<f64> =
-            Matrix3::from_fn(|i, j| (0..3).map(|k| h[(i, k)] * w[(k, j)]).sum::<f64>());
-        let redundancy = (3.0 - hw.trace()).clamp(0.0, 3.0);
+        let qv = c - h;
+        let redundancy = (qv * p).trace().clamp(0.0, 3.0);
+        let pv = p * (mean - fitted);
+        let pqp = p * qv * p;
         let (mut worst_w, mut worst_mdb) = (0.0f64, f64::INFINITY);
         for i in 0..3 {
-            let qv = c[(i, i)] - h[(i, i)];
-            let ri = qv / c[(i, i)];
-            if ri <= 1e-9 {
+            // The component's own redundancy (Q_v P)_ii: none, no test.
+            if (qv * p)[(i, i)] <= 1e-9 || pqp[(i, i)] <= 0.0 {
                 continue;
             }
-            let wi = (mean[i] - fitted[i]) / qv.sqrt();
+            let wi = pv[i] / pqp[(i, i)].sqrt();
             if wi.abs() >= worst_w.abs() {
                 worst_w = wi;
-                worst_mdb = super::MDB_DELTA_0 * (c[(i, i)] / ri).sqrt();
+                worst_mdb = super::MDB_DELTA_0 / pqp[(i, i)].sqrt();
             }
         }
         out.push(super::PoseReliability {

@@ -7,4 +7,5 @@ mod plan;
 mod properties;
 mod raw_counts;
 mod reference;
+mod reliability;
 mod synthetic;
