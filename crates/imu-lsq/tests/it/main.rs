@@ -1,6 +1,7 @@
 //! The estimators' behaviour against known truth and references, one test binary (one link) with a module a subject.
 
 mod common;
+mod equivalences;
 mod errors;
 mod gyro_bias;
 mod plan;
@@ -8,4 +9,6 @@ mod properties;
 mod raw_counts;
 mod reference;
 mod reliability;
+mod robust;
+mod rotations;
 mod synthetic;

@@ -144,3 +144,37 @@ pub fn t_quantile_1e5(r: usize) -> f64 {
 
 /// Normal two-sided 1e-5 quantile.
 pub const Z_1E5: f64 = 4.417;
+
+/// An accelerometer setup at `G` with this model and input.
+pub fn setup(model: ErrorModel, input: imu_lsq::InputKind) -> imu_lsq::Setup<'static> {
+    let mut s = imu_lsq::Setup::new(imu_model::SensorKind::Accelerometer, G);
+    s.model = model;
+    s.input = input;
+    s
+}
+
+/// Each estimate within the t-quantile (two-sided 1e-5) of its a-posteriori std; for MD,
+/// whose weights are absolute (inverse covariances of the means), also within the normal
+/// quantile of its a-priori std (`sigma0 = 1`).
+pub fn assert_within(res: &imu_lsq::CalibrationResult, truth: &[f64]) {
+    let k = t_quantile_1e5(res.redundancy);
+    for (i, ((name, est, std), tru)) in res.named().into_iter().zip(truth).enumerate() {
+        assert!(std > 0.0 && std.is_finite(), "{name}: std {std}");
+        assert!(
+            (est - tru).abs() <= k * std,
+            "{} {} {name}: {est} vs truth {tru} ({:.2} std, limit {k})",
+            res.method,
+            res.input,
+            (est - tru) / std
+        );
+        if res.input == imu_lsq::InputKind::Mean {
+            let prior_std = (res.covariance[(i, i)] / (res.sigma0 * res.sigma0)).sqrt();
+            assert!(
+                (est - tru).abs() <= Z_1E5 * prior_std,
+                "{} md {name}: {est} vs truth {tru} ({:.2} a-priori std)",
+                res.method,
+                (est - tru) / prior_std
+            );
+        }
+    }
+}
