@@ -20,7 +20,7 @@
 //!     &imu_calibrate::doc_support::attitudes().0,
 //!     &imu_calibrate::doc_support::attitudes().1,
 //!     None,
-//!     &_native::CalibrationOptions::default(),
+//!     &imu_calibrate::options::CalibrationOptions::default(),
 //! )?;
 //! assert!(report.contains("\"format\":\"imu-calib report\""));
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
