@@ -210,6 +210,33 @@ impl KalibrImu {
         Ok(k)
     }
 
+    /// The figures of a noise file, as `NoiseSource::read` takes it: a Kalibr `imu.yaml`
+    /// (named `.yaml` or `.yml`), else a still recording of both sensors read with
+    /// `settings` (each sensor's worst axis of its Allan deviation, [`crate::still::kalibr_file`]).
+    pub fn from_noise_file(
+        path: impl AsRef<std::path::Path>,
+        settings: &crate::ReadSettings,
+    ) -> Result<Self, CalibrateError> {
+        let path = path.as_ref();
+        let yaml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
+        if yaml {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| CalibrateError::file(path, format!("cannot read it ({e})")))?;
+            return Self::from_yaml(&text).map_err(|e| CalibrateError::file(path, e.to_string()));
+        }
+        let still = crate::Recording::read(path, settings)?;
+        let (imu, _) = crate::still::kalibr_file(
+            &still.log,
+            &still.name,
+            crate::still::Taus::Octave,
+            "/imu0",
+            None,
+        )?;
+        Ok(imu)
+    }
+
     /// A sensor's figures as the weights of a calibration (the same on every axis).
     pub fn noise_source(&self, sensor: SensorKind, name: &str) -> NoiseSource {
         let (n, k) = match sensor {

@@ -46,14 +46,15 @@ pub struct ExportArgs {
     /// The output file.
     #[arg(long)]
     pub out: PathBuf,
-    /// The noise figures for openvins and kalibr: a Kalibr `imu.yaml` (`allan --kalibr`);
-    /// default: the figures in the device file (`calibrate --noise-from`).
+    /// The noise figures for openvins and kalibr, as `calibrate --noise-from` takes them: a
+    /// Kalibr `imu.yaml` (`allan --kalibr`), or a still log of both sensors (each sensor's
+    /// worst axis); default: the figures in the device file (`calibrate --noise-from`).
     #[arg(long)]
-    pub noise: Option<PathBuf>,
-    /// The IMU's ROS topic (openvins, kalibr; default: the --noise file's, else /imu0).
+    pub noise_from: Option<PathBuf>,
+    /// The IMU's ROS topic (openvins, kalibr; default: the --noise-from file's, else /imu0).
     #[arg(long)]
     pub rostopic: Option<String>,
-    /// The IMU's message rate, Hz (openvins, kalibr; default: the --noise file's).
+    /// The IMU's message rate, Hz (openvins, kalibr; default: the --noise-from file's).
     #[arg(long, value_parser = crate::input::positive_up_to(1e6))]
     pub update_rate: Option<f64>,
 }
@@ -63,7 +64,7 @@ pub fn run(args: &ExportArgs, quiet: bool, force: bool) -> Result<()> {
     let mut guard = Guard::new(force);
     guard
         .input(&args.calibration)
-        .maybe_input(args.noise.as_deref());
+        .maybe_input(args.noise_from.as_deref());
     guard.output(&args.out)?;
     let dev = crate::apply::read_calibration(&args.calibration)?;
     let mut o = ExportOptions::new(format!(
@@ -71,10 +72,8 @@ pub fn run(args: &ExportArgs, quiet: bool, force: bool) -> Result<()> {
         args.calibration.display(),
         env!("CARGO_PKG_VERSION")
     ));
-    if let Some(p) = &args.noise {
-        let text =
-            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-        o.noise = Some(KalibrImu::from_yaml(&text).with_context(|| format!("{}", p.display()))?);
+    if let Some(p) = &args.noise_from {
+        o.noise = Some(KalibrImu::from_noise_file(p, &Default::default())?);
     }
     o.rostopic = args.rostopic.clone();
     o.update_rate_hz = args.update_rate;

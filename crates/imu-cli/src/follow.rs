@@ -203,7 +203,7 @@ fn tell(a: &PlanArgs, e: &SessionEvent, p: &Plan, asked_up: Option<[f64; 3]>) ->
             let why = if *targets_met {
                 format!("targets met with {poses} poses")
             } else {
-                format!("{poses} poses recorded, as asked (--poses {})", a.poses)
+                format!("{poses} poses recorded, as asked (--count {})", a.poses)
             };
             say(
                 a.json,
@@ -306,7 +306,7 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
                 if a.target_std.is_some() {
                     "targets were met".to_string()
                 } else {
-                    format!("{} poses asked for (--poses)", a.poses)
+                    format!("{} poses asked for (--count)", a.poses)
                 }
             ),
             serde_json::json!({"event": "ended", "poses": session.kept()}),

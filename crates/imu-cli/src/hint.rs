@@ -21,7 +21,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::GyroBias => ("--gyro-bias", "SOURCE"),
         Setting::CalibrationFile => ("--out", "FILE"),
         Setting::UpdateRate => ("--update-rate", "HZ"),
-        Setting::KalibrNoise => ("--noise", "imu.yaml"),
+        Setting::KalibrNoise => ("--noise-from", "imu.yaml"),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }
@@ -35,7 +35,7 @@ pub fn words(hint: &Hint) -> String {
             "write the calibration file with `imu-calib calibrate LOG --out FILE`".into()
         }
         _ if hint.setting == Setting::KalibrNoise => {
-            "pass --noise imu.yaml, as `imu-calib allan --kalibr imu.yaml STILL_LOG` writes it"
+            "pass --noise-from imu.yaml (as `imu-calib allan --kalibr imu.yaml STILL_LOG` writes it) or --noise-from STILL_LOG"
                 .into()
         }
         (flag, placeholder) => format!(

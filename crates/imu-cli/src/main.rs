@@ -80,13 +80,13 @@ enum Command {
     /// Which attitudes to record next for MP, and the std of every parameter they lead to
     /// (from nothing, or after the poses of a log); with --follow, a guided recording.
     #[command(
-        after_help = "Example:\n  imu-calib plan --poses 14 --avoid-hard\n  imu-calib plan fixtures/example.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005\n  imu-calib plan --follow session.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005\n  logger | imu-calib plan --follow - --columns t,ax,ay,az --poses 14"
+        after_help = "Example:\n  imu-calib plan --count 14 --avoid-hard\n  imu-calib plan fixtures/example.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005\n  imu-calib plan --follow session.sqlite --target-std bias=0.002,scale=0.0005,misalignment=0.0005\n  logger | imu-calib plan --follow - --columns t,ax,ay,az --count 14"
     )]
     Plan(Box<plan::PlanArgs>),
     /// Write a calibration in the files other tools read: OpenVINS's kalibr_imu_chain.yaml,
     /// Kalibr's imu.yaml, imucal's JSON.
     #[command(
-        after_help = "Example:\n  imu-calib export device.json --to openvins --noise imu.yaml --out kalibr_imu_chain.yaml\n  imu-calib export device.json --to imucal --out imucal.json"
+        after_help = "Example:\n  imu-calib export device.json --to openvins --noise-from imu.yaml --out kalibr_imu_chain.yaml\n  imu-calib export device.json --to imucal --out imucal.json"
     )]
     Export(export::ExportArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.

@@ -21,7 +21,7 @@ pub struct PlanArgs {
     /// Guide a recording: follow this log while a logger writes it (a file, re-read every
     /// --poll seconds, or `-`: a text stream on standard input, e.g. `t,ax,ay,az` lines
     /// after a header line or with --columns), report each still pose as it finishes, and
-    /// a disturbed one at once, ask for the next attitude until the targets (or --poses)
+    /// a disturbed one at once, ask for the next attitude until the targets (or --count)
     /// are met, then calibrate. Standard input is not stored: pipe it through `tee` to keep
     /// the recording.
     #[arg(long, help_heading = "Guided recording")]
@@ -55,7 +55,7 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value = "9")]
     pub model: ModelArg,
     /// At most this many further poses.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long = "count", default_value_t = 12)]
     pub poses: usize,
     /// Stop when every std is at most its group's target, e.g.
     /// `bias=0.002,scale=0.0005,misalignment=0.0005` (bias in the sensor's units); the next
@@ -67,7 +67,7 @@ pub struct PlanArgs {
     pub avoid_hard: bool,
     /// Noise std of one sample per axis, in the sensor's units (default: from the log's
     /// poses, else 0.01 m/s^2, a phone's).
-    #[arg(long)]
+    #[arg(long = "sample-std")]
     pub noise: Option<f64>,
     /// Samples per planned pose (default 500: 5 s at 100 Hz).
     #[arg(long, default_value_t = 500)]
@@ -122,7 +122,7 @@ fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
 
 fn model_of(a: &PlanArgs) -> Result<ErrorModel> {
     if a.poses == 0 || a.samples == 0 {
-        bail!("plan: --poses and --samples must be at least 1");
+        bail!("plan: --count and --samples must be at least 1");
     }
     match a.model.model() {
         ErrorModel::BiasOnly => {
@@ -247,7 +247,7 @@ fn print_plan(p: &Plan, recorded: usize) -> Result<()> {
     match p.targets_met {
         Some(true) => outln!("\ntargets met."),
         Some(false) => {
-            outln!("\ntargets not met within the poses asked for: ask for more (--poses).")
+            outln!("\ntargets not met within the poses asked for: ask for more (--count).")
         }
         None => Ok(()),
     }
@@ -322,13 +322,13 @@ fn turns(a: &PlanArgs, model: ErrorModel) -> Result<()> {
     match determined {
         Some(k) => outln!("\nevery scale and misalignment is determined after {k} turns."),
         None => outln!(
-            "\nnot every scale and misalignment is determined within these turns: ask for more (--poses)."
+            "\nnot every scale and misalignment is determined within these turns: ask for more (--count)."
         ),
     }?;
     match p.targets_met {
         Some(true) => outln!("targets met."),
         Some(false) => {
-            outln!("targets not met within the turns asked for: ask for more (--poses).")
+            outln!("targets not met within the turns asked for: ask for more (--count).")
         }
         None => Ok(()),
     }

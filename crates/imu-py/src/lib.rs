@@ -508,14 +508,14 @@ fn still_noise(
 }
 
 /// A device calibration (JSON, any version) in the file another tool reads: `openvins`,
-/// `kalibr` or `imucal`; `noise_yaml` is the text of a Kalibr imu.yaml (else the device
-/// file's own figures).
+/// `kalibr` or `imucal`; `noise_from` is a Kalibr imu.yaml or a still log of both sensors
+/// (else the device file's own figures).
 #[pyfunction]
-#[pyo3(signature = (calibration_json, to, noise_yaml=None, rostopic=None, update_rate=None))]
+#[pyo3(signature = (calibration_json, to, noise_from=None, rostopic=None, update_rate=None))]
 fn export(
     calibration_json: &str,
     to: &str,
-    noise_yaml: Option<&str>,
+    noise_from: Option<std::path::PathBuf>,
     rostopic: Option<String>,
     update_rate: Option<f64>,
 ) -> PyResult<String> {
@@ -526,8 +526,8 @@ fn export(
             "from imu_calib.export (imu-calib {})",
             env!("CARGO_PKG_VERSION")
         ));
-        o.noise = noise_yaml
-            .map(imu_calibrate::kalibr::KalibrImu::from_yaml)
+        o.noise = noise_from
+            .map(|p| imu_calibrate::kalibr::KalibrImu::from_noise_file(p, &Default::default()))
             .transpose()?;
         o.rostopic = rostopic;
         o.update_rate_hz = update_rate;

@@ -311,6 +311,20 @@ def test_export_kalibr_takes_the_worst_axis_of_the_device_files_noise(tmp_path):
     assert float(fields["gyroscope_noise_density"]) == 5e-4
     assert float(fields["gyroscope_random_walk"]) == 3e-5
     assert float(fields["update_rate"]) == 200.0 and fields["rostopic"].strip("'\"") == "/imu3"
+    # From a still log of known white noise instead: each sensor's worst axis of its Allan
+    # deviation, N = sigma / sqrt(rate) within 10 %.
+    rng = np.random.default_rng(8)
+    n, rate = 60_000, 200.0
+    sa, sg = np.array([0.02, 0.04, 0.03]), np.array([0.001, 0.002, 0.003])
+    still = tmp_path / "still.csv"
+    np.savetxt(still, np.column_stack([np.arange(n) / rate,
+                                      rng.normal(0, 1, (n, 3)) * sa + [0, 0, G],
+                                      rng.normal(0, 1, (n, 3)) * sg]),
+               delimiter=",", header="t,ax,ay,az,gx,gy,gz", comments="")
+    yaml = imu_calib.export(dev, "kalibr", noise_from=still)
+    fields = dict(l.split(": ", 1) for l in yaml.splitlines() if l and not l.startswith("#"))
+    assert abs(float(fields["accelerometer_noise_density"]) / (0.04 / math.sqrt(rate)) - 1) < 0.1
+    assert abs(float(fields["gyroscope_noise_density"]) / (0.003 / math.sqrt(rate)) - 1) < 0.1
 
 
 def test_an_unknown_option_is_refused_by_the_native_layer():

@@ -1202,7 +1202,7 @@ fn md_weights_from_a_still_logs_allan_variance() {
 /// met at once and nothing more is asked for.
 #[test]
 fn plan_designs_a_session_and_knows_when_a_log_is_enough() {
-    let v = plan_json(&["--poses", "14", "--avoid-hard"]);
+    let v = plan_json(&["--count", "14", "--avoid-hard"]);
     let next = v["next"].as_array().unwrap();
     assert_eq!(next.len(), 14);
     let worst = |p: &Value| {
@@ -1247,7 +1247,7 @@ fn plan_gyro_turns_are_rigid_rotations_that_reach_the_targets() {
     let v = plan_json(&[
         "--sensor",
         "gyro",
-        "--poses",
+        "--count",
         "12",
         "--target-std",
         "scale=0.0005,misalignment=0.0005",
@@ -1317,7 +1317,7 @@ fn plan_takes_calibrates_sensor_and_model_values() {
             "accelerometer",
             "--model",
             "12",
-            "--poses",
+            "--count",
             "2",
             "-q",
         ])

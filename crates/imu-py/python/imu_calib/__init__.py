@@ -307,22 +307,20 @@ def export(
     calibration: Union[Dict[str, Any], PathLike],
     to: str,
     *,
-    noise: Optional[PathLike] = None,
+    noise_from: Optional[PathLike] = None,
     rostopic: Optional[str] = None,
     update_rate: Optional[float] = None,
 ) -> str:
     """A device calibration (a dict, or a file path) in the file another tool reads, as
     ``imu-calib export --to TO`` writes it: ``"openvins"`` (``kalibr_imu_chain.yaml``),
-    ``"kalibr"`` (``imu.yaml``) or ``"imucal"`` (its JSON). ``noise`` is a Kalibr
-    ``imu.yaml`` (else the device file's own noise figures, the worst axis of each sensor;
-    then ``update_rate`` is needed)."""
+    ``"kalibr"`` (``imu.yaml``) or ``"imucal"`` (its JSON). ``noise_from`` is a Kalibr
+    ``imu.yaml`` or a still log of both sensors, as for :func:`calibrate_log` (else the
+    device file's own noise figures, the worst axis of each sensor; then ``update_rate`` is
+    needed)."""
     if isinstance(calibration, dict):
         text = json.dumps(calibration)
     else:
         with open(calibration, encoding="utf-8") as f:
             text = f.read()
-    yaml = None
-    if noise is not None:
-        with open(noise, encoding="utf-8") as f:
-            yaml = f.read()
-    return _native.export(text, to, yaml, rostopic, update_rate)
+    noise = os.fspath(noise_from) if noise_from is not None else None
+    return _native.export(text, to, noise, rostopic, update_rate)

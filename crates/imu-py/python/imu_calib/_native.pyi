@@ -50,7 +50,7 @@ def device_file(report_json: str, noise_from: Optional[str] = None) -> str: ...
 def export(
     calibration_json: str,
     to: str,
-    noise_yaml: Optional[str] = None,
+    noise_from: Optional[str] = None,
     rostopic: Optional[str] = None,
     update_rate: Optional[float] = None,
 ) -> str: ...
