@@ -76,9 +76,9 @@ pub use noise::NoiseSource;
 pub use pipeline::{Calibrated, Calibrator, calibrate};
 pub use recording::{PoseSpan, ReadSettings, Recording, read_pose_file};
 pub use report::{
-    CalibrationReport, Estimate, ExclusionRecord, Fit, NamedMatrix, NamedValues, PoseRecord,
-    PoseReliabilityRecord, REPORT_FORMAT_VERSION, SegmentationRecord, Tool, VarianceTestRecord,
-    finding_text,
+    CalibrationReport, Estimate, ExclusionRecord, FaceRecord, Fit, NamedMatrix, NamedValues,
+    PoseRecord, PoseReliabilityRecord, REPORT_FORMAT_VERSION, SegmentationRecord, Tool,
+    VarianceTestRecord, finding_text,
 };
 pub use settings::{
     DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings, inputs_named, methods_named,

@@ -13,7 +13,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use crate::{CalibrateError, ErrorRecord, Recording, Settings, Warning};
 
 /// The version of the report's layout. 3: warnings and errors are `{code, message, hint}`
-/// objects and findings `{kind, ..., message}` records (2 held their messages; it reads
+/// objects, faces `{face, pose}` and findings `{kind, ..., message}` records (2 held their messages; it reads
 /// back, with codes `other` and `invalid_input` and kind `other`); 1 was a list of per-fit
 /// objects.
 pub const REPORT_FORMAT_VERSION: u32 = 3;
@@ -136,6 +136,16 @@ pub struct VarianceTestRecord {
     pub p_value_lower: f64,
 }
 
+/// A pose SPS or RLS matched to a table-2 face.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct FaceRecord {
+    /// The face (`x_p`, `z_a`, ...).
+    pub face: String,
+    /// The pose's label.
+    pub pose: String,
+}
+
 /// Baarda's figures of one pose.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
@@ -184,8 +194,8 @@ pub struct Estimate {
     pub variance_test: Option<VarianceTestRecord>,
     /// `none`, `huber (k = 2.5)` or `tukey (c = 4.685)`.
     pub robust: String,
-    /// SPS/RLS: `[face, pose label]` pairs.
-    pub faces: Vec<(String, String)>,
+    /// SPS/RLS: which pose matched which table-2 face.
+    pub faces: Vec<FaceRecord>,
     /// Per pose reliability (MP and SPS on pose means; empty elsewhere).
     pub reliability: Vec<PoseReliabilityRecord>,
     /// Poses this method left out (SPS/RLS: edges and corners), by label.
@@ -392,7 +402,10 @@ fn estimate(r: &CalibrationResult) -> Estimate {
         faces: r
             .faces
             .iter()
-            .map(|(f, l)| (f.to_string(), l.clone()))
+            .map(|(f, l)| FaceRecord {
+                face: f.to_string(),
+                pose: l.clone(),
+            })
             .collect(),
         reliability: r
             .reliability

@@ -148,10 +148,18 @@ fn warnings_have_codes_and_hints_and_old_reports_read_back() {
     old["format_version"] = 2.into();
     old["warnings"] = serde_json::json!(["no location fixes in the log"]);
     old["findings"] = serde_json::json!(["accelerometer: gap of 0.500 s at 1.000 s"]);
+    for fit in old["fits"].as_array_mut().unwrap() {
+        fit["faces"] = serde_json::json!([["x_p", "pose 1"]]);
+    }
     let back: CalibrationReport = serde_json::from_value(old).unwrap();
     assert_eq!(back.warnings[0].code, WarningCode::Other);
     assert_eq!(back.warnings[0].message, "no location fixes in the log");
     assert_eq!(back.findings[0].kind, "other");
+    let faces = &back.fits[0].estimate.as_ref().unwrap().faces;
+    assert_eq!(
+        (faces[0].face.as_str(), faces[0].pose.as_str()),
+        ("x_p", "pose 1")
+    );
     assert_eq!(
         back.findings[0].message,
         "accelerometer: gap of 0.500 s at 1.000 s"

@@ -63,8 +63,8 @@ fn user_poses_by_label_seconds_samples_and_json() {
         .iter()
         .map(|f| {
             (
-                f[0].as_str().unwrap().to_string(),
-                f[1].as_str().unwrap().to_string(),
+                f["face"].as_str().unwrap().to_string(),
+                f["pose"].as_str().unwrap().to_string(),
             )
         })
         .collect();
