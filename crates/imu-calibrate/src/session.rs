@@ -89,7 +89,7 @@ impl GuidedSession {
             complete: false,
             warnings: after.warnings,
         };
-        let first = s.after_kept(0);
+        let first = s.after_kept(0)?;
         Ok((s, vec![first]))
     }
 
@@ -106,7 +106,7 @@ impl GuidedSession {
                     let after = plan_after(Some(rec), Some(*end_ns), &self.request)?;
                     self.plan = after.plan;
                     self.warnings.extend(after.warnings);
-                    Some(self.after_kept(*pose))
+                    Some(self.after_kept(*pose)?)
                 }
                 PoseEvent::TooShort { pose, .. } => self.next(*pose),
                 _ => None,
@@ -121,28 +121,24 @@ impl GuidedSession {
     }
 
     /// After `kept` poses: complete, or the next pose.
-    fn after_kept(&mut self, kept: usize) -> SessionEvent {
+    fn after_kept(&mut self, kept: usize) -> Result<SessionEvent, CalibrateError> {
         let by_count = self.request.targets.is_none() && kept >= self.request.poses;
         let met = self.plan.targets_met == Some(true) && self.plan.next.is_empty();
         if met || by_count {
             self.complete = true;
-            return SessionEvent::Complete {
+            return Ok(SessionEvent::Complete {
                 poses: kept,
                 std: self.plan.std_now.clone(),
                 names: self.plan.names.clone(),
                 targets_met: met,
-            };
+            });
         }
-        self.next(kept + 1).unwrap_or_else(|| {
-            // The planner proposes a pose while the stop rule is unmet; without one the
-            // session cannot go on, and ends with what it has.
-            self.complete = true;
-            SessionEvent::Complete {
-                poses: kept,
-                std: self.plan.std_now.clone(),
-                names: self.plan.names.clone(),
-                targets_met: false,
-            }
+        // The planner proposes a pose whenever the stop rule is unmet and a pose is asked
+        // for; without one the session cannot go on, and must not say it is complete.
+        self.next(kept + 1).ok_or_else(|| {
+            CalibrateError::InvalidInput(format!(
+                "after {kept} poses the planner proposes no further pose and the targets are not met: ask for more poses"
+            ))
         })
     }
 
@@ -233,6 +229,20 @@ mod tests {
         assert!(
             session.update(&rec).unwrap().is_empty(),
             "nothing once complete"
+        );
+    }
+
+    /// Targets asked for with no pose to reach them: an error, not a session "complete"
+    /// with the targets unmet.
+    #[test]
+    fn no_pose_to_reach_the_targets_is_an_error() {
+        let mut req = PlanRequest::new(ErrorModel::NineParam);
+        req.targets = Some(vec![1e-6; 9]);
+        req.poses = 0;
+        let err = GuidedSession::new(req, FollowOptions::default()).unwrap_err();
+        assert!(
+            err.to_string().contains("proposes no further pose"),
+            "{err}"
         );
     }
 }
