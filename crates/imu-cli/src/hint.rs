@@ -29,16 +29,16 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
 
 /// `pass --accel-units g` (or `pass --latitude DEG` where the value is the user's).
 pub fn words(hint: &Hint) -> String {
-    match flag(hint.setting) {
-        ("", _) => format!("set {}", hint.setting),
-        _ if hint.setting == Setting::CalibrationFile => {
+    match (hint.setting, flag(hint.setting)) {
+        (Setting::CalibrationFile, _) => {
             "write the calibration file with `imu-calib calibrate LOG --out FILE`".into()
         }
-        _ if hint.setting == Setting::KalibrNoise => {
+        (Setting::KalibrNoise, _) => {
             "pass --noise-from imu.yaml (as `imu-calib allan --kalibr imu.yaml STILL_LOG` writes it) or --noise-from STILL_LOG"
                 .into()
         }
-        (flag, placeholder) => format!(
+        (s, ("", _)) => format!("set {s}"),
+        (_, (flag, placeholder)) => format!(
             "pass {flag} {}",
             hint.value.as_deref().unwrap_or(placeholder)
         ),
