@@ -218,13 +218,8 @@ impl KalibrImu {
         settings: &crate::ReadSettings,
     ) -> Result<Self, CalibrateError> {
         let path = path.as_ref();
-        let yaml = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
-        if yaml {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| CalibrateError::file(path, format!("cannot read it ({e})")))?;
-            return Self::from_yaml(&text).map_err(|e| CalibrateError::file(path, e.to_string()));
+        if let Some(imu) = Self::read_if_yaml(path)? {
+            return Ok(imu);
         }
         let still = crate::Recording::read(path, settings)?;
         let (imu, _) = crate::still::kalibr_file(
@@ -233,8 +228,25 @@ impl KalibrImu {
             crate::still::Taus::Octave,
             "/imu0",
             None,
+            None,
         )?;
         Ok(imu)
+    }
+
+    /// The file read as Kalibr's `imu.yaml` when it is named `.yaml` or `.yml`; `None` for
+    /// any other name (a still recording).
+    pub(crate) fn read_if_yaml(path: &std::path::Path) -> Result<Option<Self>, CalibrateError> {
+        let yaml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
+        if !yaml {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CalibrateError::file(path, format!("cannot read it ({e})")))?;
+        Self::from_yaml(&text)
+            .map(Some)
+            .map_err(|e| CalibrateError::file(path, e.to_string()))
     }
 
     /// A sensor's figures as the weights of a calibration (the same on every axis).

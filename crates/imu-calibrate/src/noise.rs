@@ -68,17 +68,10 @@ impl NoiseSource {
         sensor: SensorKind,
     ) -> Result<Self, CalibrateError> {
         let path = path.as_ref();
-        let yaml = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
-        if !yaml {
-            return Self::from_still(&Recording::read(path, settings)?, sensor);
+        match crate::kalibr::KalibrImu::read_if_yaml(path)? {
+            Some(k) => Ok(k.noise_source(sensor, &path.display().to_string())),
+            None => Self::from_still(&Recording::read(path, settings)?, sensor),
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CalibrateError::file(path, format!("cannot read it ({e})")))?;
-        let k = crate::kalibr::KalibrImu::from_yaml(&text)
-            .map_err(|e| CalibrateError::file(path, e.to_string()))?;
-        Ok(k.noise_source(sensor, &path.display().to_string()))
     }
 
     /// The Allan curves of a still recording's sensor.

@@ -207,13 +207,15 @@ impl StillNoise {
 
 /// Kalibr's `imu.yaml` of a still log: both sensors' worst-axis figures, and the comment
 /// that says where they came from (and which random walk is only a bound). `update_rate`
-/// defaults to the accelerometer's rate.
+/// defaults to the accelerometer's rate. `known`, one sensor's noise of this log already
+/// computed with these `taus`, is used instead of a second pass over its samples.
 pub fn kalibr_file(
     log: &Log,
     name: &str,
     taus: Taus,
     rostopic: &str,
     update_rate: Option<f64>,
+    known: Option<&StillNoise>,
 ) -> Result<(KalibrImu, String), CalibrateError> {
     let accel_rate = log
         .stream_for(SensorKind::Accelerometer)
@@ -230,8 +232,13 @@ pub fn kalibr_file(
         "from the Allan deviation of {name}; each figure the worst of the three axes"
     )];
     for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
-        let (c, samples, rate_hz) = curves(log, name, sensor, taus)?;
-        let k = SensorNoise::from_curves(&c)?;
+        let (k, samples, rate_hz) = match known.filter(|n| n.sensor == sensor) {
+            Some(n) => (SensorNoise::from_curves(&n.curves)?, n.samples, n.rate_hz),
+            None => {
+                let (c, samples, rate_hz) = curves(log, name, sensor, taus)?;
+                (SensorNoise::from_curves(&c)?, samples, rate_hz)
+            }
+        };
         notes.push(format!(
             "the {sensor}'s: {samples} samples at {rate_hz:.3} Hz"
         ));

@@ -139,13 +139,20 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.kalibr {
-        let (imu, comment) = kalibr_file(&log, &name, taus, &args.rostopic, args.update_rate)
-            .with_context(|| {
-                format!(
-                    "{}: Kalibr's imu.yaml holds both sensors' figures",
-                    p.display()
-                )
-            })?;
+        let (imu, comment) = kalibr_file(
+            &log,
+            &name,
+            taus,
+            &args.rostopic,
+            args.update_rate,
+            Some(&noise),
+        )
+        .with_context(|| {
+            format!(
+                "{}: Kalibr's imu.yaml holds both sensors' figures",
+                p.display()
+            )
+        })?;
         guard.write_bytes(p, imu.to_yaml(&comment).as_bytes())?;
     }
     Ok(())

@@ -496,6 +496,7 @@ fn still_noise(
                     taus,
                     &topic,
                     update_rate,
+                    Some(&noise),
                 )?;
                 Some(imu.to_yaml(&comment))
             }
