@@ -97,9 +97,10 @@ impl DeviceCalibration {
         let unit = readings_unit.unwrap_or(units_in);
         unit.check_sensor(sensor)?;
         if unit.calibration_units(sensor) != cal.units {
-            let (name, setting) = match sensor {
-                SensorKind::Accelerometer => ("accelerometer", Setting::AccelUnits),
-                SensorKind::Gyroscope => ("gyroscope", Setting::GyroUnits),
+            let name = sensor.name();
+            let setting = match sensor {
+                SensorKind::Accelerometer => Setting::AccelUnits,
+                SensorKind::Gyroscope => Setting::GyroUnits,
             };
             return Err(CalibrateError::NeedsSetting {
                 detail: format!(

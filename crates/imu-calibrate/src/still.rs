@@ -239,12 +239,13 @@ pub fn kalibr_file(
                 (SensorNoise::from_curves(&c)?, samples, rate_hz)
             }
         };
+        let sensor_name = sensor.name();
         notes.push(format!(
-            "the {sensor}'s: {samples} samples at {rate_hz:.3} Hz"
+            "the {sensor_name}'s: {samples} samples at {rate_hz:.3} Hz"
         ));
         if k.random_walk_is_bound {
             notes.push(format!(
-                "the {sensor}'s random walk is an upper bound (95 % confidence): no axis shows one in this recording; record longer to measure it"
+                "the {sensor_name}'s random walk is an upper bound (95 % confidence): no axis shows one in this recording; record longer to measure it"
             ));
         }
         imu.set(sensor, &k);

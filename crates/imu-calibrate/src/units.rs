@@ -209,12 +209,16 @@ pub fn check_unit(
                     "m/s^2"
                 };
                 let k = u.to_si_factor().unwrap_or(1.0);
-                let likely = if (0.7..1.3).contains(&(med / k)) {
+                // The readings as they are in the log (before any conversion): about 1 is
+                // g, about 9.8 m/s^2 (a log in m/s^2 declared as g reads 96 once
+                // converted, which is not counts), far above either counts.
+                let raw = med / k;
+                let likely = if (0.7..1.3).contains(&raw) {
                     Some(InputUnit::StandardGravity)
+                } else if (7.0..13.0).contains(&raw) {
+                    Some(InputUnit::MetersPerSecondSquared)
                 } else if med > 50.0 {
                     Some(InputUnit::Counts)
-                } else if (7.0..13.0).contains(&(med / k)) {
-                    Some(InputUnit::MetersPerSecondSquared)
                 } else {
                     None
                 };

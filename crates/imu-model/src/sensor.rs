@@ -55,6 +55,14 @@ impl SensorKind {
         }
     }
 
+    /// The sensor's name in a sentence (`accelerometer`, `gyroscope`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Accelerometer => "accelerometer",
+            Self::Gyroscope => "gyroscope",
+        }
+    }
+
     /// The model to use when the caller names none: nine parameters for the accelerometer;
     /// bias only for a MEMS gyroscope, whose scale and misalignment Earth rate cannot reveal
     /// (method.md section 5.3).

@@ -34,6 +34,17 @@ fn a_log_in_g_is_refused_with_the_unit_to_declare_as_a_setting() {
         "{err}"
     );
     no_flag(&err.to_string());
+    // Readings in m/s^2 declared as g read 96 once converted: m/s^2 is the unit to
+    // declare, not counts.
+    let (t, v) = doc_support::attitudes();
+    let units = DeclaredUnits::default().with(SensorKind::Accelerometer, "g".parse().unwrap());
+    let err = Recording::from_samples(SensorKind::Accelerometer, &t, &v, units).unwrap_err();
+    assert_eq!(
+        err.hint(),
+        Some(Hint::with_value(Setting::AccelUnits, "m/s^2")),
+        "{err}"
+    );
+    let (t, v) = in_g();
     // Declared as the hint says, the same samples are read.
     let units = DeclaredUnits::default().with(SensorKind::Accelerometer, "g".parse().unwrap());
     assert!(Recording::from_samples(SensorKind::Accelerometer, &t, &v, units).is_ok());
