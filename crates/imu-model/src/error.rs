@@ -66,6 +66,18 @@ pub enum ModelError {
     /// A text could not be read as an error model.
     #[error("unknown error model `{0}`; use `bias`, `9` or `12`")]
     UnknownModel(String),
+    /// A text could not be read as a gyroscope model.
+    #[error("unknown gyroscope model `{0}`; use `bias` or `bias+g`")]
+    UnknownGyroModel(String),
+    /// Some of the g-sensitivity's nine entries are named, not all.
+    #[error("g-sensitivity entry `{name}` is missing; give all nine (gxx .. gzz) or none")]
+    MissingGSensitivity {
+        /// The missing name.
+        name: &'static str,
+    },
+    /// A g-sensitivity given for a sensor that has none (an accelerometer).
+    #[error("only a gyroscope has a g-sensitivity (gxx .. gzz)")]
+    GSensitivityOfAccelerometer,
     /// A text could not be read as a sensor kind.
     #[error("unknown sensor `{0}`; use `accel` or `gyro`")]
     UnknownSensor(String),

@@ -30,6 +30,7 @@
 
 mod error;
 mod gravity;
+mod gsens;
 mod model;
 mod pose;
 mod record;
@@ -39,6 +40,7 @@ pub use error::ModelError;
 pub use gravity::{
     EARTH_RATE_RADPS, ReferenceSource, STANDARD_GRAVITY_MPS2, normal_gravity_mps2, wgs84,
 };
+pub use gsens::{G_SENSITIVITY_NAMES, GyroModel, g_sensitivity_from_named, g_sensitivity_values};
 pub use model::{Calibration, Corrector, ErrorModel, PARAMETER_NAMES};
 pub use pose::{Moments, PoseStatistics, SpsFace, StaticPose, moments};
 pub use record::{SensorCalibration, calibration_from_named};

@@ -5,12 +5,17 @@ use std::collections::BTreeMap;
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::{Calibration, ErrorModel, ModelError, PARAMETER_NAMES, SensorKind, Units};
+use nalgebra::Matrix3;
+
+use crate::{
+    Calibration, ErrorModel, G_SENSITIVITY_NAMES, ModelError, PARAMETER_NAMES, SensorKind, Units,
+    g_sensitivity_from_named, g_sensitivity_values,
+};
 
 /// A calibration together with what it calibrates.
 ///
 /// Serializes as `{"sensor", "model", "units", "parameters": {"bx": .., ...}}` with the
-/// parameters in vector order. Reading ignores unknown fields, so a full calibration report
+/// parameters in vector order, then a gyroscope's g-sensitivity `gxx .. gzz` when it has one. Reading ignores unknown fields, so a full calibration report
 /// (which holds these four fields and more) reads back as the calibration it carries.
 ///
 /// ```
@@ -32,6 +37,9 @@ pub struct SensorCalibration {
     pub units: Units,
     /// The calibration.
     pub calibration: Calibration,
+    /// A gyroscope's g-sensitivity `G` (units per m/s^2: `l = M w + G a + B`), when
+    /// estimated ([`SensorCalibration::with_g_sensitivity`]).
+    pub g_sensitivity: Option<Matrix3<f64>>,
 }
 
 impl SensorCalibration {
@@ -48,19 +56,56 @@ impl SensorCalibration {
             model,
             units,
             calibration,
+            g_sensitivity: None,
         })
     }
 
-    /// Parameters as `(name, value)` pairs in vector order.
+    /// The same with a gyroscope's g-sensitivity `G` (units per m/s^2); refused for an
+    /// accelerometer or with a non-finite entry.
+    ///
+    /// ```
+    /// use imu_model::{Calibration, ErrorModel, SensorCalibration, SensorKind, Units};
+    /// use nalgebra::Matrix3;
+    /// let g = Matrix3::from_diagonal_element(1e-4);
+    /// let gyro = SensorCalibration::new(SensorKind::Gyroscope, ErrorModel::BiasOnly,
+    ///     Units::RadiansPerSecond, Calibration::identity()).unwrap().with_g_sensitivity(g).unwrap();
+    /// assert_eq!(gyro.named_params().len(), 12);
+    /// let back: SensorCalibration = serde_json::from_str(&serde_json::to_string(&gyro).unwrap()).unwrap();
+    /// assert_eq!(back, gyro);
+    /// ```
+    pub fn with_g_sensitivity(mut self, g: Matrix3<f64>) -> Result<Self, ModelError> {
+        if self.sensor != SensorKind::Gyroscope {
+            return Err(ModelError::GSensitivityOfAccelerometer);
+        }
+        for (name, value) in G_SENSITIVITY_NAMES.iter().zip(g_sensitivity_values(&g)) {
+            if !value.is_finite() {
+                return Err(ModelError::NonFinite { name, value });
+            }
+        }
+        self.g_sensitivity = Some(g);
+        Ok(self)
+    }
+
+    /// Parameters as `(name, value)` pairs in vector order, then `G`'s when present.
     pub fn named_params(&self) -> Vec<(&'static str, f64)> {
         // `new` and deserialization check that the calibration fits the model.
         let values = self.calibration.params(self.model).unwrap_or_default();
-        self.model
+        let mut named: Vec<(&'static str, f64)> = self
+            .model
             .param_names()
             .iter()
             .copied()
             .zip(values)
-            .collect()
+            .collect();
+        if let Some(g) = &self.g_sensitivity {
+            named.extend(
+                G_SENSITIVITY_NAMES
+                    .iter()
+                    .copied()
+                    .zip(g_sensitivity_values(g)),
+            );
+        }
+        named
     }
 }
 
@@ -145,15 +190,18 @@ pub fn calibration_from_named(
 
 impl<'de> Deserialize<'de> for SensorCalibration {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let raw = Raw::deserialize(d)?;
+        let mut raw = Raw::deserialize(d)?;
+        let g = g_sensitivity_from_named(&raw.parameters).map_err(serde::de::Error::custom)?;
+        raw.parameters
+            .retain(|k, _| !G_SENSITIVITY_NAMES.contains(&k.as_str()));
         let calibration =
             calibration_from_named(raw.model, &raw.parameters).map_err(serde::de::Error::custom)?;
-        Ok(Self {
-            sensor: raw.sensor,
-            model: raw.model,
-            units: raw.units,
-            calibration,
-        })
+        let c = Self::new(raw.sensor, raw.model, raw.units, calibration)
+            .map_err(serde::de::Error::custom)?;
+        match g {
+            Some(g) => c.with_g_sensitivity(g).map_err(serde::de::Error::custom),
+            None => Ok(c),
+        }
     }
 }
 
@@ -194,6 +242,28 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("`by` is missing"), "{err}");
+    }
+
+    #[test]
+    fn g_sensitivity_belongs_to_a_gyroscope_and_comes_whole() {
+        let g = r#""gxx":1e-4,"gxy":0,"gxz":0,"gyx":0,"gyy":0,"gyz":0,"gzx":0,"gzy":0,"gzz":2e-4"#;
+        let gyro = format!(
+            r#"{{"sensor":"gyro","model":"bias","units":"rad/s","parameters":{{"bx":0,"by":0,"bz":0,{g}}}}}"#
+        );
+        let rec: SensorCalibration = serde_json::from_str(&gyro).unwrap();
+        assert_eq!(rec.g_sensitivity.unwrap()[(2, 2)], 2e-4);
+        let accel = gyro
+            .replace(r#""gyro""#, r#""accel""#)
+            .replace("rad/s", "m/s^2");
+        let err = serde_json::from_str::<SensorCalibration>(&accel)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("only a gyroscope"), "{err}");
+        let partial = gyro.replace(r#","gzz":2e-4"#, "");
+        let err = serde_json::from_str::<SensorCalibration>(&partial)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`gzz` is missing"), "{err}");
     }
 
     #[test]

@@ -28,12 +28,19 @@
 //! Either way the result says which estimate was used and why
 //! ([`Warning::GyroBiasFromPoseMeans`] for the second).
 
-use imu_model::{Calibration, EARTH_RATE_RADPS, ErrorModel, SensorKind, StaticPose};
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use imu_model::{
+    Calibration, EARTH_RATE_RADPS, ErrorModel, GyroModel, STANDARD_GRAVITY_MPS2, SensorKind,
+    StaticPose,
+};
+use nalgebra::{Matrix3, Vector3};
 
+use super::gyro_g::{self, PoseMean};
 use super::robust::PoseWeighting;
-use super::{Finish, InputKind, Method, MpOptions, Setup, Warning, mp, validate_poses};
-use crate::{CalibrationResult, LsqError};
+use super::{
+    Finish, InputKind, Method, MpOptions, Setup, Warning, ensure_finite, magnitude_rms, mp,
+    validate_poses,
+};
+use crate::{CalibrationResult, GSensitivityTest, LsqError};
 
 /// Options of [`gyro_bias`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +52,10 @@ pub struct GyroBiasOptions {
     pub resolvable_fraction: f64,
     /// Options of the multi-position fit, when it is tried.
     pub mp: MpOptions,
+    /// Whether the g-sensitivity `G` is estimated too ([`GyroModel::BiasG`]: always from
+    /// the pose means, never the magnitude condition). Either way, with five or more poses
+    /// of known specific force, the result carries the F-test of `G`.
+    pub model: GyroModel,
 }
 
 impl Default for GyroBiasOptions {
@@ -52,6 +63,7 @@ impl Default for GyroBiasOptions {
         Self {
             resolvable_fraction: 0.2,
             mp: MpOptions::default(),
+            model: GyroModel::Bias,
         }
     }
 }
@@ -68,6 +80,10 @@ pub struct EarthRateKnowledge {
     /// 4770). With any other value than 1 the bias-only magnitude condition (which assumes
     /// unit scale) is never tried.
     pub units_per_radps: f64,
+    /// Local gravity, m/s^2: a pose's specific force is this along its "up" (for the
+    /// g-sensitivity; the accelerometer's scale errors tilt an "up" by well under a degree,
+    /// which changes `G a` by under 2 %).
+    pub gravity_mps2: f64,
 }
 
 impl Default for EarthRateKnowledge {
@@ -76,6 +92,7 @@ impl Default for EarthRateKnowledge {
             latitude_deg: None,
             up: Vec::new(),
             units_per_radps: 1.0,
+            gravity_mps2: STANDARD_GRAVITY_MPS2,
         }
     }
 }
@@ -115,7 +132,7 @@ impl EarthRateKnowledge {
                         .filter(|u| u.iter().all(|v| v.is_finite()))
                 })
                 .collect(),
-            units_per_radps: 1.0,
+            ..Self::default()
         }
     }
 }
@@ -203,7 +220,9 @@ pub fn gyro_bias(
         return Err(LsqError::NonFinite("the covariance of a pose mean"));
     }
     let resolvable = si && mean_noise <= options.resolvable_fraction * w_ie;
-    let why_not = if resolvable {
+    let why_not = if options.model == GyroModel::BiasG {
+        "the g-sensitivity model is linear in the pose means".to_string()
+    } else if resolvable {
         match mp(poses, setup, &options.mp) {
             Ok(r) => return Ok(r),
             Err(LsqError::NotConverged { .. }) => {
@@ -220,14 +239,14 @@ pub fn gyro_bias(
         )
     };
     let lat = earth.latitude_deg.map(f64::to_radians);
-    let (mut n, mut rhs) = (Matrix3::zeros(), Vector3::zeros());
-    let mut ys = Vec::with_capacity(stats.len());
+    let mut means = Vec::with_capacity(stats.len());
     let mut vertical_removed = 0usize;
     for (st, up) in stats.iter().zip(&earth.up) {
-        let up = up.filter(|u| u.iter().all(|v| v.is_finite()) && u.norm() > 0.5);
+        let up = up
+            .filter(|u| u.iter().all(|v| v.is_finite()) && u.norm() > 0.5)
+            .map(|u| u.normalize());
         let (y, h) = match (lat, up) {
             (Some(phi), Some(u)) => {
-                let u = u.normalize();
                 vertical_removed += 1;
                 let horizontal = (w_ie * phi.cos()).powi(2) / 2.0;
                 (
@@ -240,34 +259,56 @@ pub fn gyro_bias(
         let w = (st.covariance_of_mean + h)
             .try_inverse()
             .ok_or(LsqError::NonFinite("the weight of a pose mean"))?;
-        n += w;
-        rhs += w * y;
-        ys.push((y, w));
+        means.push(PoseMean {
+            y,
+            w,
+            a: up.map(|u| u * earth.gravity_mps2),
+        });
     }
-    let cov = n
-        .try_inverse()
-        .ok_or(LsqError::NonFinite("the bias covariance"))?;
-    let b = cov * rhs;
-    let dof = 3 * (ys.len() - 1);
-    let ss: f64 = ys
-        .iter()
-        .map(|(y, w)| {
-            let e = y - b;
-            (e.transpose() * w * e)[(0, 0)]
-        })
-        .sum();
-    let sigma0 = (ss / dof as f64).sqrt();
+    let with_g = options.model == GyroModel::BiasG;
+    let bias_only = gyro_g::fit(&means, false)?;
+    // The fit with G: the model asked for, or the alternative the test weighs.
+    let g_fit = if with_g {
+        if means.len() <= 4 {
+            return Err(LsqError::NoRedundancy {
+                poses: means.len(),
+                unknowns: 12,
+            });
+        }
+        Some(gyro_g::fit(&means, true)?)
+    } else if means.len() > 4 && means.iter().all(|m| m.a.is_some()) {
+        gyro_g::fit(&means, true).ok()
+    } else {
+        None
+    };
+    let g_test = g_fit
+        .as_ref()
+        .and_then(|g| GSensitivityTest::from_sums(bias_only.omega, g.omega, means.len()));
+    let chosen = match (&g_fit, with_g) {
+        (Some(g), true) => g,
+        _ => &bias_only,
+    };
+    let unknowns = chosen.x.len();
+    let dof = 3 * means.len() - unknowns;
+    let sigma0 = (chosen.omega / dof as f64).sqrt();
     let unresolved = match lat {
-        Some(phi) if vertical_removed == ys.len() => w_ie * phi.cos().abs(),
+        Some(phi) if vertical_removed == means.len() => w_ie * phi.cos().abs(),
         _ => w_ie,
     };
     warnings.push(Warning::GyroBiasFromPoseMeans {
         reason: why_not,
-        vertical_removed: vertical_removed == ys.len(),
+        vertical_removed: vertical_removed == means.len(),
         unresolved_radps: unresolved / earth.units_per_radps,
     });
-    let eig = n.symmetric_eigenvalues();
-    let covariance = DMatrix::from_fn(3, 3, |i, j| cov[(i, j)]);
+    if let Some(t) = g_test {
+        match (with_g, t.significant()) {
+            (false, true) => warnings.push(Warning::GSensitivitySignificant { test: t }),
+            (true, false) => warnings.push(Warning::GSensitivityNotSignificant { test: t }),
+            _ => {}
+        }
+    }
+    let b = chosen.bias();
+    let bias_block = chosen.cofactor.view((0, 0), (3, 3)).into_owned();
     let mean_setup = Setup {
         input: InputKind::Mean,
         ..*setup
@@ -282,15 +323,45 @@ pub fn gyro_bias(
             m: Matrix3::identity(),
             b,
         },
-        covariance,
+        bias_block,
         sigma0 * sigma0,
         sigma0,
         dof,
         1,
-        eig.max() / eig.min(),
+        chosen.condition_number,
         Vec::new(),
         warnings,
     )?;
+    if let Some(g) = chosen.g() {
+        // As `Finish` scales the bias block: absolute weights, scaled only up.
+        let covariance = &chosen.cofactor * (sigma0 * sigma0).max(1.0);
+        ensure_finite(chosen.x.as_slice(), &covariance, sigma0)?;
+        r.params = chosen.x.iter().copied().collect();
+        r.std = (0..unknowns)
+            .map(|i| covariance[(i, i)].max(0.0).sqrt())
+            .collect();
+        r.correlation = crate::correlation(&covariance);
+        r.covariance = covariance;
+        r.g_sensitivity = Some(g);
+        // The fit's misfit with each pose's G a removed; check poses have no known
+        // specific force, so no check figure is given.
+        let (mut ss, mut n) = (0.0, 0usize);
+        for (p, m) in poses.iter().zip(&means) {
+            let offset = b + g * m.a.unwrap_or_default();
+            let c = Calibration {
+                m: Matrix3::identity(),
+                b: offset,
+            }
+            .corrector()?;
+            let rms = magnitude_rms(&c, &[p], setup.reference_magnitude);
+            ss += rms * rms * p.len() as f64;
+            n += p.len();
+        }
+        r.rmse_fit = (ss / n as f64).sqrt();
+        r.rmse_check = None;
+        r.check_residuals.clear();
+    }
+    r.g_test = g_test;
     r.input = setup.input;
     Ok(r)
 }

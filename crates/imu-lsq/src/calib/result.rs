@@ -1,14 +1,14 @@
 //! One calibration with everything needed to judge it: the result, its reliability and
 //! variance test, and the quality figures every method fills in alike.
 
-use imu_model::{Calibration, ErrorModel, SensorKind, SpsFace, StaticPose};
-use nalgebra::DMatrix;
+use imu_model::{Calibration, ErrorModel, G_SENSITIVITY_NAMES, SensorKind, SpsFace, StaticPose};
+use nalgebra::{DMatrix, Matrix3};
 
 use super::{
     InputKind, Method, Robust, Setup, Warning, ensure_finite, magnitude_residuals, magnitude_rms,
     rms, validate_poses,
 };
-use crate::LsqError;
+use crate::{GSensitivityTest, LsqError};
 
 /// One calibration with everything needed to judge it.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,7 +26,9 @@ pub struct CalibrationResult {
     pub reference_magnitude: f64,
     /// The estimated calibration.
     pub calibration: Calibration,
-    /// Parameters in the model's layout ([`ErrorModel::param_names`]).
+    /// Parameters in the model's layout ([`ErrorModel::param_names`]), then a gyroscope's
+    /// g-sensitivity in [`G_SENSITIVITY_NAMES`] order when it was estimated
+    /// ([`CalibrationResult::param_names`]).
     pub params: Vec<f64>,
     /// Their standard deviations.
     pub std: Vec<f64>,
@@ -64,6 +66,13 @@ pub struct CalibrationResult {
     /// Reliability of each pose (MP and SPS on pose means): redundancy number, Baarda's w-test and
     /// the minimal detectable bias; empty where not computed.
     pub reliability: Vec<PoseReliability>,
+    /// A gyroscope's g-sensitivity `G` (its units per m/s^2: `l = M w + G a + B`), where
+    /// estimated; its entries close [`CalibrationResult::params`].
+    pub g_sensitivity: Option<Matrix3<f64>>,
+    /// The F-test of the g-sensitivity on pose means, where it could run (a gyroscope's
+    /// bias from five or more pose means with known specific forces), whichever model
+    /// was fitted.
+    pub g_test: Option<GSensitivityTest>,
     /// Warnings.
     pub warnings: Vec<Warning>,
 }
@@ -150,13 +159,48 @@ impl VarianceTest {
 }
 
 impl CalibrationResult {
+    /// The names of [`CalibrationResult::params`], in order: the model's, then `G`'s.
+    pub fn param_names(&self) -> Vec<&'static str> {
+        let mut names = self.model.param_names().to_vec();
+        if self.g_sensitivity.is_some() {
+            names.extend(G_SENSITIVITY_NAMES);
+        }
+        names
+    }
+
+    /// The same result with a g-sensitivity estimated elsewhere (from the pose means, for
+    /// the rotation method) appended to its parameters, with `G`'s covariance (9 x 9,
+    /// [`G_SENSITIVITY_NAMES`] order) taken as uncorrelated with this fit's parameters.
+    /// Refused where the result has a `G` already or the covariance is not 9 x 9.
+    pub fn with_g_sensitivity(
+        mut self,
+        g: Matrix3<f64>,
+        g_covariance: &DMatrix<f64>,
+    ) -> Result<Self, LsqError> {
+        if self.g_sensitivity.is_some() || g_covariance.shape() != (9, 9) {
+            return Err(LsqError::InvalidOption(
+                "a g-sensitivity is appended once, with its 9 x 9 covariance".into(),
+            ));
+        }
+        let u = self.params.len();
+        let mut cov = DMatrix::zeros(u + 9, u + 9);
+        cov.view_mut((0, 0), (u, u)).copy_from(&self.covariance);
+        cov.view_mut((u, u), (9, 9)).copy_from(g_covariance);
+        self.params.extend(imu_model::g_sensitivity_values(&g));
+        ensure_finite(&self.params, &cov, self.sigma0)?;
+        self.std = (0..u + 9).map(|i| cov[(i, i)].max(0.0).sqrt()).collect();
+        self.correlation = crate::correlation(&cov);
+        self.covariance = cov;
+        self.g_sensitivity = Some(g);
+        Ok(self)
+    }
+
     /// `(name, value, std)` for every parameter.
     pub fn named(&self) -> Vec<(&'static str, f64, f64)> {
-        self.model
-            .param_names()
-            .iter()
+        self.param_names()
+            .into_iter()
             .zip(self.params.iter().zip(&self.std))
-            .map(|(n, (v, s))| (*n, *v, *s))
+            .map(|(n, (v, s))| (n, *v, *s))
             .collect()
     }
 }
@@ -257,6 +301,8 @@ impl Finish<'_> {
             variance_test,
             robust: setup.robust,
             reliability: Vec::new(),
+            g_sensitivity: None,
+            g_test: None,
             warnings,
         })
     }

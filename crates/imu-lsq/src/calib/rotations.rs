@@ -326,6 +326,8 @@ pub fn gyro_rotations(
         variance_test: None,
         robust: Robust::None,
         reliability: Vec::new(),
+        g_sensitivity: None,
+        g_test: None,
         warnings,
     })
 }

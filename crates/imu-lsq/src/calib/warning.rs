@@ -102,6 +102,18 @@ pub enum Warning {
         /// The part of Earth rate left unresolved, rad/s: `w_ie cos(latitude)`, or `w_ie`.
         unresolved_radps: f64,
     },
+    /// The gyroscope's pose means vary with attitude as a g-sensitivity would, and the
+    /// bias-only model was fitted: `G a` stays in the residuals (and in sigma0).
+    GSensitivitySignificant {
+        /// The F-test.
+        test: crate::GSensitivityTest,
+    },
+    /// The g-sensitivity was fitted but is not significant: the bias-only model suffices,
+    /// and `G`'s nine unknowns widen the bias's std.
+    GSensitivityNotSignificant {
+        /// The F-test.
+        test: crate::GSensitivityTest,
+    },
     /// A pose's w-test exceeds its critical value: its mean does not fit the others.
     PoseFailsWTest {
         /// The pose.
@@ -164,6 +176,16 @@ impl fmt::Display for Warning {
                     }
                 )
             }
+            Self::GSensitivitySignificant { test } => write!(
+                f,
+                "the gyroscope's pose means vary with attitude as a g-sensitivity would (F = {:.1} on {} and {} degrees of freedom, p = {:.1e}; sigma0 {:.2} without G, {:.2} with it): the bias-only model leaves G a in the residuals; estimate the g-sensitivity",
+                test.f, test.dof.0, test.dof.1, test.p_value, test.sigma0_bias, test.sigma0_bias_g
+            ),
+            Self::GSensitivityNotSignificant { test } => write!(
+                f,
+                "the g-sensitivity is not significant (F = {:.2} on {} and {} degrees of freedom, p = {:.2}): the bias-only model suffices, and G's nine unknowns widen the bias's std",
+                test.f, test.dof.0, test.dof.1, test.p_value
+            ),
             Self::FaceOffLevel {
                 face,
                 label,

@@ -9,17 +9,21 @@ use crate::common;
 use common::rng;
 use imu_lsq::{EarthRateKnowledge, GyroBiasOptions, InputKind, Setup, Warning, gyro_bias};
 use imu_model::{EARTH_RATE_RADPS, SensorKind, StaticPose};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, Normal};
 
-const LAT_DEG: f64 = 35.7025;
+pub(crate) const LAT_DEG: f64 = 35.7025;
+/// The specific force of a still pose, m/s^2 (what `EarthRateKnowledge` takes by default).
+pub(crate) const G_MPS2: f64 = imu_model::STANDARD_GRAVITY_MPS2;
 
 /// One still session: `k` random attitudes (uniform rotations, so random headings), the
-/// gyroscope's samples `b + R^T w_n + noise` and the accelerometer's "up" `R^T z`.
-fn session(
+/// gyroscope's samples `b + G a + R^T w_n + noise` (`a = g R^T z` the specific force) and
+/// the accelerometer's "up" `R^T z`.
+pub(crate) fn session(
     rng: &mut ChaCha12Rng,
     b: Vector3<f64>,
+    g_sensitivity: &Matrix3<f64>,
     sigma: f64,
     samples: usize,
     k: usize,
@@ -39,7 +43,7 @@ fn session(
             nd.sample(rng),
             nd.sample(rng),
         ));
-        let w_b = r.inverse() * w_n;
+        let w_b = r.inverse() * w_n + g_sensitivity * (r.inverse() * Vector3::z() * G_MPS2);
         let s: Vec<Vector3<f64>> = (0..samples)
             .map(|_| {
                 b + w_b + Vector3::new(noise.sample(rng), noise.sample(rng), noise.sample(rng))
@@ -51,7 +55,7 @@ fn session(
     (poses, ups)
 }
 
-fn random_bias(rng: &mut ChaCha12Rng, times_earth_rate: f64) -> Vector3<f64> {
+pub(crate) fn random_bias(rng: &mut ChaCha12Rng, times_earth_rate: f64) -> Vector3<f64> {
     let nd = Normal::new(0.0, 1.0).unwrap();
     let d = Vector3::new(nd.sample(rng), nd.sample(rng), nd.sample(rng)).normalize();
     d * times_earth_rate * EARTH_RATE_RADPS
@@ -70,7 +74,7 @@ fn gyro_bias_always_comes_out_within_its_std() {
             let runs = 20;
             for _ in 0..runs {
                 let b = random_bias(&mut rng, times);
-                let (poses, up) = session(&mut rng, b, sigma, 400, 23);
+                let (poses, up) = session(&mut rng, b, &Matrix3::zeros(), sigma, 400, 23);
                 let setup = Setup {
                     input: InputKind::Mean,
                     ..Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS)
@@ -143,7 +147,7 @@ fn gyro_bias_always_comes_out_within_its_std() {
 fn without_up_or_latitude_the_std_holds_all_of_earth_rate() {
     let mut rng = rng(7);
     let b = random_bias(&mut rng, 30.0);
-    let (poses, up) = session(&mut rng, b, 1.2e-3, 400, 23);
+    let (poses, up) = session(&mut rng, b, &Matrix3::zeros(), 1.2e-3, 400, 23);
     let setup = Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS);
     for know in [
         EarthRateKnowledge {

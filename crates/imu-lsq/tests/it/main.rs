@@ -4,6 +4,7 @@ mod common;
 mod equivalences;
 mod errors;
 mod gyro_bias;
+mod gyro_g;
 mod plan;
 mod properties;
 mod raw_counts;

@@ -259,3 +259,59 @@ fn xsens_gyro_from_rotations_reaches_the_imu_tk_reference() {
     assert!(cost < 2.0 * 0.00150696, "cost {cost}");
     assert!(res.std.iter().all(|s| s.is_finite()));
 }
+
+/// The gyroscope's g-sensitivity on the same session: its 38 pose means scatter with
+/// attitude (sigma0 2.35 with the bias alone, 1.18 with `G a`, as an independent fit
+/// measured them), and `B + G a` at the first pose's attitude reproduces the mean of the
+/// initial still period (imu_tk's bias, 32777.14 / 32459.80 / 32511.85 counts from 5141
+/// samples; the fit has 100 of them, as pose 0), where the bias-only fit is 9 counts off.
+#[test]
+fn xsens_gyro_g_sensitivity_explains_the_pose_means() {
+    use imu_lsq::{EarthRateKnowledge, GyroBiasOptions, gyro_bias};
+    use imu_model::{EARTH_RATE_RADPS, GyroModel};
+    let acc = read_intervals("imu_tk_xsens/acc_static_100.txt");
+    let gyro = read_intervals("imu_tk_xsens/gyro_static_100.txt");
+    let means: Vec<Option<Vector3<f64>>> = acc
+        .iter()
+        .map(|p| Some(p.samples.iter().sum::<Vector3<f64>>() / p.len() as f64))
+        .collect();
+    let mut earth = EarthRateKnowledge::from_accelerometer(None, &means);
+    earth.units_per_radps = 4770.0;
+    let mut setup = Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS);
+    setup.input = InputKind::Mean;
+    let mut o = GyroBiasOptions::default();
+    o.model = GyroModel::BiasG;
+    let with_g = gyro_bias(&gyro, &setup, &earth, &o).unwrap();
+    let bias_only = gyro_bias(&gyro, &setup, &earth, &GyroBiasOptions::default()).unwrap();
+    let t = with_g.g_test.unwrap();
+    println!(
+        "sigma0 bias {:.3} (fit {:.3}), with G {:.3}; F {:.1} p {:.1e}",
+        t.sigma0_bias, bias_only.sigma0, t.sigma0_bias_g, t.f, t.p_value
+    );
+    assert!(
+        (bias_only.sigma0 - 2.35).abs() < 0.03,
+        "{}",
+        bias_only.sigma0
+    );
+    assert!((with_g.sigma0 - 1.18).abs() < 0.03, "{}", with_g.sigma0);
+    assert!((t.sigma0_bias - bias_only.sigma0).abs() < 1e-12);
+    assert!(t.significant() && t.f > 30.0, "F {}", t.f);
+    let g = with_g.g_sensitivity.unwrap();
+    let a0 = earth.up[0].unwrap() * earth.gravity_mps2;
+    let initial = Vector3::new(32777.14, 32459.80, 32511.85);
+    let at_first = with_g.calibration.b + g * a0;
+    println!(
+        "B + G a_0 {:?}; bias only {:?}",
+        at_first.as_slice(),
+        bias_only.calibration.b.as_slice()
+    );
+    for i in 0..3 {
+        assert!(
+            (at_first[i] - initial[i]).abs() < 2.5,
+            "axis {i}: B + G a = {} against the initial still period's {}",
+            at_first[i],
+            initial[i]
+        );
+    }
+    assert!((bias_only.calibration.b - initial).norm() > 4.0);
+}
