@@ -1,15 +1,21 @@
 //! Applying a calibration: one sensor's entry of a device file as a corrector of readings,
 //! with the readings' unit checked against the one the calibration was made in. Every
 //! front end corrects through it (the CLI's `apply`, Python's `apply`, a stream).
+//!
+//! A gyroscope calibration with a g-sensitivity `G` corrects `w = M^-1 (raw - B - G a)`,
+//! so each reading needs the specific force `a` (m/s^2) of its moment:
+//! [`ReadingCorrector::correct_with_specific_force`], with `a` from the log's accelerometer
+//! ([`SpecificForce`]).
 
-use imu_model::nalgebra::Vector3;
+use imu_io_oars::Log;
+use imu_model::nalgebra::{Matrix3, Vector3};
 use imu_model::{Corrector, ErrorModel, InputUnit, SensorKind, Units};
 
 use crate::device::DeviceCalibration;
 use crate::{CalibrateError, Hint, Setting};
 
-/// Corrects one sensor's readings: `true = M^-1 (raw - B)`, after converting readings in g
-/// or deg/s to SI.
+/// Corrects one sensor's readings: `true = M^-1 (raw - B)` (a gyroscope with a
+/// g-sensitivity: `M^-1 (raw - B - G a)`), after converting readings in g or deg/s to SI.
 ///
 /// ```
 /// use imu_calibrate::device::DeviceCalibration;
@@ -38,17 +44,50 @@ pub struct ReadingCorrector {
     to_si: f64,
     units: Units,
     corrector: Corrector,
+    g_sensitivity: Option<Matrix3<f64>>,
 }
 
 impl ReadingCorrector {
-    /// A reading in [`ReadingCorrector::readings_unit`], corrected.
+    /// A reading in [`ReadingCorrector::readings_unit`], corrected. With a g-sensitivity
+    /// this leaves `G a` in: use [`ReadingCorrector::correct_with_specific_force`].
     pub fn correct(&self, reading: &Vector3<f64>) -> Vector3<f64> {
         self.corrector.correct(&(reading * self.to_si))
     }
 
-    /// A reading already converted to SI (counts as they are), corrected.
+    /// A reading already converted to SI (counts as they are), corrected (without `G a`,
+    /// as [`ReadingCorrector::correct`]).
     pub fn correct_converted(&self, reading: &Vector3<f64>) -> Vector3<f64> {
         self.corrector.correct(reading)
+    }
+
+    /// A reading in [`ReadingCorrector::readings_unit`], corrected with the specific force
+    /// of its moment, m/s^2: `M^-1 (raw - B - G a)`; the same as
+    /// [`ReadingCorrector::correct`] without a g-sensitivity.
+    pub fn correct_with_specific_force(
+        &self,
+        reading: &Vector3<f64>,
+        specific_force_mps2: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        self.correct_converted_with_specific_force(&(reading * self.to_si), specific_force_mps2)
+    }
+
+    /// [`ReadingCorrector::correct_with_specific_force`] of a reading already converted to
+    /// SI (counts as they are).
+    pub fn correct_converted_with_specific_force(
+        &self,
+        reading: &Vector3<f64>,
+        specific_force_mps2: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        match &self.g_sensitivity {
+            Some(g) => self.corrector.correct(&(reading - g * specific_force_mps2)),
+            None => self.corrector.correct(reading),
+        }
+    }
+
+    /// The g-sensitivity `G` (the calibration's units per m/s^2), where the calibration has
+    /// one: then every reading needs its specific force.
+    pub fn g_sensitivity(&self) -> Option<&Matrix3<f64>> {
+        self.g_sensitivity.as_ref()
     }
 
     /// Readings `(x, y, z)` in the readings' unit, corrected.
@@ -56,6 +95,35 @@ impl ReadingCorrector {
         rows.iter()
             .map(|r| self.correct(&Vector3::from(*r)).into())
             .collect()
+    }
+
+    /// Readings `(x, y, z)` in the readings' unit, corrected with the specific force
+    /// (m/s^2) of each reading's moment where the calibration has a g-sensitivity: it is
+    /// required then (and its rows must match the readings'), and unused otherwise.
+    pub fn correct_rows_with_specific_force(
+        &self,
+        rows: &[[f64; 3]],
+        specific_force_mps2: Option<&[[f64; 3]]>,
+    ) -> Result<Vec<[f64; 3]>, CalibrateError> {
+        match (self.g_sensitivity, specific_force_mps2) {
+            (None, _) => Ok(self.correct_rows(rows)),
+            (Some(_), Some(f)) if f.len() == rows.len() => Ok(rows
+                .iter()
+                .zip(f)
+                .map(|(r, a)| {
+                    self.correct_with_specific_force(&Vector3::from(*r), &Vector3::from(*a))
+                        .into()
+                })
+                .collect()),
+            (Some(_), Some(f)) => Err(CalibrateError::InvalidInput(format!(
+                "{} readings but {} specific forces: give one per reading",
+                rows.len(),
+                f.len()
+            ))),
+            (Some(_), None) => Err(CalibrateError::InvalidInput(
+                "the gyroscope calibration has a g-sensitivity, which corrects each reading by the specific force of its moment: give the accelerometer's corrected readings (m/s^2) of the same moments".into(),
+            )),
+        }
     }
 
     /// The sensor.
@@ -117,6 +185,109 @@ impl DeviceCalibration {
             to_si: unit.to_si_factor().unwrap_or(1.0),
             units: cal.units,
             corrector: cal.calibration.corrector()?,
+            g_sensitivity: cal.g_sensitivity,
         })
+    }
+
+    /// The specific force over a log's time, for a gyroscope calibration with a
+    /// g-sensitivity: the log's accelerometer, corrected by this file's accelerometer
+    /// calibration where it has one (else as read, which must then be in m/s^2 or g).
+    /// `accel_unit` is the unit of the log's accelerometer readings (converted to SI, or
+    /// counts) as the front end declared them.
+    pub fn specific_force(
+        &self,
+        log: &Log,
+        accel_unit: InputUnit,
+    ) -> Result<SpecificForce, CalibrateError> {
+        let stream = log
+            .stream_for(SensorKind::Accelerometer)
+            .filter(|s| !s.is_empty())
+            .ok_or_else(|| {
+                CalibrateError::InvalidInput(
+                    "the gyroscope calibration has a g-sensitivity, which corrects each reading by the specific force of its moment, and the log has no accelerometer stream".into(),
+                )
+            })?;
+        let force: Vec<Vector3<f64>> = if self.accelerometer.is_some() {
+            let c = self.corrector(SensorKind::Accelerometer, Some(accel_unit))?;
+            stream
+                .samples
+                .iter()
+                .map(|s| c.correct_converted(s))
+                .collect()
+        } else if accel_unit == InputUnit::Counts {
+            return Err(CalibrateError::NeedsSetting {
+                detail: "the gyroscope calibration has a g-sensitivity, which needs the specific force in m/s^2, and the log's accelerometer is in raw counts with no accelerometer calibration in the file: calibrate the accelerometer into the same file".into(),
+                hint: Hint::new(Setting::CalibrationFile),
+            });
+        } else {
+            stream.samples.clone()
+        };
+        Ok(SpecificForce {
+            timestamps_ns: stream.timestamps_ns.clone(),
+            force_mps2: force,
+        })
+    }
+}
+
+/// The specific force (m/s^2) at any moment of a log, linearly interpolated between the
+/// accelerometer's readings (the nearest reading before its first or after its last).
+///
+/// ```
+/// use imu_calibrate::SpecificForce;
+/// use imu_calibrate::nalgebra::Vector3;
+/// let a = SpecificForce::new(vec![0, 10], vec![Vector3::zeros(), Vector3::new(0.0, 0.0, 10.0)]).unwrap();
+/// assert_eq!(a.at(5), Vector3::new(0.0, 0.0, 5.0));
+/// assert_eq!(a.at(-3), Vector3::zeros());
+/// assert_eq!(a.gap_ns(20), 10);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpecificForce {
+    timestamps_ns: Vec<i64>,
+    force_mps2: Vec<Vector3<f64>>,
+}
+
+impl SpecificForce {
+    /// From increasing timestamps and the corrected accelerometer readings, m/s^2.
+    pub fn new(
+        timestamps_ns: Vec<i64>,
+        force_mps2: Vec<Vector3<f64>>,
+    ) -> Result<Self, CalibrateError> {
+        if timestamps_ns.is_empty()
+            || timestamps_ns.len() != force_mps2.len()
+            || timestamps_ns.windows(2).any(|w| w[1] < w[0])
+        {
+            return Err(CalibrateError::InvalidInput(
+                "the specific force needs one reading per timestamp, at increasing times".into(),
+            ));
+        }
+        Ok(Self {
+            timestamps_ns,
+            force_mps2,
+        })
+    }
+
+    /// The specific force at `t_ns`.
+    pub fn at(&self, t_ns: i64) -> Vector3<f64> {
+        let t = &self.timestamps_ns;
+        let k = t.partition_point(|&x| x <= t_ns);
+        if k == 0 {
+            return self.force_mps2[0];
+        }
+        if k == t.len() {
+            return self.force_mps2[k - 1];
+        }
+        let (t0, t1) = (t[k - 1], t[k]);
+        let f = (t_ns - t0) as f64 / (t1 - t0) as f64;
+        self.force_mps2[k - 1] * (1.0 - f) + self.force_mps2[k] * f
+    }
+
+    /// How far `t_ns` is from the nearest accelerometer reading, ns (0 within the
+    /// readings' span, where it is interpolated).
+    pub fn gap_ns(&self, t_ns: i64) -> i64 {
+        let (first, last) = (
+            self.timestamps_ns[0],
+            self.timestamps_ns[self.timestamps_ns.len() - 1],
+        );
+        (first - t_ns).max(t_ns - last).max(0)
     }
 }

@@ -1,19 +1,21 @@
 //! The device calibration file: both sensors of one device, versioned, self-describing.
 //!
-//! Format version 2 (this one): `{"format": "imu-calib device calibration",
-//! "format_version": 2, "tool", "created", "device", "comment", "accelerometer",
+//! Format version 3 (this one): `{"format": "imu-calib device calibration",
+//! "format_version": 3, "tool", "created", "device", "comment", "accelerometer",
 //! "gyroscope"}`, each sensor with its units in and out, model, parameters with std and
 //! covariance, how it was estimated, the reference (gravity and where it came from) and the
-//! noise figures when known. Version 1 is the one-sensor file that the calibration wrote
-//! before (`{"sensor", "model", "units", "parameters", ...}`): it is read as a device file
-//! with that one sensor.
+//! noise figures when known. A gyroscope's parameters may hold its g-sensitivity
+//! `gxx .. gzz` (its units per m/s^2: `raw = M w + G a + B`), which version 3 added; a
+//! version-2 file is the same without it. Version 1 is the one-sensor file that the
+//! calibration wrote before (`{"sensor", "model", "units", "parameters", ...}`): it is read
+//! as a device file with that one sensor.
 //!
 //! ```
 //! use imu_calibrate::device::DeviceCalibration;
 //! use imu_calibrate::SensorKind;
 //! let v1 = r#"{"sensor":"gyro","model":"bias","units":"rad/s","parameters":{"bx":1e-3,"by":0,"bz":-2e-3}}"#;
 //! let dev = DeviceCalibration::from_json(v1)?;
-//! assert_eq!(dev.format_version, 2);
+//! assert_eq!(dev.format_version, 3);
 //! let g = dev.sensor_calibration(SensorKind::Gyroscope)?;
 //! assert_eq!(g.calibration.b.z, -2e-3);
 //! assert!(dev.sensor_calibration(SensorKind::Accelerometer).is_err());
@@ -30,7 +32,7 @@ use crate::report::{Fit, NamedMatrix, NamedValues, Tool};
 use crate::{CalibrateError, CalibrationReport, Hint, Setting};
 
 /// The version [`DeviceCalibration::to_json`] writes.
-pub const DEVICE_FORMAT_VERSION: u32 = 2;
+pub const DEVICE_FORMAT_VERSION: u32 = 3;
 
 const FORMAT_NAME: &str = "imu-calib device calibration";
 
@@ -278,8 +280,15 @@ impl DeviceCalibration {
                 }
             ))
         })?;
-        let cal = imu_model::calibration_from_named(e.model, &e.parameters.to_map())?;
-        Ok(SensorCalibration::new(sensor, e.model, e.units, cal)?)
+        let mut params = e.parameters.to_map();
+        let g = imu_model::g_sensitivity_from_named(&params)?;
+        params.retain(|k, _| !imu_model::G_SENSITIVITY_NAMES.contains(&k.as_str()));
+        let cal = imu_model::calibration_from_named(e.model, &params)?;
+        let c = SensorCalibration::new(sensor, e.model, e.units, cal)?;
+        Ok(match g {
+            Some(g) => c.with_g_sensitivity(g)?,
+            None => c,
+        })
     }
 
     /// The file's JSON (pretty, with a final newline).

@@ -59,11 +59,13 @@ pub enum Setting {
     UpdateRate,
     /// Kalibr's `imu.yaml` of the sensors' noise figures.
     KalibrNoise,
+    /// The gyroscope's still model: bias, or bias and g-sensitivity.
+    GyroModel,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 17] = [
+    pub const ALL: [Setting; 18] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -81,6 +83,7 @@ impl Setting {
         Self::CalibrationFile,
         Self::UpdateRate,
         Self::KalibrNoise,
+        Self::GyroModel,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -103,6 +106,7 @@ impl Setting {
             Self::CalibrationFile => "the calibration file",
             Self::UpdateRate => "the IMU's message rate",
             Self::KalibrNoise => "Kalibr's noise figures (imu.yaml)",
+            Self::GyroModel => "the gyroscope's model (bias, or bias and g-sensitivity)",
         }
     }
 }
@@ -218,6 +222,10 @@ pub enum WarningCode {
     OutlyingSamples,
     /// The gyroscope bias comes from the pose means (part of Earth rate unresolved).
     GyroBiasFromPoseMeans,
+    /// The gyroscope's g-sensitivity is significant, and the bias-only model was fitted.
+    GSensitivitySignificant,
+    /// The g-sensitivity was fitted and is not significant.
+    GSensitivityNotSignificant,
     /// A pose fails Baarda's w-test.
     PoseFailsWTest,
     /// The robust adjustment down-weighted a pose.
@@ -342,6 +350,8 @@ impl From<&imu_lsq::Warning> for Warning {
             W::WeightsTooPessimistic { .. } => WarningCode::WeightsTooPessimistic,
             W::OutlyingSamples { .. } => WarningCode::OutlyingSamples,
             W::GyroBiasFromPoseMeans { .. } => WarningCode::GyroBiasFromPoseMeans,
+            W::GSensitivitySignificant { .. } => WarningCode::GSensitivitySignificant,
+            W::GSensitivityNotSignificant { .. } => WarningCode::GSensitivityNotSignificant,
             W::PoseFailsWTest { .. } => WarningCode::PoseFailsWTest,
             W::OutlyingPose { .. } => WarningCode::OutlyingPose,
             _ => WarningCode::Other,
@@ -349,6 +359,12 @@ impl From<&imu_lsq::Warning> for Warning {
         let hint = match w {
             W::TwelveParamFitsBetter { .. } => Some(Hint::with_value(Setting::Model, "12")),
             W::GyroScaleUnobservable { .. } => Some(Hint::with_value(Setting::Model, "bias")),
+            W::GSensitivitySignificant { .. } => {
+                Some(Hint::with_value(Setting::GyroModel, "bias+g"))
+            }
+            W::GSensitivityNotSignificant { .. } => {
+                Some(Hint::with_value(Setting::GyroModel, "bias"))
+            }
             W::GyroBiasFromPoseMeans {
                 vertical_removed: false,
                 ..

@@ -5,8 +5,9 @@
 //! `gyr = R_g^-1 K_g^-1 (gyr_raw - K_ga acc - b_g)`, from `from_*_unit` to `*_unit`; with
 //! our `raw = M true + B` that is `M = K R` (scaled by the units' factors to SI). Writing
 //! splits `M` into `K = diag(|row_i(M)|)` and `R = K^-1 M` (rows of unit length), exactly.
-//! imucal's `K_ga` (the gyroscope's sensitivity to acceleration) has no counterpart here: a
-//! file with a non-zero `K_ga` is refused rather than read wrong.
+//! imucal's `K_ga` (the gyroscope's sensitivity to the calibrated acceleration, raw rate
+//! units per `acc_unit`) is the g-sensitivity `G` here, scaled to the calibration's units per
+//! m/s^2: `G = K_ga c_gyr_in / c_acc_out`.
 //!
 //! ```
 //! use imu_calibrate::imucal::ImucalFerraris;
@@ -116,11 +117,7 @@ impl ImucalFerraris {
                 self.cal_type
             )));
         }
-        if self.K_ga.iter().flatten().any(|v| *v != 0.0) {
-            return Err(CalibrateError::Format(
-                "the file has a non-zero K_ga (the gyroscope's sensitivity to acceleration), which imu-calib's model does not have; it would be dropped, so the file is refused".into(),
-            ));
-        }
+        let acc_out = to_si(&self.acc_unit, SensorKind::Accelerometer)?;
         let mut dev = DeviceCalibration::new();
         dev.comment = self.comment.clone().or(Some("read from imucal".into()));
         for (sensor, k, r, b, from, to) in [
@@ -148,12 +145,15 @@ impl ImucalFerraris {
                 m,
                 b: Vector3::from(*b) * c_in,
             };
-            let sc = SensorCalibration::new(
+            let mut sc = SensorCalibration::new(
                 sensor,
                 ErrorModel::TwelveParam,
                 units_in.calibration_units(sensor),
                 cal,
             )?;
+            if sensor == SensorKind::Gyroscope && self.K_ga.iter().flatten().any(|v| *v != 0.0) {
+                sc = sc.with_g_sensitivity(mat(&self.K_ga) * (c_in / acc_out))?;
+            }
             cal.corrector()?;
             dev.set(sensor, SensorEntry::from_calibration(&sc, units_in));
         }
@@ -164,6 +164,7 @@ impl ImucalFerraris {
     /// the identity (and said so in the comment).
     pub fn from_device(dev: &DeviceCalibration) -> Result<Self, CalibrateError> {
         let mut missing = Vec::new();
+        let mut k_ga = Matrix3::zeros();
         let mut part = |sensor: SensorKind| -> Result<Part, CalibrateError> {
             let si = match sensor {
                 SensorKind::Accelerometer => "m/s^2",
@@ -190,6 +191,10 @@ impl ImucalFerraris {
             };
             let (k, r) = split(&(c.calibration.m / c_in));
             let b = c.calibration.b / c_in;
+            // Written with acc_unit m/s^2.
+            if let Some(g) = c.g_sensitivity {
+                k_ga = g / c_in;
+            }
             Ok((k, r, [b.x, b.y, b.z], from, si.into()))
         };
         let (ka, ra, ba, from_a, to_a) = part(SensorKind::Accelerometer)?;
@@ -212,7 +217,7 @@ impl ImucalFerraris {
             b_a: ba,
             K_g: rows(&kg),
             R_g: rows(&rg),
-            K_ga: [[0.0; 3]; 3],
+            K_ga: rows(&k_ga),
             b_g: bg,
             cal_type: "Ferraris".into(),
             format_version: Some("2.0.0".into()),

@@ -287,7 +287,9 @@ fn strip_directive(text: &str) -> &str {
 /// the gauge of our 9-parameter model, where `R = I` and `T = M` exactly. A 12-parameter
 /// `M` is split as `M = T R` with `T` lower-triangular (positive diagonal) and `R` a
 /// rotation (an LQ factorisation). Biases are not part of the file (OpenVINS estimates them
-/// online from zero); they are written as comments.
+/// online from zero); they are written as comments. `a` in `T_g a` is the true specific
+/// force in the IMU frame, `R^T T_a^-1 (a_m - b_a) = M_a^-1 (a_m - b_a)`, the corrected
+/// accelerometer's reading here: `T_g` is the gyroscope's g-sensitivity `G` as it is.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct OpenVinsImu {
@@ -322,7 +324,7 @@ pub struct OpenVinsImu {
     /// `R_IMUtoACC`.
     #[serde(rename = "R_IMUtoACC")]
     pub r_imu_to_acc: FlowSeq<[[f64; 3]; 3]>,
-    /// `T_g` (g-sensitivity; zero: not estimated).
+    /// `T_g`, the g-sensitivity (zero where not estimated).
     #[serde(rename = "Tg")]
     pub tg: FlowSeq<[[f64; 3]; 3]>,
 }
@@ -392,6 +394,13 @@ impl OpenVinsChain {
         };
         let (ta, ra) = part(SensorKind::Accelerometer)?;
         let (tw, rw) = part(SensorKind::Gyroscope)?;
+        let tg = match device.sensor(SensorKind::Gyroscope) {
+            Some(_) => device
+                .sensor_calibration(SensorKind::Gyroscope)?
+                .g_sensitivity
+                .unwrap_or_else(Matrix3::zeros),
+            None => Matrix3::zeros(),
+        };
         let mut t_i_b = [[0.0; 4]; 4];
         for (i, row) in t_i_b.iter_mut().enumerate() {
             row[i] = 1.0;
@@ -411,7 +420,7 @@ impl OpenVinsChain {
                 r_imu_to_gyro: FlowSeq(rows(&rw)),
                 ta: FlowSeq(rows(&ta)),
                 r_imu_to_acc: FlowSeq(rows(&ra)),
-                tg: FlowSeq([[0.0; 3]; 3]),
+                tg: FlowSeq(rows(&tg)),
             },
         })
     }

@@ -69,16 +69,16 @@ mod settings;
 pub mod still;
 pub mod units;
 
-pub use apply::ReadingCorrector;
+pub use apply::{ReadingCorrector, SpecificForce};
 pub use diagnostics::{ErrorCode, ErrorRecord, Hint, Setting, Warning, WarningCode, hint_of};
 pub use error::CalibrateError;
 pub use noise::NoiseSource;
 pub use pipeline::{Calibrated, Calibrator, calibrate};
 pub use recording::{PoseSpan, ReadSettings, Recording, read_pose_file};
 pub use report::{
-    CalibrationReport, Estimate, ExclusionRecord, FaceRecord, Fit, NamedMatrix, NamedValues,
-    PoseRecord, PoseReliabilityRecord, REPORT_FORMAT_VERSION, SegmentationRecord, Tool,
-    VarianceTestRecord, finding_text,
+    CalibrationReport, Estimate, ExclusionRecord, FaceRecord, Fit, GSensitivityTestRecord,
+    NamedMatrix, NamedValues, PoseRecord, PoseReliabilityRecord, REPORT_FORMAT_VERSION,
+    SegmentationRecord, Tool, VarianceTestRecord, finding_text,
 };
 pub use settings::{
     DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings, inputs_named, methods_named,
@@ -86,11 +86,11 @@ pub use settings::{
 
 // The types of the signatures, so that a user needs no version of these crates of their own.
 pub use imu_io_oars::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};
-pub use imu_lsq::{CalibrationResult, InputKind, Method, TurnNoise};
+pub use imu_lsq::{CalibrationResult, GSensitivityTest, InputKind, Method, TurnNoise};
 pub use imu_model::nalgebra;
 pub use imu_model::{
-    Calibration, ErrorModel, InputUnit, STANDARD_GRAVITY_MPS2, SensorCalibration, SensorKind,
-    StaticPose, Units,
+    Calibration, ErrorModel, G_SENSITIVITY_NAMES, GyroModel, InputUnit, STANDARD_GRAVITY_MPS2,
+    SensorCalibration, SensorKind, StaticPose, Units,
 };
 
 /// Reading and writing logs beyond [`Recording`]: a front end's file operations
@@ -100,8 +100,8 @@ pub mod io {
     #[cfg(feature = "sqlite")]
     pub use imu_io_oars::{Correction, map_rows, read_snapshot, update_rows, write_oars};
     pub use imu_io_oars::{
-        Excluded, IoError, MAX_RATE_HZ, MIN_RATE_HZ, StreamKind, is_sqlite, merged_spans, read_log,
-        read_log_text,
+        Excluded, IoError, MAX_RATE_HZ, MIN_RATE_HZ, Stream, StreamKind, is_sqlite, merged_spans,
+        read_log, read_log_text,
     };
 }
 
@@ -125,13 +125,21 @@ pub use imu_plot as plot;
 /// Simulated recordings for the examples in these docs (not part of the API).
 #[doc(hidden)]
 pub mod doc_support {
-    use imu_model::nalgebra::Vector3;
+    use imu_model::nalgebra::{Matrix3, Vector3};
     use imu_model::{Calibration, ErrorModel};
 
     /// The accelerometer of a simulated phone (the study's 9-parameter truth) in 14
     /// attitudes (the six faces and the eight corners of a cube), 5 s each at 100 Hz with
     /// 2 s turns between them, uniform noise of 0.01 m/s^2.
     pub fn attitudes() -> (Vec<i64>, Vec<[f64; 3]>) {
+        let (t, a, _) = imu(&Matrix3::zeros(), &Vector3::zeros());
+        (t, a)
+    }
+
+    /// The same accelerometer and, at the same times, a gyroscope in rad/s with the bias
+    /// `b`, the g-sensitivity `g` (rad/s per m/s^2) of the true specific force, no rate
+    /// (Earth rate left out) and uniform noise of 1e-3 rad/s.
+    pub fn imu(g: &Matrix3<f64>, b: &Vector3<f64>) -> (Vec<i64>, Vec<[f64; 3]>, Vec<[f64; 3]>) {
         let truth = Calibration::from_params(
             ErrorModel::NineParam,
             &[
@@ -155,14 +163,18 @@ pub mod doc_support {
             [-1.0, 1.0, -1.0],
             [-1.0, -1.0, -1.0],
         ];
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut noise = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 0.02 - 0.01
+        // Uniform on +-0.01 (xorshift), one generator per sensor.
+        let uniform = |mut state: u64| {
+            move || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 0.02 - 0.01
+            }
         };
-        let (mut t, mut v) = (Vec::new(), Vec::new());
+        let mut noise = uniform(0x2545_f491_4f6c_dd1d);
+        let mut gyro_noise = uniform(0x9e37_79b9_7f4a_7c15);
+        let (mut t, mut v, mut w) = (Vec::new(), Vec::new(), Vec::new());
         let mut i = 0i64;
         for (k, f) in faces.iter().enumerate() {
             let d = Vector3::from(*f).normalize();
@@ -176,13 +188,20 @@ pub mod doc_support {
                     (d * (1.0 - u) + next * u + Vector3::new(0.3, 0.2, 0.1) * (u * (1.0 - u)))
                         .normalize()
                 };
-                let l = truth.forward(&(dir * 9.80665));
+                let a = dir * 9.80665;
+                let l = truth.forward(&a);
                 t.push(i * 10_000_000);
                 v.push([l.x + noise(), l.y + noise(), l.z + noise()]);
+                let r = b + g * a;
+                w.push([
+                    r.x + gyro_noise() * 0.1,
+                    r.y + gyro_noise() * 0.1,
+                    r.z + gyro_noise() * 0.1,
+                ]);
                 i += 1;
             }
         }
-        (t, v)
+        (t, v, w)
     }
 }
 

@@ -33,6 +33,8 @@ pub struct CalibrationOptions {
     /// `bias`, `9`, `12` (a string or a number) or `None` (the sensor's default).
     #[serde(deserialize_with = "text_or_number")]
     pub model: Option<String>,
+    /// The gyroscope's still model: `bias` (default) or `bias+g`.
+    pub gyro_model: Option<String>,
     /// Local gravity in m/s^2; `None`: from the log's location fixes, else standard.
     pub gravity: Option<f64>,
     /// Site latitude, degrees.
@@ -77,6 +79,7 @@ impl Default for CalibrationOptions {
             method: "mp".into(),
             input: "md".into(),
             model: None,
+            gyro_model: None,
             gravity: None,
             latitude: None,
             height: None,
@@ -118,6 +121,9 @@ impl CalibrationOptions {
         let mut s = Settings::new(sensor);
         s.select(&self.method, &self.input)?;
         s.error_model = self.model.as_deref().map(str::parse).transpose()?;
+        if let Some(m) = &self.gyro_model {
+            s.gyro_model = m.parse()?;
+        }
         if let Some(g) = self.gravity {
             s.gravity = Gravity::Given(g);
         }

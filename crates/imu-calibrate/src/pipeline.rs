@@ -272,6 +272,7 @@ impl<'a> Calibrator<'a> {
                             Some(k) => {
                                 let mut g = imu_lsq::GyroBiasOptions::default();
                                 g.mp = o;
+                                g.model = s.gyro_model;
                                 imu_lsq::gyro_bias(fit, &setup, k, &g)
                             }
                             None => imu_lsq::mp(fit, &setup, &o),
@@ -353,6 +354,11 @@ pub(crate) fn earth_knowledge(
         })
         .collect();
     let mut k = EarthRateKnowledge::from_accelerometer(latitude, &means);
+    // The specific force of a pose, for the g-sensitivity: within 0.3 % of local gravity
+    // anywhere on Earth, far below what G a can resolve.
+    if let Gravity::Given(g) = s.gravity {
+        k.gravity_mps2 = g;
+    }
     if rec.input_unit(SensorKind::Gyroscope) == InputUnit::Counts {
         k.units_per_radps = s.gyro_scale_guess.abs();
     }

@@ -3,7 +3,7 @@
 
 use imu_lsq::{CalibrationResult, InputKind, MpOptions, RotationOptions, RotationPair, Setup};
 use imu_model::nalgebra::{Matrix3, Vector3};
-use imu_model::{Calibration, ErrorModel, SensorKind};
+use imu_model::{Calibration, ErrorModel, GyroModel, SensorKind};
 
 use crate::{
     CalibrateError, ErrorRecord, GyroBiasSource, Hint, Recording, Setting, Settings, Warning,
@@ -83,7 +83,13 @@ pub(crate) fn run(
         let d = v - mean;
         cov += d * d.transpose();
     }
-    let (bias, bias_cov) = match s.gyro_bias {
+    let (bias, bias_cov, g_sensitivity) = match s.gyro_bias {
+        GyroBiasSource::First if s.gyro_model == GyroModel::BiasG => {
+            return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
+                detail: "the g-sensitivity comes from the still poses' means, and the first segment's mean holds that pose's G a: take the bias from the still poses too".into(),
+                hint: Hint::with_value(Setting::GyroBias, "mp"),
+            }));
+        }
         GyroBiasSource::First => {
             warnings.push(Warning::new(
                 WarningCode::GyroBiasSource,
@@ -91,7 +97,7 @@ pub(crate) fn run(
                     "gyroscope bias from the first static segment ({n} samples; it holds that pose's share of Earth rate)"
                 ),
             ));
-            (mean, cov / ((n - 1) * n) as f64)
+            (mean, cov / ((n - 1) * n) as f64, None)
         }
         GyroBiasSource::Mp => {
             let gyro_poses = imu_io_oars::poses_for(log, segs, SensorKind::Gyroscope);
@@ -99,15 +105,13 @@ pub(crate) fn run(
             setup.input = InputKind::Mean;
             let earth =
                 crate::pipeline::earth_knowledge(s, rec, &gyro_poses).map_err(ErrorRecord::of)?;
-            let r = imu_lsq::gyro_bias(
-                &gyro_poses,
-                &setup,
-                &earth,
-                &imu_lsq::GyroBiasOptions::default(),
-            )
-            .map_err(|e| {
-                let mut rec = ErrorRecord::of(e)
-                    .prefixed("the gyroscope bias from the still poses (bias only, MD)");
+            let mut o = imu_lsq::GyroBiasOptions::default();
+            o.model = s.gyro_model;
+            let r = imu_lsq::gyro_bias(&gyro_poses, &setup, &earth, &o).map_err(|e| {
+                let mut rec = ErrorRecord::of(e).prefixed(&format!(
+                    "the gyroscope bias from the still poses ({}, MD)",
+                    s.gyro_model
+                ));
                 rec.message
                     .push_str("; try the first static segment's mean as the bias");
                 rec.hint = Some(Hint::with_value(Setting::GyroBias, "first"));
@@ -116,14 +120,39 @@ pub(crate) fn run(
             warnings.push(Warning::new(
                 WarningCode::GyroBiasSource,
                 format!(
-                    "gyroscope bias from the {} still poses (bias only, MD)",
-                    r.poses_used
+                    "gyroscope bias from the {} still poses ({}, MD){}",
+                    r.poses_used,
+                    s.gyro_model,
+                    if r.g_sensitivity.is_some() {
+                        "; during each turn the bias is B + G a(t), with a(t) the calibrated accelerometer"
+                    } else {
+                        ""
+                    }
                 ),
             ));
             warnings.extend(r.warnings.iter().map(Warning::from));
             let cov = Matrix3::from_fn(|i, j| r.covariance[(i, j)]);
-            (r.calibration.b, cov)
+            let g = r
+                .g_sensitivity
+                .map(|g| (g, r.covariance.view((3, 3), (9, 9)).into_owned()));
+            (r.calibration.b, cov, g)
         }
+    };
+    // With a g-sensitivity, each turn's readings lose G a(t) before they are integrated.
+    let force = match &g_sensitivity {
+        Some(_) => {
+            let a = log
+                .stream_for(SensorKind::Accelerometer)
+                .ok_or_else(|| invalid("the log has no accelerometer stream".into()))?;
+            Some(
+                crate::SpecificForce::new(
+                    a.timestamps_ns.clone(),
+                    a.samples.iter().map(|v| c.correct(v)).collect(),
+                )
+                .map_err(ErrorRecord::of)?,
+            )
+        }
+        None => None,
     };
     // A motion that crosses a stretch excluded for the gyroscope (screen off, a pause, or a
     // gap, burst or rate drop of the gyroscope's own stream) would integrate bad samples, or
@@ -151,14 +180,23 @@ pub(crate) fn run(
             continue;
         }
         let r = gyro.range(t0, t1);
+        let timestamps_ns = gyro.timestamps_ns[r.clone()].to_vec();
+        let samples = match (&force, &g_sensitivity) {
+            (Some(f), Some((g, _))) => gyro.samples[r]
+                .iter()
+                .zip(&timestamps_ns)
+                .map(|(l, t)| l - g * f.at(*t))
+                .collect(),
+            _ => gyro.samples[r].to_vec(),
+        };
         pairs.push(RotationPair {
             before: d[0],
             after: d[1],
-            timestamps_ns: gyro.timestamps_ns[r.clone()].to_vec(),
-            samples: gyro.samples[r].to_vec(),
+            timestamps_ns,
+            samples,
         });
     }
-    imu_lsq::gyro_rotations(
+    let r = imu_lsq::gyro_rotations(
         &pairs,
         model,
         bias,
@@ -166,5 +204,9 @@ pub(crate) fn run(
         Matrix3::identity() * s.gyro_scale_guess,
         &RotationOptions::default(),
     )
-    .map_err(ErrorRecord::of)
+    .map_err(ErrorRecord::of)?;
+    match g_sensitivity {
+        Some((g, cov)) => r.with_g_sensitivity(g, &cov).map_err(ErrorRecord::of),
+        None => Ok(r),
+    }
 }

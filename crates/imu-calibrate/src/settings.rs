@@ -2,7 +2,7 @@
 //! report (and are written into it).
 
 use imu_lsq::{InputKind, Method, Robust};
-use imu_model::{ErrorModel, SensorKind};
+use imu_model::{ErrorModel, GyroModel, SensorKind};
 use imu_wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
 use serde::{Deserialize, Serialize};
 
@@ -221,6 +221,11 @@ pub struct Settings {
     pub gyro_scale_guess: f64,
     /// The rotation method: where the gyroscope bias comes from.
     pub gyro_bias: GyroBiasSource,
+    /// The gyroscope's still model: the bias alone, or with its g-sensitivity `G`
+    /// (`l = M w + G a + B`). Either way the report carries the F-test of `G` where five or
+    /// more poses allow it.
+    #[serde(default)]
+    pub gyro_model: GyroModel,
     /// Threads for the fits and within one MP fit (default: the available cores). The
     /// results do not depend on it; not written into the report.
     #[serde(skip)]
@@ -255,6 +260,7 @@ impl Settings {
             denoise: DenoiseSettings::default(),
             gyro_scale_guess: 1.0,
             gyro_bias: GyroBiasSource::Mp,
+            gyro_model: GyroModel::Bias,
             threads: None,
         }
     }

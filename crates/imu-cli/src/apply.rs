@@ -4,12 +4,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use imu_calibrate::ReadingCorrector;
 use imu_calibrate::SensorKind;
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::io::{Correction, StreamKind, write_oars};
 use imu_calibrate::nalgebra::Vector3;
 use imu_calibrate::{Log, ReadOptions};
+use imu_calibrate::{ReadingCorrector, SpecificForce};
 
 use crate::errln;
 use crate::input::{FormatArg, LogArgs};
@@ -158,6 +158,32 @@ pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
     DeviceCalibration::from_any_json(&text).with_context(|| format!("{}", path.display()))
 }
 
+/// The specific force over the log for a gyroscope calibration with a g-sensitivity; the
+/// gyroscope's readings must lie within a second of the accelerometer's.
+fn specific_force(
+    dev: &DeviceCalibration,
+    log: &Log,
+    gyro: &imu_calibrate::io::Stream,
+    args: &ApplyArgs,
+) -> Result<SpecificForce> {
+    let f = dev
+        .specific_force(log, args.read.unit(SensorKind::Accelerometer, log))
+        .with_context(|| format!("{}", args.calibration.display()))?;
+    const MAX_GAP_NS: i64 = 1_000_000_000;
+    if let Some(t) = gyro
+        .timestamps_ns
+        .iter()
+        .find(|t| f.gap_ns(**t) > MAX_GAP_NS)
+    {
+        bail!(
+            "{}: the gyroscope reading at {t} ns is {:.1} s from the nearest accelerometer reading, and its calibration's g-sensitivity needs the specific force of that moment",
+            args.log.display(),
+            f.gap_ns(*t) as f64 * 1e-9
+        );
+    }
+    Ok(f)
+}
+
 /// Runs `apply`.
 pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
     if crate::output::is_stdout(&args.calibration) && crate::output::is_stdout(&args.log) {
@@ -187,28 +213,35 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
     // The corrector of each sensor for the log's unit (refused where it is not the
     // calibration's) and the stream to correct; a sensor the log lacks is an error when
     // asked for, else skipped with a note.
-    let targets = |log: &Log| -> Result<Vec<(ReadingCorrector, StreamKind)>> {
-        let mut out = Vec::new();
-        for sensor in &sensors {
-            let Some(stream) = log.stream_for(*sensor) else {
-                if args.sensor.is_some() || sensors.len() == 1 {
-                    bail!(
-                        "{}: the log has no {sensor} stream to correct",
-                        args.log.display(),
-                    );
-                }
-                if !quiet {
-                    errln!("note: the log has no {sensor} stream; its calibration is not used");
-                }
-                continue;
-            };
-            let c = dev
-                .corrector(*sensor, Some(args.read.unit(*sensor, log)))
-                .with_context(|| format!("{}", args.calibration.display()))?;
-            out.push((c, stream.kind));
-        }
-        Ok(out)
-    };
+    // A gyroscope calibration with a g-sensitivity takes each reading's specific force from
+    // the log's accelerometer (corrected by the file's accelerometer calibration).
+    let targets =
+        |log: &Log| -> Result<Vec<(ReadingCorrector, StreamKind, Option<SpecificForce>)>> {
+            let mut out = Vec::new();
+            for sensor in &sensors {
+                let Some(stream) = log.stream_for(*sensor) else {
+                    if args.sensor.is_some() || sensors.len() == 1 {
+                        bail!(
+                            "{}: the log has no {sensor} stream to correct",
+                            args.log.display(),
+                        );
+                    }
+                    if !quiet {
+                        errln!("note: the log has no {sensor} stream; its calibration is not used");
+                    }
+                    continue;
+                };
+                let c = dev
+                    .corrector(*sensor, Some(args.read.unit(*sensor, log)))
+                    .with_context(|| format!("{}", args.calibration.display()))?;
+                let force = match c.g_sensitivity() {
+                    Some(_) => Some(specific_force(&dev, log, stream, args)?),
+                    None => None,
+                };
+                out.push((c, stream.kind, force));
+            }
+            Ok(out)
+        };
     let mut done: Vec<(ReadingCorrector, usize)> = Vec::new();
     if copies_snapshot(&args.read, &args.log, &args.out)? {
         // Every reading of the stream's table is corrected, those the reader drops as
@@ -218,9 +251,12 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
             let mut log = imu_calibrate::io::read_snapshot(&args.log, tmp, &ReadOptions::default())
                 .with_context(|| format!("reading {}", args.log.display()))?;
             args.read.convert_and_check(&args.log, &mut log)?;
-            for (c, kind) in targets(&log)? {
-                let (n, l) = imu_calibrate::io::map_rows(tmp, kind, |v| c.correct(&v))
-                    .with_context(|| format!("writing {}", args.out.display()))?;
+            for (c, kind, force) in targets(&log)? {
+                let (n, l) = imu_calibrate::io::map_rows(tmp, kind, |t, v| match &force {
+                    None => Some(c.correct(&v)),
+                    Some(f) => t.map(|t| c.correct_with_specific_force(&v, &f.at(t))),
+                })
+                .with_context(|| format!("writing {}", args.out.display()))?;
                 left += l;
                 done.push((c, n));
             }
@@ -238,13 +274,21 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
         }
         write_updated_log(&mut guard, &args.read, &args.log, &args.out, quiet, |log| {
             let mut updates = Vec::new();
-            for (c, kind) in targets(log)? {
+            for (c, kind, force) in targets(log)? {
                 let stream = &log.streams[&kind];
-                let corrected = stream
-                    .samples
-                    .iter()
-                    .map(|s| c.correct_converted(s))
-                    .collect();
+                let corrected = match &force {
+                    None => stream
+                        .samples
+                        .iter()
+                        .map(|s| c.correct_converted(s))
+                        .collect(),
+                    Some(f) => stream
+                        .samples
+                        .iter()
+                        .zip(&stream.timestamps_ns)
+                        .map(|(s, t)| c.correct_converted_with_specific_force(s, &f.at(*t)))
+                        .collect(),
+                };
                 done.push((c, stream.len()));
                 updates.push((stream.kind, corrected));
             }

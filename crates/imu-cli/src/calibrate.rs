@@ -199,6 +199,11 @@ pub struct CalibrateArgs {
     /// Error model (default: 9 for accel, bias for gyro).
     #[arg(help_heading = "Fit", long, value_enum)]
     pub model: Option<ModelArg>,
+    /// The gyroscope's still model: `bias`, or `bias+g`, the bias and its g-sensitivity G
+    /// (raw = w + G a + B, nine more unknowns, from the pose means). Either way the report
+    /// gives the F-test of G where five or more poses allow it.
+    #[arg(help_heading = "Fit", long, default_value = "bias", value_parser = ["bias", "bias+g"])]
+    pub gyro_model: String,
     /// A log of check poses to judge the calibration on (RMSE on check data).
     #[arg(help_heading = "Output", long)]
     pub check: Option<PathBuf>,
@@ -318,6 +323,7 @@ impl CalibrateArgs {
         // The flags' names are the library's: one vocabulary.
         s.select(&value_name(self.method), &value_name(self.input))?;
         s.error_model = self.model.map(ModelArg::model);
+        s.gyro_model = self.gyro_model.parse()?;
         s.gravity = match self.gravity.as_str() {
             "auto" => Gravity::Auto,
             g => Gravity::Given(g.parse().with_context(|| {

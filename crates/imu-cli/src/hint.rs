@@ -22,6 +22,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::CalibrationFile => ("--out", "FILE"),
         Setting::UpdateRate => ("--update-rate", "HZ"),
         Setting::KalibrNoise => ("--noise-from", "imu.yaml"),
+        Setting::GyroModel => ("--gyro-model", "MODEL"),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }

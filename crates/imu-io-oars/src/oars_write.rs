@@ -190,7 +190,8 @@ pub fn update_rows(path: impl AsRef<Path>, updates: &[Correction<'_>]) -> Result
 }
 
 /// Replaces every row of a stream's table whose three values are finite numbers by `f` of
-/// them, in one transaction, and returns how many rows were replaced and how many were left
+/// its timestamp (`None` where it is not an integer) and them (`f` returning `None` leaves
+/// the row as it was), in one transaction, and returns how many rows were replaced and how many were left
 /// as they were. Rows the reader drops
 /// as duplicates or out of order are readings too, and are corrected with the rest; rows
 /// with a NaN, NULL or non-numeric value are left as they were. Only for a copy the caller
@@ -206,13 +207,13 @@ pub fn update_rows(path: impl AsRef<Path>, updates: &[Correction<'_>]) -> Result
 ///     vec![0, 0, 10], vec![Vector3::new(1.0, 2.0, 3.0), Vector3::new(1.0, 2.0, 3.0),
 ///     Vector3::new(f64::NAN, 0.0, 0.0)]));
 /// write_oars(&p, &log)?;
-/// assert_eq!(map_rows(&p, StreamKind::Accelerometer, |v| v * 2.0)?, (2, 1));
+/// assert_eq!(map_rows(&p, StreamKind::Accelerometer, |_t, v| Some(v * 2.0))?, (2, 1));
 /// # Ok::<(), imu_io_oars::IoError>(())
 /// ```
 pub fn map_rows(
     path: impl AsRef<Path>,
     stream: StreamKind,
-    f: impl Fn(Vector3<f64>) -> Vector3<f64>,
+    f: impl Fn(Option<i64>, Vector3<f64>) -> Option<Vector3<f64>>,
 ) -> Result<(usize, usize), IoError> {
     let dst = path.as_ref();
     let table = stream.table();
@@ -228,7 +229,7 @@ pub fn map_rows(
     {
         let mut read = tx
             .prepare(&format!(
-                "SELECT rowid, x, y, z FROM {} WHERE typeof(x) IN ('real', 'integer') AND typeof(y) IN ('real', 'integer') AND typeof(z) IN ('real', 'integer')",
+                "SELECT rowid, x, y, z, timestamp_ns FROM {} WHERE typeof(x) IN ('real', 'integer') AND typeof(y) IN ('real', 'integer') AND typeof(z) IN ('real', 'integer')",
                 quote(table)
             ))
             .map_err(|e| IoError::sqlite(dst, e))?;
@@ -246,7 +247,13 @@ pub fn map_rows(
             if !v.iter().all(|x| x.abs() <= imu_model::MAX_ABS_READING) {
                 continue;
             }
-            let w = f(v);
+            let t = match r.get_ref(4).map_err(|e| IoError::sqlite(dst, e))? {
+                rusqlite::types::ValueRef::Integer(t) => Some(t),
+                _ => None,
+            };
+            let Some(w) = f(t, v) else {
+                continue;
+            };
             write
                 .execute((w.x, w.y, w.z, id))
                 .map_err(|e| IoError::sqlite(dst, e))?;

@@ -104,6 +104,7 @@ fn keyword(s: Setting) -> Option<&'static str> {
         Setting::Sensor => "sensor",
         Setting::Method => "method",
         Setting::UpdateRate => "update_rate",
+        Setting::GyroModel => "gyro_model",
         _ => return None,
     })
 }
@@ -329,19 +330,25 @@ fn read_log<'py>(
 
 /// Corrects readings `(n, 3)` with a device calibration (JSON text, any version, or imucal's).
 #[pyfunction]
-#[pyo3(signature = (calibration_json, values, sensor="accel"))]
+#[pyo3(signature = (calibration_json, values, sensor="accel", specific_force=None))]
 fn apply<'py>(
     py: Python<'py>,
     calibration_json: &str,
     values: PyReadonlyArray2<'py, f64>,
     sensor: &str,
+    specific_force: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows = rows(&values, "values")?;
+    let force = specific_force
+        .as_ref()
+        .map(|f| self::rows(f, "specific_force"))
+        .transpose()?;
     let out = py
         .detach(|| -> Result<Vec<f64>, CalibrateError> {
             let dev = DeviceCalibration::from_any_json(calibration_json)?;
             let c = dev.corrector(sensor_of(sensor)?, None)?;
-            Ok(c.correct_rows(rows).into_flattened())
+            Ok(c.correct_rows_with_specific_force(rows, force)?
+                .into_flattened())
         })
         .map_err(py_err)?;
     let n = rows.len();
@@ -373,7 +380,7 @@ fn device_file(
     .map_err(py_err)
 }
 
-/// Reads any version of a calibration file (or imucal's JSON); returns format 2 JSON.
+/// Reads any version of a calibration file (or imucal's JSON); returns format 3 JSON.
 #[pyfunction]
 fn normalize_calibration(text: &str) -> PyResult<String> {
     Ok(DeviceCalibration::from_any_json(text)

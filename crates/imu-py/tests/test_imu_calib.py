@@ -79,6 +79,30 @@ def test_arrays_in_declared_units_recover_a_simulated_truth():
     assert np.abs(np.linalg.norm(corrected, axis=1) - G).mean() < 0.02
 
 
+def test_gyro_g_sensitivity_is_fitted_and_applied_with_the_specific_force():
+    """A gyroscope with a known g-sensitivity: ``gyro_model="bias+g"`` finds G within its
+    stds, and ``apply`` with the accelerometer's readings as the specific force brings the
+    still poses to zero rate; without them it refuses rather than leave G a in."""
+    t, raw = phone(np.concatenate([FACES, CORNERS]), m=np.eye(3), b=np.zeros(3))
+    g_true = np.array([[1.2e-4, -3e-5, 5e-5], [2e-5, -9e-5, 4e-5], [-6e-5, 8e-5, 1.5e-4]])
+    b_true = np.array([3e-3, -2e-3, 1e-3])
+    rng = np.random.default_rng(11)
+    gyro = b_true + raw @ g_true.T + rng.normal(0, 1e-3, raw.shape)
+    r = imu_calib.calibrate(t, raw, t, gyro, sensor="gyro", gyro_model="bias+g")
+    e = r["fits"][0]
+    assert e["g_test"]["significant"], e["g_test"]
+    names = [f"g{a}{b}" for a in "xyz" for b in "xyz"]
+    for name, v in zip(["bx", "by", "bz", *names], [*b_true, *g_true.ravel()]):
+        assert abs(e["parameters"][name] - v) < 4.5 * e["std"][name], name
+    dev = imu_calib.device_file(r)
+    assert dev["format_version"] == 3 and "gzz" in dev["gyroscope"]["parameters"]
+    still = slice(100, 400)
+    w = imu_calib.apply(dev, gyro[still], sensor="gyro", specific_force=raw[still])
+    assert np.abs(w.mean(axis=0)).max() < 1.5e-4
+    with pytest.raises(imu_calib.BadInputError, match="specific force"):
+        imu_calib.apply(dev, gyro[still], sensor="gyro")
+
+
 def test_c_contiguous_float64_is_read_in_place_and_both_sensors():
     """A C-contiguous float64 array reaches the native layer as it lies: calibrating makes no
     copy of it. numpy's data allocations are traced by tracemalloc (the Rust side's are
@@ -358,7 +382,7 @@ def test_read_log_and_calibration_files(fixtures, tmp_path):
     assert "3 rows with NaN/inf/NULL values dropped" in said and "2 rows repeating a timestamp dropped" in said, said
     assert [tuple(f) for f in log["location"]] == [tuple(f) for f in fixes]
     old = imu_calib.read_calibration(fixtures / "calibration/v1-accel.json")
-    assert old["format_version"] == 2 and old["accelerometer"]["model"] == "9"
+    assert old["format_version"] == 3 and old["accelerometer"]["model"] == "9"
     imu_calib.write_calibration(old, tmp_path / "dev.json")
     with pytest.raises(FileExistsError):
         imu_calib.write_calibration(old, tmp_path / "dev.json")

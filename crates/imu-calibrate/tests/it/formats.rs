@@ -36,16 +36,24 @@ fn si(unit: &str) -> f64 {
     }
 }
 
-/// The readings of a case corrected through our device file, in SI.
+/// The readings of a case (in the file's raw unit) corrected through our device file as
+/// `apply` corrects them, in SI; the gyroscope's with the corrected accelerometer's
+/// readings of the same moments as their specific force.
 fn ours(
     dev: &DeviceCalibration,
     sensor: SensorKind,
     raw: &[Vector3<f64>],
-    from: &str,
+    specific_force: Option<&[Vector3<f64>]>,
 ) -> Vec<Vector3<f64>> {
-    let c = dev.sensor_calibration(sensor).unwrap();
-    let corr = c.calibration.corrector().unwrap();
-    raw.iter().map(|r| corr.correct(&(r * si(from)))).collect()
+    let c = dev.corrector(sensor, None).unwrap();
+    match specific_force {
+        None => raw.iter().map(|r| c.correct(r)).collect(),
+        Some(f) => raw
+            .iter()
+            .zip(f)
+            .map(|(r, a)| c.correct_with_specific_force(r, a))
+            .collect(),
+    }
 }
 
 fn close(a: &[Vector3<f64>], b: &[Vector3<f64>], rel: f64, what: &str) {
@@ -75,12 +83,12 @@ fn imucal_files_correct_readings_as_imucal_does() {
             .iter()
             .map(|v| v * g)
             .collect();
-        let got_acc = ours(&dev, SensorKind::Accelerometer, &acc, &info.from_acc_unit);
-        let got_gyr = ours(&dev, SensorKind::Gyroscope, &gyr, &info.from_gyr_unit);
+        let got_acc = ours(&dev, SensorKind::Accelerometer, &acc, None);
+        let got_gyr = ours(&dev, SensorKind::Gyroscope, &gyr, Some(&got_acc));
         close(&got_acc, &want_acc, 1e-12, file);
         close(&got_gyr, &want_gyr, 1e-12, file);
         // Written back, the file corrects them the same way, by imucal's own formula
-        // R^-1 K^-1 (raw - b) (K_ga = 0), and reads back as the same calibration.
+        // R^-1 K^-1 (raw - b), and reads back as the same calibration (K_ga too).
         let written = ImucalFerraris::from_device(&dev).unwrap();
         let m = |r: &[[f64; 3]; 3]| Matrix3::from_fn(|i, j| r[i][j]);
         let k = m(&written.K_a);
@@ -109,25 +117,40 @@ fn imucal_files_correct_readings_as_imucal_does() {
             .to_device()
             .unwrap();
         close(
-            &ours(&again, SensorKind::Gyroscope, &gyr, &info.from_gyr_unit),
+            &ours(&again, SensorKind::Gyroscope, &gyr, Some(&got_acc)),
             &want_gyr,
             1e-12,
             "round trip",
         );
+        for (a, b) in written
+            .K_ga
+            .iter()
+            .flatten()
+            .zip(info.K_ga.iter().flatten())
+        {
+            assert!(
+                (a - b).abs() <= 1e-15 * b.abs().max(1e-300),
+                "K_ga {a} vs {b}"
+            );
+        }
     }
+    // The set holds a file with imucal's g-sensitivity, which the gyroscope's correction
+    // must not drop.
+    assert!(cases["cases"].as_array().unwrap().iter().any(|c| {
+        let f = c["file"].as_str().unwrap();
+        let text = std::fs::read_to_string(fixture(&format!("imucal/{f}"))).unwrap();
+        let info = ImucalFerraris::from_json(&text).unwrap();
+        info.K_ga.iter().flatten().any(|v| v.abs() > 1e-3)
+    }));
 }
 
-#[test]
-fn imucal_acceleration_sensitivity_is_refused_not_dropped() {
-    let text = std::fs::read_to_string(fixture("imucal/ferraris_counts.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["K_ga"][0][1] = 0.01.into();
-    let info = ImucalFerraris::from_json(&v.to_string()).unwrap();
-    let err = info.to_device().unwrap_err().to_string();
-    assert!(err.contains("K_ga"), "{err}");
+/// The gyroscope's g-sensitivity of [`device`], rad/s per m/s^2.
+fn g_sensitivity() -> Matrix3<f64> {
+    Matrix3::new(1e-4, -2e-5, 3e-5, 4e-5, -1.5e-4, 2e-5, -3e-5, 6e-5, 2e-4)
 }
 
-/// A 12-parameter accelerometer and a 9-parameter gyroscope, both in SI.
+/// A 12-parameter accelerometer and a 9-parameter gyroscope with a g-sensitivity, both in
+/// SI.
 fn device() -> DeviceCalibration {
     let acc = Calibration::from_params(
         ErrorModel::TwelveParam,
@@ -146,10 +169,20 @@ fn device() -> DeviceCalibration {
         (SensorKind::Accelerometer, ErrorModel::TwelveParam, acc),
         (SensorKind::Gyroscope, ErrorModel::NineParam, gyr),
     ] {
-        let sc = SensorCalibration::new(s, m, Units::si(s), c).unwrap();
+        let mut sc = SensorCalibration::new(s, m, Units::si(s), c).unwrap();
+        if s == SensorKind::Gyroscope {
+            sc = sc.with_g_sensitivity(g_sensitivity()).unwrap();
+        }
         dev.set(s, SensorEntry::from_calibration(&sc, InputUnit::si(s)));
     }
     dev
+}
+
+fn accel_bias(dev: &DeviceCalibration) -> Vector3<f64> {
+    dev.sensor_calibration(SensorKind::Accelerometer)
+        .unwrap()
+        .calibration
+        .b
 }
 
 #[test]
@@ -190,7 +223,7 @@ fn openvins_chain_corrects_readings_as_openvins_does() {
     // OpenVINS's loader: D = T^-1, R_XtoIMU = R_IMUtoX^T, and a = R_ACCtoIMU D_a (a_m - b_a),
     // w = R_GYROtoIMU D_w (w_m - T_g a - b_g).
     let (ta, ra, tw, rw) = (mat("Ta"), mat("R_IMUtoACC"), mat("Tw"), mat("R_IMUtoGYRO"));
-    assert!(mat("Tg").norm() == 0.0);
+    assert!(mat("Tg") == g_sensitivity());
     for t in [ta, tw] {
         assert!(
             t.upper_triangle() == Matrix3::from_diagonal(&t.diagonal()),
@@ -206,16 +239,24 @@ fn openvins_chain_corrects_readings_as_openvins_does() {
         Vector3::new(9.9, 0.1, -0.4),
         Vector3::new(-2.0, 3.0, 8.9),
     ];
+    // The gyroscope's readings with the specific force of the accelerometer's reading of
+    // the same moment.
+    let accel = dev.corrector(SensorKind::Accelerometer, None).unwrap();
+    let gyro = dev.corrector(SensorKind::Gyroscope, None).unwrap();
     for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
         let c = dev.sensor_calibration(sensor).unwrap().calibration;
-        let (t, r) = if sensor == SensorKind::Accelerometer {
-            (ta, ra)
+        let (t, r, tg) = if sensor == SensorKind::Accelerometer {
+            (ta, ra, Matrix3::zeros())
         } else {
-            (tw, rw)
+            (tw, rw, mat("Tg"))
         };
-        for l in &readings {
-            let theirs = r.transpose() * t.try_inverse().unwrap() * (l - c.b);
-            let ours = c.correct(l).unwrap();
+        for (l, a_m) in readings.iter().zip(readings.iter().rev()) {
+            let a = ra.transpose() * ta.try_inverse().unwrap() * (a_m - accel_bias(&dev));
+            let theirs = r.transpose() * t.try_inverse().unwrap() * (l - tg * a - c.b);
+            let ours = match sensor {
+                SensorKind::Accelerometer => accel.correct(l),
+                _ => gyro.correct_with_specific_force(l, &accel.correct(a_m)),
+            };
             assert!(
                 (theirs - ours).norm() < 1e-12 * ours.norm(),
                 "{sensor}: {theirs} vs {ours}"
@@ -360,9 +401,11 @@ fn reports_and_device_files_round_trip_through_json() {
     let again = DeviceCalibration::from_json(&dev.to_json()).unwrap();
     assert_eq!(again, dev);
     // A newer version than this build reads is refused with what to do.
-    let newer = dev
-        .to_json()
-        .replace("\"format_version\": 2", "\"format_version\": 3");
+    let v = imu_calibrate::device::DEVICE_FORMAT_VERSION;
+    let newer = dev.to_json().replace(
+        &format!("\"format_version\": {v}"),
+        &format!("\"format_version\": {}", v + 1),
+    );
     let err = DeviceCalibration::from_json(&newer)
         .unwrap_err()
         .to_string();

@@ -89,7 +89,7 @@ fn check(what: &str, v: &serde_json::Value, doc: &[(String, Vec<String>)], optio
 }
 
 /// The keys of a fit that only a fit that ran has.
-const ESTIMATE_KEYS: [&str; 19] = [
+const ESTIMATE_KEYS: [&str; 20] = [
     "parameters",
     "std",
     "covariance",
@@ -104,6 +104,7 @@ const ESTIMATE_KEYS: [&str; 19] = [
     "rmse_fit",
     "rmse_check",
     "variance_test",
+    "g_test",
     "robust",
     "faces",
     "reliability",

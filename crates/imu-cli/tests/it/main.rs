@@ -4,6 +4,7 @@ mod cli;
 mod common;
 mod files;
 mod follow;
+mod g_sensitivity;
 mod hostile;
 mod json_schema;
 mod poses;

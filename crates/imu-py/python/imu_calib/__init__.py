@@ -81,7 +81,7 @@ def _matrices(report: Dict[str, Any]) -> Dict[str, Any]:
 
 # The settings both calibrate functions take, by their keyword names.
 _SETTINGS = (
-    "sensor", "method", "input", "model", "gravity", "latitude", "height", "accel_units",
+    "sensor", "method", "input", "model", "gyro_model", "gravity", "latitude", "height", "accel_units",
     "gyro_units", "sample_noise", "robust", "wavelet", "threads", "poses",
 )
 
@@ -127,6 +127,7 @@ def calibrate(
     method: str = "mp",
     input: str = "md",
     model: Union[None, str, int] = None,
+    gyro_model: Optional[str] = None,
     gravity: Optional[float] = None,
     latitude: Optional[float] = None,
     height: Optional[float] = None,
@@ -142,7 +143,8 @@ def calibrate(
     accelerometer, or of the gyroscope with ``sensor="gyro"`` (then ``gyro_t``/``gyro`` are
     not needed); with both sensors give the gyroscope as ``gyro_t``/``gyro``. ``poses``
     gives the still poses instead of the detector: ``(label, start_s, end_s)`` on ``t``'s
-    clock (labels such as ``"x_p"`` name the six faces). Returns the full report
+    clock (labels such as ``"x_p"`` name the six faces). ``gyro_model="bias+g"`` fits the
+    gyroscope's g-sensitivity ``G`` with its bias (``raw = w + G a + B``). Returns the full report
     (``docs/json.md``) as dicts, with numpy matrices."""
     opts = _options(locals())
     gt = _times(gyro_t, "gyro_t") if gyro_t is not None else None
@@ -158,6 +160,7 @@ def calibrate_log(
     method: str = "mp",
     input: str = "md",
     model: Union[None, str, int] = None,
+    gyro_model: Optional[str] = None,
     format: str = "auto",
     columns: Optional[str] = None,
     rate: Optional[float] = None,
@@ -197,7 +200,7 @@ def _report_json(report: Dict[str, Any]) -> str:
 
 
 def device_file(report: Dict[str, Any], noise_from: Optional[PathLike] = None) -> Dict[str, Any]:
-    """The device calibration file (format 2) of a report's preferred fit; with
+    """The device calibration file (format 3) of a report's preferred fit; with
     ``noise_from`` (a Kalibr ``imu.yaml``, or a still log read in the report's units) the
     sensor's noise figures too, as ``imu-calib calibrate --noise-from F --out FILE`` writes
     them."""
@@ -206,7 +209,7 @@ def device_file(report: Dict[str, Any], noise_from: Optional[PathLike] = None) -
 
 
 def read_calibration(path: PathLike) -> Dict[str, Any]:
-    """Reads a calibration file of any version (or imucal's JSON), as format 2."""
+    """Reads a calibration file of any version (or imucal's JSON), as format 3."""
     with open(path, encoding="utf-8") as f:
         return json.loads(_native.normalize_calibration(f.read()))
 
@@ -218,15 +221,25 @@ def write_calibration(calibration: Dict[str, Any], path: PathLike) -> None:
         f.write(text)
 
 
-def apply(calibration: Union[Dict[str, Any], PathLike], values: Any, sensor: str = "accel") -> np.ndarray:
+def apply(
+    calibration: Union[Dict[str, Any], PathLike],
+    values: Any,
+    sensor: str = "accel",
+    specific_force: Any = None,
+) -> np.ndarray:
     """Corrects readings ``(n, 3)`` (in the calibration's ``units_in``) with a device
-    calibration (a dict, or a file path); returns the corrected ``(n, 3)`` in SI."""
+    calibration (a dict, or a file path); returns the corrected ``(n, 3)`` in SI.
+
+    A gyroscope calibration with a g-sensitivity (parameters ``gxx .. gzz``) corrects
+    ``M^-1 (raw - B - G a)``: give ``specific_force``, the accelerometer's corrected readings
+    (m/s^2, ``(n, 3)``) at the same moments."""
     if isinstance(calibration, dict):
         text = json.dumps(calibration)
     else:
         with open(calibration, encoding="utf-8") as f:
             text = f.read()
-    return _native.apply(text, _xyz(values, "values"), sensor)
+    force = None if specific_force is None else _xyz(specific_force, "specific_force")
+    return _native.apply(text, _xyz(values, "values"), sensor, force)
 
 
 def denoise(

@@ -45,7 +45,12 @@ def read_log(
     List[Tuple[int, float, float, Optional[float]]],
     str,
 ]: ...
-def apply(calibration_json: str, values: npt.NDArray[np.float64], sensor: str = "accel") -> npt.NDArray[np.float64]: ...
+def apply(
+    calibration_json: str,
+    values: npt.NDArray[np.float64],
+    sensor: str = "accel",
+    specific_force: Optional[npt.NDArray[np.float64]] = None,
+) -> npt.NDArray[np.float64]: ...
 def device_file(report_json: str, noise_from: Optional[str] = None) -> str: ...
 def export(
     calibration_json: str,

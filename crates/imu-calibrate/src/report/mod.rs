@@ -1,16 +1,19 @@
 //! The calibration report: everything a run found, serialisable (the CLI's `--json` is this
 //! report), and readable back.
 
-use std::collections::BTreeMap;
-
 use imu_io_oars::Finding;
 use imu_lsq::{CalibrationResult, InputKind, Method};
 use imu_model::{ErrorModel, InputUnit, SensorCalibration, SensorKind, Units};
-use serde::de::{MapAccess, Visitor};
-use serde::ser::SerializeMap;
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde::{Deserialize, Serialize};
 
 use crate::{CalibrateError, ErrorRecord, Recording, Settings, Warning};
+
+mod records;
+
+pub use records::{
+    FaceRecord, GSensitivityTestRecord, NamedMatrix, NamedValues, PoseReliabilityRecord, Tool,
+    VarianceTestRecord,
+};
 
 /// The version of the report's layout. 3: warnings and errors are `{code, message, hint}`
 /// objects, faces `{face, pose}` and findings `{kind, ..., message}` records (2 held their messages; it reads
@@ -18,153 +21,12 @@ use crate::{CalibrateError, ErrorRecord, Recording, Settings, Warning};
 /// objects.
 pub const REPORT_FORMAT_VERSION: u32 = 3;
 
-/// The program that wrote a file.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct Tool {
-    /// `imu-calib`.
-    pub name: String,
-    /// The version of the `imu-calibrate` crate.
-    pub version: String,
-}
-
-impl Tool {
-    /// This build.
-    pub fn this() -> Self {
-        Self {
-            name: "imu-calib".into(),
-            version: env!("CARGO_PKG_VERSION").into(),
-        }
-    }
-}
-
-/// Values by parameter name, in the model's order (`bx by bz sx sy sz myx ...`); a JSON
-/// object.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct NamedValues(pub Vec<(String, f64)>);
-
-impl NamedValues {
-    /// The value of a name.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.0.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
-    }
-
-    /// The values in order.
-    pub fn values(&self) -> Vec<f64> {
-        self.0.iter().map(|(_, v)| *v).collect()
-    }
-
-    /// The names and values as a map.
-    pub fn to_map(&self) -> BTreeMap<String, f64> {
-        self.0.iter().cloned().collect()
-    }
-
-    pub(crate) fn new(names: &[&str], values: &[f64]) -> Self {
-        Self(
-            names
-                .iter()
-                .zip(values)
-                .map(|(n, v)| (n.to_string(), *v))
-                .collect(),
-        )
-    }
-}
-
-impl Serialize for NamedValues {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            m.serialize_entry(k, v)?;
-        }
-        m.end()
-    }
-}
-
-impl<'de> Deserialize<'de> for NamedValues {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = NamedValues;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("an object of parameter names and numbers")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<NamedValues, A::Error> {
-                let mut out = Vec::new();
-                while let Some((k, v)) = map.next_entry::<String, f64>()? {
-                    out.push((k, v));
-                }
-                Ok(NamedValues(out))
-            }
-        }
-        d.deserialize_map(V)
-    }
-}
-
-/// A square matrix over the parameters, row-major, with their names.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct NamedMatrix {
-    /// The parameters, in the rows' (and columns') order.
-    pub names: Vec<String>,
-    /// Rows.
-    pub matrix: Vec<Vec<f64>>,
-}
-
-impl NamedMatrix {
-    pub(crate) fn new(names: &[&str], m: &imu_model::nalgebra::DMatrix<f64>) -> Self {
-        let n = names.len().min(m.nrows()).min(m.ncols());
-        Self {
-            names: names.iter().map(|s| s.to_string()).collect(),
-            matrix: (0..n)
-                .map(|i| (0..n).map(|j| m[(i, j)]).collect())
-                .collect(),
-        }
-    }
-}
-
-/// The chi-square test of `sigma0 = 1` where the weights are absolute.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct VarianceTestRecord {
-    /// `r sigma0^2`.
-    pub statistic: f64,
-    /// Degrees of freedom.
-    pub dof: usize,
-    /// Upper tail: small when the residuals are too large.
-    pub p_value: f64,
-    /// Lower tail: small when they are too small for the weights.
-    pub p_value_lower: f64,
-}
-
-/// A pose SPS or RLS matched to a table-2 face.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct FaceRecord {
-    /// The face (`x_p`, `z_a`, ...).
-    pub face: String,
-    /// The pose's label.
-    pub pose: String,
-}
-
-/// Baarda's figures of one pose.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[non_exhaustive]
-pub struct PoseReliabilityRecord {
-    /// The pose's label.
-    pub pose: String,
-    /// Redundancy number.
-    pub redundancy: f64,
-    /// w-test statistic.
-    pub w: f64,
-    /// Minimal detectable bias of the pose's magnitude (`None` without redundancy).
-    pub mdb: Option<f64>,
-}
-
 /// What one fit estimated and how well.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct Estimate {
-    /// Parameters by name (`raw = M true + B`).
+    /// Parameters by name (`raw = M true + B`; a gyroscope's g-sensitivity `gxx .. gzz`
+    /// too where estimated: `raw = M true + G a + B`).
     pub parameters: NamedValues,
     /// Their standard deviations (scaled by sigma0).
     pub std: NamedValues,
@@ -192,6 +54,9 @@ pub struct Estimate {
     pub rmse_check: Option<f64>,
     /// The chi-square test of `sigma0 = 1` where the weights are absolute.
     pub variance_test: Option<VarianceTestRecord>,
+    /// A gyroscope's g-sensitivity test, where it could run.
+    #[serde(default)]
+    pub g_test: Option<GSensitivityTestRecord>,
     /// `none`, `huber (k = 2.5)` or `tukey (c = 4.685)`.
     pub robust: String,
     /// SPS/RLS: which pose matched which table-2 face.
@@ -369,7 +234,8 @@ pub(crate) struct ReportContext<'a> {
 }
 
 fn estimate(r: &CalibrationResult) -> Estimate {
-    let names = r.model.param_names();
+    let names = r.param_names();
+    let names = names.as_slice();
     let mut left = Vec::new();
     let mut warnings = Vec::new();
     for w in &r.warnings {
@@ -397,6 +263,14 @@ fn estimate(r: &CalibrationResult) -> Estimate {
             dof: t.dof,
             p_value: t.p_value,
             p_value_lower: t.p_value_lower,
+        }),
+        g_test: r.g_test.map(|t| GSensitivityTestRecord {
+            f: t.f,
+            dof: [t.dof.0, t.dof.1],
+            p_value: t.p_value,
+            significant: t.significant(),
+            sigma0_bias: t.sigma0_bias,
+            sigma0_bias_g: t.sigma0_bias_g,
         }),
         robust: r.robust.to_string(),
         faces: r
