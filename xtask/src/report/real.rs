@@ -207,6 +207,13 @@ pub(super) fn gyro(out: &mut String, root: &Path) -> Result<()> {
     let mut earth = imu_lsq::EarthRateKnowledge::from_accelerometer(None, &accel_means);
     earth.units_per_radps = 4770.0;
     let gb = imu_lsq::gyro_bias(&gpos, &setup, &earth, &imu_lsq::GyroBiasOptions::default())?;
+    let mut with_g = imu_lsq::GyroBiasOptions::default();
+    with_g.model = imu_model::GyroModel::BiasG;
+    let gbg = imu_lsq::gyro_bias(&gpos, &setup, &earth, &with_g)?;
+    let g = gbg.g_sensitivity.context("bias+g fits G")?;
+    let g_test = gbg.g_test.context("38 poses: the G test runs")?;
+    let at_first =
+        gbg.calibration.b + g * (earth.up[0].context("pose 0 has an up")? * earth.gravity_mps2);
     writeln!(
         out,
         "The real Xsens session: accelerometer by MP (RD), then the gyroscope's full M from the {} rotations between its {} poses, the bias from the initial still period (as imu_tk); next to imu_tk's result and to the study's method, MP bias-only on pose means (Earth rate taken as 7.292115e-5 rad/s x 4770 counts per rad/s). T is expressed in imu_tk's accelerometer frame (its upper-triangular gauge, a QR rotation of ours).\n",
@@ -255,6 +262,49 @@ pub(super) fn gyro(out: &mut String, root: &Path) -> Result<()> {
         out,
         "| gyroscope bias from the pose means (this) | - | - | - | - | - | - | - | {:.2} / {:.2} / {:.2} (± {:.2} / {:.2} / {:.2}) | - |",
         gb.calibration.b.x, gb.calibration.b.y, gb.calibration.b.z, gb.std[0], gb.std[1], gb.std[2]
+    )?;
+    writeln!(
+        out,
+        "| bias + g-sensitivity from the pose means (`--gyro-model bias+g`), B + G a at pose 0's attitude | - | - | - | - | - | - | - | {:.2} / {:.2} / {:.2} | - |",
+        at_first.x, at_first.y, at_first.z
+    )?;
+    writeln!(
+        out,
+        "\nThe gyroscope's pose means scatter with attitude: sigma0 {:.2} with the bias alone, {:.2} with the g-sensitivity G (raw = w + G a + B; F = {:.1} on {} and {} degrees of freedom, p = {:.1e}). |G a| is up to {:.1} counts ({:.1e} rad/s) over the poses. B + G a at pose 0's attitude is {:.2} / {:.2} / {:.2} counts, next to the initial still period's mean that imu_tk takes as the bias (32777.14 / 32459.80 / 32511.85; that period is pose 0 of the fit, one of 38); the bias-only estimate is {:.1} counts from it. G (counts per m/s^2): [{:.3}, {:.3}, {:.3}; {:.3}, {:.3}, {:.3}; {:.3}, {:.3}, {:.3}], std {:.3} to {:.3}.",
+        gb.sigma0,
+        gbg.sigma0,
+        g_test.f,
+        g_test.dof.0,
+        g_test.dof.1,
+        g_test.p_value,
+        earth
+            .up
+            .iter()
+            .flatten()
+            .map(|u| (g * u * earth.gravity_mps2).norm())
+            .fold(0.0, f64::max),
+        earth
+            .up
+            .iter()
+            .flatten()
+            .map(|u| (g * u * earth.gravity_mps2).norm())
+            .fold(0.0, f64::max)
+            / 4770.0,
+        at_first.x,
+        at_first.y,
+        at_first.z,
+        (gb.calibration.b - imu_model::nalgebra::Vector3::new(32777.14, 32459.80, 32511.85)).norm(),
+        g[(0, 0)],
+        g[(0, 1)],
+        g[(0, 2)],
+        g[(1, 0)],
+        g[(1, 1)],
+        g[(1, 2)],
+        g[(2, 0)],
+        g[(2, 1)],
+        g[(2, 2)],
+        gbg.std[3..].iter().cloned().fold(f64::INFINITY, f64::min),
+        gbg.std[3..].iter().cloned().fold(0.0, f64::max),
     )?;
     writeln!(
         out,
