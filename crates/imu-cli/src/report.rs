@@ -5,7 +5,9 @@ use imu_calibrate::{CalibrationReport, Estimate};
 use imu_calibrate::{SensorKind, Units};
 
 fn unit_of(name: &str, units: Units) -> String {
-    if name.starts_with('b') {
+    if imu_calibrate::G_SENSITIVITY_NAMES.contains(&name) {
+        format!("{} per m/s^2", units.symbol())
+    } else if name.starts_with('b') {
         units.symbol().to_string()
     } else if name.starts_with('s') {
         if units == Units::Counts {
@@ -46,16 +48,24 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         u => format!(", readings in {u} converted to {}", report.units),
     };
     let what = format!("{what}{readings}");
+    let with_g = outcomes.iter().any(|o| {
+        o.estimate
+            .as_ref()
+            .is_some_and(|e| e.parameters.get("gxx").is_some())
+    });
+    let model = if with_g {
+        format!("{} model with g-sensitivity", report.model)
+    } else {
+        format!("{} model", report.model)
+    };
     let reference = report.reference_magnitude.unwrap_or(f64::NAN);
     if !reference.is_finite() {
         s += &format!(
-            "{what}, {} model, from the rotations between still poses (reference: the calibrated accelerometer's gravity directions)\n\n",
-            report.model
+            "{what}, {model}, from the rotations between still poses (reference: the calibrated accelerometer's gravity directions)\n\n"
         );
     } else {
         s += &format!(
-            "{what}, {} model, reference {} {} ({})\n\n",
-            report.model,
+            "{what}, {model}, reference {} {} ({})\n\n",
             sig(reference),
             match report.sensor {
                 SensorKind::Accelerometer => "m/s^2",
@@ -79,20 +89,44 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         s += &format!("{:>w$}", format!("{}/{}", o.method, o.input));
     }
     s += "\n";
-    for (i, name) in report.model.param_names().iter().enumerate() {
+    // The model's parameters, then a gyroscope's g-sensitivity where a fit has one.
+    let mut names: Vec<&str> = report.model.param_names().to_vec();
+    if with_g {
+        names.extend(imu_calibrate::G_SENSITIVITY_NAMES);
+    }
+    for name in names {
         s += &format!(
             "{:<w0$}",
             format!("{name} ({})", unit_of(name, report.units))
         );
         for o in outcomes {
             let cell = match &o.estimate {
-                Some(e) => format!(
-                    "{} ± {}",
-                    sig(e.parameters.0.get(i).map_or(f64::NAN, |p| p.1)),
-                    sig(e.std.0.get(i).map_or(f64::NAN, |p| p.1))
-                ),
+                Some(e) => match (e.parameters.get(name), e.std.get(name)) {
+                    (Some(p), Some(sd)) => format!("{} ± {}", sig(p), sig(sd)),
+                    _ => "-".into(),
+                },
                 None => "—".into(),
             };
+            s += &format!("{cell:>w$}");
+        }
+        s += "\n";
+    }
+    if outcomes.iter().any(|o| {
+        o.estimate
+            .as_ref()
+            .is_some_and(|e| e.heading_free_std.is_some())
+    }) {
+        s += &format!("{:<w0$}", "b heading-free std");
+        for o in outcomes {
+            let cell = o
+                .estimate
+                .as_ref()
+                .and_then(|e| e.heading_free_std.as_ref())
+                .map_or("-".to_string(), |h| {
+                    ["bx", "by", "bz"]
+                        .map(|n| h.get(n).map_or("-".into(), sig))
+                        .join(" / ")
+                });
             s += &format!("{cell:>w$}");
         }
         s += "\n";

@@ -57,6 +57,10 @@ pub struct Estimate {
     /// A gyroscope's g-sensitivity test, where it could run.
     #[serde(default)]
     pub g_test: Option<GSensitivityTestRecord>,
+    /// A gyroscope's bias from pose means: each parameter's std whatever the poses'
+    /// headings (`std` assumes headings that differ between poses).
+    #[serde(default)]
+    pub heading_free_std: Option<NamedValues>,
     /// `none`, `huber (k = 2.5)` or `tukey (c = 4.685)`.
     pub robust: String,
     /// SPS/RLS: which pose matched which table-2 face.
@@ -271,7 +275,10 @@ fn estimate(r: &CalibrationResult) -> Estimate {
             significant: t.significant(),
             sigma0_bias: t.sigma0_bias,
             sigma0_bias_g: t.sigma0_bias_g,
+            heading_free_z: t.heading_free_z,
         }),
+        heading_free_std: (!r.heading_free_std.is_empty())
+            .then(|| NamedValues::new(names, &r.heading_free_std)),
         robust: r.robust.to_string(),
         faces: r
             .faces

@@ -141,6 +141,8 @@ pub struct GSensitivityTestRecord {
     pub sigma0_bias: f64,
     /// sigma0 with `G`.
     pub sigma0_bias_g: f64,
+    /// The largest `|G_ij|` over its heading-free std (beyond 3 to count).
+    pub heading_free_z: f64,
 }
 
 /// A pose SPS or RLS matched to a table-2 face.

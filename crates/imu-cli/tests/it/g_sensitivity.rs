@@ -145,3 +145,36 @@ fn calibrate_apply_and_export_carry_the_g_sensitivity() {
         .unwrap();
     assert!(tg_line.contains(&format!("{gxx}")), "{tg_line}");
 }
+
+/// The shipped example's gyroscope has no g-sensitivity, and its poses share the world's
+/// heading, so the unresolved Earth rate varies with attitude: the F-test alone rejects
+/// (F 4.4, p 2e-4), and the heading-free check keeps it from naming a G.
+#[test]
+fn the_example_without_g_is_not_said_to_have_one() {
+    let fixture =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/example.sqlite");
+    let o = cli()
+        .args([
+            "calibrate",
+            fixture.to_str().unwrap(),
+            "--sensor",
+            "gyro",
+            "--json",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let fit = &v["fits"][0];
+    let t = &fit["g_test"];
+    assert_eq!(t["significant"], false, "{t}");
+    assert!(t["heading_free_z"].as_f64().unwrap() < 3.0, "{t}");
+    assert!(
+        !fit["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w["code"] == "g_sensitivity_significant")
+    );
+}

@@ -89,7 +89,7 @@ fn check(what: &str, v: &serde_json::Value, doc: &[(String, Vec<String>)], optio
 }
 
 /// The keys of a fit that only a fit that ran has.
-const ESTIMATE_KEYS: [&str; 20] = [
+const ESTIMATE_KEYS: [&str; 21] = [
     "parameters",
     "std",
     "covariance",
@@ -105,6 +105,7 @@ const ESTIMATE_KEYS: [&str; 20] = [
     "rmse_check",
     "variance_test",
     "g_test",
+    "heading_free_std",
     "robust",
     "faces",
     "reliability",

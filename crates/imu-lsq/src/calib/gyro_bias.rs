@@ -245,16 +245,22 @@ pub fn gyro_bias(
         let up = up
             .filter(|u| u.iter().all(|v| v.is_finite()) && u.norm() > 0.5)
             .map(|u| u.normalize());
-        let (y, h) = match (lat, up) {
+        let (y, h, unresolved) = match (lat, up) {
             (Some(phi), Some(u)) => {
                 vertical_removed += 1;
                 let horizontal = (w_ie * phi.cos()).powi(2) / 2.0;
+                let p = Matrix3::identity() - u * u.transpose();
                 (
                     st.mean - u * (w_ie * phi.sin()),
-                    (Matrix3::identity() - u * u.transpose()) * horizontal,
+                    p * horizontal,
+                    (w_ie * phi.cos().abs(), p),
                 )
             }
-            _ => (st.mean, Matrix3::identity() * (w_ie * w_ie / 3.0)),
+            _ => (
+                st.mean,
+                Matrix3::identity() * (w_ie * w_ie / 3.0),
+                (w_ie, Matrix3::identity()),
+            ),
         };
         let w = (st.covariance_of_mean + h)
             .try_inverse()
@@ -263,6 +269,8 @@ pub fn gyro_bias(
             y,
             w,
             a: up.map(|u| u * earth.gravity_mps2),
+            noise: st.covariance_of_mean,
+            unresolved,
         });
     }
     let with_g = options.model == GyroModel::BiasG;
@@ -281,9 +289,12 @@ pub fn gyro_bias(
     } else {
         None
     };
-    let g_test = g_fit
-        .as_ref()
-        .and_then(|g| GSensitivityTest::from_sums(bias_only.omega, g.omega, means.len()));
+    let g_test = g_fit.as_ref().and_then(|f| {
+        let r = 3 * means.len() - 12;
+        let free = f.heading_free_std((f.omega / r as f64).sqrt());
+        let z = (3..12).map(|j| f.x[j].abs() / free[j]).fold(0.0, f64::max);
+        GSensitivityTest::from_sums(bias_only.omega, f.omega, means.len(), z)
+    });
     let chosen = match (&g_fit, with_g) {
         (Some(g), true) => g,
         _ => &bias_only,
@@ -362,6 +373,13 @@ pub fn gyro_bias(
         r.check_residuals.clear();
     }
     r.g_test = g_test;
+    // The worst RMS error over headings, the noise part scaled as the covariance is.
+    r.heading_free_std = chosen
+        .heading_free_std(sigma0)
+        .into_iter()
+        .zip(&r.std)
+        .map(|(h, s)| h.max(*s))
+        .collect();
     r.input = setup.input;
     Ok(r)
 }

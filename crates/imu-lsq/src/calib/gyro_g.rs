@@ -12,7 +12,18 @@
 //! residual sums and `r = 3K - 12` the redundancy with `G`,
 //! `F = ((Omega_bias - Omega_g) / 9) / (Omega_g / r)` follows `F(9, r)` when `G = 0`, however
 //! wrong the noise's scale (the ratio does not depend on it). `G` counts as significant when
-//! `P(F(9, r) >= F) < ` [`G_TEST_ALPHA`].
+//! `P(F(9, r) >= F) < ` [`G_TEST_ALPHA`] and some entry of `G` exceeds
+//! [`G_HEADING_FREE_Z`] times its heading-free std (below): in poses that share a heading
+//! the unresolved Earth rate is a function of the attitude too, which a small `G` can
+//! mimic (the shipped example, which has no `G`, gives F = 4.4, p = 2e-4, and no entry
+//! beyond 1.5 heading-free stds).
+//!
+//! The weights treat the unresolved horizontal Earth rate as random over headings, which
+//! holds when the poses' headings differ. When they do not (a phone turned over on a
+//! table keeps its heading), that part is one systematic error: an unknown's error from it
+//! is `sum_k (P_k K_k^T e_j)^T h_k` with `h_k` the horizontal rate in pose `k`, at most
+//! `w_ie cos(phi) sum_k |P_k K_k^T e_j|` whatever the headings. The heading-free std is
+//! `sqrt(noise variance + that bound^2)`: the worst RMS error over headings.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -20,6 +31,9 @@ use crate::LsqError;
 
 /// The significance level of the g-sensitivity's F-test.
 pub const G_TEST_ALPHA: f64 = 0.01;
+
+/// How many heading-free stds an entry of `G` must exceed to count (module docs).
+pub const G_HEADING_FREE_Z: f64 = 3.0;
 
 /// The F-test of a gyroscope's g-sensitivity on pose means: does `G a` explain the means'
 /// scatter with attitude beyond their noise?
@@ -36,25 +50,36 @@ pub struct GSensitivityTest {
     pub sigma0_bias: f64,
     /// sigma0 of the fit with `G`.
     pub sigma0_bias_g: f64,
+    /// The largest `|G_ij|` over its heading-free std.
+    pub heading_free_z: f64,
 }
 
 impl GSensitivityTest {
-    /// Whether `G` is significant at [`G_TEST_ALPHA`].
+    /// Whether `G` is significant: at [`G_TEST_ALPHA`], and beyond what the unresolved
+    /// Earth rate could mimic (module docs).
     ///
     /// ```
     /// use imu_lsq::GSensitivityTest;
     /// // 38 poses: the bias-only fit leaves four times the residual of the fit with G.
-    /// let t = GSensitivityTest::from_sums(4.0 * 102.0, 102.0, 38).unwrap();
+    /// let t = GSensitivityTest::from_sums(4.0 * 102.0, 102.0, 38, 40.0).unwrap();
     /// assert!(t.significant() && t.dof == (9, 102));
-    /// assert!(!GSensitivityTest::from_sums(102.0 + 9.0, 102.0, 38).unwrap().significant());
+    /// assert!(!GSensitivityTest::from_sums(102.0 + 9.0, 102.0, 38, 40.0).unwrap().significant());
+    /// // As large a misfit, from a G within its heading-free std.
+    /// assert!(!GSensitivityTest::from_sums(4.0 * 102.0, 102.0, 38, 1.5).unwrap().significant());
     /// ```
     pub fn significant(&self) -> bool {
-        self.p_value < G_TEST_ALPHA
+        self.p_value < G_TEST_ALPHA && self.heading_free_z > G_HEADING_FREE_Z
     }
 
-    /// The test from the weighted residual sums of the two fits over `poses` pose means;
-    /// `None` without redundancy (under five poses) or with sums that are not finite.
-    pub fn from_sums(omega_bias: f64, omega_g: f64, poses: usize) -> Option<Self> {
+    /// The test from the weighted residual sums of the two fits over `poses` pose means
+    /// and the largest `|G_ij|` over its heading-free std; `None` without redundancy
+    /// (under five poses) or with sums that are not finite.
+    pub fn from_sums(
+        omega_bias: f64,
+        omega_g: f64,
+        poses: usize,
+        heading_free_z: f64,
+    ) -> Option<Self> {
         use statrs::distribution::{ContinuousCDF, FisherSnedecor};
         let r = (3 * poses).checked_sub(12).filter(|r| *r > 0)?;
         let r0 = 3 * poses - 3;
@@ -69,6 +94,7 @@ impl GSensitivityTest {
             p_value: dist.sf(f),
             sigma0_bias: (omega_bias / r0 as f64).sqrt(),
             sigma0_bias_g: (omega_g / r as f64).sqrt(),
+            heading_free_z,
         })
     }
 }
@@ -81,6 +107,11 @@ pub(crate) struct PoseMean {
     pub w: Matrix3<f64>,
     /// The pose's specific force, m/s^2, where known.
     pub a: Option<Vector3<f64>>,
+    /// The covariance of the mean's own noise.
+    pub noise: Matrix3<f64>,
+    /// The unresolved part of Earth rate: its magnitude, and the projector onto the
+    /// directions it can take (`I - u u^T` for the horizontal part, `I` for all of it).
+    pub unresolved: (f64, Matrix3<f64>),
 }
 
 /// The weighted least-squares fit of the bias (and `G`).
@@ -93,9 +124,24 @@ pub(crate) struct LinearFit {
     pub omega: f64,
     /// Condition number of the normal matrix scaled to unit diagonal.
     pub condition_number: f64,
+    /// Per unknown: the variance from the means' own noise (before any sigma0 scaling).
+    pub noise_variance: Vec<f64>,
+    /// Per unknown: the largest error the unresolved Earth rate can cause, whatever each
+    /// pose's heading, `sum_k |w_k| |P_k K_k^T e_j|` (`K_k` the gain of pose `k`).
+    pub heading_bound: Vec<f64>,
 }
 
 impl LinearFit {
+    /// Each unknown's heading-free std, the noise part scaled by `max(1, sigma0^2)`.
+    pub fn heading_free_std(&self, sigma0: f64) -> Vec<f64> {
+        let factor = (sigma0 * sigma0).max(1.0);
+        self.noise_variance
+            .iter()
+            .zip(&self.heading_bound)
+            .map(|(v, b)| (v * factor + b * b).sqrt())
+            .collect()
+    }
+
     /// The bias.
     pub fn bias(&self) -> Vector3<f64> {
         Vector3::new(self.x[0], self.x[1], self.x[2])
@@ -165,7 +211,17 @@ pub(crate) fn fit(poses: &[PoseMean], with_g: bool) -> Result<LinearFit, LsqErro
     ))?;
     let inv_scaled = chol.inverse();
     let cofactor = DMatrix::from_fn(u, u, |i, j| inv_scaled[(i, j)] * scale[i] * scale[j]);
-    let x = &cofactor * rhs;
+    let x = &cofactor * &rhs;
+    let (mut noise_variance, mut heading_bound) = (vec![0.0; u], vec![0.0; u]);
+    for (p, d) in poses.iter().zip(&designs) {
+        // The gain K_k = Q A_k^T W_k (u x 3): how pose k's mean enters the unknowns.
+        let gain = &cofactor * d.transpose() * p.w;
+        for j in 0..u {
+            let k = Vector3::new(gain[(j, 0)], gain[(j, 1)], gain[(j, 2)]);
+            noise_variance[j] += (k.transpose() * p.noise * k)[(0, 0)];
+            heading_bound[j] += p.unresolved.0 * (p.unresolved.1 * k).norm();
+        }
+    }
     let omega = poses
         .iter()
         .zip(&designs)
@@ -180,6 +236,8 @@ pub(crate) fn fit(poses: &[PoseMean], with_g: bool) -> Result<LinearFit, LsqErro
         cofactor,
         omega,
         condition_number,
+        noise_variance,
+        heading_bound,
     })
 }
 
@@ -207,6 +265,8 @@ mod tests {
                     y: b + g * a,
                     w: Matrix3::identity() * 1e8,
                     a: Some(a),
+                    noise: Matrix3::identity() * 1e-8,
+                    unresolved: (0.0, Matrix3::identity()),
                 }
             })
             .collect();

@@ -30,7 +30,7 @@ use crate::LsqError;
 pub use faces::{FaceMatch, match_faces};
 use faces::{SixFaces, six_faces};
 pub use gyro_bias::{EarthRateKnowledge, GyroBiasOptions, gyro_bias};
-pub use gyro_g::{G_TEST_ALPHA, GSensitivityTest};
+pub use gyro_g::{G_HEADING_FREE_Z, G_TEST_ALPHA, GSensitivityTest};
 pub use mp::{MpOptions, mp};
 pub(crate) use observations::{
     check_readings, design_rows, ensure_finite, magnitude_residuals, magnitude_rms,

@@ -73,6 +73,10 @@ pub struct CalibrationResult {
     /// bias from five or more pose means with known specific forces), whichever model
     /// was fitted.
     pub g_test: Option<GSensitivityTest>,
+    /// A gyroscope's bias from pose means: per parameter, the std that holds whatever the
+    /// poses' headings (the worst RMS error over headings; the covariance assumes headings
+    /// that differ between poses, and is too small when they share one); empty elsewhere.
+    pub heading_free_std: Vec<f64>,
     /// Warnings.
     pub warnings: Vec<Warning>,
 }
@@ -303,6 +307,7 @@ impl Finish<'_> {
             reliability: Vec::new(),
             g_sensitivity: None,
             g_test: None,
+            heading_free_std: Vec::new(),
             warnings,
         })
     }

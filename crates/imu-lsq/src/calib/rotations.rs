@@ -328,6 +328,7 @@ pub fn gyro_rotations(
         reliability: Vec::new(),
         g_sensitivity: None,
         g_test: None,
+        heading_free_std: Vec::new(),
         warnings,
     })
 }

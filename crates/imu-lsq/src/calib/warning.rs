@@ -168,7 +168,7 @@ impl fmt::Display for Warning {
                 }
                 write!(
                     f,
-                    ", because {reason}. Up to {unresolved_radps:.2e} rad/s of Earth rate ({}) is not resolved: the std assumes the poses' headings differ, and is too small by up to that amount if every pose faced the same way",
+                    ", because {reason}. Up to {unresolved_radps:.2e} rad/s of Earth rate ({}) is not resolved: the std assumes the poses' headings differ; if every pose faced the same way it is too small, and the heading-free std (the worst case over headings) holds",
                     if *vertical_removed {
                         "its horizontal part"
                     } else {
@@ -178,13 +178,13 @@ impl fmt::Display for Warning {
             }
             Self::GSensitivitySignificant { test } => write!(
                 f,
-                "the gyroscope's pose means vary with attitude as a g-sensitivity would (F = {:.1} on {} and {} degrees of freedom, p = {:.1e}; sigma0 {:.2} without G, {:.2} with it): the bias-only model leaves G a in the residuals; estimate the g-sensitivity",
-                test.f, test.dof.0, test.dof.1, test.p_value, test.sigma0_bias, test.sigma0_bias_g
+                "the gyroscope's pose means vary with attitude as a g-sensitivity would (F = {:.1} on {} and {} degrees of freedom, p = {:.1e}; sigma0 {:.2} without G, {:.2} with it; an entry of G {:.0} heading-free stds from 0): the bias-only model leaves G a in the residuals; estimate the g-sensitivity",
+                test.f, test.dof.0, test.dof.1, test.p_value, test.sigma0_bias, test.sigma0_bias_g, test.heading_free_z
             ),
             Self::GSensitivityNotSignificant { test } => write!(
                 f,
-                "the g-sensitivity is not significant (F = {:.2} on {} and {} degrees of freedom, p = {:.2}): the bias-only model suffices, and G's nine unknowns widen the bias's std",
-                test.f, test.dof.0, test.dof.1, test.p_value
+                "the g-sensitivity is not significant (F = {:.2} on {} and {} degrees of freedom, p = {:.1e}; its largest entry {:.1} heading-free stds, where the unresolved Earth rate of poses of one heading can look like G): the bias-only model suffices, and G's nine unknowns widen the bias's std",
+                test.f, test.dof.0, test.dof.1, test.p_value, test.heading_free_z
             ),
             Self::FaceOffLevel {
                 face,

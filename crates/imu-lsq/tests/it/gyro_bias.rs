@@ -201,3 +201,73 @@ fn without_up_or_latitude_the_std_holds_all_of_earth_rate() {
     .unwrap();
     assert!(with < r0.std.iter().sum::<f64>());
 }
+
+/// Poses that share one heading (a phone turned over on a table): the horizontal Earth
+/// rate is one systematic error, which the std (random headings) understates and sigma0
+/// cannot reveal; the heading-free std covers it.
+#[test]
+fn the_heading_free_std_holds_when_every_pose_shares_one_heading() {
+    let mut rng = rng(2029);
+    let phi = LAT_DEG.to_radians();
+    let w_n = Vector3::new(0.0, phi.cos(), phi.sin()) * EARTH_RATE_RADPS;
+    let nd = Normal::new(0.0, 1.0).unwrap();
+    let noise = Normal::new(0.0, 1.2e-3).unwrap();
+    let runs = 200;
+    let (mut z2, mut z2_free, mut worst_free) = (0.0, 0.0, 0.0_f64);
+    for _ in 0..runs {
+        let b = random_bias(&mut rng, 30.0);
+        let heading = nd.sample(&mut rng) * 10.0;
+        let (mut poses, mut up) = (Vec::new(), Vec::new());
+        for i in 0..23 {
+            let q = UnitQuaternion::from_quaternion(Quaternion::new(
+                nd.sample(&mut rng),
+                nd.sample(&mut rng),
+                nd.sample(&mut rng),
+                nd.sample(&mut rng),
+            ));
+            let (roll, pitch, _) = q.euler_angles();
+            let r = UnitQuaternion::from_euler_angles(roll, pitch, heading);
+            let w_b = r.inverse() * w_n;
+            let s = (0..400)
+                .map(|_| {
+                    b + w_b
+                        + Vector3::new(
+                            noise.sample(&mut rng),
+                            noise.sample(&mut rng),
+                            noise.sample(&mut rng),
+                        )
+                })
+                .collect();
+            poses.push(StaticPose::new(format!("pose {i}"), s));
+            up.push(Some(r.inverse() * Vector3::z()));
+        }
+        let setup = Setup {
+            input: InputKind::Mean,
+            ..Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS)
+        };
+        let know = EarthRateKnowledge {
+            latitude_deg: Some(LAT_DEG),
+            up,
+            ..Default::default()
+        };
+        let r = gyro_bias(&poses, &setup, &know, &GyroBiasOptions::default()).unwrap();
+        assert_eq!(r.heading_free_std.len(), 3);
+        for a in 0..3 {
+            assert!(r.heading_free_std[a] >= r.std[a]);
+            let e = r.calibration.b[a] - b[a];
+            z2 += (e / r.std[a]).powi(2);
+            let z = e / r.heading_free_std[a];
+            z2_free += z * z;
+            worst_free = worst_free.max(z.abs());
+        }
+    }
+    let n = (3 * runs) as f64;
+    let (rms, rms_free) = ((z2 / n).sqrt(), (z2_free / n).sqrt());
+    println!("shared heading: RMS z {rms:.2} with the std, {rms_free:.2} heading-free");
+    // The std (random headings) is too small here ...
+    assert!(rms > 1.2, "RMS standardised error with the std {rms:.2}");
+    // ... the heading-free std is not (it is a worst case: at most 1 within the band).
+    let band = 4.0 / (2.0 * (n - 1.0)).sqrt();
+    assert!(rms_free < 1.0 + band, "heading-free RMS z {rms_free:.2}");
+    assert!(worst_free < 4.0, "heading-free worst z {worst_free:.2}");
+}
