@@ -117,6 +117,13 @@ impl Segmentation {
 /// Moving-variance norms of a stream, one per sample (a centred window of `w` samples,
 /// shortened at the ends).
 pub fn moving_variance_norm(s: &Stream, w: usize) -> Vec<f64> {
+    moving_moments(s, w, None)
+}
+
+/// As [`moving_variance_norm`]; with `reference`, each window's norm is the larger of its
+/// variance's and the squared distance of its mean from `reference` (a rate sensor turning
+/// at a steady rate has a small variance, but its mean is far from its still value).
+fn moving_moments(s: &Stream, w: usize, reference: Option<Vector3<f64>>) -> Vec<f64> {
     let n = s.len();
     if n == 0 {
         return Vec::new();
@@ -141,17 +148,35 @@ pub fn moving_variance_norm(s: &Stream, w: usize) -> Vec<f64> {
             let s1 = c1[hi] - c1[lo];
             let s2 = c2[hi] - c2[lo];
             let var = (s2 / m - (s1 / m).component_mul(&(s1 / m))).map(|v| v.max(0.0));
-            var.norm()
+            match reference {
+                None => var.norm(),
+                Some(r) => var.norm().max((s1 / m + origin - r).norm_squared()),
+            }
         })
         .collect()
 }
 
-fn still_spans(s: &Stream, opts: &SegmentOptions) -> (Vec<(i64, i64)>, f64, f64) {
+/// The per-axis median of a stream's samples.
+fn median(s: &Stream) -> Vector3<f64> {
+    let mut axis: Vec<f64> = Vec::with_capacity(s.len());
+    Vector3::from_fn(|k, _| {
+        axis.clear();
+        axis.extend(s.samples.iter().map(|v| v[k]));
+        let mid = axis.len() / 2;
+        *axis.select_nth_unstable_by(mid, f64::total_cmp).1
+    })
+}
+
+/// A stream's still spans, its still level and threshold. For a rate sensor (`rate`: the
+/// gyroscope) a window is still only when also its mean is near the stream's median (the
+/// still value, where the sensor is still most of the time): a steady turn has a small
+/// variance too.
+fn still_spans(s: &Stream, opts: &SegmentOptions, rate: bool) -> (Vec<(i64, i64)>, f64, f64) {
     let Some(st) = stream_stats(s) else {
         return (Vec::new(), f64::NAN, f64::NAN);
     };
     let w = ((opts.window_s * st.rate_hz).round() as usize).max(3);
-    let v = moving_variance_norm(s, w);
+    let v = moving_moments(s, w, rate.then(|| median(s)));
     let level = match opts.initial_still_s {
         Some(init) => {
             let end = st.start_ns + (init * 1e9) as i64;
@@ -228,7 +253,7 @@ pub fn find_static_segments(
     excluded: &[(i64, i64)],
     opts: &SegmentOptions,
 ) -> Segmentation {
-    let (accel_spans, level, threshold) = still_spans(accel, opts);
+    let (accel_spans, level, threshold) = still_spans(accel, opts, false);
     let trim = (opts.trim_s * 1e9) as i64;
     let min = (opts.min_duration_s * 1e9) as i64;
     let to_segments = |spans: Vec<(i64, i64)>| -> Vec<StaticSegment> {
@@ -255,7 +280,7 @@ pub fn find_static_segments(
             .collect()
     };
     let both_spans = match gyro.filter(|g| g.len() > 3) {
-        Some(g) => intersect(&accel_spans, &still_spans(g, opts).0),
+        Some(g) => intersect(&accel_spans, &still_spans(g, opts, true).0),
         None => accel_spans.clone(),
     };
     let kept = subtract(&accel_spans, excluded);
