@@ -353,6 +353,7 @@ impl From<&imu_lsq::Warning> for Warning {
             W::GSensitivitySignificant { .. } => WarningCode::GSensitivitySignificant,
             W::GSensitivityNotSignificant { .. } => WarningCode::GSensitivityNotSignificant,
             W::PoseFailsWTest { .. } => WarningCode::PoseFailsWTest,
+            W::NotAWholeTurn { .. } | W::MotionLeftOut { .. } => WarningCode::MotionLeftOut,
             W::OutlyingPose { .. } => WarningCode::OutlyingPose,
             _ => WarningCode::Other,
         };

@@ -128,6 +128,7 @@ impl CalibrateError {
                 | LsqError::RankDeficient { .. }
                 | LsqError::NoRedundancy { .. }
                 | LsqError::MissingFaces { .. }
+                | LsqError::MissingTurns { .. }
                 | LsqError::TooFewObservations { .. } => ErrorCode::NotEnoughPoses,
                 LsqError::NotConverged { .. } | LsqError::NonFinite(_) => ErrorCode::NotConverged,
                 _ => ErrorCode::InvalidInput,

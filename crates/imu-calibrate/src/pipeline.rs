@@ -143,19 +143,26 @@ impl<'a> Calibrator<'a> {
             }
             None => Vec::new(),
         };
-        if s.methods == [Method::Rotations] {
-            let result = crate::rotations::run(s, rec, self.accelerometer, model, &mut warnings);
+        if let [method] = s.methods[..]
+            && method.from_motions()
+        {
+            let result =
+                crate::rotations::run(s, rec, self.accelerometer, method, model, &mut warnings);
+            let source = match method {
+                Method::Turns => ReferenceSource::KnownTurns,
+                _ => ReferenceSource::AccelerometerDirections,
+            };
             let ctx = ReportContext {
                 recording: rec,
                 settings: s,
                 model: result.as_ref().map(|r| r.model).unwrap_or(model),
                 input_unit,
                 reference: None,
-                source: ReferenceSource::AccelerometerDirections.to_string(),
+                source: source.to_string(),
                 noise: None,
                 warnings,
             };
-            let outcome = vec![(Method::Rotations, InputKind::Raw, result)];
+            let outcome = vec![(method, InputKind::Raw, result)];
             return Ok(finish(&ctx, outcome, poses));
         }
         let (r, source) = reference(s, rec, &mut warnings)?;

@@ -1,7 +1,11 @@
-//! The gyroscope's scale and misalignment from the rotations between still poses: the data
-//! plumbing for [`imu_lsq::gyro_rotations`] (accelerometer frame, bias, the motions).
+//! The gyroscope's scale and misalignment from the motions between still poses: the data
+//! plumbing for [`imu_lsq::gyro_rotations`] (accelerometer frame, bias, the motions) and
+//! [`imu_lsq::gyro_turns`] (the same motions as whole turns of known angle).
 
-use imu_lsq::{CalibrationResult, InputKind, MpOptions, RotationOptions, RotationPair, Setup};
+use imu_lsq::{
+    CalibrationResult, InputKind, Method, MpOptions, RotationOptions, RotationPair, Setup,
+    TurnsOptions,
+};
 use imu_model::nalgebra::{Matrix3, Vector3};
 use imu_model::{Calibration, ErrorModel, GyroModel, SensorKind};
 
@@ -15,57 +19,36 @@ pub(crate) fn run(
     s: &Settings,
     rec: &Recording,
     accel_calibration: Option<&Calibration>,
+    method: Method,
     model: ErrorModel,
     warnings: &mut Vec<Warning>,
 ) -> Result<CalibrationResult, ErrorRecord> {
     let invalid = |s: String| ErrorRecord::of(CalibrateError::InvalidInput(s));
     if s.sensor != SensorKind::Gyroscope {
         return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
-            detail: "the rotation method calibrates the gyroscope: calibrate the gyroscope".into(),
+            detail: format!(
+                "the {method} method calibrates the gyroscope: calibrate the gyroscope"
+            ),
             hint: Hint::with_value(Setting::Sensor, "gyro"),
+        }));
+    }
+    if method == Method::Turns && model != ErrorModel::TwelveParam {
+        return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
+            detail: "whole turns give the gyroscope's full M (a column a turn): the turn method estimates the 12-parameter model".into(),
+            hint: Hint::with_value(Setting::Model, "12"),
         }));
     }
     let segs = &rec.analysis.segmentation.segments;
     let log = &rec.log;
-    let accel_poses = imu_io_oars::poses_for(log, segs, SensorKind::Accelerometer);
-    if accel_poses.len() != segs.len() {
-        return Err(invalid(
-            "some static segments hold no accelerometer samples".into(),
-        ));
-    }
-    let accel = match accel_calibration {
-        Some(c) => *c,
-        None => {
-            let g = imu_io_oars::local_gravity(&log.location)
-                .map_err(ErrorRecord::of)?
-                .map(|g| g.value_mps2)
-                .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
-            let mut setup = Setup::new(SensorKind::Accelerometer, g);
-            setup.input = InputKind::Mean;
-            let r = imu_lsq::mp(&accel_poses, &setup, &MpOptions::default()).map_err(|e| {
-                ErrorRecord::of(e).prefixed("calibrating the accelerometer first (MP, MD)")
-            })?;
-            warnings.push(
-                Warning::new(
-                    WarningCode::AccelerometerCalibratedHere,
-                    format!(
-                        "accelerometer calibrated first by mp/md on this log (RMSE fit {:.3e}); give an accelerometer calibration to use another",
-                        r.rmse_fit
-                    ),
-                )
-                .with_hint(Hint::new(Setting::AccelCalibration)),
-            );
-            r.calibration
-        }
+    // The calibrated accelerometer: the rotation method's gravity directions, and the
+    // specific force of a g-sensitivity; whole turns need neither.
+    let needs_accel = method == Method::Rotations || s.gyro_model == GyroModel::BiasG;
+    let (c, dirs) = if needs_accel {
+        let (c, dirs) = accelerometer_frame(rec, accel_calibration, warnings)?;
+        (Some(c), dirs)
+    } else {
+        (None, vec![Vector3::z(); segs.len()])
     };
-    let c = accel.corrector().map_err(ErrorRecord::of)?;
-    let dirs: Vec<Vector3<f64>> = accel_poses
-        .iter()
-        .map(|p| {
-            c.correct(&(p.samples.iter().sum::<Vector3<f64>>() / p.len() as f64))
-                .normalize()
-        })
-        .collect();
     let Some(gyro) = log.stream_for(SensorKind::Gyroscope) else {
         return Err(invalid("the log has no gyroscope stream".into()));
     };
@@ -147,7 +130,10 @@ pub(crate) fn run(
             Some(
                 crate::SpecificForce::new(
                     a.timestamps_ns.clone(),
-                    a.samples.iter().map(|v| c.correct(v)).collect(),
+                    a.samples
+                        .iter()
+                        .map(|v| c.as_ref().map_or(*v, |c| c.correct(v)))
+                        .collect(),
                 )
                 .map_err(ErrorRecord::of)?,
             )
@@ -196,17 +182,79 @@ pub(crate) fn run(
             samples,
         });
     }
-    let r = imu_lsq::gyro_rotations(
-        &pairs,
-        model,
-        bias,
-        bias_cov,
-        Matrix3::identity() * s.gyro_scale_guess,
-        &RotationOptions::default(),
-    )
+    let r = match method {
+        Method::Turns => imu_lsq::gyro_turns(
+            &pairs,
+            bias,
+            bias_cov,
+            cov / (n - 1) as f64,
+            s.gyro_scale_guess,
+            &TurnsOptions::default(),
+        ),
+        _ => imu_lsq::gyro_rotations(
+            &pairs,
+            model,
+            bias,
+            bias_cov,
+            Matrix3::identity() * s.gyro_scale_guess,
+            &RotationOptions::default(),
+        ),
+    }
     .map_err(ErrorRecord::of)?;
     match g_sensitivity {
         Some((g, cov)) => r.with_g_sensitivity(g, &cov).map_err(ErrorRecord::of),
         None => Ok(r),
     }
+}
+
+/// The accelerometer's corrector (given, or MP on this log's pose means, said so) and the
+/// gravity direction of each static segment.
+fn accelerometer_frame(
+    rec: &Recording,
+    accel_calibration: Option<&Calibration>,
+    warnings: &mut Vec<Warning>,
+) -> Result<(imu_model::Corrector, Vec<Vector3<f64>>), ErrorRecord> {
+    let invalid = |s: String| ErrorRecord::of(CalibrateError::InvalidInput(s));
+    let segs = &rec.analysis.segmentation.segments;
+    let log = &rec.log;
+    let accel_poses = imu_io_oars::poses_for(log, segs, SensorKind::Accelerometer);
+    if accel_poses.len() != segs.len() {
+        return Err(invalid(
+            "some static segments hold no accelerometer samples".into(),
+        ));
+    }
+    let accel = match accel_calibration {
+        Some(c) => *c,
+        None => {
+            let g = imu_io_oars::local_gravity(&log.location)
+                .map_err(ErrorRecord::of)?
+                .map(|g| g.value_mps2)
+                .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
+            let mut setup = Setup::new(SensorKind::Accelerometer, g);
+            setup.input = InputKind::Mean;
+            let r = imu_lsq::mp(&accel_poses, &setup, &MpOptions::default()).map_err(|e| {
+                ErrorRecord::of(e).prefixed("calibrating the accelerometer first (MP, MD)")
+            })?;
+            warnings.push(
+                Warning::new(
+                    WarningCode::AccelerometerCalibratedHere,
+                    format!(
+                        "accelerometer calibrated first by mp/md on this log (RMSE fit {:.3e}); give an accelerometer calibration to use another",
+                        r.rmse_fit
+                    ),
+                )
+                .with_hint(Hint::new(Setting::AccelCalibration)),
+            );
+            r.calibration
+        }
+    };
+    let c = accel.corrector().map_err(ErrorRecord::of)?;
+    let dirs: Vec<Vector3<f64>> = accel_poses
+        .iter()
+        .map(|p| {
+            c.correct(&(p.samples.iter().sum::<Vector3<f64>>() / p.len() as f64))
+                .normalize()
+        })
+        .collect();
+    Ok((c, dirs))
 }

@@ -75,7 +75,7 @@ impl std::fmt::Display for RobustWeights {
 }
 
 /// The methods a name selects, as both front ends take it: `sps`, `rls`, `mp`,
-/// `rotations`, or `all` (SPS, RLS and MP, the study's three).
+/// `rotations`, `turns`, or `all` (SPS, RLS and MP, the study's three).
 ///
 /// ```
 /// use imu_calibrate::{methods_named, Method};
@@ -237,7 +237,9 @@ impl Settings {
     /// the rotation method runs on the raw samples whatever the input.
     pub fn select(&mut self, methods: &str, inputs: &str) -> Result<(), CalibrateError> {
         self.methods = methods_named(methods)?;
-        self.inputs = if self.methods == [Method::Rotations] {
+        self.inputs = if let [m] = self.methods[..]
+            && m.from_motions()
+        {
             vec![InputKind::Raw]
         } else {
             inputs_named(inputs)?
@@ -278,7 +280,7 @@ impl Settings {
     pub fn model(&self) -> ErrorModel {
         match self.error_model {
             Some(m) => m,
-            None if self.methods == [Method::Rotations] => ErrorModel::TwelveParam,
+            None if matches!(self.methods[..], [m] if m.from_motions()) => ErrorModel::TwelveParam,
             None => self.sensor.default_model(),
         }
     }
@@ -289,8 +291,8 @@ impl Settings {
         if self.methods.is_empty() || self.inputs.is_empty() {
             return bad("give at least one method and one input".into());
         }
-        if self.methods.contains(&Method::Rotations) && self.methods.len() > 1 {
-            return bad("the rotation method runs on its own: give it alone".into());
+        if self.methods.iter().any(|m| m.from_motions()) && self.methods.len() > 1 {
+            return bad("the rotation and turn methods run on their own: give one alone".into());
         }
         if let Gravity::Given(g) = self.gravity
             && !(g > 0.0 && g <= 100.0)

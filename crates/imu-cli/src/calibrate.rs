@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
+use imu_calibrate::InputKind;
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
 use imu_calibrate::{
@@ -11,7 +12,6 @@ use imu_calibrate::{
     Settings,
 };
 use imu_calibrate::{ErrorModel, SensorKind};
-use imu_calibrate::{InputKind, Method};
 
 use crate::input::{LogArgs, count_in, in_range, positive_up_to};
 use crate::output::Guard;
@@ -60,6 +60,9 @@ pub enum MethodArg {
     /// method; needs the accelerometer calibration, computed here or given with
     /// --accel-calib).
     Rotations,
+    /// Gyroscope scale and misalignment from one whole turn (360 degrees) about each axis
+    /// between still poses (Ferraris's method, as imucal; a turn about the vertical counts).
+    Turns,
 }
 
 /// `--gyro-bias`.
@@ -448,7 +451,8 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
     if let Some(c) = &accel_calibration {
         calibrator = calibrator.accelerometer(c);
     }
-    let single_md = settings.inputs == [InputKind::Mean] && settings.methods != [Method::Rotations];
+    let single_md =
+        settings.inputs == [InputKind::Mean] && !settings.methods.iter().any(|m| m.from_motions());
     let spin = crate::progress::spinner(
         quiet || single_md,
         &format!("{} fits", settings.methods.len() * settings.inputs.len()),
@@ -513,12 +517,11 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         Err(e) => {
             print_results(args, &run, quiet, guard.stdout_taken())?;
             if let [only] = &run.report.fits[..]
-                && only.method == Method::Rotations
+                && only.method.from_motions()
                 && let Some(e) = &only.error
             {
-                return Err(
-                    anyhow::Error::new(e.clone()).context("the rotation method could not run")
-                );
+                return Err(anyhow::Error::new(e.clone())
+                    .context(format!("the {} method could not run", only.method)));
             }
             return Err(e.into());
         }

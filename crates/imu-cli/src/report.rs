@@ -61,7 +61,8 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
     let reference = report.reference_magnitude.unwrap_or(f64::NAN);
     if !reference.is_finite() {
         s += &format!(
-            "{what}, {model}, from the rotations between still poses (reference: the calibrated accelerometer's gravity directions)\n\n"
+            "{what}, {model}, from the motions between still poses (reference: {})\n\n",
+            report.reference_source
         );
     } else {
         s += &format!(

@@ -62,6 +62,14 @@ pub enum LsqError {
         /// The faces no pose matched.
         missing: Vec<SpsFace>,
     },
+    /// The known-angle turn method lacks a whole turn about some device axis.
+    #[error(
+        "no whole turn about the device's {axes} axis: the turn method needs one full turn (360 degrees) about each of x, y and z between still poses"
+    )]
+    MissingTurns {
+        /// The axes without a turn (`x, z`).
+        axes: String,
+    },
     /// The iteration did not converge.
     #[error(
         "the adjustment did not converge in {iterations} iterations (last correction {last_correction:.3e} of its standard deviation); check that the poses are static and the reference magnitude is right"

@@ -53,9 +53,10 @@ pub use calib::{
     CalibrationResult, DesignCriterion, DesignStep, EarthRateKnowledge, FaceMatch,
     G_HEADING_FREE_Z, G_TEST_ALPHA, GSensitivityTest, GyroBiasOptions, InputKind, MDB_DELTA_0,
     Method, MpOptions, PoseReliability, RlsOptions, Robust, RotationOptions, RotationPair,
-    SampleWeights, Setup, SpsOptions, Turn, TurnNoise, TurnStep, VarianceTest, W_TEST_CRITICAL,
-    Warning, ellipsoid_start, greedy_design, greedy_turns, gyro_bias, gyro_rotations, integrate,
-    match_faces, mp, pose_information, predicted_std, rls, sps, turn_information,
+    SampleWeights, Setup, SpsOptions, Turn, TurnNoise, TurnStep, TurnsOptions, VarianceTest,
+    W_TEST_CRITICAL, Warning, ellipsoid_start, greedy_design, greedy_turns, gyro_bias,
+    gyro_rotations, gyro_turns, integrate, match_faces, mp, pose_information, predicted_std, rls,
+    sps, turn_information,
 };
 pub use error::LsqError;
 pub use gauss_helmert::{

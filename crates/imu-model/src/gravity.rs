@@ -94,6 +94,8 @@ pub enum ReferenceSource {
     /// No magnitude: the gravity directions of a calibrated accelerometer (the gyroscope's
     /// rotations between still poses).
     AccelerometerDirections,
+    /// No magnitude: whole turns of known angle (2 pi) about each axis.
+    KnownTurns,
 }
 
 impl ReferenceSource {
@@ -130,6 +132,7 @@ impl fmt::Display for ReferenceSource {
             Self::AccelerometerDirections => {
                 f.write_str("gravity directions of the calibrated accelerometer")
             }
+            Self::KnownTurns => f.write_str("whole turns of known angle (2 pi) about each axis"),
         }
     }
 }

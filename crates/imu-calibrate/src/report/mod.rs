@@ -35,6 +35,7 @@ pub struct Estimate {
     /// Their correlations.
     pub correlation: NamedMatrix,
     /// A-posteriori standard deviation of unit weight.
+    #[serde(deserialize_with = "records::f64_or_nan")]
     pub sigma0: f64,
     /// Observations minus determined unknowns.
     pub redundancy: usize,
@@ -49,6 +50,7 @@ pub struct Estimate {
     /// Samples behind it (MD: behind the means).
     pub samples_used: usize,
     /// RMS of `|corrected| - r` over the samples of the poses used.
+    #[serde(deserialize_with = "records::f64_or_nan")]
     pub rmse_fit: f64,
     /// The same over the check poses.
     pub rmse_check: Option<f64>,
@@ -398,7 +400,7 @@ impl CalibrationReport {
     pub fn best(&self) -> Option<&Fit> {
         let rank = |f: &Fit| {
             let m = match f.method {
-                Method::Mp | Method::Rotations => 0,
+                Method::Mp | Method::Rotations | Method::Turns => 0,
                 Method::Sps => 1,
                 Method::Rls => 2,
             };

@@ -168,3 +168,9 @@ pub struct PoseReliabilityRecord {
     /// Minimal detectable bias of the pose's magnitude (`None` without redundancy).
     pub mdb: Option<f64>,
 }
+
+/// A number that a report writes as `null` when it is not finite (sigma0 without redundancy)
+/// reads back as NaN.
+pub(crate) fn f64_or_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}

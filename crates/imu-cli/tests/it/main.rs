@@ -8,4 +8,5 @@ mod g_sensitivity;
 mod hostile;
 mod json_schema;
 mod poses;
+mod turns;
 mod units;

@@ -17,6 +17,7 @@ mod robust;
 mod rotations;
 mod sps;
 mod start;
+mod turns;
 mod warning;
 
 use std::fmt;
@@ -48,6 +49,7 @@ pub use robust::{Robust, SampleWeights};
 pub use rotations::{RotationOptions, RotationPair, gyro_rotations, integrate};
 pub use sps::{SpsOptions, sps};
 pub use start::ellipsoid_start;
+pub use turns::{TurnsOptions, gyro_turns};
 pub use warning::Warning;
 
 /// How the poses' samples enter an adjustment (method.md section 3).
@@ -124,6 +126,8 @@ pub enum Method {
     Mp,
     /// Gyroscope from the rotations between still poses (imu_tk's method).
     Rotations,
+    /// Gyroscope from whole turns about each axis between still poses (Ferraris, imucal).
+    Turns,
 }
 
 impl Method {
@@ -137,7 +141,14 @@ impl Method {
             Self::Rls => "rls",
             Self::Mp => "mp",
             Self::Rotations => "rotations",
+            Self::Turns => "turns",
         }
+    }
+
+    /// Whether the method calibrates the gyroscope from the motions between still poses
+    /// (rotations, turns), on its own and on raw samples.
+    pub const fn from_motions(self) -> bool {
+        matches!(self, Self::Rotations | Self::Turns)
     }
 }
 
@@ -155,6 +166,7 @@ impl FromStr for Method {
             "rls" => Ok(Self::Rls),
             "mp" => Ok(Self::Mp),
             "rotations" => Ok(Self::Rotations),
+            "turns" => Ok(Self::Turns),
             _ => Err(LsqError::InvalidOption(format!(
                 "unknown method `{s}`; use sps, rls or mp"
             ))),

@@ -334,7 +334,7 @@ pub fn gyro_rotations(
 }
 
 /// Why a motion cannot be integrated (a gap, saturation, too few samples), or `None`.
-fn unusable_motion(p: &RotationPair, opts: &RotationOptions) -> Option<String> {
+pub(super) fn unusable_motion(p: &RotationPair, opts: &RotationOptions) -> Option<String> {
     if p.samples.len() < 2 {
         return Some(format!(
             "{} gyroscope samples between the poses: too few to integrate",

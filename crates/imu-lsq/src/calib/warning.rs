@@ -114,6 +114,23 @@ pub enum Warning {
         /// The F-test.
         test: crate::GSensitivityTest,
     },
+    /// A motion between still poses that is not a whole turn about one device axis: the
+    /// turn method leaves it out.
+    NotAWholeTurn {
+        /// The motion (`motion 2`).
+        label: String,
+        /// Its turns, `|integral| / (2 pi scale)`.
+        turns: f64,
+        /// The share of it off its main axis.
+        off_axis: f64,
+    },
+    /// A motion between still poses that cannot be integrated (a gap, saturation).
+    MotionLeftOut {
+        /// The motion (`motion 2`).
+        label: String,
+        /// Why.
+        reason: String,
+    },
     /// A pose's w-test exceeds its critical value: its mean does not fit the others.
     PoseFailsWTest {
         /// The pose.
@@ -186,6 +203,16 @@ impl fmt::Display for Warning {
                 "the g-sensitivity is not significant (F = {:.2} on {} and {} degrees of freedom, p = {:.1e}; its largest entry {:.1} heading-free stds, where the unresolved Earth rate of poses of one heading can look like G): the bias-only model suffices, and G's nine unknowns widen the bias's std",
                 test.f, test.dof.0, test.dof.1, test.p_value, test.heading_free_z
             ),
+            Self::NotAWholeTurn {
+                label,
+                turns,
+                off_axis,
+            } => write!(
+                f,
+                "{label} left out: {turns:.2} turns with {:.0} % of it off its main axis, not a whole turn about one device axis",
+                off_axis * 100.0
+            ),
+            Self::MotionLeftOut { label, reason } => write!(f, "{label} left out: {reason}"),
             Self::FaceOffLevel {
                 face,
                 label,
