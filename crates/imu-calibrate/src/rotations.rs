@@ -86,8 +86,13 @@ pub(crate) fn run(
             let gyro_poses = imu_io_oars::poses_for(log, segs, SensorKind::Gyroscope);
             let mut setup = Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS);
             setup.input = InputKind::Mean;
-            let earth =
+            let mut earth =
                 crate::pipeline::earth_knowledge(s, rec, &gyro_poses).map_err(ErrorRecord::of)?;
+            // With the accelerometer calibrated, each pose's "up" is its calibrated gravity
+            // direction (for G a, a raw direction is off by the accelerometer's errors).
+            if c.is_some() && dirs.len() == gyro_poses.len() {
+                earth.up = dirs.iter().map(|d| Some(*d)).collect();
+            }
             let mut o = imu_lsq::GyroBiasOptions::default();
             o.model = s.gyro_model;
             let r = imu_lsq::gyro_bias(&gyro_poses, &setup, &earth, &o).map_err(|e| {
@@ -232,14 +237,29 @@ fn accelerometer_frame(
                 .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
             let mut setup = Setup::new(SensorKind::Accelerometer, g);
             setup.input = InputKind::Mean;
-            let r = imu_lsq::mp(&accel_poses, &setup, &MpOptions::default()).map_err(|e| {
-                ErrorRecord::of(e).prefixed("calibrating the accelerometer first (MP, MD)")
-            })?;
+            // MP where the attitudes allow it; a six-face session (Ferraris's) by SPS.
+            let (r, how) = match imu_lsq::mp(&accel_poses, &setup, &MpOptions::default()) {
+                Ok(r) => (r, "mp/md"),
+                Err(imu_lsq::LsqError::TooFewPoses { .. }) => (
+                    imu_lsq::sps(&accel_poses, &setup, &imu_lsq::SpsOptions::default())
+                        .map_err(|e| {
+                            ErrorRecord::of(e).prefixed(
+                                "calibrating the accelerometer first (too few attitudes for MP; SPS, MD)",
+                            )
+                        })?,
+                    "sps/md (too few attitudes for mp)",
+                ),
+                Err(e) => {
+                    return Err(
+                        ErrorRecord::of(e).prefixed("calibrating the accelerometer first (MP, MD)")
+                    );
+                }
+            };
             warnings.push(
                 Warning::new(
                     WarningCode::AccelerometerCalibratedHere,
                     format!(
-                        "accelerometer calibrated first by mp/md on this log (RMSE fit {:.3e}); give an accelerometer calibration to use another",
+                        "accelerometer calibrated first by {how} on this log (RMSE fit {:.3e}); give an accelerometer calibration to use another",
                         r.rmse_fit
                     ),
                 )

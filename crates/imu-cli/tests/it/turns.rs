@@ -104,3 +104,71 @@ fn whole_turns_give_the_gyroscope_m_as_imucal_does() {
     // One turn an axis: no redundancy, so no sigma0 is claimed.
     assert!(fit["sigma0"].is_null() && fit["redundancy"] == 0);
 }
+
+/// The same session with a g-sensitivity of about 1 count per m/s^2: with
+/// `--gyro-model bias+g` G comes out of the still poses and each turn loses `G a(t)`, so M
+/// and G land within their stds of the truth; with the bias alone the report says G is
+/// there.
+#[test]
+fn whole_turns_with_a_g_sensitivity() {
+    let run = |model: &str| -> Value {
+        let o = Command::cargo_bin("imu-calib")
+            .unwrap()
+            .args([
+                "calibrate",
+                fixture("turns_session_g.csv").to_str().unwrap(),
+            ])
+            .args([
+                "--accel-units",
+                "counts",
+                "--gyro-units",
+                "counts",
+                "--sensor",
+                "gyro",
+            ])
+            .args([
+                "--method",
+                "turns",
+                "--gyro-scale-guess",
+                "940",
+                "--json",
+                "-q",
+            ])
+            .args(["--gyro-model", model])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let truth = json("turns_truth_g.json");
+    let (m, g) = (
+        matrix(&truth["gyro_m_counts_per_radps"]),
+        matrix(&truth["gyro_g_counts_per_mps2"]),
+    );
+    let report = run("bias+g");
+    let fit = &report["fits"][0];
+    for i in 0..3 {
+        for j in 0..3 {
+            for (n, t, k) in [
+                (name(i, j).to_string(), m[i][j], 3.5),
+                (
+                    format!("g{}{}", ["x", "y", "z"][i], ["x", "y", "z"][j]),
+                    g[i][j],
+                    4.0,
+                ),
+            ] {
+                let est = fit["parameters"][&n].as_f64().unwrap();
+                let sd = fit["std"][&n].as_f64().unwrap();
+                assert!((est - t).abs() < k * sd, "{n}: {est} ± {sd} vs truth {t}");
+            }
+        }
+    }
+    let plain = run("bias");
+    let said = |r: &Value, code: &str| {
+        let run_level = r["warnings"].as_array().unwrap().iter();
+        let fit_level = r["fits"][0]["warnings"].as_array().unwrap().iter();
+        run_level.chain(fit_level).any(|w| w["code"] == code)
+    };
+    assert!(said(&plain, "g_sensitivity_significant"));
+    assert!(!said(&report, "g_sensitivity_significant"));
+}

@@ -191,7 +191,13 @@ impl CalibrationResult {
         cov.view_mut((0, 0), (u, u)).copy_from(&self.covariance);
         cov.view_mut((u, u), (9, 9)).copy_from(g_covariance);
         self.params.extend(imu_model::g_sensitivity_values(&g));
-        ensure_finite(&self.params, &cov, self.sigma0)?;
+        // sigma0 is NaN where the fit has no redundancy: not computed, not broken.
+        let sigma0 = if self.sigma0.is_nan() {
+            1.0
+        } else {
+            self.sigma0
+        };
+        ensure_finite(&self.params, &cov, sigma0)?;
         self.std = (0..u + 9).map(|i| cov[(i, i)].max(0.0).sqrt()).collect();
         self.correlation = crate::correlation(&cov);
         self.covariance = cov;
