@@ -63,6 +63,7 @@ mod pipeline;
 pub mod plan;
 mod recording;
 mod report;
+pub mod rewrite;
 mod rotations;
 pub mod session;
 mod settings;

@@ -37,6 +37,37 @@ impl ReadSettings {
             ..Self::default()
         }
     }
+
+    /// Reads the log at `path` and the `with` file joined to it, readings in g or deg/s
+    /// converted to SI and every sensor's unit checked against its data (not analysed);
+    /// with the unit each sensor was read in.
+    pub fn read_log(
+        &self,
+        path: &Path,
+        progress: Option<imu_io_oars::Progress<'_>>,
+    ) -> Result<(Log, [InputUnit; 2]), CalibrateError> {
+        let mut log = self.read_joined(path, progress)?;
+        let units = convert_and_check(&path.display().to_string(), &mut log, &self.units)?;
+        Ok((log, units))
+    }
+
+    /// The log at `path` with the `with` file's streams joined, as read.
+    fn read_joined(
+        &self,
+        path: &Path,
+        progress: Option<imu_io_oars::Progress<'_>>,
+    ) -> Result<Log, CalibrateError> {
+        let opts = ReadOptions {
+            progress,
+            ..Default::default()
+        };
+        let mut log = imu_io_oars::read_log(path, self.format.clone(), &opts)?;
+        if let Some((with, format)) = &self.with {
+            let other = imu_io_oars::read_log(with, format.clone(), &opts)?;
+            log.merge(other)?;
+        }
+        Ok(log)
+    }
 }
 
 /// A named still pose given by the user: `(label, start, end)` in ns on the
@@ -145,15 +176,7 @@ impl Recording {
         progress: Option<imu_io_oars::Progress<'_>>,
     ) -> Result<Self, CalibrateError> {
         let path = path.as_ref();
-        let opts = ReadOptions {
-            progress,
-            ..Default::default()
-        };
-        let mut log = imu_io_oars::read_log(path, settings.format.clone(), &opts)?;
-        if let Some((with, format)) = &settings.with {
-            let other = imu_io_oars::read_log(with, format.clone(), &opts)?;
-            log.merge(other)?;
-        }
+        let log = settings.read_joined(path, progress)?;
         if let (Some(init), Some((t0, t1))) = (
             settings.analysis.segment.initial_still_s,
             log.stream_for(SensorKind::Accelerometer)

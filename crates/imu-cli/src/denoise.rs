@@ -4,7 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::Args;
+use imu_calibrate::SensorKind;
 use imu_calibrate::denoise::{denoise_log, denoise_table};
+use imu_calibrate::rewrite::{StreamUpdate, rewrite_log};
 use imu_calibrate::wavelet::DenoiseOptions;
 
 use crate::calibrate::WaveletArgs;
@@ -76,20 +78,40 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
         bail!("give a LOG or --text FILE")
     };
     let mut lines = Vec::new();
-    crate::apply::write_updated_log(&mut guard, &args.read, path, &args.out, quiet, |log| {
-        let mut updates = Vec::new();
-        let to_si = |sensor| args.read.unit(sensor, log).to_si_factor();
-        for d in denoise_log(log, to_si, &opts)? {
-            for (axis, r) in ["x", "y", "z"].iter().zip(d.reports.iter()) {
-                lines.push(format!(
-                    "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",
-                    d.kind, r.level, r.sigma[0], r.thresholds[0], opts.wavelet, opts.rule
-                ));
+    let settings = args.read.source.settings()?;
+    let bar = crate::progress::bar(quiet);
+    let cb =
+        |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
+    let mut left_out = Vec::new();
+    guard.write(&args.out, |tmp| {
+        let kind = crate::apply::output_kind(&args.out);
+        let written = rewrite_log(path, &settings, tmp, kind, Some(&cb), |log, units| {
+            let mut updates = Vec::new();
+            let to_si = |sensor: SensorKind| match sensor {
+                SensorKind::Accelerometer => units[0].to_si_factor(),
+                SensorKind::Gyroscope => units[1].to_si_factor(),
+            };
+            for d in denoise_log(log, to_si, &opts)? {
+                for (axis, r) in ["x", "y", "z"].iter().zip(d.reports.iter()) {
+                    lines.push(format!(
+                        "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",
+                        d.kind, r.level, r.sigma[0], r.thresholds[0], opts.wavelet, opts.rule
+                    ));
+                }
+                updates.push(StreamUpdate {
+                    kind: d.kind,
+                    values: d.samples,
+                });
             }
-            updates.push((d.kind, d.samples));
-        }
-        Ok(updates)
+            Ok(updates)
+        })?;
+        left_out = written.left_out;
+        Ok(())
     })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    crate::apply::note_left_out(&args.out, &left_out, quiet);
     for l in lines {
         if guard.stdout_taken() {
             crate::errln!("{l}");

@@ -2,12 +2,12 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 
 use crate::output::Guard;
 use clap::{Args, ValueEnum};
 use imu_calibrate::units::DeclaredUnits;
-use imu_calibrate::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};
+use imu_calibrate::{AnalysisOptions, ColumnSpec, Format, Log, SegmentOptions};
 use imu_calibrate::{InputUnit, SensorKind};
 use imu_calibrate::{ReadSettings, Recording};
 
@@ -243,50 +243,30 @@ impl SourceArgs {
         u
     }
 
-    /// The unit of a sensor's readings as read: the flag, else `--units counts`, else the
-    /// logger's convention (Sensor Logger on iOS: the accelerometer in g), else SI.
-    pub fn unit(&self, sensor: SensorKind, log: &Log) -> InputUnit {
-        self.declared().resolve(sensor, log)
-    }
-
-    /// Converts the streams read in g or deg/s to SI, then checks every sensor's unit
-    /// against its data.
-    pub fn convert_and_check(&self, path: &Path, log: &mut Log) -> Result<()> {
-        imu_calibrate::units::convert_and_check(
-            &path.display().to_string(),
-            log,
-            &self.declared(),
-        )?;
-        Ok(())
-    }
-
     /// Reads the log (and the --with file), with a progress bar on a terminal; readings in
     /// g or deg/s come back in SI units, and every sensor's unit is checked against its data.
     pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
-        let mut log = self.read_one(path, self.format()?, quiet)?;
-        if let Some(with) = &self.with {
-            let other = self.read_one(with, self.with_format()?, quiet)?;
-            log.merge(other)
-                .with_context(|| format!("adding {} to {}", with.display(), path.display()))?;
-        }
-        self.convert_and_check(path, &mut log)?;
-        Ok(log)
-    }
-
-    fn read_one(&self, path: &Path, format: Format, quiet: bool) -> Result<Log> {
+        let settings = self.settings()?;
         let bar = crate::progress::bar(quiet);
         let cb =
             |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
-        let opts = ReadOptions {
-            progress: Some(&cb),
-            ..Default::default()
-        };
-        let log = imu_calibrate::io::read_log(path, format, &opts)
-            .with_context(|| format!("reading {}", path.display()))?;
+        let (log, _) = settings
+            .read_log(path, Some(&cb))
+            .map_err(|e| reading(e, path))?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }
         Ok(log)
+    }
+}
+
+/// A library error, with the file named where the error is the reader's.
+fn reading(e: imu_calibrate::CalibrateError, path: &Path) -> anyhow::Error {
+    match e {
+        imu_calibrate::CalibrateError::Io(_) => {
+            anyhow::Error::from(e).context(format!("reading {}", path.display()))
+        }
+        e => e.into(),
     }
 }
 
@@ -327,16 +307,6 @@ impl LogArgs {
         self.source.read(path, quiet)
     }
 
-    /// [`SourceArgs::unit`].
-    pub fn unit(&self, sensor: SensorKind, log: &Log) -> InputUnit {
-        self.source.unit(sensor, log)
-    }
-
-    /// [`SourceArgs::convert_and_check`].
-    pub fn convert_and_check(&self, path: &Path, log: &mut Log) -> Result<()> {
-        self.source.convert_and_check(path, log)
-    }
-
     /// Reads, converts, checks and analyses a recording (with `--poses`, the user's poses
     /// replace the detector's), with a progress bar on a terminal.
     pub fn recording(&self, path: &Path, quiet: bool) -> Result<Recording> {
@@ -360,13 +330,8 @@ impl LogArgs {
         let bar = crate::progress::bar(quiet);
         let cb =
             |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
-        let rec =
-            Recording::read_with_progress(path, &settings, Some(&cb)).map_err(|e| match e {
-                imu_calibrate::CalibrateError::Io(_) => {
-                    anyhow::Error::from(e).context(format!("reading {}", path.display()))
-                }
-                e => e.into(),
-            })?;
+        let rec = Recording::read_with_progress(path, &settings, Some(&cb))
+            .map_err(|e| reading(e, path))?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }
