@@ -239,7 +239,8 @@ fn read_snapshot(
         ..Default::default()
     };
     let mut log = imu_io_oars::read_snapshot(src, dest, &opts)?;
-    let units = crate::units::convert_and_check(&src.display().to_string(), &mut log, &settings.units)?;
+    let units =
+        crate::units::convert_and_check(&src.display().to_string(), &mut log, &settings.units)?;
     Ok((log, units))
 }
 

@@ -347,3 +347,76 @@ pub fn allan_deviation(
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// One named series of a line chart: its points `(x, y)`, in order of x.
+#[derive(Clone, Copy, Debug)]
+pub struct Series<'a> {
+    /// The name in the legend.
+    pub label: &'a str,
+    /// The points.
+    pub points: &'a [(f64, f64)],
+}
+
+/// Series as lines through marked points on linear axes from 0 (x to 1.05 times the
+/// largest x, y to 1.1 times the largest y), with a legend, as SVG.
+///
+/// ```
+/// let (a, b) = ([(0.0, 1.0), (1.0, 2.0)], [(0.0, 0.5), (1.0, 0.7)]);
+/// let dir = tempfile::tempdir().unwrap();
+/// let p = dir.path().join("l.svg");
+/// imu_plot::lines(&p, "error against tilt", "tilt, deg", "error", &[
+///     imu_plot::Series { label: "SPS", points: &a },
+///     imu_plot::Series { label: "MP", points: &b },
+/// ]).unwrap();
+/// assert!(std::fs::read_to_string(&p).unwrap().contains("SPS"));
+/// ```
+pub fn lines(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series<'_>],
+) -> Result<(), PlotError> {
+    let points = || series.iter().flat_map(|s| s.points.iter());
+    let right = points().map(|p| p.0).fold(0.0, f64::max) * 1.05;
+    let top = points().map(|p| p.1).fold(0.0, f64::max) * 1.1;
+    if !(right > 0.0 && top > 0.0 && right.is_finite() && top.is_finite()) {
+        return Err(PlotError("no points to plot".into()));
+    }
+    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..right, 0.0..top)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .draw()
+        .map_err(err)?;
+    for (s, color) in series.iter().zip([RED, GREEN, BLUE].into_iter().cycle()) {
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                color.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(s.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        chart
+            .draw_series(s.points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -246,56 +246,16 @@ pub(super) fn monte_carlo(out: &mut String, st: &Settings) -> Result<()> {
 }
 
 fn sweep_figure(path: &Path, curve: &[(f64, [f64; 3])]) -> Result<()> {
-    use plotters::prelude::*;
-    fn e<E: std::fmt::Display>(x: E) -> anyhow::Error {
-        anyhow::anyhow!("plot: {x}")
-    }
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let top = curve.iter().flat_map(|c| c.1).fold(0.0, f64::max) * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "RMSE on check data against levelling error (MD input)",
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..2.1, 0.0..top)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("levelling error, deg (std per axis)")
-        .y_desc("RMSE check, m/s^2")
-        .draw()
-        .map_err(e)?;
-    for (k, (name, color)) in [("SPS", RED), ("RLS", GREEN), ("MP", BLUE)]
-        .into_iter()
-        .enumerate()
-    {
-        chart
-            .draw_series(LineSeries::new(
-                curve.iter().map(|c| (c.0, c.1[k])),
-                color.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        chart
-            .draw_series(
-                curve
-                    .iter()
-                    .map(|c| Circle::new((c.0, c.1[k]), 4, color.filled())),
-            )
-            .map_err(e)?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
+    let of = |k: usize| -> Vec<(f64, f64)> { curve.iter().map(|c| (c.0, c.1[k])).collect() };
+    let (sps, rls, mp) = (of(0), of(1), of(2));
+    let series = |label, points| imu_plot::Series { label, points };
+    imu_plot::lines(
+        path,
+        "RMSE on check data against levelling error (MD input)",
+        "levelling error, deg (std per axis)",
+        "RMSE check, m/s^2",
+        &[series("SPS", &sps), series("RLS", &rls), series("MP", &mp)],
+    )?;
     Ok(())
 }
 
