@@ -54,7 +54,7 @@ enum Command {
     /// Show the streams, rates, gaps, excluded stretches, static segments and local gravity
     /// of a log.
     #[command(
-        after_help = "Example:\n  imu-calib inspect fixtures/example.sqlite\n  imu-calib inspect fixtures/imu_tk_xsens/acc_static_100.txt --format text --columns t,ax,ay,az"
+        after_help = "Example:\n  imu-calib inspect fixtures/example.sqlite\n  imu-calib inspect fixtures/imu_tk_xsens/acc_static_100.txt --format text --columns _,t,ax,ay,az --units counts"
     )]
     Inspect(inspect::InspectArgs),
     /// Estimate bias, scale and misalignment with SPS, RLS and/or MP.

@@ -117,8 +117,9 @@ pub const MIN_RATE_HZ: f64 = 1e-3;
 pub const MAX_RATE_HZ: f64 = 1e6;
 
 /// Reads a text file by a column spec; `rate_hz` gives the time base when there is no time
-/// column. A first line that is not numeric is taken as a header. Lines starting with `#`
-/// are comments.
+/// column. A first line with a word in it is taken as a header. Lines starting with `#`
+/// are comments. Every line must hold exactly the fields the spec names (see
+/// [`Separator`]: with commas or semicolons an empty field counts).
 pub(crate) fn read_text(
     path: &Path,
     spec: &ColumnSpec,
@@ -167,13 +168,7 @@ pub(crate) fn read_text_columns(
             .any(|c| matches!(c, Column::Axis(kk, _) if kk == k))
     })
     .collect();
-    // A table separated by semicolons (where a comma is the decimal separator).
-    let semicolons = text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('#'))
-        .take(5)
-        .any(|l| l.contains(';'));
+    let sep = Separator::of(text);
     let mut ts: Vec<i64> = Vec::new();
     let mut data: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); kinds.len()];
     let mut seen_data = false;
@@ -184,20 +179,7 @@ pub(crate) fn read_text_columns(
         if body.is_empty() || body.starts_with('#') {
             continue;
         }
-        let owned: Vec<String>;
-        let fields: Vec<&str> = if semicolons {
-            // `;` separates fields and a decimal comma is a decimal point.
-            owned = body
-                .split(';')
-                .map(|f| f.trim().replace(',', "."))
-                .filter(|f| !f.is_empty())
-                .collect();
-            owned.iter().map(String::as_str).collect()
-        } else {
-            body.split(|c: char| c == ',' || c.is_whitespace())
-                .filter(|s| !s.is_empty())
-                .collect()
-        };
+        let fields = sep.fields(body);
         values.clear();
         let mut bad: Option<(usize, &str)> = None;
         for (k, f) in fields.iter().enumerate().take(spec.columns.len()) {
@@ -214,26 +196,39 @@ pub(crate) fn read_text_columns(
             }
         }
         if let Some((col, text)) = bad {
-            if !seen_data {
-                seen_data = true; // a header line
+            // A first line with a word in it is the header (an empty field makes none).
+            if !seen_data
+                && fields
+                    .iter()
+                    .any(|f| !f.is_empty() && f.parse::<f64>().is_err())
+            {
+                seen_data = true;
                 continue;
             }
             return Err(IoError::Parse {
                 path: path.to_path_buf(),
                 line: line_no,
                 column: col.to_string(),
-                detail: format!("`{text}` is not a number"),
+                detail: if text.is_empty() {
+                    format!(
+                        "an empty field where the columns name `{}`",
+                        spec.columns[col - 1]
+                    )
+                } else {
+                    format!("`{text}` is not a number")
+                },
             });
         }
         seen_data = true;
-        if values.len() < spec.columns.len() {
+        if fields.len() != spec.columns.len() {
             return Err(IoError::Parse {
                 path: path.to_path_buf(),
                 line: line_no,
-                column: (values.len() + 1).to_string(),
+                column: (fields.len().min(spec.columns.len()) + 1).to_string(),
                 detail: format!(
-                    "{} fields, the column spec names {}",
-                    values.len(),
+                    "{} fields {}, the columns name {} ({spec}): name every field, `_` for one to skip",
+                    fields.len(),
+                    sep.describe(),
                     spec.columns.len()
                 ),
             });
@@ -301,29 +296,31 @@ pub(crate) fn read_text_columns(
     Ok(log)
 }
 
+impl std::fmt::Display for Column {
+    /// The column's name in a column spec (`t_ns`, `ax`, `_`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Column::Time(1) => f.write_str("t_ns"),
+            Column::Time(1_000) => f.write_str("t_us"),
+            Column::Time(1_000_000) => f.write_str("t_ms"),
+            Column::Time(_) => f.write_str("t"),
+            Column::Skip => f.write_str("_"),
+            Column::Index => f.write_str("i"),
+            Column::Axis(k, a) => {
+                let sensor = match k {
+                    StreamKind::Gyroscope => "g",
+                    StreamKind::Magnetometer => "m",
+                    _ => "a",
+                };
+                write!(f, "{sensor}{}", ["x", "y", "z"][*a])
+            }
+        }
+    }
+}
+
 impl std::fmt::Display for ColumnSpec {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let names: Vec<String> = self
-            .columns
-            .iter()
-            .map(|c| match c {
-                Column::Time(1) => "t_ns".to_string(),
-                Column::Time(1_000) => "t_us".to_string(),
-                Column::Time(1_000_000) => "t_ms".to_string(),
-                Column::Time(_) => "t".to_string(),
-                Column::Skip => "_".to_string(),
-                Column::Index => "i".to_string(),
-                Column::Axis(k, a) => format!(
-                    "{}{}",
-                    match k {
-                        StreamKind::Gyroscope => "g",
-                        StreamKind::Magnetometer => "m",
-                        _ => "a",
-                    },
-                    ["x", "y", "z"][*a]
-                ),
-            })
-            .collect();
+        let names: Vec<String> = self.columns.iter().map(Column::to_string).collect();
         f.write_str(&names.join(","))
     }
 }
@@ -541,22 +538,16 @@ pub(crate) fn read_header_table(path: &Path, text: &str, spec: ColumnSpec) -> Re
         .position(|c| matches!(c, Column::Time(_)))
     {
         // The median step of the time column over its first rows, in the column's unit.
-        let semicolons = text.lines().take(5).any(|l| l.contains(';'));
+        let sep = Separator::of(text);
         let times: Vec<f64> = text
             .lines()
             .skip(1)
             .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
             .take(64)
             .filter_map(|l| {
-                let f = if semicolons {
-                    l.split(';').nth(tc).map(|f| f.trim().replace(',', "."))
-                } else {
-                    l.split(|c: char| c == ',' || c.is_whitespace())
-                        .filter(|s| !s.is_empty())
-                        .nth(tc)
-                        .map(str::to_string)
-                };
-                f.and_then(|f| f.parse::<f64>().ok())
+                sep.fields(l.trim())
+                    .get(tc)
+                    .and_then(|f| f.parse::<f64>().ok())
             })
             .collect();
         let mut steps: Vec<f64> = times
@@ -578,4 +569,60 @@ pub(crate) fn read_header_table(path: &Path, text: &str, spec: ColumnSpec) -> Re
     let mut log = read_text_columns(path, text, &spec, None)?;
     log.format = format!("text, columns {spec} from its header{note}");
     Ok(log)
+}
+
+/// How a text table separates its fields, decided from its first lines: semicolons (a
+/// decimal comma is then a decimal point), else commas, else runs of whitespace. With
+/// semicolons or commas every field counts, an empty one too.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Separator {
+    Semicolon,
+    Comma,
+    Whitespace,
+}
+
+impl Separator {
+    fn of(text: &str) -> Self {
+        let first: Vec<&str> = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .take(5)
+            .collect();
+        if first.iter().any(|l| l.contains(';')) {
+            Self::Semicolon
+        } else if first.iter().any(|l| l.contains(',')) {
+            Self::Comma
+        } else {
+            Self::Whitespace
+        }
+    }
+
+    /// The fields of a trimmed line, each trimmed.
+    fn fields(self, line: &str) -> Vec<std::borrow::Cow<'_, str>> {
+        use std::borrow::Cow;
+        match self {
+            Self::Semicolon => line
+                .split(';')
+                .map(|f| {
+                    let f = f.trim();
+                    if f.contains(',') {
+                        Cow::Owned(f.replace(',', "."))
+                    } else {
+                        Cow::Borrowed(f)
+                    }
+                })
+                .collect(),
+            Self::Comma => line.split(',').map(|f| Cow::Borrowed(f.trim())).collect(),
+            Self::Whitespace => line.split_whitespace().map(Cow::Borrowed).collect(),
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Self::Semicolon => "separated by `;`",
+            Self::Comma => "separated by `,`",
+            Self::Whitespace => "separated by spaces",
+        }
+    }
 }

@@ -908,11 +908,12 @@ fn closed_and_full_standard_output() {
 fn text_logs_encodings_line_ends_pipes_and_links() {
     let s = Scratch::new();
     let xsens = std::fs::read_to_string(fixture("imu_tk_xsens/acc_static_100.txt")).unwrap();
+    // `interval t x y z`: the interval number is skipped.
     let cols = [
         "--format",
         "text",
         "--columns",
-        "t,ax,ay,az",
+        "_,t,ax,ay,az",
         "--units",
         "counts",
     ];
@@ -951,7 +952,7 @@ fn text_logs_encodings_line_ends_pipes_and_links() {
     latin.extend_from_slice(xsens.as_bytes());
     std::fs::write(s.path("latin1.txt"), latin).unwrap();
     check_fails(&s, &inspect("latin1.txt", &cols), "not UTF-8 text");
-    let utf16: Vec<u8> = "t,ax,ay,az\n0,1,2,3\n"
+    let utf16: Vec<u8> = "i,t,ax,ay,az\n0,0,1,2,3\n"
         .encode_utf16()
         .flat_map(|u| u.to_le_bytes())
         .collect();
@@ -1017,7 +1018,7 @@ fn text_logs_encodings_line_ends_pipes_and_links() {
         "--format",
         "text",
         "--columns",
-        "t,ax,ay,az,_",
+        "_,t,ax,ay,az,_",
         "--units",
         "counts",
     ]);

@@ -1,0 +1,326 @@
+//! Text tables: columns, headers, time bases, and clear errors for bad input.
+
+use imu_io_oars::*;
+use imu_model::nalgebra::Vector3;
+use rusqlite::Connection;
+
+use crate::{expect_err, faces, fixture, synthetic};
+
+#[test]
+fn real_xsens_text_file() {
+    let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
+    let log = read_log(
+        fixture("imu_tk_xsens/xsens_acc.txt"),
+        Format::Text {
+            spec,
+            rate_hz: None,
+        },
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let s = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(s.len(), 51_175);
+    assert_eq!(s.samples[0], Vector3::new(33108.0, 33329.0, 36429.0));
+    assert_eq!(s.timestamps_ns[0], 29_840_000);
+    let st = stream_stats(s).unwrap();
+    assert!((st.rate_hz - 100.0).abs() < 1.0, "{}", st.rate_hz);
+    // imu_tk's detector finds 38 intervals with a 101-sample window and k = 6 times the
+    // variance of the first 50 s; this segmenter, with its trims and 2 s minimum, about the same.
+    let opts = AnalysisOptions {
+        segment: SegmentOptions {
+            window_s: 1.01,
+            initial_still_s: Some(50.0),
+            trim_s: 0.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let a = analyse(&log, &opts);
+    let n = a.segmentation.segments.len();
+    assert!((36..=40).contains(&n), "{n} segments");
+    // A clean session moved by hand: the moves between poses are not noise bursts (once
+    // 26 of them were reported as such).
+    assert!(
+        !a.excluded
+            .iter()
+            .any(|e| e.reason == imu_io_oars::ExclusionReason::NoiseBurst),
+        "{:?}",
+        a.excluded
+    );
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Not an SQLite file.
+    let p = d.join("text.sqlite");
+    std::fs::write(&p, "hello, I am text\n").unwrap();
+    let e = expect_err(&p, Format::Auto);
+    assert!(matches!(e, IoError::NotSqlite(_)), "{e}");
+    // SQLite without an accelerometer table.
+    let p = d.join("noacc.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE gyroscope (timestamp_ns INTEGER, x REAL, y REAL, z REAL);")
+        .unwrap();
+    let e = expect_err(&p, Format::Oars);
+    assert!(
+        matches!(e, IoError::MissingTable { .. }) && e.to_string().contains("gyroscope"),
+        "{e}"
+    );
+    // Wrong columns.
+    let p = d.join("cols.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE accelerometer (t INTEGER, x REAL, y REAL, zz REAL);")
+        .unwrap();
+    let e = expect_err(&p, Format::Oars);
+    assert!(e.to_string().contains("timestamp_ns, z"), "{e}");
+    // Empty table.
+    let p = d.join("empty.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE accelerometer (timestamp_ns INTEGER, x REAL, y REAL, z REAL);")
+        .unwrap();
+    assert!(matches!(
+        expect_err(&p, Format::Oars),
+        IoError::EmptyTable { .. }
+    ));
+    // A text value in a number column names the row.
+    let p = d.join("textvalue.sqlite");
+    Connection::open(&p)
+        .unwrap()
+        .execute_batch("CREATE TABLE accelerometer (timestamp_ns INTEGER, x REAL, y REAL, z REAL); INSERT INTO accelerometer VALUES (1, 0, 0, 9.8), (2, 'oops', 0, 9.8);")
+        .unwrap();
+    let e = expect_err(&p, Format::Oars);
+    assert!(
+        matches!(&e, IoError::BadValue { row: 2, column, .. } if column == "x"),
+        "{e}"
+    );
+    // Truncated database.
+    let (log, _) = synthetic(&faces()[..2], 3.0);
+    let p = d.join("full.sqlite");
+    write_oars(&p, &log).unwrap();
+    let bytes = std::fs::read(&p).unwrap();
+    let t = d.join("truncated.sqlite");
+    std::fs::write(&t, &bytes[..bytes.len() / 3]).unwrap();
+    let e = expect_err(&t, Format::Oars);
+    assert!(
+        matches!(e, IoError::Corrupt { .. } | IoError::Sqlite { .. }),
+        "{e}"
+    );
+    // Malformed number in a text file: line and column.
+    let p = d.join("bad.csv");
+    std::fs::write(&p, "t,ax,ay,az\n0.00,1,2,3\n0.01,1,2x,3\n").unwrap();
+    let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
+    let e = expect_err(
+        &p,
+        Format::Text {
+            spec: spec.clone(),
+            rate_hz: None,
+        },
+    );
+    assert!(
+        matches!(&e, IoError::Parse { line: 3, column, .. } if column == "3"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("bad.csv:3"), "{e}");
+    // A path that does not exist.
+    assert!(matches!(
+        expect_err(&d.join("nope.sqlite"), Format::Auto),
+        IoError::NotFound(_)
+    ));
+    // A folder is not a log.
+    assert!(matches!(expect_err(d, Format::Oars), IoError::NotSqlite(_)));
+    // A database locked by another writer.
+    let conn = Connection::open(d.join("full.sqlite")).unwrap();
+    conn.execute_batch(
+        "PRAGMA locking_mode = EXCLUSIVE; BEGIN EXCLUSIVE; UPDATE accelerometer SET x = x;",
+    )
+    .unwrap();
+    let e = expect_err(&d.join("full.sqlite"), Format::Oars);
+    assert!(matches!(e, IoError::Unreadable { .. }), "{e}");
+    drop(conn);
+}
+
+/// `--format auto` reads a CSV with a header as other loggers and packages write it: the
+/// columns by their names, the time unit from the sample rate where the name does not say,
+/// semicolons with decimal commas, and bare `x,y,z` columns by the file's name.
+#[test]
+fn csv_with_a_header_is_read_by_its_names() {
+    let rows: Vec<[f64; 4]> = (0..400)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            [
+                t,
+                0.01 * (i % 7) as f64,
+                -0.02,
+                9.8 + 0.001 * (i % 3) as f64,
+            ]
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, header: &str, sep: &str, time: &dyn Fn(f64) -> String, comma: bool| {
+        let mut s = format!("{header}\n");
+        for r in &rows {
+            let v: Vec<String> = [r[1], r[2], r[3]]
+                .iter()
+                .map(|x| {
+                    let t = format!("{x}");
+                    if comma { t.replace('.', ",") } else { t }
+                })
+                .collect();
+            s += &format!("{}{sep}{}\n", time(r[0]), v.join(sep));
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, s).unwrap();
+        p
+    };
+    let secs = |t: f64| format!("{t}");
+    let nanos = |t: f64| {
+        format!(
+            "{}",
+            1_700_000_000_000_000_000i64 + (t * 1e9).round() as i64
+        )
+    };
+    let files = [
+        write("a.csv", "time,acc_x,acc_y,acc_z", ",", &secs, false),
+        write(
+            "b.csv",
+            "timestamp,AccelXMps2,AccelYMps2,AccelZMps2",
+            ",",
+            &nanos,
+            false,
+        ),
+        write(
+            "c.csv",
+            "Time [s];ax;ay;az",
+            ";",
+            &|t| format!("{t}").replace('.', ","),
+            true,
+        ),
+        write("Accelerometer.csv", "time\tx\ty\tz", "\t", &nanos, false),
+    ];
+    let mut first: Option<Vec<Vector3<f64>>> = None;
+    for p in &files {
+        let log = read_log(p, Format::Auto, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(log.format.contains("from its header"), "{}", log.format);
+        let s = &log.streams[&StreamKind::Accelerometer];
+        let st = stream_stats(s).unwrap();
+        assert!(
+            (st.rate_hz - 100.0).abs() < 0.01,
+            "{}: {}",
+            p.display(),
+            st.rate_hz
+        );
+        match &first {
+            None => first = Some(s.samples.clone()),
+            Some(f) => assert_eq!(&s.samples, f, "{}", p.display()),
+        }
+    }
+    // A header that names no sensor is not guessed at.
+    let p = write("d.csv", "time,a,b,c", ",", &secs, false);
+    assert!(matches!(
+        read_log(&p, Format::Auto, &ReadOptions::default()),
+        Err(IoError::NoColumnNames(_))
+    ));
+}
+
+/// A sample-index column with a rate is the time base: a dropped sample leaves its gap.
+#[test]
+fn a_sample_index_column_is_a_time_base() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("idx.txt");
+    let mut t = String::new();
+    for i in (0..100).filter(|i| *i != 50) {
+        t += &format!("{i} 0.1 0.2 9.8\n");
+    }
+    std::fs::write(&p, t).unwrap();
+    let spec: ColumnSpec = "i,ax,ay,az".parse().unwrap();
+    let log = read_log(
+        &p,
+        Format::Text {
+            spec: spec.clone(),
+            rate_hz: Some(50.0),
+        },
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let ts = &log.streams[&StreamKind::Accelerometer].timestamps_ns;
+    assert_eq!(ts[49], 49 * 20_000_000);
+    assert_eq!(ts[50], 51 * 20_000_000);
+    let e = read_log(
+        &p,
+        Format::Text {
+            spec,
+            rate_hz: None,
+        },
+        &ReadOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("needs the sample rate"), "{e}");
+}
+
+/// Every field of a delimited line counts: an empty field or one more than the columns name
+/// is an error at its line and column, never a shift of the next fields into its place; a
+/// `_` column takes whatever it holds, an empty field too.
+#[test]
+fn empty_and_extra_fields_are_errors_at_their_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let read = |name: &str, text: &str, cols: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        read_log(
+            &p,
+            Format::Text {
+                spec: cols.parse().unwrap(),
+                rate_hz: None,
+            },
+            &ReadOptions::default(),
+        )
+    };
+    let place = |r: Result<Log, IoError>| match r {
+        Err(IoError::Parse { line, column, .. }) => (line, column),
+        Err(e) => panic!("not a parse error: {e}"),
+        Ok(l) => panic!("read: {:?}", l.streams),
+    };
+    // The line: `0,1,,3,4` with t,ax,ay,az read ay = 3, az = 4 before.
+    let body = "0,1,2,3\n0.01,1,,3\n0.02,1,2,3\n";
+    assert_eq!(
+        place(read("empty.csv", body, "t,ax,ay,az")),
+        (2, "3".into())
+    );
+    // An empty field on the first line makes no header of it.
+    assert_eq!(
+        place(read("first.csv", "0,1,,3\n0.01,1,2,3\n", "t,ax,ay,az")),
+        (1, "3".into())
+    );
+    // One field more than the columns name: an error at the extra column.
+    assert_eq!(
+        place(read("extra.csv", "0,1,2,3,4\n0.01,1,2,3,4\n", "t,ax,ay,az")),
+        (1, "5".into())
+    );
+    // Spaces: runs of them separate, so no field is empty, but an extra one still counts.
+    assert_eq!(
+        place(read("extra.txt", "0 1 2 3 4\n", "t,ax,ay,az")),
+        (1, "5".into())
+    );
+    // Semicolons with decimal commas.
+    assert_eq!(
+        place(read("semi.csv", "0;1,5;;3\n", "t,ax,ay,az")),
+        (1, "3".into())
+    );
+    // `_` takes an empty field; the readings are where the columns say.
+    let log = read(
+        "skip.csv",
+        "t,ax,note,ay,az\n0,1,,2,3\n0.01,4,x,5,6\n",
+        "t,ax,_,ay,az",
+    )
+    .unwrap();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(a.samples[0], Vector3::new(1.0, 2.0, 3.0));
+    assert_eq!(a.samples[1], Vector3::new(4.0, 5.0, 6.0));
+    assert_eq!(a.timestamps_ns, vec![0, 10_000_000]);
+}
