@@ -209,7 +209,7 @@ impl Recording {
                 })?;
             let spans = read_pose_file(file, accel, rec.time_origin_ns())?;
             let name = file.display().to_string();
-            rec.set_poses(&spans, &name);
+            rec.set_poses(&spans, &name)?;
         }
         Ok(rec)
     }
@@ -253,33 +253,58 @@ impl Recording {
             .unwrap_or(0)
     }
 
-    /// Replaces the detected still segments by the user's spans; a span the detector found
-    /// still in less than 80 % of is named in [`Recording::warnings`] (with `source`, where
-    /// the spans came from).
-    pub fn set_poses(&mut self, spans: &[PoseSpan], source: &str) {
+    /// Replaces the detected still segments by the user's spans (`source`: where they came
+    /// from, for messages). Each span's pose is its longest stretch the detector found still
+    /// (trimmed where motion borders it, at least the detector's minimum duration); a span
+    /// with more than a fifth left out is named in [`Recording::warnings`] with the part used,
+    /// and a span with no such stretch is refused.
+    pub fn set_poses(&mut self, spans: &[PoseSpan], source: &str) -> Result<(), CalibrateError> {
         let Some(accel) = self.log.stream_for(SensorKind::Accelerometer) else {
-            return;
+            return Err(CalibrateError::NoStream {
+                source_name: self.name.clone(),
+                sensor: SensorKind::Accelerometer,
+            });
         };
-        let excluded = imu_io_oars::merged_spans(&self.analysis.excluded);
-        let (seg, still) = imu_io_oars::segments_from_spans(
+        let opts = &self.analysis_options.segment;
+        let (seg, given) = imu_io_oars::segments_from_spans(
             accel,
             self.log.stream_for(SensorKind::Gyroscope),
             spans,
-            &excluded,
             &self.analysis.segmentation,
+            opts,
         );
-        for ((label, ..), f) in spans.iter().zip(&still) {
-            if *f < 0.8 {
-                self.warnings.push(Warning::new(
+        let t0 = self.time_origin_ns();
+        let s = |t: i64| (t - t0) as f64 * 1e-9;
+        let mut warnings = Vec::new();
+        for ((label, a, b), g) in spans.iter().zip(&given) {
+            let Some((c, d)) = g.used else {
+                return Err(CalibrateError::InvalidInput(format!(
+                    "pose `{label}` ({source}, {:.2}-{:.2} s): the detector found no still stretch of {} s or more in it (still in {:.0} % of it): check that the device was not moved then, or give the times it was still",
+                    s(*a),
+                    s(*b),
+                    opts.min_duration_s,
+                    g.still_fraction * 100.0
+                )));
+            };
+            let dropped = (b - a) - (d - c);
+            if dropped as f64 > 0.2 * (b - a) as f64 {
+                warnings.push(Warning::new(
                     WarningCode::PoseNotStill,
                     format!(
-                        "pose `{label}` ({source}): the detector found the device still in only {:.0} % of it; check that it was not moved",
-                        f * 100.0
+                        "pose `{label}` ({source}, {:.2}-{:.2} s): the detector found the device still in only {:.0} % of it; its longest still stretch, {:.2}-{:.2} s, is the pose and {:.2} s are left out",
+                        s(*a),
+                        s(*b),
+                        g.still_fraction * 100.0,
+                        s(c),
+                        s(d),
+                        dropped as f64 * 1e-9
                     ),
                 ));
             }
         }
+        self.warnings.extend(warnings);
         self.analysis.segmentation = seg;
+        Ok(())
     }
 }
 
@@ -319,10 +344,27 @@ fn add_stream(
     Ok(())
 }
 
+/// How a pose file gives its spans.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SpanUnit {
+    /// Seconds from the time origin, both ends in the pose.
+    Seconds,
+    /// Accelerometer sample indices, the end the first sample after the pose (half-open, as
+    /// Python's ranges, numpy's slices and imucal's session lists).
+    SamplesEndExclusive,
+    /// Accelerometer sample indices, the end the pose's last sample.
+    SamplesEndInclusive,
+}
+
+/// The words for a sample end that does not say whether it is in the pose.
+const AMBIGUOUS_END: &str = "`end_sample` does not say whether that sample is in the pose: name it `end_sample_exclusive` (the first sample after the pose, as Python's ranges, numpy's slices and imucal's session lists) or `end_sample_inclusive` (the pose's last sample)";
+
 /// Reads a file of named still poses: a CSV (`label,start_s,end_s`, times in seconds from
-/// `origin_ns`, as `inspect` prints them; or `label,start_sample,end_sample`, indices of the
-/// accelerometer's samples) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`).
-/// Returns the spans in ns on the accelerometer's clock.
+/// `origin_ns` as `inspect` prints them, both ends in the pose; or indices of the
+/// accelerometer's samples, `label,start_sample,end_sample_exclusive` (half-open, as Python
+/// and imucal) or `label,start_sample,end_sample_inclusive`; a bare `end_sample` is refused
+/// as ambiguous) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`, or the same
+/// sample keys). Returns the spans in ns on the accelerometer's clock, both ends included.
 pub fn read_pose_file(
     file: &Path,
     accel: &Stream,
@@ -331,8 +373,7 @@ pub fn read_pose_file(
     let text = std::fs::read_to_string(file)
         .map_err(|e| CalibrateError::file(file, format!("cannot be read ({e})")))?;
     let bad = |what: String| CalibrateError::file(file, what);
-    // Rows of (label, start, end, in samples?).
-    let mut rows: Vec<(String, f64, f64, bool)> = Vec::new();
+    let mut rows: Vec<(String, f64, f64, SpanUnit)> = Vec::new();
     if text.trim_start().starts_with('[') {
         let v: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
@@ -341,17 +382,26 @@ pub fn read_pose_file(
                 .as_str()
                 .map(str::to_string)
                 .ok_or_else(|| bad(format!("pose {}: no `label`", i + 1)))?;
-            let (s, e, samples) = match (
+            let (s, e, unit) = match (
                 p.get("start_s"),
                 p.get("end_s"),
                 p.get("start_sample"),
-                p.get("end_sample"),
+                p.get("end_sample_exclusive"),
+                p.get("end_sample_inclusive"),
             ) {
-                (Some(s), Some(e), _, _) => (s.as_f64(), e.as_f64(), false),
-                (_, _, Some(s), Some(e)) => (s.as_f64(), e.as_f64(), true),
+                (Some(s), Some(e), ..) => (s.as_f64(), e.as_f64(), SpanUnit::Seconds),
+                (_, _, Some(s), Some(e), None) => {
+                    (s.as_f64(), e.as_f64(), SpanUnit::SamplesEndExclusive)
+                }
+                (_, _, Some(s), None, Some(e)) => {
+                    (s.as_f64(), e.as_f64(), SpanUnit::SamplesEndInclusive)
+                }
+                _ if p.get("end_sample").is_some() => {
+                    return Err(bad(format!("pose `{label}`: {AMBIGUOUS_END}")));
+                }
                 _ => {
                     return Err(bad(format!(
-                        "pose `{label}`: give start_s/end_s or start_sample/end_sample"
+                        "pose `{label}`: give start_s and end_s, or start_sample and end_sample_exclusive (or end_sample_inclusive)"
                     )));
                 }
             };
@@ -360,7 +410,7 @@ pub fn read_pose_file(
                     "pose `{label}`: the start and end must be numbers"
                 )));
             };
-            rows.push((label, s, e, samples));
+            rows.push((label, s, e, unit));
         }
     } else {
         let mut reader = csv::ReaderBuilder::new()
@@ -380,16 +430,22 @@ pub fn read_pose_file(
         let col = |names: &[&str]| header.iter().position(|h| names.contains(&h.as_str()));
         let label_c = col(&["label", "name", "pose"])
             .ok_or_else(|| bad("the header has no `label` column".into()))?;
-        let (sc, ec, samples) = match (
+        let (sc, ec, unit) = match (
             col(&["start_s", "start", "t0"]),
             col(&["end_s", "end", "t1"]),
         ) {
-            (Some(s), Some(e)) => (s, e, false),
-            _ => match (col(&["start_sample"]), col(&["end_sample"])) {
-                (Some(s), Some(e)) => (s, e, true),
+            (Some(s), Some(e)) => (s, e, SpanUnit::Seconds),
+            _ => match (
+                col(&["start_sample"]),
+                col(&["end_sample_exclusive"]),
+                col(&["end_sample_inclusive"]),
+            ) {
+                (Some(s), Some(e), None) => (s, e, SpanUnit::SamplesEndExclusive),
+                (Some(s), None, Some(e)) => (s, e, SpanUnit::SamplesEndInclusive),
+                _ if col(&["end_sample"]).is_some() => return Err(bad(AMBIGUOUS_END.into())),
                 _ => {
                     return Err(bad(
-                        "the header needs start_s,end_s or start_sample,end_sample".into(),
+                        "the header needs start_s,end_s or start_sample,end_sample_exclusive (or end_sample_inclusive)".into(),
                     ));
                 }
             },
@@ -414,15 +470,15 @@ pub fn read_pose_file(
                     })
             };
             let label = record.get(label_c).unwrap_or_default().to_string();
-            rows.push((label, get(sc)?, get(ec)?, samples));
+            rows.push((label, get(sc)?, get(ec)?, unit));
         }
     }
     if rows.is_empty() {
         return Err(bad("no poses".into()));
     }
     rows.into_iter()
-        .map(|(label, s, e, samples)| {
-            let (a, b) = if samples {
+        .map(|(label, s, e, unit)| {
+            let (a, b) = if unit != SpanUnit::Seconds {
                 let idx = |x: f64| -> Result<i64, CalibrateError> {
                     let i = x as usize;
                     if x < 0.0 || x.fract() != 0.0 || i >= accel.len() {
@@ -433,7 +489,15 @@ pub fn read_pose_file(
                     }
                     Ok(accel.timestamps_ns[i])
                 };
-                (idx(s)?, idx(e)?)
+                // The pose's last sample.
+                let last = match unit {
+                    SpanUnit::SamplesEndExclusive if e >= 1.0 => e - 1.0,
+                    SpanUnit::SamplesEndExclusive => {
+                        return Err(bad(format!("pose `{label}`: it ends before it starts")));
+                    }
+                    _ => e,
+                };
+                (idx(s)?, idx(last)?)
             } else {
                 if !(s.is_finite() && e.is_finite() && s.abs() < 1e10 && e.abs() < 1e10) {
                     return Err(bad(format!("pose `{label}`: times must be finite seconds")));
@@ -444,7 +508,9 @@ pub fn read_pose_file(
                 )
             };
             if b <= a {
-                return Err(bad(format!("pose `{label}`: it ends before it starts")));
+                return Err(bad(format!(
+                    "pose `{label}`: it ends before it starts (or holds one sample)"
+                )));
             }
             Ok((label, a, b))
         })

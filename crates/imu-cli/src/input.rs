@@ -49,10 +49,11 @@ pub struct LogArgs {
     #[command(flatten)]
     pub detect: DetectArgs,
     /// The still poses, given instead of detected: a CSV (`label,start_s,end_s`, times in
-    /// seconds as `inspect` prints them; or `label,start_sample,end_sample`, indices of the
-    /// accelerometer's samples) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`).
-    /// Labels such as `x_p`/`x_a` or `z up` name the six-position faces. The detector
-    /// checks them: a pose it did not find still is named.
+    /// seconds as `inspect` prints them; or accelerometer sample indices,
+    /// `label,start_sample,end_sample_exclusive` or `...,end_sample_inclusive`) or JSON
+    /// (`[{"label": ..., "start_s": ..., "end_s": ...}]`). Labels such as `x_p`/`x_a` or
+    /// `z up` name the six-position faces. Each pose is its longest still stretch (the part
+    /// left out is named); a pose with none is refused.
     #[arg(long)]
     pub poses: Option<PathBuf>,
 }

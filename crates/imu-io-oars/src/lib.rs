@@ -79,7 +79,7 @@ pub use oars::read_snapshot;
 #[cfg(feature = "sqlite")]
 pub use oars_write::{Correction, map_rows, update_rows, write_corrected_copy, write_oars};
 pub use segment::{
-    SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
+    GivenPose, SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
     find_static_segments, moving_variance_norm, poses_for, segments_from_spans,
 };
 pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};

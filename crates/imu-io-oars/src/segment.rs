@@ -382,59 +382,87 @@ pub fn distinct_attitudes(segments: &[StaticSegment], tol_deg: f64) -> Vec<usize
         .collect()
 }
 
+/// How a pose the user gave was used: the part of it the detector found still.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct GivenPose {
+    /// The fraction of the span the detector found still (and not excluded).
+    pub still_fraction: f64,
+    /// The part used, `(start_ns, end_ns)`: the longest still stretch of the span, trimmed
+    /// where it borders motion inside the span; `None` when no stretch lasts the minimum
+    /// duration.
+    pub used: Option<(i64, i64)>,
+}
+
 /// The segmentation a user gives: named time spans (`(label, start_ns, end_ns)` on the
-/// accelerometer's clock), used for both sensors instead of the detector's, with the
-/// `excluded` stretches cut out. The detector's own segmentation (`detected`) checks them:
-/// the fraction of each span the detector found still is returned beside it, so that a
-/// span in which the device moved can be named.
+/// accelerometer's clock, both ends included), used for both sensors instead of the
+/// detector's. The detector's own segmentation (`detected`, its still spans with the
+/// excluded stretches cut out) checks them: each span's longest still stretch is its pose,
+/// trimmed by `opts.trim_s` where it borders motion inside the span, and kept when it lasts
+/// `opts.min_duration_s`; [`GivenPose`] says what was used of each span, so that a span in
+/// which the device moved can be named and one with no still stretch refused.
 ///
 /// ```
-/// use imu_io_oars::{segments_from_spans, Segmentation, Stream, StreamKind};
+/// use imu_io_oars::{segments_from_spans, SegmentOptions, Segmentation, Stream, StreamKind};
 /// use imu_model::nalgebra::Vector3;
-/// let t: Vec<i64> = (0..300).map(|i| i * 10_000_000).collect();
-/// let a = Stream::new(StreamKind::Accelerometer, t, vec![Vector3::new(0.0, 0.0, 9.8); 300]);
-/// let none = Segmentation::default();
-/// let (seg, still) = segments_from_spans(&a, None, &[("z_p".into(), 0, 2_000_000_000)], &[], &none);
+/// let t: Vec<i64> = (0..600).map(|i| i * 10_000_000).collect();
+/// let a = Stream::new(StreamKind::Accelerometer, t, vec![Vector3::new(0.0, 0.0, 9.8); 600]);
+/// // The detector found 0-4 s still; the user's pose is 1-5 s.
+/// let mut detected = Segmentation::default();
+/// detected.accel_still_spans = vec![(0, 4_000_000_000)];
+/// let opts = SegmentOptions::default();
+/// let (seg, given) = segments_from_spans(&a, None, &[("z_p".into(), 1_000_000_000, 5_000_000_000)], &detected, &opts);
 /// assert_eq!(seg.accel_segments[0].label.as_deref(), Some("z_p"));
-/// assert_eq!(seg.accel_segments[0].samples, 201);
-/// assert_eq!(still, vec![0.0]); // the detector found nothing still there
+/// // 1 s to 4 s less the trim where motion begins: 1.00-3.75 s, 276 samples.
+/// assert_eq!(given[0].used, Some((1_000_000_000, 3_750_000_000)));
+/// assert_eq!(seg.accel_segments[0].samples, 276);
+/// assert!((given[0].still_fraction - 0.75).abs() < 1e-9);
+/// // A pose with no still stretch of the minimum duration (2 s) is not used.
+/// let (_, given) = segments_from_spans(&a, None, &[("moved".into(), 3_000_000_000, 5_900_000_000)], &detected, &opts);
+/// assert_eq!(given[0].used, None);
 /// ```
 pub fn segments_from_spans(
     accel: &Stream,
     gyro: Option<&Stream>,
     spans: &[(String, i64, i64)],
-    excluded: &[(i64, i64)],
     detected: &Segmentation,
-) -> (Segmentation, Vec<f64>) {
+    opts: &SegmentOptions,
+) -> (Segmentation, Vec<GivenPose>) {
+    let trim = (opts.trim_s * 1e9) as i64;
+    let min = (opts.min_duration_s * 1e9) as i64;
     let mut segments = Vec::new();
-    let mut still = Vec::new();
+    let mut given = Vec::new();
     for (label, a, b) in spans {
-        let covered: i64 = detected
-            .accel_segments
-            .iter()
-            .map(|s| (s.end_ns.min(*b) - s.start_ns.max(*a)).max(0))
-            .sum();
-        still.push(covered as f64 / (b - a).max(1) as f64);
-        for (k, (c, d)) in subtract(&[(*a, *b)], excluded).into_iter().enumerate() {
-            let r = accel.range(c, d);
-            if r.is_empty() {
-                continue;
-            }
-            let n = r.len();
-            let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
-            segments.push(StaticSegment {
-                start_ns: c,
-                end_ns: d,
-                samples: n,
-                gyro_samples: gyro.map(|g| g.range(c, d).len()).unwrap_or(0),
-                mean: [mean.x, mean.y, mean.z],
-                label: Some(if k == 0 {
-                    label.clone()
-                } else {
-                    format!("{label} (part {})", k + 1)
-                }),
-            });
-        }
+        let parts = intersect(&[(*a, *b)], &detected.accel_still_spans);
+        let covered: i64 = parts.iter().map(|(c, d)| d - c).sum();
+        // Trimmed where the still stretch ends inside the span (motion there).
+        let trimmed = parts.iter().map(|&(c, d)| {
+            (
+                if c > *a { c + trim } else { c },
+                if d < *b { d - trim } else { d },
+            )
+        });
+        let used = trimmed
+            .filter(|(c, d)| d - c >= min && !accel.range(*c, *d).is_empty())
+            .max_by_key(|(c, d)| d - c);
+        given.push(GivenPose {
+            still_fraction: covered as f64 / (b - a).max(1) as f64,
+            used,
+        });
+        let Some((c, d)) = used else {
+            continue;
+        };
+        let r = accel.range(c, d);
+        let n = r.len();
+        let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
+        segments.push(StaticSegment {
+            start_ns: c,
+            end_ns: d,
+            samples: n,
+            gyro_samples: gyro.map(|g| g.range(c, d).len()).unwrap_or(0),
+            mean: [mean.x, mean.y, mean.z],
+            label: Some(label.clone()),
+        });
     }
     (
         Segmentation {
@@ -445,7 +473,7 @@ pub fn segments_from_spans(
             accel_threshold: detected.accel_threshold,
             accel_still_spans: detected.accel_still_spans.clone(),
         },
-        still,
+        given,
     )
 }
 

@@ -149,7 +149,7 @@ pub fn calibrate_json(
         (sensor, None) => Recording::from_samples(sensor, t, xyz, units)?,
     };
     if let Some(spans) = opts.pose_spans()? {
-        rec.set_poses(&spans, "poses");
+        rec.set_poses(&spans, "poses")?;
     }
     report_json(&rec, &settings, None)
 }

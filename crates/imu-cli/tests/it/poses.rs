@@ -46,13 +46,15 @@ fn user_poses_by_label_seconds_samples_and_json() {
     ];
     let mut csv = String::from("label,start_s,end_s\n");
     let mut js = Vec::new();
-    let mut samples = String::from("label,start_sample,end_sample\n");
+    let mut samples = String::from("label,start_sample,end_sample_inclusive\n");
+    let mut half_open = String::from("label,start_sample,end_sample_exclusive\n");
     // The example's accelerometer: 100 Hz from t = 0, so sample i is at i / 100 s (before
     // the first dropped row at 38 s).
     for (l, a, b) in spans {
         csv += &format!("{l},{a},{b}\n");
         js.push(serde_json::json!({"label": l, "start_s": a, "end_s": b}));
         samples += &format!("{l},{},{}\n", (a * 100.0) as i64, (b * 100.0) as i64);
+        half_open += &format!("{l},{},{}\n", (a * 100.0) as i64, (b * 100.0) as i64 + 1);
     }
     std::fs::write(dir.join("p.csv"), csv).unwrap();
     std::fs::write(dir.join("p.json"), serde_json::Value::Array(js).to_string()).unwrap();
@@ -87,6 +89,10 @@ fn user_poses_by_label_seconds_samples_and_json() {
         let sd = v["std"][k].as_f64().unwrap();
         assert!((a - b).abs() < 0.05 * sd, "{k}: {a} vs {b}");
     }
+    // The same poses with the end given as the first sample after each: the same fit.
+    std::fs::write(dir.join("h.csv"), half_open).unwrap();
+    let h = json(&run(dir, &["--poses", "h.csv"]));
+    assert_eq!(h["parameters"], s["parameters"]);
     // Wrong files: one clear error each.
     for (name, text, needle) in [
         (
@@ -98,8 +104,25 @@ fn user_poses_by_label_seconds_samples_and_json() {
         ("c.csv", "label,start_s,end_s\nx_p,1,zz\n", "not a number"),
         (
             "d.csv",
-            "label,start_sample,end_sample\nx_p,0,99999999\n",
+            "label,start_sample,end_sample_inclusive\nx_p,0,99999999\n",
             "not one of the accelerometer's",
+        ),
+        // Whether the end sample is in the pose must be said.
+        (
+            "e.csv",
+            "label,start_sample,end_sample\nx_p,0,300\n",
+            "end_sample_exclusive",
+        ),
+        (
+            "e.json",
+            r#"[{"label": "x_p", "start_sample": 0, "end_sample": 300}]"#,
+            "end_sample_inclusive",
+        ),
+        // A pose given where the device was turned from one face to the next.
+        (
+            "f.csv",
+            "label,start_s,end_s\nx_p,0.5,4\nturning,4.7,6.8\nx_a,7.5,10.5\n",
+            "pose `turning` (f.csv, 4.70-6.80 s): the detector found no still stretch",
         ),
     ] {
         std::fs::write(dir.join(name), text).unwrap();
@@ -111,6 +134,40 @@ fn user_poses_by_label_seconds_samples_and_json() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
+}
+
+/// A pose given too wide (over the turn and into the next face, as an off-by-one or a
+/// careless end does) is its still stretch: the fit is the one of the pose given right,
+/// and the part left out is named.
+#[test]
+fn a_pose_given_too_wide_is_its_still_stretch() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let faces = "y_p,14,17\ny_a,20.5,23.5\nx_a,7.5,10.5\nz_p,27,30\nz_a,33.5,36.5\n";
+    std::fs::write(
+        dir.join("right.csv"),
+        format!("label,start_s,end_s\nx_p,0.5,4\n{faces}"),
+    )
+    .unwrap();
+    // x_p runs over the turn and 0.8 s into the next face (x_a, from 7.18 s).
+    std::fs::write(
+        dir.join("wide.csv"),
+        format!("label,start_s,end_s\nx_p,0.5,8\n{faces}"),
+    )
+    .unwrap();
+    let right = json(&run(dir, &["--poses", "right.csv"]));
+    let wide = json(&run(dir, &["--poses", "wide.csv"]));
+    for (k, x) in right["parameters"].as_object().unwrap() {
+        let (a, b) = (x.as_f64().unwrap(), wide["parameters"][k].as_f64().unwrap());
+        let sd = right["std"][k].as_f64().unwrap();
+        assert!((a - b).abs() < 0.5 * sd, "{k}: {a} vs {b} (std {sd})");
+    }
+    let warnings = wide["warnings"].to_string();
+    assert!(
+        warnings.contains("pose `x_p` (wide.csv, 0.50-8.00 s)")
+            && warnings.contains("is the pose and"),
+        "{warnings}"
+    );
 }
 
 /// The pose file describes the log, not the --check log (which ends at 37 s, before every

@@ -143,7 +143,9 @@ def calibrate(
     accelerometer, or of the gyroscope with ``sensor="gyro"`` (then ``gyro_t``/``gyro`` are
     not needed); with both sensors give the gyroscope as ``gyro_t``/``gyro``. ``poses``
     gives the still poses instead of the detector: ``(label, start_s, end_s)`` on ``t``'s
-    clock (labels such as ``"x_p"`` name the six faces). ``gyro_model="bias+g"`` fits the
+    clock, both ends in the pose (labels such as ``"x_p"`` name the six faces); each pose is
+    its longest stretch the detector found still, and a pose with none is refused.
+    ``gyro_model="bias+g"`` fits the
     gyroscope's g-sensitivity ``G`` with its bias (``raw = w + G a + B``). Returns the full report
     (``docs/json.md``) as dicts, with numpy matrices."""
     opts = _options(locals())
