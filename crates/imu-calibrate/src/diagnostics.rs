@@ -61,11 +61,14 @@ pub enum Setting {
     KalibrNoise,
     /// The gyroscope's still model: bias, or bias and g-sensitivity.
     GyroModel,
+    /// A calibration that corrects a still log's readings (raw counts) into SI before
+    /// their noise figures.
+    StillCalibration,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 18] = [
+    pub const ALL: [Setting; 19] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -84,6 +87,7 @@ impl Setting {
         Self::UpdateRate,
         Self::KalibrNoise,
         Self::GyroModel,
+        Self::StillCalibration,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -107,6 +111,9 @@ impl Setting {
             Self::UpdateRate => "the IMU's message rate",
             Self::KalibrNoise => "Kalibr's noise figures (imu.yaml)",
             Self::GyroModel => "the gyroscope's model (bias, or bias and g-sensitivity)",
+            Self::StillCalibration => {
+                "the calibration that converts the still log's raw counts to SI"
+            }
         }
     }
 }

@@ -212,24 +212,19 @@ impl KalibrImu {
 
     /// The figures of a noise file, as `NoiseSource::read` takes it: a Kalibr `imu.yaml`
     /// (named `.yaml` or `.yml`), else a still recording of both sensors read with
-    /// `settings` (each sensor's worst axis of its Allan deviation, [`crate::still::kalibr_file`]).
+    /// `settings` (each sensor's worst axis of its Allan deviation, [`crate::still::kalibr_file`]),
+    /// its readings in raw counts corrected by `calibration` (Kalibr's figures are SI).
     pub fn from_noise_file(
         path: impl AsRef<std::path::Path>,
         settings: &crate::ReadSettings,
+        calibration: Option<&DeviceCalibration>,
     ) -> Result<Self, CalibrateError> {
         let path = path.as_ref();
         if let Some(imu) = Self::read_if_yaml(path)? {
             return Ok(imu);
         }
-        let still = crate::Recording::read(path, settings)?;
-        let (imu, _) = crate::still::kalibr_file(
-            &still.log,
-            &still.name,
-            crate::still::Taus::Octave,
-            "/imu0",
-            None,
-            None,
-        )?;
+        let still = crate::still::StillRecording::read(path, settings, calibration, None)?;
+        let (imu, _) = still.kalibr_file(crate::still::Taus::Octave, "/imu0", None, None)?;
         Ok(imu)
     }
 

@@ -12,7 +12,7 @@
 //! let t: Vec<i64> = (0..20_000).map(|i| i * 10_000_000).collect();
 //! let v: Vec<[f64; 3]> = t.iter().map(|_| [u() * 0.0346, u() * 0.0346, 9.81 + u() * 0.0346]).collect();
 //! let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
-//! let noise = StillNoise::of(&rec.log, &rec.name, SensorKind::Accelerometer, imu_calibrate::still::Taus::Octave)?;
+//! let noise = StillNoise::of(&rec.log, &rec.name, SensorKind::Accelerometer, rec.input_unit(SensorKind::Accelerometer), imu_calibrate::still::Taus::Octave)?;
 //! // N = sigma / sqrt(rate) = 0.01 / 10 = 1e-3.
 //! assert!((noise.x.white_noise_density / 1e-3 - 1.0).abs() < 0.1);
 //! let json = serde_json::to_value(&noise).unwrap();
@@ -26,8 +26,11 @@ use imu_model::SensorKind;
 use serde::ser::SerializeMap;
 use serde::{Serialize, Serializer};
 
-use crate::CalibrateError;
+use imu_model::InputUnit;
+
+use crate::device::DeviceCalibration;
 use crate::kalibr::{KalibrImu, SensorNoise};
+use crate::{CalibrateError, Hint, Setting};
 
 pub use imu_allan::Taus;
 
@@ -69,6 +72,20 @@ pub struct NoiseUnits {
 }
 
 impl NoiseUnits {
+    /// A sensor's, for readings in `unit` as they are analysed (SI once converted, or raw
+    /// counts).
+    pub fn of_readings(sensor: SensorKind, unit: InputUnit) -> Self {
+        if unit == InputUnit::Counts {
+            return Self {
+                adev: "counts",
+                white_noise_density: "counts/sqrt(Hz)",
+                bias_instability: "counts",
+                rate_random_walk: "counts*sqrt(Hz)",
+            };
+        }
+        Self::of(sensor)
+    }
+
     /// A sensor's (SI readings).
     pub fn of(sensor: SensorKind) -> Self {
         match sensor {
@@ -156,11 +173,15 @@ pub struct StillNoise {
 }
 
 impl StillNoise {
-    /// The noise of a sensor of a still log (units converted), named `name` in messages.
+    /// The noise of a sensor of a still log, named `name` in messages, whose readings are in
+    /// `unit` as analysed (SI once converted, or raw counts: the figures are then in counts,
+    /// labelled so, and there are no Kalibr figures, which are SI; correct the readings with
+    /// a calibration first, [`StillRecording`]).
     pub fn of(
         log: &Log,
         name: &str,
         sensor: SensorKind,
+        unit: InputUnit,
         taus: Taus,
     ) -> Result<Self, CalibrateError> {
         let (curves, samples, rate_hz) = curves(log, name, sensor, taus)?;
@@ -175,6 +196,7 @@ impl StillNoise {
             rate_random_walk: f.rate_random_walk,
         };
         let (kalibr, kalibr_error) = match SensorNoise::from_curves(&curves) {
+            Ok(_) if unit == InputUnit::Counts => (None, Some(counts_refused(sensor).to_string())),
             Ok(noise) => (
                 Some(KalibrFigures {
                     sensor,
@@ -192,7 +214,7 @@ impl StillNoise {
             sensor,
             samples,
             rate_hz,
-            units: NoiseUnits::of(sensor),
+            units: NoiseUnits::of_readings(sensor, unit),
             kalibr,
             kalibr_error,
             curves,
@@ -206,12 +228,16 @@ impl StillNoise {
 }
 
 /// Kalibr's `imu.yaml` of a still log: both sensors' worst-axis figures, and the comment
-/// that says where they came from (and which random walk is only a bound). `update_rate`
-/// defaults to the accelerometer's rate. `known`, one sensor's noise of this log already
-/// computed with these `taus`, is used instead of a second pass over its samples.
+/// that says where they came from (and which random walk is only a bound). `units` are the
+/// readings' as analysed, accelerometer and gyroscope: Kalibr's figures are SI, so readings
+/// in raw counts are refused (correct them with a calibration first, [`StillRecording`]).
+/// `update_rate` defaults to the accelerometer's rate. `known`, one sensor's noise of this
+/// log already computed with these `taus`, is used instead of a second pass over its
+/// samples.
 pub fn kalibr_file(
     log: &Log,
     name: &str,
+    units: [InputUnit; 2],
     taus: Taus,
     rostopic: &str,
     update_rate: Option<f64>,
@@ -227,6 +253,14 @@ pub fn kalibr_file(
             source_name: name.to_string(),
             sensor: SensorKind::Accelerometer,
         })?;
+    for (sensor, unit) in [SensorKind::Accelerometer, SensorKind::Gyroscope]
+        .into_iter()
+        .zip(units)
+    {
+        if unit == InputUnit::Counts {
+            return Err(counts_refused(sensor));
+        }
+    }
     let mut imu = KalibrImu::new(rostopic, rate);
     let mut notes = vec![format!(
         "from the Allan deviation of {name}; each figure the worst of the three axes"
@@ -254,6 +288,148 @@ pub fn kalibr_file(
         "units: noise densities m/s^2/sqrt(Hz) and rad/s/sqrt(Hz); random walks m/s^3/sqrt(Hz) and rad/s^2/sqrt(Hz)".into(),
     );
     Ok((imu, notes.join("\n")))
+}
+
+/// Kalibr's figures of readings in raw counts: refused, with the calibration as the hint.
+fn counts_refused(sensor: SensorKind) -> CalibrateError {
+    CalibrateError::NeedsSetting {
+        detail: format!(
+            "the {}'s readings are raw counts and Kalibr's figures are SI: give the sensor's calibration, whose scale converts them",
+            sensor.name()
+        ),
+        hint: Hint::new(Setting::StillCalibration),
+    }
+}
+
+/// A still recording ready for its noise: the log's readings in SI (converted, or corrected
+/// by a calibration where they are raw counts), or raw counts where no calibration is given,
+/// with each sensor's unit as analysed.
+///
+/// ```
+/// use imu_calibrate::still::{StillRecording, Taus};
+/// use imu_calibrate::{InputUnit, SensorKind};
+/// // A still accelerometer in raw counts: 400 counts per m/s^2, white noise of 4 counts.
+/// let mut state = 7u64;
+/// let mut u = move || { state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407); (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 };
+/// let t: Vec<i64> = (0..20_000).map(|i| i * 10_000_000).collect();
+/// let v: Vec<[f64; 3]> = t.iter().map(|_| [u() * 13.86, u() * 13.86, 3924.0 + u() * 13.86]).collect();
+/// let mut log = imu_calibrate::Log::default();
+/// log.streams.insert(imu_calibrate::io::StreamKind::Accelerometer, imu_calibrate::io::Stream::new(
+///     imu_calibrate::io::StreamKind::Accelerometer, t, v.iter().map(|r| (*r).into()).collect()));
+/// let counts = [InputUnit::Counts, InputUnit::si(SensorKind::Gyroscope)];
+/// let raw = StillRecording::new("still", log.clone(), counts, None)?;
+/// let n = raw.noise(SensorKind::Accelerometer, Taus::Octave)?;
+/// assert_eq!(n.units.adev, "counts");
+/// assert!(n.kalibr.is_none()); // Kalibr's figures are SI
+/// // With a calibration of these counts (scale 400 counts per m/s^2): SI figures.
+/// let mut cal = imu_calibrate::Calibration::identity();
+/// cal.m *= 400.0;
+/// let cal = imu_calibrate::SensorCalibration::new(SensorKind::Accelerometer,
+///     imu_calibrate::ErrorModel::NineParam, imu_calibrate::Units::Counts, cal).unwrap();
+/// let mut dev = imu_calibrate::device::DeviceCalibration::new();
+/// dev.set(SensorKind::Accelerometer,
+///     imu_calibrate::device::SensorEntry::from_calibration(&cal, InputUnit::Counts));
+/// let si = StillRecording::new("still", log, counts, Some(&dev))?;
+/// let n = si.noise(SensorKind::Accelerometer, Taus::Octave)?;
+/// assert_eq!(n.units.adev, "m/s^2");
+/// // N = (4 / 400) / sqrt(100) = 1e-3 m/s^2/sqrt(Hz).
+/// assert!((n.x.white_noise_density / 1e-3 - 1.0).abs() < 0.1);
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct StillRecording {
+    /// A name for messages (the file's path).
+    pub name: String,
+    /// The readings.
+    pub log: Log,
+    /// Each sensor's unit as analysed, accelerometer and gyroscope.
+    pub units: [InputUnit; 2],
+}
+
+impl StillRecording {
+    /// Reads a still log with `settings` (format, joined file, units), its readings in raw
+    /// counts corrected by `calibration` where it calibrates that sensor
+    /// ([`StillRecording::new`]).
+    pub fn read(
+        path: &std::path::Path,
+        settings: &crate::ReadSettings,
+        calibration: Option<&DeviceCalibration>,
+        progress: Option<imu_io_oars::Progress<'_>>,
+    ) -> Result<Self, CalibrateError> {
+        let (log, units) = settings.read_log(path, progress)?;
+        Self::new(path.display().to_string(), log, units, calibration)
+    }
+
+    /// A still log already read (readings in `units`, SI once converted or raw counts), each
+    /// sensor read in raw counts that `calibration` calibrates corrected by it into SI
+    /// (readings in SI are kept as read). The calibration must be one of raw counts; a
+    /// gyroscope's g-sensitivity is left out (on a still log `G a` is a constant, which no
+    /// noise figure sees).
+    pub fn new(
+        name: impl Into<String>,
+        mut log: Log,
+        mut units: [InputUnit; 2],
+        calibration: Option<&DeviceCalibration>,
+    ) -> Result<Self, CalibrateError> {
+        if let Some(dev) = calibration {
+            for (k, sensor) in [SensorKind::Accelerometer, SensorKind::Gyroscope]
+                .into_iter()
+                .enumerate()
+            {
+                if dev.sensor(sensor).is_none() || units[k] != InputUnit::Counts {
+                    continue;
+                }
+                let Some(kind) = log.stream_for(sensor).map(|s| s.kind) else {
+                    continue;
+                };
+                let c = dev.corrector(sensor, Some(units[k]))?;
+                if let Some(s) = log.streams.get_mut(&kind) {
+                    for v in &mut s.samples {
+                        *v = c.correct_converted(v);
+                    }
+                }
+                units[k] = InputUnit::si(sensor);
+            }
+        }
+        Ok(Self {
+            name: name.into(),
+            log,
+            units,
+        })
+    }
+
+    /// The unit of a sensor's readings as analysed.
+    pub fn unit(&self, sensor: SensorKind) -> InputUnit {
+        match sensor {
+            SensorKind::Accelerometer => self.units[0],
+            SensorKind::Gyroscope => self.units[1],
+        }
+    }
+
+    /// A sensor's noise ([`StillNoise::of`]).
+    pub fn noise(&self, sensor: SensorKind, taus: Taus) -> Result<StillNoise, CalibrateError> {
+        StillNoise::of(&self.log, &self.name, sensor, self.unit(sensor), taus)
+    }
+
+    /// Kalibr's `imu.yaml` of both sensors ([`kalibr_file`]).
+    pub fn kalibr_file(
+        &self,
+        taus: Taus,
+        rostopic: &str,
+        update_rate: Option<f64>,
+        known: Option<&StillNoise>,
+    ) -> Result<(KalibrImu, String), CalibrateError> {
+        kalibr_file(
+            &self.log,
+            &self.name,
+            self.units,
+            taus,
+            rostopic,
+            update_rate,
+            known,
+        )
+    }
 }
 
 /// Each axis's Allan curve and its fit, x, y, z.

@@ -1,11 +1,11 @@
 //! `imu-calib allan`: noise characterisation of a still recording (Allan deviation).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
 use imu_calibrate::plot::{AllanCurve, allan_deviation};
-use imu_calibrate::still::{KalibrFigures, StillNoise, Taus, kalibr_file};
+use imu_calibrate::still::{KalibrFigures, StillRecording, Taus};
 
 use crate::calibrate::SensorArg;
 use crate::input::{LogArgs, count_in};
@@ -40,6 +40,11 @@ pub struct AllanArgs {
     /// With --kalibr: the IMU's message rate, Hz (default: the accelerometer's measured rate).
     #[arg(long, requires = "kalibr", value_parser = crate::input::positive_up_to(1e6))]
     pub update_rate: Option<f64>,
+    /// A calibration of the sensors' raw counts (a device file, `calibrate --out`): readings
+    /// in counts are corrected by it first, so the figures are SI. Without it, figures of
+    /// counts are given in counts, and Kalibr's file (SI) is refused.
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
     #[command(flatten)]
     pub read: LogArgs,
 }
@@ -48,18 +53,52 @@ pub struct AllanArgs {
 pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
     let mut guard = Guard::new(force);
     args.read.inputs(&args.log, &mut guard);
+    guard.maybe_input(args.calibration.as_deref());
     for p in [&args.plot, &args.kalibr].into_iter().flatten() {
         guard.output(p)?;
     }
     let sensor = args.sensor.kind();
-    let log = args.read.read(&args.log, quiet)?;
+    let calibration = args
+        .calibration
+        .as_deref()
+        .map(crate::apply::read_calibration)
+        .transpose()?;
+    let (log, units) = args.read.read(&args.log, quiet)?;
+    let still = StillRecording::new(
+        args.log.display().to_string(),
+        log,
+        units,
+        calibration.as_ref(),
+    )
+    .with_context(|| {
+        format!(
+            "{}",
+            args.calibration
+                .as_deref()
+                .unwrap_or(Path::new(""))
+                .display()
+        )
+    })?;
     let taus = if args.per_octave <= 1 {
         Taus::Octave
     } else {
         Taus::PerOctave(args.per_octave)
     };
-    let name = args.log.display().to_string();
-    let noise = StillNoise::of(&log, &name, sensor, taus)?;
+    let noise = still.noise(sensor, taus)?;
+    // Kalibr's file before any output, so that a refusal leaves none.
+    let kalibr = match &args.kalibr {
+        Some(p) => Some(
+            still
+                .kalibr_file(taus, &args.rostopic, args.update_rate, Some(&noise))
+                .with_context(|| {
+                    format!(
+                        "{}: Kalibr's imu.yaml holds both sensors' figures",
+                        p.display()
+                    )
+                })?,
+        ),
+        None => None,
+    };
     let (samples, rate_hz) = (noise.samples, noise.rate_hz);
     let u = &noise.units;
     let (nu, bu, ku) = (
@@ -138,22 +177,8 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
             })
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    if let Some(p) = &args.kalibr {
-        let (imu, comment) = kalibr_file(
-            &log,
-            &name,
-            taus,
-            &args.rostopic,
-            args.update_rate,
-            Some(&noise),
-        )
-        .with_context(|| {
-            format!(
-                "{}: Kalibr's imu.yaml holds both sensors' figures",
-                p.display()
-            )
-        })?;
-        guard.write_bytes(p, imu.to_yaml(&comment).as_bytes())?;
+    if let (Some(p), Some((imu, comment))) = (&args.kalibr, &kalibr) {
+        guard.write_bytes(p, imu.to_yaml(comment).as_bytes())?;
     }
     Ok(())
 }

@@ -73,7 +73,11 @@ pub fn run(args: &ExportArgs, quiet: bool, force: bool) -> Result<()> {
         env!("CARGO_PKG_VERSION")
     ));
     if let Some(p) = &args.noise_from {
-        o.noise = Some(KalibrImu::from_noise_file(p, &Default::default())?);
+        o.noise = Some(KalibrImu::from_noise_file(
+            p,
+            &Default::default(),
+            Some(&dev),
+        )?);
     }
     o.rostopic = args.rostopic.clone();
     o.update_rate_hz = args.update_rate;

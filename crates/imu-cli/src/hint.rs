@@ -23,6 +23,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::UpdateRate => ("--update-rate", "HZ"),
         Setting::KalibrNoise => ("--noise-from", "imu.yaml"),
         Setting::GyroModel => ("--gyro-model", "MODEL"),
+        Setting::StillCalibration => ("--calibration", "FILE"),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }

@@ -245,19 +245,20 @@ impl SourceArgs {
     }
 
     /// Reads the log (and the --with file), with a progress bar on a terminal; readings in
-    /// g or deg/s come back in SI units, and every sensor's unit is checked against its data.
-    pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
+    /// g or deg/s come back in SI units, and every sensor's unit is checked against its data
+    /// (returned: the unit each was read in).
+    pub fn read(&self, path: &Path, quiet: bool) -> Result<(Log, [InputUnit; 2])> {
         let settings = self.settings()?;
         let bar = crate::progress::bar(quiet);
         let cb =
             |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
-        let (log, _) = settings
+        let read = settings
             .read_log(path, Some(&cb))
             .map_err(|e| reading(e, path))?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-        Ok(log)
+        Ok(read)
     }
 }
 
@@ -304,7 +305,7 @@ impl LogArgs {
     }
 
     /// [`SourceArgs::read`].
-    pub fn read(&self, path: &Path, quiet: bool) -> Result<Log> {
+    pub fn read(&self, path: &Path, quiet: bool) -> Result<(Log, [InputUnit; 2])> {
         self.source.read(path, quiet)
     }
 

@@ -105,6 +105,7 @@ fn keyword(s: Setting) -> Option<&'static str> {
         Setting::Method => "method",
         Setting::UpdateRate => "update_rate",
         Setting::GyroModel => "gyro_model",
+        Setting::StillCalibration => "calibration",
         _ => return None,
     })
 }
@@ -469,9 +470,10 @@ fn allan<'py>(
 }
 
 /// A still log's noise: the sensor's per-axis Allan curves and figures (JSON, as
-/// `imu-calib allan --json`), and Kalibr's `imu.yaml` of both sensors where asked for.
+/// `imu-calib allan --json`), and Kalibr's `imu.yaml` of both sensors where asked for;
+/// readings in raw counts corrected by `calibration` (a device file's JSON) where given.
 #[pyfunction]
-#[pyo3(signature = (path, sensor="gyro", format="auto", columns=None, rate=None, per_octave=1, rostopic=None, update_rate=None))]
+#[pyo3(signature = (path, sensor="gyro", format="auto", columns=None, rate=None, per_octave=1, rostopic=None, update_rate=None, accel_units=None, gyro_units=None, calibration=None))]
 #[allow(clippy::too_many_arguments)]
 fn still_noise(
     py: Python<'_>,
@@ -483,28 +485,28 @@ fn still_noise(
     per_octave: usize,
     rostopic: Option<String>,
     update_rate: Option<f64>,
+    accel_units: Option<String>,
+    gyro_units: Option<String>,
+    calibration: Option<&str>,
 ) -> PyResult<(String, Option<String>)> {
     py.detach(|| -> Result<(String, Option<String>), CalibrateError> {
         let sensor = sensor_of(sensor)?;
-        let rec = Recording::read(
-            &path,
-            &read_settings(format, columns, rate, Default::default())?,
-        )?;
+        let mut opts = CalibrationOptions::default();
+        opts.accel_units = accel_units;
+        opts.gyro_units = gyro_units;
+        let dev = calibration
+            .map(DeviceCalibration::from_any_json)
+            .transpose()?;
+        let rs = read_settings(format, columns, rate, opts.units()?)?;
+        let still = imu_calibrate::still::StillRecording::read(&path, &rs, dev.as_ref(), None)?;
         let taus = match per_octave {
             0 | 1 => imu_calibrate::still::Taus::Octave,
             n => imu_calibrate::still::Taus::PerOctave(n.min(64)),
         };
-        let noise = imu_calibrate::still::StillNoise::of(&rec.log, &rec.name, sensor, taus)?;
+        let noise = still.noise(sensor, taus)?;
         let yaml = match rostopic {
             Some(topic) => {
-                let (imu, comment) = imu_calibrate::still::kalibr_file(
-                    &rec.log,
-                    &rec.name,
-                    taus,
-                    &topic,
-                    update_rate,
-                    Some(&noise),
-                )?;
+                let (imu, comment) = still.kalibr_file(taus, &topic, update_rate, Some(&noise))?;
                 Some(imu.to_yaml(&comment))
             }
             None => None,
@@ -535,7 +537,13 @@ fn export(
             env!("CARGO_PKG_VERSION")
         ));
         o.noise = noise_from
-            .map(|p| imu_calibrate::kalibr::KalibrImu::from_noise_file(p, &Default::default()))
+            .map(|p| {
+                imu_calibrate::kalibr::KalibrImu::from_noise_file(
+                    p,
+                    &Default::default(),
+                    Some(&dev),
+                )
+            })
             .transpose()?;
         o.rostopic = rostopic;
         o.update_rate_hz = update_rate;

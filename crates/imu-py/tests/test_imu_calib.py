@@ -312,6 +312,46 @@ def test_still_noise_and_kalibr_yaml_recover_a_known_density(tmp_path):
     assert "random walk is an upper bound" in yaml
 
 
+def test_still_noise_of_counts_is_in_counts_and_si_with_a_calibration(tmp_path):
+    """Raw counts (400 counts per m/s^2, 4000 per rad/s): the figures in counts and labelled
+    so, no Kalibr figures; Kalibr's file refused without a calibration (in Python's words);
+    with a calibration of those counts, SI figures within 10 % of the truth."""
+    rng = np.random.default_rng(9)
+    n, rate, ka, kg = 60_000, 100.0, 400.0, 4000.0
+    acc = 33000 + ka * (rng.normal(0, 0.02, (n, 3)) + [0.0, 0.0, G])
+    gyr = 32768 + kg * rng.normal(0, 0.001, (n, 3))
+    log = tmp_path / "still.csv"
+    np.savetxt(log, np.column_stack([np.arange(n) / rate, acc, gyr]), delimiter=",",
+               header="t,ax,ay,az,gx,gy,gz", comments="")
+    counts = dict(accel_units="counts", gyro_units="counts")
+    noise = imu_calib.still_noise(log, "accel", **counts)
+    assert noise["units"]["adev"] == "counts"
+    assert abs(noise["x"]["white_noise_density"] / (0.02 * ka / math.sqrt(rate)) - 1) < 0.1
+    assert noise["kalibr"] is None
+    with pytest.raises(imu_calib.BadInputError) as e:
+        imu_calib.kalibr_imu_yaml(log, **counts)
+    assert "calibration=" in str(e.value) and "--" not in str(e.value)
+
+    def entry(scale, offset, out):
+        names = ["bx", "by", "bz", "sx", "sy", "sz", "myx", "mzx", "mzy"]
+        return {"units_in": "counts", "units": "counts", "units_out": out, "model": "9",
+                "parameters": dict(zip(names, [offset] * 3 + [scale] * 3 + [0.0] * 3))}
+    dev = {"format": "imu-calib device calibration", "format_version": 3,
+           "tool": {"name": "test", "version": "0"}, "created": "",
+           "device": None, "comment": None,
+           "accelerometer": entry(ka, 33000.0, "m/s^2"),
+           "gyroscope": entry(kg, 32768.0, "rad/s")}
+    si = imu_calib.still_noise(log, "gyro", calibration=dev, **counts)
+    assert si["units"]["adev"] == "rad/s"
+    for axis in "xyz":
+        assert abs(si[axis]["white_noise_density"] / (0.001 / math.sqrt(rate)) - 1) < 0.1
+    yaml = imu_calib.kalibr_imu_yaml(log, calibration=dev, **counts)
+    fields = dict(
+        line.split(": ", 1) for line in yaml.splitlines() if line and not line.startswith("#")
+    )
+    assert abs(float(fields["accelerometer_noise_density"]) / (0.02 / math.sqrt(rate)) - 1) < 0.1
+
+
 def test_export_kalibr_takes_the_worst_axis_of_the_device_files_noise(tmp_path):
     """Kalibr's imu.yaml from a device file's own noise figures: each sensor's worst axis
     (the largest N and K); without the gyroscope's figures it is refused, with the

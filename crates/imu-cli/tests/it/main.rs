@@ -8,5 +8,6 @@ mod g_sensitivity;
 mod hostile;
 mod json_schema;
 mod poses;
+mod still_units;
 mod turns;
 mod units;

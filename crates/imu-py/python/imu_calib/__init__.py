@@ -235,13 +235,16 @@ def apply(
     A gyroscope calibration with a g-sensitivity (parameters ``gxx .. gzz``) corrects
     ``M^-1 (raw - B - G a)``: give ``specific_force``, the accelerometer's corrected readings
     (m/s^2, ``(n, 3)``) at the same moments."""
-    if isinstance(calibration, dict):
-        text = json.dumps(calibration)
-    else:
-        with open(calibration, encoding="utf-8") as f:
-            text = f.read()
     force = None if specific_force is None else _xyz(specific_force, "specific_force")
-    return _native.apply(text, _xyz(values, "values"), sensor, force)
+    return _native.apply(_calibration_text(calibration), _xyz(values, "values"), sensor, force)
+
+
+def _calibration_text(calibration: Union[Dict[str, Any], PathLike]) -> str:
+    """A device calibration given as a dict or a file path, as JSON text."""
+    if isinstance(calibration, dict):
+        return json.dumps(calibration)
+    with open(calibration, encoding="utf-8") as f:
+        return f.read()
 
 
 def denoise(
@@ -289,12 +292,22 @@ def still_noise(
     columns: Optional[str] = None,
     rate: Optional[float] = None,
     per_octave: int = 1,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+    calibration: Optional[Union[Dict[str, Any], PathLike]] = None,
 ) -> Dict[str, Any]:
     """The noise of a still log's sensor, as ``imu-calib allan LOG --sensor S --json``:
     per axis (``"x"``, ``"y"``, ``"z"``) the Allan curve (``tau``, ``adev``, ``terms``) and
-    its figures (``white_noise_density``, ``bias_instability``, ``rate_random_walk``), and
-    Kalibr's worst-axis figures under ``"kalibr"``."""
-    text, _ = _native.still_noise(os.fspath(path), sensor, format, columns, rate, per_octave)
+    its figures (``white_noise_density``, ``bias_instability``, ``rate_random_walk``), their
+    units under ``"units"``, and Kalibr's worst-axis figures under ``"kalibr"``. Readings in
+    raw counts (``accel_units="counts"``) give figures in counts and no Kalibr figures,
+    unless ``calibration`` (a device calibration of those counts: a dict or a file path)
+    converts them to SI first."""
+    text, _ = _native.still_noise(
+        os.fspath(path), sensor, format, columns, rate, per_octave, None, None,
+        accel_units, gyro_units,
+        None if calibration is None else _calibration_text(calibration),
+    )
     return json.loads(text)
 
 
@@ -306,13 +319,19 @@ def kalibr_imu_yaml(
     format: str = "auto",
     columns: Optional[str] = None,
     rate: Optional[float] = None,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+    calibration: Optional[Union[Dict[str, Any], PathLike]] = None,
 ) -> str:
     """Kalibr's ``imu.yaml`` of a still log holding both sensors (the worst axis of each;
     a random walk no axis shows is an upper bound, said in the file's comment), as
     ``imu-calib allan LOG --kalibr imu.yaml`` writes it; ``update_rate`` defaults to the
-    accelerometer's rate."""
+    accelerometer's rate. Kalibr's figures are SI: readings in raw counts need
+    ``calibration`` (a device calibration of those counts) and are refused without it."""
     _, yaml = _native.still_noise(
-        os.fspath(path), "gyro", format, columns, rate, 1, rostopic, update_rate
+        os.fspath(path), "gyro", format, columns, rate, 1, rostopic, update_rate,
+        accel_units, gyro_units,
+        None if calibration is None else _calibration_text(calibration),
     )
     assert yaml is not None
     return yaml
@@ -332,10 +351,5 @@ def export(
     ``imu.yaml`` or a still log of both sensors, as for :func:`calibrate_log` (else the
     device file's own noise figures, the worst axis of each sensor; then ``update_rate`` is
     needed)."""
-    if isinstance(calibration, dict):
-        text = json.dumps(calibration)
-    else:
-        with open(calibration, encoding="utf-8") as f:
-            text = f.read()
     noise = os.fspath(noise_from) if noise_from is not None else None
-    return _native.export(text, to, noise, rostopic, update_rate)
+    return _native.export(_calibration_text(calibration), to, noise, rostopic, update_rate)

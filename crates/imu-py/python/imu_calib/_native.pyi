@@ -68,6 +68,9 @@ def still_noise(
     per_octave: int = 1,
     rostopic: Optional[str] = None,
     update_rate: Optional[float] = None,
+    accel_units: Optional[str] = None,
+    gyro_units: Optional[str] = None,
+    calibration: Optional[str] = None,
 ) -> Tuple[str, Optional[str]]: ...
 def normalize_calibration(text: str) -> str: ...
 def denoise(
