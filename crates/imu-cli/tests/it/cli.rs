@@ -726,18 +726,7 @@ fn allan_on_a_still_log() {
     use imu_model::nalgebra::Vector3;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("still.sqlite");
-    let mut s = 5u64;
-    let mut normal = move || {
-        (0..12)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            })
-            .sum::<f64>()
-            - 6.0
-    };
+    let mut normal = crate::common::normal_source(5);
     let n = 60_000i64;
     let t: Vec<i64> = (0..n).map(|i| i * 10_000_000).collect();
     let v: Vec<Vector3<f64>> = (0..n)
@@ -1114,18 +1103,7 @@ fn md_weights_from_a_still_logs_allan_variance() {
     let noise = truth()["accel"]["sim"]["noise"].as_f64().unwrap();
     // Two still logs of the same draws, one at the true noise, one at twice it.
     let still_log = |name: &str, sigma: f64| {
-        let mut s = 9u64;
-        let mut normal = move || {
-            (0..12)
-                .map(|_| {
-                    s = s
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    (s >> 11) as f64 / (1u64 << 53) as f64
-                })
-                .sum::<f64>()
-                - 6.0
-        };
+        let mut normal = crate::common::normal_source(9);
         let n = 100_000i64;
         let t: Vec<i64> = (0..n).map(|i| i * 10_000_000).collect();
         let v: Vec<Vector3<f64>> = (0..n)

@@ -16,18 +16,7 @@ const ACCEL_SCALE: f64 = 400.0;
 const GYRO_SCALE: f64 = 4000.0;
 
 fn write_counts_log(path: &Path) {
-    let mut s = 11u64;
-    let mut normal = move || {
-        (0..12)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            })
-            .sum::<f64>()
-            - 6.0
-    };
+    let mut normal = crate::common::normal_source(11);
     let mut text = String::from("t,ax,ay,az,gx,gy,gz\n");
     for i in 0..60_000 {
         text += &format!(

@@ -26,3 +26,20 @@ pub fn fits(mut report: serde_json::Value) -> serde_json::Value {
         serde_json::Value::Array(fits)
     }
 }
+
+/// A seeded source of standard normal numbers (the sum of twelve uniforms less six: mean 0,
+/// variance 1), reproducible without a random-number crate.
+pub fn normal_source(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        (0..12)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .sum::<f64>()
+            - 6.0
+    }
+}
