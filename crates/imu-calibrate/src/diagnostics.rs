@@ -261,6 +261,9 @@ pub enum WarningCode {
     MotionLeftOut,
     /// A plan's poses so far do not fit yet: it plans around the nominal sensor.
     PosesDoNotFitYet,
+    /// A fit on the samples (RD, DD) is farther from the same method's fit on the pose
+    /// means (MD) than its own stds allow.
+    InputsDisagree,
     /// A warning of an estimator this version does not code.
     Other,
 }

@@ -6,6 +6,7 @@ use imu_lsq::{CalibrationResult, InputKind, Method};
 use imu_model::{ErrorModel, InputUnit, SensorCalibration, SensorKind, Units};
 use serde::{Deserialize, Serialize};
 
+use crate::WarningCode;
 use crate::{CalibrateError, ErrorRecord, Recording, Settings, Warning};
 
 mod records;
@@ -305,6 +306,55 @@ fn estimate(r: &CalibrationResult) -> Estimate {
     }
 }
 
+/// How many of its own stds a fit on the samples may lie from the same method's fit on the
+/// pose means before it is said. Both estimate the same parameters from the same poses, so
+/// with a model that fits they differ by a small part of a std.
+pub const INPUTS_DISAGREE_STDS: f64 = 3.0;
+
+/// Adds a warning to each RD or DD fit whose parameters lie more than
+/// [`INPUTS_DISAGREE_STDS`] of its own stds from the MD fit of the same method and model:
+/// the samples' stds see the noise within the poses, not how well the poses fit together.
+fn note_inputs_disagreeing(fits: &mut [Fit]) {
+    let means: Vec<(Method, ErrorModel, NamedValues, f64)> = fits
+        .iter()
+        .filter(|f| f.input == InputKind::Mean)
+        .filter_map(|f| {
+            let e = f.estimate.as_ref()?;
+            Some((f.method, f.model, e.parameters.clone(), e.sigma0))
+        })
+        .collect();
+    for f in fits.iter_mut().filter(|f| f.input != InputKind::Mean) {
+        let Some((_, _, md, md_sigma0)) = means
+            .iter()
+            .find(|(m, model, ..)| *m == f.method && *model == f.model)
+        else {
+            continue;
+        };
+        let (method, input) = (f.method, f.input);
+        let Some(e) = f.estimate.as_mut() else {
+            continue;
+        };
+        let worst = e
+            .parameters
+            .0
+            .iter()
+            .filter_map(|(name, v)| {
+                let (m, sd) = (md.get(name)?, e.std.get(name)?);
+                let z = (v - m).abs() / sd;
+                (z.is_finite()).then_some((name.clone(), z))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((name, z)) = worst.filter(|(_, z)| *z > INPUTS_DISAGREE_STDS) {
+            e.warnings.push(Warning::new(
+                WarningCode::InputsDisagree,
+                format!(
+                    "{method}/{input} lies up to {z:.1} of its stds from {method}/md ({name}): its stds come from the noise within the poses and do not see how well the poses fit together (sigma0 of {method}/md: {md_sigma0:.2}); take {method}/md's stds as the honest ones"
+                ),
+            ));
+        }
+    }
+}
+
 impl CalibrationReport {
     pub(crate) fn new(
         ctx: &ReportContext<'_>,
@@ -313,7 +363,7 @@ impl CalibrationReport {
         let rec = ctx.recording;
         let sensor = ctx.settings.sensor;
         let units = ctx.input_unit.calibration_units(sensor);
-        let fits = outcomes
+        let mut fits: Vec<Fit> = outcomes
             .iter()
             .map(|(method, input, result)| Fit {
                 sensor,
@@ -328,6 +378,7 @@ impl CalibrationReport {
                 estimate: result.as_ref().ok().map(estimate),
             })
             .collect();
+        note_inputs_disagreeing(&mut fits);
         let stream = rec.log.stream_for(sensor);
         let poses = rec
             .segments(sensor)

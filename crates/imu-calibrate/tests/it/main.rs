@@ -4,3 +4,4 @@
 mod diagnostics;
 mod formats;
 mod g_sensitivity;
+mod inputs;
