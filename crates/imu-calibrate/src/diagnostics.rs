@@ -64,11 +64,13 @@ pub enum Setting {
     /// A calibration that corrects a still log's readings (raw counts) into SI before
     /// their noise figures.
     StillCalibration,
+    /// The gyroscope's nominal scale for readings in raw counts, counts per rad/s.
+    GyroScale,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 19] = [
+    pub const ALL: [Setting; 20] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -88,6 +90,7 @@ impl Setting {
         Self::KalibrNoise,
         Self::GyroModel,
         Self::StillCalibration,
+        Self::GyroScale,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -114,6 +117,7 @@ impl Setting {
             Self::StillCalibration => {
                 "the calibration that converts the still log's raw counts to SI"
             }
+            Self::GyroScale => "the gyroscope's nominal scale (counts per rad/s)",
         }
     }
 }
@@ -376,6 +380,10 @@ impl From<&imu_lsq::Warning> for Warning {
             W::GSensitivityNotSignificant { .. } => {
                 Some(Hint::with_value(Setting::GyroModel, "bias"))
             }
+            W::GyroBiasFromPoseMeans {
+                scale_unknown: true,
+                ..
+            } => Some(Hint::new(Setting::GyroScale)),
             W::GyroBiasFromPoseMeans {
                 vertical_removed: false,
                 ..

@@ -367,6 +367,7 @@ pub(crate) fn earth_knowledge(
         k.gravity_mps2 = g;
     }
     if rec.input_unit(SensorKind::Gyroscope) == InputUnit::Counts {
+        k.readings_in_counts = true;
         k.units_per_radps = s.gyro_scale_guess.abs();
     }
     Ok(k)

@@ -282,8 +282,9 @@ pub struct CalibrateArgs {
     /// (default: MP on pose means from this log).
     #[arg(help_heading = "Rotation method (--method rotations)", long)]
     pub accel_calib: Option<PathBuf>,
-    /// For --method rotations: start value of the gyroscope scale (1 for rad/s; the nominal
-    /// counts per rad/s for raw counts, e.g. 4770; 1e-6 to 1e9 in magnitude).
+    /// The gyroscope's nominal scale for raw counts, counts per rad/s (e.g. 4770; 1e-6 to
+    /// 1e9 in magnitude): the rotation method's start value, and Earth rate in counts for
+    /// the bias from pose means (1: rad/s, or for counts unknown).
     #[arg(help_heading = "Rotation method (--method rotations)", long, default_value_t = 1.0, value_parser = scale_guess_arg)]
     pub gyro_scale_guess: f64,
     /// For --method rotations: the gyroscope bias from `mp` (the bias-only multi-position

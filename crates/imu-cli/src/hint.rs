@@ -24,6 +24,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::KalibrNoise => ("--noise-from", "imu.yaml"),
         Setting::GyroModel => ("--gyro-model", "MODEL"),
         Setting::StillCalibration => ("--calibration", "FILE"),
+        Setting::GyroScale => ("--gyro-scale-guess", "COUNTS_PER_RAD_S"),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }

@@ -220,8 +220,17 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
         Format::GnssLogger => csvlike::read_gnsslogger(path),
         Format::Mapping(m) => mapped_reader(path, &m, opts),
         Format::Auto => {
+            // Each reader the file selects names itself.
+            let named = |log: Result<Log, IoError>, name: &str| {
+                log.map(|mut l| {
+                    if l.format.is_empty() {
+                        l.format = name.to_string();
+                    }
+                    l
+                })
+            };
             if files::probe(path)? {
-                sqlite_reader(path, opts)
+                named(sqlite_reader(path, opts), "OARS SQLite")
             } else if (path.is_dir()
                 && (path.join("TotalAcceleration.csv").exists()
                     || path.join("Gyroscope.csv").exists()))
@@ -229,7 +238,10 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
                     .extension()
                     .is_some_and(|e| e.eq_ignore_ascii_case("zip"))
             {
-                csvlike::read_sensor_logger(path)
+                named(
+                    csvlike::read_sensor_logger(path),
+                    "Sensor Logger export folder",
+                )
             } else if path.is_dir() {
                 Err(IoError::FolderWithoutLog(path.to_path_buf()))
             } else {
@@ -245,7 +257,11 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
 /// columns.
 fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
     if csvlike::looks_like_gnsslogger(text) {
-        csvlike::read_gnsslogger_text(path, text)
+        let mut log = csvlike::read_gnsslogger_text(path, text)?;
+        if log.format.is_empty() {
+            log.format = "GnssLogger text".into();
+        }
+        Ok(log)
     } else if let Some(spec) = text
         .lines()
         .map(str::trim)

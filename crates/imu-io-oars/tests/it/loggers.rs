@@ -13,6 +13,8 @@ fn real_sensor_logger_folder() {
         &ReadOptions::default(),
     )
     .unwrap();
+    // The reader the file selected names itself.
+    assert_eq!(log.format, "Sensor Logger export folder");
     let a = &log.streams[&StreamKind::Accelerometer];
     assert_eq!(a.len(), 3000);
     // Header `time,seconds_elapsed,z,y,x`: columns mapped by name.
@@ -48,6 +50,8 @@ fn real_gnsslogger_files() {
         &ReadOptions::default(),
     )
     .unwrap();
+    // Named as what it is, not as the default reader's (it said "OARS SQLite").
+    assert_eq!(log.format, "GnssLogger text");
     let a = log
         .stream_for(imu_model::SensorKind::Accelerometer)
         .unwrap();

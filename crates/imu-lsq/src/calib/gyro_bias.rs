@@ -80,6 +80,10 @@ pub struct EarthRateKnowledge {
     /// 4770). With any other value than 1 the bias-only magnitude condition (which assumes
     /// unit scale) is never tried.
     pub units_per_radps: f64,
+    /// The readings are raw counts. With [`EarthRateKnowledge::units_per_radps`] 1 their
+    /// scale is then unknown, and so is Earth rate in their units: none of it is removed
+    /// or allowed for, and the warning says so.
+    pub readings_in_counts: bool,
     /// Local gravity, m/s^2: a pose's specific force is this along its "up" (for the
     /// g-sensitivity; the accelerometer's scale errors tilt an "up" by well under a degree,
     /// which changes `G a` by under 2 %).
@@ -92,6 +96,7 @@ impl Default for EarthRateKnowledge {
             latitude_deg: None,
             up: Vec::new(),
             units_per_radps: 1.0,
+            readings_in_counts: false,
             gravity_mps2: STANDARD_GRAVITY_MPS2,
         }
     }
@@ -203,9 +208,20 @@ pub fn gyro_bias(
             earth.units_per_radps
         )));
     }
-    // Earth rate in the gyroscope's units.
-    let w_ie = EARTH_RATE_RADPS * earth.units_per_radps;
-    let si = (earth.units_per_radps - 1.0).abs() < 1e-12;
+    // Earth rate in the gyroscope's units (unknown for counts of an unknown scale).
+    let unit_scale = (earth.units_per_radps - 1.0).abs() < 1e-12;
+    let scale_unknown = earth.readings_in_counts && unit_scale;
+    let si = unit_scale && !earth.readings_in_counts;
+    let w_ie = if scale_unknown {
+        0.0
+    } else {
+        EARTH_RATE_RADPS * earth.units_per_radps
+    };
+    let unit = if earth.readings_in_counts {
+        "counts"
+    } else {
+        "rad/s"
+    };
     let used: Vec<&StaticPose> = poses.iter().collect();
     let mut warnings = Vec::new();
     let PoseWeighting { stats, .. } = PoseWeighting::new(&used, setup.robust, &mut warnings)?;
@@ -235,10 +251,13 @@ pub fn gyro_bias(
             .to_string()
     } else {
         format!(
-            "the pose means' noise ({mean_noise:.2e} rad/s per axis) is not well below Earth rate ({w_ie:.3e} rad/s), so the magnitudes cannot fix the bias"
+            "the pose means' noise ({mean_noise:.2e} {unit} per axis) is not well below Earth rate ({w_ie:.3e} {unit}), so the magnitudes cannot fix the bias"
         )
     };
-    let lat = earth.latitude_deg.map(f64::to_radians);
+    let lat = earth
+        .latitude_deg
+        .map(f64::to_radians)
+        .filter(|_| !scale_unknown);
     let mut means = Vec::with_capacity(stats.len());
     let mut vertical_removed = 0usize;
     for (st, up) in stats.iter().zip(&earth.up) {
@@ -309,7 +328,13 @@ pub fn gyro_bias(
     warnings.push(Warning::GyroBiasFromPoseMeans {
         reason: why_not,
         vertical_removed: vertical_removed == means.len(),
-        unresolved_radps: unresolved / earth.units_per_radps,
+        unresolved_radps: if scale_unknown {
+            EARTH_RATE_RADPS
+        } else {
+            unresolved / earth.units_per_radps
+        },
+        counts_per_radps: earth.readings_in_counts.then_some(earth.units_per_radps),
+        scale_unknown,
     });
     if let Some(t) = g_test {
         match (with_g, t.significant()) {

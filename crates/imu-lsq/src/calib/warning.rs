@@ -101,6 +101,11 @@ pub enum Warning {
         vertical_removed: bool,
         /// The part of Earth rate left unresolved, rad/s: `w_ie cos(latitude)`, or `w_ie`.
         unresolved_radps: f64,
+        /// For readings in raw counts, the scale taken (counts per rad/s).
+        counts_per_radps: Option<f64>,
+        /// The readings are raw counts of an unknown scale: Earth rate in their units is
+        /// unknown, neither removed nor allowed for in the std.
+        scale_unknown: bool,
     },
     /// The gyroscope's pose means vary with attitude as a g-sensitivity would, and the
     /// bias-only model was fitted: `G a` stays in the residuals (and in sigma0).
@@ -177,15 +182,30 @@ impl fmt::Display for Warning {
                 reason,
                 vertical_removed,
                 unresolved_radps,
+                counts_per_radps,
+                scale_unknown,
             } => {
+                if *scale_unknown {
+                    return write!(
+                        f,
+                        "gyroscope bias from the plain pose means, because {reason}. The readings are raw counts of an unknown scale, so Earth rate ({unresolved_radps:.3e} rad/s) in counts is unknown: it is neither removed nor allowed for in the std, which is too small by up to Earth rate in counts; give the gyroscope's nominal scale (counts per rad/s)"
+                    );
+                }
                 if *vertical_removed {
                     f.write_str("gyroscope bias from the pose means with Earth rate's vertical component (w_ie sin(latitude), along the accelerometer's up) removed")?;
                 } else {
                     f.write_str("gyroscope bias from the plain pose means (Earth rate not removed: no latitude, or no accelerometer in some pose; give the site's latitude)")?;
                 }
+                let amount = match counts_per_radps {
+                    Some(k) => format!(
+                        "{:.2e} counts ({unresolved_radps:.2e} rad/s at {k} counts per rad/s)",
+                        unresolved_radps * k
+                    ),
+                    None => format!("{unresolved_radps:.2e} rad/s"),
+                };
                 write!(
                     f,
-                    ", because {reason}. Up to {unresolved_radps:.2e} rad/s of Earth rate ({}) is not resolved: the std assumes the poses' headings differ; if every pose faced the same way it is too small, and the heading-free std (the worst case over headings) holds",
+                    ", because {reason}. Up to {amount} of Earth rate ({}) is not resolved: the std assumes the poses' headings differ; if every pose faced the same way it is too small, and the heading-free std (the worst case over headings) holds",
                     if *vertical_removed {
                         "its horizontal part"
                     } else {

@@ -271,3 +271,69 @@ fn the_heading_free_std_holds_when_every_pose_shares_one_heading() {
     assert!(rms_free < 1.0 + band, "heading-free RMS z {rms_free:.2}");
     assert!(worst_free < 4.0, "heading-free worst z {worst_free:.2}");
 }
+
+/// Readings in raw counts: the note's figures are in counts; with the scale known Earth
+/// rate's unresolved part is given in counts and rad/s (`w_ie cos(lat)` times the scale),
+/// and with the scale unknown the note says that Earth rate in counts is unknown.
+#[test]
+fn counts_are_worded_as_counts() {
+    let mut rng = rng(41);
+    let scale = 4770.0;
+    // A phone-grade gyroscope in counts: bias 30 counts, noise 2 counts per sample.
+    let (poses, up) = session(
+        &mut rng,
+        Vector3::new(30.0, -12.0, 5.0),
+        &Matrix3::zeros(),
+        2.0,
+        400,
+        23,
+    );
+    let setup = Setup::new(SensorKind::Gyroscope, EARTH_RATE_RADPS);
+    let note = |know: &EarthRateKnowledge| -> Warning {
+        let r = gyro_bias(&poses, &setup, know, &GyroBiasOptions::default()).unwrap();
+        r.warnings
+            .into_iter()
+            .find(|w| matches!(w, Warning::GyroBiasFromPoseMeans { .. }))
+            .unwrap()
+    };
+    let known = EarthRateKnowledge {
+        latitude_deg: Some(LAT_DEG),
+        up: up.clone(),
+        units_per_radps: scale,
+        readings_in_counts: true,
+        ..Default::default()
+    };
+    let w = note(&known);
+    let horizontal = EARTH_RATE_RADPS * LAT_DEG.to_radians().cos();
+    let text = w.to_string();
+    assert!(
+        text.contains(&format!(
+            "{:.2e} counts ({horizontal:.2e} rad/s at 4770 counts per rad/s)",
+            horizontal * scale
+        )),
+        "{text}"
+    );
+    let unknown = EarthRateKnowledge {
+        latitude_deg: Some(LAT_DEG),
+        up,
+        readings_in_counts: true,
+        ..Default::default()
+    };
+    let w = note(&unknown);
+    assert!(
+        matches!(
+            w,
+            Warning::GyroBiasFromPoseMeans {
+                scale_unknown: true,
+                vertical_removed: false,
+                ..
+            }
+        ),
+        "{w:?}"
+    );
+    let text = w.to_string();
+    assert!(
+        text.contains("raw counts of an unknown scale") && !text.contains("rad/s per axis"),
+        "{text}"
+    );
+}
