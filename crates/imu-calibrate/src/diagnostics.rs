@@ -268,6 +268,8 @@ pub enum WarningCode {
     /// A fit on the samples (RD, DD) is farther from the same method's fit on the pose
     /// means (MD) than its own stds allow.
     InputsDisagree,
+    /// An exported file holds the identity for a sensor the device file does not calibrate.
+    IdentityWritten,
     /// A warning of an estimator this version does not code.
     Other,
 }

@@ -9,8 +9,11 @@
 //! let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
 //! let report = calibrate(&rec, &Settings::new(SensorKind::Accelerometer))?;
 //! let dev = DeviceCalibration::from_report(&report)?;
-//! let json = export(&dev, ExportTarget::Imucal, &ExportOptions::new("from a doctest"))?;
-//! assert!(json.contains("acc_unit"));
+//! let imucal = export(&dev, ExportTarget::Imucal, &ExportOptions::new("from a doctest"))?;
+//! assert!(imucal.text.contains("acc_unit"));
+//! // The device file calibrates only the accelerometer: imucal's gyroscope is the identity,
+//! // and the export says so.
+//! assert_eq!(imucal.warnings[0].code, imu_calibrate::WarningCode::IdentityWritten);
 //! // Kalibr's file needs both sensors' noise figures: this device file holds none.
 //! assert!(export(&dev, ExportTarget::Kalibr, &ExportOptions::new("x")).is_err());
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
@@ -21,7 +24,7 @@ use imu_model::SensorKind;
 use crate::device::DeviceCalibration;
 use crate::imucal::ImucalFerraris;
 use crate::kalibr::{KalibrImu, OpenVinsChain, SensorNoise};
-use crate::{CalibrateError, Hint, Setting};
+use crate::{CalibrateError, Hint, Setting, Warning, WarningCode};
 
 /// The file to write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -46,6 +49,16 @@ impl std::str::FromStr for ExportTarget {
                 "export to `{o}`: give openvins, kalibr or imucal"
             ))),
         }
+    }
+}
+
+impl std::fmt::Display for ExportTarget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::OpenVins => "OpenVINS",
+            Self::Kalibr => "Kalibr",
+            Self::Imucal => "imucal",
+        })
     }
 }
 
@@ -75,18 +88,43 @@ impl ExportOptions {
     }
 }
 
-/// The file's text.
+/// An exported file: its text, and what its reader should know.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct Exported {
+    /// The file's text.
+    pub text: String,
+    /// What the user should know (a sensor the device file does not calibrate, written as
+    /// the identity).
+    pub warnings: Vec<Warning>,
+}
+
+/// The file another tool reads, and its warnings.
 pub fn export(
     dev: &DeviceCalibration,
     to: ExportTarget,
     o: &ExportOptions,
-) -> Result<String, CalibrateError> {
+) -> Result<Exported, CalibrateError> {
     if dev.accelerometer.is_none() && dev.gyroscope.is_none() {
         return Err(CalibrateError::Format(
             "the device file holds no calibration".into(),
         ));
     }
-    Ok(match to {
+    let mut warnings = Vec::new();
+    if matches!(to, ExportTarget::Imucal | ExportTarget::OpenVins) {
+        for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+            if dev.sensor(sensor).is_none() {
+                let sensor = sensor.name();
+                warnings.push(Warning::new(
+                    WarningCode::IdentityWritten,
+                    format!(
+                        "the device file holds no {sensor} calibration: {to}'s file gets the identity for it (no scale, misalignment or bias correction); calibrate the {sensor} into the device file first if it is to be corrected"
+                    ),
+                ));
+            }
+        }
+    }
+    let text = match to {
         ExportTarget::Imucal => ImucalFerraris::from_device(dev)?.to_json(),
         ExportTarget::Kalibr => kalibr_noise(dev, o)?.to_yaml(&o.source),
         ExportTarget::OpenVins => {
@@ -107,7 +145,8 @@ pub fn export(
             }
             chain.to_yaml(&comment.join("\n"))
         }
-    })
+    };
+    Ok(Exported { text, warnings })
 }
 
 /// Kalibr's figures: the options' file, else the device file's worst axis of each sensor;

@@ -81,10 +81,13 @@ pub fn run(args: &ExportArgs, quiet: bool, force: bool) -> Result<()> {
     }
     o.rostopic = args.rostopic.clone();
     o.update_rate_hz = args.update_rate;
-    let text = export(&dev, args.to.target(), &o)
+    let exported = export(&dev, args.to.target(), &o)
         .with_context(|| format!("{}", args.calibration.display()))?;
-    guard.write_bytes(&args.out, text.as_bytes())?;
+    guard.write_bytes(&args.out, exported.text.as_bytes())?;
     if !quiet {
+        for w in &exported.warnings {
+            errln!("note: {}", crate::hint::warning_line(w));
+        }
         errln!("wrote {}", args.out.display());
     }
     Ok(())

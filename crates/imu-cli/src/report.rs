@@ -34,6 +34,9 @@ fn sig(v: f64) -> String {
     }
 }
 
+/// The label column: the longest label ("max |w-test| (crit. 3.29)") and two spaces.
+const ROW_LABEL_WIDTH: usize = 27;
+
 /// The comparison table; `notes_too` adds the warnings under it (not with `-q`).
 pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
     let outcomes = &report.fits;
@@ -83,7 +86,8 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
     {
         s.insert_str(s.len() - 2, &format!("; robust weights: {r}"));
     }
-    let w0 = 22;
+    // Wide enough for the longest row label, so that every row's cells line up.
+    let w0 = ROW_LABEL_WIDTH;
     let w = 26;
     s += &format!("{:<w0$}", "parameter");
     for o in outcomes {
@@ -214,4 +218,38 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every row's cells end in the same columns: a label never pushes its row's cells right.
+    #[test]
+    fn every_row_lines_up() {
+        let (t, v) = imu_calibrate::doc_support::attitudes();
+        let rec = imu_calibrate::Recording::from_samples(
+            SensorKind::Accelerometer,
+            &t,
+            &v,
+            Default::default(),
+        )
+        .unwrap();
+        let mut settings = imu_calibrate::Settings::new(SensorKind::Accelerometer);
+        settings.methods = vec![imu_calibrate::Method::Sps, imu_calibrate::Method::Mp];
+        settings.inputs = vec![imu_calibrate::InputKind::Mean];
+        let report = imu_calibrate::calibrate(&rec, &settings).unwrap();
+        let text = table(&report, false);
+        let lines: Vec<&str> = text
+            .lines()
+            .skip_while(|l| !l.starts_with("parameter"))
+            .filter(|l| !l.trim().is_empty())
+            .collect();
+        assert!(lines.len() > 15, "{text}");
+        // In characters, as a terminal shows them ("±" is two bytes).
+        let width = |l: &str| l.trim_end().chars().count();
+        for l in &lines {
+            assert_eq!(width(l), width(lines[0]), "{l:?} in\n{text}");
+        }
+    }
 }

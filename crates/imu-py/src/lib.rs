@@ -519,7 +519,7 @@ fn still_noise(
 
 /// A device calibration (JSON, any version) in the file another tool reads: `openvins`,
 /// `kalibr` or `imucal`; `noise_from` is a Kalibr imu.yaml or a still log of both sensors
-/// (else the device file's own figures).
+/// (else the device file's own figures). Returns the text and the warnings.
 #[pyfunction]
 #[pyo3(signature = (calibration_json, to, noise_from=None, rostopic=None, update_rate=None))]
 fn export(
@@ -528,9 +528,9 @@ fn export(
     noise_from: Option<std::path::PathBuf>,
     rostopic: Option<String>,
     update_rate: Option<f64>,
-) -> PyResult<String> {
+) -> PyResult<(String, Vec<String>)> {
     use imu_calibrate::export::{ExportOptions, export};
-    (|| -> Result<String, CalibrateError> {
+    (|| -> Result<(String, Vec<String>), CalibrateError> {
         let dev = DeviceCalibration::from_any_json(calibration_json)?;
         let mut o = ExportOptions::new(format!(
             "from imu_calib.export (imu-calib {})",
@@ -547,7 +547,12 @@ fn export(
             .transpose()?;
         o.rostopic = rostopic;
         o.update_rate_hz = update_rate;
-        export(&dev, to.parse()?, &o)
+        export(&dev, to.parse()?, &o).map(|e| {
+            (
+                e.text,
+                e.warnings.iter().map(|w| w.message.clone()).collect(),
+            )
+        })
     })()
     .map_err(py_err)
 }

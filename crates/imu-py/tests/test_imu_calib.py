@@ -443,3 +443,12 @@ def test_imucal_reads_the_file_we_write_and_corrects_alike(fixtures, cli, tmp_pa
     gyr = rng.normal(0, 0.1, (50, 3))
     acc_c, _ = info.calibrate(acc, gyr, info.from_acc_unit, info.from_gyr_unit)
     np.testing.assert_allclose(acc_c, imu_calib.apply(src, acc), rtol=1e-12, atol=1e-12)
+
+
+def test_export_warns_of_an_identity_written_for_a_missing_sensor(fixtures):
+    """An accelerometer-only device file for imucal: the gyroscope is the identity, and a
+    UserWarning says so."""
+    src = fixtures / "calibration/v1-accel.json"
+    with pytest.warns(UserWarning, match="no gyroscope calibration"):
+        text = imu_calib.export(src, "imucal")
+    assert json.loads(text)["K_g"][0][0] == 1.0

@@ -364,3 +364,30 @@ fn dash_is_standard_input_and_output() {
         .failure()
         .code(1);
 }
+
+/// A device file of the accelerometer alone exported for imucal or OpenVINS: the gyroscope
+/// is written as the identity, and the export says so (it wrote it without a word).
+#[test]
+fn an_identity_written_for_a_missing_sensor_is_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = fixture("calibration/v1-accel.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_imu-calib"))
+        .arg("export")
+        .arg(&src)
+        .args(["--to", "imucal", "--out", "imucal.json"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("note: the device file holds no gyroscope calibration")
+            && err.contains("identity"),
+        "{err}"
+    );
+    // And imucal's file holds that identity.
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("imucal.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["K_g"][0][0].as_f64(), Some(1.0));
+}

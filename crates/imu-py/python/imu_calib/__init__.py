@@ -17,6 +17,7 @@ Errors are :class:`ImuCalibError`: :class:`BadInputError` (samples, files, setti
 from __future__ import annotations
 
 import json
+import warnings
 import os
 from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
@@ -352,4 +353,7 @@ def export(
     device file's own noise figures, the worst axis of each sensor; then ``update_rate`` is
     needed)."""
     noise = os.fspath(noise_from) if noise_from is not None else None
-    return _native.export(_calibration_text(calibration), to, noise, rostopic, update_rate)
+    text, notes = _native.export(_calibration_text(calibration), to, noise, rostopic, update_rate)
+    for note in notes:
+        warnings.warn(note, UserWarning, stacklevel=2)
+    return text

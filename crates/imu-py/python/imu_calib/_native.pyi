@@ -58,7 +58,7 @@ def export(
     noise_from: Optional[str] = None,
     rostopic: Optional[str] = None,
     update_rate: Optional[float] = None,
-) -> str: ...
+) -> Tuple[str, List[str]]: ...
 def still_noise(
     path: str,
     sensor: str = "gyro",
