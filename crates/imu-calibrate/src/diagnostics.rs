@@ -139,6 +139,10 @@ pub struct Hint {
     /// where it is the user's to find (a latitude, a sample rate).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value: Option<String>,
+    /// Other settings needed as well (their values the user's to find), so that one
+    /// message names every one still missing.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub also: Vec<Setting>,
 }
 
 impl Hint {
@@ -147,6 +151,7 @@ impl Hint {
         Self {
             setting,
             value: None,
+            also: Vec::new(),
         }
     }
 
@@ -155,7 +160,14 @@ impl Hint {
         Self {
             setting,
             value: Some(value.into()),
+            also: Vec::new(),
         }
+    }
+
+    /// The same hint, with another setting needed as well.
+    pub fn and(mut self, setting: Setting) -> Self {
+        self.also.push(setting);
+        self
     }
 }
 
@@ -194,7 +206,22 @@ pub(crate) fn io_hint(e: &imu_io_oars::IoError) -> Option<Hint> {
     use imu_io_oars::IoError;
     match e {
         IoError::NoTimeBase { .. } => Some(Hint::new(Setting::SampleRate)),
-        IoError::NoColumnNames(_) | IoError::NotFromText(_) => Some(Hint::new(Setting::Columns)),
+        IoError::NoColumnNames {
+            proposal,
+            needs_rate,
+            ..
+        } => {
+            let h = match proposal {
+                Some(p) => Hint::with_value(Setting::Columns, p.clone()),
+                None => Hint::new(Setting::Columns),
+            };
+            Some(if *needs_rate {
+                h.and(Setting::SampleRate)
+            } else {
+                h
+            })
+        }
+        IoError::NotFromText(_) => Some(Hint::new(Setting::Columns)),
         IoError::NotSqlite(_) | IoError::FolderWithoutLog(_) | IoError::UnknownFormat(_) => {
             Some(Hint::new(Setting::Format))
         }

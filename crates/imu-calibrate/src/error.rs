@@ -116,7 +116,7 @@ impl CalibrateError {
                 | IoError::SqliteAsText(_) => ErrorCode::File,
                 IoError::Spec(_)
                 | IoError::NoTimeBase { .. }
-                | IoError::NoColumnNames(_)
+                | IoError::NoColumnNames { .. }
                 | IoError::NotFromText(_)
                 | IoError::UnknownFormat(_)
                 | IoError::DuplicateStream { .. } => ErrorCode::InvalidInput,

@@ -27,6 +27,9 @@ pub struct ReadSettings {
     pub analysis: AnalysisOptions,
     /// The still poses, given instead of detected ([`read_pose_file`]).
     pub poses: Option<PathBuf>,
+    /// The sample rate of a text table whose header names its columns but no time column
+    /// (read with [`Format::Auto`]), Hz.
+    pub text_rate_hz: Option<f64>,
 }
 
 impl ReadSettings {
@@ -59,6 +62,7 @@ impl ReadSettings {
     ) -> Result<Log, CalibrateError> {
         let opts = ReadOptions {
             progress,
+            text_rate_hz: self.text_rate_hz,
             ..Default::default()
         };
         let mut log = imu_io_oars::read_log(path, self.format.clone(), &opts)?;

@@ -41,10 +41,19 @@ pub fn words(hint: &Hint) -> String {
                 .into()
         }
         (s, ("", _)) => format!("set {s}"),
-        (_, (flag, placeholder)) => format!(
-            "pass {flag} {}",
-            hint.value.as_deref().unwrap_or(placeholder)
-        ),
+        (_, (name, placeholder)) => {
+            let mut words = format!(
+                "pass {name} {}",
+                hint.value.as_deref().unwrap_or(placeholder)
+            );
+            for s in &hint.also {
+                match flag(*s) {
+                    ("", _) => words += &format!(" and set {s}"),
+                    (f, p) => words += &format!(" and {f} {p}"),
+                }
+            }
+            words
+        }
     }
 }
 

@@ -191,6 +191,7 @@ impl SourceArgs {
             s.with = Some((w.clone(), self.with_format()?));
         }
         s.units = self.declared();
+        s.text_rate_hz = self.rate;
         Ok(s)
     }
 

@@ -61,10 +61,26 @@ pub enum IoError {
         index_column: bool,
     },
     /// Text whose columns no header line names, read without a column layout.
-    #[error(
-        "{0}: no header line names the columns (such as `t,ax,ay,az`): give the column layout (e.g. t,ax,ay,az)"
-    )]
-    NoColumnNames(PathBuf),
+    #[error("{}: no header line names the columns (such as `t,ax,ay,az`){}: give the column layout{}{}",
+        path.display(),
+        fields.map_or(String::new(), |n| format!("; its lines hold {n} numbers{}", if *index_column { ", the first counting the samples" } else if *time_column { ", the first increasing as a time does" } else { ", none increasing as a time does" })),
+        proposal.as_ref().map_or(" (e.g. t,ax,ay,az)".to_string(), |p| format!(", likely `{p}`")),
+        if *needs_rate { ", and the sample rate, since no column is a time" } else { "" })]
+    NoColumnNames {
+        /// The text.
+        path: PathBuf,
+        /// The numbers on each of its first lines, where they agree.
+        fields: Option<usize>,
+        /// Whether the first column increases as a time does.
+        time_column: bool,
+        /// Whether the first column counts the samples (0, 1, 2, ...): a sample index.
+        index_column: bool,
+        /// The likely column layout (`t,ax,ay,az,gx,gy,gz`; `_` for a column it cannot
+        /// tell).
+        proposal: Option<String>,
+        /// The layout proposed has no time column, and no sample rate was given.
+        needs_rate: bool,
+    },
     /// Text given for a format that is read from files only.
     #[error(
         "{0}: this format is read from a file, not from text; give the text's column layout, or a header line"

@@ -148,6 +148,9 @@ pub struct ReadOptions<'a> {
     pub require_accelerometer: bool,
     /// Progress callback.
     pub progress: Option<Progress<'a>>,
+    /// The sample rate of a text table without a time column whose layout its header
+    /// names (read with [`Format::Auto`]), Hz; a [`Format::Text`] carries its own.
+    pub text_rate_hz: Option<f64>,
 }
 
 impl Default for ReadOptions<'_> {
@@ -161,6 +164,7 @@ impl Default for ReadOptions<'_> {
             ],
             require_accelerometer: true,
             progress: None,
+            text_rate_hz: None,
         }
     }
 }
@@ -247,7 +251,7 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
             } else {
                 // Read once: the file may be a pipe.
                 let text = files::read_text_file(path)?;
-                auto_text(path, &text)
+                auto_text(path, &text, opts.text_rate_hz)
             }
         }
     }
@@ -255,7 +259,7 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
 
 /// A text log whose reader the text tells: GnssLogger's, or a table whose header names its
 /// columns.
-fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
+fn auto_text(path: &Path, text: &str, rate_hz: Option<f64>) -> Result<Log, IoError> {
     if csvlike::looks_like_gnsslogger(text) {
         let mut log = csvlike::read_gnsslogger_text(path, text)?;
         if log.format.is_empty() {
@@ -271,7 +275,7 @@ fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
             ColumnSpec::from_header(h, &name.unwrap_or_default())
         })
     {
-        text::read_header_table(path, text, spec)
+        text::read_header_table(path, text, spec, rate_hz)
     } else if path.extension().is_some_and(|e| {
         ["sqlite", "sqlite3", "db"]
             .iter()
@@ -280,7 +284,7 @@ fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
         // Named as a database, and not one: say that, not how to read text.
         Err(IoError::NotSqlite(path.to_path_buf()))
     } else {
-        Err(IoError::NoColumnNames(path.to_path_buf()))
+        Err(text::no_column_names(path, text, rate_hz))
     }
 }
 
@@ -298,15 +302,15 @@ fn auto_text(path: &Path, text: &str) -> Result<Log, IoError> {
 /// assert_eq!(log.streams[&StreamKind::Accelerometer].timestamps_ns[1], 1_000_000_000);
 /// assert!(read_log_text("-", "", Format::Oars).is_err());
 /// let e = read_log_text("-", "0 0 0 9.8\n", Format::Auto).unwrap_err();
-/// assert!(matches!(e, imu_io_oars::IoError::NoColumnNames(_)), "{e}");
+/// assert!(matches!(e, imu_io_oars::IoError::NoColumnNames { .. }), "{e}");
 /// # Ok::<(), imu_io_oars::IoError>(())
 /// ```
 pub fn read_log_text(name: impl AsRef<Path>, text: &str, format: Format) -> Result<Log, IoError> {
     let path = name.as_ref();
     let mut log = match &format {
         Format::Text { spec, rate_hz } => text::read_text_columns(path, text, spec, *rate_hz)?,
-        Format::Auto => auto_text(path, text).map_err(|e| match e {
-            IoError::NotSqlite(p) => IoError::NoColumnNames(p),
+        Format::Auto => auto_text(path, text, None).map_err(|e| match e {
+            IoError::NotSqlite(_) => text::no_column_names(path, text, None),
             e => e,
         })?,
         Format::GnssLogger => csvlike::read_gnsslogger_text(path, text)?,

@@ -141,6 +141,7 @@ pub fn write_corrected_copy(
         streams: &[],
         require_accelerometer: false,
         progress: None,
+        text_rate_hz: None,
     };
     read_snapshot(src, dst, &only_copy)?;
     let r = update_rows(dst, updates);

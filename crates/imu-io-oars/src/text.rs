@@ -529,7 +529,12 @@ impl ColumnSpec {
 /// header says seconds, milli- or nanoseconds only sometimes (`time` is seconds in one
 /// logger and Unix nanoseconds in another), so the time unit is the one that gives a rate
 /// of 1 Hz to 100 kHz.
-pub(crate) fn read_header_table(path: &Path, text: &str, spec: ColumnSpec) -> Result<Log, IoError> {
+pub(crate) fn read_header_table(
+    path: &Path,
+    text: &str,
+    spec: ColumnSpec,
+    rate_hz: Option<f64>,
+) -> Result<Log, IoError> {
     let mut spec = spec;
     let mut note = "";
     if let Some(tc) = spec
@@ -566,7 +571,7 @@ pub(crate) fn read_header_table(path: &Path, text: &str, spec: ColumnSpec) -> Re
             note = " (time unit from the sample rate)";
         }
     }
-    let mut log = read_text_columns(path, text, &spec, None)?;
+    let mut log = read_text_columns(path, text, &spec, rate_hz)?;
     log.format = format!("text, columns {spec} from its header{note}");
     Ok(log)
 }
@@ -624,5 +629,77 @@ impl Separator {
             Self::Comma => "separated by `,`",
             Self::Whitespace => "separated by spaces",
         }
+    }
+}
+
+/// The error for text that no header describes, with what its lines show: how many numbers
+/// each holds, whether the first increases as a time does, and the likely column layout
+/// (a time first where one increases; then an accelerometer, a gyroscope and a
+/// magnetometer by threes; `_` for the rest). `rate_hz`: a sample rate already given.
+pub(crate) fn no_column_names(path: &Path, text: &str, rate_hz: Option<f64>) -> IoError {
+    let sep = Separator::of(text);
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .take(50)
+        .map(|l| {
+            sep.fields(l)
+                .iter()
+                .map(|f| f.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let n = rows.first().map(Vec::len).filter(|n| {
+        *n > 0
+            && rows
+                .iter()
+                .all(|r| r.len() == *n && r.iter().all(|v| v.is_finite()))
+    });
+    let Some(n) = n else {
+        return IoError::NoColumnNames {
+            path: path.to_path_buf(),
+            fields: None,
+            time_column: false,
+            index_column: false,
+            proposal: None,
+            needs_rate: false,
+        };
+    };
+    let time_column = rows.len() >= 3 && rows.windows(2).all(|w| w[1][0] > w[0][0]);
+    let mut cols: Vec<&str> = Vec::new();
+    let mut index = false;
+    if time_column {
+        let mut steps: Vec<f64> = rows.windows(2).map(|w| w[1][0] - w[0][0]).collect();
+        steps.sort_by(f64::total_cmp);
+        let step = steps[steps.len() / 2];
+        // A count 0, 1, 2, ... is a sample index; else the unit that gives 1 Hz to 100 kHz.
+        index = rows.iter().all(|r| r[0].fract() == 0.0)
+            && steps.iter().all(|d| (*d - 1.0).abs() < 1e-9);
+        cols.push(if index {
+            "i"
+        } else if step <= 1.0 {
+            "t"
+        } else if step <= 1e3 {
+            "t_ms"
+        } else if step <= 1e6 {
+            "t_us"
+        } else {
+            "t_ns"
+        });
+    }
+    let names = ["ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz"];
+    let data = n - cols.len();
+    let sensors = (data / 3).min(3);
+    cols.extend(&names[..sensors * 3]);
+    cols.extend(std::iter::repeat_n("_", data - sensors * 3));
+    let proposal = (sensors > 0).then(|| cols.join(","));
+    IoError::NoColumnNames {
+        path: path.to_path_buf(),
+        fields: Some(n),
+        time_column,
+        index_column: index,
+        needs_rate: proposal.is_some() && (!time_column || index) && rate_hz.is_none(),
+        proposal,
     }
 }

@@ -119,11 +119,18 @@ fn keyword_words(h: &Hint) -> String {
             s => format!("set {s}"),
         };
     };
-    match h.value.as_deref() {
+    let mut words = match h.value.as_deref() {
         Some(v) if v.parse::<f64>().is_ok() => format!("pass {k}={v}"),
         Some(v) => format!("pass {k}=\"{v}\""),
         None => format!("pass {k}=..."),
+    };
+    for s in &h.also {
+        match keyword(*s) {
+            Some(k) => words += &format!(" and {k}=..."),
+            None => words += &format!(" and set {s}"),
+        }
     }
+    words
 }
 
 fn bad(msg: impl Into<String>) -> CalibrateError {
@@ -184,6 +191,7 @@ fn read_settings(
     };
     let mut s = ReadSettings::with_format(format);
     s.units = units;
+    s.text_rate_hz = rate;
     Ok(s)
 }
 

@@ -242,6 +242,10 @@ def test_hints_are_worded_as_keywords_and_errors_carry_their_code(tmp_path):
     with pytest.raises(imu_calib.BadInputError) as e:
         imu_calib.calibrate_log(text, columns="ax,ay,az")
     assert e.value.setting == "rate" and "pass rate=..." in str(e.value), str(e.value)
+    # Without the columns either: both keywords in one message, the columns' likely value.
+    with pytest.raises(imu_calib.BadInputError) as e:
+        imu_calib.calibrate_log(text)
+    assert 'pass columns="ax,ay,az" and rate=...' in str(e.value), str(e.value)
     # Two poses for nine parameters: the class by the error's code.
     with pytest.raises(imu_calib.NotEnoughPosesError) as e:
         imu_calib.calibrate(*phone(FACES[:2]))

@@ -78,9 +78,14 @@ fn reading_errors_name_the_setting_that_would_read_the_file() {
     no_flag(&err.to_string());
     // Numbers without a header line, format left to be found: the column layout.
     let bare = dir.path().join("bare.txt");
-    std::fs::write(&bare, "0 0 0 9.8\n1 0 0 9.8\n").unwrap();
+    std::fs::write(&bare, "0 0 0 9.8\n1 0 0 9.8\n2 0 0 9.8\n").unwrap();
     let err = Recording::read(&bare, &ReadSettings::with_format(Format::Auto)).unwrap_err();
-    assert_eq!(err.hint(), Some(Hint::new(Setting::Columns)), "{err}");
+    // Its first column counts the samples: the layout with a sample index, and the rate.
+    assert_eq!(
+        err.hint(),
+        Some(Hint::with_value(Setting::Columns, "i,ax,ay,az").and(Setting::SampleRate)),
+        "{err}"
+    );
     no_flag(&err.to_string());
     // An SQLite log read as text: the format, oars.
     let sqlite = dir.path().join("log.txt");

@@ -3,6 +3,7 @@
 mod cli;
 mod common;
 mod files;
+mod first_try;
 mod follow;
 mod g_sensitivity;
 mod hostile;

@@ -224,7 +224,7 @@ fn csv_with_a_header_is_read_by_its_names() {
     let p = write("d.csv", "time,a,b,c", ",", &secs, false);
     assert!(matches!(
         read_log(&p, Format::Auto, &ReadOptions::default()),
-        Err(IoError::NoColumnNames(_))
+        Err(IoError::NoColumnNames { .. })
     ));
 }
 
@@ -323,4 +323,115 @@ fn empty_and_extra_fields_are_errors_at_their_place() {
     assert_eq!(a.samples[0], Vector3::new(1.0, 2.0, 3.0));
     assert_eq!(a.samples[1], Vector3::new(4.0, 5.0, 6.0));
     assert_eq!(a.timestamps_ns, vec![0, 10_000_000]);
+}
+
+/// Text with no header and no column layout: the error says what its lines hold and the
+/// likely layout, and whether a sample rate is needed too (one message, not one retry per
+/// missing setting).
+#[test]
+fn headerless_text_is_told_its_likely_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let lines = |first: &dyn Fn(usize) -> Option<String>, rest: usize| -> String {
+        (0..40)
+            .map(|i| {
+                let mut f: Vec<String> = first(i).into_iter().collect();
+                f.extend(
+                    (0..rest).map(|k| format!("{}", 0.01 * (k as f64) + 1e-3 * (i % 3) as f64)),
+                );
+                f.join(" ") + "\n"
+            })
+            .collect()
+    };
+    let cases: [(&str, String, &str, bool); 5] = [
+        ("six.txt", lines(&|_| None, 6), "ax,ay,az,gx,gy,gz", true),
+        (
+            "t_s.txt",
+            lines(&|i| Some(format!("{}", i as f64 * 0.01)), 6),
+            "t,ax,ay,az,gx,gy,gz",
+            false,
+        ),
+        (
+            "t_ms.txt",
+            lines(&|i| Some(format!("{}", 1000 + i * 10)), 3),
+            "t_ms,ax,ay,az",
+            false,
+        ),
+        (
+            "index.txt",
+            lines(&|i| Some(i.to_string()), 6),
+            "i,ax,ay,az,gx,gy,gz",
+            true,
+        ),
+        (
+            "five.txt",
+            lines(&|i| Some(format!("{}", i as f64 * 0.01)), 4),
+            "t,ax,ay,az,_",
+            false,
+        ),
+    ];
+    for (name, text, want, rate) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, &text).unwrap();
+        match read_log(&p, Format::Auto, &ReadOptions::default()) {
+            Err(IoError::NoColumnNames {
+                proposal,
+                needs_rate,
+                ..
+            }) => {
+                assert_eq!(proposal.as_deref(), Some(want), "{name}");
+                assert_eq!(needs_rate, rate, "{name}");
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+        // The layout proposed reads the file.
+        let spec: ColumnSpec = want.parse().unwrap();
+        let log = read_log(
+            &p,
+            Format::Text {
+                spec,
+                rate_hz: rate.then_some(100.0),
+            },
+            &ReadOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(log.streams[&StreamKind::Accelerometer].len(), 40, "{name}");
+    }
+    // A rate already given is not asked for again.
+    let p = dir.path().join("six.txt");
+    let with_rate = ReadOptions {
+        text_rate_hz: Some(100.0),
+        ..Default::default()
+    };
+    assert!(matches!(
+        read_log(&p, Format::Auto, &with_rate),
+        Err(IoError::NoColumnNames {
+            needs_rate: false,
+            ..
+        })
+    ));
+}
+
+/// A header that names the columns but no time: the sample rate given is the time base
+/// (it was ignored, and the rate asked for again).
+#[test]
+fn a_header_without_time_takes_the_rate_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("acc.csv");
+    let mut text = String::from("acc_x,acc_y,acc_z\n");
+    for i in 0..50 {
+        text += &format!("0.0,{},9.8\n", 1e-3 * (i % 2) as f64);
+    }
+    std::fs::write(&p, text).unwrap();
+    assert!(matches!(
+        read_log(&p, Format::Auto, &ReadOptions::default()),
+        Err(IoError::NoTimeBase { .. })
+    ));
+    let opts = ReadOptions {
+        text_rate_hz: Some(102.4),
+        ..Default::default()
+    };
+    let log = read_log(&p, Format::Auto, &opts).unwrap();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(a.len(), 50);
+    assert_eq!(a.timestamps_ns[1], (1e9 / 102.4_f64).round() as i64);
 }
