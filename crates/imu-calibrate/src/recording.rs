@@ -348,6 +348,34 @@ fn add_stream(
     Ok(())
 }
 
+/// The poses of imucal's section list, in any of the layouts pandas writes it: label ->
+/// `[start, end]`, label -> `{start, end}`, or `{"start": {label: ..}, "end": {label: ..}}`.
+fn imucal_section_list(v: &serde_json::Value) -> Option<Vec<(String, f64, f64, SpanUnit)>> {
+    let obj = v.as_object()?;
+    let unit = SpanUnit::SamplesEndExclusive;
+    if let (Some(starts), Some(ends)) = (
+        obj.get("start").and_then(|s| s.as_object()),
+        obj.get("end").and_then(|e| e.as_object()),
+    ) {
+        return starts
+            .iter()
+            .map(|(label, s)| Some((label.clone(), s.as_f64()?, ends.get(label)?.as_f64()?, unit)))
+            .collect();
+    }
+    obj.iter()
+        .map(|(label, span)| {
+            let (s, e) = match span {
+                serde_json::Value::Array(a) if a.len() == 2 => (a[0].as_f64()?, a[1].as_f64()?),
+                serde_json::Value::Object(o) => {
+                    (o.get("start")?.as_f64()?, o.get("end")?.as_f64()?)
+                }
+                _ => return None,
+            };
+            Some((label.clone(), s, e, unit))
+        })
+        .collect()
+}
+
 /// How a pose file gives its spans.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum SpanUnit {
@@ -368,7 +396,9 @@ const AMBIGUOUS_END: &str = "`end_sample` does not say whether that sample is in
 /// accelerometer's samples, `label,start_sample,end_sample_exclusive` (half-open, as Python
 /// and imucal) or `label,start_sample,end_sample_inclusive`; a bare `end_sample` is refused
 /// as ambiguous) or JSON (`[{"label": ..., "start_s": ..., "end_s": ...}]`, or the same
-/// sample keys). Returns the spans in ns on the accelerometer's clock, both ends included.
+/// sample keys), or imucal's section list (`{"x_p": [start, end], ...}` as pandas writes
+/// it, half-open sample ranges). Returns the spans in ns on the accelerometer's clock,
+/// both ends included.
 pub fn read_pose_file(
     file: &Path,
     accel: &Stream,
@@ -378,7 +408,15 @@ pub fn read_pose_file(
         .map_err(|e| CalibrateError::file(file, format!("cannot be read ({e})")))?;
     let bad = |what: String| CalibrateError::file(file, what);
     let mut rows: Vec<(String, f64, f64, SpanUnit)> = Vec::new();
-    if text.trim_start().starts_with('[') {
+    if text.trim_start().starts_with('{') {
+        // imucal's section list (a pandas frame of `start`, `end` by label, as JSON): half-open
+        // sample ranges, as imucal slices them (`data.iloc[start:end]`).
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        rows = imucal_section_list(&v).ok_or_else(|| {
+            bad("a JSON object that is no imucal section list (label -> [start, end], or pandas' {\"start\": {label: ..}, \"end\": {label: ..}})".into())
+        })?;
+    } else if text.trim_start().starts_with('[') {
         let v: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
         for (i, p) in v.as_array().into_iter().flatten().enumerate() {

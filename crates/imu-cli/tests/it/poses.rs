@@ -48,6 +48,9 @@ fn user_poses_by_label_seconds_samples_and_json() {
     let mut js = Vec::new();
     let mut samples = String::from("label,start_sample,end_sample_inclusive\n");
     let mut half_open = String::from("label,start_sample,end_sample_exclusive\n");
+    // imucal's section list: label -> [start, end), and pandas' column layout of it.
+    let mut section_list = serde_json::Map::new();
+    let (mut starts, mut ends) = (serde_json::Map::new(), serde_json::Map::new());
     // The example's accelerometer: 100 Hz from t = 0, so sample i is at i / 100 s (before
     // the first dropped row at 38 s).
     for (l, a, b) in spans {
@@ -55,6 +58,10 @@ fn user_poses_by_label_seconds_samples_and_json() {
         js.push(serde_json::json!({"label": l, "start_s": a, "end_s": b}));
         samples += &format!("{l},{},{}\n", (a * 100.0) as i64, (b * 100.0) as i64);
         half_open += &format!("{l},{},{}\n", (a * 100.0) as i64, (b * 100.0) as i64 + 1);
+        let (s0, e0) = ((a * 100.0) as i64, (b * 100.0) as i64 + 1);
+        section_list.insert(l.into(), serde_json::json!([s0, e0]));
+        starts.insert(l.into(), s0.into());
+        ends.insert(l.into(), e0.into());
     }
     std::fs::write(dir.join("p.csv"), csv).unwrap();
     std::fs::write(dir.join("p.json"), serde_json::Value::Array(js).to_string()).unwrap();
@@ -93,6 +100,21 @@ fn user_poses_by_label_seconds_samples_and_json() {
     std::fs::write(dir.join("h.csv"), half_open).unwrap();
     let h = json(&run(dir, &["--poses", "h.csv"]));
     assert_eq!(h["parameters"], s["parameters"]);
+    // imucal's section list, in both of its JSON layouts: the same fit.
+    std::fs::write(
+        dir.join("x_session_list.json"),
+        serde_json::Value::Object(section_list).to_string(),
+    )
+    .unwrap();
+    let l = json(&run(dir, &["--poses", "x_session_list.json"]));
+    assert_eq!(l["parameters"], s["parameters"]);
+    std::fs::write(
+        dir.join("pandas.json"),
+        serde_json::json!({"start": starts, "end": ends}).to_string(),
+    )
+    .unwrap();
+    let l = json(&run(dir, &["--poses", "pandas.json"]));
+    assert_eq!(l["parameters"], s["parameters"]);
     // Wrong files: one clear error each.
     for (name, text, needle) in [
         (
