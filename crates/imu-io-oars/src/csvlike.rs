@@ -337,9 +337,40 @@ pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
                 log.meta.insert(k.clone(), v.to_string());
             }
         }
-        log.meta.insert("time_base".into(), "unix_epoch_ns".into());
+    }
+    // Sensor Logger's `time` is Unix time in ns on every platform.
+    log.meta.insert("time_base".into(), "unix_epoch_ns".into());
+    if !log.meta.contains_key("platform")
+        && let Some(platform) = platform_from_magnitude(&log)
+    {
+        // No Metadata.csv: iOS writes the accelerometer in g, Android in m/s^2.
+        log.meta.insert("platform".into(), platform.into());
+        log.meta.insert(
+            "platform_source".into(),
+            "the accelerometer's magnitude (no Metadata.csv)".into(),
+        );
     }
     Ok(log)
+}
+
+/// The platform a Sensor Logger export without its metadata came from, by the
+/// accelerometer's median magnitude: about 1 (g) on iOS, about 9.8 (m/s^2) on Android.
+fn platform_from_magnitude(log: &Log) -> Option<&'static str> {
+    let a = log.stream_for(imu_model::SensorKind::Accelerometer)?;
+    let step = (a.len() / 1000).max(1);
+    let mut m: Vec<f64> = a.samples.iter().step_by(step).map(|v| v.norm()).collect();
+    if m.is_empty() {
+        return None;
+    }
+    m.sort_by(f64::total_cmp);
+    let median = m[m.len() / 2];
+    if (0.5..1.5).contains(&median) {
+        Some("iOS")
+    } else if (5.0..15.0).contains(&median) {
+        Some("Android")
+    } else {
+        None
+    }
 }
 
 /// Reads a GnssLogger text file: `# Type,field,...` header lines name each record's fields.

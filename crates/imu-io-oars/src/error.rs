@@ -42,7 +42,7 @@ pub enum IoError {
     NotSqlite(PathBuf),
     /// A folder that holds no log this crate recognises.
     #[error(
-        "{0} is a folder without TotalAcceleration.csv or Gyroscope.csv: give a log file, or name the log's format"
+        "{0} is a folder without a Sensor Logger stream (TotalAcceleration.csv, Gyroscope.csv or their Uncalibrated files): give a log file, or name the log's format"
     )]
     FolderWithoutLog(PathBuf),
     /// An SQLite database given as text.

@@ -236,8 +236,14 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
             if files::probe(path)? {
                 named(sqlite_reader(path, opts), "OARS SQLite")
             } else if (path.is_dir()
-                && (path.join("TotalAcceleration.csv").exists()
-                    || path.join("Gyroscope.csv").exists()))
+                && [
+                    "TotalAcceleration.csv",
+                    "Gyroscope.csv",
+                    "AccelerometerUncalibrated.csv",
+                    "GyroscopeUncalibrated.csv",
+                ]
+                .iter()
+                .any(|f| path.join(f).exists()))
                 || path
                     .extension()
                     .is_some_and(|e| e.eq_ignore_ascii_case("zip"))

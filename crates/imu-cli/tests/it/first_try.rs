@@ -62,3 +62,85 @@ fn headerless_text_names_every_missing_flag_at_once() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("102.400 Hz"));
 }
+
+/// An iOS Sensor Logger export of the uncalibrated streams alone (no TotalAcceleration.csv,
+/// no Metadata.csv; header `time,seconds_elapsed,z,y,x`, time in Unix ns, the accelerometer
+/// in g): found as a Sensor Logger folder, its accelerometer read in g, and calibrated to
+/// the simulated truth.
+#[test]
+fn an_ios_export_of_uncalibrated_streams_alone() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("export");
+    std::fs::create_dir(&dir).unwrap();
+    let (t, v) = imu_calibrate::doc_support::attitudes();
+    let t0: i64 = 1_707_663_721_345_109_200;
+    let csv = |scale: f64, values: &dyn Fn(usize) -> [f64; 3]| -> String {
+        let mut s = String::from("time,seconds_elapsed,z,y,x\n");
+        for (i, ti) in t.iter().enumerate() {
+            let r = values(i);
+            s += &format!(
+                "{},{},{},{},{}\n",
+                t0 + ti,
+                *ti as f64 * 1e-9,
+                r[2] * scale,
+                r[1] * scale,
+                r[0] * scale
+            );
+        }
+        s
+    };
+    let g = 9.80665;
+    std::fs::write(
+        dir.join("AccelerometerUncalibrated.csv"),
+        csv(1.0 / g, &|i| v[i]),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("GyroscopeUncalibrated.csv"),
+        csv(1.0, &|i| [1e-3 * (i % 3) as f64, 0.002, -0.001]),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("MagnetometerUncalibrated.csv"),
+        csv(1.0, &|_| [20.0, -5.0, 40.0]),
+    )
+    .unwrap();
+    let o = Command::new(BIN)
+        .args(["calibrate", "export", "--sensor", "accel", "--json", "-q"])
+        .args(["--gravity", "9.80665"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = crate::common::fits(serde_json::from_slice(&o.stdout).unwrap());
+    assert_eq!(v["input_units"], "g", "{v}");
+    // doc_support's truth, within 4 stds.
+    let truth = [
+        ("bx", 0.0695),
+        ("by", 0.0338),
+        ("bz", 0.0078),
+        ("sx", 0.9816),
+        ("sy", 0.9793),
+        ("sz", 0.9917),
+        ("myx", 0.0014),
+        ("mzx", 0.0150),
+        ("mzy", -0.0239),
+    ];
+    for (name, want) in truth {
+        let got = v["parameters"][name].as_f64().unwrap();
+        let sd = v["std"][name].as_f64().unwrap();
+        assert!(
+            (got - want).abs() < 4.0 * sd,
+            "{name}: {got} vs {want} ({sd})"
+        );
+    }
+    // inspect says which reader and platform, and names the file it does not read.
+    let o = Command::new(BIN)
+        .args(["inspect", "export"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("Sensor Logger"), "{out}");
+    assert!(out.contains("MagnetometerUncalibrated.csv"), "{out}");
+}
