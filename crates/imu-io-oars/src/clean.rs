@@ -262,8 +262,10 @@ pub fn event_exclusions(events: &[Event], end_ns: i64) -> Vec<Excluded> {
 /// A burst is a window whose sample-to-sample noise (the RMS of second differences) is far
 /// above the stream's typical level *and* noise-like: the energy of its second differences is
 /// at least twice that of its first differences (white noise: three times; any motion a hand
-/// makes, a few hertz at a 100 Hz rate, well under once). Moving the device between poses is therefore not
-/// a burst; static segmentation keeps motion out of the poses anyway.
+/// makes, a few hertz at a 100 Hz rate, well under once), *and* not the motion between
+/// poses: a run of such windows of at most a second across which the sensor reads
+/// differently is the bump of setting the device down (or a jerky turn), not a burst.
+/// Static segmentation keeps motion out of the poses anyway.
 pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
     let Some(st) = stream_stats(s) else {
         return Vec::new();
@@ -284,6 +286,7 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
         ss: f64,
         ss1: f64,
         nd: usize,
+        sum: Vector3<f64>,
     }
     let mut wins: Vec<Win> = Vec::new();
     for i in 0..s.len() {
@@ -295,10 +298,12 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
                 ss: 0.0,
                 ss1: 0.0,
                 nd: 0,
+                sum: Vector3::zeros(),
             });
         }
         let w = wins.last_mut().unwrap_or_else(|| unreachable!());
         w.count += 1;
+        w.sum += s.samples[i];
         if i >= 2 {
             let d2 = s.samples[i] - 2.0 * s.samples[i - 1] + s.samples[i - 2];
             w.ss += d2.norm_squared();
@@ -337,9 +342,45 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
         });
     };
     let n_win = wins.len();
+    let candidate: Vec<bool> = wins
+        .iter()
+        .zip(&rms)
+        .map(|(w, r)| typical > 0.0 && *r > opts.burst_factor * typical && w.ss >= 2.0 * w.ss1)
+        .collect();
+    // The motion between two poses is no burst: the bump of setting the device down (or a
+    // jerky turn) is as noise-like as a burst, but brief, and what the sensor reads differs
+    // across it. A run of candidates no longer than `MOTION_BUMP_NS` whose neighbouring
+    // windows read differently is such a motion. (The means of two still windows differ by
+    // far less than one sample's noise, and `typical`, the RMS of second differences, is
+    // about 2.4 of it.)
+    const MOTION_BUMP_NS: i64 = 1_000_000_000;
+    let mean = |w: &Win| w.sum / w.count as f64;
+    let mut is_burst = vec![false; n_win];
+    let mut j = 0;
+    while j < n_win {
+        if !candidate[j] {
+            j += 1;
+            continue;
+        }
+        let start = j;
+        while j < n_win && candidate[j] {
+            j += 1;
+        }
+        let span_ns = (wins[j - 1].k - wins[start].k + 1) * win_ns;
+        let before = start.checked_sub(1).map(|b| &wins[b]);
+        let after = wins.get(j);
+        let motion = span_ns <= MOTION_BUMP_NS.max(win_ns)
+            && match (before, after) {
+                (Some(b), Some(a)) => (mean(b) - mean(a)).norm() > typical,
+                // At an end of the stream there is one side only: noise it is.
+                _ => false,
+            };
+        for flag in &mut is_burst[start..j] {
+            *flag = !motion;
+        }
+    }
     for (j, w) in wins.iter().enumerate() {
-        let noise_like = w.ss >= 2.0 * w.ss1;
-        if typical > 0.0 && rms[j] > opts.burst_factor * typical && noise_like {
+        if is_burst[j] {
             push(w.k, ExclusionReason::NoiseBurst);
         } else if j > 0 && j + 1 < n_win && (w.count as f64) < opts.rate_drop_fraction * expected {
             // The first and last windows are partial.
@@ -455,5 +496,38 @@ mod tests {
         assert_eq!(ex.len(), 1, "{ex:?}");
         assert_eq!(ex[0].reason, ExclusionReason::NoiseBurst);
         assert!(ex[0].start_ns <= 24_000_000_000 && ex[0].end_ns >= 25_000_000_000);
+    }
+
+    /// A hand turn between two poses that ends in the bump of setting the device down (a
+    /// decaying ring of a few m/s^2, as noise-like as a burst): motion, not a burst. The
+    /// same ring inside a still stretch (a knock on the table) is one.
+    #[test]
+    fn the_bump_of_setting_down_after_a_turn_is_not_a_burst() {
+        let ring = |k: usize| {
+            let decay = (-(k as f64) / 15.0).exp();
+            3.0 * decay * if k.is_multiple_of(2) { 1.0 } else { -1.0 }
+        };
+        let mut s = stream(3000, 10_000_000);
+        // Still on z until 10 s; turned onto x over 1 s; set down with a 0.4 s ring.
+        for i in 1000..3000 {
+            let a = ((i - 1000) as f64 / 100.0).min(1.0) * std::f64::consts::FRAC_PI_2;
+            let noise = s.samples[i].z - 9.8;
+            s.samples[i] = Vector3::new(9.8 * a.sin() + noise, 0.0, 9.8 * a.cos());
+            if (1100..1140).contains(&i) {
+                s.samples[i].x += ring(i - 1100);
+                s.samples[i].y += ring(i - 1100 + 7);
+            }
+        }
+        let ex = detect_trouble(&s, &CleanOptions::default());
+        assert!(ex.is_empty(), "{ex:?}");
+        // The same ring at 20 s, where the device lies still on x.
+        for i in 2000..2040 {
+            s.samples[i].x += ring(i - 2000);
+            s.samples[i].y += ring(i - 2000 + 7);
+        }
+        let ex = detect_trouble(&s, &CleanOptions::default());
+        assert_eq!(ex.len(), 1, "{ex:?}");
+        assert_eq!(ex[0].reason, ExclusionReason::NoiseBurst);
+        assert!(ex[0].start_ns <= 20_000_000_000 && ex[0].end_ns >= 20_400_000_000);
     }
 }

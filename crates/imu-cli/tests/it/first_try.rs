@@ -144,3 +144,53 @@ fn an_ios_export_of_uncalibrated_streams_alone() {
     assert!(out.contains("Sensor Logger"), "{out}");
     assert!(out.contains("MagnetometerUncalibrated.csv"), "{out}");
 }
+
+/// A real hand-turned session (fixtures/mpu9150, plain text without a header or time): the
+/// first command is told the columns and the rate; with them, no motion between poses is
+/// taken for a noise burst (each turn ends in a set-down bump), so the rotation method
+/// leaves no motion out for one.
+#[test]
+fn a_hand_turned_mpu9150_session_reads_and_keeps_its_motions() {
+    let log = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/mpu9150/imu0.log");
+    let o = Command::new(BIN).arg("inspect").arg(&log).output().unwrap();
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("hint: pass --columns ax,ay,az,gx,gy,gz and --rate HZ"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let read = ["--columns", "ax,ay,az,gx,gy,gz", "--rate", "100"];
+    let o = Command::new(BIN)
+        .arg("inspect")
+        .arg(&log)
+        .args(read)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let bursts: Vec<&serde_json::Value> = v["excluded"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["reason"] == "noise_burst")
+        .collect();
+    assert!(bursts.is_empty(), "{bursts:?}");
+    let o = Command::new(BIN)
+        .arg("calibrate")
+        .arg(&log)
+        .args(read)
+        .args(["--sensor", "gyro", "--method", "rotations", "--json", "-q"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = crate::common::fits(serde_json::from_slice(&o.stdout).unwrap());
+    let left: Vec<&serde_json::Value> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| w["code"] == "motion_left_out")
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
