@@ -93,10 +93,11 @@ pub enum PoseEvent {
     TooShort {
         /// The number it would have had.
         pose: usize,
-        /// Its longest still span, s.
+        /// Seconds of still samples calibration could use of its longest still span (after
+        /// trimming), measured as [`PoseEvent::Kept`]'s `still_s` is.
         still_s: f64,
-        /// The shortest still span the detector keeps, s (the minimum duration and the
-        /// trimming at both ends).
+        /// The least a pose must have, s, in the same measure (the detector's minimum
+        /// duration, after trimming).
         needed_s: f64,
     },
     /// The device moved, or a burst was excluded, and settled at the same attitude: the
@@ -188,7 +189,8 @@ impl PoseWatcher {
             }
         }
         let trim = rec.analysis_options.segment.trim_s;
-        let needed_s = rec.analysis_options.segment.min_duration_s + 2.0 * trim;
+        // Kept and too short in one measure: the still seconds left after trimming.
+        let needed_s = rec.analysis_options.segment.min_duration_s;
         let mut events = Vec::new();
         let count = holds.len();
         for (i, h) in holds.iter().enumerate() {
@@ -243,7 +245,7 @@ impl PoseWatcher {
                 let longest = h.spans.iter().map(|(a, b)| b - a).max().unwrap_or(0);
                 events.push(PoseEvent::TooShort {
                     pose: self.kept + 1,
-                    still_s: longest as f64 * 1e-9,
+                    still_s: (longest as f64 * 1e-9 - 2.0 * trim).max(0.0),
                     needed_s,
                 });
             } else {
@@ -480,6 +482,14 @@ mod tests {
             panic!("{ev:?}")
         };
         assert!(still_s < needed_s && still_s > 1.0, "{still_s} {needed_s}");
+        // One measure for kept and too short: every kept pose has at least what a short one
+        // lacks (the detector's minimum duration, after trimming).
+        assert!((needed_s - imu_io_oars::SegmentOptions::default().min_duration_s).abs() < 1e-12);
+        for e in &ev {
+            if let PoseEvent::Kept { still_s, .. } = e {
+                assert!(*still_s >= needed_s, "{e:?}");
+            }
+        }
         let PoseEvent::Disturbed { pose: 2, cause, .. } = &ev[2] else {
             panic!("{ev:?}")
         };

@@ -347,7 +347,7 @@ fn report_event(a: &PlanArgs, e: &PoseEvent, planned_up: Option<[f64; 3]>) -> Re
             still_s,
             needed_s,
         } => format!(
-            "pose {pose}: only {still_s:.1} s still, too short (the detector keeps {needed_s:.1} s or more): record it again, longer"
+            "pose {pose}: {still_s:.1} s still, too short (a pose needs {needed_s:.1} s or more): record it again, longer"
         ),
         PoseEvent::Disturbed {
             pose,

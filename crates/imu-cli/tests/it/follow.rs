@@ -263,7 +263,12 @@ fn a_session_on_standard_input_is_guided_pose_by_pose_and_calibrated() {
                 );
                 disturbed.push(k);
             } else if line.contains("too short") {
-                assert!(line.starts_with(&format!("pose {k}: only ")), "{line}");
+                // Said in the measure a kept pose is: still seconds after trimming.
+                assert!(
+                    line.starts_with(&format!("pose {k}: "))
+                        && line.contains("s still, too short (a pose needs 2.0 s or more)"),
+                    "{line}"
+                );
             } else {
                 assert!(
                     line.starts_with(&format!("pose {k}: ")) && line.contains("s still, kept"),
@@ -282,7 +287,8 @@ fn a_session_on_standard_input_is_guided_pose_by_pose_and_calibrated() {
         }
     }
     assert!(
-        seen.iter().any(|l| l.starts_with("pose 5: only")),
+        seen.iter()
+            .any(|l| l.starts_with("pose 5: ") && l.contains("too short")),
         "{}",
         seen.join("\n")
     );
