@@ -220,10 +220,7 @@ impl Recording {
 
     /// The unit a sensor's readings were read in (before conversion to SI).
     pub fn input_unit(&self, sensor: SensorKind) -> InputUnit {
-        match sensor {
-            SensorKind::Accelerometer => self.input_units[0],
-            SensorKind::Gyroscope => self.input_units[1],
-        }
+        crate::units::of_sensor(self.input_units, sensor)
     }
 
     /// The still segments a sensor's poses come from: for the gyroscope those where both

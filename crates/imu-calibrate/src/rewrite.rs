@@ -186,16 +186,21 @@ fn write_csv(
     timestamps_ns: &[i64],
     values: &[Vector3<f64>],
 ) -> Result<(), CalibrateError> {
-    let err =
-        |e: csv::Error| CalibrateError::InvalidInput(format!("writing {}: {e}", path.display()));
+    let failed = |source: std::io::Error| {
+        CalibrateError::Io(imu_io_oars::IoError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
     let file = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
         .open(path)
-        .map_err(|e| CalibrateError::InvalidInput(format!("writing {}: {e}", path.display())))?;
+        .map_err(failed)?;
     let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
+    let csv_failed = |e: csv::Error| failed(e.into());
     w.write_record(["timestamp_ns", "x", "y", "z"])
-        .map_err(err)?;
+        .map_err(csv_failed)?;
     for (t, v) in timestamps_ns.iter().zip(values) {
         w.write_record([
             t.to_string(),
@@ -203,10 +208,9 @@ fn write_csv(
             v.y.to_string(),
             v.z.to_string(),
         ])
-        .map_err(err)?;
+        .map_err(csv_failed)?;
     }
-    w.flush()
-        .map_err(|e| CalibrateError::InvalidInput(format!("writing {}: {e}", path.display())))
+    w.flush().map_err(failed)
 }
 
 /// Whether an output of `kind` is a copy of an OARS source's snapshot: the source is an
@@ -383,10 +387,7 @@ impl DeviceCalibration {
         name: &str,
         applied: &mut Applied,
     ) -> Result<Vec<Target>, CalibrateError> {
-        let unit = |s: SensorKind| match s {
-            SensorKind::Accelerometer => units[0],
-            SensorKind::Gyroscope => units[1],
-        };
+        let unit = |s: SensorKind| crate::units::of_sensor(units, s);
         let mut out = Vec::new();
         for &sensor in sensors {
             let Some(stream) = log.stream_for(sensor) else {

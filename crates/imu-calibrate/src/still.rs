@@ -401,10 +401,7 @@ impl StillRecording {
 
     /// The unit of a sensor's readings as analysed.
     pub fn unit(&self, sensor: SensorKind) -> InputUnit {
-        match sensor {
-            SensorKind::Accelerometer => self.units[0],
-            SensorKind::Gyroscope => self.units[1],
-        }
+        crate::units::of_sensor(self.units, sensor)
     }
 
     /// A sensor's noise ([`StillNoise::of`]).

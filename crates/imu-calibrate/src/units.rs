@@ -99,6 +99,15 @@ impl DeclaredUnits {
     }
 }
 
+/// A sensor's unit of a pair `[accelerometer, gyroscope]` (as [`convert_and_check`] returns
+/// it).
+pub fn of_sensor(units: [InputUnit; 2], sensor: SensorKind) -> InputUnit {
+    match sensor {
+        SensorKind::Accelerometer => units[0],
+        SensorKind::Gyroscope => units[1],
+    }
+}
+
 /// The stream kinds that hold a sensor's readings.
 pub(crate) fn streams_of(sensor: SensorKind) -> &'static [StreamKind] {
     match sensor {

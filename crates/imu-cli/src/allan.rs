@@ -1,6 +1,6 @@
 //! `imu-calib allan`: noise characterisation of a still recording (Allan deviation).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -64,6 +64,7 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
         .map(crate::apply::read_calibration)
         .transpose()?;
     let (log, units) = args.read.read(&args.log, quiet)?;
+    // Only the calibration can make this fail (its units against the log's): name it.
     let still = StillRecording::new(
         args.log.display().to_string(),
         log,
@@ -71,13 +72,10 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
         calibration.as_ref(),
     )
     .with_context(|| {
-        format!(
-            "{}",
-            args.calibration
-                .as_deref()
-                .unwrap_or(Path::new(""))
-                .display()
-        )
+        args.calibration
+            .as_deref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default()
     })?;
     let taus = if args.per_octave <= 1 {
         Taus::Octave

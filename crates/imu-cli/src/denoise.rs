@@ -4,7 +4,6 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::Args;
-use imu_calibrate::SensorKind;
 use imu_calibrate::denoise::{denoise_log, denoise_table};
 use imu_calibrate::rewrite::{StreamUpdate, rewrite_log};
 use imu_calibrate::wavelet::DenoiseOptions;
@@ -87,10 +86,7 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
         let kind = crate::apply::output_kind(&args.out);
         let written = rewrite_log(path, &settings, tmp, kind, Some(&cb), |log, units| {
             let mut updates = Vec::new();
-            let to_si = |sensor: SensorKind| match sensor {
-                SensorKind::Accelerometer => units[0].to_si_factor(),
-                SensorKind::Gyroscope => units[1].to_si_factor(),
-            };
+            let to_si = |sensor| imu_calibrate::units::of_sensor(units, sensor).to_si_factor();
             for d in denoise_log(log, to_si, &opts)? {
                 for (axis, r) in ["x", "y", "z"].iter().zip(d.reports.iter()) {
                     lines.push(format!(
