@@ -297,6 +297,9 @@ pub enum WarningCode {
     InputsDisagree,
     /// An exported file holds the identity for a sensor the device file does not calibrate.
     IdentityWritten,
+    /// A given section is one of imucal's rotation sections (`x_rot`, ...): a turn, not a
+    /// still pose, so it is not a pose.
+    RotationSectionLeftOut,
     /// A warning of an estimator this version does not code.
     Other,
 }

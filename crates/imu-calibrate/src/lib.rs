@@ -61,6 +61,7 @@ mod noise;
 pub mod options;
 mod pipeline;
 pub mod plan;
+mod poses;
 mod recording;
 mod report;
 pub mod rewrite;
@@ -75,7 +76,8 @@ pub use diagnostics::{ErrorCode, ErrorRecord, Hint, Setting, Warning, WarningCod
 pub use error::CalibrateError;
 pub use noise::NoiseSource;
 pub use pipeline::{Calibrated, Calibrator, calibrate};
-pub use recording::{PoseSpan, ReadSettings, Recording, read_pose_file};
+pub use poses::{PoseSpan, pose_spans_from_column, read_pose_file};
+pub use recording::{ReadSettings, Recording};
 pub use report::{
     CalibrationReport, Estimate, ExclusionRecord, FaceRecord, Fit, GSensitivityTestRecord,
     NamedMatrix, NamedValues, PoseRecord, PoseReliabilityRecord, REPORT_FORMAT_VERSION,

@@ -56,6 +56,12 @@ pub struct LogArgs {
     /// left out is named); a pose with none is refused.
     #[arg(long)]
     pub poses: Option<PathBuf>,
+    /// The still poses, from a column of the (text) log that labels each row with its pose,
+    /// as imucal's annotated sessions do (`--poses-from-column part`): each run of rows with
+    /// one label is a pose, checked as --poses are; rows with an empty label are in none, and
+    /// imucal's rotation sections (`x_rot`, `y_rot`, `z_rot`) are turns, not poses.
+    #[arg(long, value_name = "COLUMN", conflicts_with = "poses")]
+    pub poses_from_column: Option<String>,
 }
 
 /// How to read a log: its reader and its units.
@@ -302,6 +308,7 @@ impl LogArgs {
         let mut s = self.source.settings()?;
         s.analysis = self.detect.analysis();
         s.poses = self.poses.clone();
+        s.poses_from_column = self.poses_from_column.clone();
         Ok(s)
     }
 
@@ -321,6 +328,7 @@ impl LogArgs {
     pub fn other_recording(&self, path: &Path, quiet: bool) -> Result<Recording> {
         let mut s = self.settings()?;
         s.poses = None;
+        s.poses_from_column = None;
         self.recording_with(path, quiet, s)
     }
 

@@ -49,6 +49,7 @@ mod csvlike;
 mod error;
 mod files;
 mod gravity;
+mod labels;
 mod log;
 #[cfg(feature = "sqlite")]
 mod mapping;
@@ -69,6 +70,7 @@ pub use clean::{
 pub use csvlike::CsvLines;
 pub use error::IoError;
 pub use gravity::{LocalGravity, local_gravity};
+pub use labels::{LabelColumn, LabelRun, label_column};
 pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
 };

@@ -117,24 +117,24 @@ impl Segmentation {
 /// Moving-variance norms of a stream, one per sample (a centred window of `w` samples,
 /// shortened at the ends).
 pub fn moving_variance_norm(s: &Stream, w: usize) -> Vec<f64> {
-    moving_moments(s, w, None)
+    moving_moments(&s.samples, w, None)
 }
 
 /// As [`moving_variance_norm`]; with `reference`, each window's norm is the larger of its
 /// variance's and the squared distance of its mean from `reference` (a rate sensor turning
 /// at a steady rate has a small variance, but its mean is far from its still value).
-fn moving_moments(s: &Stream, w: usize, reference: Option<Vector3<f64>>) -> Vec<f64> {
-    let n = s.len();
+fn moving_moments(samples: &[Vector3<f64>], w: usize, reference: Option<Vector3<f64>>) -> Vec<f64> {
+    let n = samples.len();
     if n == 0 {
         return Vec::new();
     }
     let half = (w.max(3) / 2).min(n.saturating_sub(1) / 2);
-    let origin = s.samples[0];
+    let origin = samples[0];
     let mut c1 = Vec::with_capacity(n + 1);
     let mut c2 = Vec::with_capacity(n + 1);
     c1.push(Vector3::zeros());
     c2.push(Vector3::zeros());
-    for v in &s.samples {
+    for v in samples {
         let d = v - origin;
         let (a, b) = (c1[c1.len() - 1], c2[c2.len() - 1]);
         c1.push(a + d);
@@ -176,7 +176,7 @@ fn still_spans(s: &Stream, opts: &SegmentOptions, rate: bool) -> (Vec<(i64, i64)
         return (Vec::new(), f64::NAN, f64::NAN);
     };
     let w = ((opts.window_s * st.rate_hz).round() as usize).max(3);
-    let v = moving_moments(s, w, rate.then(|| median(s)));
+    let v = moving_moments(&s.samples, w, rate.then(|| median(s)));
     let level = match opts.initial_still_s {
         Some(init) => {
             let end = st.start_ns + (init * 1e9) as i64;
@@ -197,20 +197,29 @@ fn still_spans(s: &Stream, opts: &SegmentOptions, rate: bool) -> (Vec<(i64, i64)
     };
     // A perfectly quiet (quantised, synthetic) stream has level 0: then any change moves.
     let threshold = opts.threshold_factor * level.max(f64::MIN_POSITIVE);
-    let mut spans = Vec::new();
+    (
+        runs_below(&s.timestamps_ns, &v, threshold),
+        level,
+        threshold,
+    )
+}
+
+/// The runs `(first_ns, last_ns)` of samples whose variance norm `v` is at most `threshold`.
+fn runs_below(timestamps_ns: &[i64], v: &[f64], threshold: f64) -> Vec<(i64, i64)> {
+    let mut runs = Vec::new();
     let mut start: Option<usize> = None;
-    for i in 0..=s.len() {
+    for i in 0..=v.len() {
         let still = v.get(i).is_some_and(|&x| x <= threshold);
         match (still, start) {
             (true, None) => start = Some(i),
             (false, Some(a)) => {
-                spans.push((s.timestamps_ns[a], s.timestamps_ns[i - 1]));
+                runs.push((timestamps_ns[a], timestamps_ns[i - 1]));
                 start = None;
             }
             _ => {}
         }
     }
-    (spans, level, threshold)
+    runs
 }
 
 fn intersect(a: &[(i64, i64)], b: &[(i64, i64)]) -> Vec<(i64, i64)> {
@@ -396,29 +405,40 @@ pub struct GivenPose {
 
 /// The segmentation a user gives: named time spans (`(label, start_ns, end_ns)` on the
 /// accelerometer's clock, both ends included), used for both sensors instead of the
-/// detector's. The detector's own segmentation (`detected`, its still spans with the
-/// excluded stretches cut out) checks them: each span's longest still stretch is its pose,
-/// trimmed by `opts.trim_s` where it borders motion inside the span, and kept when it lasts
-/// `opts.min_duration_s`; [`GivenPose`] says what was used of each span, so that a span in
-/// which the device moved can be named and one with no still stretch refused.
+/// detector's. Each span is judged on its own samples: the detector's moving variance over
+/// windows that stay inside the span (so that two poses given back to back, with no motion
+/// between them, lose nothing at their common edge), against the detector's threshold
+/// (`detected.accel_threshold`), with the `excluded` stretches (sorted, disjoint) cut out.
+/// Each span's longest still stretch is its pose, trimmed by `opts.trim_s` where it borders
+/// motion inside the span, and kept when it lasts `opts.min_duration_s`; [`GivenPose`] says
+/// what was used of each span, so that a span in which the device moved can be named and
+/// one with no still stretch refused.
 ///
 /// ```
 /// use imu_io_oars::{segments_from_spans, SegmentOptions, Segmentation, Stream, StreamKind};
 /// use imu_model::nalgebra::Vector3;
+/// // Still for 4 s, then turning (a reading that changes at every sample).
 /// let t: Vec<i64> = (0..600).map(|i| i * 10_000_000).collect();
-/// let a = Stream::new(StreamKind::Accelerometer, t, vec![Vector3::new(0.0, 0.0, 9.8); 600]);
-/// // The detector found 0-4 s still; the user's pose is 1-5 s.
+/// let v = (0..600)
+///     .map(|i| if i <= 400 { Vector3::new(0.0, 0.0, 9.8) } else { Vector3::new((i % 2) as f64, 0.0, 9.8) })
+///     .collect();
+/// let a = Stream::new(StreamKind::Accelerometer, t, v);
 /// let mut detected = Segmentation::default();
-/// detected.accel_still_spans = vec![(0, 4_000_000_000)];
+/// detected.accel_threshold = 1e-6;
 /// let opts = SegmentOptions::default();
-/// let (seg, given) = segments_from_spans(&a, None, &[("z_p".into(), 1_000_000_000, 5_000_000_000)], &detected, &opts);
+/// let s = |a: f64, b: f64| ("z_p".to_string(), (a * 1e9) as i64, (b * 1e9) as i64);
+/// let (seg, given) = segments_from_spans(&a, None, &[s(1.0, 5.0)], &detected, &[], &opts);
 /// assert_eq!(seg.accel_segments[0].label.as_deref(), Some("z_p"));
-/// // 1 s to 4 s less the trim where motion begins: 1.00-3.75 s, 276 samples.
-/// assert_eq!(given[0].used, Some((1_000_000_000, 3_750_000_000)));
-/// assert_eq!(seg.accel_segments[0].samples, 276);
-/// assert!((given[0].still_fraction - 0.75).abs() < 1e-9);
+/// // Still from 1 s until the centred 1 s window reaches the motion at 4.01 s (3.50 s),
+/// // less the trim where the motion begins.
+/// assert_eq!(given[0].used, Some((1_000_000_000, 3_250_000_000)));
+/// assert!((given[0].still_fraction - 2.5 / 4.0).abs() < 1e-9);
 /// // A pose with no still stretch of the minimum duration (2 s) is not used.
-/// let (_, given) = segments_from_spans(&a, None, &[("moved".into(), 3_000_000_000, 5_900_000_000)], &detected, &opts);
+/// let (_, given) = segments_from_spans(&a, None, &[s(3.0, 5.9)], &detected, &[], &opts);
+/// assert_eq!(given[0].used, None);
+/// // Nor one whose still part an excluded stretch (a gap, a burst) cuts short.
+/// let cut = [(2_000_000_000, 2_100_000_000)];
+/// let (_, given) = segments_from_spans(&a, None, &[s(0.5, 3.9)], &detected, &cut, &opts);
 /// assert_eq!(given[0].used, None);
 /// ```
 pub fn segments_from_spans(
@@ -426,20 +446,33 @@ pub fn segments_from_spans(
     gyro: Option<&Stream>,
     spans: &[(String, i64, i64)],
     detected: &Segmentation,
+    excluded: &[(i64, i64)],
     opts: &SegmentOptions,
 ) -> (Segmentation, Vec<GivenPose>) {
     let trim = (opts.trim_s * 1e9) as i64;
     let min = (opts.min_duration_s * 1e9) as i64;
+    let window = stream_stats(accel).map_or(3, |st| {
+        ((opts.window_s * st.rate_hz).round() as usize).max(3)
+    });
     let mut segments = Vec::new();
     let mut given = Vec::new();
     for (label, a, b) in spans {
-        let parts = intersect(&[(*a, *b)], &detected.accel_still_spans);
+        let parts = subtract(
+            &span_still_runs(accel, *a, *b, window, detected.accel_threshold),
+            excluded,
+        );
         let covered: i64 = parts.iter().map(|(c, d)| d - c).sum();
-        // Trimmed where the still stretch ends inside the span (motion there).
+        // Trimmed where the still stretch ends inside the span (motion there), not at the
+        // span's first or last sample.
+        let r = accel.range(*a, *b);
+        let (first, last) = match (r.is_empty(), r.end.checked_sub(1)) {
+            (false, Some(e)) => (accel.timestamps_ns[r.start], accel.timestamps_ns[e]),
+            _ => (*a, *b),
+        };
         let trimmed = parts.iter().map(|&(c, d)| {
             (
-                if c > *a { c + trim } else { c },
-                if d < *b { d - trim } else { d },
+                if c > first { c + trim } else { c },
+                if d < last { d - trim } else { d },
             )
         });
         let used = trimmed
@@ -475,6 +508,17 @@ pub fn segments_from_spans(
         },
         given,
     )
+}
+
+/// The still runs `(start_ns, end_ns)` of a stream's samples in `[a, b]`, by the moving
+/// variance over windows of `window` samples kept inside the span, below `threshold`.
+fn span_still_runs(s: &Stream, a: i64, b: i64, window: usize, threshold: f64) -> Vec<(i64, i64)> {
+    let r = s.range(a, b);
+    if r.is_empty() || !threshold.is_finite() {
+        return Vec::new();
+    }
+    let v = moving_moments(&s.samples[r.clone()], window, None);
+    runs_below(&s.timestamps_ns[r], &v, threshold)
 }
 
 #[cfg(test)]

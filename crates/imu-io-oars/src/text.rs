@@ -580,14 +580,14 @@ pub(crate) fn read_header_table(
 /// decimal comma is then a decimal point), else commas, else runs of whitespace. With
 /// semicolons or commas every field counts, an empty one too.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Separator {
+pub(crate) enum Separator {
     Semicolon,
     Comma,
     Whitespace,
 }
 
 impl Separator {
-    fn of(text: &str) -> Self {
+    pub(crate) fn of(text: &str) -> Self {
         let first: Vec<&str> = text
             .lines()
             .map(str::trim)
@@ -604,7 +604,7 @@ impl Separator {
     }
 
     /// The fields of a trimmed line, each trimmed.
-    fn fields(self, line: &str) -> Vec<std::borrow::Cow<'_, str>> {
+    pub(crate) fn fields(self, line: &str) -> Vec<std::borrow::Cow<'_, str>> {
         use std::borrow::Cow;
         match self {
             Self::Semicolon => line

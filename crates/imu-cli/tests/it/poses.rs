@@ -221,3 +221,113 @@ fn user_poses_do_not_apply_to_the_check_log() {
     let rc = v["rmse_check"].as_f64().unwrap();
     assert!(rc > 0.0 && rc < 0.05, "rmse_check {rc}");
 }
+
+/// imucal's annotated session (fixtures/imucal/generate_turns.py): only its sections, back
+/// to back with no motion between them, each row labelled in a `part` column, no time
+/// column. Read with `--poses-from-column part`: each face is its whole section (nothing
+/// lost where one section's samples meet the next's), the rotation sections are named and
+/// not used, and the accelerometer's M is imucal's own Ferraris M of the same sections, its
+/// bias the simulation's.
+#[test]
+fn an_annotated_session_gives_its_poses_from_its_label_column() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/imucal");
+    let o = Command::new(BIN)
+        .arg("calibrate")
+        .arg(dir.join("turns_annotated.csv"))
+        .args(["--rate", "100", "--units", "counts", "--gravity", "9.81"])
+        .args(["--poses-from-column", "part"])
+        .args(["--sensor", "accel", "--method", "sps", "--model", "12"])
+        .args(["--json", "-q"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // Six faces of 300 samples (imucal's 3 s at 100 Hz), each whole.
+    let poses = report["poses"].as_array().unwrap();
+    let labels: Vec<&str> = poses.iter().map(|p| p["label"].as_str().unwrap()).collect();
+    assert_eq!(labels, ["x_p", "x_a", "y_p", "y_a", "z_p", "z_a"]);
+    assert!(poses.iter().all(|p| p["samples"] == 300), "{poses:?}");
+    let warnings = report["warnings"].to_string();
+    assert!(!warnings.contains("still in only"), "{warnings}");
+    assert!(
+        warnings.contains("rotation_section_left_out") && warnings.contains("x_rot, y_rot, z_rot"),
+        "{warnings}"
+    );
+    let fit = &report["fits"][0];
+    let read = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap()
+    };
+    // imucal: acc (m/s^2) = (K_a R_a)^-1 (raw - b_a), so K_a R_a is M in counts per m/s^2.
+    let cal = read("turns_imucal.json");
+    let names = [
+        ["sx", "mxy", "mxz"],
+        ["myx", "sy", "myz"],
+        ["mzx", "mzy", "sz"],
+    ];
+    for (i, row) in names.iter().enumerate() {
+        for (j, n) in row.iter().enumerate() {
+            let k = cal["K_a"][i][i].as_f64().unwrap();
+            let theirs = k * cal["R_a"][i][j].as_f64().unwrap();
+            let (est, sd) = (
+                fit["parameters"][n].as_f64().unwrap(),
+                fit["std"][n].as_f64().unwrap(),
+            );
+            assert!(
+                (est - theirs).abs() < 0.5 * sd,
+                "{n}: {est} vs imucal {theirs} (std {sd})"
+            );
+        }
+    }
+    // The bias against the simulation's truth (imucal's takes each axis from two faces
+    // only, so it is not the same estimator).
+    for (n, truth) in ["bx", "by", "bz"].iter().zip([120.0, -80.0, 45.0]) {
+        let (est, sd) = (
+            fit["parameters"][n].as_f64().unwrap(),
+            fit["std"][n].as_f64().unwrap(),
+        );
+        assert!(
+            (est - truth).abs() < 3.0 * sd,
+            "{n}: {est} vs {truth} (std {sd})"
+        );
+    }
+}
+
+/// The label column is refused with the reason when it cannot be matched to the readings
+/// or is not there.
+#[test]
+fn a_label_column_that_cannot_be_used_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let src =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/imucal/turns_annotated.csv");
+    let text = std::fs::read_to_string(src).unwrap();
+    // A row with a non-number (dropped on reading) shifts every later reading against the
+    // labels.
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    lines[5] = "x_p,nan,0,0,0,0,0".into();
+    let shifted = d.path().join("shifted.csv");
+    std::fs::write(&shifted, lines.join("\n")).unwrap();
+    let good = d.path().join("good.csv");
+    std::fs::write(&good, &text).unwrap();
+    for (file, column, needle) in [
+        (&good, "phase", "no column `phase` in the header"),
+        (&shifted, "part", "cannot be matched to the readings"),
+    ] {
+        let o = Command::new(BIN)
+            .arg("calibrate")
+            .arg(file)
+            .args([
+                "--rate",
+                "100",
+                "--units",
+                "counts",
+                "--poses-from-column",
+                column,
+            ])
+            .args(["--sensor", "accel", "-q"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains(needle), "{column}: {err}");
+    }
+}
