@@ -188,14 +188,43 @@ pub struct PlannedPose {
 pub struct Plan {
     /// Parameter names, in the order of the stds.
     pub names: Vec<&'static str>,
-    /// Predicted std of every parameter from what is recorded so far (the prior's scale,
-    /// about 1, where nothing is determined yet).
+    /// Predicted std of every parameter from what is recorded so far, in the readings'
+    /// units (the prior's, about [`Plan::readings_per_si`], where nothing is determined
+    /// yet).
     pub std_now: Vec<f64>,
     /// The poses to record next, in order.
     pub next: Vec<PlannedPose>,
     /// Whether the targets (if any) are met at the end of the plan.
     pub targets_met: Option<bool>,
+    /// The readings' units per SI unit, the scale the plan was made at: |det M|^(1/3) of the
+    /// fit so far (about 1 for readings in m/s^2, the sensor's counts per m/s^2 for raw
+    /// counts), before a fit the radius of the sphere the pose means lie on over gravity,
+    /// and 1 for a plan from scratch. The stds are in the readings' units: for counts, a bias's in counts, a
+    /// scale's or misalignment's in counts per m/s^2.
+    pub readings_per_si: f64,
 }
+
+impl Plan {
+    /// Whether a predicted std says its parameter is determined: below a tenth of the
+    /// prior's (0.1 m/s^2 for a bias, 10 % for a scale or misalignment, in SI units).
+    ///
+    /// ```
+    /// use imu_calibrate::plan::{plan, PlanSettings};
+    /// use imu_calibrate::nalgebra::{Matrix3, Vector3};
+    /// use imu_calibrate::{Calibration, ErrorModel};
+    /// let ideal = Calibration { m: Matrix3::identity(), b: Vector3::zeros() };
+    /// let p = plan(&ideal, &[], &PlanSettings::new(ErrorModel::NineParam, 9.81, 0.01, 500, 12)).unwrap();
+    /// assert!(p.std_now.iter().all(|s| !p.is_determined(*s))); // nothing recorded
+    /// assert!(p.next[11].std.iter().all(|s| p.is_determined(*s)));
+    /// ```
+    pub fn is_determined(&self, std: f64) -> bool {
+        std <= UNDETERMINED_FRACTION * self.readings_per_si
+    }
+}
+
+/// A predicted std above this fraction of the prior's (1 in SI units) leaves its parameter
+/// undetermined.
+const UNDETERMINED_FRACTION: f64 = 0.1;
 
 /// A pose recorded so far, as the planner sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -271,7 +300,7 @@ pub struct PlanAfter {
 /// (all of them with `None`; from scratch without a recording): gravity from the request,
 /// else the recording's location, else standard; the sample noise from the request, else
 /// the poses' own scatter; the sensor as MP on the pose means so far estimates it (the
-/// nominal sensor until enough poses fit).
+/// sphere the pose means lie on until enough poses fit).
 ///
 /// ```
 /// use imu_calibrate::plan::{plan_after, PlanRequest};
@@ -303,6 +332,8 @@ pub fn plan_after(
     let mut g = request
         .gravity_mps2
         .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
+    let mut scale = 1.0;
+    let mut fitted = false;
     if let Some(rec) = recording {
         let poses: Vec<_> = rec
             .poses(SensorKind::Accelerometer)
@@ -333,7 +364,10 @@ pub fn plan_after(
             s.model = model;
             s.input = imu_lsq::InputKind::Mean;
             match imu_lsq::mp(&poses, &s, &imu_lsq::MpOptions::default()) {
-                Ok(r) => estimate = r.calibration,
+                Ok(r) => {
+                    estimate = r.calibration;
+                    fitted = true;
+                }
                 Err(e) => warnings.push(Warning::new(
                     WarningCode::PosesDoNotFitYet,
                     format!(
@@ -342,28 +376,102 @@ pub fn plan_after(
                 )),
             }
         }
+        // The plan is made in SI-sized units, the readings over the sensor's scale (the
+        // fitted M's, else the rough sphere of the means), so that the prior and the test
+        // for an undetermined parameter mean the same in every unit (m/s^2 or counts);
+        // the stds come back in the readings' units.
+        if fitted {
+            scale = estimate.m.determinant().abs().cbrt();
+        } else if !stats.is_empty() {
+            let means: Vec<Vector3<f64>> = stats.iter().map(|st| st.mean).collect();
+            // The nominal sensor until MP fits: the sphere the means lie on (its centre
+            // the bias, its radius over gravity the scale), no misalignment.
+            let (b, k) = rough_sphere(&means, g);
+            scale = k;
+            estimate = Calibration {
+                m: Matrix3::identity() * k,
+                b,
+            };
+        }
+        if !(scale.is_finite() && scale > 0.0) {
+            scale = 1.0;
+        }
         let c = estimate.corrector()?;
         for st in &stats {
             recorded.push(RecordedPose::new(
                 c.correct(&st.mean),
-                st.covariance_of_mean,
+                st.covariance_of_mean / (scale * scale),
             ));
         }
     }
+    let nominal = Calibration {
+        m: estimate.m / scale,
+        b: estimate.b / scale,
+    };
     let mut s = PlanSettings::new(
         model,
         g,
-        noise.unwrap_or(0.01),
+        noise.unwrap_or(0.01 * scale) / scale,
         request.samples_per_pose,
         request.poses,
     );
     s.avoid_hard = request.avoid_hard;
-    s.targets = request.targets.clone();
+    s.targets = request
+        .targets
+        .as_ref()
+        .map(|t| t.iter().map(|v| v / scale).collect());
+    let mut p = plan(&nominal, &recorded, &s)?;
+    for v in p
+        .std_now
+        .iter_mut()
+        .chain(p.next.iter_mut().flat_map(|n| n.std.iter_mut()))
+    {
+        *v *= scale;
+    }
+    p.readings_per_si = scale;
     Ok(PlanAfter {
-        plan: plan(&estimate, &recorded, &s)?,
+        plan: p,
         recorded: recorded.len(),
         warnings,
     })
+}
+
+/// The centre and the radius over `g` of the sphere through the readings `means`, by linear
+/// least squares (|y|^2 = 2 y.b + c, radius^2 = c + |b|^2); with fewer than four means or
+/// where they leave the sphere undetermined, the origin and the median |y| over `g`.
+fn rough_sphere(means: &[Vector3<f64>], g: f64) -> (Vector3<f64>, f64) {
+    let mut norms: Vec<f64> = means.iter().map(|y| y.norm() / g).collect();
+    norms.sort_by(f64::total_cmp);
+    let fallback = (
+        Vector3::zeros(),
+        norms.get(norms.len() / 2).copied().unwrap_or(1.0),
+    );
+    if means.len() < 4 {
+        return fallback;
+    }
+    let a = DMatrix::from_fn(
+        means.len(),
+        4,
+        |i, j| if j < 3 { 2.0 * means[i][j] } else { 1.0 },
+    );
+    let rhs = imu_model::nalgebra::DVector::from_iterator(
+        means.len(),
+        means.iter().map(|y| y.norm_squared()),
+    );
+    let svd = a.svd(true, true);
+    let sv = &svd.singular_values;
+    if sv.min() <= 1e-9 * sv.max() {
+        return fallback;
+    }
+    let Ok(x) = svd.solve(&rhs, 0.0) else {
+        return fallback;
+    };
+    let b = Vector3::new(x[0], x[1], x[2]);
+    let r2 = x[3] + b.norm_squared();
+    if !(r2.is_finite() && r2 > 0.0) {
+        return fallback;
+    }
+    (b, r2.sqrt() / g)
 }
 
 /// Plans the next poses after `recorded` (the poses recorded so far, at `estimate`; empty
@@ -439,6 +547,7 @@ pub fn plan(
             })
             .collect(),
         targets_met,
+        readings_per_si: 1.0,
     })
 }
 

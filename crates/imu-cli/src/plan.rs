@@ -58,7 +58,8 @@ pub struct PlanArgs {
     #[arg(long = "count", default_value_t = 12)]
     pub poses: usize,
     /// Stop when every std is at most its group's target, e.g.
-    /// `bias=0.002,scale=0.0005,misalignment=0.0005` (bias in the sensor's units); the next
+    /// `bias=0.002,scale=0.0005,misalignment=0.0005`, in the readings' units (for raw counts:
+    /// counts for the bias, counts per m/s^2 for scale and misalignment); the next
     /// pose is then the one that lowers the worst std/target most.
     #[arg(long)]
     pub target_std: Option<String>,
@@ -179,7 +180,11 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&p)?)
     } else {
-        print_plan(&p, recorded)
+        let counts = rec.as_ref().is_some_and(|r| {
+            r.input_unit(imu_calibrate::SensorKind::Accelerometer)
+                == imu_calibrate::InputUnit::Counts
+        });
+        print_plan(&p, recorded, counts)
     }
 }
 
@@ -192,10 +197,11 @@ fn worst(names: &[&str], std: &[f64], prefix: char) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The worst std of each group (bias, scale, misalignment), "undetermined" above 0.1.
+/// The worst std of each group (bias, scale, misalignment), "undetermined" where the plan
+/// says so.
 pub(crate) fn groups(p: &Plan, std: &[f64]) -> String {
     let f = |v: f64| {
-        if v > 0.1 {
+        if !p.is_determined(v) {
             "undetermined".to_string()
         } else {
             format!("{v:.2e}")
@@ -219,8 +225,15 @@ pub(crate) fn hold_word(h: imu_calibrate::plan::Hold) -> &'static str {
     }
 }
 
-fn print_plan(p: &Plan, recorded: usize) -> Result<()> {
-    outln!("poses recorded: {recorded}; worst predicted std now (bias, scale, misalignment):")?;
+fn print_plan(p: &Plan, recorded: usize, counts: bool) -> Result<()> {
+    let units = if counts {
+        "counts and counts per m/s^2"
+    } else {
+        "m/s^2 and 1"
+    };
+    outln!(
+        "poses recorded: {recorded}; worst predicted std now (bias, scale, misalignment; in {units}):"
+    )?;
     outln!("     {}", groups(p, &p.std_now))?;
     outln!(
         "\n  # {:<58} {:>24}  {:<9} {:>12} {:>12} {:>12}",

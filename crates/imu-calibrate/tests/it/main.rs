@@ -5,3 +5,4 @@ mod diagnostics;
 mod formats;
 mod g_sensitivity;
 mod inputs;
+mod plan;
