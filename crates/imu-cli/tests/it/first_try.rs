@@ -114,26 +114,7 @@ fn an_ios_export_of_uncalibrated_streams_alone() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v = crate::common::fits(serde_json::from_slice(&o.stdout).unwrap());
     assert_eq!(v["input_units"], "g", "{v}");
-    // doc_support's truth, within 4 stds.
-    let truth = [
-        ("bx", 0.0695),
-        ("by", 0.0338),
-        ("bz", 0.0078),
-        ("sx", 0.9816),
-        ("sy", 0.9793),
-        ("sz", 0.9917),
-        ("myx", 0.0014),
-        ("mzx", 0.0150),
-        ("mzy", -0.0239),
-    ];
-    for (name, want) in truth {
-        let got = v["parameters"][name].as_f64().unwrap();
-        let sd = v["std"][name].as_f64().unwrap();
-        assert!(
-            (got - want).abs() < 4.0 * sd,
-            "{name}: {got} vs {want} ({sd})"
-        );
-    }
+    assert_doc_support_truth(&v);
     // inspect says which reader and platform, and names the file it does not read.
     let o = Command::new(BIN)
         .args(["inspect", "export"])
@@ -193,4 +174,81 @@ fn a_hand_turned_mpu9150_session_reads_and_keeps_its_motions() {
         .filter(|w| w["code"] == "motion_left_out")
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+/// A GnssLogger v3 file (the header of fixtures/gnsslogger/pixel6.txt, a Pixel 7's) whose
+/// UncalAccel and UncalGyro records hold a simulated session: the first command calibrates
+/// it to the simulation's truth, and `inspect` names the reader.
+#[test]
+fn a_gnsslogger_file_calibrates_on_the_first_command() {
+    let d = tempfile::tempdir().unwrap();
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/gnsslogger/pixel6.txt");
+    let header: String = std::fs::read_to_string(fixture)
+        .unwrap()
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let (t, v) = imu_calibrate::doc_support::attitudes();
+    let (utc0, boot0) = (1_699_400_633_245_i64, 16_175_331_060_713_i64);
+    let mut text = header;
+    for (ti, a) in t.iter().zip(&v) {
+        let (utc, boot) = (utc0 + ti / 1_000_000, boot0 + ti);
+        text += &format!(
+            "UncalAccel,{utc},{boot},{},{},{},0.065,0.002,-0.031\n",
+            a[0], a[1], a[2]
+        );
+        text += &format!(
+            "UncalGyro,{utc},{},0.001,-0.002,0.0005,0,0,0\n",
+            boot + 4_000_000
+        );
+    }
+    std::fs::write(d.path().join("gnss_log.txt"), text).unwrap();
+    let o = Command::new(BIN)
+        .args([
+            "calibrate",
+            "gnss_log.txt",
+            "--sensor",
+            "accel",
+            "--json",
+            "-q",
+        ])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = crate::common::fits(serde_json::from_slice(&o.stdout).unwrap());
+    // At standard gravity: the file has no fixes.
+    assert_doc_support_truth(&v);
+    let o = Command::new(BIN)
+        .args(["inspect", "gnss_log.txt"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("GnssLogger"), "{out}");
+}
+
+/// The fit (a `fits` report) is doc_support's simulated truth, within 4 stds.
+fn assert_doc_support_truth(v: &serde_json::Value) {
+    let truth = [
+        ("bx", 0.0695),
+        ("by", 0.0338),
+        ("bz", 0.0078),
+        ("sx", 0.9816),
+        ("sy", 0.9793),
+        ("sz", 0.9917),
+        ("myx", 0.0014),
+        ("mzx", 0.0150),
+        ("mzy", -0.0239),
+    ];
+    for (name, want) in truth {
+        let got = v["parameters"][name].as_f64().unwrap();
+        let sd = v["std"][name].as_f64().unwrap();
+        assert!(
+            (got - want).abs() < 4.0 * sd,
+            "{name}: {got} vs {want} ({sd})"
+        );
+    }
 }
