@@ -142,7 +142,8 @@ pub fn in_range(lo: f64, hi: f64) -> impl Fn(&str) -> Result<f64, String> + Clon
             Ok(v)
         } else {
             Err(format!(
-                "{v} is out of range: give a value from {lo} to {hi}"
+                "{} is out of range: give a value from {lo} to {hi}",
+                s.trim()
             ))
         }
     }
@@ -156,7 +157,8 @@ pub fn positive_up_to(hi: f64) -> impl Fn(&str) -> Result<f64, String> + Clone +
             Ok(v)
         } else {
             Err(format!(
-                "{v} is out of range: give a value above 0 and at most {hi}"
+                "{} is out of range: give a value above 0 and at most {hi}",
+                s.trim()
             ))
         }
     }

@@ -54,8 +54,8 @@ pub struct PlanArgs {
     /// undetermined).
     #[arg(long, value_enum, default_value = "9")]
     pub model: ModelArg,
-    /// At most this many further poses.
-    #[arg(long = "count", default_value_t = 12)]
+    /// At most this many further poses (1 to 1000).
+    #[arg(long = "count", default_value_t = 12, value_parser = crate::input::count_in(1, 1000))]
     pub poses: usize,
     /// Stop when every std is at most its group's target, e.g.
     /// `bias=0.002,scale=0.0005,misalignment=0.0005`, in the readings' units (for raw counts:
@@ -68,13 +68,13 @@ pub struct PlanArgs {
     pub avoid_hard: bool,
     /// Noise std of one sample per axis, in the sensor's units (default: from the log's
     /// poses, else 0.01 m/s^2, a phone's).
-    #[arg(long = "sample-std")]
+    #[arg(long = "sample-std", value_parser = crate::input::positive_up_to(1e6))]
     pub noise: Option<f64>,
-    /// Samples per planned pose (default 500: 5 s at 100 Hz).
-    #[arg(long, default_value_t = 500)]
+    /// Samples per planned pose (default 500: 5 s at 100 Hz; at most 1e8).
+    #[arg(long, default_value_t = 500, value_parser = crate::input::count_in(1, 100_000_000))]
     pub samples: usize,
-    /// Local gravity in m/s^2 (default 9.80665 without a log).
-    #[arg(long)]
+    /// Local gravity in m/s^2, up to 100 (default 9.80665 without a log).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::input::positive_up_to(100.0))]
     pub gravity: Option<f64>,
     /// Print the plan as JSON (with --follow: one JSON object a line, each pose event and
     /// plan, then the calibration report).

@@ -793,6 +793,14 @@ fn out_of_range_flags_are_refused_at_parse_time() {
                 .chain([format!("--per-octave={v}")])
                 .collect(),
         );
+        for flag in ["--count", "--samples", "--sample-std", "--gravity"] {
+            cases.push(vec!["plan".into(), format!("{flag}={v}")]);
+        }
+    }
+    // Counts beyond what a plan can use (they grew without bound before).
+    for c in ["--count=1001", "--count=1000000000", "--samples=1000000000"] {
+        cases.push(vec!["plan".into(), c.into()]);
+        cases.push(vec!["plan".into(), "--sensor=gyro".into(), c.into()]);
     }
     for c in &cases {
         let a: Vec<&str> = c.iter().map(String::as_str).collect();
