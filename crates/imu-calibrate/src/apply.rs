@@ -6,6 +6,14 @@
 //! so each reading needs the specific force `a` (m/s^2) of its moment:
 //! [`ReadingCorrector::correct_with_specific_force`], with `a` from the log's accelerometer
 //! ([`SpecificForce`]).
+//!
+//! A calibration no sensor could have is refused wherever a device file is read or
+//! written: non-finite parameters; an `M` whose scale (|det M|^(1/3), for SI calibrations)
+//! is off by more than a factor of 2, or whose shape (`M` over that scale) has a diagonal
+//! outside 0.5-2 or an off-diagonal beyond 0.5; a bias beyond 100 m/s^2 or 35 rad/s in SI,
+//! or beyond 2^31 counts; a g-sensitivity beyond 1 rad/s per m/s^2 in SI. A corrected value
+//! that is not finite, or beyond [`MAX_CORRECTED_SPECIFIC_FORCE_MPS2`] or
+//! [`MAX_CORRECTED_RATE_RADPS`], is refused, never returned or written.
 
 use imu_io_oars::Log;
 use imu_model::nalgebra::{Matrix3, Vector3};
@@ -13,6 +21,78 @@ use imu_model::{Corrector, ErrorModel, InputUnit, SensorKind, Units};
 
 use crate::device::DeviceCalibration;
 use crate::{CalibrateError, Hint, Setting};
+
+/// The largest corrected specific force written or returned, m/s^2 per axis (about 1,000 g,
+/// beyond the range of any MEMS accelerometer): a larger value comes from a calibration
+/// that cannot be right, not from the sensor.
+pub const MAX_CORRECTED_SPECIFIC_FORCE_MPS2: f64 = 1e4;
+
+/// The largest corrected rate written or returned, rad/s per axis (about 57,000 deg/s,
+/// beyond the range of any MEMS gyroscope).
+pub const MAX_CORRECTED_RATE_RADPS: f64 = 1e3;
+
+/// Refuses a calibration no sensor could have: non-finite parameters; an `M` whose scale
+/// (|det M|^(1/3), for SI calibrations) is off by more than a factor of 2, or whose shape
+/// (`M` over that scale) has a diagonal outside 0.5-2 or an off-diagonal beyond 0.5; a bias
+/// beyond 100 m/s^2 or 35 rad/s (2,000 deg/s) in SI, or beyond 2^31 counts; a
+/// g-sensitivity beyond 1 rad/s per m/s^2 (SI).
+pub(crate) fn check_physical(cal: &imu_model::SensorCalibration) -> Result<(), CalibrateError> {
+    let sensor = cal.sensor;
+    let (m, b) = (&cal.calibration.m, &cal.calibration.b);
+    let refuse = |what: String| {
+        Err(CalibrateError::InvalidInput(format!(
+            "the {} calibration {what}: no sensor has such a calibration, so it is not applied",
+            sensor.name()
+        )))
+    };
+    let finite = m.iter().chain(b.iter()).all(|v| v.is_finite())
+        && cal
+            .g_sensitivity
+            .is_none_or(|g| g.iter().all(|v| v.is_finite()));
+    if !finite {
+        return refuse("holds a parameter that is not a finite number".into());
+    }
+    let k = m.determinant().abs().cbrt();
+    if !(k.is_finite() && k > 0.0) {
+        return refuse("has a singular M".into());
+    }
+    let counts = cal.units == Units::Counts;
+    if !counts && !(0.5..=2.0).contains(&k) {
+        return refuse(format!("scales the readings by {k:.3e}"));
+    }
+    let shape = m / k;
+    for i in 0..3 {
+        for j in 0..3 {
+            let v = shape[(i, j)];
+            let ok = if i == j {
+                (0.5..=2.0).contains(&v)
+            } else {
+                v.abs() <= 0.5
+            };
+            if !ok {
+                return refuse(format!(
+                    "has M[{i}][{j}] = {:.3e} against a scale of {k:.3e}",
+                    m[(i, j)]
+                ));
+            }
+        }
+    }
+    let max_b = match (counts, sensor) {
+        (true, _) => 2f64.powi(31),
+        (false, SensorKind::Accelerometer) => 100.0,
+        (false, SensorKind::Gyroscope) => 35.0,
+    };
+    if let Some(v) = b.iter().find(|v| v.abs() > max_b) {
+        return refuse(format!("has a bias of {v:.3e} {}", cal.units));
+    }
+    if !counts
+        && let Some(g) = cal.g_sensitivity
+        && let Some(v) = g.iter().find(|v| v.abs() > 1.0)
+    {
+        return refuse(format!("has a g-sensitivity of {v:.3e} rad/s per m/s^2"));
+    }
+    Ok(())
+}
 
 /// Corrects one sensor's readings: `true = M^-1 (raw - B)` (a gyroscope with a
 /// g-sensitivity: `M^-1 (raw - B - G a)`), after converting readings in g or deg/s to SI.
@@ -84,16 +164,55 @@ impl ReadingCorrector {
         }
     }
 
+    /// Whether a corrected value is one a sensor can give: finite and within
+    /// [`MAX_CORRECTED_SPECIFIC_FORCE_MPS2`] or [`MAX_CORRECTED_RATE_RADPS`] on every axis.
+    pub fn plausible(&self, corrected: &Vector3<f64>) -> bool {
+        let max = match self.sensor {
+            SensorKind::Accelerometer => MAX_CORRECTED_SPECIFIC_FORCE_MPS2,
+            SensorKind::Gyroscope => MAX_CORRECTED_RATE_RADPS,
+        };
+        corrected.iter().all(|v| v.is_finite() && v.abs() <= max)
+    }
+
+    /// The error for a corrected value that is not [`ReadingCorrector::plausible`]: where
+    /// (`at`, e.g. `reading 12` or a time) and what, so that nothing is written.
+    pub fn implausible(&self, at: &str, corrected: &Vector3<f64>) -> CalibrateError {
+        CalibrateError::InvalidInput(format!(
+            "{at}: the {} calibration gives ({:.3e}, {:.3e}, {:.3e}) {}, which no sensor reads; the calibration or the readings' unit is wrong, and nothing is written",
+            self.sensor.name(),
+            corrected.x,
+            corrected.y,
+            corrected.z,
+            Units::si(self.sensor)
+        ))
+    }
+
     /// The g-sensitivity `G` (the calibration's units per m/s^2), where the calibration has
     /// one: then every reading needs its specific force.
     pub fn g_sensitivity(&self) -> Option<&Matrix3<f64>> {
         self.g_sensitivity.as_ref()
     }
 
-    /// Readings `(x, y, z)` in the readings' unit, corrected.
-    pub fn correct_rows(&self, rows: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        rows.iter()
-            .map(|r| self.correct(&Vector3::from(*r)).into())
+    /// Readings `(x, y, z)` in the readings' unit, corrected; refused at the first reading
+    /// whose correction is not [`ReadingCorrector::plausible`].
+    pub fn correct_rows(&self, rows: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, CalibrateError> {
+        self.checked(rows.iter().map(|r| self.correct(&Vector3::from(*r))))
+    }
+
+    /// Collects corrected values, refused at the first implausible one.
+    fn checked(
+        &self,
+        values: impl Iterator<Item = Vector3<f64>>,
+    ) -> Result<Vec<[f64; 3]>, CalibrateError> {
+        values
+            .enumerate()
+            .map(|(i, v)| {
+                if self.plausible(&v) {
+                    Ok(v.into())
+                } else {
+                    Err(self.implausible(&format!("reading {i}"), &v))
+                }
+            })
             .collect()
     }
 
@@ -106,15 +225,12 @@ impl ReadingCorrector {
         specific_force_mps2: Option<&[[f64; 3]]>,
     ) -> Result<Vec<[f64; 3]>, CalibrateError> {
         match (self.g_sensitivity, specific_force_mps2) {
-            (None, _) => Ok(self.correct_rows(rows)),
-            (Some(_), Some(f)) if f.len() == rows.len() => Ok(rows
-                .iter()
-                .zip(f)
-                .map(|(r, a)| {
+            (None, _) => self.correct_rows(rows),
+            (Some(_), Some(f)) if f.len() == rows.len() => {
+                self.checked(rows.iter().zip(f).map(|(r, a)| {
                     self.correct_with_specific_force(&Vector3::from(*r), &Vector3::from(*a))
-                        .into()
-                })
-                .collect()),
+                }))
+            }
             (Some(_), Some(f)) => Err(CalibrateError::InvalidInput(format!(
                 "{} readings but {} specific forces: give one per reading",
                 rows.len(),

@@ -246,6 +246,9 @@ impl DeviceCalibration {
         self.tool = now.tool;
         self.created = now.created;
         self.set(report.sensor, entry);
+        // A fit no sensor could have (a negative scale from mislabelled faces) is never
+        // written.
+        self.sensor_calibration(report.sensor)?;
         Ok(self)
     }
 
@@ -265,7 +268,14 @@ impl DeviceCalibration {
         }
     }
 
-    /// A sensor's calibration, ready to correct readings.
+    /// A sensor's calibration, ready to correct readings: refused where its readings' unit
+    /// is not one of the sensor's, or where no sensor could have it: non-finite parameters;
+    /// an `M` whose scale (|det M|^(1/3), for SI calibrations) is off by more than a factor
+    /// of 2, or whose shape (`M` over that scale) has a diagonal outside 0.5-2 or an
+    /// off-diagonal beyond 0.5; a bias beyond 100 m/s^2 or 35 rad/s in SI, or beyond 2^31
+    /// counts; a g-sensitivity beyond 1 rad/s per m/s^2 in SI. Every read of a device file
+    /// ([`DeviceCalibration::from_json`]) and every write ([`DeviceCalibration::with_report`])
+    /// checks each entry so.
     pub fn sensor_calibration(
         &self,
         sensor: SensorKind,
@@ -285,10 +295,13 @@ impl DeviceCalibration {
         params.retain(|k, _| !imu_model::G_SENSITIVITY_NAMES.contains(&k.as_str()));
         let cal = imu_model::calibration_from_named(e.model, &params)?;
         let c = SensorCalibration::new(sensor, e.model, e.units, cal)?;
-        Ok(match g {
+        let c = match g {
             Some(g) => c.with_g_sensitivity(g)?,
             None => c,
-        })
+        };
+        e.units_in.check_sensor(sensor)?;
+        crate::apply::check_physical(&c)?;
+        Ok(c)
     }
 
     /// The file's JSON (pretty, with a final newline).

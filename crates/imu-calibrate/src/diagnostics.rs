@@ -66,11 +66,13 @@ pub enum Setting {
     StillCalibration,
     /// The gyroscope's nominal scale for readings in raw counts, counts per rad/s.
     GyroScale,
+    /// Whether existing outputs may be replaced.
+    ReplaceOutputs,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 20] = [
+    pub const ALL: [Setting; 21] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -91,6 +93,7 @@ impl Setting {
         Self::GyroModel,
         Self::StillCalibration,
         Self::GyroScale,
+        Self::ReplaceOutputs,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -118,6 +121,7 @@ impl Setting {
                 "the calibration that converts the still log's raw counts to SI"
             }
             Self::GyroScale => "the gyroscope's nominal scale (counts per rad/s)",
+            Self::ReplaceOutputs => "replacing existing outputs",
         }
     }
 }
@@ -190,6 +194,8 @@ pub fn hint_of(e: &(dyn std::error::Error + 'static)) -> Option<Hint> {
             io_hint(e)
         } else if let Some(e) = c.downcast_ref::<ErrorRecord>() {
             e.hint.clone()
+        } else if let Some(e) = c.downcast_ref::<crate::output::OutputError>() {
+            crate::CalibrateError::hint_of_output(e)
         } else {
             None
         };

@@ -40,6 +40,9 @@ pub enum CalibrateError {
     /// The Allan deviation of a still recording could not be computed.
     #[error(transparent)]
     Allan(#[from] imu_allan::AllanError),
+    /// An output that cannot be written ([`crate::output`]).
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// The readings contradict the unit they were declared (or assumed) in.
     #[error("{source_name}: {detail}")]
     Unit {
@@ -136,6 +139,7 @@ impl CalibrateError {
             Self::Model(_) => ErrorCode::Model,
             Self::Wavelet(_) => ErrorCode::Denoise,
             Self::Allan(_) => ErrorCode::Allan,
+            Self::Output(_) => ErrorCode::Output,
             Self::Unit { .. } => ErrorCode::Units,
             Self::InvalidInput(_) | Self::NeedsSetting { .. } => ErrorCode::InvalidInput,
             Self::NoStream { .. } => ErrorCode::BadLog,
@@ -161,6 +165,7 @@ impl CalibrateError {
                 u.to_string(),
             )),
             Self::NeedsSetting { hint, .. } => Some(hint.clone()),
+            Self::Output(e) => Self::hint_of_output(e),
             Self::NoFit(reasons) => {
                 let first = reasons.first()?.hint.clone()?;
                 reasons
@@ -170,6 +175,14 @@ impl CalibrateError {
             }
             _ => None,
         }
+    }
+
+    /// The setting that would address an output error: replacing, for an output that
+    /// exists.
+    pub(crate) fn hint_of_output(e: &crate::output::OutputError) -> Option<Hint> {
+        use crate::output::OutputError;
+        matches!(e, OutputError::Exists(_) | OutputError::Appeared(_))
+            .then(|| Hint::new(Setting::ReplaceOutputs))
     }
 
     /// A [`CalibrateError::File`] error.

@@ -59,6 +59,7 @@ mod jobs;
 pub mod kalibr;
 mod noise;
 pub mod options;
+pub mod output;
 mod pipeline;
 pub mod plan;
 mod poses;
@@ -71,7 +72,9 @@ mod settings;
 pub mod still;
 pub mod units;
 
-pub use apply::{ReadingCorrector, SpecificForce};
+pub use apply::{
+    MAX_CORRECTED_RATE_RADPS, MAX_CORRECTED_SPECIFIC_FORCE_MPS2, ReadingCorrector, SpecificForce,
+};
 pub use diagnostics::{ErrorCode, ErrorRecord, Hint, Setting, Warning, WarningCode, hint_of};
 pub use error::CalibrateError;
 pub use noise::NoiseSource;

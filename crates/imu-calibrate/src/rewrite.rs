@@ -337,10 +337,27 @@ impl DeviceCalibration {
             let (log, units) = read_snapshot(src, settings, dest, progress)?;
             for t in self.targets(&log, units, &sensors, explicit, &name, &mut applied)? {
                 let (c, force) = (t.corrector, &t.force);
-                let (n, left) = imu_io_oars::map_rows(dest, t.kind, |time, v| match force {
-                    None => Some(c.correct(&v)),
-                    Some(f) => time.map(|time| c.correct_with_specific_force(&v, &f.at(time))),
-                })?;
+                // The first implausible correction stops the copy (the closure cannot).
+                let bad: std::cell::Cell<Option<(Option<i64>, Vector3<f64>)>> =
+                    std::cell::Cell::new(None);
+                let mapped = imu_io_oars::map_rows(dest, t.kind, |time, v| {
+                    let out = match force {
+                        None => Some(c.correct(&v)),
+                        Some(f) => time.map(|time| c.correct_with_specific_force(&v, &f.at(time))),
+                    }?;
+                    if bad.get().is_none() && !c.plausible(&out) {
+                        bad.set(Some((time, out)));
+                    }
+                    bad.get().is_none().then_some(out)
+                });
+                if let Some((time, v)) = bad.get() {
+                    let _ = std::fs::remove_file(dest);
+                    let at = time.map_or(format!("{name}: a row"), |t| {
+                        format!("{name}: the reading at {t} ns")
+                    });
+                    return Err(c.implausible(&at, &v));
+                }
+                let (n, left) = mapped?;
                 applied.rows_left += left;
                 applied.streams.push(AppliedStream {
                     corrector: c,
@@ -363,6 +380,12 @@ impl DeviceCalibration {
                     .map(|(v, time)| c.correct_converted_with_specific_force(v, &f.at(*time)))
                     .collect(),
             };
+            if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !c.plausible(v)) {
+                return Err(c.implausible(
+                    &format!("{name}: the reading at {} ns", s.timestamps_ns[i]),
+                    v,
+                ));
+            }
             applied.streams.push(AppliedStream {
                 corrector: c,
                 values: values.len(),

@@ -50,12 +50,11 @@ pub struct AllanArgs {
 }
 
 /// Runs `allan`: the noise of a still log (printed, or as JSON), its plot and Kalibr's file.
-pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
-    let mut guard = Guard::new(force);
-    args.read.inputs(&args.log, &mut guard);
+pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
+    args.read.inputs(&args.log, guard);
     guard.maybe_input(args.calibration.as_deref());
     for p in [&args.plot, &args.kalibr].into_iter().flatten() {
-        guard.output(p)?;
+        guard.check(p)?;
     }
     let sensor = args.sensor.kind();
     let calibration = args
@@ -156,27 +155,26 @@ pub fn run(args: &AllanArgs, quiet: bool, force: bool) -> Result<()> {
         }
     }
     if let Some(p) = &args.plot {
-        guard
-            .write(p, |tmp| {
-                let curves: Vec<AllanCurve<'_>> = ["x", "y", "z"]
-                    .iter()
-                    .zip(noise.axes())
-                    .map(|(label, a)| AllanCurve {
-                        label,
-                        tau_s: &a.tau,
-                        adev: &a.adev,
-                        white_noise_density: a.white_noise_density,
-                        bias_instability: a.bias_instability,
-                        rate_random_walk: a.rate_random_walk,
-                    })
-                    .collect();
-                let title = format!("Overlapping Allan deviation, {sensor}");
-                Ok(allan_deviation(tmp, &title, noise.units.adev, &curves)?)
-            })
-            .with_context(|| format!("writing {}", p.display()))?;
+        crate::output::write(guard, p, |tmp| {
+            let curves: Vec<AllanCurve<'_>> = ["x", "y", "z"]
+                .iter()
+                .zip(noise.axes())
+                .map(|(label, a)| AllanCurve {
+                    label,
+                    tau_s: &a.tau,
+                    adev: &a.adev,
+                    white_noise_density: a.white_noise_density,
+                    bias_instability: a.bias_instability,
+                    rate_random_walk: a.rate_random_walk,
+                })
+                .collect();
+            let title = format!("Overlapping Allan deviation, {sensor}");
+            Ok(allan_deviation(tmp, &title, noise.units.adev, &curves)?)
+        })
+        .with_context(|| format!("writing {}", p.display()))?;
     }
     if let (Some(p), Some((imu, comment))) = (&args.kalibr, &kalibr) {
-        guard.write_bytes(p, imu.to_yaml(comment).as_bytes())?;
+        crate::output::write_bytes(guard, p, imu.to_yaml(comment).as_bytes())?;
     }
     Ok(())
 }

@@ -60,14 +60,13 @@ pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
 }
 
 /// Runs `apply`.
-pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
+pub fn run(args: &ApplyArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     if crate::output::is_stdout(&args.calibration) && crate::output::is_stdout(&args.log) {
         bail!("the calibration and the log cannot both be standard input (`-`)");
     }
-    let mut guard = Guard::new(force);
     guard.input(&args.calibration);
-    args.read.inputs(&args.log, &mut guard);
-    guard.output(&args.out)?;
+    args.read.inputs(&args.log, guard);
+    guard.check(&args.out)?;
     let dev = read_calibration(&args.calibration)?;
     let sensor = args.sensor.map(|s| s.kind());
     // A file that cannot be used fails before the log is read.
@@ -78,7 +77,7 @@ pub fn run(args: &ApplyArgs, quiet: bool, force: bool) -> Result<()> {
     let cb =
         |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
     let mut applied = None;
-    guard.write(&args.out, |tmp| {
+    crate::output::write(guard, &args.out, |tmp| {
         applied = Some(dev.apply_to_file(
             &args.log,
             &settings,

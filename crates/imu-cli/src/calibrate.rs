@@ -380,19 +380,18 @@ fn noise_source(args: &CalibrateArgs, sensor: SensorKind) -> Result<Option<Noise
 }
 
 /// Runs `calibrate`.
-pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Result<()> {
-    let mut guard = Guard::new(force);
-    args.read.inputs(&args.log, &mut guard);
+pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) -> Result<()> {
+    args.read.inputs(&args.log, guard);
     guard
         .maybe_input(args.check.as_deref())
         .maybe_input(args.noise_from.as_deref())
         .maybe_input(args.accel_calib.as_deref())
         .maybe_input(args.add_to.as_deref());
     if let Some(o) = &args.out {
-        guard.output(o)?;
+        guard.check(o)?;
     }
     if let Some(d) = &args.plots {
-        guard.output_dir(d)?;
+        guard.check_folder(d)?;
     }
     let settings = args.settings()?;
     let sensor = settings.sensor;
@@ -507,7 +506,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
         }
     }
     if let Some(dir) = &args.plots {
-        crate::plots::write_all(&mut guard, dir, &run)
+        crate::plots::write_all(guard, dir, &run)
             .with_context(|| format!("writing plots to {}", dir.display()))?;
         if !quiet {
             errln!("plots written to {}", dir.display());
@@ -536,7 +535,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, force: bool) -> Res
             dev.comment = args.comment.clone();
         }
         let dev = dev.with_report(&run.report, noise.as_ref())?;
-        guard.write_bytes(out, dev.to_json().as_bytes())?;
+        crate::output::write_bytes(guard, out, dev.to_json().as_bytes())?;
         if !quiet {
             errln!(
                 "wrote the {}/{} {sensor} calibration to {}",

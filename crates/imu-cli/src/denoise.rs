@@ -48,21 +48,20 @@ fn denoise_text(
         )
     })?;
     let table = denoise_table(&input.display().to_string(), &text, opts)?;
-    guard.write_bytes(out, table.text.as_bytes())?;
+    crate::output::write_bytes(guard, out, table.text.as_bytes())?;
     Ok(table.thresholds)
 }
 
 /// Runs `denoise`.
-pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
-    let mut guard = Guard::new(force);
+pub fn run(args: &DenoiseArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     guard.maybe_input(args.text.as_deref());
     if let Some(l) = &args.log {
-        args.read.inputs(l, &mut guard);
+        args.read.inputs(l, guard);
     }
-    guard.output(&args.out)?;
+    guard.check(&args.out)?;
     let opts = args.wavelet.options()?;
     if let Some(t) = &args.text {
-        let th = denoise_text(&mut guard, t, &args.out, &opts)?;
+        let th = denoise_text(guard, t, &args.out, &opts)?;
         for (i, t) in th.iter().enumerate() {
             // With `--out -` the denoised table is standard output: the notes go to stderr.
             if guard.stdout_taken() {
@@ -82,7 +81,7 @@ pub fn run(args: &DenoiseArgs, quiet: bool, force: bool) -> Result<()> {
     let cb =
         |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
     let mut left_out = Vec::new();
-    guard.write(&args.out, |tmp| {
+    crate::output::write(guard, &args.out, |tmp| {
         let kind = crate::apply::output_kind(&args.out);
         let written = rewrite_log(path, &settings, tmp, kind, Some(&cb), |log, units| {
             let mut updates = Vec::new();

@@ -60,12 +60,11 @@ pub struct ExportArgs {
 }
 
 /// Runs `export`.
-pub fn run(args: &ExportArgs, quiet: bool, force: bool) -> Result<()> {
-    let mut guard = Guard::new(force);
+pub fn run(args: &ExportArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     guard
         .input(&args.calibration)
         .maybe_input(args.noise_from.as_deref());
-    guard.output(&args.out)?;
+    guard.check(&args.out)?;
     let dev = crate::apply::read_calibration(&args.calibration)?;
     let mut o = ExportOptions::new(format!(
         "from `imu-calib export` of {} (imu-calib {})",
@@ -83,7 +82,7 @@ pub fn run(args: &ExportArgs, quiet: bool, force: bool) -> Result<()> {
     o.update_rate_hz = args.update_rate;
     let exported = export(&dev, args.to.target(), &o)
         .with_context(|| format!("{}", args.calibration.display()))?;
-    guard.write_bytes(&args.out, exported.text.as_bytes())?;
+    crate::output::write_bytes(guard, &args.out, exported.text.as_bytes())?;
     if !quiet {
         for w in &exported.warnings {
             errln!("note: {}", crate::hint::warning_line(w));

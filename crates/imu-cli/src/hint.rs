@@ -25,6 +25,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::GyroModel => ("--gyro-model", "MODEL"),
         Setting::StillCalibration => ("--calibration", "FILE"),
         Setting::GyroScale => ("--gyro-scale-guess", "COUNTS_PER_RAD_S"),
+        Setting::ReplaceOutputs => ("--force", ""),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }
@@ -33,6 +34,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
 /// `pass --accel-units g` (or `pass --latitude DEG` where the value is the user's).
 pub fn words(hint: &Hint) -> String {
     match (hint.setting, flag(hint.setting)) {
+        (Setting::ReplaceOutputs, _) => "pass --force to replace it (never an input)".into(),
         (Setting::CalibrationFile, _) => {
             "write the calibration file with `imu-calib calibrate LOG --out FILE`".into()
         }
@@ -104,6 +106,7 @@ mod tests {
         let longs: Vec<String> = cmd
             .get_subcommands()
             .flat_map(|s| s.get_arguments())
+            .chain(cmd.get_arguments())
             .filter_map(|a| a.get_long().map(|l| format!("--{l}")))
             .collect();
         for s in Setting::ALL {

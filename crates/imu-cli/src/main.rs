@@ -31,7 +31,7 @@ use clap::{CommandFactory, Parser, Subcommand};
     about,
     long_about = None,
     propagate_version = true,
-    after_help = "Outputs: an existing output file is an error unless --force; an output that is one of the command's inputs is always refused; every output is written beside its target and renamed into place only when complete (nothing appears after an error or Ctrl-C)."
+    after_help = "Outputs: an existing output file is an error unless --force; an output that is one of the command's inputs (or an input's SQLite -journal, -wal or -shm name), a device, a FIFO or a socket is always refused; a command's outputs are written beside their targets and moved into place together only when the whole command succeeded (none appears after an error or Ctrl-C)."
 )]
 struct Cli {
     /// Print only the results (no warnings, no progress).
@@ -41,8 +41,8 @@ struct Cli {
     #[arg(short, long, global = true)]
     verbose: bool,
     /// Replace output files that exist already. Without it an existing output is an error.
-    /// Either way an output is never one of the command's inputs, and appears complete or
-    /// not at all (written beside the target and renamed into place).
+    /// Either way an output is never one of the command's inputs nor a special file, and a
+    /// command's outputs appear complete and together, or not at all.
     #[arg(long, global = true)]
     force: bool,
     #[command(subcommand)]
@@ -106,14 +106,16 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     output::install_signal_cleanup();
     let quiet = cli.quiet;
-    let force = cli.force;
+    // Every output of the command, committed together once it succeeded.
+    let mut outputs = output::Guard::new(cli.force);
+    let guard = &mut outputs;
     let r = match &cli.command {
         Command::Inspect(a) => inspect::run(a, quiet),
-        Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet, force),
-        Command::Apply(a) => apply::run(a, quiet, force),
-        Command::Denoise(a) => denoise::run(a, quiet, force),
-        Command::Allan(a) => allan::run(a, quiet, force),
-        Command::Export(a) => export::run(a, quiet, force),
+        Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet, guard),
+        Command::Apply(a) => apply::run(a, quiet, guard),
+        Command::Denoise(a) => denoise::run(a, quiet, guard),
+        Command::Allan(a) => allan::run(a, quiet, guard),
+        Command::Export(a) => export::run(a, quiet, guard),
         Command::Plan(a) => plan::run(a, quiet),
         Command::Completions { shell } => {
             let mut buf = Vec::new();
@@ -128,6 +130,7 @@ fn main() -> ExitCode {
             }
         }
     };
+    let r = r.and_then(|()| output::commit(outputs));
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(_) if output::interrupted() => {

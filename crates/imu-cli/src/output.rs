@@ -1,32 +1,22 @@
-//! Safe outputs and standard output.
+//! Outputs and standard output.
 //!
-//! The rules every command follows (stated in `--help` and the README):
-//!
-//! - An output never replaces an input: every file a command reads (the log, `--check`,
-//!   `--with`, `--noise-from`, `--accel-calib`, a calibration, a mapping, and an SQLite
-//!   log's `-wal`, `-shm` and `-journal` files) is registered with the [`Guard`] before
-//!   anything is read, and an output path that is (after resolving links) one of them is
-//!   refused before anything is written.
-//! - An output appears complete or not at all: it is written into a fresh hidden folder
-//!   beside the target, synced, and renamed into place only after the writer succeeded. On
-//!   an error, Ctrl-C or SIGTERM the folder is removed and nothing appears under the final
-//!   name (a SIGKILL can leave the hidden `.imu-calib-*` folder, never the target).
-//! - An existing output file is kept: the command stops with an error unless `--force`
-//!   (which replaces it, atomically, and still never an input).
+//! Every command's outputs go through one [`Guard`] (the library's
+//! [`imu_calibrate::output::OutputSet`], whose rules `--help` and the README state): made in
+//! `main`, given every input before anything is read, committed only when the command
+//! succeeded, so that its outputs appear all together or not at all. Ctrl-C, SIGTERM and
+//! SIGHUP remove what is staged (after a commit under way) and exit with 130.
 //!
 //! Standard output goes through [`print()`]: a closed pipe (`| head`) ends the printing
 //! quietly, as `cat` does; any other write error (a full disk) is an error.
 
 use std::fmt;
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 
-/// The staging folders of outputs being written, removed on Ctrl-C or SIGTERM.
-static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+pub use imu_calibrate::output::{OutputSet as Guard, is_stdout};
 
 /// Installs the handler that removes unfinished outputs on Ctrl-C, SIGTERM or SIGHUP and
 /// exits with 130.
@@ -35,15 +25,13 @@ pub fn install_signal_cleanup() {
     // their final name.
     let _ = ctrlc::set_handler(|| {
         INTERRUPTED.store(true, Ordering::SeqCst);
-        if let Ok(dirs) = STAGING.lock() {
-            for d in dirs.iter() {
-                let _ = std::fs::remove_dir_all(d);
-            }
-        }
-        let _ = writeln!(
-            std::io::stderr(),
+        imu_calibrate::output::remove_staged();
+        let said = if imu_calibrate::output::any_committed() {
+            "imu-calib: interrupted after its outputs were written"
+        } else {
             "imu-calib: interrupted; no output was written"
-        );
+        };
+        let _ = writeln!(std::io::stderr(), "{said}");
         std::process::exit(130);
     });
 }
@@ -56,238 +44,32 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
-/// The files a command reads, and the overwrite rule for its outputs.
-#[derive(Debug, Default)]
-pub struct Guard {
-    inputs: Vec<(PathBuf, same_file::Handle)>,
-    outputs: Vec<PathBuf>,
-    force: bool,
+/// Stages `out` through `write`, which receives the path to write (inside a fresh hidden
+/// folder); `main` commits it with the command's other outputs.
+pub fn write(guard: &mut Guard, out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let tmp = guard.stage(out)?;
+    write(&tmp)
 }
 
-impl Guard {
-    /// A guard with no inputs yet; `force` allows replacing existing outputs.
-    pub fn new(force: bool) -> Self {
-        Self {
-            force,
-            ..Self::default()
-        }
-    }
-
-    /// Registers a file (or folder) the command reads. A path that does not exist is
-    /// skipped here (the reader reports it); an SQLite log's side files are added, and a
-    /// folder's files.
-    pub fn input(&mut self, path: &Path) -> &mut Self {
-        if is_stdout(path) {
-            // Standard input: nothing on disk to protect.
-            return self;
-        }
-        let mut add = |p: &Path| {
-            if let Ok(h) = same_file::Handle::from_path(p) {
-                self.inputs.push((p.to_path_buf(), h));
-            }
-        };
-        add(path);
-        for side in ["-wal", "-shm", "-journal"] {
-            let mut s = path.as_os_str().to_owned();
-            s.push(side);
-            add(Path::new(&s));
-        }
-        if path.is_dir()
-            && let Ok(entries) = std::fs::read_dir(path)
-        {
-            for e in entries.flatten() {
-                add(&e.path());
-            }
-        }
-        self
-    }
-
-    /// Registers an optional input.
-    pub fn maybe_input(&mut self, path: Option<&Path>) -> &mut Self {
-        if let Some(p) = path {
-            self.input(p);
-        }
-        self
-    }
-
-    /// Checks an output path before any work: refuses an input, a folder, an existing file
-    /// without `--force`, the same output named twice, and a missing parent folder.
-    pub fn output(&mut self, out: &Path) -> Result<()> {
-        if out.as_os_str().is_empty() {
-            bail!("an output path is empty");
-        }
-        if is_stdout(out) {
-            if self.outputs.iter().any(|o| is_stdout(o)) {
-                bail!("`-` (standard output) named as two outputs of one command");
-            }
-            self.outputs.push(out.to_path_buf());
-            return Ok(());
-        }
-        self.refuse_input(out)?;
-        if out.is_dir() {
-            bail!(
-                "{}: is a folder; give a file name for this output",
-                out.display()
-            );
-        }
-        if self.outputs.iter().any(|o| o == out) {
-            bail!("{}: named as two outputs of one command", out.display());
-        }
-        if !self.force && out.symlink_metadata().is_ok() {
-            bail!(
-                "{}: exists already; choose another output, remove it, or pass --force to replace it",
-                out.display()
-            );
-        }
-        let parent = parent_of(out);
-        if !parent.is_dir() {
-            bail!(
-                "{}: the folder {} does not exist",
-                out.display(),
-                parent.display()
-            );
-        }
-        self.outputs.push(out.to_path_buf());
-        Ok(())
-    }
-
-    /// Checks an output folder (`--plots`): it may exist (its files are checked one by one
-    /// as they are written) and must not be an input.
-    pub fn output_dir(&self, dir: &Path) -> Result<()> {
-        self.refuse_input(dir)?;
-        if dir.exists() && !dir.is_dir() {
-            bail!(
-                "{}: exists and is not a folder; --plots takes a folder",
-                dir.display()
-            );
-        }
-        Ok(())
-    }
-
-    /// Refuses a path that is (after resolving links) one of the inputs.
-    fn refuse_input(&self, out: &Path) -> Result<()> {
-        if let Ok(h) = same_file::Handle::from_path(out)
-            && let Some((p, _)) = self.inputs.iter().find(|(_, i)| *i == h)
-        {
-            bail!(
-                "{}: this output is the input {}; refusing to overwrite what the command reads (choose another output)",
-                out.display(),
-                p.display()
-            );
-        }
-        Ok(())
-    }
-
-    /// Writes `out` through `write`, which receives a path inside a fresh hidden folder
-    /// beside `out`; renamed into place only when `write` succeeds. `out` must have been
-    /// checked by [`Guard::output`] (checked again here).
-    pub fn write(&mut self, out: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-        if !self.outputs.iter().any(|o| o == out) {
-            self.output(out)?;
-        }
-        if is_stdout(out) {
-            // Made complete in a private folder first, then copied out: an error leaves
-            // nothing half-written on the pipe either.
-            let stage = tempfile::Builder::new()
-                .prefix(".imu-calib-")
-                .tempdir()
-                .context("cannot make a temporary folder")?;
-            let tmp = stage.path().join("stdout");
-            write(&tmp)?;
-            let bytes = std::fs::read(&tmp).context("reading the staged output")?;
-            return print_bytes(&bytes);
-        }
-        let name = out
-            .file_name()
-            .with_context(|| format!("{}: not a file name", out.display()))?;
-        let parent = parent_of(out);
-        let stage = tempfile::Builder::new()
-            .prefix(".imu-calib-")
-            .tempdir_in(&parent)
-            .with_context(|| format!("cannot write into {}", parent.display()))?;
-        register(stage.path(), true);
-        let tmp = stage.path().join(name);
-        let result = write(&tmp).and_then(|()| self.commit(&tmp, out));
-        register(stage.path(), false);
-        drop(stage);
-        result
-    }
-
-    /// Writes a file's whole contents atomically.
-    pub fn write_bytes(&mut self, out: &Path, bytes: &[u8]) -> Result<()> {
-        self.write(out, |tmp| {
-            std::fs::write(tmp, bytes).with_context(|| format!("writing {}", out.display()))
-        })
-    }
-
-    /// Whether one of the outputs is standard output (so that the command prints nothing
-    /// else there).
-    pub fn stdout_taken(&self) -> bool {
-        self.outputs.iter().any(|o| is_stdout(o))
-    }
-
-    fn commit(&self, tmp: &Path, out: &Path) -> Result<()> {
-        let f = std::fs::File::open(tmp).with_context(|| {
-            format!(
-                "{}: the writer produced no file (internal error)",
-                out.display()
-            )
-        })?;
-        f.sync_all()
-            .with_context(|| format!("writing {}", out.display()))?;
-        drop(f);
-        self.refuse_input(out)?;
-        if self.force {
-            std::fs::rename(tmp, out).with_context(|| format!("writing {}", out.display()))?;
-        } else {
-            // A hard link fails if the target exists: no window in which another file
-            // created meanwhile could be replaced.
-            match std::fs::hard_link(tmp, out) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => bail!(
-                    "{}: appeared while the command ran; nothing written (pass --force to replace it)",
-                    out.display()
-                ),
-                Err(_) if out.symlink_metadata().is_err() => {
-                    // File systems without hard links (FAT on a memory card).
-                    std::fs::rename(tmp, out)
-                        .with_context(|| format!("writing {}", out.display()))?;
-                }
-                Err(e) => {
-                    return Err(e).with_context(|| format!("writing {}", out.display()));
-                }
-            }
-        }
-        if let Ok(d) = std::fs::File::open(parent_of(out)) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    }
+/// Stages a file's whole contents.
+pub fn write_bytes(guard: &mut Guard, out: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = guard.stage(out)?;
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", out.display()))
 }
 
-fn parent_of(p: &Path) -> PathBuf {
-    match p.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-fn register(dir: &Path, add: bool) {
-    if let Ok(mut v) = STAGING.lock() {
-        if add {
-            v.push(dir.to_path_buf());
-        } else {
-            v.retain(|d| d != dir);
+/// Commits a command's outputs (standard output's last, through [`print_bytes`]).
+pub fn commit(guard: Guard) -> Result<()> {
+    let mut failed = None;
+    guard.commit(|bytes| {
+        if let Err(e) = print_bytes(bytes) {
+            failed = Some(e);
         }
-    }
+        Ok(())
+    })?;
+    failed.map_or(Ok(()), Err)
 }
 
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
-
-/// Whether a path names standard input or output (`-`).
-pub fn is_stdout(p: &Path) -> bool {
-    p.as_os_str() == "-"
-}
 
 /// Reads a whole input file, or standard input for `-`.
 pub fn read_input(path: &Path) -> Result<Vec<u8>> {
@@ -361,50 +143,4 @@ macro_rules! outln {
 #[macro_export]
 macro_rules! errln {
     ($($t:tt)*) => { $crate::output::warn(format_args!("{}\n", format_args!($($t)*))) };
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn an_input_is_refused_as_output_even_through_a_link() {
-        let d = tempfile::tempdir().unwrap();
-        let log = d.path().join("log.sqlite");
-        std::fs::write(&log, b"data").unwrap();
-        let link = d.path().join("link.sqlite");
-        std::os::unix::fs::symlink(&log, &link).unwrap();
-        let mut g = Guard::new(true);
-        g.input(&log);
-        let e = g.output(&link).unwrap_err().to_string();
-        assert!(e.contains("is the input"), "{e}");
-        let wal = d.path().join("log.sqlite-wal");
-        std::fs::write(&wal, b"wal").unwrap();
-        let mut g = Guard::new(true);
-        g.input(&log);
-        assert!(g.output(&wal).is_err());
-        assert_eq!(std::fs::read(&log).unwrap(), b"data");
-    }
-
-    #[test]
-    fn existing_outputs_need_force_and_failures_leave_nothing() {
-        let d = tempfile::tempdir().unwrap();
-        let out = d.path().join("out.json");
-        let mut g = Guard::new(false);
-        let e = g.write(&out, |tmp| {
-            std::fs::write(tmp, b"half")?;
-            bail!("the writer failed")
-        });
-        assert!(e.is_err());
-        assert!(!out.exists());
-        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0);
-        g.write_bytes(&out, b"one").unwrap();
-        assert_eq!(std::fs::read(&out).unwrap(), b"one");
-        let mut g = Guard::new(false);
-        assert!(g.output(&out).unwrap_err().to_string().contains("--force"));
-        let mut g = Guard::new(true);
-        g.write_bytes(&out, b"two").unwrap();
-        assert_eq!(std::fs::read(&out).unwrap(), b"two");
-        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
-    }
 }

@@ -1,5 +1,6 @@
 //! The `--plots DIR` figures of `calibrate`, drawn by imu-plot, written through the
-//! output guard (every file checked before the first is written, each renamed into place).
+//! output guard (every file checked before the first is staged; all committed with the
+//! command's other outputs).
 
 use std::path::Path;
 
@@ -10,7 +11,6 @@ use imu_calibrate::{Calibrated, Fit};
 /// Writes every figure into `dir`.
 pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated) -> Result<()> {
     let poses = &run.poses;
-    std::fs::create_dir_all(dir)?;
     let mut files = Vec::new();
     let runs: Vec<(&Fit, &CalibrationResult)> = run
         .report
@@ -29,7 +29,7 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
     }
     // Every file is checked before the first is written.
     for f in &files {
-        guard.output(f)?;
+        guard.check(f)?;
     }
     for (o, r) in &runs {
         let tag = format!("{}_{}", o.method, o.input);
@@ -38,7 +38,7 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
         } else {
             (r.check_residuals.clone(), "check samples")
         };
-        guard.write(&dir.join(format!("residuals_{tag}.svg")), |p| {
+        crate::output::write(guard, &dir.join(format!("residuals_{tag}.svg")), |p| {
             Ok(imu_calibrate::plot::histogram(
                 p,
                 &format!(
@@ -55,7 +55,7 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
                 &res,
             )?)
         })?;
-        guard.write(&dir.join(format!("correlation_{tag}.svg")), |p| {
+        crate::output::write(guard, &dir.join(format!("correlation_{tag}.svg")), |p| {
             Ok(imu_calibrate::plot::heatmap(
                 p,
                 &format!("{}/{}: parameter correlation", o.method, o.input),
@@ -68,7 +68,7 @@ pub fn write_all(guard: &mut crate::output::Guard, dir: &Path, run: &Calibrated)
             .iter()
             .map(|(o, r)| (format!("{}/{}", o.method, o.input), *r))
             .collect();
-        guard.write(&dir.join("parameters.svg"), |p| {
+        crate::output::write(guard, &dir.join("parameters.svg"), |p| {
             Ok(imu_calibrate::plot::parameters(
                 p,
                 run.report.units.symbol(),

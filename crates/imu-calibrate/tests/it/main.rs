@@ -5,4 +5,5 @@ mod diagnostics;
 mod formats;
 mod g_sensitivity;
 mod inputs;
+mod output;
 mod plan;

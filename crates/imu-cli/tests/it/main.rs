@@ -8,6 +8,7 @@ mod follow;
 mod g_sensitivity;
 mod hostile;
 mod json_schema;
+mod outputs;
 mod poses;
 mod still_units;
 mod turns;

@@ -1,0 +1,206 @@
+//! Outputs end to end: a special file is never replaced (not even with --force), an
+//! input's SQLite side-file name is never an output, and a command's outputs appear
+//! together, with no staging folder left.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_imu-calib"))
+        .args(args)
+        .arg("-q")
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn example_copy(dir: &Path) -> PathBuf {
+    let log = dir.join("log.sqlite");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/example.sqlite"),
+        &log,
+    )
+    .unwrap();
+    log
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The example's copy and its accelerometer's device file `a.json` in `dir`, as JSON.
+fn accel_device_file(dir: &Path) -> serde_json::Value {
+    example_copy(dir);
+    let o = run(
+        dir,
+        &[
+            "calibrate",
+            "log.sqlite",
+            "--sensor",
+            "accel",
+            "--out",
+            "a.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&std::fs::read_to_string(dir.join("a.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn special_files_and_side_file_names_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    accel_device_file(dir);
+    std::os::unix::fs::symlink("/dev/null", dir.join("null")).unwrap();
+    let o = run(
+        dir,
+        &["apply", "a.json", "log.sqlite", "--out", "null", "--force"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("character device"), "{}", stderr(&o));
+    assert!(
+        std::fs::symlink_metadata(dir.join("null"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    // The journal's name of the log, which does not exist: SQLite would take it for the
+    // log's own journal.
+    for side in ["log.sqlite-journal", "log.sqlite-wal"] {
+        let o = run(
+            dir,
+            &["allan", "log.sqlite", "--sensor", "gyro", "--kalibr", side],
+        );
+        assert_eq!(o.status.code(), Some(1), "{side}: {}", stderr(&o));
+        assert!(stderr(&o).contains("SQLite"), "{side}: {}", stderr(&o));
+        assert!(!dir.join(side).exists());
+    }
+    let o = run(dir, &["inspect", "log.sqlite"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_commands_outputs_appear_together_and_no_staging_is_left() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    example_copy(dir);
+    let args = [
+        "calibrate",
+        "log.sqlite",
+        "--sensor",
+        "accel",
+        "--method",
+        "all",
+        "--input",
+        "md",
+        "--plots",
+        "figs",
+        "--out",
+        "dev.json",
+    ];
+    let o = run(dir, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(names(dir), ["dev.json", "figs", "log.sqlite"]);
+    let figs = names(&dir.join("figs"));
+    assert!(figs.iter().all(|f| f.ends_with(".svg")), "{figs:?}");
+    assert!(figs.len() >= 3, "{figs:?}");
+    // Again without --force: refused before any work, nothing replaced or added.
+    let before = std::fs::read(dir.join("dev.json")).unwrap();
+    let o = run(dir, &args);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(dir.join("dev.json")).unwrap(), before);
+    assert_eq!(names(&dir.join("figs")), figs);
+    assert_eq!(names(dir), ["dev.json", "figs", "log.sqlite"]);
+}
+
+/// A device file no sensor could have (the issue's `bx = 1.7e308, sx = 0.5`, which put
+/// -inf into every row, and `bx = 1e300`) is refused by `apply`, and nothing is written.
+#[test]
+fn apply_refuses_a_calibration_outside_physical_bounds() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let good = accel_device_file(dir);
+    for (i, (bx, sx)) in [(1.7e308, 0.5), (1e300, 0.98), (5e2, 0.98), (0.07, 1e-9)]
+        .into_iter()
+        .enumerate()
+    {
+        let mut bad = good.clone();
+        bad["accelerometer"]["parameters"]["bx"] = bx.into();
+        bad["accelerometer"]["parameters"]["sx"] = sx.into();
+        let file = format!("bad{i}.json");
+        std::fs::write(dir.join(&file), bad.to_string()).unwrap();
+        for out in ["o.csv", "o.sqlite"] {
+            let o = run(dir, &["apply", &file, "log.sqlite", "--out", out]);
+            assert_eq!(o.status.code(), Some(1), "{bx} {sx} {out}: {}", stderr(&o));
+            assert!(
+                stderr(&o).contains("no sensor has such a calibration"),
+                "{bx} {sx}: {}",
+                stderr(&o)
+            );
+            assert!(!dir.join(out).exists());
+        }
+    }
+    // The calibration as it was still applies.
+    let o = run(dir, &["apply", "a.json", "log.sqlite", "--out", "o.csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A device file is checked on every read, with `apply`'s rules: `export` and `--add-to`
+/// refuse a singular or absurd calibration, and an accelerometer whose readings were in
+/// deg/s, rather than write a file another tool takes for a calibration.
+#[test]
+fn every_read_of_a_device_file_checks_it() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let good = accel_device_file(dir);
+    let mut cases = Vec::new();
+    for sx in [0.0, 1e-300, 1e300] {
+        let mut bad = good.clone();
+        bad["accelerometer"]["parameters"]["sx"] = sx.into();
+        cases.push((
+            format!("sx = {sx}"),
+            bad,
+            "no sensor has such a calibration",
+        ));
+    }
+    let mut deg = good.clone();
+    deg["accelerometer"]["units_in"] = "deg/s".into();
+    cases.push(("units_in deg/s".into(), deg, "deg/s"));
+    for (i, (what, bad, needle)) in cases.into_iter().enumerate() {
+        let file = format!("bad{i}.json");
+        std::fs::write(dir.join(&file), bad.to_string()).unwrap();
+        for args in [
+            vec!["export", &file, "--to", "imucal", "--out", "x.json"],
+            vec!["export", &file, "--to", "openvins", "--out", "x.yaml"],
+            vec![
+                "calibrate",
+                "log.sqlite",
+                "--sensor",
+                "gyro",
+                "--add-to",
+                &file,
+                "--out",
+                "x.json",
+            ],
+        ] {
+            let o = run(dir, &args);
+            assert_eq!(o.status.code(), Some(1), "{what} {args:?}: {}", stderr(&o));
+            assert!(
+                stderr(&o).contains(needle),
+                "{what} {args:?}: {}",
+                stderr(&o)
+            );
+            assert!(!dir.join("x.json").exists() && !dir.join("x.yaml").exists());
+        }
+    }
+}
