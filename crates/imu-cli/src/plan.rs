@@ -61,7 +61,7 @@ pub struct PlanArgs {
     /// `bias=0.002,scale=0.0005,misalignment=0.0005`, in the readings' units (for raw counts:
     /// counts for the bias, counts per m/s^2 for scale and misalignment); the next
     /// pose is then the one that lowers the worst std/target most.
-    #[arg(long)]
+    #[arg(long, value_parser = target_std_arg)]
     pub target_std: Option<String>,
     /// Leave out the attitudes that balance on a corner (they need a jig).
     #[arg(long)]
@@ -86,26 +86,45 @@ pub struct PlanArgs {
     pub detect: crate::input::DetectArgs,
 }
 
-fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
-    let (mut bias, mut scale, mut mis) = (None, None, None);
+/// `--target-std`: `group=value` pairs, each group (bias, scale, misalignment) at most
+/// once, each value positive and finite; checked at parse time.
+fn target_groups(spec: &str) -> std::result::Result<[Option<f64>; 3], String> {
+    let mut groups = [None; 3];
     for part in spec.split(',') {
         let (k, v) = part
             .split_once('=')
-            .with_context(|| format!("--target-std: `{part}` is not group=value"))?;
+            .ok_or_else(|| format!("`{part}` is not group=value"))?;
         let v: f64 = v
             .trim()
             .parse()
-            .with_context(|| format!("--target-std: `{v}` is not a number"))?;
+            .map_err(|_| format!("`{}` is not a number", v.trim()))?;
         if !(v > 0.0 && v.is_finite()) {
-            bail!("--target-std: {k} must be positive, got {v}");
+            return Err(format!("{} must be positive and finite, got {v}", k.trim()));
         }
-        match k.trim() {
-            "bias" => bias = Some(v),
-            "scale" => scale = Some(v),
-            "misalignment" => mis = Some(v),
-            other => bail!("--target-std: unknown group `{other}`; use bias, scale, misalignment"),
+        let slot = match k.trim() {
+            "bias" => &mut groups[0],
+            "scale" => &mut groups[1],
+            "misalignment" => &mut groups[2],
+            other => {
+                return Err(format!(
+                    "unknown group `{other}`; use bias, scale, misalignment"
+                ));
+            }
+        };
+        if slot.replace(v).is_some() {
+            return Err(format!("`{}` given twice; give each group once", k.trim()));
         }
     }
+    Ok(groups)
+}
+
+fn target_std_arg(s: &str) -> std::result::Result<String, String> {
+    target_groups(s).map(|_| s.to_string())
+}
+
+fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
+    let [bias, scale, mis] =
+        target_groups(spec).map_err(|e| anyhow::anyhow!("--target-std: {e}"))?;
     Ok(model
         .param_names()
         .iter()

@@ -797,6 +797,17 @@ fn out_of_range_flags_are_refused_at_parse_time() {
             cases.push(vec!["plan".into(), format!("{flag}={v}")]);
         }
     }
+    // Targets: not numbers, not positive, unknown or repeated groups.
+    for t in [
+        "bias=nan",
+        "bias=0",
+        "bias=-1",
+        "tilt=0.1",
+        "bias=0.1,bias=0.2",
+        "bias",
+    ] {
+        cases.push(vec!["plan".into(), format!("--target-std={t}")]);
+    }
     // Counts beyond what a plan can use (they grew without bound before).
     for c in ["--count=1001", "--count=1000000000", "--samples=1000000000"] {
         cases.push(vec!["plan".into(), c.into()]);
@@ -808,7 +819,10 @@ fn out_of_range_flags_are_refused_at_parse_time() {
         assert_eq!(o.status.code(), Some(2), "{a:?}: {}", stderr(&o));
         let err = stderr(&o);
         assert!(
-            err.contains("out of range") || err.contains("not a") || err.contains("finite"),
+            err.contains("out of range")
+                || err.contains("not a")
+                || err.contains("finite")
+                || err.contains("group"),
             "{a:?}: {err}"
         );
     }
