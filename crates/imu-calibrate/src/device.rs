@@ -314,6 +314,8 @@ impl DeviceCalibration {
 
     /// Reads any version of the file (and refuses other JSON with what it is).
     pub fn from_json(text: &str) -> Result<Self, CalibrateError> {
+        // A byte-order mark (as some Windows editors save) is not part of the JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let v: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| CalibrateError::Format(format!("not JSON ({e})")))?;
         let report_given = |detail: &str| CalibrateError::NeedsSetting {
@@ -341,10 +343,14 @@ impl DeviceCalibration {
             }
             None => return Self::from_v1(v),
         }
-        let version = obj
-            .get("format_version")
-            .and_then(|n| n.as_u64())
-            .ok_or_else(|| CalibrateError::Format("no `format_version`".into()))?;
+        let version = match obj.get("format_version") {
+            None => return Err(CalibrateError::Format("no `format_version`".into())),
+            Some(n) => n.as_u64().filter(|v| *v >= 1).ok_or_else(|| {
+                CalibrateError::Format(format!(
+                    "`format_version` is {n}: a version is a whole number from 1"
+                ))
+            })?,
+        };
         if version > u64::from(DEVICE_FORMAT_VERSION) {
             return Err(CalibrateError::Format(format!(
                 "format version {version}, written by a newer imu-calib than this one (reads up to {DEVICE_FORMAT_VERSION}): upgrade imu-calib"
@@ -364,6 +370,7 @@ impl DeviceCalibration {
     /// Reads a calibration in any format the project reads: a device file of any version
     /// ([`DeviceCalibration::from_json`]) or imucal's Ferraris JSON (by its `cal_type`).
     pub fn from_any_json(text: &str) -> Result<Self, CalibrateError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let is_imucal = serde_json::from_str::<serde_json::Value>(text)
             .ok()
             .is_some_and(|v| v.get("cal_type").is_some());

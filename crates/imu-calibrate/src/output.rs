@@ -46,6 +46,9 @@ pub enum OutputError {
     /// Standard output named as two outputs.
     #[error("`-` (standard output) named as two outputs of one command")]
     StdoutTwice,
+    /// Standard output named for a folder of outputs.
+    #[error("`-` (standard output) cannot take a folder of files: give a folder")]
+    StdoutFolder,
     /// The same file named as two outputs.
     #[error("{0}: named as two outputs of one command")]
     NamedTwice(PathBuf),
@@ -296,6 +299,9 @@ impl OutputSet {
     /// exist, must be a folder, and must not be an input. One that does not exist is made
     /// at the commit (its parent must exist), so a command that fails leaves none.
     pub fn check_folder(&mut self, dir: &Path) -> Result<(), OutputError> {
+        if is_stdout(dir) {
+            return Err(OutputError::StdoutFolder);
+        }
         // Before anything opens it: opening a FIFO waits for a writer.
         if special_kind(dir).is_some() {
             return Err(OutputError::NotAFolder(dir.to_path_buf()));

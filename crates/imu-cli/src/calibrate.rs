@@ -1,11 +1,10 @@
 //! `imu-calib calibrate`: every requested method on every requested input, one table.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use imu_calibrate::InputKind;
-use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
 use imu_calibrate::{
     Calibrated, Calibrator, DenoiseSettings, Gravity, GyroBiasSource, NoiseSource, RobustWeights,
@@ -361,13 +360,6 @@ impl CalibrateArgs {
     }
 }
 
-/// Reads a device calibration file (any version).
-pub fn read_device_file(path: &Path) -> Result<DeviceCalibration> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    DeviceCalibration::from_json(&text).with_context(|| format!("{}", path.display()))
-}
-
 /// The noise of `--noise-from`: a Kalibr `imu.yaml`, or a still recording read as the log
 /// is (its format and units; its own segments).
 fn noise_source(args: &CalibrateArgs, sensor: SensorKind) -> Result<Option<NoiseSource>> {
@@ -390,12 +382,21 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
     if let Some(o) = &args.out {
         guard.check(o)?;
     }
+    if args.json && guard.stdout_taken() {
+        bail!(
+            "--out - and --json both print to standard output: write the calibration to a file, or drop --json"
+        );
+    }
     if let Some(d) = &args.plots {
         guard.check_folder(d)?;
     }
     let settings = args.settings()?;
     let sensor = settings.sensor;
-    let earlier = args.add_to.as_deref().map(read_device_file).transpose()?;
+    let earlier = args
+        .add_to
+        .as_deref()
+        .map(crate::apply::read_calibration)
+        .transpose()?;
     let rec = args.read.recording(&args.log, quiet)?;
     if rec.log.stream_for(sensor).is_none() {
         bail!("{}: the log has no {sensor} stream", args.log.display());
@@ -429,7 +430,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
     let noise = noise_source(args, sensor)?;
     let accel_calibration = match &args.accel_calib {
         Some(p) => {
-            let c = read_device_file(p)?
+            let c = crate::apply::read_calibration(p)?
                 .sensor_calibration(SensorKind::Accelerometer)
                 .with_context(|| {
                     format!(

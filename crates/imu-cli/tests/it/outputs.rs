@@ -204,3 +204,71 @@ fn every_read_of_a_device_file_checks_it() {
         }
     }
 }
+
+/// `-` where it cannot serve, and calibration files as other tools save them: `--plots -`
+/// and `--out - --json` are refused (the JSON report was dropped without a word); a device
+/// file with a byte-order mark is read; a version that is not a whole number is named; an
+/// imucal file is taken by `--add-to` as by `apply`.
+#[test]
+fn standard_output_and_calibration_files_as_other_tools_save_them() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let good = accel_device_file(dir);
+    let cal = ["calibrate", "log.sqlite", "--sensor", "accel"];
+    for (extra, needle) in [
+        (&["--plots", "-"][..], "cannot take a folder"),
+        (
+            &["--out", "-", "--json"][..],
+            "both print to standard output",
+        ),
+    ] {
+        let o = run(dir, &[&cal[..], extra].concat());
+        assert_eq!(o.status.code(), Some(1), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{extra:?}: {}", stderr(&o));
+    }
+    assert!(!dir.join("-").exists());
+    std::fs::write(dir.join("bom.json"), format!("\u{feff}{good}")).unwrap();
+    let o = run(
+        dir,
+        &["export", "bom.json", "--to", "imucal", "--out", "i.json"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut v2 = good.clone();
+    v2["format_version"] = "2".into();
+    std::fs::write(dir.join("v2.json"), v2.to_string()).unwrap();
+    let o = run(
+        dir,
+        &["export", "v2.json", "--to", "imucal", "--out", "j.json"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("`format_version` is \"2\""),
+        "{}",
+        stderr(&o)
+    );
+    // imucal's file of the accelerometer (written just now), as --add-to.
+    let o = run(
+        dir,
+        &[
+            "calibrate",
+            "log.sqlite",
+            "--sensor",
+            "gyro",
+            "--add-to",
+            "i.json",
+            "--out",
+            "both.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let both: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("both.json")).unwrap()).unwrap();
+    let (a, b) = (
+        &good["accelerometer"]["parameters"]["sx"],
+        &both["accelerometer"]["parameters"]["sx"],
+    );
+    assert!(
+        (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-9,
+        "{a} vs {b}"
+    );
+}
