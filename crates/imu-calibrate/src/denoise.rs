@@ -38,7 +38,8 @@ pub struct DenoisedTable {
 }
 
 /// Denoises every column of a text table of numbers (commas, semicolons, tabs or spaces;
-/// a header line kept), named `name` in messages.
+/// a header line kept; lines starting with `#` are comments, kept at the top), named
+/// `name` in messages.
 pub fn denoise_table(
     name: &str,
     text: &str,
@@ -54,6 +55,10 @@ pub fn denoise_table(
         outcols.push(y);
     }
     let mut s = String::new();
+    for c in &table.comments {
+        s.push_str(c);
+        s.push('\n');
+    }
     if let Some(h) = table.header {
         s.push_str(&h);
         s.push('\n');
@@ -111,6 +116,7 @@ pub fn denoise_log(
 }
 
 struct Table {
+    comments: Vec<String>,
     header: Option<String>,
     separator: Separator,
     columns: Vec<Vec<f64>>,
@@ -162,10 +168,15 @@ fn read_table(name: &str, text: &str) -> Result<Table, CalibrateError> {
         .replace("\r\n", "\n")
         .replace('\r', "\n");
     let mut header: Option<String> = None;
+    let mut comments = Vec::new();
     let mut sep: Option<Separator> = None;
     let mut cols: Vec<Vec<f64>> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
+            continue;
+        }
+        if line.trim_start().starts_with('#') {
+            comments.push(line.to_string());
             continue;
         }
         let s = *sep.get_or_insert_with(|| Separator::of(line));
@@ -238,6 +249,7 @@ fn read_table(name: &str, text: &str) -> Result<Table, CalibrateError> {
         );
     }
     Ok(Table {
+        comments,
         header,
         separator: sep.unwrap_or(Separator::Comma),
         columns: cols,

@@ -1114,6 +1114,18 @@ fn denoise_text_reads_every_separator() {
         outputs.push(back.replace(sep, ","));
     }
     assert!(outputs.windows(2).all(|w| w[0] == w[1]));
+    // A `#` comment line first (as imu_tk's interval files, fixtures/imu_tk_xsens, carry one)
+    // is kept and neither the header nor the separator: the same numbers as without it.
+    let text = format!("# two columns, made up\n{}\n", rows.join("\n"));
+    std::fs::write(s.path("commented.txt"), text).unwrap();
+    std::fs::write(s.path("plain.txt"), format!("{}\n", rows.join("\n"))).unwrap();
+    for name in ["commented.txt", "plain.txt"] {
+        let o = s.run(&["denoise", "--text", name, "--out", &format!("out-{name}")]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+    }
+    let commented = std::fs::read_to_string(s.path("out-commented.txt")).unwrap();
+    let plain = std::fs::read_to_string(s.path("out-plain.txt")).unwrap();
+    assert_eq!(commented, format!("# two columns, made up\n{plain}"));
     std::fs::write(s.path("decimal-comma.csv"), "a;b\n0,5;1,5\n0,6;1,6\n").unwrap();
     check_fails(
         &s,
