@@ -331,3 +331,27 @@ fn a_label_column_that_cannot_be_used_is_refused() {
         assert!(err.contains(needle), "{column}: {err}");
     }
 }
+
+/// Faces given under the wrong labels (x_p and x_a swapped) make SPS fit a negative scale:
+/// no sensor has one, so no calibration file is written.
+#[test]
+fn a_negative_scale_from_swapped_labels_is_never_written() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let faces = "y_p,14,17\ny_a,20.5,23.5\nz_p,27,30\nz_a,33.5,36.5\n";
+    std::fs::write(
+        dir.join("swapped.csv"),
+        format!("label,start_s,end_s\nx_a,0.5,4\nx_p,7.5,10.5\n{faces}"),
+    )
+    .unwrap();
+    let o = run(dir, &["--poses", "swapped.csv", "--out", "dev.json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no sensor has such a calibration"), "{err}");
+    assert!(!dir.join("dev.json").exists());
+}
