@@ -123,7 +123,9 @@ impl CalibrateError {
                 | IoError::NotFromText(_)
                 | IoError::UnknownFormat(_)
                 | IoError::DuplicateStream { .. } => ErrorCode::InvalidInput,
-                IoError::OutputExists(_) | IoError::Write { .. } => ErrorCode::Output,
+                IoError::OutputExists(_) | IoError::Write { .. } | IoError::DiskFull(_) => {
+                    ErrorCode::Output
+                }
                 _ => ErrorCode::BadLog,
             },
             Self::Lsq(e) => match e {

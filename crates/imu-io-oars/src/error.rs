@@ -172,6 +172,16 @@ pub enum IoError {
         "{0}: an SQLite log, and this build reads none (it was built without the `sqlite` feature of imu-io-oars): enable the feature, or export the log as text"
     )]
     SqliteDisabled(PathBuf),
+    /// An SQLite log with a hot journal: a writer stopped mid-transaction, and the journal
+    /// must be rolled back before the log reads consistently, which a read-only reader
+    /// cannot do.
+    #[error(
+        "{0}: a program stopped while writing this log and left its journal (the `-journal` file beside it), which must be rolled back before the log can be read; this reader opens logs read-only and never does that itself: open the log once with the logger, or with `sqlite3 LOG 'PRAGMA quick_check'` (which rolls the journal back), then try again"
+    )]
+    HotJournal(PathBuf),
+    /// The disk is full.
+    #[error("{0}: no space left on the device")]
+    DiskFull(PathBuf),
     /// Any other SQLite error.
     #[cfg(feature = "sqlite")]
     #[error("{path}: SQLite: {source}")]
@@ -231,8 +241,13 @@ impl IoError {
         use rusqlite::ErrorCode;
         let p = path.to_path_buf();
         match &e {
+            // SQLITE_READONLY_ROLLBACK: a hot journal, and a read-only connection.
+            rusqlite::Error::SqliteFailure(f, _) if f.extended_code.get() == 776 => {
+                IoError::HotJournal(p)
+            }
             rusqlite::Error::SqliteFailure(f, msg) => match f.code {
                 ErrorCode::NotADatabase => IoError::NotSqlite(p),
+                ErrorCode::DiskFull => IoError::DiskFull(p),
                 ErrorCode::DatabaseCorrupt => IoError::Corrupt {
                     path: p,
                     detail: msg

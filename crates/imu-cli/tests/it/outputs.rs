@@ -1,6 +1,8 @@
-//! Outputs end to end: a special file is never replaced (not even with --force), an
-//! input's SQLite side-file name is never an output, and a command's outputs appear
-//! together, with no staging folder left.
+//! Files end to end: a special file is never replaced (not even with --force), an input's
+//! SQLite side-file name is never an output, a command's outputs appear together with no
+//! staging folder left; a calibration no sensor could have is never read, applied or
+//! written; calibration files as other tools save them are read; a log a writer left
+//! mid-transaction is named as such.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -271,4 +273,40 @@ fn standard_output_and_calibration_files_as_other_tools_save_them() {
         (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-9,
         "{a} vs {b}"
     );
+}
+
+/// A log whose writer stopped mid-transaction (a hot journal beside it, made here by
+/// Python's sqlite3 exiting inside a transaction) is named as such with what to do, not
+/// "attempt to write a readonly database: Error code 776"; the log and its journal stay.
+#[test]
+fn a_hot_journal_is_named_with_what_to_do() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    example_copy(dir);
+    let script = "import sqlite3, os\n\
+        c = sqlite3.connect('log.sqlite', isolation_level=None)\n\
+        c.execute('pragma journal_mode=delete'); c.execute('create table junk(a)')\n\
+        c.execute('pragma cache_size=1'); c.execute('begin')\n\
+        for _ in range(3000): c.execute('insert into junk values (randomblob(1000))')\n\
+        os._exit(0)\n";
+    let st = Command::new("python3")
+        .args(["-c", script])
+        .current_dir(dir)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let journal = std::fs::read(dir.join("log.sqlite-journal")).unwrap();
+    let log = std::fs::read(dir.join("log.sqlite")).unwrap();
+    let o = run(dir, &["inspect", "log.sqlite"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("left its journal") && stderr(&o).contains("PRAGMA quick_check"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(dir.join("log.sqlite-journal")).unwrap(),
+        journal
+    );
+    assert_eq!(std::fs::read(dir.join("log.sqlite")).unwrap(), log);
 }
