@@ -30,14 +30,23 @@ fn parse_i64(path: &Path, line: usize, column: &str, text: &str) -> Result<i64, 
     })
 }
 
-/// A Sensor Logger export: the folder, or the zip file the app shares, read whole.
+/// A Sensor Logger export: the folder, or the zip file the app shares (its entries read
+/// only when used, each within [`MAX_ZIP_RATIO`] and [`MAX_ZIP_ENTRY_BYTES`]).
 enum Export {
     Folder(std::path::PathBuf),
     Zip {
         path: std::path::PathBuf,
-        files: HashMap<String, String>,
+        /// Each file's name (without the folders inside the zip) and its entry's index.
+        entries: HashMap<String, usize>,
     },
 }
+
+/// The largest ratio of an entry's size to its compressed size read from a zip: CSV
+/// compresses some tenfold, a zip bomb a thousandfold.
+pub const MAX_ZIP_RATIO: u64 = 200;
+
+/// The largest entry read from a zip, bytes (the text of a day of 500 Hz samples).
+pub const MAX_ZIP_ENTRY_BYTES: u64 = 4 << 30;
 
 impl Export {
     fn open(path: &Path) -> Result<Self, IoError> {
@@ -53,13 +62,11 @@ impl Export {
                 path.display()
             )));
         }
-        let f = std::fs::File::open(path).map_err(|e| crate::error::unreadable(path, e))?;
-        let mut z = zip::ZipArchive::new(f).map_err(|e| {
-            IoError::Unusable(format!("{}: not a readable zip file ({e})", path.display()))
-        })?;
-        let mut files = HashMap::new();
+        let mut z = Self::archive(path)?;
+        let mut entries: HashMap<String, usize> = HashMap::new();
+        let mut full_names: HashMap<String, String> = HashMap::new();
         for i in 0..z.len() {
-            let mut entry = z.by_index(i).map_err(|e| {
+            let entry = z.by_index_raw(i).map_err(|e| {
                 IoError::Unusable(format!("{}: entry {i} unreadable ({e})", path.display()))
             })?;
             if entry.is_dir() {
@@ -73,18 +80,60 @@ impl Export {
                 })?
                 .to_string();
             let name = full.rsplit('/').next().unwrap_or_default().to_string();
-            let mut text = String::new();
-            if std::io::Read::read_to_string(&mut entry, &mut text).is_err() {
-                // Not UTF-8 text (a picture, say): listed as unread, not read.
-                files.insert(name, String::new());
-                continue;
+            if let Some(other) = full_names.insert(name.clone(), full.clone()) {
+                return Err(IoError::Unusable(format!(
+                    "{}: two entries are named {name} ({other} and {full}), and only one can be read: unzip it and keep the one you mean",
+                    path.display()
+                )));
             }
-            files.insert(name, text);
+            entries.insert(name, i);
         }
         Ok(Self::Zip {
             path: path.to_path_buf(),
-            files,
+            entries,
         })
+    }
+
+    fn archive(path: &Path) -> Result<zip::ZipArchive<std::fs::File>, IoError> {
+        let f = std::fs::File::open(path).map_err(|e| crate::error::unreadable(path, e))?;
+        zip::ZipArchive::new(f).map_err(|e| {
+            IoError::Unusable(format!("{}: not a readable zip file ({e})", path.display()))
+        })
+    }
+
+    /// One entry's text, read within the limits: UTF-8, at most [`MAX_ZIP_ENTRY_BYTES`],
+    /// and at most [`MAX_ZIP_RATIO`] times its compressed size.
+    fn read_entry(path: &Path, name: &str, index: usize) -> Result<String, IoError> {
+        use std::io::Read;
+        let mut z = Self::archive(path)?;
+        let entry = z.by_index(index).map_err(|e| {
+            IoError::Unusable(format!("{}: {name}: unreadable ({e})", path.display()))
+        })?;
+        let limit = MAX_ZIP_ENTRY_BYTES.min(entry.compressed_size().max(1) * MAX_ZIP_RATIO);
+        let declared = entry.size();
+        let too_big = |size: String| {
+            IoError::Unusable(format!(
+                "{}: {name} expands to {size} from {} bytes (a ratio beyond {MAX_ZIP_RATIO}, or beyond {} GiB): not read, as a zip bomb would be; unzip it and read the folder if it is really so large",
+                path.display(),
+                entry.compressed_size(),
+                MAX_ZIP_ENTRY_BYTES >> 30
+            ))
+        };
+        if declared > limit {
+            return Err(too_big(format!("{declared} bytes")));
+        }
+        let mut bytes = Vec::with_capacity(declared as usize);
+        let mut bounded = entry.take(limit + 1);
+        bounded.read_to_end(&mut bytes).map_err(|e| {
+            IoError::Unusable(format!("{}: {name}: unreadable ({e})", path.display()))
+        })?;
+        if bytes.len() as u64 > limit {
+            return Err(IoError::Unusable(format!(
+                "{}: {name} expands beyond {limit} bytes (more than its header says): not read, as a zip bomb would be",
+                path.display()
+            )));
+        }
+        crate::files::text_of(&path.join(name), bytes)
     }
 
     /// The path of one of the export's files, for messages.
@@ -106,7 +155,10 @@ impl Export {
                     Ok(None)
                 }
             }
-            Self::Zip { files, .. } => Ok(files.get(name).cloned()),
+            Self::Zip { path, entries } => match entries.get(name) {
+                Some(i) => Self::read_entry(path, name, *i).map(Some),
+                None => Ok(None),
+            },
         }
     }
 
@@ -119,7 +171,7 @@ impl Export {
                         .collect()
                 })
                 .unwrap_or_default(),
-            Self::Zip { files, .. } => files.keys().cloned().collect(),
+            Self::Zip { entries, .. } => entries.keys().cloned().collect(),
         };
         v.sort();
         v

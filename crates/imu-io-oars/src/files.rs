@@ -42,6 +42,12 @@ pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
     if bytes.starts_with(SQLITE_MAGIC) {
         return Err(IoError::SqliteAsText(path.to_path_buf()));
     }
+    text_of(path, bytes)
+}
+
+/// A file's bytes as text: UTF-8 (a byte-order mark dropped), `\r\n` and lone `\r` line
+/// ends turned into `\n`; `path` names the file in the error.
+pub(crate) fn text_of(path: &Path, bytes: Vec<u8>) -> Result<String, IoError> {
     let mut text = String::from_utf8(bytes).map_err(|e| {
         let offset = e.utf8_error().valid_up_to();
         IoError::NotText {

@@ -67,7 +67,7 @@ pub use clean::{
     CleanOptions, StreamStats, detect_trouble, event_exclusions, find_gaps, merged_spans, sanitize,
     stream_stats,
 };
-pub use csvlike::CsvLines;
+pub use csvlike::{CsvLines, MAX_ZIP_ENTRY_BYTES, MAX_ZIP_RATIO};
 pub use error::IoError;
 pub use gravity::{LocalGravity, local_gravity};
 pub use labels::{LabelColumn, LabelRun, label_column};

@@ -217,3 +217,76 @@ fn sensor_logger_zip_reads_like_the_folder() {
     let e = read_log(&bad, Format::Auto, &ReadOptions::default()).unwrap_err();
     assert!(e.to_string().contains("not a readable zip file"), "{e}");
 }
+
+/// The fixture's Sensor Logger export zipped into `dir/name` (in a folder inside the zip),
+/// without its file `skip`, with the entries `extra` (name, bytes) added.
+fn zipped(
+    dir: &std::path::Path,
+    name: &str,
+    skip: Option<&str>,
+    extra: &[(&str, &[u8])],
+) -> std::path::PathBuf {
+    use std::io::Write;
+    let zpath = dir.join(name);
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&zpath).unwrap());
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .large_file(true);
+    for e in std::fs::read_dir(fixture("sensor_logger_android")).unwrap() {
+        let e = e.unwrap();
+        let file = e.file_name().to_string_lossy().into_owned();
+        if skip == Some(file.as_str()) {
+            continue;
+        }
+        z.start_file(format!("x/{file}"), opts).unwrap();
+        z.write_all(&std::fs::read(e.path()).unwrap()).unwrap();
+    }
+    for (entry, bytes) in extra {
+        z.start_file(*entry, opts).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap();
+    zpath
+}
+
+/// Zip bombs and doubtful zips: an entry the reader does not use is listed, not read; a
+/// used entry that expands a thousandfold is refused; two entries of one name, or a used one that is not
+/// text, are named rather than one picked or "no rows" said.
+#[test]
+fn zipped_exports_are_read_only_as_far_as_needed() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let zeros = vec![0u8; 1 << 20];
+    let z = zipped(d, "video.zip", None, &[("x/Video.bin", &zeros)]);
+    let log = read_log(&z, Format::Auto, &ReadOptions::default()).unwrap();
+    assert!(
+        log.meta["unread_files"].contains("Video.bin"),
+        "{:?}",
+        log.meta
+    );
+    let newlines = vec![b'\n'; 64 << 20];
+    let latin1 = b"time,seconds_elapsed,z,y,x\n1,0,0,0,\xe9\n".to_vec();
+    let g = Some("Gyroscope.csv");
+    for (z, needle) in [
+        (
+            zipped(d, "bomb.zip", g, &[("x/Gyroscope.csv", &newlines)]),
+            "zip bomb",
+        ),
+        (
+            zipped(
+                d,
+                "twice.zip",
+                None,
+                &[("y/Gyroscope.csv", b"time,x\n1,2\n")],
+            ),
+            "two entries are named Gyroscope.csv",
+        ),
+        (
+            zipped(d, "latin1.zip", g, &[("x/Gyroscope.csv", &latin1)]),
+            "not UTF-8",
+        ),
+    ] {
+        let e = read_log(&z, Format::Auto, &ReadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains(needle), "{needle}: {e}");
+    }
+}
