@@ -200,13 +200,18 @@ pub fn read_pose_file(
                 };
                 (idx(s)?, idx(last)?)
             } else {
-                if !(s.is_finite() && e.is_finite() && s.abs() < 1e10 && e.abs() < 1e10) {
-                    return Err(bad(format!("pose `{label}`: times must be finite seconds")));
-                }
-                (
-                    origin_ns + (s * 1e9).round() as i64,
-                    origin_ns + (e * 1e9).round() as i64,
-                )
+                // Within 30 years of the origin: nanoseconds from any origin fit an i64.
+                let ns = |x: f64| {
+                    (x.is_finite() && x.abs() <= 1e9)
+                        .then(|| origin_ns.checked_add((x * 1e9).round() as i64))
+                        .flatten()
+                };
+                let (Some(a), Some(b)) = (ns(s), ns(e)) else {
+                    return Err(bad(format!(
+                        "pose `{label}`: times must be finite seconds within 1e9 s (30 years) of the recording's start"
+                    )));
+                };
+                (a, b)
             };
             if b <= a {
                 return Err(bad(format!(

@@ -140,6 +140,12 @@ fn user_poses_by_label_seconds_samples_and_json() {
             r#"[{"label": "x_p", "start_sample": 0, "end_sample": 300}]"#,
             "end_sample_inclusive",
         ),
+        // Times whose nanoseconds overflow (the stillness check was skipped).
+        (
+            "g.csv",
+            "label,start_s,end_s\nx_p,-9.9e9,9.9e9\n",
+            "within 1e9 s",
+        ),
         // A pose given where the device was turned from one face to the next.
         (
             "f.csv",
