@@ -179,6 +179,17 @@ pub enum IoError {
         "{0}: a program stopped while writing this log and left its journal (the `-journal` file beside it), which must be rolled back before the log can be read; this reader opens logs read-only and never does that itself: open the log once with the logger, or with `sqlite3 LOG 'PRAGMA quick_check'` (which rolls the journal back), then try again"
     )]
     HotJournal(PathBuf),
+    /// A text log longer than [`crate::MAX_TEXT_BYTES`].
+    #[error(
+        "{path}: longer than {} GiB of text, the most this reader takes; split it (e.g. `split -l 50000000`), or convert it to SQLite",
+        limit_bytes >> 30
+    )]
+    TextTooLong {
+        /// The file (`-` for standard input).
+        path: PathBuf,
+        /// The limit, bytes.
+        limit_bytes: u64,
+    },
     /// The disk is full.
     #[error("{0}: no space left on the device")]
     DiskFull(PathBuf),

@@ -9,6 +9,10 @@ use crate::error::unreadable;
 
 pub(crate) const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
 
+/// The longest text log read (a file, a pipe or standard input), bytes: about 7e7 lines of
+/// `t,ax,ay,az`, two days at 400 Hz. Longer text is refused before memory runs out.
+pub const MAX_TEXT_BYTES: u64 = 2 << 30;
+
 /// Checks that `path` exists and is readable, and whether it starts like an SQLite file.
 /// Only a regular file is opened (a pipe or FIFO is read once, by the text readers).
 pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
@@ -29,15 +33,36 @@ pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
 /// is dropped), with `\r\n` and lone `\r` line ends turned into `\n`. An SQLite file is
 /// refused with the format to use.
 pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
+    let too_long = || IoError::TextTooLong {
+        path: path.to_path_buf(),
+        limit_bytes: MAX_TEXT_BYTES,
+    };
     let bytes = if is_stdin(path) {
+        // An endless stream (`yes ... |`) ends here, not when memory runs out.
         let mut b = Vec::new();
         std::io::stdin()
             .lock()
+            .take(MAX_TEXT_BYTES + 1)
             .read_to_end(&mut b)
             .map_err(|e| unreadable(path, e))?;
+        if b.len() as u64 > MAX_TEXT_BYTES {
+            return Err(too_long());
+        }
         b
     } else {
-        std::fs::read(path).map_err(|e| unreadable(path, e))?
+        let f = std::fs::File::open(path).map_err(|e| unreadable(path, e))?;
+        let regular = f.metadata().is_ok_and(|m| m.is_file());
+        if regular && f.metadata().is_ok_and(|m| m.len() > MAX_TEXT_BYTES) {
+            return Err(too_long());
+        }
+        let mut b = Vec::new();
+        f.take(MAX_TEXT_BYTES + 1)
+            .read_to_end(&mut b)
+            .map_err(|e| unreadable(path, e))?;
+        if b.len() as u64 > MAX_TEXT_BYTES {
+            return Err(too_long());
+        }
+        b
     };
     if bytes.starts_with(SQLITE_MAGIC) {
         return Err(IoError::SqliteAsText(path.to_path_buf()));
