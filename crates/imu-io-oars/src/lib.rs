@@ -68,8 +68,8 @@ pub use clean::{
     stream_stats,
 };
 pub use csvlike::{CsvLines, MAX_ZIP_ENTRY_BYTES, MAX_ZIP_RATIO};
-pub use files::MAX_TEXT_BYTES;
 pub use error::IoError;
+pub use files::MAX_TEXT_BYTES;
 pub use gravity::{LocalGravity, local_gravity};
 pub use labels::{LabelColumn, LabelRun, label_column};
 pub use log::{
