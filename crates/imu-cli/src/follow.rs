@@ -39,7 +39,26 @@ enum Feed {
         seen: Option<Signature>,
         changed_at: Instant,
         last_error: Option<anyhow::Error>,
+        /// Whether the current read error was said.
+        said_error: bool,
+        /// The file's identity and the accelerometer's seconds at the last good read: a
+        /// file replaced, rotated or truncated meanwhile ends the session.
+        last_good: Option<(Option<u64>, f64)>,
     },
+}
+
+/// The file's inode, where the platform has one.
+fn inode(path: &Path) -> Option<u64> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path).ok().map(|m| m.ino())
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
 }
 
 /// Length and modification time of the log and of its SQLite write-ahead log.
@@ -100,12 +119,26 @@ impl Feed {
                 if !got {
                     return Ok(None);
                 }
-                let log = match imu_calibrate::io::read_log_text(name, text, format.clone()) {
-                    Ok(log) => log,
-                    // A header line and no samples yet.
-                    Err(imu_calibrate::io::IoError::EmptyTable { .. }) if !*ended => continue,
-                    Err(e) => return Err(anyhow::Error::from(e).context(format!("reading {name}"))),
+                let log = loop {
+                    match imu_calibrate::io::read_log_text(name, text, format.clone()) {
+                        Ok(log) => break Some(log),
+                        // A header line and no samples yet.
+                        Err(imu_calibrate::io::IoError::EmptyTable { .. }) if !*ended => {
+                            break None;
+                        }
+                        // A bad line is left out, said once, and the stream read on: it
+                        // cannot be read again.
+                        Err(imu_calibrate::io::IoError::Parse { line, detail, .. })
+                            if drop_line(text, line) =>
+                        {
+                            errln!("warning: {name}, line {line}: {detail}; the line is left out");
+                        }
+                        Err(e) => {
+                            return Err(anyhow::Error::from(e).context(format!("reading {name}")));
+                        }
+                    }
                 };
+                let Some(log) = log else { continue };
                 return Ok(Some(Recording::from_log(
                     name,
                     log,
@@ -120,19 +153,46 @@ impl Feed {
                 seen,
                 changed_at,
                 last_error,
+                said_error,
+                last_good,
             } => loop {
                 let now = signature(path);
                 if seen.as_ref() != Some(&now) {
                     *seen = Some(now);
                     *changed_at = Instant::now();
+                    let id = inode(path);
                     match Recording::read(&*path, settings) {
                         Ok(rec) => {
+                            let secs = accel_seconds(&rec);
+                            if let Some((was_id, was_secs)) = *last_good
+                                && (was_id != id || secs + 1.0 < was_secs)
+                            {
+                                errln!(
+                                    "warning: {} was replaced or truncated while followed ({was_secs:.1} s of accelerometer data before, {secs:.1} s now): the session ends here, with what was read before",
+                                    path.display()
+                                );
+                                return Ok(None);
+                            }
+                            *last_good = Some((id, secs));
                             *last_error = None;
+                            *said_error = false;
                             return Ok(Some(rec));
                         }
                         // A logger may not have written the first rows, or a whole last
-                        // line, yet: read it again when it changes.
-                        Err(e) => *last_error = Some(e.into()),
+                        // line, yet: read it again when it changes; said once when it
+                        // stays unreadable.
+                        Err(e) => {
+                            let e = anyhow::Error::from(e);
+                            if last_error.is_some() && !*said_error {
+                                errln!(
+                                    "warning: {} cannot be read ({}); waiting for it to change",
+                                    path.display(),
+                                    e.to_string().replace('\n', " ")
+                                );
+                                *said_error = true;
+                            }
+                            *last_error = Some(e);
+                        }
                     }
                 }
                 if changed_at.elapsed() >= *idle {
@@ -149,6 +209,27 @@ impl Feed {
             },
         }
     }
+}
+
+/// Replaces line `line` (1-based) of `text` by a comment, so that later lines keep their
+/// numbers; false where there is no such line, or it is a comment already.
+fn drop_line(text: &mut String, line: usize) -> bool {
+    if line == 0 {
+        return false;
+    }
+    let start: usize = text
+        .split_inclusive('\n')
+        .take(line - 1)
+        .map(str::len)
+        .sum();
+    let Some(len) = text.get(start..).and_then(|rest| rest.find('\n')) else {
+        return false;
+    };
+    if text[start..start + len].trim_start().starts_with('#') {
+        return false;
+    }
+    text.replace_range(start..start + len, "#");
+    true
 }
 
 fn accel_seconds(rec: &Recording) -> f64 {
@@ -257,6 +338,8 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
             seen: None,
             changed_at: Instant::now(),
             last_error: None,
+            said_error: false,
+            last_good: None,
         }
     };
     if !quiet && !a.json {

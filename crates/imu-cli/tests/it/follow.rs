@@ -244,6 +244,10 @@ fn a_session_on_standard_input_is_guided_pose_by_pose_and_calibrated() {
             _ => (6.0, None),
         };
         write_text(&mut stdin, &phone.pose(up, secs, tap));
+        if k == 2 {
+            // A garbled line mid-stream is left out and said; the session goes on.
+            stdin.write_all(b"1e9,not a number,0,9.8\n").unwrap();
+        }
         // Answers until the next request: the pose kept, or why not.
         loop {
             line = next_line(&rx, &mut seen).unwrap_or_else(|| {
@@ -297,6 +301,11 @@ fn a_session_on_standard_input_is_guided_pose_by_pose_and_calibrated() {
         (9..=20).contains(&poses),
         "{poses} poses:\n{}",
         seen.join("\n")
+    );
+    assert!(
+        errors().contains("is not a number; the line is left out"),
+        "{}",
+        errors()
     );
     drop(stdin);
     let mut rest = Vec::new();
@@ -412,4 +421,84 @@ fn a_growing_sqlite_log_is_followed_and_calibrated_json() {
             "{name}: {got} ± {std}, truth {want}"
         );
     }
+}
+
+/// A followed text log replaced while followed (a logger rotating its file): said, and
+/// the session ends with what was read before (its poses calibrated), instead of "N poses
+/// recorded, as asked" and a failed calibration of the new, short file.
+#[test]
+fn a_log_replaced_while_followed_ends_the_session_with_what_was_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let err_path = dir.path().join("stderr.txt");
+    let errors = || std::fs::read_to_string(&err_path).unwrap_or_default();
+    let text = |samples: &[(i64, [f64; 3])]| -> String {
+        let mut s = String::from("t,ax,ay,az\n");
+        for (t, v) in samples {
+            s += &format!(
+                "{:.6},{:.6},{:.6},{:.6}\n",
+                *t as f64 * 1e-9,
+                v[0],
+                v[1],
+                v[2]
+            );
+        }
+        s
+    };
+    let mut phone = Phone::new();
+    let mut samples = Vec::new();
+    for up in [Vector3::z(), Vector3::x(), -Vector3::y()] {
+        samples.extend(phone.pose(up, 6.0, None));
+    }
+    std::fs::write(&log, text(&samples)).unwrap();
+    let args = [
+        "plan",
+        "--follow",
+        "log.csv",
+        "--poll",
+        "0.1",
+        "--idle",
+        "20",
+        "--count",
+        "12",
+        "--gravity",
+        "9.80665",
+    ];
+    let args: Vec<std::ffi::OsString> = args.iter().map(std::ffi::OsString::from).collect();
+    let mut child = Command::new(assert_cmd::cargo::cargo_bin("imu-calib"))
+        .args(&args)
+        .current_dir(dir.path())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::from(std::fs::File::create(&err_path).unwrap()))
+        .spawn()
+        .unwrap();
+    let rx = lines_of(&mut child);
+    let mut seen = Vec::new();
+    // The three poses already there are read and kept.
+    while !seen.iter().any(|l: &String| l.starts_with("pose 3: ")) {
+        next_line(&rx, &mut seen).unwrap_or_else(|| panic!("{}\n{}", seen.join("\n"), errors()));
+    }
+    // The logger starts a new file under the same name.
+    let mut fresh = Phone::new();
+    let short = fresh.pose(Vector3::z(), 4.0, None);
+    let tmp = dir.path().join("log.csv.new");
+    std::fs::write(&tmp, text(&short)).unwrap();
+    std::fs::rename(&tmp, &log).unwrap();
+    while next_line(&rx, &mut seen).is_some() {}
+    let status = child.wait().unwrap();
+    assert!(
+        errors().contains("was replaced or truncated while followed"),
+        "{}",
+        errors()
+    );
+    assert!(
+        seen.iter().any(|l| l.contains("ended after 3 kept poses")),
+        "{}",
+        seen.join("\n")
+    );
+    // Three poses cannot give nine parameters: the calibration of what was read fails with
+    // that reason (the new file holds one pose).
+    assert_eq!(status.code(), Some(1));
+    assert!(errors().contains("3 static poses given"), "{}", errors());
 }
