@@ -194,16 +194,43 @@ impl KalibrImu {
     pub fn from_yaml(text: &str) -> Result<Self, CalibrateError> {
         let k: Self = serde_saphyr::from_str(strip_directive(text))
             .map_err(|e| CalibrateError::Format(format!("not a Kalibr imu.yaml ({e})")))?;
-        for (name, v) in [
-            ("update_rate", k.update_rate),
-            ("accelerometer_noise_density", k.accelerometer_noise_density),
-            ("accelerometer_random_walk", k.accelerometer_random_walk),
-            ("gyroscope_noise_density", k.gyroscope_noise_density),
-            ("gyroscope_random_walk", k.gyroscope_random_walk),
+        // What a sensor can have (a navigation-grade unit's density is about 1e-6, a toy's
+        // 1e-1; rates from 1e-3 Hz to 1 MHz): beyond it the figures weigh a fit absurdly.
+        for (name, v, lo, hi) in [
+            ("update_rate", k.update_rate, 1e-3, 1e6),
+            (
+                "accelerometer_noise_density",
+                k.accelerometer_noise_density,
+                1e-9,
+                10.0,
+            ),
+            (
+                "accelerometer_random_walk",
+                k.accelerometer_random_walk,
+                1e-12,
+                10.0,
+            ),
+            (
+                "gyroscope_noise_density",
+                k.gyroscope_noise_density,
+                1e-10,
+                10.0,
+            ),
+            (
+                "gyroscope_random_walk",
+                k.gyroscope_random_walk,
+                1e-13,
+                10.0,
+            ),
         ] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(CalibrateError::Format(format!(
                     "`{name}` is {v}: Kalibr's figures must be positive and finite"
+                )));
+            }
+            if !(lo..=hi).contains(&v) {
+                return Err(CalibrateError::Format(format!(
+                    "`{name}` is {v:e}: no sensor has such a figure ({lo:e} to {hi:e} in SI units)"
                 )));
             }
         }

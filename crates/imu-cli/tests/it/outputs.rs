@@ -310,3 +310,38 @@ fn a_hot_journal_is_named_with_what_to_do() {
     );
     assert_eq!(std::fs::read(dir.join("log.sqlite")).unwrap(), log);
 }
+
+/// Kalibr noise figures no sensor has (1e300, 1e-300) are refused as such when read, not
+/// blamed on "NaN/inf samples" or "constant samples (a stuck sensor)" by the fit.
+#[test]
+fn kalibr_figures_beyond_any_sensor_are_refused_when_read() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    example_copy(dir);
+    for density in ["1e300", "1e-300"] {
+        std::fs::write(
+            dir.join("imu.yaml"),
+            format!(
+                "accelerometer_noise_density: {density}\naccelerometer_random_walk: 3.0e-4\ngyroscope_noise_density: 1.7e-4\ngyroscope_random_walk: 2.0e-5\nrostopic: /imu0\nupdate_rate: 100.0\n"
+            ),
+        )
+        .unwrap();
+        let o = run(
+            dir,
+            &[
+                "calibrate",
+                "log.sqlite",
+                "--sensor",
+                "accel",
+                "--noise-from",
+                "imu.yaml",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(1), "{density}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("no sensor has such a figure"),
+            "{density}: {}",
+            stderr(&o)
+        );
+    }
+}
