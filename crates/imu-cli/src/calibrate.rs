@@ -430,7 +430,8 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
     let noise = noise_source(args, sensor)?;
     let accel_calibration = match &args.accel_calib {
         Some(p) => {
-            let c = crate::apply::read_calibration(p)?
+            let dev = crate::apply::read_calibration(p)?;
+            let c = dev
                 .sensor_calibration(SensorKind::Accelerometer)
                 .with_context(|| {
                     format!(
@@ -438,6 +439,13 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
                         p.display()
                     )
                 })?;
+            // It corrects this log's accelerometer: in the unit its readings are in, as
+            // `apply` would.
+            dev.corrector(
+                SensorKind::Accelerometer,
+                Some(rec.input_unit(SensorKind::Accelerometer)),
+            )
+            .with_context(|| format!("{}: --accel-calib", p.display()))?;
             Some(c.calibration)
         }
         None => None,

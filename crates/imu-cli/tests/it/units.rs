@@ -283,3 +283,51 @@ fn sensor_logger_conventions() {
         }
     }
 }
+
+/// `--accel-calib` corrects the log's accelerometer, so its calibration must suit the
+/// log's readings, as `apply` requires: one made from raw counts is refused for a log in
+/// m/s^2 (it was taken silently).
+#[test]
+fn an_accelerometer_calibration_in_other_units_is_refused_by_accel_calib() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let session =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/imucal/turns_session.csv");
+    let session = session.to_str().unwrap();
+    let o = run(
+        dir,
+        &[
+            "calibrate",
+            session,
+            "--units",
+            "counts",
+            "--sensor",
+            "accel",
+            "--method",
+            "sps",
+            "--out",
+            "counts.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let example = fixture("example.sqlite");
+    let o = run(
+        dir,
+        &[
+            "calibrate",
+            example.to_str().unwrap(),
+            "--sensor",
+            "gyro",
+            "--method",
+            "rotations",
+            "--accel-calib",
+            "counts.json",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--accel-calib") && err.contains("counts"),
+        "{err}"
+    );
+}
