@@ -378,6 +378,10 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
         let events = session.update(&rec)?;
         tell_all(&mut session, &events)?;
         last = Some(rec);
+        if crate::output::stdout_closed() {
+            // Nobody reads the guidance any more (`| head`): stop, as `cat` would.
+            return Ok(());
+        }
     }
     let done = session.is_complete();
     if !done {

@@ -71,6 +71,12 @@ pub fn commit(guard: Guard) -> Result<()> {
 
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
+/// Whether standard output's reader went away (a closed pipe): nothing printed reaches
+/// anyone, so a command that only reports may stop.
+pub fn stdout_closed() -> bool {
+    STDOUT_CLOSED.load(Ordering::Relaxed)
+}
+
 /// Reads a whole input file, or standard input for `-`.
 pub fn read_input(path: &Path) -> Result<Vec<u8>> {
     use std::io::Read;

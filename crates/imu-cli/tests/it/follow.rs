@@ -502,3 +502,51 @@ fn a_log_replaced_while_followed_ends_the_session_with_what_was_read() {
     assert_eq!(status.code(), Some(1));
     assert!(errors().contains("3 static poses given"), "{}", errors());
 }
+
+/// A guided session whose reader went away (`| head -1`) stops at its next answer instead
+/// of following standard input on for nobody.
+#[test]
+fn a_session_stops_when_its_output_is_closed() {
+    let dir = tempfile::tempdir().unwrap();
+    let err_path = dir.path().join("stderr.txt");
+    let args = ["plan", "--follow", "-", "--gravity", "9.80665"];
+    let args: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+    let mut child = Command::new(assert_cmd::cargo::cargo_bin("imu-calib"))
+        .args(&args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::from(std::fs::File::create(&err_path).unwrap()))
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut first = String::new();
+    out.read_line(&mut first).unwrap();
+    assert!(first.starts_with("next: pose 1"), "{first}");
+    drop(out);
+    stdin.write_all(b"t,ax,ay,az\n").unwrap();
+    let mut phone = Phone::new();
+    // Poses keep coming; the command must end on its own, standard input still open.
+    for up in [Vector3::z(), Vector3::x(), Vector3::y(), -Vector3::z()] {
+        let text: String = phone
+            .pose(up, 6.0, None)
+            .iter()
+            .map(|(t, v)| format!("{:.6},{},{},{}\n", *t as f64 * 1e-9, v[0], v[1], v[2]))
+            .collect();
+        // Once it has ended, its standard input is closed too.
+        if stdin.write_all(text.as_bytes()).is_err() || child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        assert!(
+            start.elapsed() < LINE_TIMEOUT,
+            "still following for nobody: {}",
+            std::fs::read_to_string(&err_path).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    drop(stdin);
+}
