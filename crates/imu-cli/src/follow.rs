@@ -5,7 +5,7 @@
 
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::{Context, Result, bail};
@@ -21,6 +21,9 @@ use crate::{errln, out, outln};
 /// Seconds of accelerometer data before the first analysis (the detector's level needs
 /// some still samples).
 const FIRST_ANALYSIS_S: f64 = 3.0;
+
+/// How long lines on standard input are gathered before the recording is read again.
+const STDIN_BATCH: Duration = Duration::from_millis(250);
 
 /// Where the growing log comes from.
 enum Feed {
@@ -103,17 +106,19 @@ impl Feed {
                     }
                     Err(_) => *ended = true,
                 }
-                loop {
-                    match lines.try_recv() {
+                // Every line that comes within STDIN_BATCH of the first: the recording is
+                // read again per batch, not per line (a 100 Hz feed read 100 times a
+                // second grew the CPU time tenfold within 100 s).
+                let batch_end = Instant::now() + STDIN_BATCH;
+                while !*ended {
+                    let wait = batch_end.saturating_duration_since(Instant::now());
+                    match lines.recv_timeout(wait) {
                         Ok(r) => {
                             take(r, text)?;
                             got = true;
                         }
-                        Err(TryRecvError::Empty) => break,
-                        Err(TryRecvError::Disconnected) => {
-                            *ended = true;
-                            break;
-                        }
+                        Err(RecvTimeoutError::Timeout) => break,
+                        Err(RecvTimeoutError::Disconnected) => *ended = true,
                     }
                 }
                 if !got {
