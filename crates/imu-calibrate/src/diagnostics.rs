@@ -306,6 +306,8 @@ pub enum WarningCode {
     /// A given section is one of imucal's rotation sections (`x_rot`, ...): a turn, not a
     /// still pose, so it is not a pose.
     RotationSectionLeftOut,
+    /// A still log's samples have gaps, across which the Allan curves are wrong.
+    StillLogGaps,
     /// A warning of an estimator this version does not code.
     Other,
 }

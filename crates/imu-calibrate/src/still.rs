@@ -170,6 +170,8 @@ pub struct StillNoise {
     /// The curves and their fits, x, y, z (for plots and the Kalibr file).
     #[serde(skip)]
     pub curves: Vec<(AllanDeviation, NoiseFit)>,
+    /// What the user should know: gaps in the samples, across which the curves are wrong.
+    pub warnings: Vec<crate::Warning>,
 }
 
 impl StillNoise {
@@ -218,6 +220,7 @@ impl StillNoise {
             kalibr,
             kalibr_error,
             curves,
+            warnings: gap_warning(log, sensor).into_iter().collect(),
         })
     }
 
@@ -427,6 +430,35 @@ impl StillRecording {
             known,
         )
     }
+}
+
+/// A warning where the sensor's samples have gaps: the Allan deviation takes the samples
+/// as evenly spaced at the median rate, so its curves are wrong across a gap.
+fn gap_warning(log: &Log, sensor: SensorKind) -> Option<crate::Warning> {
+    let s = log.stream_for(sensor)?;
+    let (findings, _) = imu_io_oars::find_gaps(s, &imu_io_oars::CleanOptions::default());
+    let gaps: Vec<(i64, i64)> = findings
+        .iter()
+        .filter_map(|f| match f {
+            imu_io_oars::Finding::Gap {
+                start_ns, end_ns, ..
+            } => Some((*start_ns, *end_ns)),
+            _ => None,
+        })
+        .collect();
+    let longest = gaps.iter().max_by_key(|(a, b)| b - a)?;
+    let t0 = s.timestamps_ns.first().copied().unwrap_or(0);
+    Some(crate::Warning::new(
+        crate::WarningCode::StillLogGaps,
+        format!(
+            "the {} samples have {} gap{}, the longest {:.3} s at {:.3} s: the Allan deviation takes the samples as evenly spaced, so its curves are wrong across them; record without gaps, or use a stretch without one",
+            sensor.name(),
+            gaps.len(),
+            if gaps.len() == 1 { "" } else { "s" },
+            (longest.1 - longest.0) as f64 * 1e-9,
+            (longest.0 - t0) as f64 * 1e-9
+        ),
+    ))
 }
 
 /// Each axis's Allan curve and its fit, x, y, z.

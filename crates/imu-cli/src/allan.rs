@@ -9,8 +9,8 @@ use imu_calibrate::still::{KalibrFigures, StillRecording, Taus};
 
 use crate::calibrate::SensorArg;
 use crate::input::{LogArgs, count_in};
-use crate::outln;
 use crate::output::Guard;
+use crate::{errln, outln};
 
 /// Arguments of `allan`.
 #[derive(Args, Debug)]
@@ -82,6 +82,11 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         Taus::PerOctave(args.per_octave)
     };
     let noise = still.noise(sensor, taus)?;
+    if !quiet {
+        for w in &noise.warnings {
+            errln!("warning: {}", crate::hint::warning_line(w));
+        }
+    }
     // Kalibr's file before any output, so that a refusal leaves none.
     let kalibr = match &args.kalibr {
         Some(p) => Some(

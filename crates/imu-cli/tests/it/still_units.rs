@@ -1,5 +1,6 @@
 //! `allan` on readings in raw counts: figures in counts, labelled so; Kalibr's file (SI)
-//! refused without a calibration and written, in SI, with one.
+//! refused without a calibration and written, in SI, with one. And a still log with a gap,
+//! said.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -123,4 +124,40 @@ fn allan_of_counts_is_in_counts_and_in_si_with_a_calibration() {
     let g = yaml["gyroscope_noise_density"].as_f64().unwrap();
     assert!((a / 2e-3 - 1.0).abs() < 0.05, "{a}");
     assert!((g / 1e-4 - 1.0).abs() < 0.05, "{g}");
+}
+
+/// A still log with a gap (here 1e6 s between two halves): `allan` says so, since the Allan
+/// deviation takes the samples as evenly spaced; the same log without it says nothing.
+#[test]
+fn allan_across_a_gap_says_so() {
+    let d = tempfile::tempdir().unwrap();
+    let mut noise = crate::common::normal_source(7);
+    for (name, jump) in [("gap.csv", 1e6), ("even.csv", 0.0)] {
+        let mut text = String::from("t,ax,ay,az,gx,gy,gz\n");
+        for i in 0..20_000 {
+            let t = i as f64 * 0.01 + if i >= 10_000 { jump } else { 0.0 };
+            text += &format!(
+                "{t:.2},{},{},{},{},{},{}\n",
+                0.01 * noise(),
+                0.01 * noise(),
+                9.8 + 0.01 * noise(),
+                1e-3 * noise(),
+                1e-3 * noise(),
+                1e-3 * noise()
+            );
+        }
+        std::fs::write(d.path().join(name), text).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_imu-calib"))
+            .args(["allan", name, "--sensor", "gyro"])
+            .current_dir(d.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert_eq!(
+            err.contains("the gyroscope samples have 1 gap, the longest 1000000.010 s"),
+            jump > 0.0,
+            "{name}: {err}"
+        );
+    }
 }
