@@ -306,7 +306,14 @@ fn sensor_logger_csv(path: &Path, text: &str) -> Result<(Vec<i64>, Vec<Vector3<f
 /// Reads a Sensor Logger export: its folder, or the zip file the app shares.
 pub(crate) fn read_sensor_logger(dir: &Path) -> Result<Log, IoError> {
     let export = Export::open(dir)?;
-    let mut log = Log::default();
+    let mut log = Log {
+        format: match export {
+            Export::Folder(_) => "Sensor Logger export folder",
+            Export::Zip { .. } => "Sensor Logger export (zip)",
+        }
+        .to_string(),
+        ..Log::default()
+    };
     for (file, kind) in [
         ("TotalAcceleration.csv", StreamKind::Accelerometer),
         ("Gyroscope.csv", StreamKind::Gyroscope),

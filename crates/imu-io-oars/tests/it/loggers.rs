@@ -208,6 +208,7 @@ fn sensor_logger_zip_reads_like_the_folder() {
     z.finish().unwrap();
     let a = read_log(&folder, Format::Auto, &ReadOptions::default()).unwrap();
     let b = read_log(&zpath, Format::Auto, &ReadOptions::default()).unwrap();
+    assert_eq!(b.format, "Sensor Logger export (zip)");
     assert_eq!(a.streams, b.streams);
     assert_eq!(a.location, b.location);
     assert_eq!(a.meta, b.meta);
