@@ -222,22 +222,41 @@ pub fn plan_after(
     let mut scale = 1.0;
     let mut fitted = false;
     if let Some(rec) = recording {
-        let poses: Vec<_> = rec
+        let mut poses = Vec::new();
+        let mut stats = Vec::new();
+        for (k, (p, seg)) in rec
             .poses(SensorKind::Accelerometer)
             .into_iter()
             .zip(rec.segments(SensorKind::Accelerometer))
-            .filter(|(_, seg)| until_ns.is_none_or(|u| seg.end_ns <= u))
-            .map(|(p, _)| p)
-            .collect();
+            .enumerate()
+            .filter(|(_, (_, seg))| until_ns.is_none_or(|u| seg.end_ns <= u))
+        {
+            // A pose whose readings do not scatter (a stuck sensor, or readings quantised
+            // coarser than their noise) gives its mean no covariance to weigh it by.
+            match p.statistics() {
+                Ok(st) if st.covariance_of_mean.cholesky().is_some() => {
+                    poses.push(p);
+                    stats.push(st);
+                }
+                _ => {
+                    let t0 = rec.time_origin_ns();
+                    warnings.push(Warning::new(
+                        WarningCode::PoseLeftOut,
+                        format!(
+                            "pose {} ({:.2}-{:.2} s): its readings do not scatter (a stuck sensor, or readings coarser than their noise), so it gives no information to plan with; it is left out",
+                            k + 1,
+                            (seg.start_ns - t0) as f64 * 1e-9,
+                            (seg.end_ns - t0) as f64 * 1e-9
+                        ),
+                    ));
+                }
+            }
+        }
         if request.gravity_mps2.is_none()
             && let Some(lg) = imu_io_oars::local_gravity(&rec.log.location)?
         {
             g = lg.value_mps2;
         }
-        let stats = poses
-            .iter()
-            .map(|p| p.statistics())
-            .collect::<Result<Vec<_>, _>>()?;
         if noise.is_none() && !stats.is_empty() {
             let var: f64 = stats
                 .iter()

@@ -72,3 +72,29 @@ fn counts_are_planned_as_their_si_twin() {
         );
     }
 }
+
+/// A pose whose readings are all the same (a stuck sensor) is left out of the plan and
+/// named; the plan goes on with the others (it failed with "the covariance of a planned
+/// pose's mean must be positive definite").
+#[test]
+fn a_stuck_pose_is_left_out_of_the_plan_and_named() {
+    let (t, mut a) = imu_calibrate::doc_support::attitudes();
+    // The third pose (5 s from 14 s) stuck at its first reading.
+    let stuck = a[1450];
+    for v in &mut a[1420..1880] {
+        *v = stuck;
+    }
+    let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &a, DeclaredUnits::default())
+        .unwrap();
+    let detected = rec.segments(SensorKind::Accelerometer).len();
+    let after = plan_after(Some(&rec), None, &PlanRequest::new(ErrorModel::NineParam)).unwrap();
+    assert_eq!(after.recorded, detected - 1);
+    let said: Vec<&str> = after
+        .warnings
+        .iter()
+        .filter(|w| w.code == imu_calibrate::WarningCode::PoseLeftOut)
+        .map(|w| w.message.as_str())
+        .collect();
+    assert_eq!(said.len(), 1, "{said:?}");
+    assert!(said[0].contains("do not scatter"), "{}", said[0]);
+}
