@@ -50,7 +50,7 @@ enum SpanUnit {
 /// The words for a sample end that does not say whether it is in the pose.
 const AMBIGUOUS_END: &str = "`end_sample` does not say whether that sample is in the pose: name it `end_sample_exclusive` (the first sample after the pose, as Python's ranges, numpy's slices and imucal's session lists) or `end_sample_inclusive` (the pose's last sample)";
 
-/// Reads a file of named still poses: a CSV (`label,start_s,end_s`, times in seconds from
+/// Reads a file of named still poses (`-`: standard input): a CSV (`label,start_s,end_s`, times in seconds from
 /// `origin_ns` as `inspect` prints them, both ends in the pose; or indices of the
 /// accelerometer's samples, `label,start_sample,end_sample_exclusive` (half-open, as Python
 /// and imucal) or `label,start_sample,end_sample_inclusive`; a bare `end_sample` is refused
@@ -63,8 +63,16 @@ pub fn read_pose_file(
     accel: &Stream,
     origin_ns: i64,
 ) -> Result<Vec<PoseSpan>, CalibrateError> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| CalibrateError::file(file, format!("cannot be read ({e})")))?;
+    let text = if file.as_os_str() == "-" {
+        // Standard input, as the text readers take it.
+        let mut t = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin().lock(), &mut t)
+            .map_err(|e| CalibrateError::file(file, format!("cannot be read ({e})")))?;
+        t
+    } else {
+        std::fs::read_to_string(file)
+            .map_err(|e| CalibrateError::file(file, format!("cannot be read ({e})")))?
+    };
     let bad = |what: String| CalibrateError::file(file, what);
     let mut rows: Vec<(String, f64, f64, SpanUnit)> = Vec::new();
     if text.trim_start().starts_with('{') {

@@ -382,6 +382,25 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
     if let Some(o) = &args.out {
         guard.check(o)?;
     }
+    let stdin_inputs: Vec<&str> = [
+        (Some(args.log.as_path()), "the log"),
+        (args.read.poses.as_deref(), "--poses"),
+        (args.check.as_deref(), "--check"),
+        (args.read.source.with.as_deref(), "--with"),
+        (args.noise_from.as_deref(), "--noise-from"),
+        (args.accel_calib.as_deref(), "--accel-calib"),
+        (args.add_to.as_deref(), "--add-to"),
+    ]
+    .into_iter()
+    .filter(|(p, _)| p.is_some_and(crate::output::is_stdout))
+    .map(|(_, name)| name)
+    .collect();
+    if stdin_inputs.len() > 1 {
+        bail!(
+            "{} all name `-`, standard input, which can be read once: give all but one as files",
+            stdin_inputs.join(", ")
+        );
+    }
     if args.json && guard.stdout_taken() {
         bail!(
             "--out - and --json both print to standard output: write the calibration to a file, or drop --json"

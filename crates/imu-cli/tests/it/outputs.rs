@@ -345,3 +345,42 @@ fn kalibr_figures_beyond_any_sensor_are_refused_when_read() {
         );
     }
 }
+
+/// `-` as an input is standard input for every file flag (a pose file here), and naming
+/// it for two inputs of one command is refused, since it can be read once.
+#[test]
+fn standard_input_serves_one_input() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    example_copy(dir);
+    let poses = "label,start_s,end_s\nz_a,33.5,36.5\nx_p,0.5,4.0\ny_a,20.5,23.5\nx_a,7.5,10.5\nz_p,27.0,30.0\ny_p,14.0,17.0\n";
+    let piped = |args: &[&str]| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_imu-calib"))
+            .args(args)
+            .arg("-q")
+            .current_dir(dir)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        use std::io::Write;
+        let _ = child.stdin.take().unwrap().write_all(poses.as_bytes());
+        child.wait_with_output().unwrap()
+    };
+    let cal = [
+        "calibrate",
+        "log.sqlite",
+        "--sensor",
+        "accel",
+        "--method",
+        "sps",
+    ];
+    let o = piped(&[&cal[..], &["--poses", "-", "--json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["poses"].as_array().unwrap().len(), 6);
+    let o = piped(&["calibrate", "-", "--sensor", "accel", "--poses", "-"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("can be read once"), "{}", stderr(&o));
+}
