@@ -116,7 +116,8 @@ impl CalibrateError {
                 | IoError::NotSqlite(_)
                 | IoError::SqliteDisabled(_)
                 | IoError::FolderWithoutLog(_)
-                | IoError::SqliteAsText(_) => ErrorCode::File,
+                | IoError::SqliteAsText(_)
+                | IoError::SqliteOnPipe(_) => ErrorCode::File,
                 IoError::Spec(_)
                 | IoError::NoTimeBase { .. }
                 | IoError::NoColumnNames { .. }

@@ -50,6 +50,11 @@ pub enum IoError {
         "{0} is an SQLite database, not text: read it as an OARS log (or let the format be found)"
     )]
     SqliteAsText(PathBuf),
+    /// An SQLite database on standard input (or another pipe): SQLite reads files only.
+    #[error(
+        "{0}: an SQLite database on a pipe, which SQLite cannot read (it needs a file it can seek in): save it to a file and give that file's name"
+    )]
+    SqliteOnPipe(PathBuf),
     /// Text columns without a time base.
     #[error("{}", if *index_column {
         "a sample-index column needs the sample rate to be a time base"

@@ -65,7 +65,12 @@ pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
         b
     };
     if bytes.starts_with(SQLITE_MAGIC) {
-        return Err(IoError::SqliteAsText(path.to_path_buf()));
+        let piped = is_stdin(path) || std::fs::metadata(path).is_ok_and(|m| !m.is_file());
+        return Err(if piped {
+            IoError::SqliteOnPipe(path.to_path_buf())
+        } else {
+            IoError::SqliteAsText(path.to_path_buf())
+        });
     }
     text_of(path, bytes)
 }

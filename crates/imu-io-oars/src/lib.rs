@@ -339,6 +339,9 @@ pub fn read_log_text(name: impl AsRef<Path>, text: &str, format: Format) -> Resu
 
 #[cfg(feature = "sqlite")]
 fn sqlite_reader(path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    if files::is_stdin(path) {
+        return Err(IoError::SqliteOnPipe(path.to_path_buf()));
+    }
     oars::read_oars(path, opts)
 }
 

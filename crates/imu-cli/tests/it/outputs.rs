@@ -347,14 +347,15 @@ fn kalibr_figures_beyond_any_sensor_are_refused_when_read() {
 }
 
 /// `-` as an input is standard input for every file flag (a pose file here), and naming
-/// it for two inputs of one command is refused, since it can be read once.
+/// it for two inputs of one command is refused, since it can be read once; an SQLite log
+/// piped in is told to be saved as a file.
 #[test]
 fn standard_input_serves_one_input() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();
     example_copy(dir);
     let poses = "label,start_s,end_s\nz_a,33.5,36.5\nx_p,0.5,4.0\ny_a,20.5,23.5\nx_a,7.5,10.5\nz_p,27.0,30.0\ny_p,14.0,17.0\n";
-    let piped = |args: &[&str]| {
+    let piped_bytes = |args: &[&str], input: &[u8]| {
         let mut child = Command::new(env!("CARGO_BIN_EXE_imu-calib"))
             .args(args)
             .arg("-q")
@@ -365,9 +366,10 @@ fn standard_input_serves_one_input() {
             .spawn()
             .unwrap();
         use std::io::Write;
-        let _ = child.stdin.take().unwrap().write_all(poses.as_bytes());
+        let _ = child.stdin.take().unwrap().write_all(input);
         child.wait_with_output().unwrap()
     };
+    let piped = |args: &[&str]| piped_bytes(args, poses.as_bytes());
     let cal = [
         "calibrate",
         "log.sqlite",
@@ -383,4 +385,16 @@ fn standard_input_serves_one_input() {
     let o = piped(&["calibrate", "-", "--sensor", "accel", "--poses", "-"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("can be read once"), "{}", stderr(&o));
+    // An SQLite log on standard input: one answer, whatever the format named (it was "read
+    // it as an OARS log", then with --format oars "not an SQLite database").
+    let sqlite = std::fs::read(dir.join("log.sqlite")).unwrap();
+    for format in ["auto", "oars"] {
+        let o = piped_bytes(&["inspect", "-", "--format", format], &sqlite);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            stderr(&o).contains("an SQLite database on a pipe"),
+            "{format}: {}",
+            stderr(&o)
+        );
+    }
 }
