@@ -8,11 +8,8 @@
 //! ([`SpecificForce`]).
 //!
 //! A calibration no sensor could have is refused wherever a device file is read or
-//! written: non-finite parameters; an `M` whose scale (|det M|^(1/3), for SI calibrations)
-//! is off by more than a factor of 2, or whose shape (`M` over that scale) has a diagonal
-//! outside 0.5-2 or an off-diagonal beyond 0.5; a bias beyond 100 m/s^2 or 35 rad/s in SI,
-//! or beyond 2^31 counts; a g-sensitivity beyond 1 rad/s per m/s^2 in SI. A corrected value
-//! that is not finite, or beyond [`MAX_CORRECTED_SPECIFIC_FORCE_MPS2`] or
+//! written (the bounds: [`DeviceCalibration::sensor_calibration`]); a corrected value that
+//! is not finite, or beyond [`MAX_CORRECTED_SPECIFIC_FORCE_MPS2`] or
 //! [`MAX_CORRECTED_RATE_RADPS`], is refused, never returned or written.
 
 use imu_io_oars::Log;
@@ -31,11 +28,8 @@ pub const MAX_CORRECTED_SPECIFIC_FORCE_MPS2: f64 = 1e4;
 /// beyond the range of any MEMS gyroscope).
 pub const MAX_CORRECTED_RATE_RADPS: f64 = 1e3;
 
-/// Refuses a calibration no sensor could have: non-finite parameters; an `M` whose scale
-/// (|det M|^(1/3), for SI calibrations) is off by more than a factor of 2, or whose shape
-/// (`M` over that scale) has a diagonal outside 0.5-2 or an off-diagonal beyond 0.5; a bias
-/// beyond 100 m/s^2 or 35 rad/s (2,000 deg/s) in SI, or beyond 2^31 counts; a
-/// g-sensitivity beyond 1 rad/s per m/s^2 (SI).
+/// Refuses a calibration no sensor could have, by the bounds
+/// [`DeviceCalibration::sensor_calibration`] states (35 rad/s is 2,000 deg/s).
 pub(crate) fn check_physical(cal: &imu_model::SensorCalibration) -> Result<(), CalibrateError> {
     let sensor = cal.sensor;
     let (m, b) = (&cal.calibration.m, &cal.calibration.b);

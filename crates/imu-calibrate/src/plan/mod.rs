@@ -220,7 +220,6 @@ pub fn plan_after(
         .gravity_mps2
         .unwrap_or(imu_model::STANDARD_GRAVITY_MPS2);
     let mut scale = 1.0;
-    let mut fitted = false;
     if let Some(rec) = recording {
         let mut poses = Vec::new();
         let mut stats = Vec::new();
@@ -265,15 +264,17 @@ pub fn plan_after(
                 / stats.len() as f64;
             noise = Some(var.sqrt());
         }
+        // The plan is made in SI-sized units, the readings over the sensor's scale (the
+        // fitted M's, else the rough sphere of the means), so that the prior and the test
+        // for an undetermined parameter mean the same in every unit (m/s^2 or counts);
+        // the stds come back in the readings' units.
+        let mut fit = None;
         if poses.len() >= model.param_count() {
             let mut s = imu_lsq::Setup::new(SensorKind::Accelerometer, g);
             s.model = model;
             s.input = imu_lsq::InputKind::Mean;
             match imu_lsq::mp(&poses, &s, &imu_lsq::MpOptions::default()) {
-                Ok(r) => {
-                    estimate = r.calibration;
-                    fitted = true;
-                }
+                Ok(r) => fit = Some(r.calibration),
                 Err(e) => warnings.push(Warning::new(
                     WarningCode::PosesDoNotFitYet,
                     format!(
@@ -282,12 +283,9 @@ pub fn plan_after(
                 )),
             }
         }
-        // The plan is made in SI-sized units, the readings over the sensor's scale (the
-        // fitted M's, else the rough sphere of the means), so that the prior and the test
-        // for an undetermined parameter mean the same in every unit (m/s^2 or counts);
-        // the stds come back in the readings' units.
-        if fitted {
-            scale = estimate.m.determinant().abs().cbrt();
+        if let Some(f) = fit {
+            scale = f.m.determinant().abs().cbrt();
+            estimate = f;
         } else if !stats.is_empty() {
             let means: Vec<Vector3<f64>> = stats.iter().map(|st| st.mean).collect();
             // The nominal sensor until MP fits: the sphere the means lie on (its centre
