@@ -318,6 +318,8 @@ impl DeviceCalibration {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let v: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| CalibrateError::Format(format!("not JSON ({e})")))?;
+        crate::strict_json::check_unique_keys(text)
+            .map_err(|e| CalibrateError::Format(format!("not a calibration file: {e}")))?;
         let report_given = |detail: &str| CalibrateError::NeedsSetting {
             detail: format!(
                 "{detail}, not a calibration file: use the calibration file a calibration writes (the device file made from its report)"

@@ -226,6 +226,10 @@ impl ImucalFerraris {
 
     /// Reads imucal's JSON.
     pub fn from_json(text: &str) -> Result<Self, CalibrateError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        crate::strict_json::check_unique_keys(text).map_err(|e| {
+            CalibrateError::Format(format!("not an imucal Ferraris calibration ({e})"))
+        })?;
         serde_json::from_str(text).map_err(|e| {
             CalibrateError::Format(format!("not an imucal Ferraris calibration ({e})"))
         })

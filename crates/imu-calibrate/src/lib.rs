@@ -70,6 +70,8 @@ mod rotations;
 pub mod session;
 mod settings;
 pub mod still;
+mod strict_json;
+mod turn_units;
 pub mod units;
 
 pub use apply::{

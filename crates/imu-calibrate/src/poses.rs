@@ -80,12 +80,16 @@ pub fn read_pose_file(
         // sample ranges, as imucal slices them (`data.iloc[start:end]`).
         let v: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        crate::strict_json::check_unique_keys(&text)
+            .map_err(|e| bad(format!("not a pose list: {e}")))?;
         rows = imucal_section_list(&v).ok_or_else(|| {
             bad("a JSON object that is no imucal section list (label -> [start, end], or pandas' {\"start\": {label: ..}, \"end\": {label: ..}})".into())
         })?;
     } else if text.trim_start().starts_with('[') {
         let v: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        crate::strict_json::check_unique_keys(&text)
+            .map_err(|e| bad(format!("not a pose list: {e}")))?;
         for (i, p) in v.as_array().into_iter().flatten().enumerate() {
             let label = p["label"]
                 .as_str()

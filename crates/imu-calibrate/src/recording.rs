@@ -157,6 +157,7 @@ impl Recording {
         let input_units = convert_and_check(&name, &mut log, units)?;
         let analysis_options = *analysis;
         let analysis = analyse(&log, analysis);
+        crate::turn_units::check_gyro_turns(&name, &log, &analysis, input_units[1])?;
         Ok(Self {
             name,
             log,

@@ -4,6 +4,7 @@
 mod diagnostics;
 mod formats;
 mod g_sensitivity;
+mod gyro_units;
 mod inputs;
 mod output;
 mod plan;

@@ -275,6 +275,63 @@ fn standard_output_and_calibration_files_as_other_tools_save_them() {
     );
 }
 
+/// A key given twice in a calibration file or a pose list (a hand edit that left the old
+/// value in) is refused by every command that reads the file, naming the key; before, the
+/// last value was used without a word.
+#[test]
+fn a_key_given_twice_in_a_calibration_or_pose_file_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    accel_device_file(dir);
+    let text = std::fs::read_to_string(dir.join("a.json")).unwrap();
+    let twice = text.replacen(
+        "\"parameters\": {",
+        "\"parameters\": {\n      \"sx\": 0.5,",
+        1,
+    );
+    assert_ne!(twice, text);
+    std::fs::write(dir.join("twice.json"), twice).unwrap();
+    std::fs::write(
+        dir.join("poses.json"),
+        r#"[{"label": "up", "start_s": 1, "end_s": 5, "start_s": 2}]"#,
+    )
+    .unwrap();
+    for args in [
+        &["apply", "twice.json", "log.sqlite", "--out", "c.sqlite"][..],
+        &["export", "twice.json", "--to", "imucal", "--out", "i.json"],
+        &[
+            "calibrate",
+            "log.sqlite",
+            "--sensor",
+            "gyro",
+            "--add-to",
+            "twice.json",
+            "--out",
+            "both.json",
+        ],
+        &[
+            "calibrate",
+            "log.sqlite",
+            "--sensor",
+            "accel",
+            "--poses",
+            "poses.json",
+        ],
+    ] {
+        let o = run(dir, args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("the key `sx` is given twice")
+                || e.contains("the key `start_s` is given twice"),
+            "{args:?}: {e}"
+        );
+        for out in ["c.sqlite", "i.json", "both.json"] {
+            assert!(!dir.join(out).exists(), "{args:?} wrote {out}");
+        }
+    }
+}
+
 /// A log whose writer stopped mid-transaction (a hot journal beside it, made here by
 /// Python's sqlite3 exiting inside a transaction) is named as such with what to do, not
 /// "attempt to write a readonly database: Error code 776"; the log and its journal stay.

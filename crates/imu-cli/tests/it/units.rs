@@ -331,3 +331,39 @@ fn an_accelerometer_calibration_in_other_units_is_refused_by_accel_calib() {
         "{err}"
     );
 }
+
+/// A real hand-turned rad/s session (fixtures/mpu9150) declared in deg/s: at rest the two
+/// units look alike, so only the turns between the poses can tell; the command is refused
+/// with the unit the turns fit, and the right declaration goes through.
+#[test]
+fn a_real_rad_per_s_log_declared_in_deg_per_s_is_refused_by_its_turns() {
+    let d = tempfile::tempdir().unwrap();
+    let log = fixture("mpu9150/imu0.log");
+    let log = log.to_str().unwrap();
+    let args = |unit: &'static str| {
+        vec![
+            "calibrate",
+            log,
+            "--columns",
+            "ax,ay,az,gx,gy,gz",
+            "--rate",
+            "100",
+            "--sensor",
+            "gyro",
+            "--gyro-units",
+            unit,
+            "-q",
+        ]
+    };
+    let o = run(d.path(), &args("deg/s"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("the data look like rad/s"), "{e}");
+    assert_eq!(
+        e.lines().last(),
+        Some("hint: pass --gyro-units rad/s"),
+        "{e}"
+    );
+    let o = run(d.path(), &args("rad/s"));
+    assert!(o.status.success(), "{}", stderr(&o));
+}
