@@ -373,7 +373,9 @@ impl OutputSet {
     /// Moves every staged output into place, all together: each synced, checked again
     /// (an input, or a file that appeared meanwhile where replacing is not allowed, stops
     /// the commit before anything is moved), then renamed (or linked, so that a file made
-    /// meanwhile is never replaced). Standard output's contents go to `stdout`, last.
+    /// meanwhile is never replaced). A move that fails undoes the moves before it (each
+    /// replaced file is kept as a hard link until the last move is done). Standard output's
+    /// contents go to `stdout`, last.
     pub fn commit(
         mut self,
         mut stdout: impl FnMut(&[u8]) -> std::io::Result<()>,
@@ -423,9 +425,33 @@ impl OutputSet {
         for s in staged {
             if is_stdout(&s.out) {
                 printed.push(std::fs::read(&s.file).map_err(|e| OutputError::io(&s.out, e))?);
-                continue;
             }
-            place(&s.file, &s.out, self.replace)?;
+        }
+        // Each output placed so far, with the file it replaced (a hard link in its staging
+        // folder): a move that fails undoes the earlier ones, so that the outputs appear all
+        // together or none does.
+        let mut placed: Vec<(&Path, Option<PathBuf>)> = Vec::new();
+        for s in staged.iter().filter(|s| !is_stdout(&s.out)) {
+            let previous = s.folder.path().join("previous");
+            let kept = (self.replace
+                && s.out.symlink_metadata().is_ok_and(|m| m.is_file())
+                && std::fs::hard_link(&s.out, &previous).is_ok())
+            .then_some(previous);
+            if let Err(e) = place(&s.file, &s.out, self.replace) {
+                for (out, kept) in placed.into_iter().rev() {
+                    let _ = match kept {
+                        Some(k) => std::fs::rename(k, out),
+                        None => std::fs::remove_file(out),
+                    };
+                }
+                for f in self.new_folders.iter().rev() {
+                    let _ = std::fs::remove_dir(f);
+                }
+                return Err(e);
+            }
+            placed.push((&s.out, kept));
+        }
+        for s in staged.iter().filter(|s| !is_stdout(&s.out)) {
             if let Ok(d) = std::fs::File::open(parent_of(&s.out)) {
                 let _ = d.sync_all();
             }

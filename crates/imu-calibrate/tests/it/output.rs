@@ -221,3 +221,30 @@ fn implausible_corrected_readings_are_refused() {
         assert!(e.to_string().contains("reading 1"), "{e}");
     }
 }
+
+/// A move that fails at commit (here: a folder put where the second output goes, after
+/// the checks, so that even root's rename fails) undoes the moves before it: the first
+/// output, which replaced a file, holds that file's contents again, and a new output made
+/// before the failure is gone.
+#[test]
+fn a_commit_that_fails_midway_leaves_every_output_as_it_was() {
+    let _t = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let d = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        d.path().join("a.json"),
+        d.path().join("b.json"),
+        d.path().join("c.json"),
+    );
+    std::fs::write(&a, "old a").unwrap();
+    let mut g = OutputSet::new(true);
+    std::fs::write(g.stage(&a).unwrap(), "new a").unwrap();
+    std::fs::write(g.stage(&b).unwrap(), "new b").unwrap();
+    std::fs::write(g.stage(&c).unwrap(), "new c").unwrap();
+    std::fs::create_dir(&c).unwrap();
+    std::fs::write(c.join("keep"), "x").unwrap();
+    assert!(g.commit(|_| Ok(())).is_err());
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");
+    assert!(!b.exists());
+    assert_eq!(std::fs::read_to_string(c.join("keep")).unwrap(), "x");
+    assert_eq!(entries(d.path()), ["a.json", "c.json"]);
+}
