@@ -68,11 +68,13 @@ pub enum Setting {
     GyroScale,
     /// Whether existing outputs may be replaced.
     ReplaceOutputs,
+    /// How long a followed log may stay unchanged before the session ends, s.
+    FollowIdle,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 21] = [
+    pub const ALL: [Setting; 22] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -94,6 +96,7 @@ impl Setting {
         Self::StillCalibration,
         Self::GyroScale,
         Self::ReplaceOutputs,
+        Self::FollowIdle,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -122,6 +125,7 @@ impl Setting {
             }
             Self::GyroScale => "the gyroscope's nominal scale (counts per rad/s)",
             Self::ReplaceOutputs => "replacing existing outputs",
+            Self::FollowIdle => "how long a followed log may stay unchanged",
         }
     }
 }
@@ -308,6 +312,12 @@ pub enum WarningCode {
     RotationSectionLeftOut,
     /// A still log's samples have gaps, across which the Allan curves are wrong.
     StillLogGaps,
+    /// A malformed line of a followed stream was left out.
+    LineLeftOut,
+    /// A followed file was replaced or truncated: the session ends with what was read.
+    LogReplaced,
+    /// A followed file cannot be read (yet): waiting for it to change.
+    LogUnreadable,
     /// A warning of an estimator this version does not code.
     Other,
 }

@@ -95,6 +95,17 @@ pub enum CalibrateError {
     /// A file in a format this crate reads, with content it cannot use.
     #[error("{0}")]
     Format(String),
+    /// A followed file that stayed unreadable until the feed's idle time ran out
+    /// ([`crate::feed::RecordingFeed`]).
+    #[error("{path}: the log did not become readable within the idle time of {idle_s} s: {source}")]
+    NeverReadable {
+        /// The file.
+        path: PathBuf,
+        /// The idle time, s.
+        idle_s: f64,
+        /// Why it could not be read, the last time.
+        source: Box<CalibrateError>,
+    },
     /// Every requested fit failed; each reason is given (prefixed `method/input: `).
     #[error("no method could run: {}", join(.0))]
     NoFit(Vec<ErrorRecord>),
@@ -149,6 +160,7 @@ impl CalibrateError {
             Self::NoPoses { .. } => ErrorCode::NotEnoughPoses,
             Self::File { .. } | Self::Format(_) => ErrorCode::File,
             Self::NoFit(reasons) => no_fit_code(reasons),
+            Self::NeverReadable { source, .. } => source.code(),
         }
     }
 
@@ -169,6 +181,9 @@ impl CalibrateError {
             )),
             Self::NeedsSetting { hint, .. } => Some(hint.clone()),
             Self::Output(e) => Self::hint_of_output(e),
+            Self::NeverReadable { source, .. } => {
+                Some(source.hint().unwrap_or(Hint::new(Setting::FollowIdle)))
+            }
             Self::NoFit(reasons) => {
                 let first = reasons.first()?.hint.clone()?;
                 reasons

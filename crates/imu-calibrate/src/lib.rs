@@ -52,6 +52,7 @@ pub mod device;
 mod diagnostics;
 mod error;
 pub mod export;
+pub mod feed;
 pub mod follow;
 pub mod imucal;
 pub mod inspect;

@@ -2,6 +2,7 @@
 //! subject.
 
 mod diagnostics;
+mod feed;
 mod formats;
 mod g_sensitivity;
 mod gyro_units;
