@@ -26,6 +26,8 @@
 
 use imu_lsq::{InputKind, Method};
 use imu_model::{ErrorModel, InputUnit, SensorCalibration, SensorKind, Units};
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
 use crate::report::{Fit, NamedMatrix, NamedValues, Tool};
@@ -367,6 +369,29 @@ impl DeviceCalibration {
             }
         }
         Ok(d)
+    }
+
+    /// Reads a calibration file ([`DeviceCalibration::from_any_json`]); `-` is standard
+    /// input.
+    pub fn read(path: &Path) -> Result<Self, CalibrateError> {
+        let bytes = if path.as_os_str() == "-" {
+            let mut b = Vec::new();
+            std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b)
+                .map_err(|e| CalibrateError::file(path, format!("cannot be read ({e})")))?;
+            b
+        } else {
+            std::fs::read(path)
+                .map_err(|e| CalibrateError::file(path, format!("cannot be read ({e})")))?
+        };
+        let text = String::from_utf8(bytes)
+            .map_err(|e| CalibrateError::file(path, format!("not UTF-8 text ({e})")))?;
+        Self::from_any_json(&text).map_err(|e| match e {
+            CalibrateError::NeedsSetting { detail, hint } => CalibrateError::NeedsSetting {
+                detail: format!("{}: {detail}", path.display()),
+                hint,
+            },
+            e => CalibrateError::file(path, e.to_string()),
+        })
     }
 
     /// Reads a calibration in any format the project reads: a device file of any version

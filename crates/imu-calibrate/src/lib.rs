@@ -66,6 +66,7 @@ pub mod plan;
 mod poses;
 mod recording;
 mod report;
+pub mod request;
 pub mod rewrite;
 mod rotations;
 pub mod session;

@@ -1,11 +1,105 @@
-//! A calibration's settings in the words users type, as JSON: what the Python package's
-//! keywords become, parsed with the library's vocabulary into [`Settings`].
+//! The settings of each operation in the words users type, as JSON: what the Python
+//! package's keywords become, parsed with the library's vocabulary into the library's
+//! types ([`ReadSettings`], [`Settings`], [`CalibrationRequest`]). An unknown key is
+//! refused at this layer too (`deny_unknown_fields`).
+
+use std::path::PathBuf;
 
 use imu_model::{InputUnit, SensorKind};
 use serde::Deserialize;
 
+use crate::request::CalibrationRequest;
 use crate::units::DeclaredUnits;
-use crate::{CalibrateError, Gravity, PoseSpan, Settings};
+use crate::{CalibrateError, Format, Gravity, PoseSpan, ReadSettings, Settings};
+
+/// How to read a log, in the words a user types: the format (`auto`, `oars`,
+/// `sensor-logger`, `gnsslogger`, `mapping`), a text log's column layout and rate, and the
+/// units.
+///
+/// ```
+/// use imu_calibrate::options::LogOptions;
+/// let o: LogOptions = serde_json::from_str(r#"{"columns": "t,ax,ay,az", "accel_units": "g"}"#).unwrap();
+/// let s = o.read_settings()?;
+/// assert!(matches!(s.format, imu_calibrate::Format::Text { .. }));
+/// assert!(serde_json::from_str::<LogOptions>(r#"{"colums": "t,ax,ay,az"}"#).is_err());
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
+pub struct LogOptions {
+    /// The reader: `auto` (default), `oars`, `sensor-logger`, `gnsslogger` or `mapping`.
+    pub format: Option<String>,
+    /// A text log's column layout (`t,ax,ay,az,gx,gy,gz`); implies the text reader.
+    pub columns: Option<String>,
+    /// A text log's sample rate, Hz, where no column is a time.
+    pub rate: Option<f64>,
+    /// The mapping file (TOML) of the `mapping` reader.
+    pub mapping: Option<PathBuf>,
+    /// The accelerometer's unit (`m/s^2`, `g`, `counts`).
+    pub accel_units: Option<String>,
+    /// The gyroscope's unit (`rad/s`, `deg/s`, `counts`).
+    pub gyro_units: Option<String>,
+    /// Both sensors' units at once: `si` or `counts`.
+    pub units: Option<String>,
+}
+
+impl LogOptions {
+    /// The units declared.
+    pub fn units(&self) -> Result<DeclaredUnits, CalibrateError> {
+        let mut u = match self.units.as_deref() {
+            None => DeclaredUnits::default(),
+            Some("si") => DeclaredUnits::si(),
+            Some("counts") => DeclaredUnits::counts(),
+            Some(o) => {
+                return Err(CalibrateError::InvalidInput(format!(
+                    "units `{o}`: give \"si\" or \"counts\" (or each sensor's unit)"
+                )));
+            }
+        };
+        for (sensor, unit) in [
+            (SensorKind::Accelerometer, &self.accel_units),
+            (SensorKind::Gyroscope, &self.gyro_units),
+        ] {
+            if let Some(name) = unit {
+                let parsed: InputUnit = name.parse()?;
+                parsed.check_sensor(sensor).map_err(|e| {
+                    CalibrateError::InvalidInput(format!("{sensor} units `{name}`: {e}"))
+                })?;
+                u = u.with(sensor, parsed);
+            }
+        }
+        Ok(u)
+    }
+
+    /// The reader and the units, as [`ReadSettings`] (detection by default).
+    pub fn read_settings(&self) -> Result<ReadSettings, CalibrateError> {
+        let format = match (&self.columns, self.format.as_deref()) {
+            (Some(c), None | Some("auto") | Some("text")) => Format::Text {
+                spec: c.parse().map_err(CalibrateError::Io)?,
+                rate_hz: self.rate,
+            },
+            (Some(_), Some(f)) => {
+                return Err(CalibrateError::InvalidInput(format!(
+                    "a column layout is for text logs, not the `{f}` format: give one of them"
+                )));
+            }
+            (None, Some("mapping")) => match &self.mapping {
+                Some(m) => Format::Mapping(m.clone()),
+                None => {
+                    return Err(CalibrateError::InvalidInput(
+                        "the mapping format needs its mapping file (TOML)".into(),
+                    ));
+                }
+            },
+            (None, f) => Format::named(f.unwrap_or("auto"))?,
+        };
+        let mut s = ReadSettings::with_format(format);
+        s.units = self.units()?;
+        s.text_rate_hz = self.rate;
+        Ok(s)
+    }
+}
 
 /// A calibration's settings in the words a user types (`sensor: "accel"`, `method:
 /// "all"`, `model: 9`, `robust: "huber"`), as JSON: the Python package's keywords. An
@@ -56,6 +150,26 @@ pub struct CalibrationOptions {
     /// The still poses, given instead of detected: `(label, start_s, end_s)` on the
     /// timestamps' clock (labels such as `x_p` or `z up` name the six faces).
     pub poses: Option<Vec<(String, f64, f64)>>,
+    /// A log's reader: see [`LogOptions::format`].
+    pub format: Option<String>,
+    /// A text log's column layout.
+    pub columns: Option<String>,
+    /// A text log's sample rate, Hz.
+    pub rate: Option<f64>,
+    /// Both sensors' units at once: `si` or `counts`.
+    pub units: Option<String>,
+    /// A log's poses from a file (a pose list, imucal's section list), instead of detected.
+    pub pose_file: Option<PathBuf>,
+    /// A log's poses from one of its columns: each run of one label is a pose.
+    pub poses_from_column: Option<String>,
+    /// A second recording whose poses check the fits.
+    pub check: Option<PathBuf>,
+    /// The noise figures: a Kalibr `imu.yaml` or a still log.
+    pub noise_from: Option<PathBuf>,
+    /// A device file whose accelerometer calibration gives the rotation method its frame.
+    pub accel_calibration: Option<PathBuf>,
+    /// A device file the new calibration is added to.
+    pub add_to: Option<PathBuf>,
 }
 
 /// `"12"` or `12`: a model's name as text.
@@ -90,24 +204,56 @@ impl Default for CalibrationOptions {
             wavelet: "db4".into(),
             threads: None,
             poses: None,
+            format: None,
+            columns: None,
+            rate: None,
+            units: None,
+            pose_file: None,
+            poses_from_column: None,
+            check: None,
+            noise_from: None,
+            accel_calibration: None,
+            add_to: None,
         }
     }
 }
 
 impl CalibrationOptions {
+    /// How a log is read.
+    pub fn log_options(&self) -> LogOptions {
+        LogOptions {
+            format: self.format.clone(),
+            columns: self.columns.clone(),
+            rate: self.rate,
+            mapping: None,
+            accel_units: self.accel_units.clone(),
+            gyro_units: self.gyro_units.clone(),
+            units: self.units.clone(),
+        }
+    }
+
     /// The units declared.
     pub fn units(&self) -> Result<DeclaredUnits, CalibrateError> {
-        let mut u = DeclaredUnits::default();
-        for (sensor, unit) in [
-            (SensorKind::Accelerometer, &self.accel_units),
-            (SensorKind::Gyroscope, &self.gyro_units),
-        ] {
-            if let Some(name) = unit {
-                let parsed: InputUnit = name.parse()?;
-                u = u.with(sensor, parsed);
-            }
+        self.log_options().units()
+    }
+
+    /// The whole calibration of a log file: read settings (with the given poses), the
+    /// settings, and the files it names.
+    pub fn request(&self) -> Result<CalibrationRequest, CalibrateError> {
+        if self.poses.is_some() {
+            return Err(CalibrateError::InvalidInput(
+                "poses as (label, start_s, end_s) are for samples given as arrays; for a log file give a pose file or a column of poses".into(),
+            ));
         }
-        Ok(u)
+        let mut r = CalibrationRequest::new(self.settings()?);
+        r.read = self.log_options().read_settings()?;
+        r.read.poses = self.pose_file.clone();
+        r.read.poses_from_column = self.poses_from_column.clone();
+        r.check = self.check.clone();
+        r.noise_from = self.noise_from.clone();
+        r.accel_calibration = self.accel_calibration.clone();
+        r.add_to = self.add_to.clone();
+        Ok(r)
     }
 
     /// The settings (validated).
@@ -157,5 +303,95 @@ impl CalibrationOptions {
             ));
         }
         Ok(Some(spans))
+    }
+}
+
+/// A still log's noise, in the words a user types: the sensor, the cluster times, Kalibr's
+/// file (where `rostopic` is given) and how the log is read (`log`).
+///
+/// ```
+/// use imu_calibrate::options::StillNoiseOptions;
+/// let o: StillNoiseOptions = serde_json::from_str(r#"{"sensor": "accel", "per_octave": 4, "log": {"units": "si"}}"#).unwrap();
+/// assert_eq!(o.sensor()?, imu_calibrate::SensorKind::Accelerometer);
+/// assert!(serde_json::from_str::<StillNoiseOptions>(r#"{"per_octav": 4}"#).is_err());
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
+pub struct StillNoiseOptions {
+    /// `accel` or `gyro` (default).
+    pub sensor: String,
+    /// Cluster times per octave (1: octaves, at most 64).
+    pub per_octave: usize,
+    /// Kalibr's topic: with it, Kalibr's `imu.yaml` of both sensors is made too.
+    pub rostopic: Option<String>,
+    /// Kalibr's message rate, Hz (default: the accelerometer's measured rate).
+    pub update_rate: Option<f64>,
+    /// How the log is read.
+    pub log: LogOptions,
+}
+
+impl Default for StillNoiseOptions {
+    fn default() -> Self {
+        Self {
+            sensor: "gyro".into(),
+            per_octave: 1,
+            rostopic: None,
+            update_rate: None,
+            log: LogOptions::default(),
+        }
+    }
+}
+
+/// What [`StillNoiseOptions::run`] found: the sensor's noise, and Kalibr's file (with its
+/// comment) where asked for.
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct StillNoiseOutcome {
+    /// The sensor's per-axis Allan curves and figures.
+    pub noise: crate::still::StillNoise,
+    /// Kalibr's `imu.yaml` of both sensors and its comment.
+    pub kalibr: Option<(crate::kalibr::KalibrImu, String)>,
+}
+
+impl StillNoiseOptions {
+    /// The sensor.
+    pub fn sensor(&self) -> Result<SensorKind, CalibrateError> {
+        self.sensor.parse::<SensorKind>().map_err(|_| {
+            CalibrateError::InvalidInput(format!(
+                "sensor `{}`: give \"accel\" or \"gyro\"",
+                self.sensor
+            ))
+        })
+    }
+
+    /// The cluster times.
+    pub fn taus(&self) -> crate::still::Taus {
+        match self.per_octave {
+            0 | 1 => crate::still::Taus::Octave,
+            n => crate::still::Taus::PerOctave(n.min(64)),
+        }
+    }
+
+    /// Reads the still log (raw counts corrected by `calibration` where it calibrates
+    /// them) and gives the sensor's noise and, with a topic, Kalibr's file.
+    pub fn run(
+        &self,
+        path: &std::path::Path,
+        calibration: Option<&crate::device::DeviceCalibration>,
+        progress: Option<imu_io_oars::Progress<'_>>,
+    ) -> Result<StillNoiseOutcome, CalibrateError> {
+        let sensor = self.sensor()?;
+        let read = self.log.read_settings()?;
+        let still = crate::still::StillRecording::read(path, &read, calibration, progress)?;
+        let taus = self.taus();
+        let noise = still.noise(sensor, taus)?;
+        let kalibr = self
+            .rostopic
+            .as_deref()
+            .map(|topic| still.kalibr_file(taus, topic, self.update_rate, Some(&noise)))
+            .transpose()?;
+        Ok(StillNoiseOutcome { noise, kalibr })
     }
 }

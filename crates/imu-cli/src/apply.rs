@@ -55,8 +55,7 @@ pub fn note_left_out(out: &Path, left_out: &[StreamKind], quiet: bool) {
 /// Reads a calibration file: a device calibration (any version, `calibrate --out`) or
 /// imucal's Ferraris JSON.
 pub fn read_calibration(path: &Path) -> Result<DeviceCalibration> {
-    let text = crate::output::read_input_text(path)?;
-    DeviceCalibration::from_any_json(&text).with_context(|| format!("{}", path.display()))
+    Ok(DeviceCalibration::read(path)?)
 }
 
 /// Runs `apply`.

@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use imu_calibrate::InputKind;
+use imu_calibrate::request::CalibrationRequest;
 use imu_calibrate::wavelet::{DenoiseOptions, Mode, ThresholdRule, Wavelet};
 use imu_calibrate::{
-    Calibrated, Calibrator, DenoiseSettings, Gravity, GyroBiasSource, NoiseSource, RobustWeights,
-    Settings,
+    Calibrated, DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings,
 };
 use imu_calibrate::{ErrorModel, SensorKind};
 
@@ -360,17 +360,6 @@ impl CalibrateArgs {
     }
 }
 
-/// The noise of `--noise-from`: a Kalibr `imu.yaml`, or a still recording read as the log
-/// is (its format and units; its own segments).
-fn noise_source(args: &CalibrateArgs, sensor: SensorKind) -> Result<Option<NoiseSource>> {
-    let Some(path) = &args.noise_from else {
-        return Ok(None);
-    };
-    let mut still = args.read.source.settings()?;
-    still.with = None;
-    Ok(Some(NoiseSource::read(path, &still, sensor)?))
-}
-
 /// Runs `calibrate`.
 pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) -> Result<()> {
     args.read.inputs(&args.log, guard);
@@ -409,17 +398,33 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
     if let Some(d) = &args.plots {
         guard.check_folder(d)?;
     }
-    let settings = args.settings()?;
+    let mut request = CalibrationRequest::new(args.settings()?);
+    request.read = args.read.settings()?;
+    request.check = args.check.clone();
+    request.noise_from = args.noise_from.clone();
+    request.accel_calibration = args.accel_calib.clone();
+    request.add_to = args.add_to.clone();
+    request.device = args.device.clone();
+    request.comment = args.comment.clone();
+    let settings = &request.settings;
     let sensor = settings.sensor;
-    let earlier = args
-        .add_to
-        .as_deref()
-        .map(crate::apply::read_calibration)
-        .transpose()?;
-    let rec = args.read.recording(&args.log, quiet)?;
-    if rec.log.stream_for(sensor).is_none() {
-        bail!("{}: the log has no {sensor} stream", args.log.display());
+    let single_md =
+        settings.inputs == [InputKind::Mean] && !settings.methods.iter().any(|m| m.from_motions());
+    let bar = crate::progress::bar(quiet);
+    let cb =
+        |table: &str, done: u64, total: u64| crate::progress::advance(&bar, table, done, total);
+    let spin = crate::progress::spinner(
+        quiet || single_md,
+        &format!("{} fits", settings.methods.len() * settings.inputs.len()),
+    );
+    let started = std::time::Instant::now();
+    let outcome = request
+        .run(&args.log, Some(&cb))
+        .map_err(|e| crate::input::reading(e, &args.log))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
+    let (rec, run) = (&outcome.recording, &outcome.calibrated);
     if verbose {
         let n: usize = rec.log.streams.values().map(|s| s.len()).sum();
         let rm = &rec.analysis.segmentation.removed;
@@ -441,52 +446,6 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
             rec.poses(sensor).len()
         );
     }
-    let check = args
-        .check
-        .as_deref()
-        .map(|p| args.read.other_recording(p, quiet))
-        .transpose()?;
-    let noise = noise_source(args, sensor)?;
-    let accel_calibration = match &args.accel_calib {
-        Some(p) => {
-            let dev = crate::apply::read_calibration(p)?;
-            let c = dev
-                .sensor_calibration(SensorKind::Accelerometer)
-                .with_context(|| {
-                    format!(
-                        "{}: --accel-calib needs the accelerometer's calibration",
-                        p.display()
-                    )
-                })?;
-            // It corrects this log's accelerometer: in the unit its readings are in, as
-            // `apply` would.
-            dev.corrector(
-                SensorKind::Accelerometer,
-                Some(rec.input_unit(SensorKind::Accelerometer)),
-            )
-            .with_context(|| format!("{}: --accel-calib", p.display()))?;
-            Some(c.calibration)
-        }
-        None => None,
-    };
-    let mut calibrator = Calibrator::new(&settings);
-    if let Some(c) = &check {
-        calibrator = calibrator.check(c);
-    }
-    if let Some(n) = &noise {
-        calibrator = calibrator.noise(n);
-    }
-    if let Some(c) = &accel_calibration {
-        calibrator = calibrator.accelerometer(c);
-    }
-    let single_md =
-        settings.inputs == [InputKind::Mean] && !settings.methods.iter().any(|m| m.from_motions());
-    let spin = crate::progress::spinner(
-        quiet || single_md,
-        &format!("{} fits", settings.methods.len() * settings.inputs.len()),
-    );
-    let started = std::time::Instant::now();
-    let run = calibrator.run(&rec)?;
     if let Some(s) = spin {
         s.finish_and_clear();
     }
@@ -534,7 +493,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
         }
     }
     if let Some(dir) = &args.plots {
-        crate::plots::write_all(guard, dir, &run)
+        crate::plots::write_all(guard, dir, run)
             .with_context(|| format!("writing plots to {}", dir.display()))?;
         if !quiet {
             errln!("plots written to {}", dir.display());
@@ -543,7 +502,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
     let best = match run.report.preferred() {
         Ok(best) => best,
         Err(e) => {
-            print_results(args, &run, quiet, guard.stdout_taken())?;
+            print_results(args, run, quiet, guard.stdout_taken())?;
             if let [only] = &run.report.fits[..]
                 && only.method.from_motions()
                 && let Some(e) = &only.error
@@ -555,14 +514,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
         }
     };
     if let Some(out) = &args.out {
-        let mut dev = earlier.unwrap_or_default();
-        if args.device.is_some() {
-            dev.device = args.device.clone();
-        }
-        if args.comment.is_some() {
-            dev.comment = args.comment.clone();
-        }
-        let dev = dev.with_report(&run.report, noise.as_ref())?;
+        let dev = outcome.device_file()?;
         crate::output::write_bytes(guard, out, dev.to_json().as_bytes())?;
         if !quiet {
             errln!(
@@ -573,7 +525,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
             );
         }
     }
-    print_results(args, &run, quiet, guard.stdout_taken())
+    print_results(args, run, quiet, guard.stdout_taken())
 }
 
 /// The table or the JSON report on standard output (after the files: a reader that closes

@@ -272,7 +272,7 @@ impl SourceArgs {
 }
 
 /// A library error, with the file named where the error is the reader's.
-fn reading(e: imu_calibrate::CalibrateError, path: &Path) -> anyhow::Error {
+pub fn reading(e: imu_calibrate::CalibrateError, path: &Path) -> anyhow::Error {
     match e {
         imu_calibrate::CalibrateError::Io(_) => {
             anyhow::Error::from(e).context(format!("reading {}", path.display()))
@@ -323,15 +323,6 @@ impl LogArgs {
     /// replace the detector's), with a progress bar on a terminal.
     pub fn recording(&self, path: &Path, quiet: bool) -> Result<Recording> {
         self.recording_with(path, quiet, self.settings()?)
-    }
-
-    /// [`LogArgs::recording`] of another file of the run (`--check`): `--poses` describes
-    /// the log, not it, so its poses are detected.
-    pub fn other_recording(&self, path: &Path, quiet: bool) -> Result<Recording> {
-        let mut s = self.settings()?;
-        s.poses = None;
-        s.poses_from_column = None;
-        self.recording_with(path, quiet, s)
     }
 
     fn recording_with(

@@ -91,12 +91,6 @@ pub fn read_input(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).with_context(|| format!("reading {}", path.display()))
 }
 
-/// [`read_input`] as UTF-8 text.
-pub fn read_input_text(path: &Path) -> Result<String> {
-    String::from_utf8(read_input(path)?)
-        .map_err(|e| anyhow::anyhow!("{}: not UTF-8 text ({e})", path.display()))
-}
-
 /// Writes bytes to standard output (a closed pipe ends quietly, as in [`print()`]).
 pub fn print_bytes(bytes: &[u8]) -> Result<()> {
     to_stdout(|o| o.write_all(bytes))

@@ -27,11 +27,11 @@
 //! ```
 
 use imu_calibrate::device::DeviceCalibration;
-use imu_calibrate::options::CalibrationOptions;
+use imu_calibrate::options::{CalibrationOptions, LogOptions, StillNoiseOptions};
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{
-    CalibrateError, Calibrator, ErrorCode, Format, Hint, NoiseSource, ReadSettings, Recording,
-    SensorKind, Setting, Settings,
+    CalibrateError, Calibrator, ErrorCode, Hint, NoiseSource, ReadSettings, Recording, SensorKind,
+    Setting,
 };
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
@@ -159,40 +159,9 @@ pub fn calibrate_json(
     if let Some(spans) = opts.pose_spans()? {
         rec.set_poses(&spans, "poses")?;
     }
-    report_json(&rec, &settings, None)
-}
-
-fn report_json(
-    rec: &Recording,
-    settings: &Settings,
-    noise: Option<&NoiseSource>,
-) -> Result<String, CalibrateError> {
-    let mut c = Calibrator::new(settings);
-    if let Some(n) = noise {
-        c = c.noise(n);
-    }
-    let run = c.run(rec)?;
+    let run = Calibrator::new(&settings).run(&rec)?;
     run.report.preferred()?;
     serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))
-}
-
-fn read_settings(
-    format: &str,
-    columns: Option<&str>,
-    rate: Option<f64>,
-    units: DeclaredUnits,
-) -> Result<ReadSettings, CalibrateError> {
-    let format = match columns {
-        Some(c) => Format::Text {
-            spec: c.parse().map_err(CalibrateError::Io)?,
-            rate_hz: rate,
-        },
-        None => Format::named(format)?,
-    };
-    let mut s = ReadSettings::with_format(format);
-    s.units = units;
-    s.text_rate_hz = rate;
-    Ok(s)
 }
 
 /// The `(n, 3)` rows of a C-contiguous float64 array, without a copy.
@@ -247,34 +216,22 @@ fn calibrate_arrays(
         .map_err(py_err)
 }
 
-/// Calibrates a log file; returns the report as JSON.
+/// Calibrates a log file (as `imu-calib calibrate`); returns the report as JSON.
 #[pyfunction]
-#[pyo3(signature = (path, format="auto", columns=None, rate=None, noise_from=None, options_json="{}"))]
-fn calibrate_log(
-    py: Python<'_>,
-    path: std::path::PathBuf,
-    format: &str,
-    columns: Option<&str>,
-    rate: Option<f64>,
-    noise_from: Option<std::path::PathBuf>,
-    options_json: &str,
-) -> PyResult<String> {
-    let opts = options_from_json(options_json)?;
+#[pyo3(signature = (path, options_json="{}"))]
+fn calibrate_log(py: Python<'_>, path: std::path::PathBuf, options_json: &str) -> PyResult<String> {
+    let opts: CalibrationOptions = options_from_json(options_json)?;
     py.detach(|| -> Result<String, CalibrateError> {
-        let units = opts.units()?;
-        let settings = opts.settings()?;
-        let rs = read_settings(format, columns, rate, units)?;
-        let rec = Recording::read(&path, &rs)?;
-        let noise = noise_from
-            .map(|p| NoiseSource::read(p, &rs, settings.sensor))
-            .transpose()?;
-        report_json(&rec, &settings, noise.as_ref())
+        let outcome = opts.request()?.run(&path, None)?;
+        outcome.calibrated.report.preferred()?;
+        serde_json::to_string(&outcome.calibrated.report)
+            .map_err(|e| bad(format!("the report: {e}")))
     })
     .map_err(py_err)
 }
 
-/// The options of the Python layer, as JSON.
-fn options_from_json(text: &str) -> PyResult<CalibrationOptions> {
+/// The options of the Python layer, as JSON, into the library's options type.
+fn options_from_json<T: serde::de::DeserializeOwned>(text: &str) -> PyResult<T> {
     serde_json::from_str(text).map_err(|e| BadInputError::new_err(format!("options: {e}")))
 }
 
@@ -289,24 +246,15 @@ type LogArrays<'py> = (
 
 /// Reads a log into numpy arrays (readings in SI, or counts).
 #[pyfunction]
-#[pyo3(signature = (path, format="auto", columns=None, rate=None, accel_units=None, gyro_units=None))]
+#[pyo3(signature = (path, options_json="{}"))]
 fn read_log<'py>(
     py: Python<'py>,
     path: std::path::PathBuf,
-    format: &str,
-    columns: Option<&str>,
-    rate: Option<f64>,
-    accel_units: Option<String>,
-    gyro_units: Option<String>,
+    options_json: &str,
 ) -> PyResult<LogArrays<'py>> {
-    let mut opts = CalibrationOptions::default();
-    opts.accel_units = accel_units;
-    opts.gyro_units = gyro_units;
+    let opts: LogOptions = options_from_json(options_json)?;
     let rec = py
-        .detach(|| -> Result<Recording, CalibrateError> {
-            let rs = read_settings(format, columns, rate, opts.units()?)?;
-            Recording::read(&path, &rs)
-        })
+        .detach(|| Recording::read(&path, &opts.read_settings()?))
         .map_err(py_err)?;
     let mut streams = Vec::new();
     for (kind, s) in &rec.log.streams {
@@ -478,49 +426,24 @@ fn allan<'py>(
 }
 
 /// A still log's noise: the sensor's per-axis Allan curves and figures (JSON, as
-/// `imu-calib allan --json`), and Kalibr's `imu.yaml` of both sensors where asked for;
-/// readings in raw counts corrected by `calibration` (a device file's JSON) where given.
+/// `imu-calib allan --json`), and Kalibr's `imu.yaml` of both sensors where a topic is
+/// given; readings in raw counts corrected by `calibration` (a device file's JSON).
 #[pyfunction]
-#[pyo3(signature = (path, sensor="gyro", format="auto", columns=None, rate=None, per_octave=1, rostopic=None, update_rate=None, accel_units=None, gyro_units=None, calibration=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (path, calibration=None, options_json="{}"))]
 fn still_noise(
     py: Python<'_>,
     path: std::path::PathBuf,
-    sensor: &str,
-    format: &str,
-    columns: Option<&str>,
-    rate: Option<f64>,
-    per_octave: usize,
-    rostopic: Option<String>,
-    update_rate: Option<f64>,
-    accel_units: Option<String>,
-    gyro_units: Option<String>,
     calibration: Option<&str>,
+    options_json: &str,
 ) -> PyResult<(String, Option<String>)> {
+    let opts: StillNoiseOptions = options_from_json(options_json)?;
     py.detach(|| -> Result<(String, Option<String>), CalibrateError> {
-        let sensor = sensor_of(sensor)?;
-        let mut opts = CalibrationOptions::default();
-        opts.accel_units = accel_units;
-        opts.gyro_units = gyro_units;
         let dev = calibration
             .map(DeviceCalibration::from_any_json)
             .transpose()?;
-        let rs = read_settings(format, columns, rate, opts.units()?)?;
-        let still = imu_calibrate::still::StillRecording::read(&path, &rs, dev.as_ref(), None)?;
-        let taus = match per_octave {
-            0 | 1 => imu_calibrate::still::Taus::Octave,
-            n => imu_calibrate::still::Taus::PerOctave(n.min(64)),
-        };
-        let noise = still.noise(sensor, taus)?;
-        let yaml = match rostopic {
-            Some(topic) => {
-                let (imu, comment) = still.kalibr_file(taus, &topic, update_rate, Some(&noise))?;
-                Some(imu.to_yaml(&comment))
-            }
-            None => None,
-        };
-        let json = serde_json::to_string(&noise).map_err(|e| bad(format!("the noise: {e}")))?;
-        Ok((json, yaml))
+        let out = opts.run(&path, dev.as_ref(), None)?;
+        let json = serde_json::to_string(&out.noise).map_err(|e| bad(format!("the noise: {e}")))?;
+        Ok((json, out.kalibr.map(|(imu, comment)| imu.to_yaml(&comment))))
     })
     .map_err(py_err)
 }

@@ -456,3 +456,27 @@ def test_export_warns_of_an_identity_written_for_a_missing_sensor(fixtures):
     with pytest.warns(UserWarning, match="no gyroscope calibration"):
         text = imu_calib.export(src, "imucal")
     assert json.loads(text)["K_g"][0][0] == 1.0
+
+
+def test_a_logs_given_poses_give_the_clis_numbers(fixtures, cli):
+    """Poses from a column of the log (imucal's annotated session), as the CLI takes them:
+    the same fit, number for number; the log's options refuse an unknown key beneath the
+    signature too."""
+    session = str(fixtures / "imucal" / "turns_annotated.csv")
+    out = subprocess.run(
+        [cli, "calibrate", session, "--rate", "100", "--units", "counts", "--gravity", "9.81",
+         "--poses-from-column", "part", "--sensor", "accel", "--method", "sps", "--model", "12",
+         "--json", "-q"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    theirs = json.loads(out)["fits"][0]
+    ours = imu_calib.calibrate_log(
+        session, rate=100, units="counts", gravity=9.81, poses_from_column="part",
+        sensor="accel", method="sps", model=12,
+    )["fits"][0]
+    assert ours["parameters"] == pytest.approx(theirs["parameters"], rel=1e-12)
+    assert ours["std"] == pytest.approx(theirs["std"], rel=1e-12)
+    with pytest.raises(imu_calib.BadInputError, match="unknown field `colums`"):
+        imu_calib._native.read_log(session, '{"colums": "t,ax,ay,az"}')
+    with pytest.raises(imu_calib.BadInputError, match="unknown field `pose_fle`"):
+        imu_calib._native.calibrate_log(session, '{"pose_fle": "x.json"}')

@@ -87,12 +87,20 @@ _SETTINGS = (
 )
 
 
-def _options(args: Dict[str, Any]) -> str:
-    """The native layer's options (JSON) from a function's keyword arguments."""
-    out = {k: args[k] for k in _SETTINGS if args.get(k) is not None}
+_LOG_SETTINGS = ("format", "columns", "rate", "accel_units", "gyro_units", "units")
+_FILE_SETTINGS = ("pose_file", "poses_from_column", "check", "noise_from", "accel_calibration")
+
+
+def _options(args: Dict[str, Any], keys: Sequence[str] = _SETTINGS) -> str:
+    """The native layer's options (JSON) from a function's keyword arguments: the library
+    reads them into its own options type, refusing an unknown key."""
+    out = {k: args[k] for k in keys if args.get(k) is not None}
     for k in ("sample_noise", "poses"):
         if k in out:
             out[k] = [list(p) if isinstance(p, (tuple, list)) else p for p in out[k]]
+    for k in _FILE_SETTINGS:
+        if k in out and not isinstance(out[k], str):
+            out[k] = os.fspath(out[k])
     return json.dumps(out)
 
 
@@ -103,12 +111,14 @@ def read_log(
     rate: Optional[float] = None,
     accel_units: Optional[str] = None,
     gyro_units: Optional[str] = None,
+    units: Optional[str] = None,
 ) -> Dict[str, Any]:
     """Reads a log: its streams as ``{"t": int64 (n,), "values": float64 (n, 3)}`` by
     table name (readings in SI units after conversion, or counts), the findings, the
-    location fixes ``(t_ns, lat, lon, alt)`` and the format."""
+    location fixes ``(t_ns, lat, lon, alt)`` and the format. ``units="counts"`` (or
+    ``"si"``) declares both sensors at once."""
     streams, findings, fixes, fmt = _native.read_log(
-        os.fspath(path), format, columns, rate, accel_units, gyro_units
+        os.fspath(path), _options(locals(), _LOG_SETTINGS)
     )
     return {
         "streams": {k: {"t": t, "values": v} for k, t, v in streams},
@@ -177,20 +187,21 @@ def calibrate_log(
     robust: Optional[str] = None,
     wavelet: Optional[str] = None,
     threads: Optional[int] = None,
+    units: Optional[str] = None,
+    pose_file: Optional[PathLike] = None,
+    poses_from_column: Optional[str] = None,
+    check: Optional[PathLike] = None,
+    accel_calibration: Optional[PathLike] = None,
 ) -> Dict[str, Any]:
     """Calibrates a log file (as ``imu-calib calibrate LOG --json``). ``noise_from`` weighs
     by the sensor's noise: a Kalibr ``imu.yaml`` (its white-noise density and random walk)
-    or a still log (its Allan deviation)."""
-    opts = _options(locals())
-    text = _native.calibrate_log(
-        os.fspath(path),
-        format,
-        columns,
-        rate,
-        os.fspath(noise_from) if noise_from is not None else None,
-        opts,
-    )
-    return _matrices(json.loads(text))
+    or a still log (its Allan deviation). The poses are detected unless given: by
+    ``pose_file`` (a pose list, or imucal's section list) or ``poses_from_column`` (a
+    column of the log labelling each row, as imucal's annotated sessions have). ``check``
+    is a second recording whose poses check the fits; ``accel_calibration`` a device file
+    whose accelerometer gives the rotation method its frame."""
+    opts = _options(locals(), _SETTINGS + _LOG_SETTINGS + _FILE_SETTINGS)
+    return _matrices(json.loads(_native.calibrate_log(os.fspath(path), opts)))
 
 
 def _report_json(report: Dict[str, Any]) -> str:
@@ -304,10 +315,9 @@ def still_noise(
     raw counts (``accel_units="counts"``) give figures in counts and no Kalibr figures,
     unless ``calibration`` (a device calibration of those counts: a dict or a file path)
     converts them to SI first."""
+    opts = {"sensor": sensor, "per_octave": per_octave, "log": json.loads(_options(locals(), _LOG_SETTINGS))}
     text, _ = _native.still_noise(
-        os.fspath(path), sensor, format, columns, rate, per_octave, None, None,
-        accel_units, gyro_units,
-        None if calibration is None else _calibration_text(calibration),
+        os.fspath(path), None if calibration is None else _calibration_text(calibration), json.dumps(opts)
     )
     return json.loads(text)
 
@@ -329,10 +339,11 @@ def kalibr_imu_yaml(
     ``imu-calib allan LOG --kalibr imu.yaml`` writes it; ``update_rate`` defaults to the
     accelerometer's rate. Kalibr's figures are SI: readings in raw counts need
     ``calibration`` (a device calibration of those counts) and are refused without it."""
+    opts: Dict[str, Any] = {"rostopic": rostopic, "log": json.loads(_options(locals(), _LOG_SETTINGS))}
+    if update_rate is not None:
+        opts["update_rate"] = update_rate
     _, yaml = _native.still_noise(
-        os.fspath(path), "gyro", format, columns, rate, 1, rostopic, update_rate,
-        accel_units, gyro_units,
-        None if calibration is None else _calibration_text(calibration),
+        os.fspath(path), None if calibration is None else _calibration_text(calibration), json.dumps(opts)
     )
     assert yaml is not None
     return yaml

@@ -24,22 +24,8 @@ def calibrate_arrays(
     gyro: Optional[npt.NDArray[np.float64]] = None,
     options_json: str = "{}",
 ) -> str: ...
-def calibrate_log(
-    path: str,
-    format: str = "auto",
-    columns: Optional[str] = None,
-    rate: Optional[float] = None,
-    noise_from: Optional[str] = None,
-    options_json: str = "{}",
-) -> str: ...
-def read_log(
-    path: str,
-    format: str = "auto",
-    columns: Optional[str] = None,
-    rate: Optional[float] = None,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
-) -> Tuple[
+def calibrate_log(path: str, options_json: str = "{}") -> str: ...
+def read_log(path: str, options_json: str = "{}") -> Tuple[
     List[Tuple[str, npt.NDArray[np.int64], npt.NDArray[np.float64]]],
     List[str],
     List[Tuple[int, float, float, Optional[float]]],
@@ -60,17 +46,7 @@ def export(
     update_rate: Optional[float] = None,
 ) -> Tuple[str, List[str]]: ...
 def still_noise(
-    path: str,
-    sensor: str = "gyro",
-    format: str = "auto",
-    columns: Optional[str] = None,
-    rate: Optional[float] = None,
-    per_octave: int = 1,
-    rostopic: Optional[str] = None,
-    update_rate: Optional[float] = None,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
-    calibration: Optional[str] = None,
+    path: str, calibration: Optional[str] = None, options_json: str = "{}"
 ) -> Tuple[str, Optional[str]]: ...
 def normalize_calibration(text: str) -> str: ...
 def denoise(
