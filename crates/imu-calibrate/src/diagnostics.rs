@@ -70,11 +70,13 @@ pub enum Setting {
     ReplaceOutputs,
     /// How long a followed log may stay unchanged before the session ends, s.
     FollowIdle,
+    /// The `sensor_msgs/Imu` topic of a ROS bag to read.
+    RosTopic,
 }
 
 impl Setting {
     /// Every setting, for a front end to check that it words each.
-    pub const ALL: [Setting; 22] = [
+    pub const ALL: [Setting; 23] = [
         Self::AccelUnits,
         Self::GyroUnits,
         Self::SampleRate,
@@ -97,6 +99,7 @@ impl Setting {
         Self::GyroScale,
         Self::ReplaceOutputs,
         Self::FollowIdle,
+        Self::RosTopic,
     ];
 
     /// The setting in a message's words: "the accelerometer's units".
@@ -126,6 +129,7 @@ impl Setting {
             Self::GyroScale => "the gyroscope's nominal scale (counts per rad/s)",
             Self::ReplaceOutputs => "replacing existing outputs",
             Self::FollowIdle => "how long a followed log may stay unchanged",
+            Self::RosTopic => "the bag's Imu topic",
         }
     }
 }
@@ -236,6 +240,10 @@ pub(crate) fn io_hint(e: &imu_io_oars::IoError) -> Option<Hint> {
             Some(Hint::new(Setting::Format))
         }
         IoError::SqliteAsText(_) => Some(Hint::with_value(Setting::Format, "oars")),
+        IoError::RosTopic { imu_topics, .. } => Some(match &imu_topics[..] {
+            [one] => Hint::with_value(Setting::RosTopic, one.clone()),
+            _ => Hint::new(Setting::RosTopic),
+        }),
         IoError::Unreadable { source, .. } if source.kind() == std::io::ErrorKind::IsADirectory => {
             Some(Hint::new(Setting::Format))
         }

@@ -128,13 +128,15 @@ impl CalibrateError {
                 | IoError::SqliteDisabled(_)
                 | IoError::FolderWithoutLog(_)
                 | IoError::SqliteAsText(_)
-                | IoError::SqliteOnPipe(_) => ErrorCode::File,
+                | IoError::SqliteOnPipe(_)
+                | IoError::RosDisabled(_) => ErrorCode::File,
                 IoError::Spec(_)
                 | IoError::NoTimeBase { .. }
                 | IoError::NoColumnNames { .. }
                 | IoError::NotFromText(_)
                 | IoError::UnknownFormat(_)
-                | IoError::DuplicateStream { .. } => ErrorCode::InvalidInput,
+                | IoError::DuplicateStream { .. }
+                | IoError::RosTopic { .. } => ErrorCode::InvalidInput,
                 IoError::OutputExists(_) | IoError::Write { .. } | IoError::DiskFull(_) => {
                     ErrorCode::Output
                 }

@@ -130,6 +130,9 @@ pub struct Inspection {
     pub meta: BTreeMap<String, String>,
     /// The log's format.
     pub format: String,
+    /// A ROS bag's topics (absent for other logs).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub topics: Vec<imu_io_oars::Topic>,
 }
 
 impl Inspection {
@@ -198,6 +201,7 @@ impl Inspection {
                 })
                 .collect(),
             findings: a.findings.iter().map(FindingRecord::from).collect(),
+            topics: rec.log.topics.clone(),
             gravity,
             segmentation: SegmentationSummary {
                 accel_level: a.segmentation.accel_level,
@@ -283,7 +287,9 @@ impl From<&Finding> for FindingRecord {
                 start_ns,
                 end_ns,
             } => (Some(*stream), Some(*start_ns), 1, Some(*end_ns)),
-            Finding::UnreadableRecords { count, .. } => (None, None, *count, None),
+            Finding::UnreadableRecords { count, .. }
+            | Finding::UndecodableMessages { count, .. } => (None, None, *count, None),
+            Finding::RecordTimesUsed { zero_stamps, .. } => (None, None, *zero_stamps, None),
             _ => (None, None, 0, None),
         };
         Self {

@@ -251,7 +251,7 @@ impl KalibrImu {
             return Ok(imu);
         }
         let still = crate::still::StillRecording::read(path, settings, calibration, None)?;
-        let (imu, _) = still.kalibr_file(crate::still::Taus::Octave, "/imu0", None, None)?;
+        let (imu, _) = still.kalibr_file(crate::still::Taus::Octave, None, None, None)?;
         Ok(imu)
     }
 

@@ -84,7 +84,7 @@ pub use error::CalibrateError;
 pub use noise::NoiseSource;
 pub use pipeline::{Calibrated, Calibrator, calibrate};
 pub use poses::{PoseSpan, pose_spans_from_column, read_pose_file};
-pub use recording::{ReadSettings, Recording};
+pub use recording::{ReadSettings, Recording, RosTopicNames};
 pub use report::{
     CalibrationReport, Estimate, ExclusionRecord, FaceRecord, Fit, GSensitivityTestRecord,
     NamedMatrix, NamedValues, PoseRecord, PoseReliabilityRecord, REPORT_FORMAT_VERSION,

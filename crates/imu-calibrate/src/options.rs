@@ -42,6 +42,8 @@ pub struct LogOptions {
     pub gyro_units: Option<String>,
     /// Both sensors' units at once: `si` or `counts`.
     pub units: Option<String>,
+    /// A ROS bag's `sensor_msgs/Imu` topic (default: the bag's only one).
+    pub topic: Option<String>,
 }
 
 impl LogOptions {
@@ -97,6 +99,7 @@ impl LogOptions {
         let mut s = ReadSettings::with_format(format);
         s.units = self.units()?;
         s.text_rate_hz = self.rate;
+        s.ros_topics.imu = self.topic.clone();
         Ok(s)
     }
 }
@@ -158,6 +161,8 @@ pub struct CalibrationOptions {
     pub rate: Option<f64>,
     /// Both sensors' units at once: `si` or `counts`.
     pub units: Option<String>,
+    /// A ROS bag's `sensor_msgs/Imu` topic.
+    pub topic: Option<String>,
     /// A log's poses from a file (a pose list, imucal's section list), instead of detected.
     pub pose_file: Option<PathBuf>,
     /// A log's poses from one of its columns: each run of one label is a pose.
@@ -208,6 +213,7 @@ impl Default for CalibrationOptions {
             columns: None,
             rate: None,
             units: None,
+            topic: None,
             pose_file: None,
             poses_from_column: None,
             check: None,
@@ -229,6 +235,7 @@ impl CalibrationOptions {
             accel_units: self.accel_units.clone(),
             gyro_units: self.gyro_units.clone(),
             units: self.units.clone(),
+            topic: self.topic.clone(),
         }
     }
 
@@ -307,7 +314,7 @@ impl CalibrationOptions {
 }
 
 /// A still log's noise, in the words a user types: the sensor, the cluster times, Kalibr's
-/// file (where `rostopic` is given) and how the log is read (`log`).
+/// file (with `kalibr`) and how the log is read (`log`).
 ///
 /// ```
 /// use imu_calibrate::options::StillNoiseOptions;
@@ -324,7 +331,9 @@ pub struct StillNoiseOptions {
     pub sensor: String,
     /// Cluster times per octave (1: octaves, at most 64).
     pub per_octave: usize,
-    /// Kalibr's topic: with it, Kalibr's `imu.yaml` of both sensors is made too.
+    /// Make Kalibr's `imu.yaml` of both sensors too.
+    pub kalibr: bool,
+    /// Kalibr's topic (default: the ROS bag's Imu topic, else `/imu0`).
     pub rostopic: Option<String>,
     /// Kalibr's message rate, Hz (default: the accelerometer's measured rate).
     pub update_rate: Option<f64>,
@@ -337,6 +346,7 @@ impl Default for StillNoiseOptions {
         Self {
             sensor: "gyro".into(),
             per_octave: 1,
+            kalibr: false,
             rostopic: None,
             update_rate: None,
             log: LogOptions::default(),
@@ -375,7 +385,7 @@ impl StillNoiseOptions {
     }
 
     /// Reads the still log (raw counts corrected by `calibration` where it calibrates
-    /// them) and gives the sensor's noise and, with a topic, Kalibr's file.
+    /// them) and gives the sensor's noise and, with `kalibr`, Kalibr's file.
     pub fn run(
         &self,
         path: &std::path::Path,
@@ -388,9 +398,15 @@ impl StillNoiseOptions {
         let taus = self.taus();
         let noise = still.noise(sensor, taus)?;
         let kalibr = self
-            .rostopic
-            .as_deref()
-            .map(|topic| still.kalibr_file(taus, topic, self.update_rate, Some(&noise)))
+            .kalibr
+            .then(|| {
+                still.kalibr_file(
+                    taus,
+                    self.rostopic.as_deref(),
+                    self.update_rate,
+                    Some(&noise),
+                )
+            })
             .transpose()?;
         Ok(StillNoiseOutcome { noise, kalibr })
     }

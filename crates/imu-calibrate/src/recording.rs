@@ -35,6 +35,34 @@ pub struct ReadSettings {
     /// The sample rate of a text table whose header names its columns but no time column
     /// (read with [`Format::Auto`]), Hz.
     pub text_rate_hz: Option<f64>,
+    /// A ROS bag's topics to read (default: its one `sensor_msgs/Imu` topic).
+    pub ros_topics: RosTopicNames,
+}
+
+/// The topics of a ROS bag to read, by name (all `None`: the bag's one `sensor_msgs/Imu`
+/// topic).
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
+pub struct RosTopicNames {
+    /// The `sensor_msgs/Imu` topic that gives both sensors.
+    pub imu: Option<String>,
+    /// A topic whose messages' `linear_acceleration` is the accelerometer (a device that
+    /// publishes its sensors separately).
+    pub accel: Option<String>,
+    /// A topic whose messages' `angular_velocity` is the gyroscope.
+    pub gyro: Option<String>,
+}
+
+impl RosTopicNames {
+    /// The names as the reader takes them.
+    pub fn as_topics(&self) -> imu_io_oars::RosTopics<'_> {
+        imu_io_oars::RosTopics {
+            imu: self.imu.as_deref(),
+            accel: self.accel.as_deref(),
+            gyro: self.gyro.as_deref(),
+        }
+    }
 }
 
 impl ReadSettings {
@@ -68,6 +96,7 @@ impl ReadSettings {
         let opts = ReadOptions {
             progress,
             text_rate_hz: self.text_rate_hz,
+            ros_topics: self.ros_topics.as_topics(),
             ..Default::default()
         };
         let mut log = imu_io_oars::read_log(path, self.format.clone(), &opts)?;

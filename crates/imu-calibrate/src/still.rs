@@ -234,7 +234,8 @@ impl StillNoise {
 /// that says where they came from (and which random walk is only a bound). `units` are the
 /// readings' as analysed, accelerometer and gyroscope: Kalibr's figures are SI, so readings
 /// in raw counts are refused (correct them with a calibration first, [`StillRecording`]).
-/// `update_rate` defaults to the accelerometer's rate. `known`, one sensor's noise of this
+/// `update_rate` defaults to the accelerometer's rate, `rostopic` to the ROS bag's Imu topic
+/// (else `/imu0`). `known`, one sensor's noise of this
 /// log already computed with these `taus`, is used instead of a second pass over its
 /// samples.
 pub fn kalibr_file(
@@ -242,10 +243,13 @@ pub fn kalibr_file(
     name: &str,
     units: [InputUnit; 2],
     taus: Taus,
-    rostopic: &str,
+    rostopic: Option<&str>,
     update_rate: Option<f64>,
     known: Option<&StillNoise>,
 ) -> Result<(KalibrImu, String), CalibrateError> {
+    let rostopic = rostopic
+        .or(log.meta.get("rostopic").map(String::as_str))
+        .unwrap_or("/imu0");
     let accel_rate = log
         .stream_for(SensorKind::Accelerometer)
         .and_then(imu_io_oars::stream_stats)
@@ -416,7 +420,7 @@ impl StillRecording {
     pub fn kalibr_file(
         &self,
         taus: Taus,
-        rostopic: &str,
+        rostopic: Option<&str>,
         update_rate: Option<f64>,
         known: Option<&StillNoise>,
     ) -> Result<(KalibrImu, String), CalibrateError> {

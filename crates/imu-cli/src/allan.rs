@@ -34,9 +34,9 @@ pub struct AllanArgs {
     /// with `rostopic` and `update_rate`. The log must hold both sensors.
     #[arg(long)]
     pub kalibr: Option<PathBuf>,
-    /// With --kalibr: the IMU's ROS topic.
-    #[arg(long, default_value = "/imu0", requires = "kalibr")]
-    pub rostopic: String,
+    /// With --kalibr: the IMU's ROS topic (default: a ROS bag's Imu topic, else /imu0).
+    #[arg(long, requires = "kalibr")]
+    pub rostopic: Option<String>,
     /// With --kalibr: the IMU's message rate, Hz (default: the accelerometer's measured rate).
     #[arg(long, requires = "kalibr", value_parser = crate::input::positive_up_to(1e6))]
     pub update_rate: Option<f64>,
@@ -91,7 +91,12 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     let kalibr = match &args.kalibr {
         Some(p) => Some(
             still
-                .kalibr_file(taus, &args.rostopic, args.update_rate, Some(&noise))
+                .kalibr_file(
+                    taus,
+                    args.rostopic.as_deref(),
+                    args.update_rate,
+                    Some(&noise),
+                )
                 .with_context(|| {
                     format!(
                         "{}: Kalibr's imu.yaml holds both sensors' figures",

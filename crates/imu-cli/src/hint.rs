@@ -27,6 +27,7 @@ pub fn flag(setting: Setting) -> (&'static str, &'static str) {
         Setting::GyroScale => ("--gyro-scale-guess", "COUNTS_PER_RAD_S"),
         Setting::ReplaceOutputs => ("--force", ""),
         Setting::FollowIdle => ("--idle", "SECONDS"),
+        Setting::RosTopic => ("--topic", "TOPIC"),
         // A setting newer than this front end: its description, not a flag.
         _ => ("", ""),
     }

@@ -100,6 +100,16 @@ pub struct SourceArgs {
     /// Default: rad/s; always checked against the data.
     #[arg(long, value_parser = unit_arg)]
     pub gyro_units: Option<InputUnit>,
+    /// A ROS bag's sensor_msgs/Imu topic (default: the bag's only one; `inspect` lists them).
+    #[arg(long, value_name = "TOPIC", conflicts_with_all = ["accel_topic", "gyro_topic"])]
+    pub topic: Option<String>,
+    /// A ROS bag's topic whose messages carry the accelerometer alone (a device that
+    /// publishes its sensors separately, as RealSense cameras do).
+    #[arg(long, value_name = "TOPIC")]
+    pub accel_topic: Option<String>,
+    /// A ROS bag's topic whose messages carry the gyroscope alone.
+    #[arg(long, value_name = "TOPIC")]
+    pub gyro_topic: Option<String>,
 }
 
 /// How the static detector finds the still poses.
@@ -200,6 +210,9 @@ impl SourceArgs {
         }
         s.units = self.declared();
         s.text_rate_hz = self.rate;
+        s.ros_topics.imu = self.topic.clone();
+        s.ros_topics.accel = self.accel_topic.clone();
+        s.ros_topics.gyro = self.gyro_topic.clone();
         Ok(s)
     }
 

@@ -50,6 +50,18 @@ pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
         )?;
     }
     outln!("format: {}", i.format)?;
+    if !i.topics.is_empty() {
+        outln!("\ntopics:")?;
+        for t in &i.topics {
+            let rate = t.rate_hz.map_or("-".into(), |r| format!("{r:.3} Hz"));
+            outln!(
+                "  {:<32} {:<28} {:>9} messages  {rate}",
+                t.name,
+                t.msgtype,
+                t.messages
+            )?;
+        }
+    }
     if let Some(files) = i.meta.get("unread_files") {
         outln!("other files in the export, not read: {files}")?;
     }

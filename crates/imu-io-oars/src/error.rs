@@ -198,6 +198,29 @@ pub enum IoError {
     /// The disk is full.
     #[error("{0}: no space left on the device")]
     DiskFull(PathBuf),
+    /// A ROS bag this build cannot read (built without the `ros` feature).
+    #[error(
+        "{0}: a ROS bag or MCAP file, and this build reads none (it was built without the `ros` feature of imu-io-oars): enable the feature"
+    )]
+    RosDisabled(PathBuf),
+    /// A ROS bag or MCAP file that cannot be read (damaged, truncated, compressed by file).
+    #[error("{path}: {detail}")]
+    Ros {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        detail: String,
+    },
+    /// The topic to read is not there, or must be named.
+    #[error("{path}: {detail}{}", imu_topics_text(imu_topics))]
+    RosTopic {
+        /// The bag.
+        path: PathBuf,
+        /// What is wrong.
+        detail: String,
+        /// The bag's `sensor_msgs/Imu` topics.
+        imu_topics: Vec<String>,
+    },
     /// Any other SQLite error.
     #[cfg(feature = "sqlite")]
     #[error("{path}: SQLite: {source}")]
@@ -292,5 +315,13 @@ impl IoError {
             },
             _ => IoError::Sqlite { path: p, source: e },
         }
+    }
+}
+
+/// "; its Imu topics: /a, /b" (or that it has none).
+fn imu_topics_text(topics: &[String]) -> String {
+    match topics {
+        [] => String::new(),
+        t => format!("; its sensor_msgs/Imu topics: {}", t.join(", ")),
     }
 }

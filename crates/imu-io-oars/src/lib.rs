@@ -57,6 +57,8 @@ mod mapping;
 mod oars;
 #[cfg(feature = "sqlite")]
 mod oars_write;
+#[cfg(feature = "ros")]
+pub mod ros;
 mod segment;
 mod text;
 
@@ -74,6 +76,7 @@ pub use gravity::{LocalGravity, local_gravity};
 pub use labels::{LabelColumn, LabelRun, label_column};
 pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
+    Topic,
 };
 #[cfg(feature = "sqlite")]
 pub use mapping::{MappedLocation, MappedStream, Mapping};
@@ -154,6 +157,19 @@ pub struct ReadOptions<'a> {
     /// The sample rate of a text table without a time column whose layout its header
     /// names (read with [`Format::Auto`]), Hz; a [`Format::Text`] carries its own.
     pub text_rate_hz: Option<f64>,
+    /// The topics of a ROS bag to read.
+    pub ros_topics: RosTopics<'a>,
+}
+
+/// Which topics of a ROS bag to read (all `None`: the bag's one `sensor_msgs/Imu` topic).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RosTopics<'a> {
+    /// The `sensor_msgs/Imu` topic whose messages give both sensors.
+    pub imu: Option<&'a str>,
+    /// A topic whose messages' `linear_acceleration` is the accelerometer.
+    pub accel: Option<&'a str>,
+    /// A topic whose messages' `angular_velocity` is the gyroscope.
+    pub gyro: Option<&'a str>,
 }
 
 impl Default for ReadOptions<'_> {
@@ -168,6 +184,7 @@ impl Default for ReadOptions<'_> {
             require_accelerometer: true,
             progress: None,
             text_rate_hz: None,
+            ros_topics: RosTopics::default(),
         }
     }
 }
@@ -236,7 +253,9 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
                     l
                 })
             };
-            if files::probe(path)? {
+            if let Some(kind) = ros_kind(path) {
+                ros_reader(path, kind, opts)
+            } else if files::probe(path)? {
                 named(sqlite_reader(path, opts), "OARS SQLite")
             } else if (path.is_dir()
                 && [
@@ -335,6 +354,43 @@ pub fn read_log_text(name: impl AsRef<Path>, text: &str, format: Format) -> Resu
         };
     }
     Ok(log)
+}
+
+/// The kind of ROS recording `path` is, if it is one (without the `ros` feature, whether it
+/// is one at all).
+#[cfg(feature = "ros")]
+fn ros_kind(path: &Path) -> Option<ros::RosKind> {
+    ros::kind_of(path)
+}
+
+#[cfg(feature = "ros")]
+fn ros_reader(path: &Path, kind: ros::RosKind, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    let log = ros::read(path, kind, &opts.ros_topics)?;
+    if opts.require_accelerometer && !log.streams.contains_key(&StreamKind::Accelerometer) {
+        return Err(IoError::RosTopic {
+            path: path.to_path_buf(),
+            detail: "no accelerometer topic is read: name the Imu topic, or the accelerometer's topic too".into(),
+            imu_topics: Vec::new(),
+        });
+    }
+    Ok(log)
+}
+
+#[cfg(not(feature = "ros"))]
+fn ros_kind(path: &Path) -> Option<()> {
+    let mut head = [0u8; 13];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+        .ok()?;
+    (head[..n].starts_with(b"#ROSBAG V2.0\n")
+        || head[..n].starts_with(b"\x89MCAP0\r\n")
+        || (path.is_dir() && path.join("metadata.yaml").is_file()))
+    .then_some(())
+}
+
+#[cfg(not(feature = "ros"))]
+fn ros_reader(path: &Path, _: (), _: &ReadOptions<'_>) -> Result<Log, IoError> {
+    Err(IoError::RosDisabled(path.to_path_buf()))
 }
 
 #[cfg(feature = "sqlite")]

@@ -253,6 +253,25 @@ pub enum Finding {
         /// What was wrong with the first.
         detail: String,
     },
+    /// A ROS topic whose header stamps are zero: the bag's record times are used for it.
+    RecordTimesUsed {
+        /// The topic.
+        topic: String,
+        /// Messages with a zero stamp.
+        zero_stamps: usize,
+        /// Messages of the topic.
+        messages: usize,
+    },
+    /// Messages of an Imu topic that do not decode as `sensor_msgs/Imu`, left out.
+    UndecodableMessages {
+        /// The topic.
+        topic: String,
+        /// How many.
+        count: usize,
+    },
+    /// A ROS 1 bag its recorder did not close (no index): the messages up to where it
+    /// stopped are read.
+    UnclosedBag,
     /// A gap: no sample for more than a few median periods.
     Gap {
         /// The stream.
@@ -336,6 +355,24 @@ pub struct Log {
     pub prefer_uncalibrated: bool,
     /// How the file was read (the reader and, for text, the columns), for the user.
     pub format: String,
+    /// A ROS bag's topics, each with its type, message count and rate (empty for other
+    /// logs).
+    pub topics: Vec<Topic>,
+}
+
+/// A topic of a ROS bag, as `inspect` lists it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct Topic {
+    /// The topic's name (`/imu0`).
+    pub name: String,
+    /// The message type (`sensor_msgs/Imu`, `sensor_msgs/msg/Imu`).
+    pub msgtype: String,
+    /// Messages in the bag.
+    pub messages: u64,
+    /// Messages per second over the topic's span of record times (`None` for fewer than two
+    /// messages).
+    pub rate_hz: Option<f64>,
 }
 
 impl Log {

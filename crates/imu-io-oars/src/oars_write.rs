@@ -140,8 +140,7 @@ pub fn write_corrected_copy(
     let only_copy = ReadOptions {
         streams: &[],
         require_accelerometer: false,
-        progress: None,
-        text_rate_hz: None,
+        ..ReadOptions::default()
     };
     read_snapshot(src, dst, &only_copy)?;
     let r = update_rows(dst, updates);

@@ -106,6 +106,7 @@ fn keyword(s: Setting) -> Option<&'static str> {
         Setting::UpdateRate => "update_rate",
         Setting::GyroModel => "gyro_model",
         Setting::StillCalibration => "calibration",
+        Setting::RosTopic => "topic",
         _ => return None,
     })
 }

@@ -480,3 +480,18 @@ def test_a_logs_given_poses_give_the_clis_numbers(fixtures, cli):
         imu_calib._native.read_log(session, '{"colums": "t,ax,ay,az"}')
     with pytest.raises(imu_calib.BadInputError, match="unknown field `pose_fle`"):
         imu_calib._native.calibrate_log(session, '{"pose_fle": "x.json"}')
+
+
+def test_ros_bags_are_read_with_their_imu_topic(fixtures):
+    """A ROS 1 bag of two Imu topics (written by rosbags): the topic is asked for, in
+    Python's words; named, its samples come back; a ROS 2 bag folder reads as it is."""
+    bag = str(fixtures / "ros" / "two_imus.bag")
+    with pytest.raises(imu_calib.BadInputError) as e:
+        imu_calib.read_log(bag)
+    assert "/imu0, /imu1" in str(e.value) and e.value.setting == "topic"
+    log = imu_calib.read_log(bag, topic="/imu0")
+    assert log["streams"]["accelerometer"]["values"].shape == (50, 3)
+    rows = np.loadtxt(fixtures / "ros" / "session.csv", delimiter=",", skiprows=1, max_rows=200)
+    ros2 = imu_calib.read_log(str(fixtures / "ros" / "short_db3"))
+    np.testing.assert_array_equal(ros2["streams"]["accelerometer"]["values"], rows[:, 1:4])
+    np.testing.assert_array_equal(ros2["streams"]["gyroscope"]["values"], rows[:, 4:7])

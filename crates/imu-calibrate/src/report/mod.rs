@@ -550,6 +550,17 @@ pub fn finding_text(f: &Finding) -> String {
                 *start_ns as f64 * 1e-9
             )
         }
+        Finding::RecordTimesUsed {
+            topic,
+            zero_stamps,
+            messages,
+        } => format!(
+            "{topic}: {zero_stamps} of {messages} messages have a zero header stamp: the bag's record times are used for the whole topic"
+        ),
+        Finding::UndecodableMessages { topic, count } => format!(
+            "{topic}: {count} messages do not decode as sensor_msgs/Imu and were left out"
+        ),
+        Finding::UnclosedBag => "the bag was not closed by its recorder (no index): the messages up to where it stopped are read".into(),
         _ => format!("{f:?}"),
     }
 }

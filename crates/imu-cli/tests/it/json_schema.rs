@@ -13,11 +13,12 @@ fn root() -> PathBuf {
 }
 
 /// `key -> listed values` from the table rows of docs/json.md (`| `key` | ... |`) of the
-/// `n`th table (0: the report, 1: each fit, 2: the device file, 3: each sensor).
+/// `n`th table (0: the report, 1: each fit, 2: the device file, 3: each sensor, 4: warnings
+/// and errors, 5: `inspect`, 6: `allan`).
 fn documented(n: usize) -> Vec<(String, Vec<String>)> {
     let text = std::fs::read_to_string(root().join("docs/json.md")).unwrap();
     let tables: Vec<&str> = text.split("| key | meaning |").skip(1).collect();
-    assert_eq!(tables.len(), 6, "docs/json.md has six tables");
+    assert_eq!(tables.len(), 7, "docs/json.md has seven tables");
     let table = tables[n].split("\n\n").next().unwrap();
     let mut out = Vec::new();
     for line in table.lines().filter(|l| l.starts_with("| `")) {
@@ -255,7 +256,7 @@ fn device_file_matches_docs_json_md() {
 
 #[test]
 fn allan_json_matches_docs_json_md() {
-    let doc = documented(5);
+    let doc = documented(6);
     // The axis object's keys: the `{...}` the `x, y, z` row lists first.
     let axis_keys: BTreeSet<String> = doc.iter().find(|(k, _)| k == "x").unwrap().1[0]
         .trim_matches(['{', '}'])
@@ -289,4 +290,15 @@ fn allan_json_matches_docs_json_md() {
         assert!(k.contains_key(&format!("{prefix}_noise_density")), "{k:?}");
         assert!(k.contains_key(&format!("{prefix}_random_walk")), "{k:?}");
     }
+}
+
+#[test]
+fn inspect_json_matches_docs_json_md() {
+    let doc = documented(5);
+    let example = root().join("fixtures/example.sqlite");
+    let v = output(&["inspect", example.to_str().unwrap(), "--json"]);
+    check("inspect", &v, &doc, &["topics"]);
+    let bag = root().join("fixtures/ros/session.bag");
+    let v = output(&["inspect", bag.to_str().unwrap(), "--json"]);
+    check("inspect of a bag", &v, &doc, &[]);
 }

@@ -10,6 +10,7 @@ mod hostile;
 mod json_schema;
 mod outputs;
 mod poses;
+mod ros;
 mod still_units;
 mod turns;
 mod units;

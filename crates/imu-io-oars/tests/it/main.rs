@@ -13,6 +13,7 @@ use imu_model::nalgebra::Vector3;
 
 mod cleaning;
 mod loggers;
+mod ros;
 mod segmentation;
 mod sqlite;
 mod text;

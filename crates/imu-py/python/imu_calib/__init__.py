@@ -87,7 +87,7 @@ _SETTINGS = (
 )
 
 
-_LOG_SETTINGS = ("format", "columns", "rate", "accel_units", "gyro_units", "units")
+_LOG_SETTINGS = ("format", "columns", "rate", "accel_units", "gyro_units", "units", "topic")
 _FILE_SETTINGS = ("pose_file", "poses_from_column", "check", "noise_from", "accel_calibration")
 
 
@@ -112,8 +112,9 @@ def read_log(
     accel_units: Optional[str] = None,
     gyro_units: Optional[str] = None,
     units: Optional[str] = None,
+    topic: Optional[str] = None,
 ) -> Dict[str, Any]:
-    """Reads a log: its streams as ``{"t": int64 (n,), "values": float64 (n, 3)}`` by
+    """Reads a log (a ROS bag's Imu topic: ``topic``, needed where it has several): its streams as ``{"t": int64 (n,), "values": float64 (n, 3)}`` by
     table name (readings in SI units after conversion, or counts), the findings, the
     location fixes ``(t_ns, lat, lon, alt)`` and the format. ``units="counts"`` (or
     ``"si"``) declares both sensors at once."""
@@ -188,6 +189,7 @@ def calibrate_log(
     wavelet: Optional[str] = None,
     threads: Optional[int] = None,
     units: Optional[str] = None,
+    topic: Optional[str] = None,
     pose_file: Optional[PathLike] = None,
     poses_from_column: Optional[str] = None,
     check: Optional[PathLike] = None,
@@ -307,6 +309,7 @@ def still_noise(
     accel_units: Optional[str] = None,
     gyro_units: Optional[str] = None,
     calibration: Optional[Union[Dict[str, Any], PathLike]] = None,
+    topic: Optional[str] = None,
 ) -> Dict[str, Any]:
     """The noise of a still log's sensor, as ``imu-calib allan LOG --sensor S --json``:
     per axis (``"x"``, ``"y"``, ``"z"``) the Allan curve (``tau``, ``adev``, ``terms``) and
@@ -325,7 +328,7 @@ def still_noise(
 def kalibr_imu_yaml(
     path: PathLike,
     *,
-    rostopic: str = "/imu0",
+    rostopic: Optional[str] = None,
     update_rate: Optional[float] = None,
     format: str = "auto",
     columns: Optional[str] = None,
@@ -333,13 +336,16 @@ def kalibr_imu_yaml(
     accel_units: Optional[str] = None,
     gyro_units: Optional[str] = None,
     calibration: Optional[Union[Dict[str, Any], PathLike]] = None,
+    topic: Optional[str] = None,
 ) -> str:
     """Kalibr's ``imu.yaml`` of a still log holding both sensors (the worst axis of each;
     a random walk no axis shows is an upper bound, said in the file's comment), as
     ``imu-calib allan LOG --kalibr imu.yaml`` writes it; ``update_rate`` defaults to the
-    accelerometer's rate. Kalibr's figures are SI: readings in raw counts need
+    accelerometer's rate, ``rostopic`` to a ROS bag's Imu topic (else ``"/imu0"``). Kalibr's figures are SI: readings in raw counts need
     ``calibration`` (a device calibration of those counts) and are refused without it."""
-    opts: Dict[str, Any] = {"rostopic": rostopic, "log": json.loads(_options(locals(), _LOG_SETTINGS))}
+    opts: Dict[str, Any] = {"kalibr": True, "log": json.loads(_options(locals(), _LOG_SETTINGS))}
+    if rostopic is not None:
+        opts["rostopic"] = rostopic
     if update_rate is not None:
         opts["update_rate"] = update_rate
     _, yaml = _native.still_noise(

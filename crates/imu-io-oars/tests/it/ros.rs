@@ -1,0 +1,178 @@
+//! ROS bags and MCAP files written by an independent writer (the `rosbags` Python package,
+//! fixtures/ros/generate.py): every kind returns exactly the samples written
+//! (fixtures/ros/session.csv, bit for bit), lists its topics, and answers a wrong or
+//! missing topic with the Imu topics it has; a damaged bag is an error, never a panic.
+
+use super::*;
+
+/// The rows of session.csv: t_ns, accelerometer, gyroscope.
+fn written() -> Vec<(i64, Vector3<f64>, Vector3<f64>)> {
+    let text = std::fs::read_to_string(fixture("ros/session.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            let f = |i: usize| v[i].parse::<f64>().unwrap();
+            (
+                v[0].parse().unwrap(),
+                Vector3::new(f(1), f(2), f(3)),
+                Vector3::new(f(4), f(5), f(6)),
+            )
+        })
+        .collect()
+}
+
+fn read(rel: &str, topics: RosTopics<'_>) -> Result<Log, IoError> {
+    let opts = ReadOptions {
+        ros_topics: topics,
+        ..ReadOptions::default()
+    };
+    read_log(fixture(rel), Format::Auto, &opts)
+}
+
+#[test]
+fn every_kind_of_bag_gives_the_samples_written() {
+    let rows = written();
+    for (rel, n, kind) in [
+        ("ros/session.bag", rows.len(), "ROS 1 bag"),
+        ("ros/short_bz2.bag", 200, "ROS 1 bag"),
+        ("ros/short_lz4.bag", 200, "ROS 1 bag"),
+        ("ros/short_db3", 200, "ROS 2 bag folder"),
+        ("ros/short_db3/short_db3.db3", 200, "ROS 2 bag (SQLite)"),
+        ("ros/short_mcap", 200, "ROS 2 bag folder"),
+        ("ros/short_mcap/short_mcap.mcap", 200, "MCAP"),
+    ] {
+        let log = read(rel, RosTopics::default()).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        assert!(log.format.starts_with(kind), "{rel}: {}", log.format);
+        assert!(log.format.ends_with("topic /imu0"), "{rel}: {}", log.format);
+        assert_eq!(log.meta.get("rostopic").map(String::as_str), Some("/imu0"));
+        let a = &log.streams[&StreamKind::Accelerometer];
+        let g = &log.streams[&StreamKind::Gyroscope];
+        assert_eq!((a.len(), g.len()), (n, n), "{rel}");
+        for (i, (t, av, gv)) in rows.iter().take(n).enumerate() {
+            assert_eq!(a.timestamps_ns[i], *t, "{rel} row {i}");
+            assert_eq!(g.timestamps_ns[i], *t, "{rel} row {i}");
+            assert_eq!(a.samples[i], *av, "{rel} row {i}");
+            assert_eq!(g.samples[i], *gv, "{rel} row {i}");
+        }
+        assert!(log.findings.is_empty(), "{rel}: {:?}", log.findings);
+    }
+}
+
+#[test]
+fn the_topics_are_listed_with_type_count_and_rate() {
+    let log = read("ros/session.bag", RosTopics::default()).unwrap();
+    let n = written().len() as u64;
+    let imu = log.topics.iter().find(|t| t.name == "/imu0").unwrap();
+    assert_eq!((imu.msgtype.as_str(), imu.messages), ("sensor_msgs/Imu", n));
+    assert!(
+        (imu.rate_hz.unwrap() - 25.0).abs() < 1e-9,
+        "{:?}",
+        imu.rate_hz
+    );
+    let rosout = log.topics.iter().find(|t| t.name == "/rosout").unwrap();
+    assert_eq!(rosout.msgtype, "std_msgs/String");
+    assert_eq!(rosout.messages, n.div_ceil(25));
+}
+
+#[test]
+fn a_topic_is_asked_for_where_the_bag_has_several_and_a_wrong_one_is_answered() {
+    let e = read("ros/two_imus.bag", RosTopics::default()).unwrap_err();
+    match &e {
+        IoError::RosTopic { imu_topics, .. } => assert_eq!(imu_topics, &["/imu0", "/imu1"]),
+        e => panic!("{e}"),
+    }
+    assert!(e.to_string().contains("2 sensor_msgs/Imu topics"), "{e}");
+    let e = read(
+        "ros/two_imus.bag",
+        RosTopics {
+            imu: Some("/imu"),
+            ..RosTopics::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("no topic /imu; its sensor_msgs/Imu topics: /imu0, /imu1"),
+        "{e}"
+    );
+    // /imu1's stamps are all zero: its record times are used, and said once.
+    let log = read(
+        "ros/two_imus.bag",
+        RosTopics {
+            imu: Some("/imu1"),
+            ..RosTopics::default()
+        },
+    )
+    .unwrap();
+    let rows = written();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    assert_eq!(a.timestamps_ns[0], rows[0].0 + 3_000_000);
+    assert_eq!(
+        log.findings,
+        [Finding::RecordTimesUsed {
+            topic: "/imu1".into(),
+            zero_stamps: 50,
+            messages: 50
+        }]
+    );
+    // Separate topics for the two sensors.
+    let log = read(
+        "ros/two_imus.bag",
+        RosTopics {
+            accel: Some("/imu0"),
+            gyro: Some("/imu1"),
+            ..RosTopics::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        log.streams[&StreamKind::Gyroscope].timestamps_ns[0],
+        rows[0].0 + 3_000_000
+    );
+    assert_eq!(
+        log.streams[&StreamKind::Accelerometer].timestamps_ns[0],
+        rows[0].0
+    );
+    // A topic that is not an Imu.
+    let e = read(
+        "ros/session.bag",
+        RosTopics {
+            imu: Some("/rosout"),
+            ..RosTopics::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("carries std_msgs/String"), "{e}");
+}
+
+#[test]
+fn damaged_bags_are_errors_never_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    for rel in [
+        "ros/short_bz2.bag",
+        "ros/short_lz4.bag",
+        "ros/session.bag",
+        "ros/short_mcap/short_mcap.mcap",
+    ] {
+        let bytes = std::fs::read(fixture(rel)).unwrap();
+        let p = dir.path().join(rel.replace('/', "_"));
+        // Cut short at many points, and single bytes changed at many points.
+        let mut seed = 0x9e3779b97f4a7c15u64;
+        for k in 0..60 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let at = (seed as usize) % bytes.len();
+            let mut b = bytes.clone();
+            if k % 2 == 0 {
+                b.truncate(at.max(13));
+            } else {
+                b[at] ^= 0xff;
+            }
+            std::fs::write(&p, &b).unwrap();
+            // Any outcome but a panic: an error, or the messages that survived.
+            let _ = read_log(&p, Format::Auto, &ReadOptions::default());
+        }
+    }
+}
