@@ -175,6 +175,7 @@ fn main() -> Result<()> {
                 "fixtures/imucal/generate.py",
                 "fixtures/allan/generate.py",
                 "fixtures/allan/generate_edf.py",
+                "fixtures/ros/generate.py",
             ] {
                 python(s)?;
             }
