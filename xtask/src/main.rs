@@ -4,6 +4,7 @@
 //! `cargo test`.
 
 mod peers;
+mod peers_ros;
 mod report;
 mod synth;
 
@@ -36,6 +37,10 @@ enum Task {
     /// and allantools (a local venv from PyPI), timed in one run on the same data: the peers
     /// section of docs/benchmarks.md.
     Peers,
+    /// Reading ROS bags (ROS 1, ROS 2 SQLite and MCAP; three hours at 200 Hz) against the
+    /// rosbags Python reader and the same samples in an OARS log, with peak memory: the ROS
+    /// section of docs/benchmarks.md.
+    PeersRos,
     /// Regenerate fixtures/example.sqlite, example-check.sqlite and example.truth.json.
     Example,
     /// Regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 and
@@ -165,6 +170,7 @@ fn main() -> Result<()> {
         Task::Synth(a) => synth_cmd(&a),
         Task::Example => example(),
         Task::Peers => peers::run(&root()),
+        Task::PeersRos => peers_ros::run(&root()),
         Task::Report(a) => report_cmd(&a),
         Task::ReleaseCheck => release_check(),
         Task::Fixtures => {

@@ -52,7 +52,7 @@ fn ratio(ours_s: f64, theirs_s: f64) -> String {
     }
 }
 
-fn venv(root: &Path) -> Result<PathBuf> {
+pub(crate) fn venv(root: &Path) -> Result<PathBuf> {
     let dir = root.join("target/peers-venv");
     let py = dir.join("bin/python3");
     if !py.exists() {
@@ -76,6 +76,7 @@ fn venv(root: &Path) -> Result<PathBuf> {
             "PyWavelets",
             "allantools",
             "imucal",
+            "rosbags",
         ])
         .status()
         .context("pip install")?;
@@ -86,7 +87,7 @@ fn venv(root: &Path) -> Result<PathBuf> {
 }
 
 /// Runs a peer script and returns its stdout.
-fn peer(py: &Path, root: &Path, script: &str, args: &[String]) -> Result<String> {
+pub(crate) fn peer(py: &Path, root: &Path, script: &str, args: &[String]) -> Result<String> {
     let o = Command::new(py)
         .arg(root.join(script))
         .args(args)
@@ -100,7 +101,7 @@ fn peer(py: &Path, root: &Path, script: &str, args: &[String]) -> Result<String>
 }
 
 /// The number after `median ` in a peer's timing line, in ms.
-fn median_ms(line: &str) -> Result<f64> {
+pub(crate) fn median_ms(line: &str) -> Result<f64> {
     let rest = line
         .split("median ")
         .nth(1)

@@ -295,40 +295,47 @@ impl Collector {
             topics: listing,
             ..Log::default()
         };
-        let add = |log: &mut Log, name: &str, t: &TopicData, kind_: StreamKind| {
-            let values = match kind_ {
-                StreamKind::Accelerometer => &t.accel,
-                _ => &t.gyro,
-            };
+        // The topic's vectors move into the streams (no second copy of the samples).
+        let add = |log: &mut Log, name: &str, t: TopicData, kinds: &[StreamKind]| {
             let zero_stamps = t.stamps_ns.iter().filter(|s| **s == 0).count();
             let times = if zero_stamps > 0 {
-                let f = Finding::RecordTimesUsed {
+                log.findings.push(Finding::RecordTimesUsed {
                     topic: name.to_string(),
                     zero_stamps,
                     messages: t.stamps_ns.len(),
-                };
-                if !log.findings.contains(&f) {
-                    log.findings.push(f);
-                }
-                &t.record_ns
+                });
+                t.record_ns
             } else {
-                &t.stamps_ns
+                t.stamps_ns
             };
-            log.streams
-                .insert(kind_, Stream::new(kind_, times.clone(), values.clone()));
-            let f = Finding::UndecodableMessages {
-                topic: name.to_string(),
-                count: t.undecodable as usize,
-            };
-            if t.undecodable > 0 && !log.findings.contains(&f) {
-                log.findings.push(f);
+            if t.undecodable > 0 {
+                log.findings.push(Finding::UndecodableMessages {
+                    topic: name.to_string(),
+                    count: t.undecodable as usize,
+                });
+            }
+            let (mut accel, mut gyro, mut times) = (Some(t.accel), Some(t.gyro), Some(times));
+            for (k, kind) in kinds.iter().enumerate() {
+                let values = match kind {
+                    StreamKind::Accelerometer => accel.take(),
+                    _ => gyro.take(),
+                }
+                .unwrap_or_default();
+                // The last stream takes the times, the others a copy.
+                let t = if k + 1 == kinds.len() {
+                    times.take()
+                } else {
+                    times.clone()
+                }
+                .unwrap_or_default();
+                log.streams.insert(*kind, Stream::new(*kind, t, values));
             }
         };
+        const BOTH: &[StreamKind] = &[StreamKind::Accelerometer, StreamKind::Gyroscope];
         let described = match (want.imu, want.accel, want.gyro) {
             (Some(imu), None, None) => {
                 let t = take(imu)?;
-                add(&mut log, imu, &t, StreamKind::Accelerometer);
-                add(&mut log, imu, &t, StreamKind::Gyroscope);
+                add(&mut log, imu, t, BOTH);
                 log.meta.insert("rostopic".into(), imu.to_string());
                 format!("topic {imu}")
             }
@@ -336,12 +343,12 @@ impl Collector {
                 let mut words = Vec::new();
                 if let Some(a) = a {
                     let t = take(a)?;
-                    add(&mut log, a, &t, StreamKind::Accelerometer);
+                    add(&mut log, a, t, &[StreamKind::Accelerometer]);
                     words.push(format!("accelerometer {a}"));
                 }
                 if let Some(g) = g {
                     let t = take(g)?;
-                    add(&mut log, g, &t, StreamKind::Gyroscope);
+                    add(&mut log, g, t, &[StreamKind::Gyroscope]);
                     words.push(format!("gyroscope {g}"));
                 }
                 words.join(", ")
@@ -350,8 +357,7 @@ impl Collector {
                 [only] => {
                     let only = only.clone();
                     let t = take(&only)?;
-                    add(&mut log, &only, &t, StreamKind::Accelerometer);
-                    add(&mut log, &only, &t, StreamKind::Gyroscope);
+                    add(&mut log, &only, t, BOTH);
                     log.meta.insert("rostopic".into(), only.clone());
                     format!("topic {only}")
                 }
