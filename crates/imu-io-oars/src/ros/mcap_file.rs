@@ -22,10 +22,14 @@ pub(crate) fn read(path: &Path, c: &mut Collector) -> Result<(), IoError> {
         path: path.to_path_buf(),
         detail,
     };
-    let mut file = std::fs::File::open(path).map_err(|e| IoError::Unreadable {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    // Unchunked files ask for each record's header and body separately: buffer the file so
+    // that a message costs no system call.
+    let mut file = std::fs::File::open(path)
+        .map(|f| std::io::BufReader::with_capacity(1 << 20, f))
+        .map_err(|e| IoError::Unreadable {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default().with_record_length_limit(MAX_RECORD_BYTES),
     );
