@@ -106,6 +106,10 @@ pub enum CalibrateError {
         /// Why it could not be read, the last time.
         source: Box<CalibrateError>,
     },
+    /// A figure could not be drawn.
+    #[cfg(feature = "plot")]
+    #[error(transparent)]
+    Plot(#[from] imu_plot::PlotError),
     /// Every requested fit failed; each reason is given (prefixed `method/input: `).
     #[error("no method could run: {}", join(.0))]
     NoFit(Vec<ErrorRecord>),
@@ -156,6 +160,8 @@ impl CalibrateError {
             Self::Wavelet(_) => ErrorCode::Denoise,
             Self::Allan(_) => ErrorCode::Allan,
             Self::Output(_) => ErrorCode::Output,
+            #[cfg(feature = "plot")]
+            Self::Plot(_) => ErrorCode::Output,
             Self::Unit { .. } => ErrorCode::Units,
             Self::InvalidInput(_) | Self::NeedsSetting { .. } => ErrorCode::InvalidInput,
             Self::NoStream { .. } => ErrorCode::BadLog,

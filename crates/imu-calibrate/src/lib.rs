@@ -53,6 +53,8 @@ mod diagnostics;
 mod error;
 pub mod export;
 pub mod feed;
+#[cfg(feature = "plot")]
+pub mod figures;
 pub mod follow;
 pub mod imucal;
 pub mod inspect;
@@ -73,6 +75,7 @@ pub mod session;
 mod settings;
 pub mod still;
 mod strict_json;
+mod text;
 mod turn_units;
 pub mod units;
 
@@ -93,6 +96,7 @@ pub use report::{
 pub use settings::{
     DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings, inputs_named, methods_named,
 };
+pub use text::Note;
 
 // The types of the signatures, so that a user needs no version of these crates of their own.
 pub use imu_io_oars::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};

@@ -4,10 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use imu_calibrate::plot::{AllanCurve, allan_deviation};
-use imu_calibrate::still::{KalibrFigures, StillRecording, Taus};
+use imu_calibrate::still::{StillRecording, Taus};
 
-use crate::calibrate::SensorArg;
 use crate::input::{LogArgs, count_in};
 use crate::output::Guard;
 use crate::{errln, outln};
@@ -19,7 +17,7 @@ pub struct AllanArgs {
     pub log: PathBuf,
     /// The sensor.
     #[arg(long, value_enum)]
-    pub sensor: SensorArg,
+    pub sensor: imu_calibrate::SensorKind,
     /// Cluster times per octave (1: 1, 2, 4, 8, ... samples; at most 64).
     #[arg(long, default_value_t = 1, value_parser = count_in(1, 64))]
     pub per_octave: usize,
@@ -56,7 +54,7 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     for p in [&args.plot, &args.kalibr].into_iter().flatten() {
         guard.check(p)?;
     }
-    let sensor = args.sensor.kind();
+    let sensor = args.sensor;
     let calibration = args
         .calibration
         .as_deref()
@@ -106,82 +104,15 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         ),
         None => None,
     };
-    let (samples, rate_hz) = (noise.samples, noise.rate_hz);
-    let u = &noise.units;
-    let (nu, bu, ku) = (
-        u.white_noise_density,
-        u.bias_instability,
-        u.rate_random_walk,
-    );
-    let (kn, kk) = KalibrFigures::keys(sensor);
     if guard.stdout_taken() {
         // `--plot -` or `--kalibr -`: that file is what standard output carries.
     } else if args.json {
         outln!("{}", serde_json::to_string_pretty(&noise)?)?;
     } else {
-        outln!(
-            "{sensor}: {samples} samples at {rate_hz:.3} Hz ({:.1} s), overlapping Allan deviation",
-            samples as f64 / rate_hz
-        )?;
-        for (name, f) in ["x", "y", "z"].iter().zip(noise.axes()) {
-            outln!("\naxis {name}:")?;
-            outln!("  white-noise density  {:.4e} {nu}", f.white_noise_density)?;
-            if !f.bias_instability_is_upper_bound {
-                outln!(
-                    "  bias instability     {:.4e} {bu} (minimum at tau {:.3} s)",
-                    f.bias_instability,
-                    f.bias_instability_tau
-                )?;
-            } else {
-                outln!(
-                    "  bias instability     < {:.4e} {bu} (upper bound: the curve still falls at the longest tau, {:.1} s; record longer)",
-                    f.bias_instability,
-                    f.bias_instability_tau
-                )?;
-            }
-            match f.rate_random_walk {
-                Some(k) => outln!("  rate random walk     {k:.4e} {ku}")?,
-                None => outln!(
-                    "  rate random walk     not visible (the curve does not rise after its minimum)"
-                )?,
-            }
-            outln!("  tau (s)      adev ({})", u.adev)?;
-            for (t, d) in f.tau.iter().zip(&f.adev) {
-                outln!("  {t:>10.3}   {d:.4e}")?;
-            }
-        }
-        match (&noise.kalibr, &noise.kalibr_error) {
-            (Some(k), _) => outln!(
-                "\nKalibr: {kn}: {:.4e}, {kk}: {:.4e}{} (worst axis)",
-                k.noise.white_noise_density,
-                k.noise.random_walk,
-                if k.noise.random_walk_is_bound {
-                    " (upper bound at 95 % confidence: not visible)"
-                } else {
-                    ""
-                }
-            )?,
-            (None, e) => outln!("\nKalibr: no figures ({})", e.as_deref().unwrap_or("?"))?,
-        }
+        outln!("{noise}")?;
     }
     if let Some(p) = &args.plot {
-        crate::output::write(guard, p, |tmp| {
-            let curves: Vec<AllanCurve<'_>> = ["x", "y", "z"]
-                .iter()
-                .zip(noise.axes())
-                .map(|(label, a)| AllanCurve {
-                    label,
-                    tau_s: &a.tau,
-                    adev: &a.adev,
-                    white_noise_density: a.white_noise_density,
-                    bias_instability: a.bias_instability,
-                    rate_random_walk: a.rate_random_walk,
-                })
-                .collect();
-            let title = format!("Overlapping Allan deviation, {sensor}");
-            Ok(allan_deviation(tmp, &title, noise.units.adev, &curves)?)
-        })
-        .with_context(|| format!("writing {}", p.display()))?;
+        crate::output::write_bytes(guard, p, noise.figure()?.svg.as_bytes())?;
     }
     if let (Some(p), Some((imu, comment))) = (&args.kalibr, &kalibr) {
         crate::output::write_bytes(guard, p, imu.to_yaml(comment).as_bytes())?;

@@ -26,7 +26,7 @@ pub struct ApplyArgs {
     pub out: PathBuf,
     /// Correct only this sensor (default: every sensor the file calibrates).
     #[arg(long, value_enum)]
-    pub sensor: Option<crate::calibrate::SensorArg>,
+    pub sensor: Option<imu_calibrate::SensorKind>,
     #[command(flatten)]
     pub read: LogArgs,
 }
@@ -67,7 +67,7 @@ pub fn run(args: &ApplyArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     args.read.inputs(&args.log, guard);
     guard.check(&args.out)?;
     let dev = read_calibration(&args.calibration)?;
-    let sensor = args.sensor.map(|s| s.kind());
+    let sensor = args.sensor;
     // A file that cannot be used fails before the log is read.
     dev.sensors_to_apply(sensor)
         .with_context(|| format!("{}", args.calibration.display()))?;

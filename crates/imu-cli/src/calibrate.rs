@@ -14,7 +14,6 @@ use imu_calibrate::{ErrorModel, SensorKind};
 
 use crate::input::{LogArgs, count_in, in_range, positive_up_to};
 use crate::output::Guard;
-use crate::report;
 use crate::{errln, out, outln};
 
 /// The name a flag's value is given by (`all`, `md`, ...).
@@ -22,26 +21,6 @@ pub(crate) fn value_name(v: impl ValueEnum) -> String {
     v.to_possible_value()
         .map(|p| p.get_name().to_string())
         .unwrap_or_default()
-}
-
-/// The sensor to calibrate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum SensorArg {
-    /// The accelerometer (reference: local gravity).
-    #[value(alias = "accelerometer")]
-    Accel,
-    /// The gyroscope (reference: Earth rate).
-    #[value(alias = "gyroscope")]
-    Gyro,
-}
-
-impl SensorArg {
-    pub fn kind(self) -> SensorKind {
-        match self {
-            Self::Accel => SensorKind::Accelerometer,
-            Self::Gyro => SensorKind::Gyroscope,
-        }
-    }
 }
 
 /// `--method`.
@@ -86,50 +65,6 @@ pub enum InputArg {
     All,
 }
 
-/// `--model`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ModelArg {
-    /// Bias only.
-    Bias,
-    /// Bias, scale and lower-triangular misalignment.
-    #[value(name = "9")]
-    Nine,
-    /// Bias and a full scale/misalignment matrix.
-    #[value(name = "12")]
-    Twelve,
-}
-
-impl ModelArg {
-    pub fn model(self) -> ErrorModel {
-        match self {
-            Self::Bias => ErrorModel::BiasOnly,
-            Self::Nine => ErrorModel::NineParam,
-            Self::Twelve => ErrorModel::TwelveParam,
-        }
-    }
-}
-
-/// `--threshold`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ThresholdArg {
-    /// Soft thresholding.
-    Soft,
-    /// Hard thresholding.
-    Hard,
-    /// Non-negative garrote.
-    Garrote,
-}
-
-impl ThresholdArg {
-    pub fn rule(self) -> ThresholdRule {
-        match self {
-            Self::Soft => ThresholdRule::Soft,
-            Self::Hard => ThresholdRule::Hard,
-            Self::Garrote => ThresholdRule::Garrote,
-        }
-    }
-}
-
 /// Wavelet options shared by `calibrate --input dd` and `denoise`.
 #[derive(Args, Clone, Debug)]
 pub struct WaveletArgs {
@@ -140,8 +75,8 @@ pub struct WaveletArgs {
     #[arg(long, value_parser = count_in(1, 32))]
     pub level: Option<usize>,
     /// Threshold rule.
-    #[arg(long, value_enum, default_value_t = ThresholdArg::Soft)]
-    pub threshold: ThresholdArg,
+    #[arg(long, value_enum, default_value_t = ThresholdRule::Soft)]
+    pub threshold: ThresholdRule,
     /// Signal-extension mode (as PyWavelets).
     #[arg(long, default_value = "symmetric")]
     pub mode: String,
@@ -154,12 +89,7 @@ impl WaveletArgs {
         d.wavelet = self.wavelet.clone();
         d.mode = self.mode.clone();
         d.level = self.level;
-        d.threshold = match self.threshold {
-            ThresholdArg::Soft => "soft",
-            ThresholdArg::Hard => "hard",
-            ThresholdArg::Garrote => "garrote",
-        }
-        .into();
+        d.threshold = self.threshold.to_string();
         d
     }
 
@@ -168,7 +98,7 @@ impl WaveletArgs {
             wavelet: Wavelet::from_name(&self.wavelet)?,
             mode: self.mode.parse::<Mode>()?,
             level: self.level,
-            rule: self.threshold.rule(),
+            rule: self.threshold,
             per_level_sigma: false,
             threads: 0,
         })
@@ -191,7 +121,7 @@ pub struct CalibrateArgs {
     pub log: PathBuf,
     /// The sensor.
     #[arg(help_heading = "Fit", long, value_enum)]
-    pub sensor: SensorArg,
+    pub sensor: SensorKind,
     /// Method(s).
     #[arg(help_heading = "Fit", long, value_enum, default_value_t = MethodArg::Mp)]
     pub method: MethodArg,
@@ -200,7 +130,7 @@ pub struct CalibrateArgs {
     pub input: InputArg,
     /// Error model (default: 9 for accel, bias for gyro).
     #[arg(help_heading = "Fit", long, value_enum)]
-    pub model: Option<ModelArg>,
+    pub model: Option<ErrorModel>,
     /// The gyroscope's still model: `bias`, or `bias+g`, the bias and its g-sensitivity G
     /// (raw = w + G a + B, nine more unknowns, from the pose means). Either way the report
     /// gives the F-test of G where five or more poses allow it.
@@ -321,11 +251,11 @@ fn scale_guess_arg(s: &str) -> std::result::Result<f64, String> {
 impl CalibrateArgs {
     /// The library's settings from the flags.
     pub fn settings(&self) -> Result<Settings> {
-        let sensor = self.sensor.kind();
+        let sensor = self.sensor;
         let mut s = Settings::new(sensor);
         // The flags' names are the library's: one vocabulary.
         s.select(&value_name(self.method), &value_name(self.input))?;
-        s.error_model = self.model.map(ModelArg::model);
+        s.error_model = self.model;
         s.gyro_model = self.gyro_model.parse()?;
         s.gravity = match self.gravity.as_str() {
             "auto" => Gravity::Auto,
@@ -543,7 +473,7 @@ fn print_results(
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&run.report)?)
     } else {
-        out!("{}", report::table(&run.report, !quiet))
+        out!("{}", crate::hint::table(&run.report, !quiet))
     }
 }
 

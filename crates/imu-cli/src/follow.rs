@@ -14,7 +14,7 @@ use imu_calibrate::plan::{Plan, attitude};
 use imu_calibrate::session::{GuidedSession, SessionEvent};
 use imu_calibrate::{ErrorModel, Recording};
 
-use crate::plan::{PlanArgs, groups, hold_word, plan_request, read_settings};
+use crate::plan::{PlanArgs, plan_request, read_settings};
 use crate::{errln, out, outln};
 
 /// Prints a line, or with `--json` one JSON object.
@@ -47,8 +47,8 @@ fn tell(a: &PlanArgs, e: &SessionEvent, p: &Plan, asked_up: Option<[f64; 3]>) ->
                     u[0],
                     u[1],
                     u[2],
-                    hold_word(attitude.hold),
-                    groups(p, std).trim()
+                    attitude.hold.word(),
+                    p.group_worst(std).trim()
                 ),
                 value,
             )
@@ -68,7 +68,7 @@ fn tell(a: &PlanArgs, e: &SessionEvent, p: &Plan, asked_up: Option<[f64; 3]>) ->
                 a.json,
                 &format!(
                     "{why}; worst std (bias, scale, misalignment): {}",
-                    groups(p, std).trim()
+                    p.group_worst(std).trim()
                 ),
                 value,
             )
@@ -225,6 +225,6 @@ fn calibrate(a: &PlanArgs, session: &GuidedSession, rec: &Recording, quiet: bool
         )
     } else {
         outln!()?;
-        out!("{}", crate::report::table(&report, !quiet))
+        out!("{}", crate::hint::table(&report, !quiet))
     }
 }

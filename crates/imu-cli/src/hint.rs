@@ -1,6 +1,6 @@
 //! The command line's words for the library's hints: each [`Setting`] is a flag.
 
-use imu_calibrate::{Hint, Setting, Warning};
+use imu_calibrate::{CalibrationReport, Hint, Setting, Warning};
 
 /// The flag of a setting and the placeholder of its value.
 pub fn flag(setting: Setting) -> (&'static str, &'static str) {
@@ -67,6 +67,23 @@ pub fn warning_line(w: &Warning) -> String {
         Some(h) => format!("{} ({})", w.message, words(h)),
         None => w.message.clone(),
     }
+}
+
+/// The comparison table and, with `notes_too`, its notes worded with the flags.
+pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
+    let mut s = report.table();
+    let notes = report.notes();
+    if notes_too && !notes.is_empty() {
+        s += "\n";
+        for n in notes {
+            let text = match &n.hint {
+                Some(h) => format!("{} ({})", n.message, words(h)),
+                None => n.message,
+            };
+            s += &format!("note ({}): {text}\n", n.fits.join(", "));
+        }
+    }
+    s
 }
 
 #[cfg(test)]

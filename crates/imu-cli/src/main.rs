@@ -17,7 +17,6 @@ mod output;
 mod plan;
 mod plots;
 mod progress;
-mod report;
 
 use std::process::ExitCode;
 

@@ -6,11 +6,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use imu_calibrate::plan::{Plan, PlanRequest};
-use imu_calibrate::{ErrorModel, ReadSettings, Recording};
+use imu_calibrate::plan::{GroupTargets, Plan, PlanRequest};
+use imu_calibrate::{ErrorModel, ReadSettings, Recording, SensorKind};
 
-use crate::calibrate::{ModelArg, SensorArg};
-use crate::{errln, outln};
+use crate::{errln, out, outln};
 
 /// Arguments of `plan`.
 #[derive(Args, Debug)]
@@ -39,7 +38,7 @@ pub struct PlanArgs {
     /// The sensor: `accel` (the attitudes for MP) or `gyro` (the turns between still poses
     /// for `calibrate --method rotations`, from scratch).
     #[arg(long, value_enum, default_value = "accel")]
-    pub sensor: SensorArg,
+    pub sensor: SensorKind,
     /// With --sensor gyro: the gyroscope's noise, rad/s per sample (a phone's: about 0.003).
     #[arg(long, default_value_t = 0.003, help_heading = "Gyroscope turns (--sensor gyro)", value_parser = crate::input::positive_up_to(10.0))]
     pub gyro_noise: f64,
@@ -53,7 +52,7 @@ pub struct PlanArgs {
     /// Error model: 9 or 12 (12's rotation is not observable from magnitudes and stays
     /// undetermined).
     #[arg(long, value_enum, default_value = "9")]
-    pub model: ModelArg,
+    pub model: ErrorModel,
     /// At most this many further poses (1 to 1000).
     #[arg(long = "count", default_value_t = 12, value_parser = crate::input::count_in(1, 1000))]
     pub poses: usize,
@@ -62,7 +61,7 @@ pub struct PlanArgs {
     /// counts for the bias, counts per m/s^2 for scale and misalignment); the next
     /// pose is then the one that lowers the worst std/target most.
     #[arg(long, value_parser = target_std_arg)]
-    pub target_std: Option<String>,
+    pub target_std: Option<GroupTargets>,
     /// Leave out the attitudes that balance on a corner (they need a jig).
     #[arg(long)]
     pub avoid_hard: bool,
@@ -86,65 +85,16 @@ pub struct PlanArgs {
     pub detect: crate::input::DetectArgs,
 }
 
-/// `--target-std`: `group=value` pairs, each group (bias, scale, misalignment) at most
-/// once, each value positive and finite; checked at parse time.
-fn target_groups(spec: &str) -> std::result::Result<[Option<f64>; 3], String> {
-    let mut groups = [None; 3];
-    for part in spec.split(',') {
-        let (k, v) = part
-            .split_once('=')
-            .ok_or_else(|| format!("`{part}` is not group=value"))?;
-        let v: f64 = v
-            .trim()
-            .parse()
-            .map_err(|_| format!("`{}` is not a number", v.trim()))?;
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(format!("{} must be positive and finite, got {v}", k.trim()));
-        }
-        let slot = match k.trim() {
-            "bias" => &mut groups[0],
-            "scale" => &mut groups[1],
-            "misalignment" => &mut groups[2],
-            other => {
-                return Err(format!(
-                    "unknown group `{other}`; use bias, scale, misalignment"
-                ));
-            }
-        };
-        if slot.replace(v).is_some() {
-            return Err(format!("`{}` given twice; give each group once", k.trim()));
-        }
-    }
-    Ok(groups)
-}
-
-fn target_std_arg(s: &str) -> std::result::Result<String, String> {
-    target_groups(s).map(|_| s.to_string())
-}
-
-fn targets(spec: &str, model: ErrorModel) -> Result<Vec<f64>> {
-    let [bias, scale, mis] =
-        target_groups(spec).map_err(|e| anyhow::anyhow!("--target-std: {e}"))?;
-    Ok(model
-        .param_names()
-        .iter()
-        // A group without a target never stops the plan (the criterion needs finite ones).
-        .map(|n| {
-            match &n[..1] {
-                "b" => bias,
-                "s" => scale,
-                _ => mis,
-            }
-            .unwrap_or(f64::MAX)
-        })
-        .collect())
+fn target_std_arg(s: &str) -> std::result::Result<GroupTargets, String> {
+    s.parse()
+        .map_err(|e: imu_calibrate::CalibrateError| e.to_string())
 }
 
 fn model_of(a: &PlanArgs) -> Result<ErrorModel> {
     if a.poses == 0 || a.samples == 0 {
         bail!("plan: --count and --samples must be at least 1");
     }
-    match a.model.model() {
+    match a.model {
         ErrorModel::BiasOnly => {
             bail!("plan: --model bias: a plan is for scale and misalignment; use 9 or 12")
         }
@@ -167,16 +117,14 @@ pub(crate) fn plan_request(a: &PlanArgs, model: ErrorModel) -> Result<PlanReques
     req.samples_per_pose = a.samples;
     req.poses = a.poses;
     req.avoid_hard = a.avoid_hard;
-    if let Some(t) = &a.target_std {
-        req.targets = Some(targets(t, model)?);
-    }
+    req.targets = a.target_std.map(|t| t.per_parameter(model));
     Ok(req)
 }
 
 /// Runs `plan`.
 pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     let model = model_of(a)?;
-    if a.sensor == SensorArg::Gyro {
+    if a.sensor == SensorKind::Gyroscope {
         return turns(a, model);
     }
     if let Some(src) = &a.follow {
@@ -207,43 +155,6 @@ pub fn run(a: &PlanArgs, quiet: bool) -> Result<()> {
     }
 }
 
-fn worst(names: &[&str], std: &[f64], prefix: char) -> f64 {
-    names
-        .iter()
-        .zip(std)
-        .filter(|(n, _)| n.starts_with(prefix))
-        .map(|(_, s)| *s)
-        .fold(0.0, f64::max)
-}
-
-/// The worst std of each group (bias, scale, misalignment), "undetermined" where the plan
-/// says so.
-pub(crate) fn groups(p: &Plan, std: &[f64]) -> String {
-    let f = |v: f64| {
-        if !p.is_determined(v) {
-            "undetermined".to_string()
-        } else {
-            format!("{v:.2e}")
-        }
-    };
-    format!(
-        "{:>12} {:>12} {:>12}",
-        f(worst(&p.names, std, 'b')),
-        f(worst(&p.names, std, 's')),
-        f(worst(&p.names, std, 'm'))
-    )
-}
-
-/// How an attitude is held, in one word.
-pub(crate) fn hold_word(h: imu_calibrate::plan::Hold) -> &'static str {
-    match h {
-        imu_calibrate::plan::Hold::Flat => "flat",
-        imu_calibrate::plan::Hold::OnEdge => "on edge",
-        imu_calibrate::plan::Hold::Tilted => "tilted",
-        _ => "JIG",
-    }
-}
-
 fn print_plan(p: &Plan, recorded: usize, counts: bool) -> Result<()> {
     let units = if counts {
         "counts and counts per m/s^2"
@@ -253,29 +164,8 @@ fn print_plan(p: &Plan, recorded: usize, counts: bool) -> Result<()> {
     outln!(
         "poses recorded: {recorded}; worst predicted std now (bias, scale, misalignment; in {units}):"
     )?;
-    outln!("     {}", groups(p, &p.std_now))?;
-    outln!(
-        "\n  # {:<58} {:>24}  {:<9} {:>12} {:>12} {:>12}",
-        "attitude",
-        "up axis (x y z)",
-        "hold",
-        "bias",
-        "scale",
-        "misalign."
-    )?;
-    for (k, pose) in p.next.iter().enumerate() {
-        let u = pose.attitude.up;
-        outln!(
-            "{:>3} {:<58} {:>7.3} {:>7.3} {:>7.3}  {:<9} {}",
-            recorded + k + 1,
-            pose.attitude.words,
-            u[0],
-            u[1],
-            u[2],
-            hold_word(pose.attitude.hold),
-            groups(p, &pose.std)
-        )?;
-    }
+    outln!("     {}\n", p.group_worst(&p.std_now))?;
+    out!("{}", p.table(recorded))?;
     match p.targets_met {
         Some(true) => outln!("\ntargets met."),
         Some(false) => {
@@ -301,56 +191,19 @@ fn turns(a: &PlanArgs, model: ErrorModel) -> Result<()> {
         a.gyro_rate,
     );
     noise.turn_rate_radps = a.turn_rate;
-    let targets = a
-        .target_std
-        .as_deref()
-        .map(|t| targets(t, model).map(|v| v[3..].to_vec()))
-        .transpose()?;
+    let targets = a.target_std.map(|t| t.per_parameter(model)[3..].to_vec());
     let p = imu_calibrate::plan::plan_turns(model, &noise, a.poses, targets.as_deref())?;
     if a.json {
         return outln!("{}", serde_json::to_string_pretty(&p)?);
     }
-    let worst = |std: &[f64], prefix: char| {
-        let v = p
-            .names
-            .iter()
-            .zip(std)
-            .filter(|(n, _)| n.starts_with(prefix))
-            .map(|(_, s)| *s)
-            .fold(0.0, f64::max);
-        if v > 0.1 {
-            "undetermined".to_string()
-        } else {
-            format!("{v:.2e}")
-        }
-    };
     outln!(
         "turns for `calibrate --sensor gyro --method rotations` ({model} model): start {}; hold each pose still, then turn at about {} rad/s",
         p.start.words,
         a.turn_rate
     )?;
-    outln!(
-        "\n  # {:<64} {:<58} {:>12} {:>12}",
-        "turn",
-        "then hold",
-        "scale",
-        "misalign."
-    )?;
-    for (k, t) in p.turns.iter().enumerate() {
-        outln!(
-            "{:>3} {:<64} {:<58} {:>12} {:>12}",
-            k + 1,
-            t.words,
-            t.then.words,
-            worst(&t.std, 's'),
-            worst(&t.std, 'm')
-        )?;
-    }
-    let determined = p
-        .turns
-        .iter()
-        .position(|t| t.std.iter().all(|s| *s <= 0.1))
-        .map(|k| k + 1);
+    outln!()?;
+    out!("{}", p.table())?;
+    let determined = p.determined_after();
     match determined {
         Some(k) => outln!("\nevery scale and misalignment is determined after {k} turns."),
         None => outln!(

@@ -117,6 +117,27 @@ impl FromStr for ErrorModel {
     }
 }
 
+/// The names a command line takes: `bias`, `9`, `12`.
+#[cfg(feature = "clap")]
+impl clap::ValueEnum for ErrorModel {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Self::BiasOnly, Self::NineParam, Self::TwelveParam]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        use clap::builder::PossibleValue;
+        Some(match self {
+            Self::BiasOnly => PossibleValue::new("bias").help("Bias only"),
+            Self::NineParam => {
+                PossibleValue::new("9").help("Bias, scale and lower-triangular misalignment")
+            }
+            Self::TwelveParam => {
+                PossibleValue::new("12").help("Bias and a full scale/misalignment matrix")
+            }
+        })
+    }
+}
+
 /// A sensor calibration: observed `l = M a + B` for true `a` (method.md eq. 2).
 ///
 /// `M` holds the scale factors on its diagonal and the misalignments off it; `B` is the bias,

@@ -91,6 +91,26 @@ impl FromStr for SensorKind {
     }
 }
 
+/// The names a command line takes (`accel`, `gyro`, with the long names as aliases).
+#[cfg(feature = "clap")]
+impl clap::ValueEnum for SensorKind {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Self::Accelerometer, Self::Gyroscope]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        use clap::builder::PossibleValue;
+        Some(match self {
+            Self::Accelerometer => PossibleValue::new("accel")
+                .alias("accelerometer")
+                .help("The accelerometer (reference: local gravity)"),
+            Self::Gyroscope => PossibleValue::new("gyro")
+                .alias("gyroscope")
+                .help("The gyroscope (reference: Earth rate)"),
+        })
+    }
+}
+
 /// The units of a calibration's numbers: those of the input it was estimated from.
 ///
 /// Bias is in these units; scale factors are then output units per SI unit of the true

@@ -1,10 +1,11 @@
 //! # imu-plot
 //!
-//! The figures of a calibration report, as SVG files (plotters): residual histograms (the
-//! study's fig. 9 and 13), every parameter across methods with its error bar (fig. 10-12)
-//! and the parameters' correlation matrix as a heat map (fig. 8), and a still recording's
-//! Allan deviation curves. The `imu-calib` CLI (`--plots DIR`, `allan --plot`) and `cargo
-//! xtask report` draw with it.
+//! The figures of a calibration report, drawn from plain data as SVG text (plotters):
+//! residual histograms (the study's fig. 9 and 13), every parameter across methods with its
+//! error bar (fig. 10-12), the parameters' correlation matrix as a heat map (fig. 8), a still
+//! recording's Allan deviation curves, and line charts. Each function returns the SVG as a
+//! `String`: the caller decides where it goes (a file written atomically with a command's
+//! other outputs, an HTML page, a notebook cell). `imu-calibrate` draws its figures with it.
 //!
 //! ```
 //! use imu_lsq::{mp, MpOptions, Setup};
@@ -20,19 +21,17 @@
 //!     StaticPose::new(format!("pose {i}"), vec![l + e, l, l - e])
 //! }).collect();
 //! let r = mp(&poses, &Setup::new(SensorKind::Accelerometer, 9.8), &MpOptions::default()).unwrap();
-//! let dir = tempfile::tempdir().unwrap();
-//! imu_plot::heatmap(&dir.path().join("c.svg"), "correlation", &r).unwrap();
-//! imu_plot::parameters(&dir.path().join("p.svg"), "m/s^2", &[("mp/md".to_string(), &r)]).unwrap();
-//! imu_plot::histogram(&dir.path().join("h.svg"), "residuals", "m/s^2",
-//!     &imu_plot::fit_residuals(&r, &poses)).unwrap();
+//! let heat = imu_plot::heatmap("correlation", &r).unwrap();
+//! let params = imu_plot::parameters("m/s^2", &[("mp/md".to_string(), &r)]).unwrap();
+//! let hist = imu_plot::histogram("residuals", "m/s^2", &imu_plot::fit_residuals(&r, &poses)).unwrap();
 //! let (tau, adev) = ([0.01, 0.1, 1.0, 10.0], [1e-2, 3.2e-3, 1e-3, 4e-4]);
 //! let curve = imu_plot::AllanCurve { label: "x", tau_s: &tau, adev: &adev,
 //!     white_noise_density: 1e-3, bias_instability: 3e-4, rate_random_walk: None };
-//! imu_plot::allan_deviation(&dir.path().join("a.svg"), "Allan deviation", "rad/s", &[curve]).unwrap();
-//! assert!(std::fs::read_to_string(dir.path().join("a.svg")).unwrap().contains("<svg"));
+//! let allan = imu_plot::allan_deviation("Allan deviation", "rad/s", &[curve]).unwrap();
+//! for svg in [heat, params, hist, allan] {
+//!     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+//! }
 //! ```
-
-use std::path::Path;
 
 use imu_lsq::CalibrationResult;
 use imu_model::StaticPose;
@@ -69,63 +68,63 @@ pub fn fit_residuals(r: &CalibrationResult, poses: &[StaticPose]) -> Vec<f64> {
 /// 13 show residuals.
 ///
 /// ```
-/// let dir = tempfile::tempdir().unwrap();
-/// let p = dir.path().join("h.svg");
-/// imu_plot::histogram(&p, "residuals", "m/s^2", &[0.1, -0.2, 0.05, 0.0]).unwrap();
-/// assert!(std::fs::read_to_string(&p).unwrap().contains("<rect"));
+/// let svg = imu_plot::histogram("residuals", "m/s^2", &[0.1, -0.2, 0.05, 0.0]).unwrap();
+/// assert!(svg.contains("<rect"));
 /// ```
-pub fn histogram(path: &Path, title: &str, xlabel: &str, v: &[f64]) -> Result<(), PlotError> {
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    let (lo, hi) = finite
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(*x), b.max(*x))
-        });
-    let (lo, hi) = if lo < hi {
-        (lo, hi)
-    } else {
-        (lo - 1.0, lo + 1.0)
-    };
-    let bins = 40usize;
-    let w = (hi - lo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for x in &finite {
-        counts[(((x - lo) / w) as usize).min(bins - 1)] += 1;
+pub fn histogram(title: &str, xlabel: &str, v: &[f64]) -> Result<String, PlotError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        let (lo, hi) = finite
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
+        let (lo, hi) = if lo < hi {
+            (lo, hi)
+        } else {
+            (lo - 1.0, lo + 1.0)
+        };
+        let bins = 40usize;
+        let w = (hi - lo) / bins as f64;
+        let mut counts = vec![0usize; bins];
+        for x in &finite {
+            counts[(((x - lo) / w) as usize).min(bins - 1)] += 1;
+        }
+        let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc("samples")
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(counts.iter().enumerate().map(|(i, c)| {
+                let x0 = lo + i as f64 * w;
+                Rectangle::new([(x0, 0.0), (x0 + w, *c as f64)], BLUE.mix(0.6).filled())
+            }))
+            .map_err(err)?;
+        root.present().map_err(err)?;
     }
-    let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(lo..hi, 0.0..top)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc("samples")
-        .draw()
-        .map_err(err)?;
-    chart
-        .draw_series(counts.iter().enumerate().map(|(i, c)| {
-            let x0 = lo + i as f64 * w;
-            Rectangle::new([(x0, 0.0), (x0 + w, *c as f64)], BLUE.mix(0.6).filled())
-        }))
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    Ok(svg)
 }
 
 /// Every parameter of `runs` (labelled fits of one model) with its 1-sigma error bar, one
 /// panel a parameter, as the study's fig. 10-12 compare methods; `bias_unit` labels the
 /// biases (scale factors are dimensionless, misalignments in rad).
 pub fn parameters(
-    path: &Path,
     bias_unit: &str,
     runs: &[(String, &CalibrationResult)],
-) -> Result<(), PlotError> {
+) -> Result<String, PlotError> {
     let Some((_, first)) = runs.first() else {
         return Err(PlotError("no fits to plot".into()));
     };
@@ -133,132 +132,138 @@ pub fn parameters(
     let names = model.param_names();
     let cols = 3usize;
     let rows = names.len().div_ceil(cols);
-    let root = SVGBackend::new(path, (1200, 330 * rows as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(
-            &format!(
-                "{} model: estimates with 1-sigma error bars, by method/input",
-                model
-            ),
-            ("sans-serif", 22),
-        )
-        .map_err(err)?;
-    let panels = root.split_evenly((rows, cols));
-    for (i, (name, area)) in names.iter().zip(panels.iter()).enumerate() {
-        let pts: Vec<(f64, f64, f64)> = runs
-            .iter()
-            .enumerate()
-            .map(|(k, (_, r))| (k as f64, r.params[i], r.std[i]))
-            .collect();
-        let lo = pts.iter().map(|p| p.1 - p.2).fold(f64::INFINITY, f64::min);
-        let hi = pts
-            .iter()
-            .map(|p| p.1 + p.2)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let pad = ((hi - lo) * 0.15).max(1e-12 * (1.0 + hi.abs()));
-        let unit = if name.starts_with('b') {
-            bias_unit
-        } else if name.starts_with('s') {
-            "-"
-        } else {
-            "rad"
-        };
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("{name} ({unit})"), ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(80)
-            .build_cartesian_2d(-0.5..(runs.len() as f64 - 0.5), (lo - pad)..(hi + pad))
-            .map_err(err)?;
-        let labels: Vec<String> = runs.iter().map(|(label, _)| label.clone()).collect();
-        chart
-            .configure_mesh()
-            .x_labels(runs.len())
-            .x_label_formatter(&|x| labels.get(x.round() as usize).cloned().unwrap_or_default())
-            .draw()
-            .map_err(err)?;
-        chart
-            .draw_series(
-                pts.iter().map(|(x, y, s)| {
-                    ErrorBar::new_vertical(*x, y - s, *y, y + s, RED.filled(), 10)
-                }),
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1200, 330 * rows as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(
+                &format!(
+                    "{} model: estimates with 1-sigma error bars, by method/input",
+                    model
+                ),
+                ("sans-serif", 22),
             )
             .map_err(err)?;
+        let panels = root.split_evenly((rows, cols));
+        for (i, (name, area)) in names.iter().zip(panels.iter()).enumerate() {
+            let pts: Vec<(f64, f64, f64)> = runs
+                .iter()
+                .enumerate()
+                .map(|(k, (_, r))| (k as f64, r.params[i], r.std[i]))
+                .collect();
+            let lo = pts.iter().map(|p| p.1 - p.2).fold(f64::INFINITY, f64::min);
+            let hi = pts
+                .iter()
+                .map(|p| p.1 + p.2)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let pad = ((hi - lo) * 0.15).max(1e-12 * (1.0 + hi.abs()));
+            let unit = if name.starts_with('b') {
+                bias_unit
+            } else if name.starts_with('s') {
+                "-"
+            } else {
+                "rad"
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{name} ({unit})"), ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(80)
+                .build_cartesian_2d(-0.5..(runs.len() as f64 - 0.5), (lo - pad)..(hi + pad))
+                .map_err(err)?;
+            let labels: Vec<String> = runs.iter().map(|(label, _)| label.clone()).collect();
+            chart
+                .configure_mesh()
+                .x_labels(runs.len())
+                .x_label_formatter(&|x| labels.get(x.round() as usize).cloned().unwrap_or_default())
+                .draw()
+                .map_err(err)?;
+            chart
+                .draw_series(pts.iter().map(|(x, y, s)| {
+                    ErrorBar::new_vertical(*x, y - s, *y, y + s, RED.filled(), 10)
+                }))
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
     }
-    root.present().map_err(err)?;
-    Ok(())
+    Ok(svg)
 }
 
 /// The correlation matrix of a fit as a heat map with its values, as the study's fig. 8.
-pub fn heatmap(path: &Path, title: &str, r: &CalibrationResult) -> Result<(), PlotError> {
+pub fn heatmap(title: &str, r: &CalibrationResult) -> Result<String, PlotError> {
     let names = r.model.param_names();
     let n = names.len();
-    let root = SVGBackend::new(path, (720, 680)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())
-        .map_err(err)?;
-    let name_at = |v: &SegmentValue<usize>, flip: bool| match v {
-        SegmentValue::CenterOf(i) if *i < n => names[if flip { n - 1 - i } else { *i }].to_string(),
-        _ => String::new(),
-    };
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_labels(n)
-        .y_labels(n)
-        .x_desc("parameter")
-        .y_desc("parameter")
-        .x_label_formatter(&|v| name_at(v, false))
-        .y_label_formatter(&|v| name_at(v, true))
-        .draw()
-        .map_err(err)?;
-    let cells = (0..n).flat_map(|i| (0..n).map(move |j| (i, j)));
-    chart
-        .draw_series(cells.clone().map(|(i, j)| {
-            let rho = r.correlation[(i, j)].clamp(-1.0, 1.0);
-            let c = if rho >= 0.0 {
-                RGBColor(
-                    255,
-                    (255.0 * (1.0 - rho)) as u8,
-                    (255.0 * (1.0 - rho)) as u8,
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 680)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d((0..n - 1).into_segmented(), (0..n - 1).into_segmented())
+            .map_err(err)?;
+        let name_at = |v: &SegmentValue<usize>, flip: bool| match v {
+            SegmentValue::CenterOf(i) if *i < n => {
+                names[if flip { n - 1 - i } else { *i }].to_string()
+            }
+            _ => String::new(),
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(n)
+            .y_labels(n)
+            .x_desc("parameter")
+            .y_desc("parameter")
+            .x_label_formatter(&|v| name_at(v, false))
+            .y_label_formatter(&|v| name_at(v, true))
+            .draw()
+            .map_err(err)?;
+        let cells = (0..n).flat_map(|i| (0..n).map(move |j| (i, j)));
+        chart
+            .draw_series(cells.clone().map(|(i, j)| {
+                let rho = r.correlation[(i, j)].clamp(-1.0, 1.0);
+                let c = if rho >= 0.0 {
+                    RGBColor(
+                        255,
+                        (255.0 * (1.0 - rho)) as u8,
+                        (255.0 * (1.0 - rho)) as u8,
+                    )
+                } else {
+                    RGBColor(
+                        (255.0 * (1.0 + rho)) as u8,
+                        (255.0 * (1.0 + rho)) as u8,
+                        255,
+                    )
+                };
+                let y = n - 1 - i;
+                Rectangle::new(
+                    [
+                        (SegmentValue::Exact(j), SegmentValue::Exact(y)),
+                        (SegmentValue::Exact(j + 1), SegmentValue::Exact(y + 1)),
+                    ],
+                    c.filled(),
                 )
-            } else {
-                RGBColor(
-                    (255.0 * (1.0 + rho)) as u8,
-                    (255.0 * (1.0 + rho)) as u8,
-                    255,
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(cells.map(|(i, j)| {
+                Text::new(
+                    format!("{:.2}", r.correlation[(i, j)]),
+                    (SegmentValue::CenterOf(j), SegmentValue::CenterOf(n - 1 - i)),
+                    ("sans-serif", 11)
+                        .into_font()
+                        .color(&BLACK)
+                        .pos(Pos::new(HPos::Center, VPos::Center)),
                 )
-            };
-            let y = n - 1 - i;
-            Rectangle::new(
-                [
-                    (SegmentValue::Exact(j), SegmentValue::Exact(y)),
-                    (SegmentValue::Exact(j + 1), SegmentValue::Exact(y + 1)),
-                ],
-                c.filled(),
-            )
-        }))
-        .map_err(err)?;
-    chart
-        .draw_series(cells.map(|(i, j)| {
-            Text::new(
-                format!("{:.2}", r.correlation[(i, j)]),
-                (SegmentValue::CenterOf(j), SegmentValue::CenterOf(n - 1 - i)),
-                ("sans-serif", 11)
-                    .into_font()
-                    .color(&BLACK)
-                    .pos(Pos::new(HPos::Center, VPos::Center)),
-            )
-        }))
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+            }))
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
 }
 
 /// One axis's Allan curve and the noise terms read off it, for [`allan_deviation`].
@@ -279,13 +284,12 @@ pub struct AllanCurve<'a> {
 }
 
 /// Allan deviation curves on log-log axes with each one's white-noise and random-walk
-/// lines, as SVG; `unit` is the deviation's.
+/// lines, as SVG text; `unit` is the deviation's.
 pub fn allan_deviation(
-    path: &Path,
     title: &str,
     unit: &str,
     curves: &[AllanCurve<'_>],
-) -> Result<(), PlotError> {
+) -> Result<String, PlotError> {
     let points = || curves.iter().flat_map(|c| c.tau_s.iter().zip(c.adev));
     let tmin = points().map(|(t, _)| *t).fold(f64::INFINITY, f64::min);
     let tmax = points().map(|(t, _)| *t).fold(0.0, f64::max);
@@ -294,58 +298,61 @@ pub fn allan_deviation(
     if !(tmin < tmax && amin > 0.0 && amin < amax) {
         return Err(PlotError("no Allan deviation to plot".into()));
     }
-    let root = SVGBackend::new(path, (860, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d((tmin..tmax).log_scale(), (amin..amax).log_scale())
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("cluster time tau (s)")
-        .y_desc(format!("Allan deviation ({unit})"))
-        .y_label_formatter(&|v| format!("{v:.1e}"))
-        .draw()
-        .map_err(err)?;
-    for (c, color) in curves.iter().zip([RED, GREEN, BLUE].into_iter().cycle()) {
-        chart
-            .draw_series(LineSeries::new(
-                c.tau_s.iter().copied().zip(c.adev.iter().copied()),
-                color.stroke_width(2),
-            ))
-            .map_err(err)?
-            .label(format!(
-                "{}: N {:.2e}, B {:.2e}",
-                c.label, c.white_noise_density, c.bias_instability
-            ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        let n = c.white_noise_density;
-        chart
-            .draw_series(LineSeries::new(
-                c.tau_s.iter().map(|t| (*t, n / t.sqrt())),
-                color.mix(0.4),
-            ))
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (860, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d((tmin..tmax).log_scale(), (amin..amax).log_scale())
             .map_err(err)?;
-        if let Some(k) = c.rate_random_walk {
+        chart
+            .configure_mesh()
+            .x_desc("cluster time tau (s)")
+            .y_desc(format!("Allan deviation ({unit})"))
+            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .draw()
+            .map_err(err)?;
+        for (c, color) in curves.iter().zip([RED, GREEN, BLUE].into_iter().cycle()) {
             chart
                 .draw_series(LineSeries::new(
-                    c.tau_s.iter().map(|t| (*t, k * (t / 3.0).sqrt())),
+                    c.tau_s.iter().copied().zip(c.adev.iter().copied()),
+                    color.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(format!(
+                    "{}: N {:.2e}, B {:.2e}",
+                    c.label, c.white_noise_density, c.bias_instability
+                ))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            let n = c.white_noise_density;
+            chart
+                .draw_series(LineSeries::new(
+                    c.tau_s.iter().map(|t| (*t, n / t.sqrt())),
                     color.mix(0.4),
                 ))
                 .map_err(err)?;
+            if let Some(k) = c.rate_random_walk {
+                chart
+                    .draw_series(LineSeries::new(
+                        c.tau_s.iter().map(|t| (*t, k * (t / 3.0).sqrt())),
+                        color.mix(0.4),
+                    ))
+                    .map_err(err)?;
+            }
         }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    Ok(svg)
 }
 
 /// One named series of a line chart: its points `(x, y)`, in order of x.
@@ -362,61 +369,61 @@ pub struct Series<'a> {
 ///
 /// ```
 /// let (a, b) = ([(0.0, 1.0), (1.0, 2.0)], [(0.0, 0.5), (1.0, 0.7)]);
-/// let dir = tempfile::tempdir().unwrap();
-/// let p = dir.path().join("l.svg");
-/// imu_plot::lines(&p, "error against tilt", "tilt, deg", "error", &[
+/// let svg = imu_plot::lines("error against tilt", "tilt, deg", "error", &[
 ///     imu_plot::Series { label: "SPS", points: &a },
 ///     imu_plot::Series { label: "MP", points: &b },
 /// ]).unwrap();
-/// assert!(std::fs::read_to_string(&p).unwrap().contains("SPS"));
+/// assert!(svg.contains("SPS"));
 /// ```
 pub fn lines(
-    path: &Path,
     title: &str,
     xlabel: &str,
     ylabel: &str,
     series: &[Series<'_>],
-) -> Result<(), PlotError> {
+) -> Result<String, PlotError> {
     let points = || series.iter().flat_map(|s| s.points.iter());
     let right = points().map(|p| p.0).fold(0.0, f64::max) * 1.05;
     let top = points().map(|p| p.1).fold(0.0, f64::max) * 1.1;
     if !(right > 0.0 && top > 0.0 && right.is_finite() && top.is_finite()) {
         return Err(PlotError("no points to plot".into()));
     }
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..right, 0.0..top)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .draw()
-        .map_err(err)?;
-    for (s, color) in series.iter().zip([RED, GREEN, BLUE].into_iter().cycle()) {
-        chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(err)?
-            .label(s.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        chart
-            .draw_series(s.points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..right, 0.0..top)
             .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc(ylabel)
+            .draw()
+            .map_err(err)?;
+        for (s, color) in series.iter().zip([RED, GREEN, BLUE].into_iter().cycle()) {
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    color.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(s.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .draw_series(s.points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+                .map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    Ok(svg)
 }

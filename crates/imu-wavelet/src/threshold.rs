@@ -89,6 +89,23 @@ impl FromStr for ThresholdRule {
     }
 }
 
+/// The names a command line takes: `soft`, `hard`, `garrote`.
+#[cfg(feature = "clap")]
+impl clap::ValueEnum for ThresholdRule {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Self::Soft, Self::Hard, Self::Garrote]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        use clap::builder::PossibleValue;
+        Some(match self {
+            Self::Soft => PossibleValue::new("soft").help("Soft thresholding"),
+            Self::Hard => PossibleValue::new("hard").help("Hard thresholding"),
+            Self::Garrote => PossibleValue::new("garrote").help("Non-negative garrote"),
+        })
+    }
+}
+
 /// The level `denoise` uses when none is given: the maximum for the length, capped here.
 pub const DEFAULT_MAX_LEVEL: usize = 6;
 

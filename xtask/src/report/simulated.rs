@@ -64,11 +64,13 @@ pub(super) fn tables(out: &mut String, st: &Settings, figures: Option<&Path>) ->
     // and the parameters across methods with their error bars (fig. 10-12).
     if let Some(dir) = figures {
         for ((m, i), r) in combos.iter().zip(&results) {
-            imu_plot::histogram(
-                &dir.join(format!("residuals_{m}_{i}.svg")),
-                &format!("{m}/{i}: |corrected| - g over the check samples"),
-                "residual (m/s^2)",
-                &r.check_residuals,
+            std::fs::write(
+                dir.join(format!("residuals_{m}_{i}.svg")),
+                imu_plot::histogram(
+                    &format!("{m}/{i}: |corrected| - g over the check samples"),
+                    "residual (m/s^2)",
+                    &r.check_residuals,
+                )?,
             )?;
         }
         let labelled: Vec<(String, &CalibrationResult)> = combos
@@ -76,7 +78,10 @@ pub(super) fn tables(out: &mut String, st: &Settings, figures: Option<&Path>) ->
             .zip(&results)
             .map(|((m, i), r)| (format!("{m}/{i}"), r))
             .collect();
-        imu_plot::parameters(&dir.join("parameters_md.svg"), "m/s^2", &labelled)?;
+        std::fs::write(
+            dir.join("parameters_md.svg"),
+            imu_plot::parameters("m/s^2", &labelled)?,
+        )?;
     }
     for (m, i) in &combos {
         writeln!(
@@ -153,10 +158,9 @@ pub(super) fn tables(out: &mut String, st: &Settings, figures: Option<&Path>) ->
         warns.len()
     )?;
     if let Some(dir) = figures {
-        imu_plot::heatmap(
-            &dir.join("correlation_mp_md_12.svg"),
-            "mp/md, 12 parameters: parameter correlation",
-            &r12,
+        std::fs::write(
+            dir.join("correlation_mp_md_12.svg"),
+            imu_plot::heatmap("mp/md, 12 parameters: parameter correlation", &r12)?,
         )?;
     }
     writeln!(
@@ -249,13 +253,13 @@ fn sweep_figure(path: &Path, curve: &[(f64, [f64; 3])]) -> Result<()> {
     let of = |k: usize| -> Vec<(f64, f64)> { curve.iter().map(|c| (c.0, c.1[k])).collect() };
     let (sps, rls, mp) = (of(0), of(1), of(2));
     let series = |label, points| imu_plot::Series { label, points };
-    imu_plot::lines(
-        path,
+    let svg = imu_plot::lines(
         "RMSE on check data against levelling error (MD input)",
         "levelling error, deg (std per axis)",
         "RMSE check, m/s^2",
         &[series("SPS", &sps), series("RLS", &rls), series("MP", &mp)],
     )?;
+    std::fs::write(path, svg)?;
     Ok(())
 }
 

@@ -11,9 +11,11 @@ use imu_model::{Calibration, ErrorModel, SensorKind};
 use crate::{CalibrateError, Recording, Warning, WarningCode};
 
 mod attitudes;
+mod text;
 mod turns;
 
 pub use attitudes::{Attitude, Hold, attitude, candidate_attitudes};
+pub use text::GroupTargets;
 pub use turns::{PlannedTurn, TurnPlan, plan_turns};
 
 /// What [`plan`] is asked for.

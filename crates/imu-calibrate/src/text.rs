@@ -1,11 +1,13 @@
-//! Presenting a calibration report: the comparison table (the shape of the paper's tables
-//! 3 and 4). The JSON is the library's report, serialised.
+//! The plain-text summaries a terminal or a notebook shows: a calibration report's
+//! comparison table and its notes, and a still recording's noise figures.
 
-use imu_calibrate::{CalibrationReport, Estimate};
-use imu_calibrate::{SensorKind, Units};
+use std::fmt;
+
+use crate::still::{KalibrFigures, StillNoise};
+use crate::{CalibrationReport, Estimate, Hint, SensorKind, Units};
 
 fn unit_of(name: &str, units: Units) -> String {
-    if imu_calibrate::G_SENSITIVITY_NAMES.contains(&name) {
+    if crate::G_SENSITIVITY_NAMES.contains(&name) {
         format!("{} per m/s^2", units.symbol())
     } else if name.starts_with('b') {
         units.symbol().to_string()
@@ -37,8 +39,45 @@ fn sig(v: f64) -> String {
 /// The label column: the longest label ("max |w-test| (crit. 3.29)") and two spaces.
 const ROW_LABEL_WIDTH: usize = 27;
 
-/// The comparison table; `notes_too` adds the warnings under it (not with `-q`).
-pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
+impl CalibrationReport {
+    /// The comparison table as fixed-width text (the shape of the study's tables 3 and 4):
+    /// every parameter with its std for each fit, then the fit's figures (check and fit
+    /// RMSE, sigma0 and its chi-square test, the largest w-test, redundancy, poses and
+    /// samples, iterations). A fit that failed shows `—`.
+    ///
+    /// ```
+    /// use imu_calibrate::{calibrate, Recording, SensorKind, Settings};
+    /// # let (t, v) = imu_calibrate::doc_support::attitudes();
+    /// let rec = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?;
+    /// let report = calibrate(&rec, &Settings::new(SensorKind::Accelerometer))?;
+    /// let table = report.table();
+    /// assert!(table.lines().any(|l| l.starts_with("sigma0")));
+    /// # Ok::<(), imu_calibrate::CalibrateError>(())
+    /// ```
+    pub fn table(&self) -> String {
+        table(self)
+    }
+
+    /// What the table's reader should know, each said once with the fits it concerns: why
+    /// a fit could not run, the poses SPS and RLS leave out, every warning.
+    pub fn notes(&self) -> Vec<Note> {
+        notes(self)
+    }
+}
+
+/// A note under the comparison table.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct Note {
+    /// What was found, in the domain's words.
+    pub message: String,
+    /// The setting that would address it, for a front end to word.
+    pub hint: Option<Hint>,
+    /// The fits it concerns (`mp/md`).
+    pub fits: Vec<String>,
+}
+
+fn table(report: &CalibrationReport) -> String {
     let outcomes = &report.fits;
     let mut s = String::new();
     let what = match report.sensor {
@@ -46,8 +85,8 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         SensorKind::Gyroscope => "gyroscope",
     };
     let readings = match report.input_units {
-        imu_calibrate::InputUnit::Counts => ", readings in raw counts".to_string(),
-        u if u == imu_calibrate::InputUnit::si(report.sensor) => String::new(),
+        crate::InputUnit::Counts => ", readings in raw counts".to_string(),
+        u if u == crate::InputUnit::si(report.sensor) => String::new(),
         u => format!(", readings in {u} converted to {}", report.units),
     };
     let what = format!("{what}{readings}");
@@ -97,7 +136,7 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
     // The model's parameters, then a gyroscope's g-sensitivity where a fit has one.
     let mut names: Vec<&str> = report.model.param_names().to_vec();
     if with_g {
-        names.extend(imu_calibrate::G_SENSITIVITY_NAMES);
+        names.extend(crate::G_SENSITIVITY_NAMES);
     }
     for name in names {
         s += &format!(
@@ -141,7 +180,7 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         ("RMSE check", |r| {
             r.rmse_check
                 .map(sig)
-                .unwrap_or_else(|| "(no --check)".into())
+                .unwrap_or_else(|| "(no check poses)".into())
         }),
         ("RMSE fit", |r| sig(r.rmse_fit)),
         ("sigma0", |r| sig(r.sigma0)),
@@ -176,14 +215,23 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
         }
         s += "\n";
     }
-    // Notes, each said once with the columns it concerns; the poses SPS and RLS leave out
-    // (edges and corners) summarised.
-    let mut notes: Vec<(String, Vec<String>)> = Vec::new();
-    let mut add = |text: String, tag: String| match notes.iter_mut().find(|(t, _)| *t == text) {
-        Some((_, tags)) => tags.push(tag),
-        None => notes.push((text, vec![tag])),
+    s
+}
+
+fn notes(report: &CalibrationReport) -> Vec<Note> {
+    let mut notes: Vec<Note> = Vec::new();
+    let mut add = |message: String, hint: Option<Hint>, fit: String| match notes
+        .iter_mut()
+        .find(|n| n.message == message && n.hint == hint)
+    {
+        Some(n) => n.fits.push(fit),
+        None => notes.push(Note {
+            message,
+            hint,
+            fits: vec![fit],
+        }),
     };
-    for o in outcomes {
+    for o in &report.fits {
         let tag = format!("{}/{}", o.method, o.input);
         match (&o.estimate, &o.error) {
             (None, e) => add(
@@ -191,6 +239,7 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
                     "could not run: {}",
                     e.as_ref().map_or("?", |e| e.message.as_str())
                 ),
+                None,
                 tag,
             ),
             (Some(r), _) => {
@@ -202,22 +251,85 @@ pub fn table(report: &CalibrationReport, notes_too: bool) -> String {
                             left.len(),
                             left.join(", ")
                         ),
+                        None,
                         tag.clone(),
                     );
                 }
                 for wn in &r.warnings {
-                    add(crate::hint::warning_line(wn), tag.clone());
+                    add(wn.message.clone(), wn.hint.clone(), tag.clone());
                 }
             }
         }
     }
-    if notes_too && !notes.is_empty() {
-        s += "\n";
-        for (text, tags) in notes {
-            s += &format!("note ({}): {text}\n", tags.join(", "));
+    notes
+}
+
+impl fmt::Display for StillNoise {
+    /// The figures of each axis (white-noise density, bias instability, rate random walk)
+    /// with its curve, and Kalibr's figures.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let u = &self.units;
+        let (nu, bu, ku) = (
+            u.white_noise_density,
+            u.bias_instability,
+            u.rate_random_walk,
+        );
+        writeln!(
+            f,
+            "{}: {} samples at {:.3} Hz ({:.1} s), overlapping Allan deviation",
+            self.sensor,
+            self.samples,
+            self.rate_hz,
+            self.samples as f64 / self.rate_hz
+        )?;
+        for (name, a) in ["x", "y", "z"].iter().zip(self.axes()) {
+            writeln!(f, "\naxis {name}:")?;
+            writeln!(
+                f,
+                "  white-noise density  {:.4e} {nu}",
+                a.white_noise_density
+            )?;
+            if !a.bias_instability_is_upper_bound {
+                writeln!(
+                    f,
+                    "  bias instability     {:.4e} {bu} (minimum at tau {:.3} s)",
+                    a.bias_instability, a.bias_instability_tau
+                )?;
+            } else {
+                writeln!(
+                    f,
+                    "  bias instability     < {:.4e} {bu} (upper bound: the curve still falls at the longest tau, {:.1} s; record longer)",
+                    a.bias_instability, a.bias_instability_tau
+                )?;
+            }
+            match a.rate_random_walk {
+                Some(k) => writeln!(f, "  rate random walk     {k:.4e} {ku}")?,
+                None => writeln!(
+                    f,
+                    "  rate random walk     not visible (the curve does not rise after its minimum)"
+                )?,
+            }
+            writeln!(f, "  tau (s)      adev ({})", u.adev)?;
+            for (t, d) in a.tau.iter().zip(&a.adev) {
+                writeln!(f, "  {t:>10.3}   {d:.4e}")?;
+            }
+        }
+        let (kn, kk) = KalibrFigures::keys(self.sensor);
+        match (&self.kalibr, &self.kalibr_error) {
+            (Some(k), _) => write!(
+                f,
+                "\nKalibr: {kn}: {:.4e}, {kk}: {:.4e}{} (worst axis)",
+                k.noise.white_noise_density,
+                k.noise.random_walk,
+                if k.noise.random_walk_is_bound {
+                    " (upper bound at 95 % confidence: not visible)"
+                } else {
+                    ""
+                }
+            ),
+            (None, e) => write!(f, "\nKalibr: no figures ({})", e.as_deref().unwrap_or("?")),
         }
     }
-    s
 }
 
 #[cfg(test)]
@@ -227,19 +339,15 @@ mod tests {
     /// Every row's cells end in the same columns: a label never pushes its row's cells right.
     #[test]
     fn every_row_lines_up() {
-        let (t, v) = imu_calibrate::doc_support::attitudes();
-        let rec = imu_calibrate::Recording::from_samples(
-            SensorKind::Accelerometer,
-            &t,
-            &v,
-            Default::default(),
-        )
-        .unwrap();
-        let mut settings = imu_calibrate::Settings::new(SensorKind::Accelerometer);
-        settings.methods = vec![imu_calibrate::Method::Sps, imu_calibrate::Method::Mp];
-        settings.inputs = vec![imu_calibrate::InputKind::Mean];
-        let report = imu_calibrate::calibrate(&rec, &settings).unwrap();
-        let text = table(&report, false);
+        let (t, v) = crate::doc_support::attitudes();
+        let rec =
+            crate::Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())
+                .unwrap();
+        let mut settings = crate::Settings::new(SensorKind::Accelerometer);
+        settings.methods = vec![crate::Method::Sps, crate::Method::Mp];
+        settings.inputs = vec![crate::InputKind::Mean];
+        let report = crate::calibrate(&rec, &settings).unwrap();
+        let text = report.table();
         let lines: Vec<&str> = text
             .lines()
             .skip_while(|l| !l.starts_with("parameter"))
