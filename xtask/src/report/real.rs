@@ -5,14 +5,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use imu_calibrate::nalgebra::{Matrix3, Vector3};
 use imu_calibrate::units::DeclaredUnits;
-use imu_calibrate::{Calibrator, InputUnit, ReadSettings, Recording};
-use imu_io_oars::{
-    AnalysisOptions, ColumnSpec, Format, ReadOptions, SegmentOptions, analyse, poses_for, read_log,
+use imu_calibrate::{
+    AnalysisOptions, ColumnSpec, ErrorModel, Format, GyroModel, InputKind, Method, SegmentOptions,
+    SensorKind,
 };
-use imu_lsq::{InputKind, MpOptions, Setup};
-use imu_model::nalgebra::Matrix3;
-use imu_model::{ErrorModel, SensorKind};
+use imu_calibrate::{Calibrator, InputUnit, ReadSettings, Recording};
 
 /// imu_tk's detector settings: a 101-sample window, the level from the first 50 s.
 fn imu_tk_segmentation() -> AnalysisOptions {
@@ -108,34 +107,33 @@ pub(super) fn gyro(out: &mut String, root: &Path) -> Result<()> {
             gyro_path.display()
         );
     }
-    let read = |p: &Path, cols: &str| -> Result<imu_io_oars::Log> {
-        Ok(read_log(
-            p,
-            Format::Text {
-                spec: cols.parse::<ColumnSpec>()?,
-                rate_hz: None,
-            },
-            &ReadOptions {
-                require_accelerometer: false,
-                ..Default::default()
-            },
-        )?)
+    // As a user calibrates it (`--with`): both text files one recording in raw counts,
+    // imu_tk's segmentation, the accelerometer by MP on every
+    // sample, then the gyroscope by each of the library's methods.
+    let text = |cols: &str| -> Result<Format> {
+        Ok(Format::Text {
+            spec: cols.parse::<ColumnSpec>()?,
+            rate_hz: None,
+        })
     };
-    let alog = read(&acc_path, "t,ax,ay,az")?;
-    let glog = read(&gyro_path, "t,gx,gy,gz")?;
-    let opts = imu_tk_segmentation();
-    let segs = analyse(&alog, &opts).segmentation.segments;
-    let apos = poses_for(&alog, &segs, SensorKind::Accelerometer);
-    let gpos = poses_for(&glog, &segs, SensorKind::Gyroscope);
-    let mut setup = Setup {
-        model: ErrorModel::NineParam,
-        input: InputKind::Raw,
-        check_poses: &[],
-        ..Setup::new(SensorKind::Accelerometer, 9.81744)
-    };
-    let acc = imu_lsq::mp(&apos, &setup, &MpOptions::default())?;
+    let mut rs = ReadSettings::with_format(text("t,ax,ay,az")?);
+    rs.with = Some((gyro_path.clone(), text("t,gx,gy,gz")?));
+    rs.units = DeclaredUnits::default()
+        .with(SensorKind::Accelerometer, InputUnit::Counts)
+        .with(SensorKind::Gyroscope, InputUnit::Counts);
+    rs.analysis = imu_tk_segmentation();
+    let rec = Recording::read(&acc_path, &rs)?;
+    let segments = rec.analysis.segmentation.segments.len();
+    let gravity = imu_calibrate::Gravity::Given(9.81744);
+    let mut accel = imu_calibrate::Settings::new(SensorKind::Accelerometer);
+    accel.inputs = vec![InputKind::Raw];
+    accel.gravity = gravity;
+    let acc_run = Calibrator::new(&accel).run(&rec)?;
+    let acc = acc_run.results[0].as_ref().context("MP on the Xsens set")?;
     let c = acc.calibration.corrector()?;
-    // Into imu_tk's accelerometer frame (its upper-triangular gauge): Q = O U, directions O^T.
+    // imu_tk's accelerometer frame (its upper-triangular gauge): Q = O U with M^-1 = Q. The
+    // rotation method works in the frame of the accelerometer calibration it is given, so
+    // it is given ours turned into imu_tk's: corrected' = O^T M^-1 (l - b) = (M O)^-1 (l - b).
     let qr = c.m_inverse().qr();
     let mut o = qr.q();
     let u = qr.r();
@@ -144,81 +142,76 @@ pub(super) fn gyro(out: &mut String, root: &Path) -> Result<()> {
             o.set_column(i, &(-o.column(i)));
         }
     }
-    let dirs: Vec<imu_model::nalgebra::Vector3<f64>> = apos
+    let in_imu_tk_frame = imu_calibrate::Calibration {
+        m: acc.calibration.m * o,
+        b: acc.calibration.b,
+    };
+    // Each pose's calibrated gravity direction, for G a.
+    let up: Vec<Vector3<f64>> = acc_run
+        .poses
         .iter()
         .map(|p| {
-            o.transpose()
-                * c.correct(
-                    &(p.samples.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / p.len() as f64),
-                )
+            c.correct(&(p.samples.iter().sum::<Vector3<f64>>() / p.len() as f64))
                 .normalize()
         })
         .collect();
-    let g = glog
-        .stream_for(SensorKind::Gyroscope)
-        .context("gyro stream")?;
-    let g0 = &gpos[0].samples;
-    let n = g0.len() as f64;
-    let bias = g0.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / n;
-    let mut cov = Matrix3::zeros();
-    for s in g0 {
-        cov += (s - bias) * (s - bias).transpose();
-    }
-    let pairs: Vec<imu_lsq::RotationPair> = segs
-        .windows(2)
-        .zip(dirs.windows(2))
-        .map(|(s, d)| {
-            let r = g.range(s[0].end_ns, s[1].start_ns);
-            imu_lsq::RotationPair {
-                before: d[0],
-                after: d[1],
-                timestamps_ns: g.timestamps_ns[r.clone()].to_vec(),
-                samples: g.samples[r].to_vec(),
-            }
-        })
-        .collect();
-    let rot = imu_lsq::gyro_rotations(
-        &pairs,
-        ErrorModel::TwelveParam,
-        bias,
-        cov / (n * (n - 1.0)),
-        Matrix3::identity() * 4770.0,
-        &imu_lsq::RotationOptions::default(),
+    let gyro_settings = |method: Method, model: Option<ErrorModel>, gyro_model| {
+        let mut g = imu_calibrate::Settings::new(SensorKind::Gyroscope);
+        g.methods = vec![method];
+        g.error_model = model;
+        g.gravity = gravity;
+        // About 4770 counts per rad/s: the start of the rotation fit and Earth rate in counts.
+        g.gyro_scale_guess = 4770.0;
+        g.gyro_bias = imu_calibrate::GyroBiasSource::First;
+        g.gyro_model = gyro_model;
+        g
+    };
+    let first = |run: &imu_calibrate::Calibrated| -> Result<imu_calibrate::CalibrationResult> {
+        run.results[0].clone().context("the gyroscope fit ran")
+    };
+    let rot_settings = gyro_settings(
+        Method::Rotations,
+        Some(ErrorModel::TwelveParam),
+        GyroModel::Bias,
+    );
+    let rot = first(
+        &Calibrator::new(&rot_settings)
+            .accelerometer(&in_imu_tk_frame)
+            .run(&rec)?,
     )?;
+    let bias = rot.calibration.b;
     let q = rot
         .calibration
         .m
         .try_inverse()
         .unwrap_or_else(Matrix3::zeros);
     let t = q * Matrix3::from_diagonal(&q.diagonal().map(|v| 1.0 / v));
-    setup.sensor = SensorKind::Gyroscope;
+    // What `calibrate --sensor gyro` does: the estimate the data support (here the pose
+    // means; no latitude is known for this set, so none of Earth rate is removed).
+    let gb = first(&Calibrator::new(&gyro_settings(Method::Mp, None, GyroModel::Bias)).run(&rec)?)?;
+    let gb_run = Calibrator::new(&gyro_settings(Method::Mp, None, GyroModel::BiasG)).run(&rec)?;
+    let gbg = first(&gb_run)?;
+    // The study's own estimator on the same pose means, run directly: the bias-only
+    // magnitude adjustment to Earth rate in counts, which the library does not attempt on
+    // data like these.
+    let mut setup =
+        imu_lsq::Setup::new(SensorKind::Gyroscope, imu_model::EARTH_RATE_RADPS * 4770.0);
     setup.model = ErrorModel::BiasOnly;
     setup.input = InputKind::Mean;
-    // Earth rate in counts: about 4770 counts per rad/s.
-    setup.reference_magnitude = imu_model::EARTH_RATE_RADPS * 4770.0;
-    let mpb = imu_lsq::mp(&gpos, &setup, &MpOptions::default());
-    // What `calibrate --sensor gyro` does: the estimate the data support (here the pose means;
-    // no latitude is known for this set, so none of Earth rate is removed).
-    setup.reference_magnitude = imu_model::EARTH_RATE_RADPS;
-    let accel_means: Vec<Option<imu_model::nalgebra::Vector3<f64>>> = apos
-        .iter()
-        .map(|p| Some(p.samples.iter().sum::<imu_model::nalgebra::Vector3<f64>>() / p.len() as f64))
-        .collect();
-    let mut earth = imu_lsq::EarthRateKnowledge::from_accelerometer(None, &accel_means);
-    earth.units_per_radps = 4770.0;
-    let gb = imu_lsq::gyro_bias(&gpos, &setup, &earth, &imu_lsq::GyroBiasOptions::default())?;
-    let mut with_g = imu_lsq::GyroBiasOptions::default();
-    with_g.model = imu_model::GyroModel::BiasG;
-    let gbg = imu_lsq::gyro_bias(&gpos, &setup, &earth, &with_g)?;
+    let mpb = imu_lsq::mp(&gb_run.poses, &setup, &Default::default());
     let g = gbg.g_sensitivity.context("bias+g fits G")?;
     let g_test = gbg.g_test.context("38 poses: the G test runs")?;
-    let at_first =
-        gbg.calibration.b + g * (earth.up[0].context("pose 0 has an up")? * earth.gravity_mps2);
+    let g_mps2 = 9.81744;
+    let at_first = gbg.calibration.b + g * (up[0] * g_mps2);
+    let g_a_max = up
+        .iter()
+        .map(|u| (g * u * g_mps2).norm())
+        .fold(0.0, f64::max);
+    let pairs = segments - 1;
     writeln!(
         out,
         "The real Xsens session: accelerometer by MP (RD), then the gyroscope's full M from the {} rotations between its {} poses, the bias from the initial still period (as imu_tk); next to imu_tk's result and to the study's method, MP bias-only on pose means (Earth rate taken as 7.292115e-5 rad/s x 4770 counts per rad/s). T is expressed in imu_tk's accelerometer frame (its upper-triangular gauge, a QR rotation of ours).\n",
-        pairs.len(),
-        segs.len()
+        pairs, segments
     )?;
     writeln!(
         out,
@@ -229,7 +222,7 @@ pub(super) fn gyro(out: &mut String, root: &Path) -> Result<()> {
         out,
         "| imu_tk reference | 4777.96 / 4764.21 / 4773.66 | 0.00593634 | 0.00111101 | 0.00808812 | -0.0535569 | 0.0253067 | -0.0025513 | 32777.14 / 32459.80 / 32511.85 | 0.00150696 |"
     )?;
-    let cost = 0.5 * rot.rmse_fit.powi(2) * (3 * pairs.len()) as f64;
+    let cost = 0.5 * rot.rmse_fit.powi(2) * (3 * pairs) as f64;
     writeln!(
         out,
         "| rotations (this) | {:.2} / {:.2} / {:.2} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.6} | {:.2} / {:.2} / {:.2} | {:.6} |",
@@ -277,23 +270,12 @@ pub(super) fn gyro(out: &mut String, root: &Path) -> Result<()> {
         g_test.dof.0,
         g_test.dof.1,
         g_test.p_value,
-        earth
-            .up
-            .iter()
-            .flatten()
-            .map(|u| (g * u * earth.gravity_mps2).norm())
-            .fold(0.0, f64::max),
-        earth
-            .up
-            .iter()
-            .flatten()
-            .map(|u| (g * u * earth.gravity_mps2).norm())
-            .fold(0.0, f64::max)
-            / 4770.0,
+        g_a_max,
+        g_a_max / 4770.0,
         at_first.x,
         at_first.y,
         at_first.z,
-        (gb.calibration.b - imu_model::nalgebra::Vector3::new(32777.14, 32459.80, 32511.85)).norm(),
+        (gb.calibration.b - Vector3::new(32777.14, 32459.80, 32511.85)).norm(),
         g[(0, 0)],
         g[(0, 1)],
         g[(0, 2)],
