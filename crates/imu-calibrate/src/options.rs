@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 use crate::request::CalibrationRequest;
 use crate::units::DeclaredUnits;
-use crate::{CalibrateError, Format, Gravity, PoseSpan, ReadSettings, Settings};
+use crate::{CalibrateError, Format, Gravity, PoseSpan, ReadSettings, Recording, Settings};
 
 /// How to read a log, in the words a user types: the format (`auto`, `oars`,
 /// `sensor-logger`, `gnsslogger`, `mapping`), a text log's column layout and rate, and the
@@ -261,6 +261,37 @@ impl CalibrationOptions {
         r.accel_calibration = self.accel_calibration.clone();
         r.add_to = self.add_to.clone();
         Ok(r)
+    }
+
+    /// The whole calibration of samples given as arrays (timestamps ns and x, y, z):
+    /// `primary` is the sensor's, or the accelerometer's where the gyroscope's are given
+    /// too (each on its own clock), the given poses where there are any, every fit of the settings; fails
+    /// where no fit could run.
+    ///
+    /// ```
+    /// use imu_calibrate::options::CalibrationOptions;
+    /// let (t, v) = imu_calibrate::doc_support::attitudes();
+    /// let run = CalibrationOptions::default().run_on_samples((&t, &v), None)?;
+    /// assert!(run.report.preferred().is_ok());
+    /// # Ok::<(), imu_calibrate::CalibrateError>(())
+    /// ```
+    pub fn run_on_samples(
+        &self,
+        primary: (&[i64], &[[f64; 3]]),
+        gyroscope: Option<(&[i64], &[[f64; 3]])>,
+    ) -> Result<crate::Calibrated, CalibrateError> {
+        let units = self.units()?;
+        let settings = self.settings()?;
+        let mut rec = match gyroscope {
+            Some(g) => Recording::from_imu(primary, g, units)?,
+            None => Recording::from_samples(settings.sensor, primary.0, primary.1, units)?,
+        };
+        if let Some(spans) = self.pose_spans()? {
+            rec.set_poses(&spans, "poses")?;
+        }
+        let run = crate::Calibrator::new(&settings).run(&rec)?;
+        run.report.preferred()?;
+        Ok(run)
     }
 
     /// The settings (validated).

@@ -57,6 +57,47 @@ pub struct AxisNoise {
     pub rate_random_walk: Option<f64>,
 }
 
+impl AxisNoise {
+    /// The overlapping Allan deviation of one axis's still samples at `rate_hz`, and the
+    /// terms read off it.
+    ///
+    /// ```
+    /// use imu_calibrate::still::{AxisNoise, Taus};
+    /// let x: Vec<f64> = (0..4096).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    /// let a = AxisNoise::of_samples(&x, 100.0, Taus::Octave)?;
+    /// assert_eq!(a.tau[0], 0.01);
+    /// assert_eq!(a.adev_error().len(), a.adev.len());
+    /// # Ok::<(), imu_calibrate::CalibrateError>(())
+    /// ```
+    pub fn of_samples(x: &[f64], rate_hz: f64, taus: Taus) -> Result<Self, CalibrateError> {
+        let a = imu_allan::overlapping_adev(x, rate_hz, taus)?;
+        let f = imu_allan::fit_noise(&a);
+        Ok(Self::of(&a, &f))
+    }
+
+    fn of(a: &AllanDeviation, f: &NoiseFit) -> Self {
+        Self {
+            tau: a.tau_s.clone(),
+            adev: a.adev.clone(),
+            terms: a.terms.clone(),
+            white_noise_density: f.white_noise_density,
+            bias_instability: f.bias_instability,
+            bias_instability_tau: f.bias_instability_tau_s,
+            bias_instability_is_upper_bound: !f.minimum_reached,
+            rate_random_walk: f.rate_random_walk,
+        }
+    }
+
+    /// Each deviation's error bar as allantools gives it: `adev / sqrt(terms)`.
+    pub fn adev_error(&self) -> Vec<f64> {
+        self.adev
+            .iter()
+            .zip(&self.terms)
+            .map(|(d, n)| d / (*n as f64).sqrt())
+            .collect()
+    }
+}
+
 /// The units of a sensor's noise figures, in words.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 #[non_exhaustive]
@@ -187,16 +228,7 @@ impl StillNoise {
         taus: Taus,
     ) -> Result<Self, CalibrateError> {
         let (curves, samples, rate_hz) = curves(log, name, sensor, taus)?;
-        let axis = |(a, f): &(AllanDeviation, NoiseFit)| AxisNoise {
-            tau: a.tau_s.clone(),
-            adev: a.adev.clone(),
-            terms: a.terms.clone(),
-            white_noise_density: f.white_noise_density,
-            bias_instability: f.bias_instability,
-            bias_instability_tau: f.bias_instability_tau_s,
-            bias_instability_is_upper_bound: !f.minimum_reached,
-            rate_random_walk: f.rate_random_walk,
-        };
+        let axis = |(a, f): &(AllanDeviation, NoiseFit)| AxisNoise::of(a, f);
         let (kalibr, kalibr_error) = match SensorNoise::from_curves(&curves) {
             Ok(_) if unit == InputUnit::Counts => (None, Some(counts_refused(sensor).to_string())),
             Ok(noise) => (

@@ -28,10 +28,10 @@
 
 use imu_calibrate::device::DeviceCalibration;
 use imu_calibrate::options::{CalibrationOptions, LogOptions, StillNoiseOptions};
+use imu_calibrate::still::{AxisNoise, Taus};
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{
-    CalibrateError, Calibrator, ErrorCode, Hint, NoiseSource, ReadSettings, Recording, SensorKind,
-    Setting,
+    CalibrateError, ErrorCode, Hint, NoiseSource, ReadSettings, Recording, SensorKind, Setting,
 };
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
@@ -151,17 +151,7 @@ pub fn calibrate_json(
     gyro: Option<(&[i64], &[[f64; 3]])>,
     opts: &CalibrationOptions,
 ) -> Result<String, CalibrateError> {
-    let units = opts.units()?;
-    let settings = opts.settings()?;
-    let mut rec = match (settings.sensor, gyro) {
-        (_, Some(g)) => Recording::from_imu((t, xyz), g, units)?,
-        (sensor, None) => Recording::from_samples(sensor, t, xyz, units)?,
-    };
-    if let Some(spans) = opts.pose_spans()? {
-        rec.set_poses(&spans, "poses")?;
-    }
-    let run = Calibrator::new(&settings).run(&rec)?;
-    run.report.preferred()?;
+    let run = opts.run_on_samples((t, xyz), gyro)?;
     serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))
 }
 
@@ -395,34 +385,28 @@ fn allan<'py>(
     let x = x.as_slice().map_err(|_| {
         BadInputError::new_err("x: not contiguous; pass numpy.ascontiguousarray(x)")
     })?;
-    let taus = if per_octave <= 1 {
-        imu_calibrate::allan::Taus::Octave
-    } else {
-        imu_calibrate::allan::Taus::PerOctave(per_octave)
+    let taus = match per_octave {
+        0 | 1 => Taus::Octave,
+        n => Taus::PerOctave(n),
     };
     let a = py
-        .detach(|| imu_calibrate::allan::overlapping_adev(x, rate, taus))
-        .map_err(|e| py_err(CalibrateError::Allan(e)))?;
-    let f = imu_calibrate::allan::fit_noise(&a);
-    let err: Vec<f64> = a
-        .adev
-        .iter()
-        .zip(&a.terms)
-        .map(|(d, n)| d / (*n as f64).sqrt())
-        .collect();
+        .detach(|| AxisNoise::of_samples(x, rate, taus))
+        .map_err(py_err)?;
     let counts: Vec<u64> = a.terms.iter().map(|n| *n as u64).collect();
+    let figures = (
+        a.white_noise_density,
+        a.bias_instability,
+        a.bias_instability_tau,
+        !a.bias_instability_is_upper_bound,
+        a.rate_random_walk,
+    );
+    let err = a.adev_error();
     Ok((
-        a.tau_s.into_pyarray(py),
+        a.tau.into_pyarray(py),
         a.adev.into_pyarray(py),
         err.into_pyarray(py),
         counts.into_pyarray(py),
-        (
-            f.white_noise_density,
-            f.bias_instability,
-            f.bias_instability_tau_s,
-            f.minimum_reached,
-            f.rate_random_walk,
-        ),
+        figures,
     ))
 }
 

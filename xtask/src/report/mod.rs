@@ -7,10 +7,10 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use imu_calibrate::units::DeclaredUnits;
+use imu_calibrate::{
+    AnalysisOptions, CalibrationResult, ErrorModel, InputKind, Method, SensorKind,
+};
 use imu_calibrate::{Calibrator, Recording};
-use imu_io_oars::AnalysisOptions;
-use imu_lsq::{CalibrationResult, InputKind, Method};
-use imu_model::{ErrorModel, SensorKind};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 

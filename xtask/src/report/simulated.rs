@@ -5,8 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
-use imu_lsq::{CalibrationResult, InputKind, Method};
-use imu_model::ErrorModel;
+use imu_calibrate::{CalibrationResult, ErrorModel, InputKind, Method};
 
 use super::{Session, Settings, g4, groups, run, session};
 
