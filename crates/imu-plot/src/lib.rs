@@ -3,7 +3,8 @@
 //! The figures of a calibration report, drawn from plain data as SVG text (plotters):
 //! residual histograms (the study's fig. 9 and 13), every parameter across methods with its
 //! error bar (fig. 10-12), the parameters' correlation matrix as a heat map (fig. 8), a still
-//! recording's Allan deviation curves, and line charts. Each function returns the SVG as a
+//! recording's Allan deviation curves, line charts, and a recording's timeline (its
+//! magnitude as min/max per pixel column, the poses and exclusions shaded). Each function returns the SVG as a
 //! `String`: the caller decides where it goes (a file written atomically with a command's
 //! other outputs, an HTML page, a notebook cell). `imu-calibrate` draws its figures with it.
 //!
@@ -32,6 +33,10 @@
 //!     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
 //! }
 //! ```
+
+mod timeline;
+
+pub use timeline::{Envelope, Span, SpanKind, Track, timeline};
 
 use imu_lsq::CalibrationResult;
 use imu_model::StaticPose;
