@@ -56,6 +56,8 @@ pub mod feed;
 #[cfg(feature = "plot")]
 pub mod figures;
 pub mod follow;
+#[cfg(feature = "html")]
+pub mod html;
 pub mod imucal;
 pub mod inspect;
 mod jobs;
@@ -87,7 +89,7 @@ pub use error::CalibrateError;
 pub use noise::NoiseSource;
 pub use pipeline::{Calibrated, Calibrator, calibrate};
 pub use poses::{PoseSpan, pose_spans_from_column, read_pose_file};
-pub use recording::{ReadSettings, Recording, RosTopicNames};
+pub use recording::{GivenPoses, GivenSpan, ReadSettings, Recording, RosTopicNames};
 pub use report::{
     CalibrationReport, Estimate, ExclusionRecord, FaceRecord, Fit, GSensitivityTestRecord,
     NamedMatrix, NamedValues, PoseRecord, PoseReliabilityRecord, REPORT_FORMAT_VERSION,

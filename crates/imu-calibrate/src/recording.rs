@@ -141,6 +141,36 @@ pub struct Recording {
     /// What the reading found that the user should know (poses the detector did not find
     /// still).
     pub warnings: Vec<Warning>,
+    /// The poses the user gave, where they replaced the detector's, with what the detector
+    /// had found ([`Recording::set_poses`]).
+    pub given_poses: Option<GivenPoses>,
+}
+
+/// Poses a user gave instead of the detector's, beside what the detector found, so that a
+/// report can show both.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct GivenPoses {
+    /// Where they came from, for messages (a pose file, a column of the log).
+    pub source: String,
+    /// Each pose as given.
+    pub spans: Vec<GivenSpan>,
+    /// The still segments the detector had found, `(start_ns, end_ns)` on the log's clock.
+    pub detected_ns: Vec<(i64, i64)>,
+}
+
+/// One pose as the user gave it.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct GivenSpan {
+    /// Its label.
+    pub label: String,
+    /// Its start, ns on the log's clock.
+    pub start_ns: i64,
+    /// Its end, ns on the log's clock.
+    pub end_ns: i64,
+    /// The fraction of it the detector found still (and not excluded).
+    pub still_fraction: f64,
 }
 
 impl Recording {
@@ -194,6 +224,7 @@ impl Recording {
             analysis_options,
             input_units,
             warnings: Vec::new(),
+            given_poses: None,
         })
     }
 
@@ -293,21 +324,7 @@ impl Recording {
     /// Where a pose file's seconds count from: the earliest sample for logs on the Unix
     /// epoch (as `inspect` prints them), else 0.
     pub fn time_origin_ns(&self) -> i64 {
-        let epoch = self
-            .log
-            .meta
-            .get("time_base")
-            .is_some_and(|t| t == "unix_epoch_ns");
-        if !epoch {
-            return 0;
-        }
-        self.log
-            .streams
-            .values()
-            .filter_map(|s| s.span_ns())
-            .map(|s| s.0)
-            .min()
-            .unwrap_or(0)
+        time_origin_ns(&self.log)
     }
 
     /// Replaces the detected still segments by the user's spans (`source`: where they came
@@ -361,6 +378,27 @@ impl Recording {
             }
         }
         self.warnings.extend(warnings);
+        let detected_ns = self
+            .analysis
+            .segmentation
+            .accel_segments
+            .iter()
+            .map(|g| (g.start_ns, g.end_ns))
+            .collect();
+        self.given_poses = Some(GivenPoses {
+            source: source.to_string(),
+            spans: spans
+                .iter()
+                .zip(&given)
+                .map(|((label, a, b), g)| GivenSpan {
+                    label: label.clone(),
+                    start_ns: *a,
+                    end_ns: *b,
+                    still_fraction: g.still_fraction,
+                })
+                .collect(),
+            detected_ns,
+        });
         self.analysis.segmentation = seg;
         Ok(())
     }
@@ -400,4 +438,21 @@ fn add_stream(
     log.findings.extend(findings);
     log.streams.insert(kind, stream);
     Ok(())
+}
+
+/// Where a log's seconds count from: the earliest sample for logs on the Unix epoch, else 0.
+pub(crate) fn time_origin_ns(log: &Log) -> i64 {
+    let epoch = log
+        .meta
+        .get("time_base")
+        .is_some_and(|t| t == "unix_epoch_ns");
+    if !epoch {
+        return 0;
+    }
+    log.streams
+        .values()
+        .filter_map(|s| s.span_ns())
+        .map(|s| s.0)
+        .min()
+        .unwrap_or(0)
 }

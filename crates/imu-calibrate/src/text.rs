@@ -6,7 +6,7 @@ use std::fmt;
 use crate::still::{KalibrFigures, StillNoise};
 use crate::{CalibrationReport, Estimate, Hint, SensorKind, Units};
 
-fn unit_of(name: &str, units: Units) -> String {
+pub(crate) fn unit_of(name: &str, units: Units) -> String {
     if crate::G_SENSITIVITY_NAMES.contains(&name) {
         format!("{} per m/s^2", units.symbol())
     } else if name.starts_with('b') {
@@ -24,7 +24,7 @@ fn unit_of(name: &str, units: Units) -> String {
     }
 }
 
-fn sig(v: f64) -> String {
+pub(crate) fn sig(v: f64) -> String {
     if !v.is_finite() {
         return "-".into();
     }

@@ -6,6 +6,7 @@ mod feed;
 mod formats;
 mod g_sensitivity;
 mod gyro_units;
+mod html;
 mod inputs;
 mod output;
 mod plan;
