@@ -27,6 +27,10 @@ pub struct AllanArgs {
     /// Write a log-log SVG plot with the fitted lines.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Write one self-contained HTML page: the timeline, the Allan deviation with its
+    /// fitted lines, the noise figures and Kalibr's.
+    #[arg(long, value_name = "FILE.html")]
+    pub report: Option<PathBuf>,
     /// Write Kalibr's `imu.yaml`: both sensors' noise figures (the worst axis of each; a
     /// random walk the recording does not show is written as its upper bound, never NaN),
     /// with `rostopic` and `update_rate`. The log must hold both sensors.
@@ -51,7 +55,10 @@ pub struct AllanArgs {
 pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     args.read.inputs(&args.log, guard);
     guard.maybe_input(args.calibration.as_deref());
-    for p in [&args.plot, &args.kalibr].into_iter().flatten() {
+    for p in [&args.plot, &args.kalibr, &args.report]
+        .into_iter()
+        .flatten()
+    {
         guard.check(p)?;
     }
     let sensor = args.sensor;
@@ -105,7 +112,7 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         None => None,
     };
     if guard.stdout_taken() {
-        // `--plot -` or `--kalibr -`: that file is what standard output carries.
+        // `--plot -`, `--kalibr -` or `--report -`: that file is what standard output carries.
     } else if args.json {
         outln!("{}", serde_json::to_string_pretty(&noise)?)?;
     } else {
@@ -113,6 +120,10 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     }
     if let Some(p) = &args.plot {
         crate::output::write_bytes(guard, p, noise.figure()?.svg.as_bytes())?;
+    }
+    if let Some(p) = &args.report {
+        let page = noise.html(&still, &crate::output::provenance(&args.log)?)?;
+        crate::output::write_bytes(guard, p, page.as_bytes())?;
     }
     if let (Some(p), Some((imu, comment))) = (&args.kalibr, &kalibr) {
         crate::output::write_bytes(guard, p, imu.to_yaml(comment).as_bytes())?;

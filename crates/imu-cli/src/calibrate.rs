@@ -170,6 +170,11 @@ pub struct CalibrateArgs {
     /// Write SVG figures into this folder.
     #[arg(help_heading = "Output", long)]
     pub plots: Option<PathBuf>,
+    /// Write one self-contained HTML page (open it first when a result looks wrong): the
+    /// recording's timeline with every pose and excluded stretch, the table, the notes,
+    /// each pose's residual and w-test, the figures, and where it all came from.
+    #[arg(help_heading = "Output", long, value_name = "FILE.html")]
+    pub report: Option<PathBuf>,
     /// Print JSON instead of the table (an object for one result, an array for several).
     #[arg(help_heading = "Output", long)]
     pub json: bool,
@@ -298,7 +303,7 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
         .maybe_input(args.noise_from.as_deref())
         .maybe_input(args.accel_calib.as_deref())
         .maybe_input(args.add_to.as_deref());
-    if let Some(o) = &args.out {
+    for o in [&args.out, &args.report].into_iter().flatten() {
         guard.check(o)?;
     }
     let stdin_inputs: Vec<&str> = [
@@ -427,6 +432,13 @@ pub fn run(args: &CalibrateArgs, quiet: bool, verbose: bool, guard: &mut Guard) 
             .with_context(|| format!("writing plots to {}", dir.display()))?;
         if !quiet {
             errln!("plots written to {}", dir.display());
+        }
+    }
+    if let Some(path) = &args.report {
+        let page = run.html(rec, &crate::output::provenance(&args.log)?)?;
+        crate::output::write_bytes(guard, path, page.as_bytes())?;
+        if !quiet {
+            errln!("report written to {}", path.display());
         }
     }
     let best = match run.report.preferred() {

@@ -8,6 +8,7 @@ use imu_calibrate::inspect::Inspection;
 
 use crate::input::LogArgs;
 use crate::outln;
+use crate::output::Guard;
 
 /// Arguments of `inspect`.
 #[derive(Args, Debug)]
@@ -17,14 +18,30 @@ pub struct InspectArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Write one self-contained HTML page: the streams, the timeline with every still
+    /// segment and excluded stretch, each segment's attitude, the findings.
+    #[arg(long, value_name = "FILE.html")]
+    pub report: Option<PathBuf>,
     #[command(flatten)]
     pub read: LogArgs,
 }
 
 /// Runs `inspect`.
-pub fn run(args: &InspectArgs, quiet: bool) -> Result<()> {
+pub fn run(args: &InspectArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
+    args.read.inputs(&args.log, guard);
+    if let Some(p) = &args.report {
+        guard.check(p)?;
+    }
     let rec = args.read.recording(&args.log, quiet)?;
     let i = Inspection::of(&rec)?;
+    if let Some(p) = &args.report {
+        let page = i.html(&rec, &crate::output::provenance(&args.log)?)?;
+        crate::output::write_bytes(guard, p, page.as_bytes())?;
+        if guard.stdout_taken() {
+            // `--report -`: the page is what standard output carries.
+            return Ok(());
+        }
+    }
     if !quiet {
         for w in &i.warnings {
             crate::errln!("warning: {}", crate::hint::warning_line(w));

@@ -109,7 +109,7 @@ fn main() -> ExitCode {
     let mut outputs = output::Guard::new(cli.force);
     let guard = &mut outputs;
     let r = match &cli.command {
-        Command::Inspect(a) => inspect::run(a, quiet),
+        Command::Inspect(a) => inspect::run(a, quiet, guard),
         Command::Calibrate(a) => calibrate::run(a, quiet, cli.verbose && !quiet, guard),
         Command::Apply(a) => apply::run(a, quiet, guard),
         Command::Denoise(a) => denoise::run(a, quiet, guard),

@@ -144,3 +144,23 @@ macro_rules! outln {
 macro_rules! errln {
     ($($t:tt)*) => { $crate::output::warn(format_args!("{}\n", format_args!($($t)*))) };
 }
+
+/// Where a page's result came from: this command line, and the input file (its size and
+/// digest; none for standard input).
+pub fn provenance(input: &Path) -> Result<imu_calibrate::html::Provenance> {
+    let mut p = imu_calibrate::html::Provenance::default();
+    let words: Vec<String> = std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$`\\".contains(c)) {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect();
+    p.command_line = Some(words.join(" "));
+    if !is_stdout(input) {
+        p.input = Some(imu_calibrate::html::InputFile::of(input)?);
+    }
+    Ok(p)
+}
