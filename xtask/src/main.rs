@@ -6,6 +6,7 @@
 mod peers;
 mod peers_ros;
 mod report;
+mod screenshot;
 mod synth;
 
 use std::path::{Path, PathBuf};
@@ -43,6 +44,10 @@ enum Task {
     PeersRos,
     /// Regenerate fixtures/example.sqlite, example-check.sqlite and example.truth.json.
     Example,
+    /// Take docs/report.png, the README's picture of the example's HTML report, in headless
+    /// Chromium (needs Debian's chromium and a Python with Pillow); the page is checked in
+    /// the browser first.
+    Screenshot(ScreenshotArgs),
     /// Regenerate crates/imu-wavelet/src/filters.rs from PyWavelets (needs python3 and
     /// PyWavelets).
     GenWavelets,
@@ -131,6 +136,19 @@ struct ReportArgs {
     check: bool,
 }
 
+#[derive(Args, Debug)]
+struct ScreenshotArgs {
+    /// Fail when docs/report.png shows another page than the code makes now (no browser).
+    #[arg(long)]
+    check: bool,
+    /// The Python to run the browser script with (it needs Pillow).
+    #[arg(long, default_value = "python3")]
+    python: String,
+    /// Chromium.
+    #[arg(long, default_value = "/usr/bin/chromium")]
+    chromium: String,
+}
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -169,6 +187,7 @@ fn main() -> Result<()> {
         }
         Task::Synth(a) => synth_cmd(&a),
         Task::Example => example(),
+        Task::Screenshot(a) => screenshot::run(&root(), a.check, &a.python, &a.chromium),
         Task::Peers => peers::run(&root()),
         Task::PeersRos => peers_ros::run(&root()),
         Task::Report(a) => report_cmd(&a),

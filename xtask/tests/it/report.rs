@@ -1,9 +1,10 @@
-//! The committed `docs/report.md` is what the code produces now.
+//! The committed `docs/report.md` and the README's picture of the HTML report are what the
+//! code produces now.
 
-#[test]
-fn committed_report_is_current() {
+/// Runs `cargo xtask ARGS`, failing the test with its output when it fails.
+fn xtask_succeeds(args: &[&str]) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["report", "--check"])
+        .args(args)
         .output()
         .expect("run xtask");
     assert!(
@@ -12,4 +13,15 @@ fn committed_report_is_current() {
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn committed_report_is_current() {
+    xtask_succeeds(&["report", "--check"]);
+}
+
+/// `docs/report.png` shows the page the code makes now (its page's SHA-256 is recorded).
+#[test]
+fn committed_screenshot_is_current() {
+    xtask_succeeds(&["screenshot", "--check"]);
 }
