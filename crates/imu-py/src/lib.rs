@@ -207,16 +207,33 @@ fn calibrate_arrays(
         .map_err(py_err)
 }
 
-/// Calibrates a log file (as `imu-calib calibrate`); returns the report as JSON.
+/// Calibrates a log file (as `imu-calib calibrate`); returns the report as JSON and, when
+/// `html_call` names the call (for the page's provenance), the page of the result as
+/// `imu-calib calibrate --report` writes it.
 #[pyfunction]
-#[pyo3(signature = (path, options_json="{}"))]
-fn calibrate_log(py: Python<'_>, path: std::path::PathBuf, options_json: &str) -> PyResult<String> {
+#[pyo3(signature = (path, options_json="{}", html_call=None))]
+fn calibrate_log(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    options_json: &str,
+    html_call: Option<String>,
+) -> PyResult<(String, Option<String>)> {
     let opts: CalibrationOptions = options_from_json(options_json)?;
-    py.detach(|| -> Result<String, CalibrateError> {
+    py.detach(|| -> Result<(String, Option<String>), CalibrateError> {
         let outcome = opts.request()?.run(&path, None)?;
-        outcome.calibrated.report.preferred()?;
-        serde_json::to_string(&outcome.calibrated.report)
-            .map_err(|e| bad(format!("the report: {e}")))
+        let run = &outcome.calibrated;
+        run.report.preferred()?;
+        let page = html_call
+            .map(|call| {
+                let mut made = imu_calibrate::html::Provenance::default();
+                made.command_line = Some(call);
+                made.input = Some(imu_calibrate::html::InputFile::of(&path)?);
+                run.html(&outcome.recording, &made)
+            })
+            .transpose()?;
+        let json =
+            serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))?;
+        Ok((json, page))
     })
     .map_err(py_err)
 }

@@ -495,3 +495,39 @@ def test_ros_bags_are_read_with_their_imu_topic(fixtures):
     ros2 = imu_calib.read_log(str(fixtures / "ros" / "short_db3"))
     np.testing.assert_array_equal(ros2["streams"]["accelerometer"]["values"], rows[:, 1:4])
     np.testing.assert_array_equal(ros2["streams"]["gyroscope"]["values"], rows[:, 4:7])
+
+
+def test_report_html_is_the_page_the_cli_writes(fixtures, cli, tmp_path):
+    """The page from Python is the CLI's `--report` page but for its provenance (the call,
+    the time), its report is calibrate_log's, and a notebook shows it in an iframe."""
+    import html
+    import re
+
+    log = str(fixtures / "example.sqlite")
+    page = imu_calib.report_html(log, sensor="accel", method="all")
+    out = tmp_path / "cli.html"
+    subprocess.run(
+        [cli, "-q", "calibrate", log, "--sensor", "accel", "--method", "all", "--report", str(out)],
+        check=True, capture_output=True,
+    )
+    provenance = re.compile(r'<section id="provenance">.*?</section>', re.S)
+    assert provenance.sub("", page) == provenance.sub("", out.read_text())
+    # The provenance names the call and the log's digest (hashlib's).
+    import hashlib
+
+    assert "imu_calib.report_html(" in page
+    assert hashlib.sha256((fixtures / "example.sqlite").read_bytes()).hexdigest() in page
+    ours = imu_calib.calibrate_log(log, sensor="accel", method="all")
+    assert [f["parameters"] for f in page.report["fits"] if "parameters" in f] == [
+        f["parameters"] for f in ours["fits"] if "parameters" in f
+    ]
+    shown = page._repr_html_()
+    assert shown.startswith("<iframe sandbox srcdoc=")
+    assert html.unescape(re.search(r'srcdoc="([^"]*)"', shown).group(1)) == page
+    # A page is written as a new file, never over one.
+    page.save(tmp_path / "page.html")
+    with pytest.raises(FileExistsError):
+        page.save(tmp_path / "page.html")
+    # calibrate_log's keywords, checked as there.
+    with pytest.raises(TypeError):
+        imu_calib.report_html(log, sensr="accel")

@@ -36,6 +36,8 @@ __all__ = [
     "read_log",
     "calibrate",
     "calibrate_log",
+    "report_html",
+    "HtmlReport",
     "apply",
     "device_file",
     "read_calibration",
@@ -203,7 +205,57 @@ def calibrate_log(
     is a second recording whose poses check the fits; ``accel_calibration`` a device file
     whose accelerometer gives the rotation method its frame."""
     opts = _options(locals(), _SETTINGS + _LOG_SETTINGS + _FILE_SETTINGS)
-    return _matrices(json.loads(_native.calibrate_log(os.fspath(path), opts)))
+    text, _ = _native.calibrate_log(os.fspath(path), opts)
+    return _matrices(json.loads(text))
+
+
+class HtmlReport(str):
+    """An HTML page (a ``str``) that a notebook shows inline: in a sandboxed ``iframe``, so
+    that the page's style stays in the page. ``.report`` is the calibration's report, as
+    :func:`calibrate_log` returns it."""
+
+    report: Dict[str, Any]
+
+    def __new__(cls, page: str, report: Dict[str, Any]) -> "HtmlReport":
+        obj = super().__new__(cls, page)
+        obj.report = report
+        return obj
+
+    def _repr_html_(self) -> str:
+        import html as _html
+
+        return (
+            '<iframe sandbox srcdoc="' + _html.escape(str(self), quote=True) + '" '
+            'style="width: 100%; height: 900px; border: 1px solid #dee2e6"></iframe>'
+        )
+
+    def save(self, path: PathLike) -> None:
+        """Writes the page to ``path`` (a new file: an existing one is not replaced)."""
+        with open(path, "x", encoding="utf-8") as f:
+            f.write(self)
+
+
+def report_html(path: PathLike, **keywords: Any) -> HtmlReport:
+    """The calibration of a log as one self-contained HTML page, as ``imu-calib calibrate
+    LOG --report page.html`` writes it: the recording's timeline with every pose and every
+    stretch kept out, the comparison table, the notes, each pose's residual and w-test, the
+    figures and where it all came from; no script, no request. Takes
+    :func:`calibrate_log`'s keywords and computes the same calibration (its report is the
+    page's ``.report``). In a notebook the page shows inline; ``.save(path)`` writes it."""
+    # The keywords are checked as calibrate_log checks them: its signature, then the library.
+    import inspect as _inspect
+
+    bound = _inspect.signature(calibrate_log).bind(path, **keywords)
+    bound.apply_defaults()
+    args = dict(bound.arguments)
+    opts = _options(args, _SETTINGS + _LOG_SETTINGS + _FILE_SETTINGS)
+    call = "imu_calib.report_html(" + ", ".join(
+        [repr(os.fspath(path))] + [f"{k}={v!r}" for k, v in keywords.items()]
+    ) + ")"
+    text, page = _native.calibrate_log(os.fspath(path), opts, call)
+    if page is None:
+        raise ImuCalibError("the native layer made no page")
+    return HtmlReport(page, _matrices(json.loads(text)))
 
 
 def _report_json(report: Dict[str, Any]) -> str:

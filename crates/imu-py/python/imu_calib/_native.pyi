@@ -24,7 +24,9 @@ def calibrate_arrays(
     gyro: Optional[npt.NDArray[np.float64]] = None,
     options_json: str = "{}",
 ) -> str: ...
-def calibrate_log(path: str, options_json: str = "{}") -> str: ...
+def calibrate_log(
+    path: str, options_json: str = "{}", html_call: Optional[str] = None
+) -> Tuple[str, Optional[str]]: ...
 def read_log(path: str, options_json: str = "{}") -> Tuple[
     List[Tuple[str, npt.NDArray[np.int64], npt.NDArray[np.float64]]],
     List[str],
