@@ -20,11 +20,12 @@ impl Calibrated {
             imu_model::SensorKind::Gyroscope => "gyroscope",
         };
         let title = format!("imu-calib: {sensor} calibration of {}", r.recording);
+        let poses_marked = timeline::report_poses(r);
         let timeline = timeline::svg(
             &r.recording,
             &rec.log,
             rec.input_units,
-            &timeline::report_poses(r),
+            &poses_marked,
             &timeline::report_exclusions(r),
             rec.given_poses.as_ref(),
         )?;
@@ -39,12 +40,19 @@ impl Calibrated {
                 h2 { "The recording" }
                 p {
                     "Each sensor's magnitude over time (the smallest and largest value in each pixel column, so no spike is lost). "
-                    "Shaded: the " (r.poses.len()) " still poses the fits used, numbered; marked at the foot: the "
-                    (r.exclusions.len()) " stretches kept out and why. Hover a span for its details."
+                    "Shaded: the " (r.poses.len()) " still poses the fits used, numbered; "
+                    @match r.exclusions.len() {
+                        0 => "no stretch was kept out.",
+                        1 => "marked at the foot: the one stretch kept out and why.",
+                        n => { "marked at the foot: the " (n) " stretches kept out and why." },
+                    }
+                    " Hover a span for its details."
                 }
                 p.legend {
                     span { i style="background:#2b8a3e55" {} "pose" }
-                    span { i style="background:#868e9666" {} "left out by the preferred fit" }
+                    @if poses_marked.iter().any(|p| p.left_out) {
+                        span { i style="background:#868e9666" {} "left out by the preferred fit" }
+                    }
                     span { i style="background:#e0313155" {} "excluded" }
                     @if rec.given_poses.is_some() {
                         span { i style="border:1.5px dashed #1864ab" {} "given pose" }
