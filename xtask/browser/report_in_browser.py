@@ -4,7 +4,7 @@ what the user sees.
 
 For each page: no request leaves it (every request Chromium makes is the page itself), no
 console message or uncaught exception, every section and every figure renders (its
-screenshot differs from the page's background), and, for a calibration page given with its
+screenshot differs from the page's background), it fits a phone's width and prints, and, for a calibration page given with its
 JSON report (`PAGE.html=REPORT.json`), the comparison table's text as rendered equals the
 JSON report's numbers to the printed precision. Prints each page's size and render time.
 
@@ -273,6 +273,19 @@ def check_page(b, page, report, shots):
         f = drawn_fraction(b.shot(fig))
         if f < 0.02:
             problems.append(f"figure {i} ({fig['name']}) is blank ({f:.4f} of its pixels drawn)")
+    # On a phone (390 px wide) the page does not overflow sideways (wide tables scroll in
+    # their own box), and it prints.
+    b.call("Emulation.setDeviceMetricsOverride", session=True, width=390, height=844,
+           deviceScaleFactor=1, mobile=True)
+    wide = b.eval("document.documentElement.scrollWidth")
+    b.call("Emulation.setDeviceMetricsOverride", session=True, width=WIDTH, height=HEIGHT,
+           deviceScaleFactor=1, mobile=False)
+    if wide > 391:
+        problems.append(f"on a 390 px phone the page is {wide} px wide")
+    pdf = base64.b64decode(b.call("Page.printToPDF", session=True)["data"])
+    pages = pdf.count(b"/Type /Page") - pdf.count(b"/Type /Pages")
+    if not pdf.startswith(b"%PDF") or pages < 1:
+        problems.append("the page does not print")
     checked = 0
     if report:
         more, checked = check_table(b, report)
@@ -282,7 +295,7 @@ def check_page(b, page, report, shots):
     size = os.path.getsize(page)
     print(
         f"{page}: {size / 1e3:.0f} kB, loaded in {load_s * 1e3:.0f} ms; "
-        f"{len(sections)} sections, {len(figures)} figures rendered"
+        f"{len(sections)} sections, {len(figures)} figures rendered, prints on {pages} pages"
         + (f"; {checked} table cells equal the JSON report's" if report else "")
     )
     return problems
