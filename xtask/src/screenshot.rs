@@ -18,11 +18,14 @@ const COMMAND: &str = "imu-calib calibrate fixtures/example.sqlite --sensor acce
 /// so that the same code makes the same page.
 fn page(root: &Path) -> Result<String> {
     let fixtures = root.join("fixtures");
-    let rec = Recording::read(fixtures.join("example.sqlite"), &ReadSettings::default())?;
-    let check = Recording::read(
+    // Named as the command line names them, not by where this checkout lies.
+    let mut rec = Recording::read(fixtures.join("example.sqlite"), &ReadSettings::default())?;
+    rec.name = "fixtures/example.sqlite".into();
+    let mut check = Recording::read(
         fixtures.join("example-check.sqlite"),
         &ReadSettings::default(),
     )?;
+    check.name = "fixtures/example-check.sqlite".into();
     let mut s = Settings::new(SensorKind::Accelerometer);
     s.methods = Method::ALL.to_vec();
     s.inputs = InputKind::ALL.to_vec();

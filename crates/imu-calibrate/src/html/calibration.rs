@@ -64,7 +64,7 @@ impl Calibrated {
                 @if !r.exclusions.is_empty() {
                     details {
                         summary { "The stretches kept out" }
-                        table id="exclusions" {
+                        div.scroll { table id="exclusions" {
                             thead { tr { th { "reason" } th { "stream" } th { "start (s)" } th { "end (s)" } th { "duration (s)" } } }
                             tbody {
                                 @for e in &r.exclusions {
@@ -76,7 +76,7 @@ impl Calibrated {
                                     }
                                 }
                             }
-                        }
+                        } }
                     }
                 }
             }
