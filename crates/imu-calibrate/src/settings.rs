@@ -81,13 +81,18 @@ impl std::fmt::Display for RobustWeights {
 /// use imu_calibrate::{methods_named, Method};
 /// assert_eq!(methods_named("all").unwrap(), Method::ALL);
 /// assert_eq!(methods_named("MP").unwrap(), [Method::Mp]);
-/// assert!(methods_named("mpp").is_err());
+/// let e = methods_named("mpp").unwrap_err().to_string();
+/// assert!(e.contains("turns or all"), "{e}");
 /// ```
 pub fn methods_named(name: &str) -> Result<Vec<Method>, CalibrateError> {
     if name.trim().eq_ignore_ascii_case("all") {
         return Ok(Method::ALL.to_vec());
     }
-    Ok(vec![name.parse::<Method>()?])
+    name.parse::<Method>().map(|m| vec![m]).map_err(|_| {
+        CalibrateError::InvalidInput(format!(
+            "unknown method `{name}`; use sps, rls, mp, rotations, turns or all"
+        ))
+    })
 }
 
 /// The inputs a name selects: `rd`, `md`, `dd`, or `all` (RD, DD and MD).
@@ -95,13 +100,16 @@ pub fn methods_named(name: &str) -> Result<Vec<Method>, CalibrateError> {
 /// ```
 /// use imu_calibrate::{inputs_named, InputKind};
 /// assert_eq!(inputs_named("all").unwrap(), InputKind::ALL);
-/// assert_eq!(inputs_named("md").unwrap(), [InputKind::Mean]);
+/// let e = inputs_named("xx").unwrap_err().to_string();
+/// assert!(e.contains("dd or all"), "{e}");
 /// ```
 pub fn inputs_named(name: &str) -> Result<Vec<InputKind>, CalibrateError> {
     if name.trim().eq_ignore_ascii_case("all") {
         return Ok(InputKind::ALL.to_vec());
     }
-    Ok(vec![name.parse::<InputKind>()?])
+    name.parse::<InputKind>().map(|i| vec![i]).map_err(|_| {
+        CalibrateError::InvalidInput(format!("unknown input `{name}`; use rd, md, dd or all"))
+    })
 }
 
 /// Where the rotation method takes the gyroscope's bias from.

@@ -37,33 +37,25 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
-pyo3::create_exception!(
-    _native,
-    ImuCalibError,
-    PyException,
-    "Every error of imu-calib."
-);
-pyo3::create_exception!(
-    _native,
-    BadInputError,
-    ImuCalibError,
-    "Samples, files or settings that cannot be used (lengths, units, ranges, formats)."
-);
-pyo3::create_exception!(
-    _native,
-    NotEnoughPosesError,
-    ImuCalibError,
-    "Too few still poses, or too few distinct ones, for the model."
-);
-pyo3::create_exception!(
-    _native,
-    NotConvergedError,
-    ImuCalibError,
-    "An iterated fit did not converge, or gave numbers that are not finite."
-);
+/// An exception of the Python package (`imu_calib._errors`, where they are defined so that
+/// they pickle and subclass the built-ins they mean), by class name.
+fn exception(py: Python<'_>, class: &str, msg: String) -> PyErr {
+    match py
+        .import("imu_calib._errors")
+        .and_then(|m| m.getattr(class))
+        .and_then(|c| c.cast_into::<pyo3::types::PyType>().map_err(PyErr::from))
+    {
+        Ok(ty) => PyErr::from_type(ty, msg),
+        Err(e) => e,
+    }
+}
+
+/// A `BadInputError`: samples, files or settings the native layer cannot use.
+fn bad_input(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| exception(py, "BadInputError", msg.into()))
+}
 
 /// The Python exception for a library error: its class by the error's code, the hint
 /// worded as a keyword argument; `code`, `setting` and `value` as attributes.
@@ -73,20 +65,29 @@ fn py_err(e: CalibrateError) -> PyErr {
     if let Some(h) = &hint {
         msg = format!("{msg} ({})", keyword_words(h));
     }
-    let err = match e.code() {
-        ErrorCode::NotEnoughPoses => NotEnoughPosesError::new_err(msg),
-        ErrorCode::NotConverged => NotConvergedError::new_err(msg),
-        _ => BadInputError::new_err(msg),
+    let missing = match &e {
+        CalibrateError::Io(imu_calibrate::io::IoError::NotFound(p)) => Some(p.clone()),
+        _ => None,
     };
     Python::attach(|py| {
+        let class = match e.code() {
+            ErrorCode::NotEnoughPoses => "NotEnoughPosesError",
+            ErrorCode::NotConverged => "NotConvergedError",
+            _ if missing.is_some() => "MissingFileError",
+            _ => "BadInputError",
+        };
+        let err = exception(py, class, msg);
         let v = err.value(py);
+        if let Some(p) = &missing {
+            let _ = v.setattr("filename", p.display().to_string());
+        }
         let code = serde_json::to_value(e.code()).ok();
         let _ = v.setattr("code", code.as_ref().and_then(|c| c.as_str()));
         let setting = hint.as_ref().and_then(|h| keyword(h.setting));
         let _ = v.setattr("setting", setting);
         let _ = v.setattr("value", hint.and_then(|h| h.value));
-    });
-    err
+        err
+    })
 }
 
 /// The keyword argument of a setting, where the Python functions take one.
@@ -158,13 +159,13 @@ pub fn calibrate_json(
 /// The `(n, 3)` rows of a C-contiguous float64 array, without a copy.
 fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f64; 3]]> {
     if a.shape()[1] != 3 {
-        return Err(BadInputError::new_err(format!(
+        return Err(bad_input(format!(
             "{what}: shape {:?}; give an (n, 3) array of x, y, z",
             a.shape()
         )));
     }
     let flat = a.as_slice().map_err(|_| {
-        BadInputError::new_err(format!(
+        bad_input(format!(
             "{what}: not C-contiguous; pass numpy.ascontiguousarray({what}, dtype=float)"
         ))
     })?;
@@ -175,7 +176,7 @@ fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f64;
 
 fn times<'a>(a: &'a PyReadonlyArray1<'_, i64>, what: &str) -> PyResult<&'a [i64]> {
     a.as_slice().map_err(|_| {
-        BadInputError::new_err(format!(
+        bad_input(format!(
             "{what}: not contiguous; pass numpy.ascontiguousarray({what}, dtype=numpy.int64)"
         ))
     })
@@ -198,9 +199,7 @@ fn calibrate_arrays(
         (Some(gt), Some(g)) => Some((times(gt, "gyro_t")?, rows(g, "gyro")?)),
         (None, None) => None,
         _ => {
-            return Err(BadInputError::new_err(
-                "give both gyro_t and gyro, or neither",
-            ));
+            return Err(bad_input("give both gyro_t and gyro, or neither"));
         }
     };
     py.detach(|| calibrate_json(t, acc, g, &opts))
@@ -240,7 +239,7 @@ fn calibrate_log(
 
 /// The options of the Python layer, as JSON, into the library's options type.
 fn options_from_json<T: serde::de::DeserializeOwned>(text: &str) -> PyResult<T> {
-    serde_json::from_str(text).map_err(|e| BadInputError::new_err(format!("options: {e}")))
+    serde_json::from_str(text).map_err(|e| bad_input(format!("options: {e}")))
 }
 
 /// A log's streams: `(kind, timestamps_ns, values)` per stream, the findings (text), the
@@ -331,7 +330,7 @@ fn device_file(
     noise_from: Option<std::path::PathBuf>,
 ) -> PyResult<String> {
     let report: imu_calibrate::CalibrationReport = serde_json::from_str(report_json)
-        .map_err(|e| BadInputError::new_err(format!("not a calibration report: {e}")))?;
+        .map_err(|e| bad_input(format!("not a calibration report: {e}")))?;
     py.detach(|| -> Result<String, CalibrateError> {
         let mut rs = ReadSettings::default();
         rs.units = DeclaredUnits::default().with(report.sensor, report.input_units);
@@ -365,9 +364,9 @@ fn denoise<'py>(
     mode: &str,
     threshold: &str,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<f64>)> {
-    let x = x.as_slice().map_err(|_| {
-        BadInputError::new_err("x: not contiguous; pass numpy.ascontiguousarray(x)")
-    })?;
+    let x = x
+        .as_slice()
+        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
     let mut d = imu_calibrate::DenoiseSettings::default();
     d.wavelet = wavelet.into();
     d.level = level;
@@ -399,9 +398,9 @@ fn allan<'py>(
     rate: f64,
     per_octave: usize,
 ) -> PyResult<AllanOut<'py>> {
-    let x = x.as_slice().map_err(|_| {
-        BadInputError::new_err("x: not contiguous; pass numpy.ascontiguousarray(x)")
-    })?;
+    let x = x
+        .as_slice()
+        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
     let taus = match per_octave {
         0 | 1 => Taus::Octave,
         n => Taus::PerOctave(n),
@@ -493,11 +492,6 @@ fn export(
 /// The native module `imu_calib._native`.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    let py = m.py();
-    m.add("ImuCalibError", py.get_type::<ImuCalibError>())?;
-    m.add("BadInputError", py.get_type::<BadInputError>())?;
-    m.add("NotEnoughPosesError", py.get_type::<NotEnoughPosesError>())?;
-    m.add("NotConvergedError", py.get_type::<NotConvergedError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(calibrate_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_log, m)?)?;

@@ -531,3 +531,53 @@ def test_report_html_is_the_page_the_cli_writes(fixtures, cli, tmp_path):
     # calibrate_log's keywords, checked as there.
     with pytest.raises(TypeError):
         imu_calib.report_html(log, sensr="accel")
+
+
+def test_errors_are_the_packages_own_picklable_and_builtin_kinds(tmp_path):
+    """Exceptions live in imu_calib (tracebacks and pickle name them so), survive pickling
+    with their attributes (multiprocessing, joblib), and are the built-ins they mean."""
+    import pickle
+
+    with pytest.raises(imu_calib.MissingFileError) as missing:
+        imu_calib.calibrate_log(tmp_path / "no-such.sqlite")
+    e = missing.value
+    assert isinstance(e, FileNotFoundError) and isinstance(e, imu_calib.BadInputError)
+    assert e.filename == str(tmp_path / "no-such.sqlite") and e.code == "file"
+    assert type(e).__module__ == "imu_calib" and type(e).__qualname__ == "MissingFileError"
+    back = pickle.loads(pickle.dumps(e))
+    assert (type(back), str(back), back.filename, back.code) == (type(e), str(e), e.filename, e.code)
+
+    t, raw = phone(FACES[:2])
+    with pytest.raises(imu_calib.NotEnoughPosesError) as few:
+        imu_calib.calibrate(t, raw)
+    assert isinstance(few.value, ValueError)
+    back = pickle.loads(pickle.dumps(few.value))
+    assert type(back) is imu_calib.NotEnoughPosesError and str(back) == str(few.value)
+
+    with pytest.raises(imu_calib.BadInputError) as units:
+        imu_calib.calibrate(t, raw / G)  # readings in g, declared m/s^2
+    assert isinstance(units.value, ValueError)
+    back = pickle.loads(pickle.dumps(units.value))
+    assert (back.code, back.setting, back.value) == (units.value.code, "accel_units", "g")
+    assert issubclass(imu_calib.NotConvergedError, RuntimeError)
+    # Raised by the Python layer itself, the same classes.
+    with pytest.raises(ValueError):
+        imu_calib.calibrate(t, raw[:, :2])
+
+
+def test_defects_of_the_first_try_are_answered_in_their_own_words():
+    """`all` is among the methods and inputs named; 32-bit timestamps (4.3 s of ns at most)
+    are refused as not ns; an empty signal is empty."""
+    t, raw = phone(FACES)
+    with pytest.raises(imu_calib.BadInputError, match="turns or all"):
+        imu_calib.calibrate(t, raw, method="foo")
+    with pytest.raises(imu_calib.BadInputError, match="dd or all"):
+        imu_calib.calibrate(t, raw, input="xx")
+    for dtype in (np.int32, np.uint32, np.int16):
+        with pytest.raises(imu_calib.BadInputError, match="not ns"):
+            imu_calib.calibrate((t // 10_000_000).astype(dtype), raw)
+    with pytest.raises(imu_calib.BadInputError, match="empty"):
+        imu_calib.denoise([])
+    # Unsigned 64-bit nanoseconds are nanoseconds.
+    t, raw = phone(np.vstack([FACES, CORNERS]))
+    assert imu_calib.calibrate(t.astype(np.uint64), raw)["fits"][0]["parameters"]

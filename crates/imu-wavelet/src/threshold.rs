@@ -180,7 +180,7 @@ fn median_abs_in(v: &[f64], scratch: &mut Vec<f64>) -> f64 {
 }
 
 /// Wavelet denoising with the universal threshold:
-/// decompose, estimate `sigma = median(|d1|) / 0.6745` from the finest details, threshold
+/// decompose, estimate `sigma = median(|d1|) / 0.6744897501960817` from the finest details, threshold
 /// every detail level with `t = sigma sqrt(2 ln N)`, keep the approximation, reconstruct to
 /// the input length.
 ///
@@ -198,6 +198,9 @@ pub fn denoise(
     x: &[f64],
     opts: &DenoiseOptions,
 ) -> Result<(Vec<f64>, DenoiseReport), WaveletError> {
+    if x.is_empty() {
+        return Err(WaveletError::Empty);
+    }
     let level = match opts.level {
         Some(l) => l,
         None => dwt_max_level(x.len(), opts.wavelet.filter_len()).min(DEFAULT_MAX_LEVEL),
@@ -364,5 +367,21 @@ mod tests {
         assert_eq!(median_abs(&[3.0, -1.0, 2.0]), 2.0);
         assert_eq!(median_abs(&[4.0, -1.0, 2.0, -3.0]), 2.5);
         assert_eq!(median_abs(&[-7.0]), 7.0);
+    }
+
+    /// An empty signal is said to be empty, whatever the level (not "level 1 is above the
+    /// maximum 0").
+    #[test]
+    fn an_empty_signal_is_refused_as_empty() {
+        for level in [None, Some(1), Some(3)] {
+            let opts = DenoiseOptions {
+                level,
+                ..DenoiseOptions::default()
+            };
+            assert!(
+                matches!(denoise(&[], &opts), Err(WaveletError::Empty)),
+                "{level:?}"
+            );
+        }
     }
 }

@@ -168,7 +168,7 @@ impl FromStr for Method {
             "rotations" => Ok(Self::Rotations),
             "turns" => Ok(Self::Turns),
             _ => Err(LsqError::InvalidOption(format!(
-                "unknown method `{s}`; use sps, rls or mp"
+                "unknown method `{s}`; use sps, rls, mp, rotations or turns"
             ))),
         }
     }

@@ -10,8 +10,10 @@ the report out. ::
     print(fit["parameters"], fit["std"])            # dicts of floats
     print(fit["correlation"]["matrix"].shape)       # numpy arrays
 
-Errors are :class:`ImuCalibError`: :class:`BadInputError` (samples, files, settings),
-:class:`NotEnoughPosesError`, :class:`NotConvergedError`.
+Errors are :class:`ImuCalibError`: :class:`BadInputError` (samples, files, settings; a
+``ValueError``), :class:`MissingFileError` (a ``FileNotFoundError`` too),
+:class:`NotEnoughPosesError` (a ``ValueError``), :class:`NotConvergedError` (a
+``RuntimeError``); they pickle, and carry ``code``, ``setting`` and ``value``.
 """
 
 from __future__ import annotations
@@ -23,16 +25,18 @@ from typing import Any, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import _native
-from ._native import BadInputError, ImuCalibError, NotConvergedError, NotEnoughPosesError
+from . import _errors, _native
+from ._errors import (
+    BadInputError,
+    ImuCalibError,
+    MissingFileError,
+    NotConvergedError,
+    NotEnoughPosesError,
+)
 
 __version__ = _native.__version__
 
-__all__ = [
-    "ImuCalibError",
-    "BadInputError",
-    "NotEnoughPosesError",
-    "NotConvergedError",
+__all__ = _errors.__all__ + [
     "read_log",
     "calibrate",
     "calibrate_log",
@@ -60,6 +64,13 @@ def _times(t: Any, what: str) -> np.ndarray:
         raise BadInputError(
             f"{what}: dtype {a.dtype}; timestamps are int64 nanoseconds "
             f"(for seconds: (t * 1e9).round().astype(numpy.int64))"
+        )
+    if a.dtype.itemsize < 8:
+        # 32 bits of nanoseconds span 4.3 s: such timestamps are in another unit.
+        raise BadInputError(
+            f"{what}: dtype {a.dtype}, which holds at most {np.iinfo(a.dtype).max / 1e9:.3g} s "
+            f"of nanoseconds, so these are not ns; timestamps are int64 nanoseconds "
+            f"(for milliseconds: t.astype(numpy.int64) * 1_000_000)"
         )
     return np.ascontiguousarray(a, dtype=np.int64)
 
@@ -320,8 +331,13 @@ def denoise(
     mode: str = "symmetric",
     threshold: str = "soft",
 ) -> np.ndarray:
-    """Wavelet denoising as ``pywt.waverec`` of the thresholded ``pywt.wavedec`` (the
-    universal threshold from the finest level's median absolute deviation)."""
+    """Wavelet denoising as ``pywt.waverec`` of the thresholded ``pywt.wavedec``: the
+    universal threshold ``sigma * sqrt(2 ln n)`` on every detail level, with ``sigma =
+    median(|d1|) / 0.6744897501960817`` (the standard normal's 0.75 quantile) from the finest
+    level's details. ``level=None`` decomposes ``min(6, pywt.dwt_max_level(n, wavelet))``
+    levels, where PyWavelets' ``wavedec(level=None)`` takes the maximum level: pass
+    ``level=pywt.dwt_max_level(len(x), wavelet)`` for PyWavelets' result. An empty ``x`` is
+    refused."""
     a = np.asarray(x)
     if a.ndim != 1:
         raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")

@@ -5,18 +5,6 @@ import numpy.typing as npt
 
 __version__: str
 
-class ImuCalibError(Exception):
-    code: Optional[str]
-    """The library's error code (``units``, ``file``, ``not_enough_poses``, ...)."""
-    setting: Optional[str]
-    """The keyword argument that would address it (``accel_units``, ``rate``, ...)."""
-    value: Optional[str]
-    """The value to give it, where known (``"g"``)."""
-
-class BadInputError(ImuCalibError): ...
-class NotEnoughPosesError(ImuCalibError): ...
-class NotConvergedError(ImuCalibError): ...
-
 def calibrate_arrays(
     t: npt.NDArray[np.int64],
     acc: npt.NDArray[np.float64],
