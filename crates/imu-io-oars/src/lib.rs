@@ -86,7 +86,8 @@ pub use oars::read_snapshot;
 pub use oars_write::{Correction, map_rows, update_rows, write_corrected_copy, write_oars};
 pub use segment::{
     GivenPose, SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
-    find_static_segments, moving_variance_norm, poses_for, segments_from_spans,
+    find_gyro_static_segments, find_static_segments, moving_variance_norm, poses_for,
+    segments_from_spans,
 };
 pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};
 
@@ -470,10 +471,14 @@ pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
             &spans,
             &opts.segment,
         ),
-        None => Segmentation {
-            accel_level: f64::NAN,
-            accel_threshold: f64::NAN,
-            ..Segmentation::default()
+        // Without an accelerometer the gyroscope judges stillness alone.
+        None => match log.stream_for(imu_model::SensorKind::Gyroscope) {
+            Some(g) if g.len() > 3 => find_gyro_static_segments(g, &spans, &opts.segment),
+            _ => Segmentation {
+                accel_level: f64::NAN,
+                accel_threshold: f64::NAN,
+                ..Segmentation::default()
+            },
         },
     };
     Analysis {

@@ -62,7 +62,8 @@ pub struct StaticSegment {
     pub samples: usize,
     /// Gyroscope samples inside (0 without a gyroscope).
     pub gyro_samples: usize,
-    /// Mean accelerometer vector.
+    /// Mean accelerometer vector (the gyroscope's mean rate in a recording without an
+    /// accelerometer: [`find_gyro_static_segments`]).
     pub mean: [f64; 3],
     /// The user's name for the pose, where the user gave the segments
     /// ([`segments_from_spans`]); poses are then labelled by it.
@@ -254,6 +255,86 @@ fn subtract(spans: &[(i64, i64)], cut: &[(i64, i64)]) -> Vec<(i64, i64)> {
     out
 }
 
+/// Still spans as segments: each trimmed by `trim` at both ends, kept when it lasts `min` or
+/// more and holds samples of `of`, with `of`'s mean over it; `counts(start, end, n)` gives
+/// the segment's accelerometer and gyroscope sample counts from `of`'s `n`.
+fn to_segments(
+    spans: &[(i64, i64)],
+    of: &Stream,
+    trim: i64,
+    min: i64,
+    counts: impl Fn(i64, i64, usize) -> (usize, usize),
+) -> Vec<StaticSegment> {
+    spans
+        .iter()
+        .map(|(a, b)| (a + trim, b - trim))
+        .filter(|(a, b)| b - a >= min)
+        .filter_map(|(a, b)| {
+            let r = of.range(a, b);
+            if r.is_empty() {
+                return None;
+            }
+            let n = r.len();
+            let mean = of.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
+            let (samples, gyro_samples) = counts(a, b, n);
+            Some(StaticSegment {
+                start_ns: a,
+                end_ns: b,
+                samples,
+                gyro_samples,
+                mean: [mean.x, mean.y, mean.z],
+                label: None,
+            })
+        })
+        .collect()
+}
+
+/// Finds the still segments of a recording that has a gyroscope and no accelerometer, from
+/// the gyroscope alone: the spans where its rate stays within its still noise of its median
+/// (the detector's test for the gyroscope), the `excluded` spans cut out, trimmed and at
+/// least the minimum duration long. They are the gyroscope's poses (`segments`); there are
+/// no accelerometer segments, each segment's `samples` is 0 and its `mean` the gyroscope's
+/// mean rate. A gyroscope alone cannot tell a slow steady turn from stillness: the
+/// accelerometer, where there is one, is the better judge.
+///
+/// ```
+/// use imu_io_oars::{find_gyro_static_segments, SegmentOptions, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// // 100 Hz: still (bias and noise) for 5 s, turning for 2 s, still for 5 s.
+/// let t: Vec<i64> = (0..1200).map(|i| i * 10_000_000).collect();
+/// let w: Vec<Vector3<f64>> = (0..1200)
+///     .map(|i| {
+///         let noise = 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
+///         let turn = if (500..700).contains(&i) { 1.5 } else { 0.0 };
+///         Vector3::new(0.01 + noise, -0.02 - noise, turn + noise)
+///     })
+///     .collect();
+/// let g = Stream::new(StreamKind::Gyroscope, t, w);
+/// let seg = find_gyro_static_segments(&g, &[], &SegmentOptions::default());
+/// assert_eq!(seg.segments.len(), 2);
+/// assert!(seg.accel_segments.is_empty());
+/// assert!(seg.segments[0].end_ns < 5_000_000_000 && seg.segments[1].start_ns > 7_000_000_000);
+/// assert!((seg.segments[0].mean[0] - 0.01).abs() < 1e-3);
+/// ```
+pub fn find_gyro_static_segments(
+    gyro: &Stream,
+    excluded: &[(i64, i64)],
+    opts: &SegmentOptions,
+) -> Segmentation {
+    let (spans, _, _) = still_spans(gyro, opts, true);
+    let trim = (opts.trim_s * 1e9) as i64;
+    let min = (opts.min_duration_s * 1e9) as i64;
+    let segments = to_segments(&subtract(&spans, excluded), gyro, trim, min, |_, _, n| {
+        (0, n)
+    });
+    Segmentation {
+        segments,
+        accel_level: f64::NAN,
+        accel_threshold: f64::NAN,
+        ..Segmentation::default()
+    }
+}
+
 /// Finds the still segments of a log's accelerometer (and gyroscope, when present), leaving
 /// out the `excluded` time spans (sorted, disjoint: see [`crate::merged_spans`]).
 pub fn find_static_segments(
@@ -265,29 +346,8 @@ pub fn find_static_segments(
     let (accel_spans, level, threshold) = still_spans(accel, opts, false);
     let trim = (opts.trim_s * 1e9) as i64;
     let min = (opts.min_duration_s * 1e9) as i64;
-    let to_segments = |spans: Vec<(i64, i64)>| -> Vec<StaticSegment> {
-        spans
-            .into_iter()
-            .map(|(a, b)| (a + trim, b - trim))
-            .filter(|(a, b)| b - a >= min)
-            .filter_map(|(a, b)| {
-                let r = accel.range(a, b);
-                if r.is_empty() {
-                    return None;
-                }
-                let n = r.len();
-                let mean = accel.samples[r].iter().sum::<Vector3<f64>>() / n as f64;
-                Some(StaticSegment {
-                    start_ns: a,
-                    end_ns: b,
-                    samples: n,
-                    gyro_samples: gyro.map(|g| g.range(a, b).len()).unwrap_or(0),
-                    mean: [mean.x, mean.y, mean.z],
-                    label: None,
-                })
-            })
-            .collect()
-    };
+    let counts = |a: i64, b: i64, n: usize| (n, gyro.map_or(0, |g| g.range(a, b).len()));
+    let to_segments = |spans: Vec<(i64, i64)>| to_segments(&spans, accel, trim, min, counts);
     let both_spans = match gyro.filter(|g| g.len() > 3) {
         Some(g) => intersect(&accel_spans, &still_spans(g, opts, true).0),
         None => accel_spans.clone(),

@@ -581,3 +581,15 @@ def test_defects_of_the_first_try_are_answered_in_their_own_words():
     # Unsigned 64-bit nanoseconds are nanoseconds.
     t, raw = phone(np.vstack([FACES, CORNERS]))
     assert imu_calib.calibrate(t.astype(np.uint64), raw)["fits"][0]["parameters"]
+
+
+def test_the_gyroscope_alone_finds_its_poses_and_its_bias(fixtures):
+    """The documented gyroscope-only call: the poses come from the gyroscope's own
+    stillness, and the bias is the simulation's truth within 3 stds on every axis."""
+    truth = json.loads((fixtures / "example.truth.json").read_text())["gyro"]["parameters"]
+    g = imu_calib.read_log(fixtures / "example.sqlite")["streams"]["gyroscope"]
+    r = imu_calib.calibrate(g["t"], g["values"], sensor="gyro")
+    fit = r["fits"][0]
+    assert len(r["poses"]) >= 20  # the example holds 24 attitudes
+    for k, v in truth.items():
+        assert abs(fit["parameters"][k] - v) < 3 * fit["std"][k], (k, fit["parameters"][k], v, fit["std"][k])

@@ -166,7 +166,9 @@ def calibrate(
 ) -> Dict[str, Any]:
     """Calibrates from arrays: ``t`` (int64 ns) and ``values`` ((n, 3)) of the
     accelerometer, or of the gyroscope with ``sensor="gyro"`` (then ``gyro_t``/``gyro`` are
-    not needed); with both sensors give the gyroscope as ``gyro_t``/``gyro``. ``poses``
+    not needed, and the poses are found from the gyroscope's own stillness: the
+    accelerometer, where you have it, judges stillness better, as a slow steady turn looks
+    still to a gyroscope); with both sensors give the gyroscope as ``gyro_t``/``gyro``. ``poses``
     gives the still poses instead of the detector: ``(label, start_s, end_s)`` on ``t``'s
     clock, both ends in the pose (labels such as ``"x_p"`` name the six faces); each pose is
     its longest stretch the detector found still, and a pose with none is refused.
