@@ -243,13 +243,27 @@ fn options_from_json<T: serde::de::DeserializeOwned>(text: &str) -> PyResult<T> 
 }
 
 /// A log's streams: `(kind, timestamps_ns, values)` per stream, the findings (text), the
-/// location fixes `(t_ns, lat, lon, alt)`, and the format.
+/// location fixes `(t_ns, lat, lon, alt)`, the format, and for the accelerometer and the
+/// gyroscope the stream a calibration takes (its kind, where there is one) and the unit the
+/// readings were read in.
 type LogArrays<'py> = (
     Vec<(String, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray2<f64>>)>,
     Vec<String>,
-    Vec<(i64, f64, f64, Option<f64>)>,
+    Vec<Fix>,
     String,
+    [(Option<String>, String); 2],
+    NativeRecording,
 );
+
+/// A recording as read (its streams, units, fixes, events and analysis), held for
+/// [`calibrate_recording`]: the Python `Recording` carries it.
+#[pyclass(frozen, module = "imu_calib._native")]
+struct NativeRecording {
+    rec: Recording,
+}
+
+/// A location fix as Python sees it: `(t_ns, latitude_deg, longitude_deg, altitude_m)`.
+type Fix = (i64, f64, f64, Option<f64>);
 
 /// Reads a log into numpy arrays (readings in SI, or counts).
 #[pyfunction]
@@ -289,7 +303,62 @@ fn read_log<'py>(
             )
         })
         .collect();
-    Ok((streams, findings, fixes, rec.log.format.clone()))
+    // Each sensor's stream a calibration takes, and the unit its readings were read in.
+    let used = [SensorKind::Accelerometer, SensorKind::Gyroscope].map(|k| {
+        (
+            rec.log
+                .streams
+                .iter()
+                .find(|(_, s)| rec.log.stream_for(k).is_some_and(|u| std::ptr::eq(*s, u)))
+                .map(|(kind, _)| kind.table().to_string()),
+            rec.input_unit(k).to_string(),
+        )
+    });
+    let format = rec.log.format.clone();
+    Ok((
+        streams,
+        findings,
+        fixes,
+        format,
+        used,
+        NativeRecording { rec },
+    ))
+}
+
+/// Calibrates a recording as read (`imu_calib.calibrate(rec)`): its streams in the units
+/// they were read in, its fixes and its events, as `calibrate_log` would; the poses given
+/// as `(label, start_s, end_s)` (seconds as `inspect` prints them) replace the detector's.
+#[pyfunction]
+#[pyo3(signature = (recording, options_json="{}"))]
+fn calibrate_recording(
+    py: Python<'_>,
+    recording: &NativeRecording,
+    options_json: &str,
+) -> PyResult<String> {
+    let opts: CalibrationOptions = options_from_json(options_json)?;
+    py.detach(|| -> Result<String, CalibrateError> {
+        let settings = opts.settings()?;
+        let given;
+        let rec = match opts.pose_spans()? {
+            Some(spans) => {
+                // Seconds as inspect prints them, as in a pose file: from the time origin.
+                let t0 = recording.rec.time_origin_ns();
+                let spans: Vec<_> = spans
+                    .into_iter()
+                    .map(|(l, a, b)| (l, a + t0, b + t0))
+                    .collect();
+                let mut r = recording.rec.clone();
+                r.set_poses(&spans, "poses")?;
+                given = r;
+                &given
+            }
+            None => &recording.rec,
+        };
+        let run = imu_calibrate::Calibrator::new(&settings).run(rec)?;
+        run.report.preferred()?;
+        serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))
+    })
+    .map_err(py_err)
 }
 
 /// Corrects readings `(n, 3)` with a device calibration (JSON text, any version, or imucal's).
@@ -495,6 +564,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(calibrate_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_log, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate_recording, m)?)?;
+    m.add_class::<NativeRecording>()?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
     m.add_function(wrap_pyfunction!(apply, m)?)?;
     m.add_function(wrap_pyfunction!(device_file, m)?)?;

@@ -593,3 +593,30 @@ def test_the_gyroscope_alone_finds_its_poses_and_its_bias(fixtures):
     assert len(r["poses"]) >= 20  # the example holds 24 attitudes
     for k, v in truth.items():
         assert abs(fit["parameters"][k] - v) < 3 * fit["std"][k], (k, fit["parameters"][k], v, fit["std"][k])
+
+
+def test_a_recording_read_is_calibrated_whole_as_calibrate_log_does(fixtures, tmp_path):
+    """read_log's Recording carries the log's fixes, units and events: calibrate(rec) gives
+    calibrate_log's numbers bit for bit (the arrays alone, without the fixes, took 9.80665
+    and differed by up to 1.25e-3); the old dict keys still read."""
+    log = fixtures / "example.sqlite"
+    rec = imu_calib.read_log(log)
+    assert rec.units == {"accelerometer": "m/s^2", "gyroscope": "rad/s"}
+    assert len(rec.location) > 0 and rec["streams"] is rec.streams
+    for sensor in ("accel", "gyro"):
+        ours = imu_calib.calibrate(rec, sensor=sensor, method="all", input="all")
+        theirs = imu_calib.calibrate_log(log, sensor=sensor, method="all", input="all")
+        assert ours["reference_magnitude"] == theirs["reference_magnitude"]
+        assert ours["reference_source"] == theirs["reference_source"]
+        for a, b in zip(ours["fits"], theirs["fits"]):
+            assert ("parameters" in a) == ("parameters" in b)
+            if "parameters" in b:
+                assert a["parameters"] == b["parameters"] and a["std"] == b["std"]
+    # The accelerometer's arrays alone (no fixes) are calibrated on standard gravity.
+    a = rec.stream("accel")
+    bare = imu_calib.calibrate(a["t"], a["values"])
+    log_fit = imu_calib.calibrate(rec)
+    assert bare["reference_magnitude"] == 9.80665 != log_fit["reference_magnitude"]
+    assert bare["fits"][0]["parameters"] != log_fit["fits"][0]["parameters"]
+    with pytest.raises(imu_calib.BadInputError, match="units it was read in"):
+        imu_calib.calibrate(rec, accel_units="g")

@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import warnings
 import os
-from typing import Any, Dict, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from ._errors import (
 __version__ = _native.__version__
 
 __all__ = _errors.__all__ + [
+    "Recording",
     "read_log",
     "calibrate",
     "calibrate_log",
@@ -117,6 +118,52 @@ def _options(args: Dict[str, Any], keys: Sequence[str] = _SETTINGS) -> str:
     return json.dumps(out)
 
 
+class Recording:
+    """A log as :func:`read_log` read it: ``streams`` (by table name, ``{"t": int64 (n,),
+    "values": float64 (n, 3)}``, readings in SI units after conversion, or counts), the
+    ``findings``, the ``location`` fixes ``(t_ns, lat, lon, alt)``, the ``format``, and
+    ``units``: for ``"accelerometer"`` and ``"gyroscope"`` the unit the readings were read in.
+    :func:`calibrate` takes it whole (``calibrate(rec, sensor="gyro")``): the recording as
+    read (its streams and units, local gravity from its fixes, the stretches its events
+    mark), so that its numbers are :func:`calibrate_log`'s; the arrays are copies, and
+    changing them changes no calibration (pass arrays to :func:`calibrate` for that).
+    ``rec["streams"]`` reads as the attributes do."""
+
+    __slots__ = ("streams", "findings", "location", "format", "units", "_used", "_native")
+
+    def __init__(
+        self,
+        streams: Dict[str, Dict[str, np.ndarray]],
+        findings: List[str],
+        location: List[Tuple[int, float, float, Optional[float]]],
+        format: str,
+        used: Tuple[Tuple[Optional[str], str], Tuple[Optional[str], str]],
+        native: Any,
+    ) -> None:
+        self.streams = streams
+        self.findings = findings
+        self.location = location
+        self.format = format
+        self.units = {"accelerometer": used[0][1], "gyroscope": used[1][1]}
+        self._used = (used[0][0], used[1][0])
+        # The recording as read, events and analysis included: what calibrate() runs on.
+        self._native = native
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in ("streams", "findings", "location", "format", "units"):
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def stream(self, sensor: str) -> Optional[Dict[str, np.ndarray]]:
+        """The stream a calibration of ``sensor`` (``"accel"`` or ``"gyro"``) takes, if any."""
+        name = self._used[0 if sensor.startswith("acc") else 1]
+        return self.streams.get(name) if name else None
+
+    def __repr__(self) -> str:
+        sizes = ", ".join(f"{k}: {len(v['t'])}" for k, v in self.streams.items())
+        return f"Recording({self.format}; {sizes}; {len(self.location)} fixes)"
+
+
 def read_log(
     path: PathLike,
     format: str = "auto",
@@ -126,25 +173,21 @@ def read_log(
     gyro_units: Optional[str] = None,
     units: Optional[str] = None,
     topic: Optional[str] = None,
-) -> Dict[str, Any]:
-    """Reads a log (a ROS bag's Imu topic: ``topic``, needed where it has several): its streams as ``{"t": int64 (n,), "values": float64 (n, 3)}`` by
-    table name (readings in SI units after conversion, or counts), the findings, the
-    location fixes ``(t_ns, lat, lon, alt)`` and the format. ``units="counts"`` (or
-    ``"si"``) declares both sensors at once."""
-    streams, findings, fixes, fmt = _native.read_log(
+) -> Recording:
+    """Reads a log (a ROS bag's Imu topic: ``topic``, needed where it has several) into a
+    :class:`Recording`: its streams, findings, location fixes, format and units.
+    ``units="counts"`` (or ``"si"``) declares both sensors at once."""
+    streams, findings, fixes, fmt, used, native = _native.read_log(
         os.fspath(path), _options(locals(), _LOG_SETTINGS)
     )
-    return {
-        "streams": {k: {"t": t, "values": v} for k, t, v in streams},
-        "findings": findings,
-        "location": fixes,
-        "format": fmt,
-    }
+    return Recording(
+        {k: {"t": t, "values": v} for k, t, v in streams}, findings, fixes, fmt, used, native
+    )
 
 
 def calibrate(
     t: Any,
-    values: Any,
+    values: Any = None,
     gyro_t: Any = None,
     gyro: Any = None,
     *,
@@ -164,7 +207,9 @@ def calibrate(
     threads: Optional[int] = None,
     poses: Optional[Sequence[Tuple[str, float, float]]] = None,
 ) -> Dict[str, Any]:
-    """Calibrates from arrays: ``t`` (int64 ns) and ``values`` ((n, 3)) of the
+    """Calibrates a :class:`Recording` (from :func:`read_log`: its streams, units and
+    location fixes, as :func:`calibrate_log` would), or arrays: ``t`` (int64 ns) and
+    ``values`` ((n, 3)) of the
     accelerometer, or of the gyroscope with ``sensor="gyro"`` (then ``gyro_t``/``gyro`` are
     not needed, and the poses are found from the gyroscope's own stillness: the
     accelerometer, where you have it, judges stillness better, as a slow steady turn looks
@@ -175,6 +220,15 @@ def calibrate(
     ``gyro_model="bias+g"`` fits the
     gyroscope's g-sensitivity ``G`` with its bias (``raw = w + G a + B``). Returns the full report
     (``docs/json.md``) as dicts, with numpy matrices."""
+    if isinstance(t, Recording):
+        if values is not None or gyro_t is not None or gyro is not None:
+            raise BadInputError("give a Recording alone, or arrays: not both")
+        if accel_units is not None or gyro_units is not None:
+            raise BadInputError(
+                "a Recording's readings are in the units it was read in: declare "
+                "accel_units and gyro_units to read_log"
+            )
+        return _matrices(json.loads(_native.calibrate_recording(t._native, _options(locals()))))
     opts = _options(locals())
     gt = _times(gyro_t, "gyro_t") if gyro_t is not None else None
     g = _xyz(gyro, "gyro") if gyro is not None else None

@@ -12,6 +12,11 @@ def calibrate_arrays(
     gyro: Optional[npt.NDArray[np.float64]] = None,
     options_json: str = "{}",
 ) -> str: ...
+
+class NativeRecording:
+    """A recording as read, for calibrate_recording."""
+
+def calibrate_recording(recording: NativeRecording, options_json: str = "{}") -> str: ...
 def calibrate_log(
     path: str, options_json: str = "{}", html_call: Optional[str] = None
 ) -> Tuple[str, Optional[str]]: ...
@@ -20,6 +25,8 @@ def read_log(path: str, options_json: str = "{}") -> Tuple[
     List[str],
     List[Tuple[int, float, float, Optional[float]]],
     str,
+    Tuple[Tuple[Optional[str], str], Tuple[Optional[str], str]],
+    NativeRecording,
 ]: ...
 def apply(
     calibration_json: str,
