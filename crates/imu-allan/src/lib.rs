@@ -54,13 +54,22 @@ pub enum AllanError {
     BadRate(f64),
 }
 
-/// Which cluster times.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Which cluster times `tau = m / rate_hz`, as allantools' `taus` chooses them; every `m`
+/// with fewer than two terms is left out (as allantools drops `n <= 1`).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Taus {
     /// `m = 1, 2, 4, 8, ...` (allantools' `"octave"`).
     Octave,
     /// About this many points per octave, `m` rounded and deduplicated.
     PerOctave(usize),
+    /// `m = 1, 2, 4, 10, 20, 40, 100, ...` (allantools' `"decade"`).
+    Decade,
+    /// Every `m = 1, 2, 3, ...` (allantools' `"all"`: costs `O(n^2)`).
+    All,
+    /// These cluster times, s: `m = round(tau * rate_hz)`, those outside `1..N` dropped,
+    /// sorted and deduplicated (allantools' explicit `taus`).
+    Given(Vec<f64>),
 }
 
 /// An Allan deviation curve.
@@ -105,6 +114,22 @@ pub fn overlapping_adev(
             .map(|k| 1usize << k)
             .take_while(|m| *m < np)
             .collect(),
+        Taus::Decade => (0..20u32)
+            .flat_map(|k| [1, 2, 4].map(|c| c * 10usize.saturating_pow(k)))
+            .take_while(|m| *m < np)
+            .collect(),
+        Taus::All => (1..np).collect(),
+        Taus::Given(t) => {
+            let mut v: Vec<usize> = t
+                .iter()
+                .map(|tau| (tau * rate_hz).round())
+                .filter(|m| *m >= 1.0 && *m < np as f64)
+                .map(|m| m as usize)
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        }
         Taus::PerOctave(k) => {
             let k = k.max(1) as f64;
             let mut v: Vec<usize> = (0..)
@@ -215,6 +240,26 @@ pub fn fit_noise(a: &AllanDeviation) -> NoiseFit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cluster times each choice names, on 1,000 samples (1,001 phase points; an `m`
+    /// needs `2m + 1 < 1001`): as allantools' tau_generator picks them.
+    #[test]
+    fn cluster_times_are_allantools_choices() {
+        let x: Vec<f64> = (0..1000).map(|i| ((i * 7919) % 101) as f64).collect();
+        let ms = |taus: Taus| -> Vec<usize> {
+            let a = overlapping_adev(&x, 10.0, taus).unwrap();
+            a.tau_s
+                .iter()
+                .map(|t| (t * 10.0).round() as usize)
+                .collect()
+        };
+        assert_eq!(ms(Taus::Decade), [1, 2, 4, 10, 20, 40, 100, 200, 400]);
+        assert_eq!(ms(Taus::Octave), [1, 2, 4, 8, 16, 32, 64, 128, 256]);
+        assert_eq!(ms(Taus::All), (1..=499).collect::<Vec<_>>());
+        // Rounded to whole samples, sorted, repeats and out-of-range ones dropped.
+        let given = Taus::Given(vec![5.0, 0.26, 0.3, 0.01, 0.1, 60.0, -1.0, 49.9]);
+        assert_eq!(ms(given), [1, 3, 50, 499]);
+    }
 
     /// A random walk of step std s per sample is rate random walk: K = s sqrt(rate).
     #[test]

@@ -427,7 +427,7 @@ impl StillNoiseOptions {
         let read = self.log.read_settings()?;
         let still = crate::still::StillRecording::read(path, &read, calibration, progress)?;
         let taus = self.taus();
-        let noise = still.noise(sensor, taus)?;
+        let noise = still.noise(sensor, taus.clone())?;
         let kalibr = self
             .kalibr
             .then(|| {

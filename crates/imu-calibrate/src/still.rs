@@ -308,7 +308,7 @@ pub fn kalibr_file(
         let (k, samples, rate_hz) = match known.filter(|n| n.sensor == sensor) {
             Some(n) => (SensorNoise::from_curves(&n.curves)?, n.samples, n.rate_hz),
             None => {
-                let (c, samples, rate_hz) = curves(log, name, sensor, taus)?;
+                let (c, samples, rate_hz) = curves(log, name, sensor, taus.clone())?;
                 (SensorNoise::from_curves(&c)?, samples, rate_hz)
             }
         };
@@ -521,7 +521,7 @@ pub(crate) fn curves(
     let mut out = Vec::with_capacity(3);
     for axis in 0..3 {
         let y: Vec<f64> = s.samples.iter().map(|v| v[axis]).collect();
-        let a = imu_allan::overlapping_adev(&y, st.rate_hz, taus)?;
+        let a = imu_allan::overlapping_adev(&y, st.rate_hz, taus.clone())?;
         let f = imu_allan::fit_noise(&a);
         out.push((a, f));
     }

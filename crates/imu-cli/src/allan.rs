@@ -86,7 +86,7 @@ pub fn run(args: &AllanArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     } else {
         Taus::PerOctave(args.per_octave)
     };
-    let noise = still.noise(sensor, taus)?;
+    let noise = still.noise(sensor, taus.clone())?;
     if !quiet {
         for w in &noise.warnings {
             errln!("warning: {}", crate::hint::warning_line(w));

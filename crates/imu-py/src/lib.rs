@@ -458,21 +458,30 @@ type AllanOut<'py> = (
     (f64, f64, f64, bool, Option<f64>),
 );
 
-/// Allan deviation of a still signal at `rate` Hz; `per_octave` cluster times per octave.
+/// Allan deviation of a still signal at `rate` Hz, at allantools' cluster times: `taus`
+/// `"octave"`, `"decade"` or `"all"`, or the cluster times `given` (s).
 #[pyfunction]
-#[pyo3(signature = (x, rate, per_octave=1))]
+#[pyo3(signature = (x, rate, taus="octave", given=None))]
 fn allan<'py>(
     py: Python<'py>,
     x: PyReadonlyArray1<'py, f64>,
     rate: f64,
-    per_octave: usize,
+    taus: &str,
+    given: Option<Vec<f64>>,
 ) -> PyResult<AllanOut<'py>> {
     let x = x
         .as_slice()
         .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
-    let taus = match per_octave {
-        0 | 1 => Taus::Octave,
-        n => Taus::PerOctave(n),
+    let taus = match (given, taus) {
+        (Some(t), _) => Taus::Given(t),
+        (None, "octave") => Taus::Octave,
+        (None, "decade") => Taus::Decade,
+        (None, "all") => Taus::All,
+        (None, other) => {
+            return Err(bad_input(format!(
+                "taus `{other}`: give \"octave\", \"decade\", \"all\" or an array of cluster times in s"
+            )));
+        }
     };
     let a = py
         .detach(|| AxisNoise::of_samples(x, rate, taus))

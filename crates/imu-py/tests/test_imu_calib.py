@@ -155,6 +155,27 @@ def test_allan_equals_allantools():
     assert figures["white_noise_density"] == pytest.approx(0.001, rel=0.1)
 
 
+@pytest.mark.parametrize(
+    "taus",
+    ["decade", "all", [0.01, 0.013, 0.02, 0.02, 0.5, 0.0001, 3.33, 10.0, 1e6], np.array([0.05, 0.015])],
+    ids=["decade", "all", "list", "array"],
+)
+def test_allan_takes_allantools_taus(taus):
+    """`taus` as allantools takes it: its keywords and explicit cluster times (rounded to
+    whole samples, out-of-range and repeated ones dropped), the same taus, deviations,
+    errors and counts as allantools' oadev."""
+    allantools = pytest.importorskip("allantools")
+    rng = np.random.default_rng(11)
+    x = rng.normal(0, 0.01, 3_000) + np.cumsum(rng.normal(0, 1e-5, 3_000))
+    t1, d1, e1, n1, _ = imu_calib.allan(x, 100.0, taus=taus)
+    t2, d2, e2, n2 = allantools.oadev(x, rate=100.0, data_type="freq", taus=taus)
+    assert len(t1) == len(t2) > 1
+    np.testing.assert_allclose(t1, t2, rtol=1e-12)
+    np.testing.assert_allclose(d1, d2, rtol=1e-9)
+    np.testing.assert_allclose(e1, e2, rtol=1e-9)
+    np.testing.assert_array_equal(n1, n2)
+
+
 def test_sps_on_six_faces_is_imucal_ferraris():
     imucal = pytest.importorskip("imucal")
     from imucal import FerrarisCalibration

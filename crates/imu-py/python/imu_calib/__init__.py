@@ -401,16 +401,26 @@ def denoise(
     return y
 
 
-def allan(x: Any, rate: float, taus: str = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
+def allan(
+    x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "octave"
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
     """The overlapping Allan deviation as allantools' ``oadev(x, rate, data_type="freq",
-    taus="octave")`` returns it: ``(taus, adev, errors, counts)``, plus the noise figures."""
-    if taus != "octave":
-        raise BadInputError('taus: only "octave" is computed')
+    taus=taus)`` returns it: ``(taus, adev, errors, counts)``, plus the noise figures read
+    off the curve. ``taus`` is allantools': ``"octave"`` (m = 1, 2, 4, ...), ``"decade"``
+    (1, 2, 4, 10, 20, 40, ...), ``"all"`` (every m; O(n^2)), or cluster times in seconds
+    (each rounded to a whole number of samples, duplicates and those out of range dropped)."""
     a = np.asarray(x)
     if a.ndim != 1:
         raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")
+    if isinstance(taus, str):
+        name, given = taus, None
+    else:
+        given_arr = np.asarray(taus, dtype=np.float64)
+        if given_arr.ndim != 1:
+            raise BadInputError(f"taus: shape {given_arr.shape}; give a 1-d array of cluster times in s")
+        name, given = "octave", [float(v) for v in given_arr]
     t, d, e, n, (wn, bi, bi_tau, reached, rrw) = _native.allan(
-        np.ascontiguousarray(a, dtype=np.float64), float(rate)
+        np.ascontiguousarray(a, dtype=np.float64), float(rate), name, given
     )
     figures = {
         "white_noise_density": wn,

@@ -54,7 +54,10 @@ def denoise(
     threshold: str = "soft",
 ) -> Tuple[npt.NDArray[np.float64], List[float]]: ...
 def allan(
-    x: npt.NDArray[np.float64], rate: float, per_octave: int = 1
+    x: npt.NDArray[np.float64],
+    rate: float,
+    taus: str = "octave",
+    given: Optional[List[float]] = None,
 ) -> Tuple[
     npt.NDArray[np.float64],
     npt.NDArray[np.float64],
