@@ -32,7 +32,9 @@
 use serde::Serialize;
 
 mod confidence;
+mod stability;
 pub use confidence::{PowerLawNoise, edf_simple, upper_confidence_limit};
+pub use stability::{Deviation, StabilityCurve, stability};
 
 /// What can go wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -89,60 +91,13 @@ pub fn overlapping_adev(
     rate_hz: f64,
     taus: Taus,
 ) -> Result<AllanDeviation, AllanError> {
-    if !(rate_hz > 0.0 && rate_hz.is_finite()) {
-        return Err(AllanError::BadRate(rate_hz));
-    }
-    if let Some((index, &value)) = samples.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(AllanError::NonFinite { index, value });
-    }
-    let n = samples.len();
-    if n < 3 {
-        return Err(AllanError::TooShort(n));
-    }
-    let tau0 = 1.0 / rate_hz;
-    let mean = samples.iter().sum::<f64>() / n as f64;
-    let mut phase = Vec::with_capacity(n + 1);
-    phase.push(0.0);
-    let mut acc = 0.0;
-    for y in samples {
-        acc += y - mean;
-        phase.push(acc * tau0);
-    }
+    let phase = phase_of(samples, rate_hz)?;
     let np = phase.len();
-    let mut ms: Vec<usize> = match taus {
-        Taus::Octave => (0..usize::BITS)
-            .map(|k| 1usize << k)
-            .take_while(|m| *m < np)
-            .collect(),
-        Taus::Decade => (0..20u32)
-            .flat_map(|k| [1, 2, 4].map(|c| c * 10usize.saturating_pow(k)))
-            .take_while(|m| *m < np)
-            .collect(),
-        Taus::All => (1..np).collect(),
-        Taus::Given(t) => {
-            let mut v: Vec<usize> = t
-                .iter()
-                .map(|tau| (tau * rate_hz).round())
-                .filter(|m| *m >= 1.0 && *m < np as f64)
-                .map(|m| m as usize)
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        }
-        Taus::PerOctave(k) => {
-            let k = k.max(1) as f64;
-            let mut v: Vec<usize> = (0..)
-                .map(|i| (2f64.powf(i as f64 / k)).round() as usize)
-                .take_while(|m| *m < np)
-                .collect();
-            v.dedup();
-            v
-        }
-    };
+    let tau0 = 1.0 / rate_hz;
+    let mut ms = cluster_factors(np, rate_hz, &taus);
     ms.retain(|m| np > 2 * m + 1); // at least two terms (allantools drops n <= 1)
     if ms.is_empty() {
-        return Err(AllanError::TooShort(n));
+        return Err(AllanError::TooShort(samples.len()));
     }
     let mut out = AllanDeviation {
         tau_s: Vec::new(),
@@ -167,6 +122,67 @@ pub fn overlapping_adev(
         out.terms.push(terms);
     }
     Ok(out)
+}
+
+/// The phase of rate samples (allantools' `frequency2phase`): `x_0 = 0`,
+/// `x_k = tau0 sum_{i<k} (y_i - mean y)`, after the checks every deviation makes.
+pub(crate) fn phase_of(samples: &[f64], rate_hz: f64) -> Result<Vec<f64>, AllanError> {
+    if !(rate_hz > 0.0 && rate_hz.is_finite()) {
+        return Err(AllanError::BadRate(rate_hz));
+    }
+    if let Some((index, &value)) = samples.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(AllanError::NonFinite { index, value });
+    }
+    let n = samples.len();
+    if n < 3 {
+        return Err(AllanError::TooShort(n));
+    }
+    let tau0 = 1.0 / rate_hz;
+    let mean = samples.iter().sum::<f64>() / n as f64;
+    let mut phase = Vec::with_capacity(n + 1);
+    phase.push(0.0);
+    let mut acc = 0.0;
+    for y in samples {
+        acc += y - mean;
+        phase.push(acc * tau0);
+    }
+    Ok(phase)
+}
+
+/// The averaging factors `m` (`tau = m tau0`) a choice names for `np` phase points, as
+/// allantools' `tau_generator` picks them: sorted, distinct, `1 <= m < np`.
+pub(crate) fn cluster_factors(np: usize, rate_hz: f64, taus: &Taus) -> Vec<usize> {
+    match taus {
+        Taus::Octave => (0..usize::BITS)
+            .map(|k| 1usize << k)
+            .take_while(|m| *m < np)
+            .collect(),
+        Taus::Decade => (0..20u32)
+            .flat_map(|k| [1, 2, 4].map(|c| c * 10usize.saturating_pow(k)))
+            .take_while(|m| *m < np)
+            .collect(),
+        Taus::All => (1..np).collect(),
+        Taus::Given(t) => {
+            let mut v: Vec<usize> = t
+                .iter()
+                .map(|tau| (tau * rate_hz).round())
+                .filter(|m| *m >= 1.0 && *m < np as f64)
+                .map(|m| m as usize)
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        }
+        Taus::PerOctave(k) => {
+            let k = (*k).max(1) as f64;
+            let mut v: Vec<usize> = (0..)
+                .map(|i| (2f64.powf(i as f64 / k)).round() as usize)
+                .take_while(|m| *m < np)
+                .collect();
+            v.dedup();
+            v
+        }
+    }
 }
 
 /// The noise figures read off an Allan deviation curve.

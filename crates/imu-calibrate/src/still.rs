@@ -32,7 +32,7 @@ use crate::device::DeviceCalibration;
 use crate::kalibr::{KalibrImu, SensorNoise};
 use crate::{CalibrateError, Hint, Setting};
 
-pub use imu_allan::Taus;
+pub use imu_allan::{Deviation, StabilityCurve, Taus, stability};
 
 /// One axis: its Allan curve and the terms read off it.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -458,6 +458,67 @@ type AllanOut<'py> = (
     (f64, f64, f64, bool, Option<f64>),
 );
 
+/// One of allantools' deviations (`kind`: `oadev`, `mdev`, `tdev`, `hdev`, `ohdev`) of a
+/// signal at `rate` Hz, at the cluster times `taus` or `given` (as [`allan`]): `(taus, dev,
+/// error, n)`.
+#[pyfunction]
+#[pyo3(signature = (x, rate, kind, taus="octave", given=None))]
+fn stability<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    rate: f64,
+    kind: &str,
+    taus: &str,
+    given: Option<Vec<f64>>,
+) -> PyResult<StabilityOut<'py>> {
+    use imu_calibrate::still::Deviation;
+    let x = x
+        .as_slice()
+        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
+    let kind = match kind {
+        "oadev" => Deviation::OverlappingAllan,
+        "mdev" => Deviation::ModifiedAllan,
+        "tdev" => Deviation::Time,
+        "hdev" => Deviation::Hadamard,
+        "ohdev" => Deviation::OverlappingHadamard,
+        other => return Err(bad_input(format!("deviation `{other}` is not computed"))),
+    };
+    let taus = taus_of(taus, given)?;
+    let c = py
+        .detach(|| imu_calibrate::still::stability(x, rate, taus, kind))
+        .map_err(|e| py_err(e.into()))?;
+    let n: Vec<u64> = c.terms.iter().map(|n| *n as u64).collect();
+    Ok((
+        c.tau_s.into_pyarray(py),
+        c.dev.into_pyarray(py),
+        c.error.into_pyarray(py),
+        n.into_pyarray(py),
+    ))
+}
+
+/// A deviation curve for Python: taus, deviations, errors, counts.
+type StabilityOut<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<u64>>,
+);
+
+/// allantools' `taus`: a keyword, or the cluster times `given` (s).
+fn taus_of(name: &str, given: Option<Vec<f64>>) -> PyResult<Taus> {
+    Ok(match (given, name) {
+        (Some(t), _) => Taus::Given(t),
+        (None, "octave") => Taus::Octave,
+        (None, "decade") => Taus::Decade,
+        (None, "all") => Taus::All,
+        (None, other) => {
+            return Err(bad_input(format!(
+                "taus `{other}`: give \"octave\", \"decade\", \"all\" or an array of cluster times in s"
+            )));
+        }
+    })
+}
+
 /// Allan deviation of a still signal at `rate` Hz, at allantools' cluster times: `taus`
 /// `"octave"`, `"decade"` or `"all"`, or the cluster times `given` (s).
 #[pyfunction]
@@ -472,17 +533,7 @@ fn allan<'py>(
     let x = x
         .as_slice()
         .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
-    let taus = match (given, taus) {
-        (Some(t), _) => Taus::Given(t),
-        (None, "octave") => Taus::Octave,
-        (None, "decade") => Taus::Decade,
-        (None, "all") => Taus::All,
-        (None, other) => {
-            return Err(bad_input(format!(
-                "taus `{other}`: give \"octave\", \"decade\", \"all\" or an array of cluster times in s"
-            )));
-        }
-    };
+    let taus = taus_of(taus, given)?;
     let a = py
         .detach(|| AxisNoise::of_samples(x, rate, taus))
         .map_err(py_err)?;
@@ -574,6 +625,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_log, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_recording, m)?)?;
+    m.add_function(wrap_pyfunction!(stability, m)?)?;
     m.add_class::<NativeRecording>()?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
     m.add_function(wrap_pyfunction!(apply, m)?)?;

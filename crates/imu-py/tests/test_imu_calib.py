@@ -176,6 +176,35 @@ def test_allan_takes_allantools_taus(taus):
     np.testing.assert_array_equal(n1, n2)
 
 
+@pytest.mark.parametrize("kind", ["oadev", "mdev", "tdev", "hdev", "ohdev"])
+@pytest.mark.parametrize("taus", ["octave", "decade", [0.02, 0.03, 0.5, 2.0]], ids=["octave", "decade", "list"])
+def test_deviations_equal_allantools(kind, taus):
+    """Each deviation allantools gives, on a drifting signal (white noise, a random walk and
+    a linear drift), with its taus, errors and counts; an (n, 3) array gives one row per
+    axis, each the 1-d call's."""
+    allantools = pytest.importorskip("allantools")
+    rng = np.random.default_rng(21)
+    n = 6_000
+    xyz = (
+        rng.normal(0, 0.01, (n, 3))
+        + np.cumsum(rng.normal(0, 1e-4, (n, 3)), axis=0)
+        + np.linspace(0, 0.05, n)[:, None] * [1, -2, 3]
+    )
+    ours = getattr(imu_calib, kind)
+    for k in range(3):
+        t1, d1, e1, n1 = ours(xyz[:, k], 100.0, taus=taus)
+        t2, d2, e2, n2 = getattr(allantools, kind)(xyz[:, k], rate=100.0, data_type="freq", taus=taus)
+        assert len(t1) == len(t2) > 2
+        np.testing.assert_allclose(t1, t2, rtol=1e-12)
+        np.testing.assert_allclose(d1, d2, rtol=1e-9)
+        np.testing.assert_allclose(e1, e2, rtol=1e-9)
+        np.testing.assert_array_equal(n1, n2)
+    t3, d3, e3, n3 = ours(xyz, 100.0, taus=taus)
+    assert d3.shape == (3, len(t3)) and e3.shape == d3.shape
+    for k in range(3):
+        np.testing.assert_array_equal(d3[k], ours(xyz[:, k], 100.0, taus=taus)[1])
+
+
 def test_sps_on_six_faces_is_imucal_ferraris():
     imucal = pytest.importorskip("imucal")
     from imucal import FerrarisCalibration

@@ -49,6 +49,11 @@ __all__ = _errors.__all__ + [
     "write_calibration",
     "denoise",
     "allan",
+    "oadev",
+    "mdev",
+    "tdev",
+    "hdev",
+    "ohdev",
     "still_noise",
     "kalibr_imu_yaml",
     "export",
@@ -412,13 +417,7 @@ def allan(
     a = np.asarray(x)
     if a.ndim != 1:
         raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")
-    if isinstance(taus, str):
-        name, given = taus, None
-    else:
-        given_arr = np.asarray(taus, dtype=np.float64)
-        if given_arr.ndim != 1:
-            raise BadInputError(f"taus: shape {given_arr.shape}; give a 1-d array of cluster times in s")
-        name, given = "octave", [float(v) for v in given_arr]
+    name, given = _taus_args(taus)
     t, d, e, n, (wn, bi, bi_tau, reached, rrw) = _native.allan(
         np.ascontiguousarray(a, dtype=np.float64), float(rate), name, given
     )
@@ -430,6 +429,63 @@ def allan(
         "rate_random_walk": rrw,
     }
     return t, d, e, n, figures
+
+
+def _taus_args(taus: Union[str, Sequence[float], np.ndarray]) -> Tuple[str, Optional[List[float]]]:
+    if isinstance(taus, str):
+        return taus, None
+    given = np.asarray(taus, dtype=np.float64)
+    if given.ndim != 1:
+        raise BadInputError(f"taus: shape {given.shape}; give a 1-d array of cluster times in s")
+    return "octave", [float(v) for v in given]
+
+
+def _deviation(
+    kind: str, x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray]
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    a = np.asarray(x, dtype=np.float64)
+    name, given = _taus_args(taus)
+    if a.ndim == 1:
+        return _native.stability(np.ascontiguousarray(a), float(rate), kind, name, given)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise BadInputError(f"x: shape {a.shape}; give a 1-d signal or an (n, 3) array of x, y, z")
+    axes = [
+        _native.stability(np.ascontiguousarray(a[:, k]), float(rate), kind, name, given)
+        for k in range(3)
+    ]
+    # One length of signal: the same cluster times and counts on every axis.
+    return axes[0][0], np.stack([c[1] for c in axes]), np.stack([c[2] for c in axes]), axes[0][3]
+
+
+def oadev(x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Overlapping Allan deviation as ``allantools.oadev(x, rate, data_type="freq",
+    taus=taus)``: ``(taus, dev, errors, n)``. ``x`` is one signal, or an ``(n, 3)`` array (then
+    ``dev`` and ``errors`` are ``(3, k)``, one row per axis). ``taus`` as for :func:`allan`."""
+    return _deviation("oadev", x, rate, taus)
+
+
+def mdev(x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Modified Allan deviation (NIST SP 1065 eq. 14) as ``allantools.mdev``: it tells
+    white from flicker phase noise. Arguments and results as :func:`oadev`."""
+    return _deviation("mdev", x, rate, taus)
+
+
+def tdev(x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Time deviation ``tau / sqrt(3) * mdev`` (eq. 15) as ``allantools.tdev``; in the
+    signal's units times seconds. Arguments and results as :func:`oadev`."""
+    return _deviation("tdev", x, rate, taus)
+
+
+def hdev(x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Hadamard deviation (eq. 18, non-overlapping) as ``allantools.hdev``: blind to a
+    linear drift of the rate, for drifting sensors. Arguments and results as :func:`oadev`."""
+    return _deviation("hdev", x, rate, taus)
+
+
+def ohdev(x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "octave") -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Overlapping Hadamard deviation (eq. 20) as ``allantools.ohdev``. Arguments and
+    results as :func:`oadev`."""
+    return _deviation("ohdev", x, rate, taus)
 
 
 def still_noise(

@@ -65,3 +65,15 @@ def allan(
     npt.NDArray[np.uint64],
     Tuple[float, float, float, bool, Optional[float]],
 ]: ...
+def stability(
+    x: npt.NDArray[np.float64],
+    rate: float,
+    kind: str,
+    taus: str = "octave",
+    given: Optional[List[float]] = None,
+) -> Tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.uint64],
+]: ...
