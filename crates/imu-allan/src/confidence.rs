@@ -86,6 +86,53 @@ pub fn upper_confidence_limit(dev: f64, edf: f64, confidence: f64) -> f64 {
     }
 }
 
+/// The two-sided confidence interval `(low, high)` of a deviation `dev` estimated with `edf`
+/// degrees of freedom, holding the true deviation with probability `confidence` (SP 1065
+/// eq. 45, as allantools' `confidence_interval`; a `confidence` above 0.5 or below it names
+/// the same interval, as there). NaNs for an `edf` or `confidence` out of range.
+///
+/// ```
+/// use imu_allan::confidence_interval;
+/// let one_sigma = 0.682_689_492_137_086;
+/// let (lo, hi) = confidence_interval(1.0, 10.0, one_sigma);
+/// assert!(lo < 1.0 && 1.0 < hi);
+/// // More degrees of freedom, a narrower interval.
+/// let (lo2, hi2) = confidence_interval(1.0, 1000.0, one_sigma);
+/// assert!(hi2 - lo2 < (hi - lo) / 5.0);
+/// ```
+pub fn confidence_interval(dev: f64, edf: f64, confidence: f64) -> (f64, f64) {
+    let tail = confidence.abs().min((confidence - 1.0).abs()) / 2.0;
+    if !(edf > 0.0 && edf.is_finite() && tail > 0.0 && tail < 0.5) {
+        return (f64::NAN, f64::NAN);
+    }
+    match ChiSquared::new(edf) {
+        Ok(chi2) => {
+            let variance = dev * dev;
+            (
+                (edf * variance / chi2.inverse_cdf(1.0 - tail)).sqrt(),
+                (edf * variance / chi2.inverse_cdf(tail)).sqrt(),
+            )
+        }
+        Err(_) => (f64::NAN, f64::NAN),
+    }
+}
+
+/// The power-law noise of an exponent `alpha` of the frequency's spectral density
+/// (allantools' `alpha`: 2, 1, 0, -1, -2).
+impl TryFrom<i32> for PowerLawNoise {
+    type Error = String;
+    fn try_from(alpha: i32) -> Result<Self, Self::Error> {
+        Ok(match alpha {
+            2 => Self::WhitePhase,
+            1 => Self::FlickerPhase,
+            0 => Self::WhiteFrequency,
+            -1 => Self::FlickerFrequency,
+            -2 => Self::RandomWalkFrequency,
+            a => return Err(format!("alpha {a}: give 2, 1, 0, -1 or -2")),
+        })
+    }
+}
+
 impl AllanDeviation {
     /// The averaging factor `m` of point `i` (`tau = m tau0`), from the numbers of terms
     /// of it and a neighbour (`N - 2m` terms from `N` phase points); `None` for a curve of

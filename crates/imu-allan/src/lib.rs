@@ -33,7 +33,7 @@ use serde::Serialize;
 
 mod confidence;
 mod stability;
-pub use confidence::{PowerLawNoise, edf_simple, upper_confidence_limit};
+pub use confidence::{PowerLawNoise, confidence_interval, edf_simple, upper_confidence_limit};
 pub use stability::{Deviation, StabilityCurve, stability};
 
 /// What can go wrong.

@@ -32,7 +32,9 @@ use crate::device::DeviceCalibration;
 use crate::kalibr::{KalibrImu, SensorNoise};
 use crate::{CalibrateError, Hint, Setting};
 
-pub use imu_allan::{Deviation, StabilityCurve, Taus, stability};
+pub use imu_allan::{
+    Deviation, PowerLawNoise, StabilityCurve, Taus, confidence_interval, edf_simple, stability,
+};
 
 /// One axis: its Allan curve and the terms read off it.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -496,6 +496,34 @@ fn stability<'py>(
     ))
 }
 
+/// allantools' `edf_simple(N, m, alpha)` for each `m`: the equivalent degrees of freedom
+/// of an overlapping Allan variance from `n` phase points.
+#[pyfunction]
+fn edf_simple(n: f64, m: Vec<f64>, alpha: i32) -> PyResult<Vec<f64>> {
+    use imu_calibrate::still::PowerLawNoise;
+    let noise = PowerLawNoise::try_from(alpha).map_err(bad_input)?;
+    Ok(m.iter()
+        .map(|m| imu_calibrate::still::edf_simple(n, *m, noise))
+        .collect())
+}
+
+/// allantools' `confidence_interval(dev, edf, ci)` for each pair: `(low, high)`.
+#[pyfunction]
+fn confidence_interval(dev: Vec<f64>, edf: Vec<f64>, ci: f64) -> PyResult<Vec<(f64, f64)>> {
+    if dev.len() != edf.len() {
+        return Err(bad_input(format!(
+            "{} deviations but {} degrees of freedom: give one each",
+            dev.len(),
+            edf.len()
+        )));
+    }
+    Ok(dev
+        .iter()
+        .zip(&edf)
+        .map(|(d, e)| imu_calibrate::still::confidence_interval(*d, *e, ci))
+        .collect())
+}
+
 /// A deviation curve for Python: taus, deviations, errors, counts.
 type StabilityOut<'py> = (
     Bound<'py, PyArray1<f64>>,
@@ -626,6 +654,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate_log, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_recording, m)?)?;
     m.add_function(wrap_pyfunction!(stability, m)?)?;
+    m.add_function(wrap_pyfunction!(edf_simple, m)?)?;
+    m.add_function(wrap_pyfunction!(confidence_interval, m)?)?;
     m.add_class::<NativeRecording>()?;
     m.add_function(wrap_pyfunction!(read_log, m)?)?;
     m.add_function(wrap_pyfunction!(apply, m)?)?;

@@ -205,6 +205,30 @@ def test_deviations_equal_allantools(kind, taus):
         np.testing.assert_array_equal(d3[k], ours(xyz[:, k], 100.0, taus=taus)[1])
 
 
+def test_confidence_intervals_equal_allantools():
+    """Equivalent degrees of freedom for every noise type and the chi-square interval at
+    one sigma and at 95 %, as allantools computes them (scipy's chi-square inside)."""
+    allantools = pytest.importorskip("allantools")
+    rng = np.random.default_rng(3)
+    x = rng.normal(0, 0.01, 20_000)
+    taus, dev, _, _ = imu_calib.oadev(x, 100.0)
+    m = np.round(taus * 100.0)
+    N = len(x) + 1
+    assert imu_calib.ONE_SIGMA_CI == pytest.approx(allantools.ci.ONE_SIGMA_CI, rel=1e-15)
+    for alpha in (2, 1, 0, -1, -2):
+        ours = imu_calib.edf_simple(N, m, alpha)
+        theirs = np.array([allantools.edf_simple(N, int(mm), alpha) for mm in m])
+        np.testing.assert_allclose(ours, theirs, rtol=1e-12)
+        for ci in (imu_calib.ONE_SIGMA_CI, 0.95):
+            lo, hi = imu_calib.confidence_interval(dev, ours, ci)
+            want = np.array([allantools.confidence_interval(d, e, ci) for d, e in zip(dev, theirs)])
+            np.testing.assert_allclose(lo, want[:, 0], rtol=1e-9)
+            np.testing.assert_allclose(hi, want[:, 1], rtol=1e-9)
+    assert imu_calib.edf_simple(N, 4, 0) == pytest.approx(allantools.edf_simple(N, 4, 0), rel=1e-12)
+    with pytest.raises(imu_calib.BadInputError, match="alpha"):
+        imu_calib.edf_simple(N, 4, 3)
+
+
 def test_sps_on_six_faces_is_imucal_ferraris():
     imucal = pytest.importorskip("imucal")
     from imucal import FerrarisCalibration

@@ -54,6 +54,9 @@ __all__ = _errors.__all__ + [
     "tdev",
     "hdev",
     "ohdev",
+    "edf_simple",
+    "confidence_interval",
+    "ONE_SIGMA_CI",
     "still_noise",
     "kalibr_imu_yaml",
     "export",
@@ -486,6 +489,38 @@ def ohdev(x: Any, rate: float, taus: Union[str, Sequence[float], np.ndarray] = "
     """Overlapping Hadamard deviation (eq. 20) as ``allantools.ohdev``. Arguments and
     results as :func:`oadev`."""
     return _deviation("ohdev", x, rate, taus)
+
+
+ONE_SIGMA_CI = 0.6826894921370859
+"""The probability within one standard deviation of a normal's mean (allantools' name)."""
+
+
+def edf_simple(N: float, m: Any, alpha: int) -> Union[float, np.ndarray]:
+    """Equivalent degrees of freedom of an overlapping Allan variance at averaging factor
+    ``m`` (a number or an array) from ``N`` phase points (samples + 1), for the power-law
+    noise of exponent ``alpha`` (2 white phase, 1 flicker phase, 0 white frequency: a rate
+    sensor's white noise, -1 flicker frequency, -2 random walk frequency), by Stein's
+    formulas (NIST SP 1065 table 5) as ``allantools.edf_simple``."""
+    ms = np.atleast_1d(np.asarray(m, dtype=np.float64))
+    out = np.array(_native.edf_simple(float(N), [float(v) for v in ms], int(alpha)))
+    return float(out[0]) if np.ndim(m) == 0 else out
+
+
+def confidence_interval(dev: Any, edf: Any, ci: float = ONE_SIGMA_CI) -> Tuple[Any, Any]:
+    """The confidence interval ``(low, high)`` of a deviation estimated with ``edf`` degrees
+    of freedom (NIST SP 1065 eq. 45), holding the true deviation with probability ``ci``,
+    as ``allantools.confidence_interval``; numbers or arrays. With :func:`oadev` and
+    :func:`edf_simple`::
+
+        taus, dev, err, n = oadev(x, rate)
+        low, high = confidence_interval(dev, edf_simple(len(x) + 1, taus * rate, alpha=0))
+    """
+    d = np.atleast_1d(np.asarray(dev, dtype=np.float64))
+    e = np.broadcast_to(np.asarray(edf, dtype=np.float64), d.shape)
+    pairs = np.array(_native.confidence_interval([float(v) for v in d], [float(v) for v in e], float(ci)))
+    if np.ndim(dev) == 0:
+        return float(pairs[0, 0]), float(pairs[0, 1])
+    return pairs[:, 0], pairs[:, 1]
 
 
 def still_noise(
