@@ -124,8 +124,8 @@ pub mod io {
 /// Wavelet denoising of samples and columns (re-exported from `imu-wavelet`).
 pub mod wavelet {
     pub use imu_wavelet::{
-        DenoiseOptions, DenoiseReport, Mode, ThresholdRule, Wavelet, WaveletError, denoise,
-        denoise_xyz,
+        Decomposition, DenoiseOptions, DenoiseReport, Mode, ThresholdRule, Wavelet, WaveletError,
+        denoise, denoise_xyz, dwt_max_level, wavedec, waverec,
     };
 }
 

@@ -448,6 +448,48 @@ fn denoise<'py>(
     Ok((y.into_pyarray(py), report.thresholds))
 }
 
+/// `pywt.wavedec(x, wavelet, mode, level)`: `[cA_n, cD_n, ..., cD_1]`.
+#[pyfunction]
+#[pyo3(signature = (x, wavelet, mode="symmetric", level=None))]
+fn wavedec<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    wavelet: &str,
+    mode: &str,
+    level: Option<usize>,
+) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
+    use imu_calibrate::wavelet as wt;
+    let x = x
+        .as_slice()
+        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
+    let lists = py
+        .detach(|| -> Result<Vec<Vec<f64>>, wt::WaveletError> {
+            let w = wt::Wavelet::from_name(wavelet)?;
+            Ok(wt::wavedec(x, &w, mode.parse()?, level)?.to_list())
+        })
+        .map_err(|e| py_err(CalibrateError::Wavelet(e)))?;
+    Ok(lists.into_iter().map(|c| c.into_pyarray(py)).collect())
+}
+
+/// `pywt.waverec(coeffs, wavelet, mode)`.
+#[pyfunction]
+#[pyo3(signature = (coeffs, wavelet, mode="symmetric"))]
+fn waverec<'py>(
+    py: Python<'py>,
+    coeffs: Vec<Vec<f64>>,
+    wavelet: &str,
+    mode: &str,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    use imu_calibrate::wavelet as wt;
+    let y = py
+        .detach(|| -> Result<Vec<f64>, wt::WaveletError> {
+            let w = wt::Wavelet::from_name(wavelet)?;
+            wt::waverec(&coeffs, &w, mode.parse()?)
+        })
+        .map_err(|e| py_err(CalibrateError::Wavelet(e)))?;
+    Ok(y.into_pyarray(py))
+}
+
 /// The overlapping Allan deviation as allantools' `oadev` returns it (taus, deviations,
 /// errors `adev / sqrt(n)`, counts), and the noise figures.
 type AllanOut<'py> = (
@@ -654,6 +696,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate_log, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_recording, m)?)?;
     m.add_function(wrap_pyfunction!(stability, m)?)?;
+    m.add_function(wrap_pyfunction!(wavedec, m)?)?;
+    m.add_function(wrap_pyfunction!(waverec, m)?)?;
     m.add_function(wrap_pyfunction!(edf_simple, m)?)?;
     m.add_function(wrap_pyfunction!(confidence_interval, m)?)?;
     m.add_class::<NativeRecording>()?;

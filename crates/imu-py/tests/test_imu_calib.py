@@ -229,6 +229,30 @@ def test_confidence_intervals_equal_allantools():
         imu_calib.edf_simple(N, 4, 3)
 
 
+@pytest.mark.parametrize("wavelet", ["haar", "db4", "sym8", "coif3"])
+@pytest.mark.parametrize("mode", ["symmetric", "periodization", "zero", "smooth"])
+def test_wavedec_and_waverec_are_pywavelets(wavelet, mode):
+    """The coefficients themselves, level None (the maximum) and 3, and the inverse, as
+    PyWavelets gives them; and the thresholds denoise applied, from pywt's coefficients."""
+    pywt = pytest.importorskip("pywt")
+    rng = np.random.default_rng(8)
+    x = np.sin(np.arange(777) * 0.05) + rng.normal(0, 0.2, 777)
+    for level in (None, 3):
+        ours = imu_calib.wavedec(x, wavelet, mode=mode, level=level)
+        theirs = pywt.wavedec(x, wavelet, mode=mode, level=level)
+        assert len(ours) == len(theirs)
+        for a, b in zip(ours, theirs):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            imu_calib.waverec(ours, wavelet, mode=mode), pywt.waverec(theirs, wavelet, mode=mode), rtol=0, atol=1e-12
+        )
+    y, thresholds = imu_calib.denoise(x, wavelet=wavelet, level=3, mode=mode, return_thresholds=True)
+    d1 = pywt.wavedec(x, wavelet, mode=mode, level=3)[-1]
+    universal = np.median(np.abs(d1)) / 0.6744897501960817 * np.sqrt(2 * np.log(len(x)))
+    np.testing.assert_allclose(thresholds, [universal] * 3, rtol=1e-12)
+    np.testing.assert_array_equal(y, imu_calib.denoise(x, wavelet=wavelet, level=3, mode=mode))
+
+
 def test_sps_on_six_faces_is_imucal_ferraris():
     imucal = pytest.importorskip("imucal")
     from imucal import FerrarisCalibration

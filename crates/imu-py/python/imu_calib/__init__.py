@@ -48,6 +48,8 @@ __all__ = _errors.__all__ + [
     "read_calibration",
     "write_calibration",
     "denoise",
+    "wavedec",
+    "waverec",
     "allan",
     "oadev",
     "mdev",
@@ -394,19 +396,41 @@ def denoise(
     level: Optional[int] = None,
     mode: str = "symmetric",
     threshold: str = "soft",
-) -> np.ndarray:
+    return_thresholds: bool = False,
+) -> Any:
     """Wavelet denoising as ``pywt.waverec`` of the thresholded ``pywt.wavedec``: the
     universal threshold ``sigma * sqrt(2 ln n)`` on every detail level, with ``sigma =
     median(|d1|) / 0.6744897501960817`` (the standard normal's 0.75 quantile) from the finest
     level's details. ``level=None`` decomposes ``min(6, pywt.dwt_max_level(n, wavelet))``
     levels, where PyWavelets' ``wavedec(level=None)`` takes the maximum level: pass
     ``level=pywt.dwt_max_level(len(x), wavelet)`` for PyWavelets' result. An empty ``x`` is
-    refused."""
+    refused. With ``return_thresholds=True`` also the threshold applied to each detail level,
+    finest first (``cD_1`` ... ``cD_n``: the reverse of :func:`wavedec`'s order)."""
     a = np.asarray(x)
     if a.ndim != 1:
         raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")
-    y, _ = _native.denoise(np.ascontiguousarray(a, dtype=np.float64), wavelet, level, mode, threshold)
+    y, thresholds = _native.denoise(np.ascontiguousarray(a, dtype=np.float64), wavelet, level, mode, threshold)
+    if return_thresholds:
+        return y, np.asarray(thresholds)
     return y
+
+
+def wavedec(x: Any, wavelet: str, mode: str = "symmetric", level: Optional[int] = None) -> List[np.ndarray]:
+    """The multi-level discrete wavelet transform as ``pywt.wavedec(x, wavelet, mode,
+    level)``: ``[cA_n, cD_n, ..., cD_1]``; ``level=None`` is the maximum level, as there
+    (a level above it is refused, where PyWavelets warns)."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim != 1:
+        raise BadInputError(f"x: shape {a.shape}; give a 1-d signal")
+    return _native.wavedec(np.ascontiguousarray(a), wavelet, mode, level)
+
+
+def waverec(coeffs: Sequence[Any], wavelet: str, mode: str = "symmetric") -> np.ndarray:
+    """The inverse of :func:`wavedec`, as ``pywt.waverec(coeffs, wavelet, mode)``."""
+    lists = [np.asarray(c, dtype=np.float64) for c in coeffs]
+    if any(c.ndim != 1 for c in lists):
+        raise BadInputError("coeffs: give 1-d arrays, as wavedec returns them")
+    return _native.waverec([c.tolist() for c in lists], wavelet, mode)
 
 
 def allan(
