@@ -718,3 +718,37 @@ def test_a_recording_read_is_calibrated_whole_as_calibrate_log_does(fixtures, tm
     assert bare["fits"][0]["parameters"] != log_fit["fits"][0]["parameters"]
     with pytest.raises(imu_calib.BadInputError, match="units it was read in"):
         imu_calib.calibrate(rec, accel_units="g")
+
+
+def test_the_typed_names_are_the_librarys_own():
+    """Every name the signatures' Literal types offer is one the library takes, and the
+    signatures use them (so an editor completes them and mypy catches a misspelt one)."""
+    import typing
+
+    hints = typing.get_type_hints(imu_calib.calibrate)
+    assert hints["method"] == imu_calib.Method and hints["input"] == imu_calib.Input
+    assert hints["sensor"] == imu_calib.Sensor
+    assert hints["accel_units"] == typing.Optional[imu_calib.AccelUnit]
+    t, raw = phone(np.vstack([FACES, CORNERS]))
+
+    def taken(unknown: str, **kw) -> None:
+        # Taken: it runs, or fails for another reason than an unknown name (the turns
+        # method needs turns, a unit may not fit these readings).
+        try:
+            imu_calib.calibrate(t, raw, **kw)
+        except imu_calib.ImuCalibError as e:
+            assert unknown not in str(e), (kw, e)
+
+    for method in typing.get_args(imu_calib.Method):
+        taken("unknown method", method=method)
+    for name in typing.get_args(imu_calib.Input):
+        taken("unknown input", input=name)
+    for name in typing.get_args(imu_calib.Sensor):
+        taken("give \"accel\" or \"gyro\"", sensor=name)
+    for name in typing.get_args(imu_calib.AccelUnit):
+        taken("use m/s^2, g or counts", accel_units=name)
+    # And the unknown-name messages are what the checks look for.
+    for kw, unknown in [({"method": "x"}, "unknown method"), ({"input": "x"}, "unknown input"),
+                        ({"sensor": "x"}, "give \"accel\" or \"gyro\""), ({"accel_units": "x"}, "use m/s^2, g or counts")]:
+        with pytest.raises(imu_calib.BadInputError, match=unknown.replace("^", "\\^")):
+            imu_calib.calibrate(t, raw, **kw)

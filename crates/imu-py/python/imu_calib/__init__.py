@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import warnings
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -37,6 +37,12 @@ from ._errors import (
 __version__ = _native.__version__
 
 __all__ = _errors.__all__ + [
+    "Sensor",
+    "Method",
+    "Input",
+    "AccelUnit",
+    "GyroUnit",
+    "Units",
     "Recording",
     "read_log",
     "calibrate",
@@ -65,6 +71,14 @@ __all__ = _errors.__all__ + [
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
+
+# The names the library takes (editors complete them, mypy catches a misspelt one).
+Sensor = Literal["accel", "accelerometer", "acc", "gyro", "gyroscope"]
+Method = Literal["sps", "rls", "mp", "rotations", "turns", "all"]
+Input = Literal["rd", "md", "dd", "all"]
+AccelUnit = Literal["m/s^2", "g", "counts"]
+GyroUnit = Literal["rad/s", "deg/s", "counts"]
+Units = Literal["si", "counts"]
 
 
 def _times(t: Any, what: str) -> np.ndarray:
@@ -179,9 +193,9 @@ def read_log(
     format: str = "auto",
     columns: Optional[str] = None,
     rate: Optional[float] = None,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
-    units: Optional[str] = None,
+    accel_units: Optional[AccelUnit] = None,
+    gyro_units: Optional[GyroUnit] = None,
+    units: Optional[Units] = None,
     topic: Optional[str] = None,
 ) -> Recording:
     """Reads a log (a ROS bag's Imu topic: ``topic``, needed where it has several) into a
@@ -201,16 +215,16 @@ def calibrate(
     gyro_t: Any = None,
     gyro: Any = None,
     *,
-    sensor: str = "accel",
-    method: str = "mp",
-    input: str = "md",
+    sensor: Sensor = "accel",
+    method: Method = "mp",
+    input: Input = "md",
     model: Union[None, str, int] = None,
     gyro_model: Optional[str] = None,
     gravity: Optional[float] = None,
     latitude: Optional[float] = None,
     height: Optional[float] = None,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
+    accel_units: Optional[AccelUnit] = None,
+    gyro_units: Optional[GyroUnit] = None,
     sample_noise: Optional[Sequence[float]] = None,
     robust: Optional[str] = None,
     wavelet: Optional[str] = None,
@@ -249,9 +263,9 @@ def calibrate(
 def calibrate_log(
     path: PathLike,
     *,
-    sensor: str = "accel",
-    method: str = "mp",
-    input: str = "md",
+    sensor: Sensor = "accel",
+    method: Method = "mp",
+    input: Input = "md",
     model: Union[None, str, int] = None,
     gyro_model: Optional[str] = None,
     format: str = "auto",
@@ -261,13 +275,13 @@ def calibrate_log(
     gravity: Optional[float] = None,
     latitude: Optional[float] = None,
     height: Optional[float] = None,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
+    accel_units: Optional[AccelUnit] = None,
+    gyro_units: Optional[GyroUnit] = None,
     sample_noise: Optional[Sequence[float]] = None,
     robust: Optional[str] = None,
     wavelet: Optional[str] = None,
     threads: Optional[int] = None,
-    units: Optional[str] = None,
+    units: Optional[Units] = None,
     topic: Optional[str] = None,
     pose_file: Optional[PathLike] = None,
     poses_from_column: Optional[str] = None,
@@ -555,8 +569,8 @@ def still_noise(
     columns: Optional[str] = None,
     rate: Optional[float] = None,
     per_octave: int = 1,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
+    accel_units: Optional[AccelUnit] = None,
+    gyro_units: Optional[GyroUnit] = None,
     calibration: Optional[Union[Dict[str, Any], PathLike]] = None,
     topic: Optional[str] = None,
 ) -> Dict[str, Any]:
@@ -582,8 +596,8 @@ def kalibr_imu_yaml(
     format: str = "auto",
     columns: Optional[str] = None,
     rate: Optional[float] = None,
-    accel_units: Optional[str] = None,
-    gyro_units: Optional[str] = None,
+    accel_units: Optional[AccelUnit] = None,
+    gyro_units: Optional[GyroUnit] = None,
     calibration: Optional[Union[Dict[str, Any], PathLike]] = None,
     topic: Optional[str] = None,
 ) -> str:
