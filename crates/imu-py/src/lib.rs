@@ -448,6 +448,35 @@ fn denoise<'py>(
     Ok((y.into_pyarray(py), report.thresholds))
 }
 
+/// A sensor's model in a device file as matrices: `M` (rows), `B`, the g-sensitivity `G`
+/// where there is one, and the readings' unit; the entry checked as every read checks it.
+#[pyfunction]
+fn sensor_matrices(calibration_json: &str, sensor: &str) -> PyResult<SensorMatrices> {
+    (|| -> Result<SensorMatrices, CalibrateError> {
+        let dev = DeviceCalibration::from_any_json(calibration_json)?;
+        let kind = sensor_of(sensor)?;
+        let c = dev.sensor_calibration(kind)?;
+        let rows = |m: &imu_calibrate::nalgebra::Matrix3<f64>| -> [[f64; 3]; 3] {
+            [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]])
+        };
+        let b = c.calibration.b;
+        let units_in = dev
+            .sensor(kind)
+            .map(|e| e.units_in.to_string())
+            .unwrap_or_default();
+        Ok((
+            rows(&c.calibration.m),
+            [b.x, b.y, b.z],
+            c.g_sensitivity.as_ref().map(rows),
+            units_in,
+        ))
+    })()
+    .map_err(py_err)
+}
+
+/// `M` (rows), `B`, `G` (rows, where fitted) and the readings' unit.
+type SensorMatrices = ([[f64; 3]; 3], [f64; 3], Option<[[f64; 3]; 3]>, String);
+
 /// `pywt.wavedec(x, wavelet, mode, level)`: `[cA_n, cD_n, ..., cD_1]`.
 #[pyfunction]
 #[pyo3(signature = (x, wavelet, mode="symmetric", level=None))]
@@ -697,6 +726,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate_recording, m)?)?;
     m.add_function(wrap_pyfunction!(stability, m)?)?;
     m.add_function(wrap_pyfunction!(wavedec, m)?)?;
+    m.add_function(wrap_pyfunction!(sensor_matrices, m)?)?;
     m.add_function(wrap_pyfunction!(waverec, m)?)?;
     m.add_function(wrap_pyfunction!(edf_simple, m)?)?;
     m.add_function(wrap_pyfunction!(confidence_interval, m)?)?;

@@ -752,3 +752,48 @@ def test_the_typed_names_are_the_librarys_own():
                         ({"sensor": "x"}, "give \"accel\" or \"gyro\""), ({"accel_units": "x"}, "use m/s^2, g or counts")]:
         with pytest.raises(imu_calib.BadInputError, match=unknown.replace("^", "\\^")):
             imu_calib.calibrate(t, raw, **kw)
+
+
+def test_a_calibration_object_as_imucal_has(tmp_path):
+    """M and B as arrays of the model raw = M a + B, calibrate() inverting it, the JSON
+    file round trip, and imucal's own files read into one. Truth: the simulated M and B."""
+    dirs = np.vstack([FACES, CORNERS])
+    t, raw = phone(dirs, noise=0.002)
+    report = imu_calib.calibrate(t, raw)
+    cal = imu_calib.Calibration.from_report(report)
+    assert cal.gyro_M is None and cal.accel_units_in == "m/s^2"
+    np.testing.assert_allclose(cal.accel_M, TRUTH_M, atol=3e-4)
+    np.testing.assert_allclose(cal.accel_B, TRUTH_B, atol=3e-3)
+    # calibrate() inverts the model: the truth's readings come back as the true forces.
+    true = dirs * G
+    acc, gyr = cal.calibrate(acc=true @ cal.accel_M.T + cal.accel_B)
+    assert gyr is None
+    np.testing.assert_allclose(acc, true, atol=1e-9)
+    path = tmp_path / "cal.json"
+    cal.to_json_file(path)
+    back = imu_calib.Calibration.from_json_file(path)
+    np.testing.assert_array_equal(back.accel_M, cal.accel_M)
+    with pytest.raises(FileExistsError):
+        cal.to_json_file(path)
+
+
+def test_an_imucal_file_is_a_calibration_with_imucals_matrices(fixtures):
+    """imucal's own JSON read into a Calibration: M and B are imucal's K_a R_a and b_a with
+    the readings' unit (here g) turned into SI (imucal folds it into K_a), and calibrate()
+    agrees with imucal's calibrate on the same readings."""
+    imucal = pytest.importorskip("imucal")
+    from imucal.management import load_calibration_info
+
+    path = fixtures / "imucal" / "ferraris_physical.json"
+    theirs = load_calibration_info(path)
+    cal = imu_calib.Calibration.from_json_file(path)
+    assert (cal.accel_units_in, theirs.from_acc_unit) == ("g", "g")
+    np.testing.assert_allclose(cal.accel_M, theirs.K_a @ theirs.R_a * 9.80665, rtol=1e-12)
+    np.testing.assert_allclose(cal.accel_B, theirs.b_a * 9.80665, rtol=1e-12)
+    rng = np.random.default_rng(4)
+    acc = rng.normal(0, 5, (50, 3))
+    gyr = rng.normal(0, 1, (50, 3))
+    ours_a, ours_g = cal.calibrate(acc=acc, gyr=gyr)
+    want_a, want_g = theirs.calibrate(acc, gyr, theirs.from_acc_unit, theirs.from_gyr_unit)
+    np.testing.assert_allclose(ours_a, want_a, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ours_g, want_g, rtol=1e-9, atol=1e-12)

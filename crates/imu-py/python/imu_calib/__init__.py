@@ -50,6 +50,7 @@ __all__ = _errors.__all__ + [
     "report_html",
     "HtmlReport",
     "apply",
+    "Calibration",
     "device_file",
     "read_calibration",
     "write_calibration",
@@ -378,6 +379,77 @@ def write_calibration(calibration: Dict[str, Any], path: PathLike) -> None:
     text = _native.normalize_calibration(json.dumps(calibration))
     with open(path, "x", encoding="utf-8") as f:
         f.write(text)
+
+
+class Calibration:
+    """A device's calibration, as imucal's calibration objects are: for each sensor the
+    model of its readings
+
+    ``raw = M a + B`` (accelerometer, ``a`` the specific force in m/s^2), and
+    ``raw = M w + G a + B`` (gyroscope, ``w`` in rad/s; ``G`` only where fitted),
+
+    ``raw`` being the readings in SI (converted from ``*_units_in``, g or deg/s, first; in
+    counts where they were counts: imucal folds that conversion into its ``K_a``), with ``accel_M``, ``accel_B``, ``gyro_M``, ``gyro_B``, ``gyro_G`` as numpy arrays (None
+    for a sensor the file does not hold), the readings' units, and :meth:`calibrate` to
+    correct readings, ``a = M^-1 (raw - B)``. ``.device`` is the device file (docs/json.md).
+    """
+
+    def __init__(self, device: Dict[str, Any]) -> None:
+        self.device = device
+        text = json.dumps(device)
+        for sensor, key in (("accel", "accelerometer"), ("gyro", "gyroscope")):
+            if device.get(key) is None:
+                m = b = g = None
+                unit: Optional[str] = None
+            else:
+                m_rows, b_vec, g_rows, unit = _native.sensor_matrices(text, sensor)
+                m, b = np.array(m_rows), np.array(b_vec)
+                g = None if g_rows is None else np.array(g_rows)
+            setattr(self, f"{sensor}_M", m)
+            setattr(self, f"{sensor}_B", b)
+            setattr(self, f"{sensor}_units_in", unit)
+            if sensor == "gyro":
+                self.gyro_G = g
+
+    accel_M: Optional[np.ndarray]
+    accel_B: Optional[np.ndarray]
+    accel_units_in: Optional[str]
+    gyro_M: Optional[np.ndarray]
+    gyro_B: Optional[np.ndarray]
+    gyro_G: Optional[np.ndarray]
+    gyro_units_in: Optional[str]
+
+    @classmethod
+    def from_report(cls, report: Dict[str, Any], noise_from: Optional[PathLike] = None) -> "Calibration":
+        """The calibration of a report's preferred fit (:func:`device_file`)."""
+        return cls(device_file(report, noise_from))
+
+    @classmethod
+    def from_json_file(cls, path: PathLike) -> "Calibration":
+        """Reads a device file (any version) or imucal's JSON (:func:`read_calibration`)."""
+        return cls(read_calibration(path))
+
+    def to_json_file(self, path: PathLike) -> None:
+        """Writes the device file to ``path``, a new file (an existing one is not replaced)."""
+        write_calibration(self.device, path)
+
+    def calibrate(self, acc: Any = None, gyr: Any = None) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+        """Corrects ``(n, 3)`` readings (in the units the calibration was made in) into SI:
+        ``(acc, gyr)``, each None where not given. A gyroscope with a g-sensitivity needs
+        the accelerometer's readings of the same moments (``acc``), corrected first."""
+        a = None if acc is None else apply(self.device, acc, sensor="accel")
+        g = None
+        if gyr is not None:
+            if self.gyro_G is not None and a is None:
+                raise BadInputError(
+                    "the gyroscope's calibration has a g-sensitivity: give acc, the accelerometer's readings of the same moments"
+                )
+            g = apply(self.device, gyr, sensor="gyro", specific_force=a if self.gyro_G is not None else None)
+        return a, g
+
+    def __repr__(self) -> str:
+        held = [s for s in ("accelerometer", "gyroscope") if self.device.get(s) is not None]
+        return f"Calibration({', '.join(held) or 'empty'})"
 
 
 def apply(
