@@ -797,3 +797,25 @@ def test_an_imucal_file_is_a_calibration_with_imucals_matrices(fixtures):
     want_a, want_g = theirs.calibrate(acc, gyr, theirs.from_acc_unit, theirs.from_gyr_unit)
     np.testing.assert_allclose(ours_a, want_a, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(ours_g, want_g, rtol=1e-9, atol=1e-12)
+
+
+def test_the_typed_report_has_the_reports_keys_and_a_dataframe_holds_its_numbers(fixtures):
+    """Report and Fit name every key a real report has (and Report only those), and
+    to_dataframe holds every parameter and std of every fit that ran."""
+    import typing
+
+    r = imu_calib.calibrate_log(fixtures / "example.sqlite", method="all", input="all")
+    assert set(r) == set(typing.get_type_hints(imu_calib.Report))
+    fit_keys = set(typing.get_type_hints(imu_calib.Fit))
+    for f in r["fits"]:
+        assert set(f) <= fit_keys, set(f) - fit_keys
+    ran = [f for f in r["fits"] if "parameters" in f]
+    assert set().union(*(set(f) for f in ran)) | {"error"} == fit_keys
+    pd = pytest.importorskip("pandas")
+    df = imu_calib.to_dataframe(r)
+    assert len(df) == sum(len(f["parameters"]) for f in ran)
+    for f in ran:
+        sub = df[(df.method == f["method"]) & (df.input == f["input"])].set_index("parameter")
+        assert sub["value"].to_dict() == f["parameters"] and sub["std"].to_dict() == f["std"]
+    table = df.pivot(index="parameter", columns=["method", "input"], values="value")
+    assert table.shape == (9, len(ran))

@@ -25,7 +25,8 @@ from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import _errors, _native
+from . import _errors, _native, _types
+from ._types import Fit, Report
 from ._errors import (
     BadInputError,
     ImuCalibError,
@@ -36,7 +37,7 @@ from ._errors import (
 
 __version__ = _native.__version__
 
-__all__ = _errors.__all__ + [
+__all__ = _errors.__all__ + _types.__all__ + [
     "Sensor",
     "Method",
     "Input",
@@ -47,6 +48,7 @@ __all__ = _errors.__all__ + [
     "read_log",
     "calibrate",
     "calibrate_log",
+    "to_dataframe",
     "report_html",
     "HtmlReport",
     "apply",
@@ -111,7 +113,7 @@ def _xyz(v: Any, what: str) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def _matrices(report: Dict[str, Any]) -> Dict[str, Any]:
+def _matrices(report: Dict[str, Any]) -> Any:
     for fit in report.get("fits", []):
         for key in ("covariance", "correlation"):
             if key in fit:
@@ -231,7 +233,7 @@ def calibrate(
     wavelet: Optional[str] = None,
     threads: Optional[int] = None,
     poses: Optional[Sequence[Tuple[str, float, float]]] = None,
-) -> Dict[str, Any]:
+) -> Report:
     """Calibrates a :class:`Recording` (from :func:`read_log`: its streams, units and
     location fixes, as :func:`calibrate_log` would), or arrays: ``t`` (int64 ns) and
     ``values`` ((n, 3)) of the
@@ -288,7 +290,7 @@ def calibrate_log(
     poses_from_column: Optional[str] = None,
     check: Optional[PathLike] = None,
     accel_calibration: Optional[PathLike] = None,
-) -> Dict[str, Any]:
+) -> Report:
     """Calibrates a log file (as ``imu-calib calibrate LOG --json``). ``noise_from`` weighs
     by the sensor's noise: a Kalibr ``imu.yaml`` (its white-noise density and random walk)
     or a still log (its Allan deviation). The poses are detected unless given: by
@@ -348,6 +350,31 @@ def report_html(path: PathLike, **keywords: Any) -> HtmlReport:
     if page is None:
         raise ImuCalibError("the native layer made no page")
     return HtmlReport(page, _matrices(json.loads(text)))
+
+
+def to_dataframe(report: Report) -> Any:
+    """Every fit's parameters as one tidy ``pandas.DataFrame``: a row per fit and parameter
+    (``method``, ``input``, ``parameter``, ``value``, ``std``, ``units``), fits that could not
+    run left out; ``df.pivot(index="parameter", columns=["method", "input"], values="value")``
+    gives the comparison table. pandas is needed for this function only."""
+    try:
+        import pandas as pd
+    except ImportError as e:
+        raise ImportError("to_dataframe needs pandas: pip install pandas") from e
+    rows = [
+        {
+            "method": f["method"],
+            "input": f["input"],
+            "parameter": name,
+            "value": value,
+            "std": f["std"][name],
+            "units": f["units"],
+        }
+        for f in report["fits"]
+        if "parameters" in f
+        for name, value in f["parameters"].items()
+    ]
+    return pd.DataFrame(rows, columns=["method", "input", "parameter", "value", "std", "units"])
 
 
 def _report_json(report: Dict[str, Any]) -> str:
