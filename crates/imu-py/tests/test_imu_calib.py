@@ -819,3 +819,19 @@ def test_the_typed_report_has_the_reports_keys_and_a_dataframe_holds_its_numbers
         assert sub["value"].to_dict() == f["parameters"] and sub["std"].to_dict() == f["std"]
     table = df.pivot(index="parameter", columns=["method", "input"], values="value")
     assert table.shape == (9, len(ran))
+
+
+def test_the_readmes_session_runs_as_it_stands(monkeypatch):
+    """The README's notebook session, run from the repository's root as written."""
+    import pathlib
+    import re
+
+    root = pathlib.Path(__file__).resolve().parents[3]
+    text = (root / "crates/imu-py/README.md").read_text()
+    session = re.search(r"A session as in a notebook.*?```python\n(.*?)```", text, re.S).group(1)
+    monkeypatch.chdir(root)
+    namespace: dict = {}
+    exec(compile(session, "README.md", "exec"), namespace)
+    assert namespace["low"].shape == namespace["dev"][0].shape
+    assert np.all(namespace["low"] < namespace["dev"][0]) and np.all(namespace["dev"][0] < namespace["high"])
+    assert abs(namespace["np"].linalg.norm(namespace["acc"], axis=1).mean() - 9.79) < 0.05
