@@ -74,6 +74,28 @@ pub enum Taus {
     Given(Vec<f64>),
 }
 
+impl Taus {
+    /// allantools' keywords: `octave`, `decade`, `all`.
+    ///
+    /// ```
+    /// use imu_allan::Taus;
+    /// assert_eq!(Taus::named("decade"), Ok(Taus::Decade));
+    /// assert!(Taus::named("log10").is_err());
+    /// ```
+    pub fn named(name: &str) -> Result<Self, String> {
+        Ok(match name.trim().to_ascii_lowercase().as_str() {
+            "octave" => Self::Octave,
+            "decade" => Self::Decade,
+            "all" => Self::All,
+            _ => {
+                return Err(format!(
+                    "taus `{name}`: use \"octave\", \"decade\", \"all\" or cluster times in s"
+                ));
+            }
+        })
+    }
+}
+
 /// An Allan deviation curve.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AllanDeviation {

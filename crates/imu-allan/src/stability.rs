@@ -35,6 +35,25 @@ pub enum Deviation {
     OverlappingHadamard,
 }
 
+impl std::str::FromStr for Deviation {
+    type Err = String;
+    /// allantools' names: `oadev`, `mdev`, `tdev`, `hdev`, `ohdev`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s.trim().to_ascii_lowercase().as_str() {
+            "oadev" => Self::OverlappingAllan,
+            "mdev" => Self::ModifiedAllan,
+            "tdev" => Self::Time,
+            "hdev" => Self::Hadamard,
+            "ohdev" => Self::OverlappingHadamard,
+            _ => {
+                return Err(format!(
+                    "deviation `{s}`: use oadev, mdev, tdev, hdev or ohdev"
+                ));
+            }
+        })
+    }
+}
+
 /// A deviation curve: at each cluster time the deviation, its error bar and its `n`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[non_exhaustive]
