@@ -128,7 +128,7 @@ pub enum GyroBiasSource {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct DenoiseSettings {
-    /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5).
+    /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5, bior1.1-bior6.8, rbio1.1-rbio6.8).
     pub wavelet: String,
     /// Signal-extension mode (`symmetric`, `periodization`, ...).
     pub mode: String,

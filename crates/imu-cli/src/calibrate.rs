@@ -68,7 +68,7 @@ pub enum InputArg {
 /// Wavelet options shared by `calibrate --input dd` and `denoise`.
 #[derive(Args, Clone, Debug)]
 pub struct WaveletArgs {
-    /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5).
+    /// Wavelet (haar, db1-db20, sym2-sym20, coif1-coif5, bior1.1-bior6.8, rbio1.1-rbio6.8).
     #[arg(long, default_value = "db4")]
     pub wavelet: String,
     /// Decomposition level, 1 to 32 (default: the maximum for the length, at most 6).

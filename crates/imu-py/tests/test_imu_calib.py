@@ -229,7 +229,7 @@ def test_confidence_intervals_equal_allantools():
         imu_calib.edf_simple(N, 4, 3)
 
 
-@pytest.mark.parametrize("wavelet", ["haar", "db4", "sym8", "coif3"])
+@pytest.mark.parametrize("wavelet", ["haar", "db4", "sym8", "coif3", "bior1.3", "bior3.5", "bior6.8", "rbio2.4", "rbio4.4"])
 @pytest.mark.parametrize("mode", ["symmetric", "periodization", "zero", "smooth"])
 def test_wavedec_and_waverec_are_pywavelets(wavelet, mode):
     """The coefficients themselves, level None (the maximum) and 3, and the inverse, as

@@ -9,9 +9,16 @@ import pathlib
 
 import pywt
 
-NAMES = ["haar"] + [f"db{i}" for i in range(1, 21)] + [f"sym{i}" for i in range(2, 21)] + [
-    f"coif{i}" for i in range(1, 6)
-]
+NAMES = (
+    ["haar"]
+    + [f"db{i}" for i in range(1, 21)]
+    + [f"sym{i}" for i in range(2, 21)]
+    + [f"coif{i}" for i in range(1, 6)]
+    # Biorthogonal: separate decomposition and reconstruction filters (the transform uses
+    # the four as given).
+    + pywt.wavelist("bior")
+    + pywt.wavelist("rbio")
+)
 
 
 def arr(v):

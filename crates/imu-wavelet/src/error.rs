@@ -10,7 +10,9 @@
 #[non_exhaustive]
 pub enum WaveletError {
     /// The wavelet name is not one this crate has.
-    #[error("unknown wavelet `{0}`; available: haar, db1-db20, sym2-sym20, coif1-coif5")]
+    #[error(
+        "unknown wavelet `{0}`; available: haar, db1-db20, sym2-sym20, coif1-coif5, and the biorthogonal bior1.1-bior6.8 and rbio1.1-rbio6.8 as PyWavelets names them"
+    )]
     UnknownWavelet(String),
     /// The signal-extension mode name is unknown.
     #[error(

@@ -8,7 +8,8 @@
 //! The transforms agree with PyWavelets (`pywt.dwt`, `idwt`, `wavedec`, `waverec`) to
 //! floating-point accuracy in all nine signal-extension modes, with the same coefficient
 //! lengths and the same edge handling; the filter banks (Haar, Daubechies db1-db20, Symlets
-//! sym2-sym20, Coiflets coif1-coif5) are generated from PyWavelets
+//! sym2-sym20, Coiflets coif1-coif5, and the biorthogonal bior and rbio families) are generated
+//! from PyWavelets
 //! (`scripts/generate_filters.py`), and golden fixtures from PyWavelets check the rest.
 //!
 //! ```

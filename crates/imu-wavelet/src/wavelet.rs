@@ -23,7 +23,7 @@ pub struct Wavelet {
 
 impl Wavelet {
     /// Looks a wavelet up by its PyWavelets name (`haar`, `db1`-`db20`, `sym2`-`sym20`,
-    /// `coif1`-`coif5`).
+    /// `coif1`-`coif5`, `bior1.1`-`bior6.8`, `rbio1.1`-`rbio6.8`).
     pub fn from_name(name: &str) -> Result<Self, WaveletError> {
         let key = name.trim().to_ascii_lowercase();
         FILTERS
@@ -247,8 +247,10 @@ mod tests {
     /// coefficients meet these to 1.4e-11 (sum of squares, worst: the Symlets) and 4.7e-12
     /// (shifts), measured over all 45 banks; the bounds sit just above.
     #[test]
-    fn every_filter_bank_is_orthonormal() {
-        let names: Vec<&str> = Wavelet::names().collect();
+    fn every_orthogonal_filter_bank_is_orthonormal() {
+        let names: Vec<&str> = Wavelet::names()
+            .filter(|n| !n.starts_with("bior") && !n.starts_with("rbio"))
+            .collect();
         assert_eq!(names.len(), 1 + 20 + 19 + 5);
         for name in names {
             let w = Wavelet::from_name(name).unwrap();
@@ -270,6 +272,45 @@ mod tests {
                 assert!((w.rec_lo()[i] - lo[l - 1 - i]).abs() < 1e-15, "{name}");
                 assert!(
                     (w.rec_hi()[i] - w.dec_hi()[l - 1 - i]).abs() < 1e-15,
+                    "{name}"
+                );
+            }
+        }
+    }
+
+    /// The biorthogonal banks (15 bior, 15 rbio): each low-pass sums to sqrt(2) and each
+    /// high-pass to 0 (decomposition and reconstruction), and rbio is bior with the two
+    /// pairs exchanged and time-reversed, as PyWavelets defines it. PyWavelets' published
+    /// coefficients meet the sums to 1.4e-12 (worst: bior4.4's high-pass); the bound sits
+    /// just above. Perfect reconstruction is the property test's.
+    #[test]
+    fn the_biorthogonal_banks_are_pywavelets_pairs() {
+        let bior: Vec<&str> = Wavelet::names().filter(|n| n.starts_with("bior")).collect();
+        assert_eq!(bior.len(), 15);
+        assert_eq!(
+            Wavelet::names().filter(|n| n.starts_with("rbio")).count(),
+            15
+        );
+        for name in bior {
+            let w = Wavelet::from_name(name).unwrap();
+            let r = Wavelet::from_name(&name.replace("bior", "rbio")).unwrap();
+            for (f, want) in [
+                (w.dec_lo(), 2f64.sqrt()),
+                (w.rec_lo(), 2f64.sqrt()),
+                (w.dec_hi(), 0.0),
+                (w.rec_hi(), 0.0),
+            ] {
+                let sum: f64 = f.iter().sum();
+                assert!((sum - want).abs() < 2e-12, "{name}: {sum}");
+            }
+            let l = w.dec_lo().len();
+            for i in 0..l {
+                assert!(
+                    (r.dec_lo()[i] - w.rec_lo()[l - 1 - i]).abs() < 1e-15,
+                    "{name}"
+                );
+                assert!(
+                    (r.rec_lo()[i] - w.dec_lo()[l - 1 - i]).abs() < 1e-15,
                     "{name}"
                 );
             }

@@ -6,15 +6,15 @@ use proptest::prelude::*;
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// waverec(wavedec(x)) == x for every wavelet and mode (all of them invertible for
-    /// orthogonal wavelets), odd and even lengths, to 1e-10 of the transform's scale (the
+    /// waverec(wavedec(x)) == x for every wavelet (orthogonal and biorthogonal) and mode,
+    /// odd and even lengths, to 1e-10 of the transform's scale (the
     /// largest of |x| and |coefficients|): PyWavelets' filters are orthonormal to about
     /// 1e-11 (see `every_filter_bank_is_orthonormal`), so the error grows with the largest
     /// value the transform handles, not with each sample.
     #[test]
     fn perfect_reconstruction(
         x in proptest::collection::vec(-1e3f64..1e3, 2..300),
-        wi in 0usize..45,
+        wi in 0usize..75,
         mi in 0usize..9,
         lvl in 1usize..8,
     ) {
@@ -67,7 +67,7 @@ fn bad_input_gives_typed_errors() {
     assert!(err.to_string().contains("at most 1"));
     let err = wavedec(&[1.0, f64::NAN], &w, Mode::Symmetric, None).unwrap_err();
     assert!(matches!(err, WaveletError::NonFinite { index: 1, .. }));
-    assert!(Wavelet::from_name("bior2.2").is_err());
+    assert!(Wavelet::from_name("bior9.9").is_err());
     assert!("wrap".parse::<Mode>().is_err());
     let err = wavedec(&[1.0], &w, Mode::Reflect, None).unwrap_err();
     assert!(matches!(err, WaveletError::TooShortForMode { .. }));
