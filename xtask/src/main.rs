@@ -56,7 +56,7 @@ enum Task {
     Fixtures,
     /// Before a release: every library crate packaged and built as crates.io builds it
     /// (`cargo publish --workspace --dry-run` in a fresh target directory) and the Python
-    /// wheel built in release (needs maturin on PATH). Takes several minutes; `.ci/run` runs
+    /// wheel built as users' wheels are (profile `wheel`; needs maturin on PATH). Takes several minutes; `.ci/run` runs
     /// the quick part (`cargo package --no-verify`) on every change.
     ReleaseCheck,
 }
@@ -243,7 +243,10 @@ fn release_check() -> Result<()> {
         "maturin",
         &[
             "build",
-            "--release",
+            // The profile users' wheels are built with (pyproject.toml: no debug info,
+            // stripped).
+            "--profile",
+            "wheel",
             "--manifest-path",
             "crates/imu-py/Cargo.toml",
             "--out",
