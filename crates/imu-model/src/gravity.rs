@@ -63,6 +63,8 @@ pub fn normal_gravity_mps2(latitude_deg: f64, height_m: f64) -> Result<f64, Mode
 /// use imu_model::ReferenceSource;
 /// let s = ReferenceSource::Location { fixes: 612, latitude_deg: 35.7025, height_m: 1190.0 };
 /// assert_eq!(s.to_string(), "location: 612 fixes, lat 35.7025, h 1190 m");
+/// let one = ReferenceSource::Location { fixes: 1, latitude_deg: 35.7025, height_m: 1190.0 };
+/// assert_eq!(one.to_string(), "location: 1 fix, lat 35.7025, h 1190 m");
 /// assert!(ReferenceSource::StandardGravity.is_fallback());
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -113,9 +115,10 @@ impl fmt::Display for ReferenceSource {
                 latitude_deg,
                 height_m,
             } => {
+                let plural = if *fixes == 1 { "" } else { "es" };
                 write!(
                     f,
-                    "location: {fixes} fixes, lat {latitude_deg:.4}, h {height_m:.0} m"
+                    "location: {fixes} fix{plural}, lat {latitude_deg:.4}, h {height_m:.0} m"
                 )
             }
             Self::Position {
