@@ -98,7 +98,7 @@ pub use report::{
 pub use settings::{
     DenoiseSettings, Gravity, GyroBiasSource, RobustWeights, Settings, inputs_named, methods_named,
 };
-pub use text::Note;
+pub use text::{Note, NoteSeverity};
 
 // The types of the signatures, so that a user needs no version of these crates of their own.
 pub use imu_io_oars::{AnalysisOptions, ColumnSpec, Format, Log, ReadOptions, SegmentOptions};

@@ -75,6 +75,31 @@ pub struct Note {
     pub hint: Option<Hint>,
     /// The fits it concerns (`mp/md`).
     pub fits: Vec<String>,
+    /// How much it matters.
+    pub severity: NoteSeverity,
+}
+
+/// How much a note matters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum NoteSeverity {
+    /// A fit could not run.
+    Error,
+    /// A fit ran, but its result needs care (a warning of the fit).
+    Warning,
+    /// What a fit did by design (the poses it left out).
+    Info,
+}
+
+impl NoteSeverity {
+    /// Its name in lower case (`error`, `warning`, `info`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Error => "error",
+            Self::Warning => "warning",
+            Self::Info => "info",
+        }
+    }
 }
 
 fn table(report: &CalibrationReport) -> String {
@@ -220,7 +245,7 @@ fn table(report: &CalibrationReport) -> String {
 
 fn notes(report: &CalibrationReport) -> Vec<Note> {
     let mut notes: Vec<Note> = Vec::new();
-    let mut add = |message: String, hint: Option<Hint>, fit: String| match notes
+    let mut add = |message: String, hint: Option<Hint>, fit: String, severity| match notes
         .iter_mut()
         .find(|n| n.message == message && n.hint == hint)
     {
@@ -229,6 +254,7 @@ fn notes(report: &CalibrationReport) -> Vec<Note> {
             message,
             hint,
             fits: vec![fit],
+            severity,
         }),
     };
     for o in &report.fits {
@@ -241,6 +267,7 @@ fn notes(report: &CalibrationReport) -> Vec<Note> {
                 ),
                 None,
                 tag,
+                NoteSeverity::Error,
             ),
             (Some(r), _) => {
                 let left: Vec<&str> = r.poses_left_out.iter().map(String::as_str).collect();
@@ -253,10 +280,16 @@ fn notes(report: &CalibrationReport) -> Vec<Note> {
                         ),
                         None,
                         tag.clone(),
+                        NoteSeverity::Info,
                     );
                 }
                 for wn in &r.warnings {
-                    add(wn.message.clone(), wn.hint.clone(), tag.clone());
+                    add(
+                        wn.message.clone(),
+                        wn.hint.clone(),
+                        tag.clone(),
+                        NoteSeverity::Warning,
+                    );
                 }
             }
         }

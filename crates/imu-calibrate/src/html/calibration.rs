@@ -53,7 +53,9 @@ impl Calibrated {
                     @if poses_marked.iter().any(|p| p.left_out) {
                         span { i style="background:#868e9666" {} "left out by the preferred fit" }
                     }
-                    span { i style="background:#e0313155" {} "excluded" }
+                    @if !r.exclusions.is_empty() {
+                        span { i style="background:#e0313155" {} "excluded" }
+                    }
                     @if rec.given_poses.is_some() {
                         span { i style="border:1.5px dashed #1864ab" {} "given pose" }
                         span { i style="background:#5f3dc48c" {} "still, as the detector found" }
@@ -228,9 +230,7 @@ fn notes(r: &CalibrationReport) -> Markup {
                         @if let Some(h) = &w.hint { " (" (super::hint_words(h)) ")" } }
                 }
                 @for n in &notes {
-                    @let severity = if n.message.starts_with("could not run") { "error" }
-                        else if n.hint.is_none() && n.message.contains("are left out") { "info" }
-                        else { "warning" };
+                    @let severity = n.severity.name();
                     li class=(severity) {
                         span.sev { (severity) }
                         "(" (n.fits.join(", ")) ") " (n.message)

@@ -205,3 +205,45 @@ fn given_poses_stand_beside_the_detected_ones() {
         .unwrap();
     assert!(!plain.contains("given-pose") && !plain.contains(r#"class="span detected""#));
 }
+
+/// Each note says how much it matters from what the report holds: an error per distinct
+/// reason a fit could not run, a warning per distinct fit warning, the poses left out
+/// as information.
+#[test]
+fn notes_carry_their_severity_from_the_report() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+    let rec = Recording::read(root.join("example.sqlite"), &ReadSettings::default()).unwrap();
+    let mut s = Settings::new(SensorKind::Gyroscope);
+    s.methods = Method::ALL.to_vec();
+    s.inputs = InputKind::ALL.to_vec();
+    let run = Calibrator::new(&s).run(&rec).unwrap();
+    let doc = Html::parse_document(&run.html(&rec, &Provenance::default()).unwrap());
+    let r = &run.report;
+    let distinct = |v: Vec<String>| {
+        v.into_iter()
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
+    };
+    let errors = distinct(
+        r.fits
+            .iter()
+            .filter_map(|f| f.error.as_ref().map(|e| e.message.clone()))
+            .collect(),
+    );
+    assert!(
+        errors > 0,
+        "the gyroscope's SPS and RLS cannot run on the example"
+    );
+    assert_eq!(select(&doc, "#result li.error").len(), errors);
+    let warnings = distinct(
+        r.fits
+            .iter()
+            .filter_map(|f| f.estimate.as_ref())
+            .flat_map(|e| e.warnings.iter().map(|w| w.message.clone()))
+            .collect(),
+    );
+    assert_eq!(
+        select(&doc, "#result li.warning").len(),
+        warnings + r.warnings.len()
+    );
+}
