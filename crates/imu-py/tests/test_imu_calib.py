@@ -622,10 +622,18 @@ def test_report_html_is_the_page_the_cli_writes(fixtures, cli, tmp_path):
     shown = page._repr_html_()
     assert shown.startswith("<iframe sandbox srcdoc=")
     assert html.unescape(re.search(r'srcdoc="([^"]*)"', shown).group(1)) == page
-    # A page is written as a new file, never over one.
+    # A page is written as a new file, never over one (nor over a link to one), and no
+    # staged file is left behind.
     page.save(tmp_path / "page.html")
+    assert (tmp_path / "page.html").read_text() == page
     with pytest.raises(FileExistsError):
         page.save(tmp_path / "page.html")
+    (tmp_path / "link.html").symlink_to(tmp_path / "cli.html")
+    before = out.read_text()
+    with pytest.raises(FileExistsError):
+        page.save(tmp_path / "link.html")
+    assert out.read_text() == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".imu-calib-")]
     # calibrate_log's keywords, checked as there.
     with pytest.raises(TypeError):
         imu_calib.report_html(log, sensr="accel")

@@ -191,6 +191,24 @@ class Recording:
         return f"Recording({self.format}; {sizes}; {len(self.location)} fixes)"
 
 
+def _write_new(path: PathLike, text: str) -> None:
+    """Writes ``text`` to ``path``, a new file: complete or not at all (staged beside it and
+    linked in place, which fails with ``FileExistsError`` where anything, a special file
+    too, is there already), never over an existing one."""
+    import tempfile
+
+    target = os.fspath(path)
+    fd, staged = tempfile.mkstemp(prefix=".imu-calib-", dir=os.path.dirname(os.path.abspath(target)))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.link(staged, target)
+    finally:
+        os.unlink(staged)
+
+
 def read_log(
     path: PathLike,
     format: str = "auto",
@@ -325,8 +343,7 @@ class HtmlReport(str):
 
     def save(self, path: PathLike) -> None:
         """Writes the page to ``path`` (a new file: an existing one is not replaced)."""
-        with open(path, "x", encoding="utf-8") as f:
-            f.write(self)
+        _write_new(path, str(self))
 
 
 def report_html(path: PathLike, **keywords: Any) -> HtmlReport:
@@ -403,9 +420,7 @@ def read_calibration(path: PathLike) -> Dict[str, Any]:
 
 def write_calibration(calibration: Dict[str, Any], path: PathLike) -> None:
     """Writes a device calibration file; never over an existing file."""
-    text = _native.normalize_calibration(json.dumps(calibration))
-    with open(path, "x", encoding="utf-8") as f:
-        f.write(text)
+    _write_new(path, _native.normalize_calibration(json.dumps(calibration)))
 
 
 class Calibration:
