@@ -102,6 +102,40 @@ impl NoteSeverity {
     }
 }
 
+/// A summary row of the comparison table: its label, a fit's value (`None` where the fit
+/// has none), and what the text table prints then.
+pub(crate) type SummaryRow = (&'static str, fn(&Estimate) -> Option<String>, &'static str);
+
+/// The rows under the parameters, in the text table and the HTML page alike.
+pub(crate) const SUMMARY_ROWS: [SummaryRow; 8] = [
+    ("RMSE check", |r| r.rmse_check.map(sig), "(no check poses)"),
+    ("RMSE fit", |r| Some(sig(r.rmse_fit)), ""),
+    ("sigma0", |r| Some(sig(r.sigma0)), ""),
+    (
+        "chi-square p (sigma0=1)",
+        |r| r.variance_test.map(|t| format!("{:.2e}", t.p_value)),
+        "(unit weights)",
+    ),
+    (
+        "max |w-test| (crit. 3.29)",
+        |r| {
+            r.reliability
+                .iter()
+                .map(|p| p.w.abs())
+                .reduce(f64::max)
+                .map(|w| format!("{w:.2}"))
+        },
+        "-",
+    ),
+    ("redundancy", |r| Some(r.redundancy.to_string()), ""),
+    (
+        "poses / samples",
+        |r| Some(format!("{} / {}", r.poses_used, r.samples_used)),
+        "",
+    ),
+    ("iterations", |r| Some(r.iterations.to_string()), ""),
+];
+
 fn table(report: &CalibrationReport) -> String {
     let outcomes = &report.fits;
     let mut s = String::new();
@@ -200,40 +234,12 @@ fn table(report: &CalibrationReport) -> String {
         }
         s += "\n";
     }
-    type Row = (&'static str, fn(&Estimate) -> String);
-    let rows: [Row; 8] = [
-        ("RMSE check", |r| {
-            r.rmse_check
-                .map(sig)
-                .unwrap_or_else(|| "(no check poses)".into())
-        }),
-        ("RMSE fit", |r| sig(r.rmse_fit)),
-        ("sigma0", |r| sig(r.sigma0)),
-        ("chi-square p (sigma0=1)", |r| {
-            r.variance_test
-                .map(|t| format!("{:.2e}", t.p_value))
-                .unwrap_or_else(|| "(unit weights)".into())
-        }),
-        ("max |w-test| (crit. 3.29)", |r| {
-            r.reliability
-                .iter()
-                .map(|p| p.w.abs())
-                .fold(None, |m: Option<f64>, w| Some(m.map_or(w, |m| m.max(w))))
-                .map(|w| format!("{w:.2}"))
-                .unwrap_or_else(|| "-".into())
-        }),
-        ("redundancy", |r| r.redundancy.to_string()),
-        ("poses / samples", |r| {
-            format!("{} / {}", r.poses_used, r.samples_used)
-        }),
-        ("iterations", |r| r.iterations.to_string()),
-    ];
     s += "\n";
-    for (label, f) in rows {
+    for (label, f, absent) in SUMMARY_ROWS {
         s += &format!("{label:<w0$}");
         for o in outcomes {
             let cell = match &o.estimate {
-                Some(e) => f(e),
+                Some(e) => f(e).unwrap_or_else(|| absent.into()),
                 None => "—".into(),
             };
             s += &format!("{cell:>w$}");

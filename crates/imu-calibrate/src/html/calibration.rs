@@ -7,8 +7,8 @@ use maud::{Markup, PreEscaped, html};
 
 use super::timeline::{self, pose_id};
 use super::{Provenance, page, provenance};
-use crate::text::{sig, unit_of};
-use crate::{CalibrateError, Calibrated, CalibrationReport, Estimate, Fit, Recording};
+use crate::text::{SUMMARY_ROWS, sig, unit_of};
+use crate::{CalibrateError, Calibrated, CalibrationReport, Fit, Recording};
 
 impl Calibrated {
     /// The calibration as one self-contained HTML page (see [the module](crate::html)):
@@ -162,27 +162,6 @@ fn comparison_table(r: &CalibrationReport) -> Markup {
     }) {
         names.extend(crate::G_SENSITIVITY_NAMES);
     }
-    type Row = (&'static str, fn(&Estimate) -> Option<String>);
-    let rows: [Row; 8] = [
-        ("RMSE check", |e| e.rmse_check.map(sig)),
-        ("RMSE fit", |e| Some(sig(e.rmse_fit))),
-        ("sigma0", |e| Some(sig(e.sigma0))),
-        ("chi-square p (sigma0 = 1)", |e| {
-            e.variance_test.map(|t| format!("{:.2e}", t.p_value))
-        }),
-        ("max |w-test| (critical 3.29)", |e| {
-            e.reliability
-                .iter()
-                .map(|p| p.w.abs())
-                .reduce(f64::max)
-                .map(|w| format!("{w:.2}"))
-        }),
-        ("redundancy", |e| Some(e.redundancy.to_string())),
-        ("poses / samples", |e| {
-            Some(format!("{} / {}", e.poses_used, e.samples_used))
-        }),
-        ("iterations", |e| Some(e.iterations.to_string())),
-    ];
     html! {
         table id="comparison" {
             thead {
@@ -203,7 +182,7 @@ fn comparison_table(r: &CalibrationReport) -> Markup {
                         }
                     }
                 }
-                @for (label, value) in rows {
+                @for (label, value, _) in SUMMARY_ROWS {
                     tr {
                         td { (label) } td {}
                         @for f in &r.fits {
