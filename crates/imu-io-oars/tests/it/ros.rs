@@ -1,5 +1,5 @@
-//! ROS bags and MCAP files written by an independent writer (the `rosbags` Python package,
-//! fixtures/ros/generate.py): every kind returns exactly the samples written
+//! ROS bags and MCAP files written by independent writers (the `rosbags` Python package, and
+//! Foxglove's `mcap` package for a plain MCAP of ROS 1 messages; fixtures/ros/generate.py): every kind returns exactly the samples written
 //! (fixtures/ros/session.csv, bit for bit), lists its topics, and answers a wrong or
 //! missing topic with the Imu topics it has; a damaged bag is an error, never a panic.
 
@@ -41,6 +41,8 @@ fn every_kind_of_bag_gives_the_samples_written() {
         ("ros/short_db3/short_db3.db3", 200, "ROS 2 bag (SQLite)"),
         ("ros/short_mcap", 200, "ROS 2 bag folder"),
         ("ros/short_mcap/short_mcap.mcap", 200, "MCAP"),
+        // Another producer's MCAP: ROS 1 messages in lz4 chunks (Foxglove's writer).
+        ("ros/foxglove_ros1.mcap", 200, "MCAP"),
     ] {
         let log = read(rel, RosTopics::default()).unwrap_or_else(|e| panic!("{rel}: {e}"));
         assert!(log.format.starts_with(kind), "{rel}: {}", log.format);
@@ -154,6 +156,7 @@ fn damaged_bags_are_errors_never_panics() {
         "ros/short_lz4.bag",
         "ros/session.bag",
         "ros/short_mcap/short_mcap.mcap",
+        "ros/foxglove_ros1.mcap",
     ] {
         let bytes = std::fs::read(fixture(rel)).unwrap();
         let p = dir.path().join(rel.replace('/', "_"));
