@@ -254,6 +254,23 @@ impl DeviceCalibration {
         Ok(self)
     }
 
+    /// A new device file of one calibration: the report's preferred fit, with the sensor's
+    /// noise figures from `noise_from` (a Kalibr `imu.yaml`, or a still log read in the
+    /// units the report's log was read in) where one is given.
+    pub fn of_report(
+        report: &CalibrationReport,
+        noise_from: Option<&std::path::Path>,
+    ) -> Result<Self, CalibrateError> {
+        let read = crate::ReadSettings {
+            units: crate::units::DeclaredUnits::default().with(report.sensor, report.input_units),
+            ..Default::default()
+        };
+        let noise = noise_from
+            .map(|p| crate::NoiseSource::read(p, &read, report.sensor))
+            .transpose()?;
+        Self::new().with_report(report, noise.as_ref())
+    }
+
     /// Sets a sensor's entry (replacing the one there).
     pub fn set(&mut self, sensor: SensorKind, entry: SensorEntry) {
         match sensor {

@@ -86,6 +86,21 @@ impl ExportOptions {
             source: source.into(),
         }
     }
+
+    /// The noise figures from a file (a Kalibr `imu.yaml`, or a still log of both sensors
+    /// whose raw counts `dev` corrects), instead of the device file's own.
+    pub fn noise_from(
+        mut self,
+        path: impl AsRef<std::path::Path>,
+        dev: &DeviceCalibration,
+    ) -> Result<Self, CalibrateError> {
+        self.noise = Some(KalibrImu::from_noise_file(
+            path.as_ref(),
+            &Default::default(),
+            Some(dev),
+        )?);
+        Ok(self)
+    }
 }
 
 /// An exported file: its text, and what its reader should know.

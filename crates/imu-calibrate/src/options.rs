@@ -294,6 +294,47 @@ impl CalibrationOptions {
         Ok(run)
     }
 
+    /// The whole calibration of a recording already read, as [`CalibrationOptions::request`]
+    /// would make of its log: the given poses (seconds from [`Recording::time_origin_ns`],
+    /// as `inspect` prints them) replace the detector's; every fit of the settings; fails
+    /// where no fit could run.
+    ///
+    /// ```
+    /// use imu_calibrate::options::CalibrationOptions;
+    /// use imu_calibrate::{Recording, units::DeclaredUnits};
+    /// let (t, v) = imu_calibrate::doc_support::attitudes();
+    /// let rec = Recording::from_samples(
+    ///     imu_calibrate::SensorKind::Accelerometer, &t, &v, DeclaredUnits::default())?;
+    /// let mut opts = CalibrationOptions::default();
+    /// assert_eq!(opts.run_on_recording(&rec)?.report.poses.len(), 14);
+    /// // The first ten attitudes given (each 5 s still, then a 2 s turn).
+    /// let given = (0..10).map(|k| (format!("p{k}"), 7.0 * k as f64 + 0.5, 7.0 * k as f64 + 4.5));
+    /// opts.poses = Some(given.collect());
+    /// assert_eq!(opts.run_on_recording(&rec)?.report.poses.len(), 10);
+    /// # Ok::<(), imu_calibrate::CalibrateError>(())
+    /// ```
+    pub fn run_on_recording(&self, rec: &Recording) -> Result<crate::Calibrated, CalibrateError> {
+        let settings = self.settings()?;
+        let given;
+        let rec = match self.pose_spans()? {
+            Some(spans) => {
+                let t0 = rec.time_origin_ns();
+                let spans: Vec<_> = spans
+                    .into_iter()
+                    .map(|(l, a, b)| (l, a + t0, b + t0))
+                    .collect();
+                let mut r = rec.clone();
+                r.set_poses(&spans, "poses")?;
+                given = r;
+                &given
+            }
+            None => rec,
+        };
+        let run = crate::Calibrator::new(&settings).run(rec)?;
+        run.report.preferred()?;
+        Ok(run)
+    }
+
     /// The settings (validated).
     pub fn settings(&self) -> Result<Settings, CalibrateError> {
         let sensor = self.sensor.parse::<SensorKind>().map_err(|_| {

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use imu_calibrate::export::{ExportOptions, ExportTarget, export};
-use imu_calibrate::kalibr::KalibrImu;
 
 use crate::errln;
 use crate::output::Guard;
@@ -72,11 +71,7 @@ pub fn run(args: &ExportArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         env!("CARGO_PKG_VERSION")
     ));
     if let Some(p) = &args.noise_from {
-        o.noise = Some(KalibrImu::from_noise_file(
-            p,
-            &Default::default(),
-            Some(&dev),
-        )?);
+        o = o.noise_from(p, &dev)?;
     }
     o.rostopic = args.rostopic.clone();
     o.update_rate_hz = args.update_rate;

@@ -148,7 +148,6 @@ macro_rules! errln {
 /// Where a page's result came from: this command line, and the input file (its size and
 /// digest; none for standard input).
 pub fn provenance(input: &Path) -> Result<imu_calibrate::html::Provenance> {
-    let mut p = imu_calibrate::html::Provenance::default();
     let words: Vec<String> = std::env::args()
         .map(|a| {
             if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$`\\".contains(c)) {
@@ -158,9 +157,9 @@ pub fn provenance(input: &Path) -> Result<imu_calibrate::html::Provenance> {
             }
         })
         .collect();
-    p.command_line = Some(words.join(" "));
-    if !is_stdout(input) {
-        p.input = Some(imu_calibrate::html::InputFile::of(input)?);
-    }
-    Ok(p)
+    let input = (!is_stdout(input)).then_some(input);
+    Ok(imu_calibrate::html::Provenance::of_call(
+        words.join(" "),
+        input,
+    )?)
 }

@@ -413,6 +413,11 @@ impl Log {
     /// The stream to calibrate a sensor from: the calibrated stream if there is one, else
     /// the uncalibrated one (the other way round with `prefer_uncalibrated`).
     pub fn stream_for(&self, sensor: SensorKind) -> Option<&Stream> {
+        self.stream_kind_for(sensor).map(|k| &self.streams[&k])
+    }
+
+    /// Which stream [`Log::stream_for`] takes for a sensor.
+    pub fn stream_kind_for(&self, sensor: SensorKind) -> Option<StreamKind> {
         let (a, b) = match sensor {
             SensorKind::Accelerometer => (
                 StreamKind::Accelerometer,
@@ -425,6 +430,6 @@ impl Log {
         } else {
             (a, b)
         };
-        self.streams.get(&a).or_else(|| self.streams.get(&b))
+        [a, b].into_iter().find(|k| self.streams.contains_key(k))
     }
 }

@@ -41,6 +41,18 @@ pub struct Provenance {
     pub generated: Option<String>,
 }
 
+impl Provenance {
+    /// A result made by `command_line` (a command line, or a library call in its own
+    /// words) from the file `input` (digested here; `None` for standard input), now.
+    pub fn of_call(command_line: String, input: Option<&Path>) -> Result<Self, CalibrateError> {
+        Ok(Self {
+            command_line: Some(command_line),
+            input: input.map(InputFile::of).transpose()?,
+            generated: None,
+        })
+    }
+}
+
 /// A file's name, size and SHA-256 digest.
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
