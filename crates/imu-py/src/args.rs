@@ -2,104 +2,91 @@
 //! options as the library's types, and each library error as the package's exception with
 //! its hint worded as a keyword argument.
 
-use imu_calibrate::{CalibrateError, ErrorCode, Hint, SensorKind, Setting};
+use imu_calibrate::{CalibrateError, Hint, SensorKind, Setting};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-/// An exception of the Python package (`imu_calib._errors`, where they are defined so that
-/// they pickle and subclass the built-ins they mean), by class name.
-pub(crate) fn exception(py: Python<'_>, class: &str, msg: String) -> PyErr {
-    match py
-        .import("imu_calib._errors")
-        .and_then(|m| m.getattr(class))
-        .and_then(|c| c.cast_into::<pyo3::types::PyType>().map_err(PyErr::from))
-    {
-        Ok(ty) => PyErr::from_type(ty, msg),
-        Err(e) => e,
-    }
+/// A hint as the package takes it: `(setting, value, also)`, settings by their JSON names.
+type PyHint = (Option<String>, Option<String>, Vec<String>);
+
+fn py_hint(h: Hint) -> PyHint {
+    let name = |s: Setting| {
+        serde_json::to_value(s)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+    };
+    (
+        name(h.setting),
+        h.value,
+        h.also.into_iter().filter_map(name).collect(),
+    )
+}
+
+/// The JSON name of a code.
+fn code_name(code: impl serde::Serialize) -> Option<String> {
+    serde_json::to_value(code)
+        .ok()
+        .and_then(|c| c.as_str().map(String::from))
+}
+
+/// The package's exception for an error (`imu_calib._errors._from_native` chooses its class
+/// by the error's code and words its hint as keyword arguments).
+fn exception(
+    code: Option<String>,
+    msg: String,
+    hint: Option<Hint>,
+    filename: Option<String>,
+) -> PyErr {
+    Python::attach(|py| {
+        match py
+            .import("imu_calib._errors")
+            .and_then(|m| m.call_method1("_from_native", (code, msg, hint.map(py_hint), filename)))
+        {
+            Ok(e) => PyErr::from_value(e),
+            Err(e) => e,
+        }
+    })
+}
+
+/// A library warning as the package takes it: `(code, message, hint)`.
+pub(crate) type PyWarning = (Option<String>, String, Option<PyHint>);
+
+pub(crate) fn py_warning(w: &imu_calibrate::Warning) -> PyWarning {
+    (
+        code_name(w.code),
+        w.message.clone(),
+        w.hint.clone().map(py_hint),
+    )
 }
 
 /// A `BadInputError`: samples, files or settings the native layer cannot use.
 pub(crate) fn bad_input(msg: impl Into<String>) -> PyErr {
-    Python::attach(|py| exception(py, "BadInputError", msg.into()))
+    exception(None, msg.into(), None, None)
 }
 
-/// The Python exception for a library error: its class by the error's code, the hint
-/// worded as a keyword argument; `code`, `setting` and `value` as attributes.
+/// The Python exception for a library error, with `code`, `setting` and `value`.
 pub(crate) fn py_err(e: CalibrateError) -> PyErr {
-    let mut msg = e.to_string();
-    let hint = e.hint();
-    if let Some(h) = &hint {
-        msg = format!("{msg} ({})", keyword_words(h));
-    }
-    let missing = match &e {
-        CalibrateError::Io(imu_calibrate::io::IoError::NotFound(p)) => Some(p.clone()),
+    let filename = match &e {
+        CalibrateError::Io(imu_calibrate::io::IoError::NotFound(p)) => {
+            Some(p.display().to_string())
+        }
         _ => None,
     };
-    Python::attach(|py| {
-        let class = match e.code() {
-            ErrorCode::NotEnoughPoses => "NotEnoughPosesError",
-            ErrorCode::NotConverged => "NotConvergedError",
-            _ if missing.is_some() => "MissingFileError",
-            _ => "BadInputError",
-        };
-        let err = exception(py, class, msg);
-        let v = err.value(py);
-        if let Some(p) = &missing {
-            let _ = v.setattr("filename", p.display().to_string());
-        }
-        let code = serde_json::to_value(e.code()).ok();
-        let _ = v.setattr("code", code.as_ref().and_then(|c| c.as_str()));
-        let setting = hint.as_ref().and_then(|h| keyword(h.setting));
-        let _ = v.setattr("setting", setting);
-        let _ = v.setattr("value", hint.and_then(|h| h.value));
-        err
-    })
+    exception(code_name(e.code()), e.to_string(), e.hint(), filename)
 }
 
-/// The keyword argument of a setting, where the Python functions take one.
-pub(crate) fn keyword(s: Setting) -> Option<&'static str> {
-    Some(match s {
-        Setting::AccelUnits => "accel_units",
-        Setting::GyroUnits => "gyro_units",
-        Setting::SampleRate => "rate",
-        Setting::Columns => "columns",
-        Setting::Format => "format",
-        Setting::Latitude => "latitude",
-        Setting::Height => "height",
-        Setting::Gravity => "gravity",
-        Setting::Model => "model",
-        Setting::Sensor => "sensor",
-        Setting::Method => "method",
-        Setting::UpdateRate => "update_rate",
-        Setting::GyroModel => "gyro_model",
-        Setting::StillCalibration => "calibration",
-        Setting::RosTopic => "topic",
-        _ => return None,
-    })
-}
-
-/// `pass accel_units="g"`: a hint in Python's words.
-pub(crate) fn keyword_words(h: &Hint) -> String {
-    let Some(k) = keyword(h.setting) else {
-        return match h.setting {
-            Setting::CalibrationFile => "make it with device_file(report)".into(),
-            Setting::KalibrNoise => "make it with kalibr_imu_yaml(still_log)".into(),
-            s => format!("set {s}"),
-        };
-    };
-    let mut words = match h.value.as_deref() {
-        Some(v) if v.parse::<f64>().is_ok() => format!("pass {k}={v}"),
-        Some(v) => format!("pass {k}=\"{v}\""),
-        None => format!("pass {k}=..."),
-    };
-    for s in &h.also {
-        match keyword(*s) {
-            Some(k) => words += &format!(" and {k}=..."),
-            None => words += &format!(" and set {s}"),
-        }
-    }
-    words
+/// Each setting's JSON name and its words, for the package to word the hints it has no
+/// keyword for.
+pub(crate) fn settings() -> std::collections::BTreeMap<String, &'static str> {
+    Setting::ALL
+        .iter()
+        .filter_map(|s| {
+            Some((
+                serde_json::to_value(s).ok()?.as_str()?.to_string(),
+                s.describe(),
+            ))
+        })
+        .collect()
 }
 
 pub(crate) fn bad(msg: impl Into<String>) -> CalibrateError {
@@ -127,6 +114,12 @@ pub(crate) fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult
     let (rows, rest) = flat.as_chunks::<3>();
     debug_assert!(rest.is_empty());
     Ok(rows)
+}
+
+/// A signal's samples, without a copy.
+pub(crate) fn signal<'a>(x: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+    x.as_slice()
+        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))
 }
 
 pub(crate) fn times<'a>(a: &'a PyReadonlyArray1<'_, i64>, what: &str) -> PyResult<&'a [i64]> {

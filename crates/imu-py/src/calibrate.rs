@@ -61,9 +61,7 @@ pub(crate) fn calibrate_log(
         run.report.preferred()?;
         let page = html_call
             .map(|call| {
-                let mut made = imu_calibrate::html::Provenance::default();
-                made.command_line = Some(call);
-                made.input = Some(imu_calibrate::html::InputFile::of(&path)?);
+                let made = imu_calibrate::html::Provenance::of_call(call, Some(&path))?;
                 run.html(&outcome.recording, &made)
             })
             .transpose()?;
@@ -137,12 +135,9 @@ pub(crate) fn read_log<'py>(
         .collect();
     // Each sensor's stream a calibration takes, and the unit its readings were read in.
     let used = [SensorKind::Accelerometer, SensorKind::Gyroscope].map(|k| {
+        let kind = rec.log.stream_kind_for(k);
         (
-            rec.log
-                .streams
-                .iter()
-                .find(|(_, s)| rec.log.stream_for(k).is_some_and(|u| std::ptr::eq(*s, u)))
-                .map(|(kind, _)| kind.table().to_string()),
+            kind.map(|s| s.table().to_string()),
             rec.input_unit(k).to_string(),
         )
     });
@@ -169,25 +164,7 @@ pub(crate) fn calibrate_recording(
 ) -> PyResult<String> {
     let opts: CalibrationOptions = options_from_json(options_json)?;
     py.detach(|| -> Result<String, CalibrateError> {
-        let settings = opts.settings()?;
-        let given;
-        let rec = match opts.pose_spans()? {
-            Some(spans) => {
-                // Seconds as inspect prints them, as in a pose file: from the time origin.
-                let t0 = recording.rec.time_origin_ns();
-                let spans: Vec<_> = spans
-                    .into_iter()
-                    .map(|(l, a, b)| (l, a + t0, b + t0))
-                    .collect();
-                let mut r = recording.rec.clone();
-                r.set_poses(&spans, "poses")?;
-                given = r;
-                &given
-            }
-            None => &recording.rec,
-        };
-        let run = imu_calibrate::Calibrator::new(&settings).run(rec)?;
-        run.report.preferred()?;
+        let run = opts.run_on_recording(&recording.rec)?;
         serde_json::to_string(&run.report).map_err(|e| bad(format!("the report: {e}")))
     })
     .map_err(py_err)

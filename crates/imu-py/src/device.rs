@@ -1,8 +1,7 @@
 //! Device files: correcting readings, making, reading and exporting a calibration.
 
+use imu_calibrate::CalibrateError;
 use imu_calibrate::device::DeviceCalibration;
-use imu_calibrate::units::DeclaredUnits;
-use imu_calibrate::{CalibrateError, NoiseSource, ReadSettings};
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
 
@@ -47,17 +46,9 @@ pub(crate) fn device_file(
 ) -> PyResult<String> {
     let report: imu_calibrate::CalibrationReport = serde_json::from_str(report_json)
         .map_err(|e| bad_input(format!("not a calibration report: {e}")))?;
-    py.detach(|| -> Result<String, CalibrateError> {
-        let mut rs = ReadSettings::default();
-        rs.units = DeclaredUnits::default().with(report.sensor, report.input_units);
-        let noise = noise_from
-            .map(|p| NoiseSource::read(p, &rs, report.sensor))
-            .transpose()?;
-        Ok(DeviceCalibration::new()
-            .with_report(&report, noise.as_ref())?
-            .to_json())
-    })
-    .map_err(py_err)
+    py.detach(|| DeviceCalibration::of_report(&report, noise_from.as_deref()))
+        .map(|d| d.to_json())
+        .map_err(py_err)
 }
 
 /// Reads any version of a calibration file (or imucal's JSON); returns format 3 JSON.
@@ -76,19 +67,13 @@ pub(crate) fn sensor_matrices(calibration_json: &str, sensor: &str) -> PyResult<
         let dev = DeviceCalibration::from_any_json(calibration_json)?;
         let kind = sensor_of(sensor)?;
         let c = dev.sensor_calibration(kind)?;
-        let rows = |m: &imu_calibrate::nalgebra::Matrix3<f64>| -> [[f64; 3]; 3] {
-            [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]])
-        };
-        let b = c.calibration.b;
-        let units_in = dev
-            .sensor(kind)
-            .map(|e| e.units_in.to_string())
-            .unwrap_or_default();
+        let rows = |m: &imu_calibrate::nalgebra::Matrix3<f64>| m.transpose().into();
+        let units_in = dev.sensor(kind).map(|e| e.units_in.to_string());
         Ok((
             rows(&c.calibration.m),
-            [b.x, b.y, b.z],
+            c.calibration.b.into(),
             c.g_sensitivity.as_ref().map(rows),
-            units_in,
+            units_in.unwrap_or_default(),
         ))
     })()
     .map_err(py_err)
@@ -108,31 +93,20 @@ pub(crate) fn export(
     noise_from: Option<std::path::PathBuf>,
     rostopic: Option<String>,
     update_rate: Option<f64>,
-) -> PyResult<(String, Vec<String>)> {
+) -> PyResult<(String, Vec<PyWarning>)> {
     use imu_calibrate::export::{ExportOptions, export};
-    (|| -> Result<(String, Vec<String>), CalibrateError> {
+    (|| -> Result<(String, Vec<PyWarning>), CalibrateError> {
         let dev = DeviceCalibration::from_any_json(calibration_json)?;
         let mut o = ExportOptions::new(format!(
             "from imu_calib.export (imu-calib {})",
             env!("CARGO_PKG_VERSION")
         ));
-        o.noise = noise_from
-            .map(|p| {
-                imu_calibrate::kalibr::KalibrImu::from_noise_file(
-                    p,
-                    &Default::default(),
-                    Some(&dev),
-                )
-            })
-            .transpose()?;
+        if let Some(p) = noise_from {
+            o = o.noise_from(p, &dev)?;
+        }
         o.rostopic = rostopic;
         o.update_rate_hz = update_rate;
-        export(&dev, to.parse()?, &o).map(|e| {
-            (
-                e.text,
-                e.warnings.iter().map(|w| w.message.clone()).collect(),
-            )
-        })
+        export(&dev, to.parse()?, &o).map(|e| (e.text, e.warnings.iter().map(py_warning).collect()))
     })()
     .map_err(py_err)
 }

@@ -40,6 +40,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("SETTINGS", args::settings())?;
     m.add_function(wrap_pyfunction!(calibrate::calibrate_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate::calibrate_log, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate::calibrate_recording, m)?)?;

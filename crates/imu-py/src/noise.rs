@@ -34,9 +34,7 @@ pub(crate) fn stability<'py>(
     given: Option<Vec<f64>>,
 ) -> PyResult<StabilityOut<'py>> {
     use imu_calibrate::still::Deviation;
-    let x = x
-        .as_slice()
-        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
+    let x = signal(&x)?;
     let kind: Deviation = kind.parse().map_err(bad_input)?;
     let taus = taus_of(taus, given)?;
     let c = py
@@ -110,9 +108,7 @@ pub(crate) fn allan<'py>(
     taus: &str,
     given: Option<Vec<f64>>,
 ) -> PyResult<AllanOut<'py>> {
-    let x = x
-        .as_slice()
-        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
+    let x = signal(&x)?;
     let taus = taus_of(taus, given)?;
     let a = py
         .detach(|| AxisNoise::of_samples(x, rate, taus))

@@ -18,9 +18,7 @@ pub(crate) fn denoise<'py>(
     mode: &str,
     threshold: &str,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<f64>)> {
-    let x = x
-        .as_slice()
-        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
+    let x = signal(&x)?;
     let mut d = imu_calibrate::DenoiseSettings::default();
     d.wavelet = wavelet.into();
     d.level = level;
@@ -44,9 +42,7 @@ pub(crate) fn wavedec<'py>(
     level: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
     use imu_calibrate::wavelet as wt;
-    let x = x
-        .as_slice()
-        .map_err(|_| bad_input("x: not contiguous; pass numpy.ascontiguousarray(x)"))?;
+    let x = signal(&x)?;
     let lists = py
         .detach(|| -> Result<Vec<Vec<f64>>, wt::WaveletError> {
             let w = wt::Wavelet::from_name(wavelet)?;

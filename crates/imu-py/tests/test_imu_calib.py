@@ -319,6 +319,33 @@ def test_bad_input_raises_the_typed_exception():
     assert issubclass(imu_calib.NotConvergedError, imu_calib.ImuCalibError)
 
 
+def test_every_setting_of_the_library_is_worded_for_python():
+    """Every setting a library hint can name is either a keyword some function of the
+    package takes, or made by a function the hint names, or one only the command line
+    takes (said here): a setting the library adds fails this until the package words it."""
+    import inspect
+
+    from imu_calib import _errors, _native
+
+    command_line_only = {"init_still", "gyro_bias", "gyro_scale", "replace_outputs", "follow_idle"}
+    names = set(_native.SETTINGS)
+    assert "accel_units" in names and len(names) >= 20
+    assert names == set(_errors._KEYWORDS) | set(_errors._MADE_BY) | command_line_only, (
+        names ^ (set(_errors._KEYWORDS) | set(_errors._MADE_BY) | command_line_only)
+    )
+    keywords = {
+        p
+        for f in vars(imu_calib).values()
+        if inspect.isfunction(f) and f.__module__ == "imu_calib"
+        for p in inspect.signature(f).parameters
+    }
+    assert set(_errors._KEYWORDS.values()) <= keywords, set(_errors._KEYWORDS.values()) - keywords
+    for made in _errors._MADE_BY.values():
+        assert made.split("make it with ")[1].split("(")[0] in keywords | set(dir(imu_calib))
+    # A setting without a keyword is worded by what it is, never as a flag.
+    assert _errors._hint_words("init_still", None, []) == "set the initial still period"
+
+
 def test_hints_are_worded_as_keywords_and_errors_carry_their_code(tmp_path):
     """The same g-unit log the CLI answers with ``--accel-units g``: here the keyword, and
     no flag; the exception's class, code and setting come from the library's error kind,
@@ -549,10 +576,14 @@ def test_imucal_reads_the_file_we_write_and_corrects_alike(fixtures, cli, tmp_pa
 
 def test_export_warns_of_an_identity_written_for_a_missing_sensor(fixtures):
     """An accelerometer-only device file for imucal: the gyroscope is the identity, and a
-    UserWarning says so."""
+    warning says so, with the library's code (a UserWarning, for filters that take those)."""
     src = fixtures / "calibration/v1-accel.json"
-    with pytest.warns(UserWarning, match="no gyroscope calibration"):
+    with pytest.warns(imu_calib.ImuCalibWarning, match="no gyroscope calibration") as caught:
         text = imu_calib.export(src, "imucal")
+    (w,) = caught
+    assert issubclass(w.category, UserWarning)
+    assert w.message.code == "identity_written", w.message.code
+    assert w.message.__class__.__module__ == "imu_calib"
     assert json.loads(text)["K_g"][0][0] == 1.0
 
 

@@ -30,6 +30,7 @@ from ._types import Fit, Report
 from ._errors import (
     BadInputError,
     ImuCalibError,
+    ImuCalibWarning,
     MissingFileError,
     NotConvergedError,
     NotEnoughPosesError,
@@ -749,5 +750,5 @@ def export(
     noise = os.fspath(noise_from) if noise_from is not None else None
     text, notes = _native.export(_calibration_text(calibration), to, noise, rostopic, update_rate)
     for note in notes:
-        warnings.warn(note, UserWarning, stacklevel=2)
+        warnings.warn(_errors._warning(*note), stacklevel=2)
     return text

@@ -1,9 +1,10 @@
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+SETTINGS: Dict[str, str]  # each setting's JSON name and its words
 
 def calibrate_arrays(
     t: npt.NDArray[np.int64],
@@ -41,7 +42,7 @@ def export(
     noise_from: Optional[str] = None,
     rostopic: Optional[str] = None,
     update_rate: Optional[float] = None,
-) -> Tuple[str, List[str]]: ...
+) -> Tuple[str, List[Tuple[Optional[str], str, Optional[Tuple[str, Optional[str], List[str]]]]]]: ...
 def still_noise(
     path: str, calibration: Optional[str] = None, options_json: str = "{}"
 ) -> Tuple[str, Optional[str]]: ...
