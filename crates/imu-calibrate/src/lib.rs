@@ -116,8 +116,8 @@ pub mod io {
     #[cfg(feature = "sqlite")]
     pub use imu_io_oars::{Correction, map_rows, read_snapshot, update_rows, write_oars};
     pub use imu_io_oars::{
-        Excluded, IoError, MAX_RATE_HZ, MIN_RATE_HZ, Stream, StreamKind, is_sqlite, merged_spans,
-        read_log, read_log_text,
+        Excluded, Finding, IoError, MAX_RATE_HZ, MIN_RATE_HZ, Stream, StreamKind, is_sqlite,
+        merged_spans, read_log, read_log_text,
     };
 }
 

@@ -272,6 +272,14 @@ pub enum Finding {
     /// A ROS 1 bag its recorder did not close (no index): the messages up to where it
     /// stopped are read.
     UnclosedBag,
+    /// An MCAP file that ends without its footer (its writer still writing, or stopped, or
+    /// the file cut short): the messages of its complete records are read.
+    McapWithoutFooter {
+        /// The file's name.
+        file: String,
+        /// Its bytes read.
+        bytes: u64,
+    },
     /// A gap: no sample for more than a few median periods.
     Gap {
         /// The stream.

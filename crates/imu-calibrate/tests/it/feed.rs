@@ -78,3 +78,50 @@ fn a_file_that_never_becomes_readable_is_an_error_with_its_cause() {
         Err(CalibrateError::File { .. })
     ));
 }
+
+/// An MCAP file as its writer makes it (Foxglove's, ROS 1 messages in lz4 chunks of 4 kB,
+/// fixtures/ros/generate.py): no footer until it is finished. Each time it grows the feed
+/// gives the messages of its complete records, said to be an unfinished file, and once it
+/// is finished all of them, with nothing to say.
+#[cfg(feature = "ros")]
+#[test]
+fn an_mcap_file_being_written_is_followed() {
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/ros/foxglove_ros1.mcap");
+    let whole = std::fs::read(fixture).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("imu.mcap");
+    let follow = FileFollow::new(Duration::from_millis(5), Duration::from_secs(5));
+    std::fs::write(&file, &whole[..10_000]).unwrap();
+    let mut feed =
+        RecordingFeed::file(&file, ReadSettings::with_format(Format::Auto), follow).unwrap();
+    let mut last = 0;
+    let mut times = Vec::new();
+    for cut in [10_000, 14_000, 19_500, whole.len()] {
+        std::fs::write(&file, &whole[..cut]).unwrap();
+        let rec = feed.grown().unwrap().expect("the messages so far");
+        let n = accel_rows(&rec);
+        let t = &rec
+            .log
+            .stream_for(SensorKind::Accelerometer)
+            .unwrap()
+            .timestamps_ns;
+        // What was read before is read again unchanged, and more behind it.
+        assert!(n > last, "{cut} bytes: {n} messages after {last}");
+        assert_eq!(t[..last], times[..], "{cut} bytes");
+        (last, times) = (n, t.clone());
+        let unfinished = rec
+            .log
+            .findings
+            .iter()
+            .any(|f| matches!(f, imu_calibrate::io::Finding::McapWithoutFooter { bytes, .. } if *bytes == cut as u64));
+        assert_eq!(
+            unfinished,
+            cut < whole.len(),
+            "{cut} bytes: {:?}",
+            rec.log.findings
+        );
+    }
+    assert_eq!(last, 200);
+    assert!(feed.take_warnings().is_empty());
+}

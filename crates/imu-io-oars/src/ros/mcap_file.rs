@@ -1,7 +1,9 @@
 //! MCAP files (a ROS 2 bag's MCAP storage, or any producer's), read front to back by the
 //! `mcap` crate's streaming reader (chunks decompressed one at a time: zstd or lz4). A
 //! channel's `message_encoding` says how its messages are serialised: `cdr` (ROS 2) or
-//! `ros1`; its schema's name is the message type.
+//! `ros1`; its schema's name is the message type. A file without its footer (its writer
+//! still writing it, or stopped before it finished) gives the messages of its complete
+//! records, and says so.
 
 use std::collections::HashMap;
 use std::io::Read;
@@ -36,8 +38,16 @@ pub(crate) fn read(path: &Path, c: &mut Collector) -> Result<(), IoError> {
     let mut schemas: HashMap<u16, String> = HashMap::new();
     // Channel id: topic, message type, encoding (None: not one imu-calib decodes).
     let mut channels: HashMap<u16, (String, String, Option<Encoding>)> = HashMap::new();
+    let (mut bytes, mut records, mut footer) = (0u64, 0u64, false);
     while let Some(event) = reader.next_event() {
-        match event.map_err(|e| bad(format!("not a readable MCAP file ({e})")))? {
+        let event = match event {
+            Ok(e) => e,
+            // A file its writer has not finished (or that was cut short) ends inside a
+            // record: what came before it is read, and said so.
+            Err(mcap::McapError::UnexpectedEof) if records > 0 => break,
+            Err(e) => return Err(bad(format!("not a readable MCAP file ({e})"))),
+        };
+        match event {
             LinearReadEvent::ReadRequest(need) => {
                 let n = file
                     .read(reader.insert(need))
@@ -46,8 +56,10 @@ pub(crate) fn read(path: &Path, c: &mut Collector) -> Result<(), IoError> {
                         source: e,
                     })?;
                 reader.notify_read(n);
+                bytes += n as u64;
             }
             LinearReadEvent::Record { opcode, data } => {
+                records += 1;
                 match mcap::parse_record(opcode, data)
                     .map_err(|e| bad(format!("a damaged MCAP record ({e})")))?
                 {
@@ -74,10 +86,15 @@ pub(crate) fn read(path: &Path, c: &mut Collector) -> Result<(), IoError> {
                             }
                         }
                     }
+                    Record::Footer(_) => footer = true,
                     _ => {}
                 }
             }
         }
+    }
+    if !footer {
+        let name = path.file_name().unwrap_or(path.as_os_str());
+        c.without_footer = Some((name.to_string_lossy().into_owned(), bytes));
     }
     Ok(())
 }

@@ -180,6 +180,8 @@ pub(crate) struct Collector {
     topics: BTreeMap<String, TopicData>,
     /// A ROS 1 bag whose recorder did not close it (no index).
     pub(crate) unclosed: bool,
+    /// An MCAP file without its footer: its name and the bytes read.
+    pub(crate) without_footer: Option<(String, u64)>,
 }
 
 /// Whether a message type is `sensor_msgs/Imu` (ROS 1) or `sensor_msgs/msg/Imu` (ROS 2).
@@ -273,6 +275,7 @@ impl Collector {
         let imu_topics = self.imu_topics();
         let listing = self.listing();
         let unclosed = self.unclosed;
+        let without_footer = self.without_footer.take();
         let mut take = |name: &str| -> Result<TopicData, IoError> {
             match self.topics.remove(name) {
                 Some(t) if is_imu(&t.msgtype) => Ok(t),
@@ -392,6 +395,10 @@ impl Collector {
         };
         if unclosed {
             log.findings.push(Finding::UnclosedBag);
+        }
+        if let Some((file, bytes)) = without_footer {
+            log.findings
+                .push(Finding::McapWithoutFooter { file, bytes });
         }
         log.format = format!("{}, {described}", kind.name());
         Ok(log)
