@@ -288,7 +288,8 @@ impl From<&Finding> for FindingRecord {
                 end_ns,
             } => (Some(*stream), Some(*start_ns), 1, Some(*end_ns)),
             Finding::UnreadableRecords { count, .. }
-            | Finding::UndecodableMessages { count, .. } => (None, None, *count, None),
+            | Finding::UndecodableMessages { count, .. }
+            | Finding::DamagedChunks { count, .. } => (None, None, *count, None),
             Finding::RecordTimesUsed { zero_stamps, .. } => (None, None, *zero_stamps, None),
             _ => (None, None, 0, None),
         };

@@ -280,6 +280,16 @@ pub enum Finding {
         /// Its bytes read.
         bytes: u64,
     },
+    /// Chunks of a ROS 1 bag that do not decompress or parse, left out: the messages of
+    /// the other chunks are read.
+    DamagedChunks {
+        /// How many.
+        count: usize,
+        /// The first one's offset in the file, bytes.
+        first_offset: u64,
+        /// What was wrong with the first.
+        detail: String,
+    },
     /// A gap: no sample for more than a few median periods.
     Gap {
         /// The stream.

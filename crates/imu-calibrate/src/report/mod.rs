@@ -561,6 +561,13 @@ pub fn finding_text(f: &Finding) -> String {
             "{topic}: {count} messages do not decode as sensor_msgs/Imu and were left out"
         ),
         Finding::UnclosedBag => "the bag was not closed by its recorder (no index): the messages up to where it stopped are read".into(),
+        Finding::DamagedChunks {
+            count,
+            first_offset,
+            detail,
+        } => format!(
+            "{count} damaged chunk(s) left out, the first at byte {first_offset} ({detail}): the messages of the other chunks are read"
+        ),
         Finding::McapWithoutFooter { file, bytes } => format!(
             "{file} ends without its MCAP footer after {bytes} bytes (still being written, or cut short): the messages of its complete records are read"
         ),

@@ -182,6 +182,8 @@ pub(crate) struct Collector {
     pub(crate) unclosed: bool,
     /// An MCAP file without its footer: its name and the bytes read.
     pub(crate) without_footer: Option<(String, u64)>,
+    /// Chunks left out as damaged: how many, the first one's offset and what was wrong.
+    damaged: Option<(usize, u64, String)>,
 }
 
 /// Whether a message type is `sensor_msgs/Imu` (ROS 1) or `sensor_msgs/msg/Imu` (ROS 2).
@@ -223,6 +225,14 @@ impl Collector {
                 t.gyro.push(m.angular_velocity);
             }
             None => t.undecodable += 1,
+        }
+    }
+
+    /// Leaves out a chunk that does not decompress or parse, at byte `offset`.
+    pub(crate) fn damaged_chunk(&mut self, offset: u64, detail: String) {
+        match &mut self.damaged {
+            Some((n, ..)) => *n += 1,
+            None => self.damaged = Some((1, offset, detail)),
         }
     }
 
@@ -276,6 +286,7 @@ impl Collector {
         let listing = self.listing();
         let unclosed = self.unclosed;
         let without_footer = self.without_footer.take();
+        let damaged = self.damaged.take();
         let mut take = |name: &str| -> Result<TopicData, IoError> {
             match self.topics.remove(name) {
                 Some(t) if is_imu(&t.msgtype) => Ok(t),
@@ -399,6 +410,13 @@ impl Collector {
         if let Some((file, bytes)) = without_footer {
             log.findings
                 .push(Finding::McapWithoutFooter { file, bytes });
+        }
+        if let Some((count, first_offset, detail)) = damaged {
+            log.findings.push(Finding::DamagedChunks {
+                count,
+                first_offset,
+                detail,
+            });
         }
         log.format = format!("{}, {described}", kind.name());
         Ok(log)

@@ -233,9 +233,11 @@ pub(crate) fn read(path: &Path, c: &mut Collector) -> Result<(), IoError> {
     let mut magic = [0u8; super::ROS1_MAGIC.len()];
     r.read_exact(&mut magic).map_err(|e| truncated(path, e))?;
     remaining -= magic.len() as u64;
+    let size = remaining + magic.len() as u64;
     let mut conns = Connections::new();
     let mut chunks = 0usize;
     loop {
+        let at = size - remaining;
         let (hb, data) = match next_record(&mut r, &mut remaining, path) {
             Ok(Some(rec)) => rec,
             Ok(None) => break,
@@ -250,7 +252,13 @@ pub(crate) fn read(path: &Path, c: &mut Collector) -> Result<(), IoError> {
         match h.op() {
             Some(OP_CHUNK) => {
                 chunks += 1;
-                chunk_records(path, &h, &data, &mut conns, c)?;
+                // A chunk that does not decompress or parse is left out (its length,
+                // outside it, still leads to the next): the other chunks are read.
+                if let Err(IoError::Ros { detail, .. }) =
+                    chunk_records(path, &h, &data, &mut conns, c)
+                {
+                    c.damaged_chunk(at, detail);
+                }
             }
             Some(OP_BAG_HEADER) => {
                 if h.get("index_pos")

@@ -37,6 +37,7 @@ fn every_kind_of_bag_gives_the_samples_written() {
         ("ros/session.bag", rows.len(), "ROS 1 bag"),
         ("ros/short_bz2.bag", 200, "ROS 1 bag"),
         ("ros/short_lz4.bag", 200, "ROS 1 bag"),
+        ("ros/chunked_bz2.bag", 200, "ROS 1 bag"),
         ("ros/short_db3", 200, "ROS 2 bag folder"),
         ("ros/short_db3/short_db3.db3", 200, "ROS 2 bag (SQLite)"),
         ("ros/short_mcap", 200, "ROS 2 bag folder"),
@@ -146,6 +147,72 @@ fn a_topic_is_asked_for_where_the_bag_has_several_and_a_wrong_one_is_answered() 
     )
     .unwrap_err();
     assert!(e.to_string().contains("carries std_msgs/String"), "{e}");
+}
+
+/// The top-level records of a ROS 1 bag (its format: a length-prefixed header, whose
+/// `op` field says the kind, then length-prefixed data): `(offset, op, data range)`.
+fn ros1_records(b: &[u8]) -> Vec<(usize, u8, std::ops::Range<usize>)> {
+    let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().unwrap()) as usize;
+    let mut out = Vec::new();
+    let mut i = b"#ROSBAG V2.0\n".len();
+    while i < b.len() {
+        let hl = u32_at(i);
+        let header = &b[i + 4..i + 4 + hl];
+        let op = header[header.windows(3).position(|w| w == b"op=").unwrap() + 3];
+        let dl = u32_at(i + 4 + hl);
+        let data = i + 8 + hl..i + 8 + hl + dl;
+        out.push((i, op, data.clone()));
+        i = data.end;
+    }
+    out
+}
+
+#[test]
+fn a_damaged_chunk_is_left_out_and_the_other_chunks_are_read() {
+    let bytes = std::fs::read(fixture("ros/chunked_bz2.bag")).unwrap();
+    let chunks: Vec<_> = ros1_records(&bytes)
+        .into_iter()
+        .filter(|r| r.1 == 5)
+        .collect();
+    assert!(chunks.len() > 10, "{} chunks", chunks.len());
+    let (offset, _, data) = chunks[chunks.len() / 2].clone();
+    let mut b = bytes.clone();
+    for byte in &mut b[data.start + data.len() / 3..data.start + data.len() / 2] {
+        *byte ^= 0x5a;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("damaged.bag");
+    std::fs::write(&p, &b).unwrap();
+    let log = read_log(&p, Format::Auto, &ReadOptions::default()).unwrap();
+    let rows = written();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    // The samples read are the written ones, in order, with one run missing.
+    let lost = 200 - a.len();
+    assert!((1..40).contains(&lost), "{lost} lost");
+    let first_lost = (0..a.len())
+        .find(|&i| a.timestamps_ns[i] != rows[i].0)
+        .unwrap();
+    for i in 0..a.len() {
+        let j = if i < first_lost { i } else { i + lost };
+        assert_eq!(
+            (a.timestamps_ns[i], a.samples[i]),
+            (rows[j].0, rows[j].1),
+            "sample {i}"
+        );
+    }
+    match &log.findings[..] {
+        [
+            Finding::DamagedChunks {
+                count: 1,
+                first_offset,
+                detail,
+            },
+        ] => {
+            assert_eq!(*first_offset, offset as u64);
+            assert!(detail.contains("bz2"), "{detail}");
+        }
+        f => panic!("{f:?}"),
+    }
 }
 
 #[test]
