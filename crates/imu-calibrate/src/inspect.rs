@@ -289,7 +289,8 @@ impl From<&Finding> for FindingRecord {
             } => (Some(*stream), Some(*start_ns), 1, Some(*end_ns)),
             Finding::UnreadableRecords { count, .. }
             | Finding::UndecodableMessages { count, .. }
-            | Finding::DamagedChunks { count, .. } => (None, None, *count, None),
+            | Finding::DamagedChunks { count, .. }
+            | Finding::ReorderedByStamp { late: count, .. } => (None, None, *count, None),
             Finding::RecordTimesUsed { zero_stamps, .. } => (None, None, *zero_stamps, None),
             _ => (None, None, 0, None),
         };

@@ -262,6 +262,14 @@ pub enum Finding {
         /// Messages of the topic.
         messages: usize,
     },
+    /// A ROS topic whose messages were recorded out of the order of their header stamps
+    /// (transport's reordering, each less than a second late): put in stamp order.
+    ReorderedByStamp {
+        /// The topic.
+        topic: String,
+        /// Messages recorded after one with a later stamp.
+        late: usize,
+    },
     /// Messages of an Imu topic that do not decode as `sensor_msgs/Imu`, left out.
     UndecodableMessages {
         /// The topic.

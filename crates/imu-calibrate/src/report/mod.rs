@@ -557,6 +557,9 @@ pub fn finding_text(f: &Finding) -> String {
         } => format!(
             "{topic}: {zero_stamps} of {messages} messages have a zero header stamp: the bag's record times are used for the whole topic"
         ),
+        Finding::ReorderedByStamp { topic, late } => format!(
+            "{topic}: {late} messages were recorded after one with a later header stamp (less than a second late): the samples are in stamp order"
+        ),
         Finding::UndecodableMessages { topic, count } => format!(
             "{topic}: {count} messages do not decode as sensor_msgs/Imu and were left out"
         ),

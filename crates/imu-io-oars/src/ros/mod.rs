@@ -7,7 +7,8 @@
 //! and one gyroscope sample at its `header.stamp` (m/s^2 and rad/s, as the message
 //! defines them); orientation and the covariances are ignored (`orientation_covariance[0]
 //! = -1`, "no orientation", is normal). A topic whose stamps are zero is placed at the
-//! bag's record times, and said so. Every topic of the bag is listed with its type,
+//! bag's record times, and said so; messages transport recorded a little late (less than
+//! a second behind) are put in the order of their stamps, and said so. Every topic of the bag is listed with its type,
 //! message count and rate ([`crate::Log::topics`]).
 //!
 //! Which Imu topic: the one the bag has, else the one named ([`RosTopics::imu`]); a bag
@@ -310,7 +311,13 @@ impl Collector {
             ..Log::default()
         };
         // The topic's vectors move into the streams (no second copy of the samples).
-        let add = |log: &mut Log, name: &str, t: TopicData, kinds: &[StreamKind]| {
+        let add = |log: &mut Log, name: &str, mut t: TopicData, kinds: &[StreamKind]| {
+            if let Some(late) = in_stamp_order(&mut t) {
+                log.findings.push(Finding::ReorderedByStamp {
+                    topic: name.to_string(),
+                    late,
+                });
+            }
             let zero_stamps = t.stamps_ns.iter().filter(|s| **s == 0).count();
             let times = if zero_stamps > 0 {
                 log.findings.push(Finding::RecordTimesUsed {
@@ -423,6 +430,37 @@ impl Collector {
     }
 }
 
+/// How far back a message's stamp may lie behind the one recorded before it and still be
+/// transport's reordering (two publishers, a queue): beyond it, a clock that jumped, left to
+/// the log's cleaning (the samples behind are dropped and said).
+const MAX_REORDER_NS: i64 = 1_000_000_000;
+
+/// Puts a topic's messages in the order of their header stamps where transport recorded
+/// some late (each less than [`MAX_REORDER_NS`] behind the latest stamp before it); returns
+/// how many were late. Stable: messages with equal stamps keep their recorded order.
+fn in_stamp_order(t: &mut TopicData) -> Option<usize> {
+    let (mut late, mut latest) = (0usize, i64::MIN);
+    for &s in &t.stamps_ns {
+        if s < latest {
+            if latest - s >= MAX_REORDER_NS || s == 0 {
+                return None;
+            }
+            late += 1;
+        }
+        latest = latest.max(s);
+    }
+    if late == 0 {
+        return None;
+    }
+    let mut order: Vec<usize> = (0..t.stamps_ns.len()).collect();
+    order.sort_by_key(|&i| t.stamps_ns[i]);
+    t.stamps_ns = order.iter().map(|&i| t.stamps_ns[i]).collect();
+    t.record_ns = order.iter().map(|&i| t.record_ns[i]).collect();
+    t.accel = order.iter().map(|&i| t.accel[i]).collect();
+    t.gyro = order.iter().map(|&i| t.gyro[i]).collect();
+    Some(late)
+}
+
 /// `name (type, count)` for each topic.
 fn describe_topics(topics: &[Topic]) -> String {
     if topics.is_empty() {
@@ -433,4 +471,47 @@ fn describe_topics(topics: &[Topic]) -> String {
         .map(|t| format!("{} ({}, {} messages)", t.name, t.msgtype, t.messages))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn topic(stamps_s: &[f64]) -> TopicData {
+        let stamps_ns: Vec<i64> = stamps_s.iter().map(|s| (s * 1e9) as i64).collect();
+        TopicData {
+            record_ns: (0..stamps_ns.len() as i64).collect(),
+            accel: stamps_s
+                .iter()
+                .map(|s| Vector3::new(*s, 0.0, 0.0))
+                .collect(),
+            gyro: stamps_s
+                .iter()
+                .map(|s| Vector3::new(0.0, *s, 0.0))
+                .collect(),
+            stamps_ns,
+            ..TopicData::default()
+        }
+    }
+
+    #[test]
+    fn late_messages_are_put_in_stamp_order_with_their_samples() {
+        let mut t = topic(&[1.0, 1.02, 1.01, 1.03, 1.05, 1.04]);
+        assert_eq!(in_stamp_order(&mut t), Some(2));
+        let want = [1.0, 1.01, 1.02, 1.03, 1.04, 1.05];
+        for (i, w) in want.iter().enumerate() {
+            assert_eq!(t.stamps_ns[i], (w * 1e9) as i64);
+            assert_eq!((t.accel[i].x, t.gyro[i].y), (*w, *w));
+        }
+        assert_eq!(t.record_ns, [0, 2, 1, 3, 5, 4]);
+    }
+
+    #[test]
+    fn a_clock_that_jumps_back_is_left_as_recorded() {
+        for stamps in [&[10.0, 10.5, 3.0, 3.5][..], &[1.0, 2.0, 3.0]] {
+            let mut t = topic(stamps);
+            assert_eq!(in_stamp_order(&mut t), None);
+            assert_eq!(t.accel.iter().map(|v| v.x).collect::<Vec<_>>(), stamps);
+        }
+    }
 }

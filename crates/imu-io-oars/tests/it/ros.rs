@@ -63,6 +63,27 @@ fn every_kind_of_bag_gives_the_samples_written() {
 }
 
 #[test]
+fn messages_recorded_out_of_stamp_order_are_put_in_stamp_order_and_said() {
+    let log = read("ros/reordered.bag", RosTopics::default()).unwrap();
+    let rows = written();
+    let a = &log.streams[&StreamKind::Accelerometer];
+    let g = &log.streams[&StreamKind::Gyroscope];
+    assert_eq!(a.len(), 200);
+    for (i, (t, av, gv)) in rows.iter().take(200).enumerate() {
+        assert_eq!((a.timestamps_ns[i], a.samples[i]), (*t, *av), "row {i}");
+        assert_eq!((g.timestamps_ns[i], g.samples[i]), (*t, *gv), "row {i}");
+    }
+    // The generator swaps every 17th message with the next, from the sixth: 12 late.
+    assert_eq!(
+        log.findings,
+        [Finding::ReorderedByStamp {
+            topic: "/imu0".into(),
+            late: 12
+        }]
+    );
+}
+
+#[test]
 fn the_topics_are_listed_with_type_count_and_rate() {
     let log = read("ros/session.bag", RosTopics::default()).unwrap();
     let n = written().len() as u64;
