@@ -1,4 +1,4 @@
-//! Hostile logs: damaged SQLite, hostile values and timestamps, WAL rows and a concurrent
+//! Hostile logs: damaged SQLite and ROS bags (ROS 1, MCAP, ROS 2 SQLite), hostile values and timestamps, WAL rows and a concurrent
 //! writer, text encodings, line ends, separators, pipes and links.
 
 use super::*;
@@ -43,6 +43,42 @@ fn damaged_sqlite_never_panics_and_never_leaves_output() {
         run_every_command(&s, name, &mut tried);
     }
     assert!(tried >= 100, "{tried}");
+}
+
+#[test]
+fn damaged_bags_never_panic_and_never_leave_output() {
+    let s = Scratch::new();
+    let mut rng = Rng(0x5eed_1234_abcd_0002);
+    let mut tried = 0;
+    for (rel, ext) in [
+        ("ros/session.bag", "bag"),
+        ("ros/chunked_bz2.bag", "bag"),
+        ("ros/short_lz4.bag", "bag"),
+        ("ros/short_mcap/short_mcap.mcap", "mcap"),
+        ("ros/foxglove_ros1.mcap", "mcap"),
+        ("ros/short_db3/short_db3.db3", "db3"),
+    ] {
+        let good = std::fs::read(fixture(rel)).unwrap();
+        let mut variants = vec![
+            ("half", good[..good.len() / 2].to_vec()),
+            ("short-by-one", good[..good.len() - 1].to_vec()),
+            ("magic-only", good[..16.min(good.len())].to_vec()),
+        ];
+        for k in 0..2 {
+            let mut b = good.clone();
+            for _ in 0..6 {
+                let i = (rng.next() as usize) % b.len();
+                b[i] ^= 1 << (rng.next() % 8);
+            }
+            variants.push((if k == 0 { "flipped-0" } else { "flipped-1" }, b));
+        }
+        for (what, bytes) in variants {
+            let name = format!("{}-{what}.{ext}", rel.replace('/', "_"));
+            std::fs::write(s.path(&name), bytes).unwrap();
+            run_every_command(&s, &name, &mut tried);
+        }
+    }
+    assert!(tried >= 250, "{tried}");
 }
 
 #[test]
