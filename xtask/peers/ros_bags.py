@@ -5,6 +5,9 @@ without ROS), used by `cargo xtask peers-ros`.
                                 as DIR/imu.bag (ROS 1), DIR/imu_db3/ and DIR/imu_mcap/ (ROS 2)
     ros_bags.py read PATH REPS  read every Imu message of PATH into arrays, REPS times;
                                 prints "messages N median MS ms"
+    ros_bags.py read-mcap PATH REPS
+                                the same with MCAP's own reader (Foxglove's `mcap` package
+                                and its ROS 2 decoder, `mcap-ros2-support`) on an MCAP file
 """
 
 import statistics
@@ -81,14 +84,30 @@ def read(path):
     return np.array(t), np.array(a), np.array(w)
 
 
+def read_mcap(path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    t, a, w = [], [], []
+    with open(path, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _schema, _channel, _message, m in r.iter_decoded_messages(topics=["/imu0"]):
+            t.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+            la, av = m.linear_acceleration, m.angular_velocity
+            a.append((la.x, la.y, la.z))
+            w.append((av.x, av.y, av.z))
+    return np.array(t), np.array(a), np.array(w)
+
+
 def main():
     if sys.argv[1] == "write":
         write(Path(sys.argv[2]), int(sys.argv[3]))
     else:
         times = []
+        reader = read_mcap if sys.argv[1] == "read-mcap" else read
         for _ in range(int(sys.argv[3])):
             start = time.perf_counter()
-            t, _, _ = read(sys.argv[2])
+            t, _, _ = reader(sys.argv[2])
             times.append((time.perf_counter() - start) * 1e3)
         print(f"messages {len(t)} median {statistics.median(times):.1f} ms")
 

@@ -77,6 +77,8 @@ pub(crate) fn venv(root: &Path) -> Result<PathBuf> {
             "allantools",
             "imucal",
             "rosbags",
+            "mcap",
+            "mcap-ros2-support",
         ])
         .status()
         .context("pip install")?;

@@ -2,7 +2,8 @@
 //! the same samples in an OARS SQLite log, in one run: a still IMU at 200 Hz for three hours
 //! (2.16 million `sensor_msgs/Imu` messages; `IMU_PEERS_ROS_MESSAGES` for a shorter run),
 //! written by `rosbags` as a ROS 1 bag, a ROS 2 SQLite bag and a ROS 2 MCAP bag
-//! (`xtask/peers/ros_bags.py`). Each of `imu-calib inspect` and `allan --sensor gyro` (the
+//! (`xtask/peers/ros_bags.py`), and the MCAP file also against MCAP's own reader (Foxglove's
+//! `mcap` package). Each of `imu-calib inspect` and `allan --sensor gyro` (the
 //! release binary) is timed three times (median) with its peak resident memory
 //! (`/usr/bin/time`); the Python reader once. The section between the ros markers of
 //! docs/benchmarks.md is rewritten.
@@ -86,7 +87,7 @@ pub fn run(root: &Path) -> Result<()> {
     // The samples as imu-calib holds them: t (8 bytes) and x, y, z (24) for each sensor.
     let samples_mb = (n * 2 * 32) as f64 / (1024.0 * 1024.0);
     let mut out = format!(
-        "### Reading ROS bags vs rosbags (Python) and vs an OARS SQLite log\n\nA still IMU, {n} `sensor_msgs/Imu` messages at 200 Hz ({:.1} h), written by `rosbags` (`xtask/peers/ros_bags.py`); the same samples as an OARS SQLite log. Ours: the release `imu-calib` (median of three runs, peak resident memory of the largest); rosbags: `AnyReader` deserialising every message into arrays (one run). The samples themselves are {samples_mb:.0} MB (t, x, y, z for each sensor).\n\n| input | file (MB) | `inspect` (s) | peak (MB) | `allan --sensor gyro` (s) | peak (MB) | rosbags read (s) | rosbags / inspect | inspect / OARS inspect |\n|---|---|---|---|---|---|---|---|---|\n",
+        "### Reading ROS bags vs rosbags (Python) and vs an OARS SQLite log\n\nA still IMU, {n} `sensor_msgs/Imu` messages at 200 Hz ({:.1} h), written by `rosbags` (`xtask/peers/ros_bags.py`); the same samples as an OARS SQLite log. Ours: the release `imu-calib` (median of three runs, peak resident memory of the largest); rosbags: `AnyReader` deserialising every message into arrays (one run); for the MCAP file also MCAP's own reader, Foxglove's `mcap` package with its ROS 2 decoder (`mcap-ros2-support`, one run). The samples themselves are {samples_mb:.0} MB (t, x, y, z for each sensor).\n\n| input | file (MB) | `inspect` (s) | peak (MB) | `allan --sensor gyro` (s) | peak (MB) | rosbags read (s) | rosbags / inspect | mcap read (s) | mcap / inspect | inspect / OARS inspect |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
         n as f64 / 200.0 / 3600.0
     );
     let oars_s = median_run(&bin, &["inspect", oars.to_str().unwrap(), "-q"])?.0;
@@ -119,12 +120,32 @@ pub fn run(root: &Path) -> Result<()> {
             )?;
             format!("{:.1}", crate::peers::median_ms(&line)? / 1e3)
         };
-        let ratio = theirs
-            .parse::<f64>()
-            .map_or("-".to_string(), |t| format!("{:.0}x", t / inspect_s));
+        let ratio = |theirs: &str| {
+            theirs
+                .parse::<f64>()
+                .map_or("-".to_string(), |t| format!("{:.0}x", t / inspect_s))
+        };
+        // MCAP's own reader, on the MCAP file of the ROS 2 bag.
+        let mcap = match std::fs::read_dir(p).ok().and_then(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .find(|f| f.extension().is_some_and(|x| x == "mcap"))
+        }) {
+            Some(file) => {
+                let line = crate::peers::peer(
+                    &py,
+                    root,
+                    "xtask/peers/ros_bags.py",
+                    &["read-mcap".into(), file.display().to_string(), "1".into()],
+                )?;
+                format!("{:.1}", crate::peers::median_ms(&line)? / 1e3)
+            }
+            None => "-".to_string(),
+        };
         out.push_str(&format!(
-            "| {name} | {:.0} | {inspect_s:.2} | {inspect_mb:.0} | {allan_s:.2} | {allan_mb:.0} | {theirs} | {ratio} | {:.2} |\n",
+            "| {name} | {:.0} | {inspect_s:.2} | {inspect_mb:.0} | {allan_s:.2} | {allan_mb:.0} | {theirs} | {} | {mcap} | {} | {:.2} |\n",
             size as f64 / 1e6,
+            ratio(&theirs),
+            ratio(&mcap),
             inspect_s / oars_s
         ));
     }
