@@ -131,30 +131,46 @@ fn moving_moments(samples: &[Vector3<f64>], w: usize, reference: Option<Vector3<
     }
     let half = (w.max(3) / 2).min(n.saturating_sub(1) / 2);
     let origin = samples[0];
-    let mut c1 = Vec::with_capacity(n + 1);
-    let mut c2 = Vec::with_capacity(n + 1);
-    c1.push(Vector3::zeros());
-    c2.push(Vector3::zeros());
-    for v in samples {
+    // The sums of d = v - origin and of d * d over the window [lo, hi), moved one sample at
+    // a time (memory: the output only; prefix sums of every sample would double a long
+    // recording's), and summed afresh every RESUM windows so that rounding cannot drift.
+    const RESUM: usize = 4096;
+    let sq = |v: &Vector3<f64>| {
         let d = v - origin;
-        let (a, b) = (c1[c1.len() - 1], c2[c2.len() - 1]);
-        c1.push(a + d);
-        c2.push(b + d.component_mul(&d));
+        (d, d.component_mul(&d))
+    };
+    let (mut s1, mut s2) = (Vector3::zeros(), Vector3::zeros());
+    let (mut lo, mut hi) = (0usize, 0usize);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (to_lo, to_hi) = (i.saturating_sub(half), (i + half + 1).min(n));
+        if i % RESUM == 0 {
+            (lo, hi) = (to_lo, to_hi);
+            (s1, s2) = samples[lo..hi]
+                .iter()
+                .map(sq)
+                .fold((Vector3::zeros(), Vector3::zeros()), |(a, b), (d, dd)| {
+                    (a + d, b + dd)
+                });
+        }
+        while hi < to_hi {
+            let (d, dd) = sq(&samples[hi]);
+            (s1, s2) = (s1 + d, s2 + dd);
+            hi += 1;
+        }
+        while lo < to_lo {
+            let (d, dd) = sq(&samples[lo]);
+            (s1, s2) = (s1 - d, s2 - dd);
+            lo += 1;
+        }
+        let m = (hi - lo) as f64;
+        let var = (s2 / m - (s1 / m).component_mul(&(s1 / m))).map(|v| v.max(0.0));
+        out.push(match reference {
+            None => var.norm(),
+            Some(r) => var.norm().max((s1 / m + origin - r).norm_squared()),
+        });
     }
-    (0..n)
-        .map(|i| {
-            let lo = i.saturating_sub(half);
-            let hi = (i + half + 1).min(n);
-            let m = (hi - lo) as f64;
-            let s1 = c1[hi] - c1[lo];
-            let s2 = c2[hi] - c2[lo];
-            let var = (s2 / m - (s1 / m).component_mul(&(s1 / m))).map(|v| v.max(0.0));
-            match reference {
-                None => var.norm(),
-                Some(r) => var.norm().max((s1 / m + origin - r).norm_squared()),
-            }
-        })
-        .collect()
+    out
 }
 
 /// The per-axis median of a stream's samples.
@@ -611,5 +627,56 @@ mod tests {
         assert!(v[0].abs() < 1e-12 && v[5].abs() < 1e-12 && v[15].abs() < 1e-12);
         // The window [8, 9, 10] holds 0, 0, 2: variance 8/9.
         assert!((v[9] - 8.0 / 9.0).abs() < 1e-12, "{}", v[9]);
+    }
+
+    /// Against each window's variance taken directly (two passes: its mean, then the mean
+    /// square deviation), over a long noisy signal with turns and a spike, past several
+    /// fresh sums, for the plain and the rate form.
+    #[test]
+    fn moving_moments_are_each_windows_own() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut noise = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 20_000;
+        let samples: Vec<Vector3<f64>> = (0..n)
+            .map(|i| {
+                let turn = if (i / 3000) % 2 == 1 { 3.0 } else { 0.0 };
+                let spike = if i == 12_345 { 900.0 } else { 0.0 };
+                Vector3::new(0.1 + turn, -0.2, 9.8 + spike)
+                    + Vector3::new(noise(), noise(), noise()) * 0.02
+            })
+            .collect();
+        let reference = Vector3::new(0.1, -0.2, 9.8);
+        for w in [3, 50, 401] {
+            for r in [None, Some(reference)] {
+                let got = moving_moments(&samples, w, r);
+                let half = (w / 2).min((n - 1) / 2);
+                for i in (0..n).step_by(7).chain([n - 1]) {
+                    let win = &samples[i.saturating_sub(half)..(i + half + 1).min(n)];
+                    let m = win.len() as f64;
+                    let mean = win.iter().sum::<Vector3<f64>>() / m;
+                    let var = win
+                        .iter()
+                        .map(|v| (v - mean).component_mul(&(v - mean)))
+                        .sum::<Vector3<f64>>()
+                        / m;
+                    let want = match r {
+                        None => var.norm(),
+                        Some(r) => var.norm().max((mean - r).norm_squared()),
+                    };
+                    // Rounding: 1e-9 of the value, or 1e-10 (m/s^2)^2 where a spike of 900
+                    // has just left the window (the noise's own variance is 3e-5).
+                    assert!(
+                        (got[i] - want).abs() <= 1e-9 * want + 1e-10,
+                        "w {w}, {r:?}, sample {i}: {} against {want}",
+                        got[i]
+                    );
+                }
+            }
+        }
     }
 }
