@@ -21,20 +21,18 @@ use crate::log::{Event, EventKind, Excluded, ExclusionReason, Finding, Stream, S
 /// assert!(matches!(findings[1], Finding::OutOfRangeRows { count: 1, first_ns: 30, .. }));
 /// assert_eq!(findings.len(), 4); // one NaN row, one glitch, one duplicate, one backward
 /// ```
+///
+/// The rows kept are moved to the front of the vectors given (no second copy of a long
+/// recording).
 pub fn sanitize(
     kind: StreamKind,
-    timestamps_ns: Vec<i64>,
-    samples: Vec<Vector3<f64>>,
-    row_ids: Vec<i64>,
+    mut timestamps_ns: Vec<i64>,
+    mut samples: Vec<Vector3<f64>>,
+    mut row_ids: Vec<i64>,
 ) -> (Stream, Vec<Finding>) {
     let keep_rows = !row_ids.is_empty();
-    let n = timestamps_ns.len();
-    let mut out = Stream {
-        kind,
-        timestamps_ns: Vec::with_capacity(n),
-        samples: Vec::with_capacity(n),
-        row_ids: Vec::with_capacity(if keep_rows { n } else { 0 }),
-    };
+    let n = timestamps_ns.len().min(samples.len());
+    let mut kept = 0usize;
     let (mut nan, mut dup, mut back) = ((0usize, 0i64), (0usize, 0i64), (0usize, 0i64));
     let (mut range, mut largest) = ((0usize, 0i64), 0.0f64);
     let mut last: Option<i64> = None;
@@ -74,12 +72,22 @@ pub fn sanitize(
             }
         }
         last = Some(t);
-        out.timestamps_ns.push(t);
-        out.samples.push(s);
+        timestamps_ns[kept] = t;
+        samples[kept] = s;
         if keep_rows {
-            out.row_ids.push(row_ids[i]);
+            row_ids[kept] = row_ids[i];
         }
+        kept += 1;
     }
+    timestamps_ns.truncate(kept);
+    samples.truncate(kept);
+    row_ids.truncate(if keep_rows { kept } else { 0 });
+    let out = Stream {
+        kind,
+        timestamps_ns,
+        samples,
+        row_ids,
+    };
     let mut findings = Vec::new();
     if nan.0 > 0 {
         findings.push(Finding::NonFiniteRows {

@@ -160,6 +160,10 @@ pub struct ReadOptions<'a> {
     pub text_rate_hz: Option<f64>,
     /// The topics of a ROS bag to read.
     pub ros_topics: RosTopics<'a>,
+    /// Keep each SQLite row's rowid ([`Stream::row_ids`]), to write values back into the
+    /// rows ([`update_rows`]); off by default, as the ids take a quarter more memory.
+    /// [`read_snapshot`] always keeps them.
+    pub row_ids: bool,
 }
 
 /// Which topics of a ROS bag to read (all `None`: the bag's one `sensor_msgs/Imu` topic).
@@ -186,6 +190,7 @@ impl Default for ReadOptions<'_> {
             progress: None,
             text_rate_hz: None,
             ros_topics: RosTopics::default(),
+            row_ids: false,
         }
     }
 }

@@ -119,9 +119,10 @@ pub(crate) fn read_table(
             r.get(0)
         })
         .map_err(|e| IoError::sqlite(path, e))?;
-    let with_rowid = conn
-        .prepare(&format!("SELECT rowid FROM {} LIMIT 1", quote(table)))
-        .is_ok();
+    let with_rowid = opts.row_ids
+        && conn
+            .prepare(&format!("SELECT rowid FROM {} LIMIT 1", quote(table)))
+            .is_ok();
     let names = format!(
         "{}, {}, {}, {}",
         quote(spec.time),
@@ -247,7 +248,11 @@ pub fn read_snapshot(
     let tx = conn
         .unchecked_transaction()
         .map_err(|e| IoError::sqlite(src, e))?;
-    let log = read_oars_in(&tx, src, opts)?;
+    let opts = ReadOptions {
+        row_ids: true,
+        ..*opts
+    };
+    let log = read_oars_in(&tx, src, &opts)?;
     let copied = copy_snapshot(&tx, src, dst);
     if copied.is_err() {
         let _ = std::fs::remove_file(dst);

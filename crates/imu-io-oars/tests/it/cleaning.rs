@@ -19,7 +19,11 @@ fn nan_duplicate_and_backward_rows_are_reported() {
              CREATE TABLE something_else (q INTEGER);",
         )
         .unwrap();
-    let log = read_log(&p, Format::Auto, &ReadOptions::default()).unwrap();
+    let with_ids = ReadOptions {
+        row_ids: true,
+        ..ReadOptions::default()
+    };
+    let log = read_log(&p, Format::Auto, &with_ids).unwrap();
     assert_eq!(
         log.streams[&StreamKind::Accelerometer].timestamps_ns,
         vec![10, 20, 30, 40]

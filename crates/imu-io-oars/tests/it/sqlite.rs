@@ -22,11 +22,21 @@ fn round_trip_is_identical() {
     let p = dir.path().join("rt.sqlite");
     write_oars(&p, &log).unwrap();
     let back = read_log(&p, Format::Oars, &ReadOptions::default()).unwrap();
+    let with_ids = ReadOptions {
+        row_ids: true,
+        ..ReadOptions::default()
+    };
+    let ids = read_log(&p, Format::Oars, &with_ids).unwrap();
     for (k, s) in &log.streams {
         let b = &back.streams[k];
         assert_eq!(b.timestamps_ns, s.timestamps_ns);
         assert_eq!(b.samples, s.samples, "{k}: bit-identical values");
-        assert_eq!(b.row_ids.len(), s.len());
+        // Row ids only when asked for (they are for writing values back).
+        assert!(b.row_ids.is_empty());
+        assert_eq!(
+            ids.streams[k].row_ids,
+            (1..=s.len() as i64).collect::<Vec<_>>()
+        );
     }
     assert_eq!(back.location, log.location);
     assert_eq!(back.events, log.events);
