@@ -3,26 +3,43 @@
 //! its input alone, so the results are the same, bit for bit, whatever the thread count.
 
 /// Runs `work` on every job, the costliest first (by `cost`), on up to `threads` threads
-/// (default: the available cores); the results come back in the jobs' order.
+/// (default: the available cores); the results come back in the jobs' order. The jobs
+/// `large` names (those that hold memory in proportion to the samples) run one at a time,
+/// beside the others, so that no two of them add up to the peak.
 #[cfg(feature = "parallel")]
 pub(crate) fn run<J: Sync, T: Send>(
     jobs: &[J],
     threads: Option<usize>,
     cost: impl Fn(&J) -> usize,
+    large: impl Fn(&J) -> bool,
     work: impl Fn(&J) -> T + Sync + Send,
 ) -> Vec<T> {
     use rayon::prelude::*;
     let mut order: Vec<usize> = (0..jobs.len()).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(cost(&jobs[i])));
+    let (one_at_a_time, others): (Vec<usize>, Vec<usize>) =
+        order.iter().partition(|&&i| large(&jobs[i]));
     let threads = threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, jobs.len().max(1));
     let compute = || -> Vec<(usize, T)> {
-        order
-            .par_iter()
-            .with_max_len(1)
-            .map(|&i| (i, work(&jobs[i])))
-            .collect()
+        let (mut a, b) = rayon::join(
+            || {
+                one_at_a_time
+                    .iter()
+                    .map(|&i| (i, work(&jobs[i])))
+                    .collect::<Vec<_>>()
+            },
+            || {
+                others
+                    .par_iter()
+                    .with_max_len(1)
+                    .map(|&i| (i, work(&jobs[i])))
+                    .collect::<Vec<_>>()
+            },
+        );
+        a.extend(b);
+        a
     };
     let done = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(pool) => pool.install(compute),
@@ -42,6 +59,7 @@ pub(crate) fn run<J: Sync, T: Send>(
     jobs: &[J],
     _threads: Option<usize>,
     _cost: impl Fn(&J) -> usize,
+    _large: impl Fn(&J) -> bool,
     work: impl Fn(&J) -> T + Sync + Send,
 ) -> Vec<T> {
     jobs.iter().map(work).collect()
@@ -53,7 +71,13 @@ mod tests {
     fn results_come_back_in_the_jobs_order() {
         let jobs: Vec<u64> = (0..50).collect();
         for threads in [1, 2, 7] {
-            let out = super::run(&jobs, Some(threads), |j| (*j % 7) as usize, |j| j * j);
+            let out = super::run(
+                &jobs,
+                Some(threads),
+                |j| (*j % 7) as usize,
+                |j| j.is_multiple_of(3),
+                |j| j * j,
+            );
             assert_eq!(out, jobs.iter().map(|j| j * j).collect::<Vec<_>>());
         }
     }
@@ -73,6 +97,7 @@ mod tests {
             &jobs,
             Some(2),
             |j| *j as usize,
+            |_| false,
             |j| match j {
                 9 => wait
                     .lock()
@@ -90,6 +115,44 @@ mod tests {
         );
     }
 
+    /// The large jobs run one at a time, while the others still run beside them: each job
+    /// notes how many large ones are running as it starts and ends.
+    #[cfg(feature = "parallel")]
+    #[test]
+    fn large_jobs_never_run_at_the_same_time() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        use std::time::Duration;
+        let running_large = AtomicUsize::new(0);
+        let (most, beside) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        let jobs: Vec<u64> = (0..12).collect();
+        let large = |j: &u64| j.is_multiple_of(3);
+        let out = super::run(
+            &jobs,
+            Some(4),
+            |j| *j as usize,
+            large,
+            |j| {
+                if large(j) {
+                    let now = running_large.fetch_add(1, Ordering::SeqCst) + 1;
+                    most.fetch_max(now, Ordering::SeqCst);
+                    std::thread::sleep(Duration::from_millis(30));
+                    running_large.fetch_sub(1, Ordering::SeqCst);
+                } else {
+                    std::thread::sleep(Duration::from_millis(5));
+                    beside.fetch_max(running_large.load(Ordering::SeqCst), Ordering::SeqCst);
+                }
+                j * 2
+            },
+        );
+        assert_eq!(out, jobs.iter().map(|j| j * 2).collect::<Vec<_>>());
+        assert_eq!(most.load(Ordering::SeqCst), 1, "two large jobs at once");
+        assert_eq!(
+            beside.load(Ordering::SeqCst),
+            1,
+            "no job ran beside a large one"
+        );
+    }
+
     /// Without the `parallel` feature every job runs on the calling thread, in order.
     #[cfg(not(feature = "parallel"))]
     #[test]
@@ -102,6 +165,7 @@ mod tests {
             &jobs,
             Some(4),
             |j| *j as usize,
+            |_| false,
             |j| {
                 assert_eq!(std::thread::current().id(), me);
                 seen.lock().unwrap().push(*j);

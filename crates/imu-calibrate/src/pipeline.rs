@@ -226,6 +226,7 @@ impl<'a> Calibrator<'a> {
                     &poses,
                     s.threads,
                     |p| p.len(),
+                    |_| false,
                     |p| {
                         imu_wavelet::denoise_xyz(&p.samples, &dd_opts)
                             .map(|(d, _)| StaticPose::new(p.label.clone(), d))
@@ -298,7 +299,10 @@ impl<'a> Calibrator<'a> {
             };
             m * if i == InputKind::Mean { 1 } else { 10 }
         };
-        let results = crate::jobs::run(&jobs, s.threads, cost, fit_one);
+        // MP on samples holds a correction per sample (24 bytes each) while it iterates:
+        // two at once would add up on a long recording.
+        let large = |&(m, i): &(Method, InputKind)| m == Method::Mp && i != InputKind::Mean;
+        let results = crate::jobs::run(&jobs, s.threads, cost, large, fit_one);
         let ctx = ReportContext {
             recording: rec,
             settings: s,
