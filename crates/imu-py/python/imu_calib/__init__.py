@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import warnings
 import os
-from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, cast
 
 import numpy as np
 
@@ -114,12 +114,14 @@ def _xyz(v: Any, what: str) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def _matrices(report: Dict[str, Any]) -> Any:
+def _matrices(report: Dict[str, Any]) -> Report:
+    """A report as parsed from the library's JSON, its covariance and correlation
+    matrices as numpy arrays."""
     for fit in report.get("fits", []):
         for key in ("covariance", "correlation"):
             if key in fit:
                 fit[key]["matrix"] = np.array(fit[key]["matrix"], dtype=np.float64)
-    return report
+    return cast(Report, report)
 
 
 # The settings both calibrate functions take, by their keyword names.
@@ -327,9 +329,9 @@ class HtmlReport(str):
     that the page's style stays in the page. ``.report`` is the calibration's report, as
     :func:`calibrate_log` returns it."""
 
-    report: Dict[str, Any]
+    report: Report
 
-    def __new__(cls, page: str, report: Dict[str, Any]) -> "HtmlReport":
+    def __new__(cls, page: str, report: Report) -> "HtmlReport":
         obj = super().__new__(cls, page)
         obj.report = report
         return obj
@@ -376,7 +378,7 @@ def to_dataframe(report: Report) -> Any:
     run left out; ``df.pivot(index="parameter", columns=["method", "input"], values="value")``
     gives the comparison table. pandas is needed for this function only."""
     try:
-        import pandas as pd
+        import pandas as pd  # type: ignore[import-untyped]
     except ImportError as e:
         raise ImportError("to_dataframe needs pandas: pip install pandas") from e
     rows = [
@@ -410,13 +412,13 @@ def device_file(report: Dict[str, Any], noise_from: Optional[PathLike] = None) -
     sensor's noise figures too, as ``imu-calib calibrate --noise-from F --out FILE`` writes
     them."""
     noise = os.fspath(noise_from) if noise_from is not None else None
-    return json.loads(_native.device_file(_report_json(report), noise))
+    return cast(Dict[str, Any], json.loads(_native.device_file(_report_json(report), noise)))
 
 
 def read_calibration(path: PathLike) -> Dict[str, Any]:
     """Reads a calibration file of any version (or imucal's JSON), as format 3."""
     with open(path, encoding="utf-8") as f:
-        return json.loads(_native.normalize_calibration(f.read()))
+        return cast(Dict[str, Any], json.loads(_native.normalize_calibration(f.read())))
 
 
 def write_calibration(calibration: Dict[str, Any], path: PathLike) -> None:
@@ -700,7 +702,7 @@ def still_noise(
     text, _ = _native.still_noise(
         os.fspath(path), None if calibration is None else _calibration_text(calibration), json.dumps(opts)
     )
-    return json.loads(text)
+    return cast(Dict[str, Any], json.loads(text))
 
 
 def kalibr_imu_yaml(

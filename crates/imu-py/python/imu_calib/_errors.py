@@ -128,7 +128,7 @@ def _from_native(
     if hint is not None:
         message = f"{message} ({_hint_words(*hint)})"
     err = cls(message)
-    if filename is not None:
+    if isinstance(err, MissingFileError):
         err.filename = filename
     err.code = code
     err.setting = _KEYWORDS.get(hint[0]) if hint else None
