@@ -288,8 +288,8 @@ pub enum Finding {
         /// Its bytes read.
         bytes: u64,
     },
-    /// Chunks of a ROS 1 bag that do not decompress or parse, left out: the messages of
-    /// the other chunks are read.
+    /// Chunks of a ROS 1 bag or an MCAP file that do not decompress, parse or pass their
+    /// CRC, left out: the messages of the other chunks are read.
     DamagedChunks {
         /// How many.
         count: usize,

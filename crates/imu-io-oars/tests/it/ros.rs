@@ -188,51 +188,75 @@ fn ros1_records(b: &[u8]) -> Vec<(usize, u8, std::ops::Range<usize>)> {
     out
 }
 
+/// The top-level records of an MCAP file (its format: 8 bytes of magic, then records of an
+/// opcode byte, a u64 length and the body): `(offset, opcode, body range)`.
+fn mcap_records(b: &[u8]) -> Vec<(usize, u8, std::ops::Range<usize>)> {
+    let mut out = Vec::new();
+    let mut i = 8;
+    while i + 9 <= b.len() - 8 {
+        let len = u64::from_le_bytes(b[i + 1..i + 9].try_into().unwrap()) as usize;
+        out.push((i, b[i], i + 9..i + 9 + len));
+        i += 9 + len;
+    }
+    out
+}
+
 #[test]
 fn a_damaged_chunk_is_left_out_and_the_other_chunks_are_read() {
-    let bytes = std::fs::read(fixture("ros/chunked_bz2.bag")).unwrap();
-    let chunks: Vec<_> = ros1_records(&bytes)
-        .into_iter()
-        .filter(|r| r.1 == 5)
-        .collect();
-    assert!(chunks.len() > 10, "{} chunks", chunks.len());
-    let (offset, _, data) = chunks[chunks.len() / 2].clone();
-    let mut b = bytes.clone();
-    for byte in &mut b[data.start + data.len() / 3..data.start + data.len() / 2] {
-        *byte ^= 0x5a;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("damaged.bag");
-    std::fs::write(&p, &b).unwrap();
-    let log = read_log(&p, Format::Auto, &ReadOptions::default()).unwrap();
-    let rows = written();
-    let a = &log.streams[&StreamKind::Accelerometer];
-    // The samples read are the written ones, in order, with one run missing.
-    let lost = 200 - a.len();
-    assert!((1..40).contains(&lost), "{lost} lost");
-    let first_lost = (0..a.len())
-        .find(|&i| a.timestamps_ns[i] != rows[i].0)
-        .unwrap();
-    for i in 0..a.len() {
-        let j = if i < first_lost { i } else { i + lost };
-        assert_eq!(
-            (a.timestamps_ns[i], a.samples[i]),
-            (rows[j].0, rows[j].1),
-            "sample {i}"
-        );
-    }
-    match &log.findings[..] {
-        [
-            Finding::DamagedChunks {
-                count: 1,
-                first_offset,
-                detail,
-            },
-        ] => {
-            assert_eq!(*first_offset, offset as u64);
-            assert!(detail.contains("bz2"), "{detail}");
+    // ROS 1 bz2 chunks (op 5) and an MCAP file's lz4 chunks (opcode 6).
+    for (rel, chunks, detail) in [
+        (
+            "ros/chunked_bz2.bag",
+            ros1_records as fn(&[u8]) -> Vec<(usize, u8, std::ops::Range<usize>)>,
+            "bz2",
+        ),
+        ("ros/foxglove_ros1.mcap", mcap_records, "MCAP chunk"),
+    ] {
+        let bytes = std::fs::read(fixture(rel)).unwrap();
+        let chunk_op = if rel.ends_with(".bag") { 5 } else { 6 };
+        let chunks: Vec<_> = chunks(&bytes)
+            .into_iter()
+            .filter(|r| r.1 == chunk_op)
+            .collect();
+        assert!(chunks.len() > 10, "{rel}: {} chunks", chunks.len());
+        let (offset, _, data) = chunks[chunks.len() / 2].clone();
+        let mut b = bytes.clone();
+        for byte in &mut b[data.start + data.len() / 3..data.start + data.len() / 2] {
+            *byte ^= 0x5a;
         }
-        f => panic!("{f:?}"),
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join(rel.rsplit('/').next().unwrap());
+        std::fs::write(&p, &b).unwrap();
+        let log = read_log(&p, Format::Auto, &ReadOptions::default()).unwrap();
+        let rows = written();
+        let a = &log.streams[&StreamKind::Accelerometer];
+        // The samples read are the written ones, in order, with one run missing.
+        let lost = 200 - a.len();
+        assert!((1..40).contains(&lost), "{rel}: {lost} lost");
+        let first_lost = (0..a.len())
+            .find(|&i| a.timestamps_ns[i] != rows[i].0)
+            .unwrap();
+        for i in 0..a.len() {
+            let j = if i < first_lost { i } else { i + lost };
+            assert_eq!(
+                (a.timestamps_ns[i], a.samples[i]),
+                (rows[j].0, rows[j].1),
+                "{rel} sample {i}"
+            );
+        }
+        match &log.findings[..] {
+            [
+                Finding::DamagedChunks {
+                    count: 1,
+                    first_offset,
+                    detail: d,
+                },
+            ] => {
+                assert_eq!(*first_offset, offset as u64, "{rel}");
+                assert!(d.contains(detail), "{rel}: {d}");
+            }
+            f => panic!("{rel}: {f:?}"),
+        }
     }
 }
 
