@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 use imu_io_oars::{Finding, SegmentsRemoved, StaticSegment, StreamStats};
 use serde::{Deserialize, Serialize};
 
-use crate::{CalibrateError, Recording, Warning};
+use crate::{CalibrateError, Recording, SensorKind, Warning};
 
 /// A stream's statistics.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -47,14 +47,16 @@ pub struct SegmentRecord {
     pub start_ns: i64,
     /// End, ns.
     pub end_ns: i64,
-    /// Accelerometer samples.
+    /// Accelerometer samples (0 in a log without an accelerometer).
     pub samples: usize,
     /// Gyroscope samples.
     pub gyro_samples: usize,
-    /// Mean accelerometer reading.
+    /// Mean accelerometer reading (the gyroscope's mean rate in a log without an
+    /// accelerometer).
     pub mean: [f64; 3],
-    /// Which distinct attitude (0-based; segments within 5 deg share one).
-    pub attitude: usize,
+    /// Which distinct attitude (0-based; segments within 5 deg share one); `None` in a log
+    /// without an accelerometer, where nothing tells the attitudes apart.
+    pub attitude: Option<usize>,
     /// Whether the gyroscope was still too (a gyroscope pose).
     pub gyro_still: bool,
 }
@@ -112,8 +114,11 @@ pub struct SegmentationSummary {
 pub struct Inspection {
     /// The streams.
     pub streams: Vec<StreamRecord>,
-    /// The accelerometer's still segments.
+    /// The still segments: the accelerometer's, or in a log without an accelerometer the
+    /// gyroscope's own ([`Inspection::segments_from`]).
     pub static_segments: Vec<SegmentRecord>,
+    /// Whose stillness found [`Inspection::static_segments`].
+    pub segments_from: SensorKind,
     /// How many distinct attitudes they hold.
     pub distinct_attitudes: usize,
     /// Stretches kept out.
@@ -139,14 +144,27 @@ impl Inspection {
     /// The inspection of a recording.
     pub fn of(rec: &Recording) -> Result<Self, CalibrateError> {
         let a = &rec.analysis;
-        let segs = &a.segmentation.accel_segments;
+        // Without an accelerometer the gyroscope's own still segments are the poses.
+        let gyro_only = rec.log.stream_for(SensorKind::Accelerometer).is_none();
+        let segs = if gyro_only {
+            &a.segmentation.segments
+        } else {
+            &a.segmentation.accel_segments
+        };
         let both_still = |s: &StaticSegment| {
             a.segmentation
                 .segments
                 .iter()
                 .any(|b| b.start_ns <= s.end_ns && b.end_ns >= s.start_ns)
         };
-        let groups = imu_io_oars::distinct_attitudes(segs, 5.0);
+        let groups: Vec<Option<usize>> = if gyro_only {
+            vec![None; segs.len()]
+        } else {
+            imu_io_oars::distinct_attitudes(segs, 5.0)
+                .into_iter()
+                .map(Some)
+                .collect()
+        };
         let gravity = match imu_io_oars::local_gravity(&rec.log.location)? {
             Some(g) => GravityRecord {
                 value: Some(g.value_mps2),
@@ -189,7 +207,12 @@ impl Inspection {
                     gyro_still: both_still(s),
                 })
                 .collect(),
-            distinct_attitudes: groups.iter().max().map_or(0, |m| m + 1),
+            distinct_attitudes: groups.iter().flatten().max().map_or(0, |m| m + 1),
+            segments_from: if gyro_only {
+                SensorKind::Gyroscope
+            } else {
+                SensorKind::Accelerometer
+            },
             excluded: a
                 .excluded
                 .iter()
@@ -230,8 +253,8 @@ impl Inspection {
 #[non_exhaustive]
 pub struct FindingRecord {
     /// What kind (`non_finite_rows`, `out_of_range_rows`, `duplicate_timestamps`,
-    /// `backward_timestamps`, `unreadable_records`, `gap`; `other` in a report of the
-    /// layout before records).
+    /// `backward_timestamps`, `unreadable_records`, `gap`, and the ROS readers' kinds of
+    /// docs/json.md; `other` in a report of the layout before records).
     pub kind: String,
     /// The stream.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -118,29 +118,39 @@ pub fn run(args: &InspectArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         )?;
     }
     let (seg, rm) = (&i.segmentation, &i.segmentation.removed);
-    outln!(
-        "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e}); of {} still spans of the accelerometer, {} fell in excluded stretches and {} were too short; the gyroscope moved in {} (marked *, not gyroscope poses)",
-        i.static_segments.len(),
-        i.distinct_attitudes,
-        seg.accel_threshold,
-        seg.accel_level,
-        rm.still_spans,
-        rm.by_exclusions,
-        rm.too_short,
-        rm.gyroscope_moving
-    )?;
+    let gyro_only = i.segments_from == imu_calibrate::SensorKind::Gyroscope;
+    if gyro_only {
+        outln!(
+            "\nstatic segments: {} of the gyroscope alone (the log has no accelerometer: its stillness found them, and no attitudes tell them apart)",
+            i.static_segments.len()
+        )?;
+    } else {
+        outln!(
+            "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e}); of {} still spans of the accelerometer, {} fell in excluded stretches and {} were too short; the gyroscope moved in {} (marked *, not gyroscope poses)",
+            i.static_segments.len(),
+            i.distinct_attitudes,
+            seg.accel_threshold,
+            seg.accel_level,
+            rm.still_spans,
+            rm.by_exclusions,
+            rm.too_short,
+            rm.gyroscope_moving
+        )?;
+    }
     for (k, s) in i.static_segments.iter().enumerate() {
         outln!(
-            "  {:>3}{} {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4})  attitude {}",
+            "  {:>3}{} {:>9.3}-{:>9.3} s  {:>6} samples  mean ({:>10.4}, {:>10.4}, {:>10.4}){}",
             k + 1,
             if s.gyro_still { ' ' } else { '*' },
             t(s.start_ns),
             t(s.end_ns),
-            s.samples,
+            if gyro_only { s.gyro_samples } else { s.samples },
             s.mean[0],
             s.mean[1],
             s.mean[2],
-            s.attitude + 1
+            s.attitude
+                .map(|a| format!("  attitude {}", a + 1))
+                .unwrap_or_default()
         )?;
     }
     match (i.gravity.value, &i.gravity) {

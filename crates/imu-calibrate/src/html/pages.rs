@@ -9,7 +9,7 @@ use crate::inspect::Inspection;
 use crate::report::Tool;
 use crate::still::{KalibrFigures, StillNoise, StillRecording};
 use crate::text::sig;
-use crate::{CalibrateError, Recording};
+use crate::{CalibrateError, Recording, SensorKind};
 
 impl Inspection {
     /// What reading and the detector found in `rec`, as one self-contained HTML page (see
@@ -29,6 +29,11 @@ impl Inspection {
     pub fn html(&self, rec: &Recording, made: &Provenance) -> Result<String, CalibrateError> {
         let title = format!("imu-calib: inspection of {}", rec.name);
         let s = |ns: i64| ns as f64 * 1e-9;
+        // A segment's samples: the accelerometer's, or the gyroscope's in a log without one.
+        let gyro_only = self.segments_from == SensorKind::Gyroscope;
+        let samples = |g: &crate::inspect::SegmentRecord| {
+            if gyro_only { g.gyro_samples } else { g.samples }
+        };
         let poses: Vec<PoseMark> = self
             .static_segments
             .iter()
@@ -37,11 +42,11 @@ impl Inspection {
                 start_s: s(g.start_ns),
                 end_s: s(g.end_ns),
                 title: format!(
-                    "segment {}: attitude {}, {:.1} s, {} samples, gyroscope {}",
+                    "segment {}: {}, {:.1} s, {} samples, gyroscope {}",
                     i + 1,
-                    g.attitude,
+                    attitude_words(g.attitude),
                     s(g.end_ns) - s(g.start_ns),
-                    g.samples,
+                    samples(g),
                     if g.gyro_still { "still" } else { "moving" }
                 ),
                 left_out: false,
@@ -69,8 +74,13 @@ impl Inspection {
         let body = html! {
             header {
                 h1 { (title) }
-                p.muted { "Read as " (self.format) "; " (self.static_segments.len()) " still segments in "
-                    (self.distinct_attitudes) " distinct attitudes; " (self.excluded.len()) " stretches kept out." }
+                p.muted { "Read as " (self.format) "; " (self.static_segments.len()) " still segments "
+                    (if gyro_only {
+                        "of the gyroscope alone (no accelerometer: no attitudes)".to_string()
+                    } else {
+                        format!("in {} distinct attitudes", self.distinct_attitudes)
+                    })
+                    "; " (self.excluded.len()) " stretches kept out." }
             }
             section id="streams" {
                 h2 { "Streams" }
@@ -105,7 +115,9 @@ impl Inspection {
                         td { a href=(format!("#{}", pose_id(i))) { (i + 1) } }
                         td data-value=(s(g.start_ns)) { (format!("{:.2}", s(g.start_ns))) }
                         td { (format!("{:.1}", s(g.end_ns) - s(g.start_ns))) }
-                        td { (g.samples) } td { (g.attitude) } td { (if g.gyro_still { "still" } else { "moving" }) }
+                        td { (samples(g)) }
+                        td { (g.attitude.map_or("-".to_string(), |k| (k + 1).to_string())) }
+                        td { (if g.gyro_still { "still" } else { "moving" }) }
                         @for m in g.mean { td { (sig(m)) } }
                     } } }
                 } }
@@ -189,4 +201,11 @@ impl StillNoise {
         };
         Ok(page(&title, body))
     }
+}
+
+/// A segment's attitude as the pages and the command line count them (from 1).
+fn attitude_words(attitude: Option<usize>) -> String {
+    attitude.map_or("the gyroscope alone".into(), |k| {
+        format!("attitude {}", k + 1)
+    })
 }

@@ -8,5 +8,6 @@ mod g_sensitivity;
 mod gyro_units;
 mod html;
 mod inputs;
+mod inspect;
 mod output;
 mod plan;

@@ -1,0 +1,65 @@
+//! `Inspection`: what a recording holds, as `inspect` shows it.
+
+use imu_calibrate::inspect::Inspection;
+use imu_calibrate::units::DeclaredUnits;
+use imu_calibrate::{Recording, SensorKind};
+
+/// The example's gyroscope alone (fixtures/example.sqlite: 24 poses of 5 s with turns of
+/// 1.5 s between them, from t = 0, per example.truth.json): its own stillness gives the
+/// segments, one inside each pose, with no attitudes; the accelerometer's log keeps its
+/// attitudes.
+#[cfg(feature = "sqlite")]
+#[test]
+fn a_log_without_an_accelerometer_lists_the_gyroscopes_own_segments() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("example.truth.json")).unwrap())
+            .unwrap();
+    let (poses, still_s, turn_s) = (
+        truth["poses"].as_u64().unwrap() as usize,
+        truth["still_s"].as_f64().unwrap(),
+        truth["turn_s"].as_f64().unwrap(),
+    );
+    let log = imu_calibrate::io::read_log(
+        dir.join("example.sqlite"),
+        imu_calibrate::Format::Auto,
+        &imu_calibrate::ReadOptions::default(),
+    )
+    .unwrap();
+    let g = &log.streams[&imu_calibrate::io::StreamKind::Gyroscope];
+    let xyz: Vec<[f64; 3]> = g.samples.iter().map(|v| [v.x, v.y, v.z]).collect();
+    let rec = Recording::from_samples(
+        SensorKind::Gyroscope,
+        &g.timestamps_ns,
+        &xyz,
+        DeclaredUnits::default(),
+    )
+    .unwrap();
+    let i = Inspection::of(&rec).unwrap();
+    assert_eq!(i.segments_from, SensorKind::Gyroscope);
+    assert_eq!(i.static_segments.len(), poses);
+    assert_eq!(i.distinct_attitudes, 0);
+    for (k, s) in i.static_segments.iter().enumerate() {
+        let (a, b) = (
+            k as f64 * (still_s + turn_s),
+            k as f64 * (still_s + turn_s) + still_s,
+        );
+        let (start, end) = (s.start_ns as f64 * 1e-9, s.end_ns as f64 * 1e-9);
+        assert!(
+            a <= start && end <= b && end - start > 0.5 * still_s,
+            "segment {k}: {start}-{end} s in pose {a}-{b} s"
+        );
+        assert_eq!(s.attitude, None);
+        assert!(s.gyro_samples > 0 && s.samples == 0, "{s:?}");
+    }
+    // The whole log: the accelerometer's segments, with their attitudes.
+    let whole = Recording::read(
+        dir.join("example.sqlite"),
+        &imu_calibrate::ReadSettings::with_format(imu_calibrate::Format::Auto),
+    )
+    .unwrap();
+    let i = Inspection::of(&whole).unwrap();
+    assert_eq!(i.segments_from, SensorKind::Accelerometer);
+    assert!(i.static_segments.iter().all(|s| s.attitude.is_some()));
+    assert!(i.distinct_attitudes > 20, "{}", i.distinct_attitudes);
+}
