@@ -141,6 +141,15 @@ pub struct Inspection {
 }
 
 impl Inspection {
+    /// A segment's samples: the accelerometer's, or the gyroscope's where the segments are
+    /// the gyroscope's own.
+    pub fn samples_of(&self, s: &SegmentRecord) -> usize {
+        match self.segments_from {
+            SensorKind::Gyroscope => s.gyro_samples,
+            SensorKind::Accelerometer => s.samples,
+        }
+    }
+
     /// The inspection of a recording.
     pub fn of(rec: &Recording) -> Result<Self, CalibrateError> {
         let a = &rec.analysis;

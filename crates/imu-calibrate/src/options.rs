@@ -151,7 +151,9 @@ pub struct CalibrationOptions {
     /// Threads (default: the cores).
     pub threads: Option<usize>,
     /// The still poses, given instead of detected: `(label, start_s, end_s)` on the
-    /// timestamps' clock (labels such as `x_p` or `z up` name the six faces).
+    /// timestamps' clock for samples given as arrays, from the time origin for a recording
+    /// read ([`CalibrationOptions::run_on_recording`]); labels such as `x_p` or `z up` name
+    /// the six faces.
     pub poses: Option<Vec<(String, f64, f64)>>,
     /// A log's reader: see [`LogOptions::format`].
     pub format: Option<String>,

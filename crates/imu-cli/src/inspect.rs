@@ -144,7 +144,7 @@ pub fn run(args: &InspectArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
             if s.gyro_still { ' ' } else { '*' },
             t(s.start_ns),
             t(s.end_ns),
-            if gyro_only { s.gyro_samples } else { s.samples },
+            i.samples_of(s),
             s.mean[0],
             s.mean[1],
             s.mean[2],

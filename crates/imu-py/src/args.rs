@@ -1,6 +1,7 @@
 //! How Python's arguments and errors cross into the library: arrays without copies, the
-//! options as the library's types, and each library error as the package's exception with
-//! its hint worded as a keyword argument.
+//! options as the library's types, and each library error or warning as its code, message
+//! and hint, which the package (`imu_calib._errors`) turns into its exception or warning
+//! and words as keyword arguments.
 
 use imu_calibrate::{CalibrateError, Hint, SensorKind, Setting};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -10,21 +11,16 @@ use pyo3::prelude::*;
 type PyHint = (Option<String>, Option<String>, Vec<String>);
 
 fn py_hint(h: Hint) -> PyHint {
-    let name = |s: Setting| {
-        serde_json::to_value(s)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-    };
     (
-        name(h.setting),
+        json_name(h.setting),
         h.value,
-        h.also.into_iter().filter_map(name).collect(),
+        h.also.into_iter().filter_map(json_name).collect(),
     )
 }
 
-/// The JSON name of a code.
-fn code_name(code: impl serde::Serialize) -> Option<String> {
-    serde_json::to_value(code)
+/// The JSON name of a code or a setting (`not_enough_poses`, `accel_units`).
+fn json_name(v: impl serde::Serialize) -> Option<String> {
+    serde_json::to_value(v)
         .ok()
         .and_then(|c| c.as_str().map(String::from))
 }
@@ -53,7 +49,7 @@ pub(crate) type PyWarning = (Option<String>, String, Option<PyHint>);
 
 pub(crate) fn py_warning(w: &imu_calibrate::Warning) -> PyWarning {
     (
-        code_name(w.code),
+        json_name(w.code),
         w.message.clone(),
         w.hint.clone().map(py_hint),
     )
@@ -72,7 +68,7 @@ pub(crate) fn py_err(e: CalibrateError) -> PyErr {
         }
         _ => None,
     };
-    exception(code_name(e.code()), e.to_string(), e.hint(), filename)
+    exception(json_name(e.code()), e.to_string(), e.hint(), filename)
 }
 
 /// Each setting's JSON name and its words, for the package to word the hints it has no
@@ -80,12 +76,7 @@ pub(crate) fn py_err(e: CalibrateError) -> PyErr {
 pub(crate) fn settings() -> std::collections::BTreeMap<String, &'static str> {
     Setting::ALL
         .iter()
-        .filter_map(|s| {
-            Some((
-                serde_json::to_value(s).ok()?.as_str()?.to_string(),
-                s.describe(),
-            ))
-        })
+        .filter_map(|s| Some((json_name(s)?, s.describe())))
         .collect()
 }
 

@@ -29,11 +29,7 @@ impl Inspection {
     pub fn html(&self, rec: &Recording, made: &Provenance) -> Result<String, CalibrateError> {
         let title = format!("imu-calib: inspection of {}", rec.name);
         let s = |ns: i64| ns as f64 * 1e-9;
-        // A segment's samples: the accelerometer's, or the gyroscope's in a log without one.
         let gyro_only = self.segments_from == SensorKind::Gyroscope;
-        let samples = |g: &crate::inspect::SegmentRecord| {
-            if gyro_only { g.gyro_samples } else { g.samples }
-        };
         let poses: Vec<PoseMark> = self
             .static_segments
             .iter()
@@ -46,7 +42,7 @@ impl Inspection {
                     i + 1,
                     attitude_words(g.attitude),
                     s(g.end_ns) - s(g.start_ns),
-                    samples(g),
+                    self.samples_of(g),
                     if g.gyro_still { "still" } else { "moving" }
                 ),
                 left_out: false,
@@ -115,7 +111,7 @@ impl Inspection {
                         td { a href=(format!("#{}", pose_id(i))) { (i + 1) } }
                         td data-value=(s(g.start_ns)) { (format!("{:.2}", s(g.start_ns))) }
                         td { (format!("{:.1}", s(g.end_ns) - s(g.start_ns))) }
-                        td { (samples(g)) }
+                        td { (self.samples_of(g)) }
                         td { (g.attitude.map_or("-".to_string(), |k| (k + 1).to_string())) }
                         td { (if g.gyro_still { "still" } else { "moving" }) }
                         @for m in g.mean { td { (sig(m)) } }
@@ -203,7 +199,7 @@ impl StillNoise {
     }
 }
 
-/// A segment's attitude as the pages and the command line count them (from 1).
+/// A segment's attitude in a title, counted from 1 as the command line counts it.
 fn attitude_words(attitude: Option<usize>) -> String {
     attitude.map_or("the gyroscope alone".into(), |k| {
         format!("attitude {}", k + 1)

@@ -8,8 +8,8 @@
 //! defines them); orientation and the covariances are ignored (`orientation_covariance[0]
 //! = -1`, "no orientation", is normal). A topic whose stamps are zero is placed at the
 //! bag's record times, and said so; messages transport recorded a little late (less than
-//! a second behind) are put in the order of their stamps, and said so. Every topic of the bag is listed with its type,
-//! message count and rate ([`crate::Log::topics`]).
+//! a second behind) are put in the order of their stamps, and said so. Every topic of the
+//! bag is listed with its type, message count and rate ([`crate::Log::topics`]).
 //!
 //! Which Imu topic: the one the bag has, else the one named ([`RosTopics::imu`]); a bag
 //! with several and none named is refused with their names, and a name the bag lacks is

@@ -130,16 +130,19 @@ def _from_native(
     err = cls(message)
     if isinstance(err, MissingFileError):
         err.filename = filename
-    err.code = code
-    err.setting = _KEYWORDS.get(hint[0]) if hint else None
-    err.value = hint[1] if hint else None
+    _carry(err, code, hint)
     return err
 
 
 def _warning(code: Optional[str], message: str, hint: "Optional[tuple[str, Optional[str], list[str]]]") -> ImuCalibWarning:
     """The warning of a library warning ``(code, message, hint)``, its hint worded as keywords."""
     w = ImuCalibWarning(f"{message} ({_hint_words(*hint)})" if hint else message)
-    w.code = code
-    w.setting = _KEYWORDS.get(hint[0]) if hint else None
-    w.value = hint[1] if hint else None
+    _carry(w, code, hint)
     return w
+
+
+def _carry(obj: "ImuCalibError | ImuCalibWarning", code: Optional[str], hint: "Optional[tuple[str, Optional[str], list[str]]]") -> None:
+    """Sets ``code``, and the keyword (``setting``) and ``value`` the hint names."""
+    obj.code = code
+    obj.setting = _KEYWORDS.get(hint[0]) if hint else None
+    obj.value = hint[1] if hint else None
