@@ -144,7 +144,8 @@ pub(crate) fn well_conditioned_lstsq(
     }
     let qr = a.clone().qr();
     let r = qr.r();
-    let r_inv = r.clone().try_inverse()?;
+    // R is upper triangular: its inverse by back substitution (no pivoting needed).
+    let r_inv = r.solve_upper_triangular(&DMatrix::identity(n, n))?;
     let kappa = r.norm() * r_inv.norm();
     if kappa.is_nan() || kappa >= max_condition {
         return None;

@@ -25,8 +25,11 @@
 use nalgebra::{DVector, SMatrix, SVector};
 
 use crate::LsqError;
-use crate::gauss_markov::Adjustment;
+use crate::gauss_markov::{Adjustment, variance_factor};
 use crate::normal::{NormalEquations, RankPolicy, solve_normal_with};
+
+mod fixed;
+pub(crate) use fixed::solve_fixed;
 
 /// Condition equations `f(x, l) = 0`, one scalar condition per `D`-dimensional observation.
 ///
@@ -144,6 +147,31 @@ fn per_block<const D: usize, T: Send>(
             .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
             .collect()
     })
+}
+
+/// The convergence measure: the largest correction over its standard error
+/// `sqrt(q_jj sigma0^2)`, a correction below `1e-12 (1 + |x_j|)` counting as none and one
+/// without a finite standard error as infinite.
+fn largest_scaled_correction(
+    dx: &[f64],
+    x: &[f64],
+    cofactor_diagonal: impl Fn(usize) -> f64,
+    s0sq: f64,
+) -> f64 {
+    dx.iter()
+        .zip(x)
+        .enumerate()
+        .map(|(j, (d, xj))| {
+            let se = (cofactor_diagonal(j) * s0sq).sqrt();
+            if d.abs() <= 1e-12 * (1.0 + xj.abs()) {
+                0.0
+            } else if se > 0.0 && se.is_finite() {
+                d.abs() / se
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(0.0_f64, f64::max)
 }
 
 /// Contiguous ranges of blocks, one per thread, with about equal observation counts.
@@ -322,23 +350,13 @@ impl GaussHelmert {
             }
             let rank = u - sol.unobservable.len();
             let redundancy = n_obs.saturating_sub(rank);
-            let s0sq = if redundancy > 0 {
-                vtpv / redundancy as f64
-            } else {
-                f64::NAN
-            };
-            let scaled = (0..u)
-                .map(|j| {
-                    let se = (sol.cofactor[(j, j)] * s0sq).sqrt();
-                    if dx[j].abs() <= 1e-12 * (1.0 + x[j].abs()) {
-                        0.0
-                    } else if se > 0.0 && se.is_finite() {
-                        dx[j].abs() / se
-                    } else {
-                        f64::INFINITY
-                    }
-                })
-                .fold(0.0_f64, f64::max);
+            let s0sq = variance_factor(vtpv, redundancy);
+            let scaled = largest_scaled_correction(
+                dx.as_slice(),
+                x.as_slice(),
+                |j| sol.cofactor[(j, j)],
+                s0sq,
+            );
             x += &dx;
             corrections.push(scaled);
             if scaled <= opts.tolerance {

@@ -135,11 +135,7 @@ pub fn gauss_markov(
     });
     let effective_rank = u - sol.unobservable.len();
     let redundancy = n.saturating_sub(effective_rank);
-    let sigma0_squared = if redundancy > 0 {
-        vtpv / redundancy as f64
-    } else {
-        f64::NAN
-    };
+    let sigma0_squared = variance_factor(vtpv, redundancy);
     Ok(Adjustment {
         x,
         cofactor: sol.cofactor,
@@ -183,6 +179,15 @@ pub(crate) fn quadratic_form(v: &[f64], w: &Weight<'_>) -> f64 {
             }
             s
         }
+    }
+}
+
+/// The a-posteriori variance factor `sigma0^2 = v^T P v / r`; NaN without redundancy.
+pub(crate) fn variance_factor(vtpv: f64, redundancy: usize) -> f64 {
+    if redundancy > 0 {
+        vtpv / redundancy as f64
+    } else {
+        f64::NAN
     }
 }
 

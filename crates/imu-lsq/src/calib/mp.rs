@@ -18,7 +18,9 @@ use super::{
     Finish, InputKind, Method, PoseWeighting, Robust, Setup, Warning, ellipsoid_start,
     mean_observation,
 };
-use crate::gauss_helmert::{Conditions, GaussHelmert, GaussHelmertOptions};
+use crate::gauss_helmert::{
+    Conditions, GaussHelmert, GaussHelmertOptions, GaussHelmertSolution, solve_fixed,
+};
 use crate::normal::{RankPolicy, describe_combination};
 use crate::{CalibrationResult, LsqError};
 
@@ -143,17 +145,82 @@ impl Conditions<3> for Magnitude<'_> {
         l: &Vector3<f64>,
         dfdx: &mut [f64],
     ) -> (f64, Vector3<f64>) {
-        let (q, b) = lin;
-        let a = q * (l - b);
-        let s = a.norm();
-        let g = q.transpose() * a / s;
-        for (i, (d, pos)) in dfdx.iter_mut().zip(&self.positions).enumerate() {
-            *d = match pos {
-                None => -g[i],
-                Some((r, c)) => -g[*r] * a[*c],
-            };
+        let (f, g) = magnitude_condition(lin, l, &self.positions, dfdx);
+        (f - self.r, g)
+    }
+}
+
+/// `(|a|, df/dl)` of `a = Q (l - B)`, with `df/dx` written into `dfdx` (see the module's
+/// formulas); `positions` are the parameters' places in `M` ([`ErrorModel::m_position`]).
+#[inline]
+fn magnitude_condition(
+    (q, b): &(Matrix3<f64>, Vector3<f64>),
+    l: &Vector3<f64>,
+    positions: &[Option<(usize, usize)>],
+    dfdx: &mut [f64],
+) -> (f64, Vector3<f64>) {
+    let a = q * (l - b);
+    let s = a.norm();
+    let g = q.transpose() * a / s;
+    for (i, (d, pos)) in dfdx.iter_mut().zip(positions).enumerate() {
+        *d = match pos {
+            None => -g[i],
+            Some((r, c)) => -g[*r] * a[*c],
+        };
+    }
+    (s, g)
+}
+
+impl Magnitude<'_> {
+    /// The adjustment from `x0`. Pose means take the fixed-size path (a few dozen
+    /// conditions: the per-iteration cost is what counts); samples the general one, which
+    /// streams them in blocks.
+    fn solve(
+        &self,
+        options: &GaussHelmertOptions,
+        x0: &[f64],
+    ) -> Result<GaussHelmertSolution, LsqError> {
+        match (&self.source, self.model) {
+            (Source::Means(m), ErrorModel::BiasOnly) => self.solve_means::<3>(m, options, x0),
+            (Source::Means(m), ErrorModel::NineParam) => self.solve_means::<9>(m, options, x0),
+            (Source::Means(m), ErrorModel::TwelveParam) => self.solve_means::<12>(m, options, x0),
+            (Source::Samples(..), _) => {
+                GaussHelmert::new(*options).solve_named(self, x0, self.model.param_names())
+            }
         }
-        (s - self.r, g)
+    }
+
+    fn solve_means<const U: usize>(
+        &self,
+        means: &[(Vector3<f64>, Matrix3<f64>)],
+        options: &GaussHelmertOptions,
+        x0: &[f64],
+    ) -> Result<GaussHelmertSolution, LsqError> {
+        if x0.len() != U || self.positions.len() != U {
+            return Err(LsqError::InvalidOption(format!(
+                "{} start values for {U} unknowns",
+                x0.len()
+            )));
+        }
+        // The same observations, in the same order, as `for_each_observation_in`.
+        let observations: Vec<(Vector3<f64>, Matrix3<f64>)> = means
+            .iter()
+            .zip(&self.pose_weights)
+            .filter(|(_, w)| **w > 0.0)
+            .map(|((l, q), w)| (*l, q / *w))
+            .collect();
+        solve_fixed::<3, U, _>(
+            options,
+            &observations,
+            &SVector::from_column_slice(x0),
+            self.model.param_names(),
+            |x| self.prepare(x.as_slice()),
+            |lin, l| {
+                let mut a = SVector::<f64, U>::zeros();
+                let (f, g) = magnitude_condition(lin, l, &self.positions, a.as_mut_slice());
+                (f - self.r, a, g)
+            },
+        )
     }
 }
 
@@ -257,8 +324,7 @@ pub fn mp(
         sample_cofactor: setup.sample_cofactor(),
     };
     let x0 = start.params(model)?;
-    let solver = GaussHelmert::new(options.iteration);
-    let mut sol = solver.solve_named(&conditions, &x0, model.param_names())?;
+    let mut sol = conditions.solve(&options.iteration, &x0)?;
     // Pose-level IRLS, always with Huber's weights (Tukey's `c` applies within poses): with
     // a few dozen poses a redescending weight loses too much (measured: Tukey at pose level
     // moved a clean 23-pose MD fit by 1.3 std).
@@ -295,11 +361,7 @@ pub fn mp(
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             conditions.pose_weights = weights;
-            sol = solver.solve_named(
-                &conditions,
-                sol.adjustment.x.as_slice(),
-                model.param_names(),
-            )?;
+            sol = conditions.solve(&options.iteration, sol.adjustment.x.as_slice())?;
             if change < 1e-3 {
                 break;
             }
@@ -375,8 +437,12 @@ fn pose_reliability(
         }
         let (f, b) = c.evaluate(&lin, l, &mut a);
         let m = (b.transpose() * (q / *w) * b)[(0, 0)];
-        let av = nalgebra::DVector::from_column_slice(&a);
-        let h = (av.transpose() * &adj.cofactor * &av)[(0, 0)];
+        // h = a^T Q_xx a.
+        let h: f64 = a
+            .iter()
+            .zip(adj.cofactor.as_slice().chunks_exact(u))
+            .map(|(ai, column)| ai * column.iter().zip(&a).map(|(c, aj)| c * aj).sum::<f64>())
+            .sum();
         let r = (1.0 - h / m).clamp(0.0, 1.0);
         let (wt, mdb) = if r > 1e-9 {
             (f / (m * r).sqrt(), super::MDB_DELTA_0 * (m / r).sqrt())
@@ -438,4 +504,96 @@ fn count_distinct(means: &[Vector3<f64>], tol_deg: f64) -> usize {
         }
     }
     reps.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type Means = Vec<(Vector3<f64>, Matrix3<f64>)>;
+
+    /// Pose means of `n` attitudes from a known calibration, with a little noise.
+    fn means(model: ErrorModel, n: usize, seed: u64) -> (Means, Vec<f64>) {
+        let mut state = seed;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let truth = Calibration::from_params(
+            ErrorModel::TwelveParam,
+            &[
+                0.07, 0.03, 0.008, 0.982, 0.979, 0.992, 0.0014, 0.015, -0.024, 0.004, -0.007, 0.006,
+            ],
+        )
+        .unwrap();
+        let m: Vec<_> = (0..n)
+            .map(|_| {
+                let d = Vector3::new(next(), next(), next()).normalize();
+                let e = Vector3::new(next(), next(), next()) * 2e-3;
+                let q = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0) * 1e-6;
+                (truth.forward(&(d * 9.8)) + e, q)
+            })
+            .collect();
+        let x0 = Calibration::identity().params(model).unwrap();
+        (m, x0)
+    }
+
+    /// The fixed-size path of pose means against the general, streaming one: the same
+    /// iteration, so the same answer to rounding, for every model (the 12-parameter one
+    /// through the rank analysis and its weak prior), with and without pose weights.
+    #[test]
+    fn fixed_size_means_path_matches_the_general_one() {
+        for model in ErrorModel::ALL {
+            for weighted in [false, true] {
+                let (m, x0) = means(model, 23, 5 + model.param_count() as u64);
+                let mut pose_weights = vec![1.0; m.len()];
+                if weighted {
+                    pose_weights[3] = 0.0;
+                    pose_weights[7] = 0.4;
+                }
+                let c = Magnitude {
+                    model,
+                    r: 9.8,
+                    source: Source::Means(m),
+                    pose_weights,
+                    sample_cofactor: Matrix3::identity(),
+                    positions: (0..model.param_count())
+                        .map(ErrorModel::m_position)
+                        .collect(),
+                };
+                let options = MpOptions::default().iteration;
+                let fixed = c.solve(&options, &x0).unwrap();
+                let general = GaussHelmert::new(options)
+                    .solve_named(&c, &x0, model.param_names())
+                    .unwrap();
+                let (f, g) = (&fixed.adjustment, &general.adjustment);
+                let close = |a: f64, b: f64| {
+                    a.to_bits() == b.to_bits() || (a - b).abs() <= 1e-12 * (1.0 + b.abs())
+                };
+                assert_eq!(fixed.iterations, general.iterations, "{model} {weighted}");
+                assert!(f.x.iter().zip(&g.x).all(|(a, b)| close(*a, *b)), "{model}");
+                let scale = g.cofactor.amax();
+                assert!(
+                    (&f.cofactor - &g.cofactor).amax() <= 1e-12 * scale,
+                    "{model}"
+                );
+                assert!(close(f.sigma0_squared, g.sigma0_squared), "{model}");
+                assert_eq!(
+                    (f.redundancy, f.observations),
+                    (g.redundancy, g.observations)
+                );
+                assert!(close(f.condition_number, g.condition_number), "{model}");
+                assert_eq!(f.unobservable.len(), g.unobservable.len(), "{model}");
+                // A rotation of the whole triad (three angles) leaves every magnitude alone.
+                let rotation = if model == ErrorModel::TwelveParam {
+                    3
+                } else {
+                    0
+                };
+                assert_eq!(f.unobservable.len(), rotation, "{model}");
+            }
+        }
+    }
 }

@@ -1,0 +1,198 @@
+//! The Gauss-Helmert iteration of [`super::GaussHelmert::solve_named`] for a few observations
+//! held in memory and a number of unknowns `U` known at compile time (the pose means of a
+//! multi-position fit: a few dozen conditions, 3, 9 or 12 unknowns).
+//!
+//! The same iteration, the same formulas in the same order: the normal matrix and its factor
+//! live on the stack, the conditions are called directly (no dynamic dispatch), each
+//! condition is linearised once per iteration (the corrections reuse it) and nothing is
+//! allocated per iteration. Where the Cholesky factor cannot prove full rank, the step goes
+//! to the rank analysis of the general path ([`solve_normal_with`]), which finds the
+//! unobservable directions and applies the rank policy.
+
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+
+use super::{GaussHelmertOptions, GaussHelmertSolution, largest_scaled_correction};
+use crate::LsqError;
+use crate::gauss_markov::{Adjustment, variance_factor};
+use crate::normal::{RANK_TOLERANCE, solve_normal_with};
+
+/// One condition linearised: `df/dx`, the misclosure `w`, `m = b^T Q b` and `df/dl = b`.
+struct Linearised<const D: usize, const U: usize> {
+    a: SVector<f64, U>,
+    w: f64,
+    m: f64,
+    b: SVector<f64, D>,
+}
+
+/// The step of one iteration: `N^-1 n`, `N^-1`, and the unobservable directions (empty when
+/// the factor proved full rank).
+struct Step<const U: usize> {
+    dx: SVector<f64, U>,
+    cofactor: SMatrix<f64, U, U>,
+    condition_number: f64,
+    unobservable: Vec<DVector<f64>>,
+}
+
+/// Runs the iteration from `x0` over `observations` (each `l_i` with its cofactor `Q_i`).
+///
+/// `prepare(x)` turns the unknowns into what each evaluation needs;
+/// `evaluate(lin, l)` returns `(f(x, l), df/dx, df/dl)`.
+pub(crate) fn solve_fixed<const D: usize, const U: usize, L>(
+    options: &GaussHelmertOptions,
+    observations: &[(SVector<f64, D>, SMatrix<f64, D, D>)],
+    x0: &SVector<f64, U>,
+    names: &[&str],
+    prepare: impl Fn(&SVector<f64, U>) -> Result<L, LsqError>,
+    evaluate: impl Fn(&L, &SVector<f64, D>) -> (f64, SVector<f64, U>, SVector<f64, D>),
+) -> Result<GaussHelmertSolution, LsqError> {
+    let n_obs = observations.len();
+    if n_obs < U {
+        return Err(LsqError::TooFewObservations {
+            observations: n_obs,
+            unknowns: U,
+        });
+    }
+    let mut x = *x0;
+    let mut v = vec![SVector::<f64, D>::zeros(); n_obs];
+    let mut lins: Vec<Linearised<D, U>> = Vec::with_capacity(n_obs);
+    let mut corrections = Vec::new();
+    for iteration in 1..=options.max_iterations {
+        let lin = prepare(&x)?;
+        // Pass 1: the normal equations at the current point (upper triangle, as
+        // `NormalEquations::add` sums them).
+        lins.clear();
+        let mut n = SMatrix::<f64, U, U>::zeros();
+        let mut rhs = SVector::<f64, U>::zeros();
+        for ((l, q), vi) in observations.iter().zip(&v) {
+            let (f, a, b) = evaluate(&lin, &(l + vi));
+            let w = f - b.dot(vi);
+            let m = (b.transpose() * q * b)[(0, 0)];
+            if !(m > 0.0 && m.is_finite() && w.is_finite()) {
+                return Err(LsqError::NonFinite(
+                    "condition weight b^T Q b (zero or non-finite)",
+                ));
+            }
+            let p = 1.0 / m;
+            for i in 0..U {
+                let pa = p * a[i];
+                if pa == 0.0 {
+                    continue;
+                }
+                rhs[i] += pa * -w;
+                for j in i..U {
+                    n[(i, j)] += pa * a[j];
+                }
+            }
+            lins.push(Linearised { a, w, m, b });
+        }
+        for i in 0..U {
+            for j in 0..i {
+                n[(i, j)] = n[(j, i)];
+            }
+        }
+        let step = step(&n, &rhs, options, names)?;
+        let dx = step.dx;
+        // Pass 2: corrections to the observations, and v^T P v.
+        let mut vtpv = 0.0;
+        for ((lz, (_, q)), vi) in lins.iter().zip(observations).zip(v.iter_mut()) {
+            let adx: f64 = lz.a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
+            let k = -(adx + lz.w) / lz.m;
+            *vi = q * lz.b * k;
+            vtpv += k * k * lz.m;
+        }
+        if !vtpv.is_finite() || dx.iter().any(|d| !d.is_finite()) {
+            return Err(LsqError::NonFinite("Gauss-Helmert correction"));
+        }
+        let rank = U - step.unobservable.len();
+        let redundancy = n_obs.saturating_sub(rank);
+        let s0sq = variance_factor(vtpv, redundancy);
+        let scaled =
+            largest_scaled_correction(dx.as_slice(), x.as_slice(), |j| step.cofactor[(j, j)], s0sq);
+        x += dx;
+        corrections.push(scaled);
+        if scaled <= options.tolerance {
+            // The condition number is reported once, of the last normal matrix.
+            let condition_number = if step.condition_number.is_nan() {
+                crate::dense::scaled_condition(&DMatrix::from_column_slice(U, U, n.as_slice()))
+            } else {
+                step.condition_number
+            };
+            return Ok(GaussHelmertSolution {
+                adjustment: Adjustment {
+                    x: DVector::from_column_slice(x.as_slice()),
+                    cofactor: DMatrix::from_column_slice(U, U, step.cofactor.as_slice()),
+                    sigma0_squared: s0sq,
+                    vtpv,
+                    redundancy,
+                    observations: n_obs,
+                    condition_number,
+                    unobservable: step.unobservable,
+                },
+                iterations: iteration,
+                corrections,
+            });
+        }
+    }
+    Err(LsqError::NotConverged {
+        iterations: options.max_iterations,
+        last_correction: corrections.last().copied().unwrap_or(f64::NAN),
+    })
+}
+
+/// `N^-1 n` on the stack when the Cholesky factor of the scaled matrix proves full rank
+/// (the test of [`crate::normal::solve_normal_with`]); otherwise the general rank analysis.
+fn step<const U: usize>(
+    n: &SMatrix<f64, U, U>,
+    rhs: &SVector<f64, U>,
+    options: &GaussHelmertOptions,
+    names: &[&str],
+) -> Result<Step<U>, LsqError> {
+    if let Some((dx, cofactor)) = full_rank_step(n, rhs) {
+        return Ok(Step {
+            dx,
+            cofactor,
+            condition_number: f64::NAN,
+            unobservable: Vec::new(),
+        });
+    }
+    let general = solve_normal_with(
+        &DMatrix::from_column_slice(U, U, n.as_slice()),
+        &DVector::from_column_slice(rhs.as_slice()),
+        options.rank_policy,
+        names,
+        false,
+    )?;
+    Ok(Step {
+        dx: SVector::from_column_slice(general.x.as_slice()),
+        cofactor: SMatrix::from_column_slice(general.cofactor.as_slice()),
+        condition_number: general.condition_number,
+        unobservable: general.unobservable,
+    })
+}
+
+fn full_rank_step<const U: usize>(
+    n: &SMatrix<f64, U, U>,
+    rhs: &SVector<f64, U>,
+) -> Option<(SVector<f64, U>, SMatrix<f64, U, U>)> {
+    if n.iter().chain(rhs.iter()).any(|v| !v.is_finite())
+        || (0..U).any(|i| n[(i, i)].is_nan() || n[(i, i)] <= 0.0)
+    {
+        return None;
+    }
+    let d = SVector::<f64, U>::from_fn(|i, _| 1.0 / n[(i, i)].sqrt());
+    let s = SMatrix::<f64, U, U>::from_fn(|i, j| d[i] * n[(i, j)] * d[j]);
+    let inv = s.cholesky()?.inverse();
+    let s_inv = SMatrix::<f64, U, U>::from_fn(|i, j| 0.5 * (inv[(i, j)] + inv[(j, i)]));
+    let trace = s_inv.trace();
+    if !(trace.is_finite() && U as f64 * trace * RANK_TOLERANCE < 1.0) {
+        return None;
+    }
+    // N^-1 = D S^-1 D.
+    let cofactor =
+        SMatrix::<f64, U, U>::from_fn(|i, j| 0.5 * d[i] * (s_inv[(i, j)] + s_inv[(j, i)]) * d[j]);
+    let x = cofactor * rhs;
+    if x.iter().chain(cofactor.iter()).any(|v| !v.is_finite()) {
+        return None;
+    }
+    Some((x, cofactor))
+}
