@@ -1,5 +1,5 @@
 //! Criterion benchmarks of wavelet denoising (db4, 6 levels, soft) at 1e5, 1e6 and 1e7
-//! samples.
+//! samples, on the default threads and on one.
 //!
 //! `cargo bench -p imu-wavelet --bench denoise`
 
@@ -32,6 +32,11 @@ fn bench(c: &mut Criterion) {
         group.throughput(Throughput::Elements(n as u64));
         group.bench_with_input(BenchmarkId::from_parameter(n), &x, |b, x| {
             b.iter(|| denoise(black_box(x), &opts).unwrap())
+        });
+        // On one thread: the transform's own speed, without the second core.
+        let one = DenoiseOptions { threads: 1, ..opts };
+        group.bench_with_input(BenchmarkId::new("1-thread", n), &x, |b, x| {
+            b.iter(|| denoise(black_box(x), &one).unwrap())
         });
     }
     group.finish();

@@ -76,27 +76,92 @@ fn reversed(f: &[f64]) -> [f64; MAX_FILTER] {
     r
 }
 
-/// `(sum lo[k] w[k], sum hi[k] w[k])` with four partial sums each.
-#[inline(always)]
-fn dot2(lo: &[f64], hi: &[f64], w: &[f64]) -> (f64, f64) {
-    let n = w.len();
-    let (mut a, mut d) = ([0.0; 4], [0.0; 4]);
-    let chunks = n / 4 * 4;
-    let mut k = 0;
-    while k < chunks {
-        for t in 0..4 {
-            a[t] += lo[k + t] * w[k + t];
-            d[t] += hi[k + t] * w[k + t];
+/// Outputs computed side by side in the vector kernels.
+const LANES: usize = 4;
+
+/// A filter's taps as seen by `LANES` outputs side by side: row `m` holds, for each lane
+/// `t`, the tap that multiplies the `m`-th value after the first lane's start when lane `t`
+/// starts `stride * t` later (zero where lane `t`'s filter does not reach). Broadcasting
+/// each value and adding row times value adds every lane's terms in its own tap order.
+struct Shifted {
+    rows: [[f64; LANES]; MAX_FILTER + 2 * (LANES - 1)],
+}
+
+impl Shifted {
+    fn new(taps: &[f64], stride: usize) -> Self {
+        let mut rows = [[0.0; LANES]; MAX_FILTER + 2 * (LANES - 1)];
+        for (m, row) in rows.iter_mut().enumerate() {
+            for (t, r) in row.iter_mut().enumerate() {
+                if let Some(j) = m.checked_sub(stride * t) {
+                    *r = taps.get(j).copied().unwrap_or(0.0);
+                }
+            }
         }
-        k += 4;
+        Self { rows }
     }
-    let (mut sa, mut sd) = ((a[0] + a[1]) + (a[2] + a[3]), (d[0] + d[1]) + (d[2] + d[3]));
-    while k < n {
-        sa += lo[k] * w[k];
-        sd += hi[k] * w[k];
-        k += 1;
+
+    /// Row `q` holds, for lane `t`, the tap `q + t - (LANES - 1)` (zero where there is
+    /// none): the taps a coefficient at offset `q - (LANES - 1)` before the first lane
+    /// gives `LANES` consecutive outputs.
+    fn rising(taps: &[f64]) -> Self {
+        let mut rows = [[0.0; LANES]; MAX_FILTER + 2 * (LANES - 1)];
+        for (q, row) in rows.iter_mut().enumerate() {
+            for (t, r) in row.iter_mut().enumerate() {
+                if let Some(j) = (q + t).checked_sub(LANES - 1) {
+                    *r = taps.get(j).copied().unwrap_or(0.0);
+                }
+            }
+        }
+        Self { rows }
     }
-    (sa, sd)
+}
+
+/// Analysis outputs whose windows lie inside the signal: output `k` is
+/// `(sum_j lo_r[j] x[s0 + 2k + j], sum_j hi_r[j] x[s0 + 2k + j])`, each sum taken in
+/// increasing `j`. Four outputs at a time share the loads (a value broadcast against a row
+/// of [`Shifted`] taps, so the four sums vectorise without shuffles); the rest one by one
+/// in the same order, so that every output is the same to the last bit however the outputs
+/// are grouped. Compiled a second time for AVX2 (chosen at run time).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn dwt_interior(
+    x: &[f64],
+    (lo_r, hi_r): (&[f64], &[f64]),
+    (lo4, hi4): (&Shifted, &Shifted),
+    s0: usize,
+    ca: &mut [f64],
+    cd: &mut [f64],
+) {
+    let f = lo_r.len();
+    let span = f + 2 * (LANES - 1);
+    let mut ca_groups = ca.chunks_exact_mut(LANES);
+    let mut cd_groups = cd.chunks_exact_mut(LANES);
+    let mut s = s0;
+    for (ga, gd) in (&mut ca_groups).zip(&mut cd_groups) {
+        let (mut a, mut d) = ([0.0; LANES], [0.0; LANES]);
+        for ((v, rl), rh) in x[s..s + span].iter().zip(&lo4.rows).zip(&hi4.rows) {
+            for t in 0..LANES {
+                a[t] += rl[t] * v;
+                d[t] += rh[t] * v;
+            }
+        }
+        ga.copy_from_slice(&a);
+        gd.copy_from_slice(&d);
+        s += 2 * LANES;
+    }
+    for (ca, cd) in ca_groups
+        .into_remainder()
+        .iter_mut()
+        .zip(cd_groups.into_remainder())
+    {
+        let (mut a, mut d) = (0.0, 0.0);
+        for ((v, l), h) in x[s..s + f].iter().zip(lo_r).zip(hi_r) {
+            a += l * v;
+            d += h * v;
+        }
+        *ca = a;
+        *cd = d;
+        s += 2;
+    }
 }
 
 /// Below this many outputs a transform step runs on the calling thread.
@@ -176,23 +241,39 @@ fn dwt_range(x: &[f64], w: &Wavelet, mode: Mode, start: usize, ca: &mut [f64], c
             mode.extend(x, idx)
         }
     };
-    for (k, (ca, cd)) in ca.iter_mut().zip(cd.iter_mut()).enumerate() {
-        let o = start + k;
-        let i = first0 + 2 * o;
-        if i + 1 >= f && i < n {
-            let (a, d) = dot2(lo_r, hi_r, &x[i + 1 - f..=i]);
-            *ca = a;
-            *cd = d;
-        } else {
-            let (mut a, mut d) = (0.0, 0.0);
-            for j in 0..f {
-                let v = at(i as isize - j as isize);
-                a += lo[j] * v;
-                d += hi[j] * v;
-            }
-            *ca = a;
-            *cd = d;
+    // Output o reads its window x[i + 1 - f ..= i], i = first0 + 2 o: inside the signal
+    // for the outputs `inner`; the others extend the signal by the mode.
+    let len = ca.len();
+    let inner_first = (f.saturating_sub(1 + first0)).div_ceil(2);
+    let inner_end = if n > first0 {
+        (n - first0).div_ceil(2)
+    } else {
+        0
+    };
+    let lo_k = inner_first.saturating_sub(start).min(len);
+    let hi_k = inner_end.saturating_sub(start).clamp(lo_k, len);
+    if hi_k > lo_k {
+        let (lo4, hi4) = (Shifted::new(lo_r, 2), Shifted::new(hi_r, 2));
+        let s0 = first0 + 2 * (start + lo_k) + 1 - f;
+        dwt_interior(
+            x,
+            (lo_r, hi_r),
+            (&lo4, &hi4),
+            s0,
+            &mut ca[lo_k..hi_k],
+            &mut cd[lo_k..hi_k],
+        );
+    }
+    for k in (0..lo_k).chain(hi_k..len) {
+        let i = first0 + 2 * (start + k);
+        let (mut a, mut d) = (0.0, 0.0);
+        for j in 0..f {
+            let v = at(i as isize - j as isize);
+            a += lo[j] * v;
+            d += hi[j] * v;
         }
+        ca[k] = a;
+        cd[k] = d;
     }
 }
 
@@ -260,11 +341,22 @@ pub(crate) fn idwt_into(
     Ok(())
 }
 
+/// The offset of a synthesis step: coefficient `k` reaches outputs `2k - shift ..` for `f`
+/// outputs (before any wrapping).
+fn synthesis_shift(mode: Mode, f: usize) -> isize {
+    match mode {
+        Mode::Periodization => f as isize / 2 - 1,
+        _ => f as isize - 2,
+    }
+}
+
 /// Outputs `t0 .. t0 + y.len()` of a synthesis step of `len` outputs (`y` zeroed).
 ///
 /// Each output is the sum of the contributions of the coefficients `k` that reach it, added
-/// in increasing `k` as the scatter over all of `y` adds them: a chunk's outputs are
-/// bitwise those of the whole.
+/// in increasing `k`, whichever way it is computed: the outputs that only coefficients wholly
+/// inside the signal reach are gathered four at a time ([`idwt_interior`]), the few at the
+/// ends scattered from their coefficients ([`idwt_scatter`]). A chunk's outputs are bitwise
+/// those of the whole.
 fn idwt_range(
     ca: &[f64],
     cd: &[f64],
@@ -274,14 +366,106 @@ fn idwt_range(
     t0: usize,
     y: &mut [f64],
 ) {
+    let f = w.rec_lo().len();
+    let m = ca.len();
+    let t1 = t0 + y.len();
+    let shift = synthesis_shift(mode, f);
+    // Coefficients whose footprint lies inside the outputs: k_first ..= k_last; the outputs
+    // that only they reach: t_first ..= t_last.
+    let k_first = (shift.max(0) as usize).div_ceil(2);
+    let k_last = ((len as isize - f as isize + shift).max(-1) / 2).min(m as isize - 1);
+    let (lo_t, hi_t) = if k_last >= k_first as isize {
+        let t_first = (2 * k_first as isize + f as isize - 2 - shift).max(0) as usize;
+        let t_last = 2 * k_last + 1 - shift;
+        (
+            t_first.clamp(t0, t1),
+            ((t_last + 1).max(0) as usize).clamp(t0, t1),
+        )
+    } else {
+        (t1, t1)
+    };
+    if hi_t > lo_t {
+        let (lo, hi) = (w.rec_lo(), w.rec_hi());
+        let (lo4, hi4) = (Shifted::rising(lo), Shifted::rising(hi));
+        idwt_interior(
+            (ca, cd),
+            (lo, hi),
+            (&lo4, &hi4),
+            shift,
+            lo_t,
+            &mut y[lo_t - t0..hi_t - t0],
+        );
+        idwt_scatter(ca, cd, w, mode, len, t0, &mut y[..lo_t - t0]);
+        idwt_scatter(ca, cd, w, mode, len, hi_t, &mut y[hi_t - t0..]);
+    } else {
+        idwt_scatter(ca, cd, w, mode, len, t0, y);
+    }
+}
+
+/// Synthesis outputs `t .. t + y.len()` that only coefficients inside the signal reach:
+/// output `t` is `sum_k (ca[k] lo[j] + cd[k] hi[j])`, `j = t - 2k + shift`, in increasing
+/// `k`. Four outputs at a time share each coefficient (broadcast against a row of
+/// [`Shifted::rising`] taps); the rest one by one in the same order. Compiled a second time
+/// for AVX2 (chosen at run time).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn idwt_interior(
+    (ca, cd): (&[f64], &[f64]),
+    (lo, hi): (&[f64], &[f64]),
+    (lo4, hi4): (&Shifted, &Shifted),
+    shift: isize,
+    t_start: usize,
+    y: &mut [f64],
+) {
+    let f = lo.len() as isize;
+    // The coefficients that reach output t: k_min(t) ..= k_max(t).
+    let k_min = |t: usize| ((t as isize + shift - f + 1).max(0) as usize).div_ceil(2);
+    let k_max = |t: usize| ((t as isize + shift) / 2) as usize;
+    let mut groups = y.chunks_exact_mut(LANES);
+    let mut t = t_start;
+    for g in &mut groups {
+        let mut acc = [0.0; LANES];
+        for k in k_min(t)..=k_max(t + LANES - 1) {
+            // The first lane's offset from the coefficient's first output, plus LANES - 1.
+            let q = (t as isize - 2 * k as isize + shift + LANES as isize - 1) as usize;
+            let (a, d) = (ca[k], cd[k]);
+            let (rl, rh) = (&lo4.rows[q], &hi4.rows[q]);
+            for l in 0..LANES {
+                acc[l] += a * rl[l] + d * rh[l];
+            }
+        }
+        g.copy_from_slice(&acc);
+        t += LANES;
+    }
+    for out in groups.into_remainder() {
+        let mut acc = 0.0;
+        for k in k_min(t)..=k_max(t) {
+            let j = (t as isize - 2 * k as isize + shift) as usize;
+            acc += ca[k] * lo[j] + cd[k] * hi[j];
+        }
+        *out = acc;
+        t += 1;
+    }
+}
+
+/// Outputs `t0 .. t0 + y.len()` of a synthesis step (`y` zeroed), scattered from every
+/// coefficient that reaches them, in increasing `k`.
+fn idwt_scatter(
+    ca: &[f64],
+    cd: &[f64],
+    w: &Wavelet,
+    mode: Mode,
+    len: usize,
+    t0: usize,
+    y: &mut [f64],
+) {
+    if y.is_empty() {
+        return;
+    }
     let (lo, hi) = (w.rec_lo(), w.rec_hi());
     let f = lo.len();
     let m = ca.len();
     let t1 = t0 + y.len();
-    let shift: isize = match mode {
-        Mode::Periodization => f as isize / 2 - 1,
-        _ => f as isize - 2,
-    };
+    let shift = synthesis_shift(mode, f);
     // Coefficients whose unwrapped footprint `base .. base + f` meets `t0 .. t1`, and (for
     // periodization) those that wrap around an end, in increasing k.
     let base = |k: usize| 2 * k as isize - shift;
@@ -485,7 +669,9 @@ mod chunk_tests {
     use super::*;
 
     /// Any split of a step's outputs into chunks gives the whole step's outputs to the last
-    /// bit, in every mode, for short and long filters and odd and even lengths.
+    /// bit, in every mode, for short and long filters and odd and even lengths (so outputs
+    /// computed four at a time equal those computed one by one); and the synthesis equals
+    /// the scatter from every coefficient, to the last bit.
     #[test]
     fn chunks_are_bitwise_the_whole() {
         let modes = [
@@ -502,7 +688,7 @@ mod chunk_tests {
         for name in ["haar", "db4", "sym8", "coif3"] {
             let w = Wavelet::from_name(name).unwrap();
             for mode in modes {
-                for n in [w.filter_len() + 3, 57, 64] {
+                for n in [w.filter_len() + 3, 57, 64, 203] {
                     let x: Vec<f64> = (0..n)
                         .map(|i| ((i * 7919) % 101) as f64 / 7.0 - 3.0)
                         .collect();
@@ -523,6 +709,13 @@ mod chunk_tests {
                             "{name} {mode:?} n {n} dwt split {split}"
                         );
                     }
+                    // The gathered interior against the scatter from every coefficient.
+                    let mut z = vec![0.0; y.len()];
+                    idwt_scatter(&a, &d, &w, mode, y.len(), 0, &mut z);
+                    assert!(
+                        z.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()),
+                        "{name} {mode:?} n {n} gather vs scatter"
+                    );
                     for split in [1, 3, y.len() / 2, y.len() - 1] {
                         let split = split.clamp(1, y.len());
                         let mut z = vec![0.0; y.len()];
