@@ -548,7 +548,7 @@ fn lcg_signal(n: usize, slow: bool) -> Vec<f64> {
 fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<()> {
     writeln!(
         out,
-        "### Wavelet denoising vs PyWavelets\n\ndb4, 6 levels, symmetric mode, universal soft threshold from median(|d1|)/0.6745, every detail level (`xtask/peers/denoise_pywt.py`); the same signal (a slow sine plus uniform noise) read by both.\n\n| samples | ours (ms) | PyWavelets (ms) | ratio | max abs difference |\n|---|---|---|---|---|"
+        "### Wavelet denoising vs PyWavelets\n\ndb4, 6 levels, symmetric mode, universal soft threshold from median(|d1|)/0.6745, every detail level (`xtask/peers/denoise_pywt.py`); the same signal (a slow sine plus uniform noise) read by both. Ours four ways: `denoise` (fresh memory each call) and a `Denoiser` that keeps its memory between calls (`denoise_into`), each on the machine's cores (`threads: 0`) and on one thread; the ratio in each cell is against PyWavelets.\n\n| samples | PyWavelets (ms) | ours, fresh, cores (ms) | ours, fresh, one thread (ms) | ours, memory kept, cores (ms) | ours, memory kept, one thread (ms) | max abs difference |\n|---|---|---|---|---|---|---|"
     )?;
     for n in [1_000_000usize, 10_000_000] {
         let x = lcg_signal(n, true);
@@ -558,7 +558,7 @@ fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resu
             level: Some(6),
             ..Default::default()
         };
-        let (t, (ours, _)) = timed(5, || Ok(imu_wavelet::denoise(&x, &opts)?))?;
+        let one = imu_wavelet::DenoiseOptions { threads: 1, ..opts };
         let line = peer(
             py,
             root,
@@ -570,6 +570,20 @@ fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resu
                 fout.display().to_string(),
             ],
         )?;
+        let their_s = median_ms(&line)? / 1e3;
+        let cell = |t: f64| format!("{:.1} ({})", t * 1e3, ratio(t, their_s));
+        let (t_fresh, (ours, _)) = timed(5, || Ok(imu_wavelet::denoise(&x, &opts)?))?;
+        let (t_fresh1, _) = timed(5, || Ok(imu_wavelet::denoise(&x, &one)?))?;
+        let mut kept = Vec::new();
+        for o in [&opts, &one] {
+            let (mut denoiser, mut y) = (imu_wavelet::Denoiser::new(), Vec::new());
+            denoiser.denoise_into(&x, o, &mut y)?;
+            let (t, _) = timed(5, || Ok(denoiser.denoise_into(&x, o, &mut y)?))?;
+            if y != ours {
+                bail!("a kept-memory denoising differs from a fresh one");
+            }
+            kept.push(t);
+        }
         let theirs = read_f64(&fout)?;
         if theirs.len() != ours.len() {
             bail!("denoise lengths differ: {} vs {}", theirs.len(), ours.len());
@@ -579,17 +593,19 @@ fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resu
             .zip(&theirs)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        let ms = median_ms(&line)?;
         writeln!(
             out,
-            "| {n} | {:.1} | {ms:.1} | {} | {diff:.1e} |",
-            t * 1e3,
-            ratio(t, ms / 1e3)
+            "| {n} | {:.1} | {} | {} | {} | {} | {diff:.1e} |",
+            their_s * 1e3,
+            cell(t_fresh),
+            cell(t_fresh1),
+            cell(kept[0]),
+            cell(kept[1]),
         )?;
     }
     writeln!(
         out,
-        "\nOurs with the default `threads: 0` (the machine's cores): the long steps (the first analysis level and the last synthesis level, from 2^18 outputs on) are split into chunks of outputs on the cores, each output computed as in one piece, so the result is the same to the last bit on any number of threads; the two approximation buffers of the decomposition serve as the median's scratch and the reconstruction's intermediate levels, so that the only fresh memory is the details and the output (page faults and the kernel's zeroing of new pages were a quarter of the time). PyWavelets is single-threaded. The two cores of this machine share one physical core's units, so the second thread buys less than it would on a desktop.\n"
+        "\nThe transform steps take four outputs at a time, each value broadcast against a row of shifted taps so that the sums vectorise (an AVX2 clone chosen at run time); every output is the same sum in the same order whichever way it is computed, so the result is the same to the last bit on any number of threads. On the cores, the long steps (from 2^18 outputs on) are split into chunks of outputs. The fresh columns include the kernel's mapping and zeroing of the memory each call touches (about 2.75 samples' worth: details, two approximation buffers, output); on this virtual machine that costs more than the transform. PyWavelets runs in a Python process whose allocator keeps freed memory, which is what the kept-memory columns give ours. PyWavelets is single-threaded. The two cores of this machine share one physical core's units, so the second thread buys little.\n"
     )?;
     Ok(())
 }

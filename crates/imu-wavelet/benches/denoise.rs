@@ -1,10 +1,11 @@
 //! Criterion benchmarks of wavelet denoising (db4, 6 levels, soft) at 1e5, 1e6 and 1e7
-//! samples, on the default threads and on one.
+//! samples, on the default threads and on one, each with fresh memory per call and with a
+//! [`Denoiser`] that keeps its memory.
 //!
 //! `cargo bench -p imu-wavelet --bench denoise`
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use imu_wavelet::{DenoiseOptions, denoise};
+use imu_wavelet::{DenoiseOptions, Denoiser, denoise};
 use std::hint::black_box;
 
 fn signal(n: usize) -> Vec<f64> {
@@ -38,6 +39,13 @@ fn bench(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("1-thread", n), &x, |b, x| {
             b.iter(|| denoise(black_box(x), &one).unwrap())
         });
+        // With the working memory kept between calls (no fresh pages per call).
+        for (name, o) in [("reused", &opts), ("1-thread-reused", &one)] {
+            let (mut denoiser, mut y) = (Denoiser::new(), Vec::new());
+            group.bench_with_input(BenchmarkId::new(name, n), &x, |b, x| {
+                b.iter(|| denoiser.denoise_into(black_box(x), o, &mut y).unwrap())
+            });
+        }
     }
     group.finish();
 }

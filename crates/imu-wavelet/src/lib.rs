@@ -34,7 +34,7 @@ mod wavelet;
 
 pub use error::WaveletError;
 pub use threshold::{
-    DEFAULT_MAX_LEVEL, DenoiseOptions, DenoiseReport, MAD_NORMAL, ThresholdRule, denoise,
+    DEFAULT_MAX_LEVEL, DenoiseOptions, DenoiseReport, Denoiser, MAD_NORMAL, ThresholdRule, denoise,
     denoise_xyz,
 };
 pub use transform::{

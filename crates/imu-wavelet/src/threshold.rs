@@ -198,6 +198,66 @@ pub fn denoise(
     x: &[f64],
     opts: &DenoiseOptions,
 ) -> Result<(Vec<f64>, DenoiseReport), WaveletError> {
+    let mut y = Vec::new();
+    let report = Denoiser::new().denoise_into(x, opts, &mut y)?;
+    Ok((y, report))
+}
+
+/// [`denoise`] that keeps its working memory from one call to the next: the details and
+/// the two approximation buffers of one signal serve the next, and the output goes into a
+/// buffer the caller keeps. Denoising many signals (the axes of a stream, one long
+/// recording after another) then asks the system for fresh memory once, where each call
+/// of [`denoise`] has its pages mapped and zeroed anew (on a virtual machine that can cost
+/// more than the transform). The output is bitwise that of [`denoise`].
+///
+/// ```
+/// use imu_wavelet::{denoise, DenoiseOptions, Denoiser};
+/// let opts = DenoiseOptions::default();
+/// let mut denoiser = Denoiser::new();
+/// let mut y = Vec::new();
+/// for axis in 0..3 {
+///     let x: Vec<f64> = (0..4096).map(|i| axis as f64 + ((i * 7919 % 31) as f64 / 15.0 - 1.0) * 0.01).collect();
+///     let report = denoiser.denoise_into(&x, &opts, &mut y)?;
+///     let (fresh, fresh_report) = denoise(&x, &opts)?;
+///     assert_eq!(y, fresh);
+///     assert_eq!(report, fresh_report);
+/// }
+/// # Ok::<(), imu_wavelet::WaveletError>(())
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct Denoiser {
+    details: Vec<Vec<f64>>,
+    a: Vec<f64>,
+    spare: Vec<f64>,
+}
+
+impl Denoiser {
+    /// A denoiser with no memory yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Denoises `x` as [`denoise`] does, writing the output into `y` (cleared first).
+    pub fn denoise_into(
+        &mut self,
+        x: &[f64],
+        opts: &DenoiseOptions,
+        y: &mut Vec<f64>,
+    ) -> Result<DenoiseReport, WaveletError> {
+        let Self { details, a, spare } = self;
+        denoise_in(x, opts, details, a, spare, y)
+    }
+}
+
+/// The body of [`Denoiser::denoise_into`], on its buffers.
+fn denoise_in(
+    x: &[f64],
+    opts: &DenoiseOptions,
+    details: &mut Vec<Vec<f64>>,
+    a: &mut Vec<f64>,
+    spare: &mut Vec<f64>,
+    y: &mut Vec<f64>,
+) -> Result<DenoiseReport, WaveletError> {
     if x.is_empty() {
         return Err(WaveletError::Empty);
     }
@@ -229,14 +289,11 @@ pub fn denoise(
     // Decomposition (as `wavedec`), details finest first; two approximation buffers
     // ping-pong, and are reused below for the median and the reconstruction, so that the
     // only fresh memory is the details and the output.
-    let mut details: Vec<Vec<f64>> = Vec::with_capacity(level);
-    let (mut a, mut spare) = (Vec::new(), Vec::new());
-    for lvl in 0..level {
-        let mut d = Vec::new();
-        let src: &[f64] = if lvl == 0 { x } else { &a };
-        crate::transform::dwt_into(src, w, mode, &mut spare, &mut d, threads);
-        details.push(d);
-        std::mem::swap(&mut a, &mut spare);
+    details.resize_with(level, Vec::new);
+    for (lvl, d) in details.iter_mut().enumerate() {
+        let src: &[f64] = if lvl == 0 { x } else { a };
+        crate::transform::dwt_into(src, w, mode, spare, d, threads);
+        std::mem::swap(a, spare);
     }
     // The larger buffer (the first level's approximation, as long as the finest details)
     // serves as the median's scratch and holds the last approximation of the
@@ -247,19 +304,19 @@ pub fn denoise(
         std::mem::swap(a, spare);
     };
     if spare.capacity() < a.capacity() {
-        move_approximation(&mut a, &mut spare);
+        move_approximation(a, spare);
     }
     let n = x.len() as f64;
     let factor = (2.0 * n.ln()).sqrt();
     let finest = details
         .first()
-        .map(|d| median_abs_in(d, &mut spare) / MAD_NORMAL)
+        .map(|d| median_abs_in(d, spare) / MAD_NORMAL)
         .unwrap_or(0.0);
     let mut sigma = Vec::with_capacity(level);
     let mut thresholds = Vec::with_capacity(level);
     for d in details.iter_mut() {
         let s = if opts.per_level_sigma {
-            median_abs_in(d, &mut spare) / MAD_NORMAL
+            median_abs_in(d, spare) / MAD_NORMAL
         } else {
             finest
         };
@@ -274,9 +331,8 @@ pub fn denoise(
     // intermediate steps alternate between the two buffers starting with `spare`; the last
     // of them (level - 1 steps) must land in the larger one.
     if (level % 2 == 0) != (spare.capacity() >= a.capacity()) {
-        move_approximation(&mut a, &mut spare);
+        move_approximation(a, spare);
     }
-    let mut y = Vec::new();
     for (i, d) in details.iter().enumerate().rev() {
         // pywt.waverec: an approximation one longer than the next detail is trimmed.
         if a.len() == d.len() + 1 {
@@ -289,21 +345,18 @@ pub fn denoise(
             )));
         }
         if i == 0 {
-            crate::transform::idwt_into(&a, d, w, mode, &mut y, threads)?;
+            crate::transform::idwt_into(a, d, w, mode, y, threads)?;
         } else {
-            crate::transform::idwt_into(&a, d, w, mode, &mut spare, threads)?;
-            std::mem::swap(&mut a, &mut spare);
+            crate::transform::idwt_into(a, d, w, mode, spare, threads)?;
+            std::mem::swap(a, spare);
         }
     }
     y.truncate(x.len());
-    Ok((
-        y,
-        DenoiseReport {
-            level,
-            sigma,
-            thresholds,
-        },
-    ))
+    Ok(DenoiseReport {
+        level,
+        sigma,
+        thresholds,
+    })
 }
 
 /// Denoises each axis of a 3-axis stream on its own.
@@ -321,12 +374,14 @@ pub fn denoise_xyz(
     opts: &DenoiseOptions,
 ) -> Result<(Vec<Vector3<f64>>, [DenoiseReport; 3]), WaveletError> {
     let mut out = vec![Vector3::zeros(); samples.len()];
-    let axis = |k: usize, opts: &DenoiseOptions| {
+    let axis = |k: usize, opts: &DenoiseOptions, denoiser: &mut Denoiser| {
         let x: Vec<f64> = samples.iter().map(|s| s[k]).collect();
-        denoise(&x, opts)
+        let mut y = Vec::new();
+        denoiser.denoise_into(&x, opts, &mut y).map(|r| (y, r))
     };
     // The axes are independent: on three threads when the stream is long, each axis then on
-    // one (the output is the same either way).
+    // one (the output is the same either way); one after the other they share a denoiser's
+    // memory.
     let results: Vec<Result<(Vec<f64>, DenoiseReport), WaveletError>> =
         if opts.threads != 1 && samples.len() >= crate::PARALLEL_MIN_LEN {
             let one = DenoiseOptions {
@@ -334,14 +389,17 @@ pub fn denoise_xyz(
                 ..*opts
             };
             std::thread::scope(|s| {
-                let handles: Vec<_> = (0..3).map(|k| s.spawn(move || axis(k, &one))).collect();
+                let handles: Vec<_> = (0..3)
+                    .map(|k| s.spawn(move || axis(k, &one, &mut Denoiser::new())))
+                    .collect();
                 handles
                     .into_iter()
                     .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                     .collect()
             })
         } else {
-            (0..3).map(|k| axis(k, opts)).collect()
+            let mut denoiser = Denoiser::new();
+            (0..3).map(|k| axis(k, opts, &mut denoiser)).collect()
         };
     let mut reports = Vec::with_capacity(3);
     for (k, r) in results.into_iter().enumerate() {
@@ -367,6 +425,43 @@ mod tests {
         assert_eq!(median_abs(&[3.0, -1.0, 2.0]), 2.0);
         assert_eq!(median_abs(&[4.0, -1.0, 2.0, -3.0]), 2.5);
         assert_eq!(median_abs(&[-7.0]), 7.0);
+    }
+
+    /// A denoiser's memory carries nothing from one signal to the next: long after short,
+    /// short after long, other wavelets, levels and rules give bitwise what a fresh
+    /// denoising gives.
+    #[test]
+    fn a_reused_denoiser_gives_what_a_fresh_one_gives() {
+        let mut denoiser = Denoiser::new();
+        let mut y = vec![f64::NAN; 7];
+        let cases = [
+            (5000, "db4", None, false),
+            (300, "sym8", Some(3), true),
+            (70_001, "db4", Some(6), false),
+            (64, "haar", None, false),
+            (9000, "coif3", Some(2), true),
+        ];
+        for (n, name, level, per_level_sigma) in cases {
+            let x: Vec<f64> = (0..n)
+                .map(|i| (i as f64 / 300.0).sin() + ((i * 7919) % 23) as f64 / 100.0)
+                .collect();
+            let opts = DenoiseOptions {
+                wavelet: Wavelet::from_name(name).unwrap(),
+                level,
+                per_level_sigma,
+                ..DenoiseOptions::default()
+            };
+            let report = denoiser.denoise_into(&x, &opts, &mut y).unwrap();
+            let (fresh, fresh_report) = denoise(&x, &opts).unwrap();
+            assert_eq!(report, fresh_report, "{n} {name}");
+            assert_eq!(y.len(), fresh.len(), "{n} {name}");
+            assert!(
+                y.iter()
+                    .zip(&fresh)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{n} {name}"
+            );
+        }
     }
 
     /// An empty signal is said to be empty, whatever the level (not "level 1 is above the
