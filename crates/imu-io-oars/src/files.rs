@@ -1,7 +1,7 @@
-//! Opening files without SQLite: whether a file is an SQLite database, and reading a whole
-//! text file once.
+//! Opening files without SQLite: whether a file is an SQLite database, reading a whole
+//! text file once, and reading one line by line.
 
-use std::io::Read;
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use crate::IoError;
@@ -73,6 +73,96 @@ pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
         });
     }
     text_of(path, bytes)
+}
+
+/// A text file or standard input opened for reading line by line ([`for_each_line`]), at
+/// most [`MAX_TEXT_BYTES`] (a regular file longer than that is refused at once). An SQLite
+/// file is refused with the format to use, as [`read_text_file`] does.
+pub(crate) fn open_text(path: &Path) -> Result<Box<dyn BufRead>, IoError> {
+    let reader: Box<dyn Read> = if is_stdin(path) {
+        Box::new(std::io::stdin().lock())
+    } else {
+        let f = std::fs::File::open(path).map_err(|e| unreadable(path, e))?;
+        let regular = f.metadata().is_ok_and(|m| m.is_file());
+        if regular && f.metadata().is_ok_and(|m| m.len() > MAX_TEXT_BYTES) {
+            return Err(IoError::TextTooLong {
+                path: path.to_path_buf(),
+                limit_bytes: MAX_TEXT_BYTES,
+            });
+        }
+        Box::new(f)
+    };
+    let mut reader = BufReader::with_capacity(1 << 16, reader.take(MAX_TEXT_BYTES + 1));
+    // The first bytes tell an SQLite file (a pipe may give them in pieces).
+    let mut head = Vec::with_capacity(SQLITE_MAGIC.len());
+    (&mut reader)
+        .take(SQLITE_MAGIC.len() as u64)
+        .read_to_end(&mut head)
+        .map_err(|e| unreadable(path, e))?;
+    if head.as_slice() == SQLITE_MAGIC {
+        let piped = is_stdin(path) || std::fs::metadata(path).is_ok_and(|m| !m.is_file());
+        return Err(if piped {
+            IoError::SqliteOnPipe(path.to_path_buf())
+        } else {
+            IoError::SqliteAsText(path.to_path_buf())
+        });
+    }
+    Ok(Box::new(std::io::Cursor::new(head).chain(reader)))
+}
+
+/// Calls `f(line number, line)` for every line of `input`, read into one buffer that each
+/// line reuses (no copy of the whole text): UTF-8 checked line by line (an error names the
+/// offset in the whole text), a byte-order mark dropped, and `\r\n`, `\n` and a lone `\r`
+/// all ending a line, numbered as [`text_of`]'s text would number them. Text longer than
+/// [`MAX_TEXT_BYTES`] is refused.
+pub(crate) fn for_each_line(
+    path: &Path,
+    mut input: impl BufRead,
+    mut f: impl FnMut(usize, &str) -> Result<(), IoError>,
+) -> Result<(), IoError> {
+    let mut buf = Vec::new();
+    let (mut offset, mut line_no) = (0u64, 0usize);
+    loop {
+        buf.clear();
+        let n = input
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| unreadable(path, e))?;
+        if n == 0 {
+            return Ok(());
+        }
+        if offset + n as u64 > MAX_TEXT_BYTES {
+            return Err(IoError::TextTooLong {
+                path: path.to_path_buf(),
+                limit_bytes: MAX_TEXT_BYTES,
+            });
+        }
+        let mut bytes = buf.as_slice();
+        let mut skipped = 0;
+        if offset == 0 && bytes.starts_with(b"\xef\xbb\xbf") {
+            bytes = &bytes[3..];
+            skipped = 3;
+        }
+        let text = std::str::from_utf8(bytes).map_err(|e| {
+            let at = e.valid_up_to();
+            IoError::NotText {
+                path: path.to_path_buf(),
+                offset: offset as usize + skipped + at,
+                value: bytes[at],
+            }
+        })?;
+        offset += n as u64;
+        let text = text.strip_suffix('\n').unwrap_or(text);
+        let text = text.strip_suffix('\r').unwrap_or(text);
+        if text.contains('\r') {
+            for part in text.split('\r') {
+                line_no += 1;
+                f(line_no, part)?;
+            }
+        } else {
+            line_no += 1;
+            f(line_no, text)?;
+        }
+    }
 }
 
 /// A file's bytes as text: UTF-8 (a byte-order mark dropped), `\r\n` and lone `\r` line

@@ -284,11 +284,64 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
                 Err(IoError::FolderWithoutLog(path.to_path_buf()))
             } else {
                 // Read once: the file may be a pipe.
-                let text = files::read_text_file(path)?;
-                auto_text(path, &text, opts.text_rate_hz)
+                auto_text_lines(path, opts.text_rate_hz)
             }
         }
     }
+}
+
+/// How much of a text log is read before its reader is chosen (whole lines of it).
+const TEXT_HEAD_BYTES: u64 = 256 << 10;
+
+/// [`auto_text`] of a file or standard input, read line by line: the reader is chosen from
+/// the text's first lines, and a table whose header names its columns is then read a line
+/// at a time (its text never whole in memory). GnssLogger files are read whole.
+fn auto_text_lines(path: &Path, rate_hz: Option<f64>) -> Result<Log, IoError> {
+    use std::io::Read;
+    let mut input = files::open_text(path)?;
+    let mut head = Vec::new();
+    (&mut input)
+        .take(TEXT_HEAD_BYTES)
+        .read_to_end(&mut head)
+        .map_err(|e| error::unreadable(path, e))?;
+    if (head.len() as u64) < TEXT_HEAD_BYTES {
+        let text = files::text_of(path, head)?;
+        return auto_text(path, &text, rate_hz);
+    }
+    // The head's whole lines, as text, tell the reader.
+    let cut = head
+        .iter()
+        .rposition(|b| matches!(b, b'\n' | b'\r'))
+        .map_or(0, |i| i + 1);
+    let text = files::text_of(path, head[..cut].to_vec())?;
+    if csvlike::looks_like_gnsslogger(&text) {
+        input
+            .read_to_end(&mut head)
+            .map_err(|e| error::unreadable(path, e))?;
+        let whole = files::text_of(path, head)?;
+        return auto_text(path, &whole, rate_hz);
+    }
+    match header_spec(path, &text) {
+        Some(spec) => text::read_header_table_lines(
+            path,
+            &text,
+            std::io::Cursor::new(head).chain(input),
+            spec,
+            rate_hz,
+        ),
+        None => auto_text(path, &text, rate_hz),
+    }
+}
+
+/// The columns a text's header names, if its first content line is one.
+fn header_spec(path: &Path, text: &str) -> Option<ColumnSpec> {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .and_then(|h| {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            ColumnSpec::from_header(h, &name.unwrap_or_default())
+        })
 }
 
 /// A text log whose reader the text tells: GnssLogger's, or a table whose header names its
@@ -300,15 +353,7 @@ fn auto_text(path: &Path, text: &str, rate_hz: Option<f64>) -> Result<Log, IoErr
             log.format = "GnssLogger text".into();
         }
         Ok(log)
-    } else if let Some(spec) = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .and_then(|h| {
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-            ColumnSpec::from_header(h, &name.unwrap_or_default())
-        })
-    {
+    } else if let Some(spec) = header_spec(path, text) {
         text::read_header_table(path, text, spec, rate_hz)
     } else if path.extension().is_some_and(|e| {
         ["sqlite", "sqlite3", "db"]

@@ -119,13 +119,14 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 /// Reads a text file by a column spec; `rate_hz` gives the time base when there is no time
 /// column. A first line with a word in it is taken as a header. Lines starting with `#`
 /// are comments. Every line must hold exactly the fields the spec names (see
-/// [`Separator`]: with commas or semicolons an empty field counts).
+/// [`Separator`]: with commas or semicolons an empty field counts). The file is read line
+/// by line: its text is never in memory whole.
 pub(crate) fn read_text(
     path: &Path,
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
-    read_text_columns(path, &crate::files::read_text_file(path)?, spec, rate_hz)
+    read_text_lines(path, crate::files::open_text(path)?, spec, rate_hz)
 }
 
 /// [`read_text`] on text already read from `path`.
@@ -135,78 +136,170 @@ pub(crate) fn read_text_columns(
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
+    check_time_base(spec, rate_hz)?;
+    let mut table = TextTable::new(path, spec, rate_hz, Separator::of(text));
+    for (i, line) in text.lines().enumerate() {
+        table.push(i + 1, line)?;
+    }
+    table.finish()
+}
+
+/// [`read_text`] on lines read from `input` (see [`crate::files::for_each_line`]); the
+/// separator is decided from the first lines, held until there are enough of them.
+pub(crate) fn read_text_lines(
+    path: &Path,
+    input: impl std::io::BufRead,
+    spec: &ColumnSpec,
+    rate_hz: Option<f64>,
+) -> Result<Log, IoError> {
+    check_time_base(spec, rate_hz)?;
+    let mut head: Vec<(usize, String)> = Vec::new();
+    let mut table: Option<TextTable<'_>> = None;
+    let start = |head: &mut Vec<(usize, String)>| -> Result<TextTable<'_>, IoError> {
+        let sep = Separator::of_lines(head.iter().map(|(_, l)| l.as_str()));
+        let mut t = TextTable::new(path, spec, rate_hz, sep);
+        for (no, line) in head.drain(..) {
+            t.push(no, &line)?;
+        }
+        Ok(t)
+    };
+    crate::files::for_each_line(path, input, |no, line| {
+        if let Some(t) = &mut table {
+            return t.push(no, line);
+        }
+        head.push((no, line.to_string()));
+        if head.iter().filter(|(_, l)| is_content(l)).count() >= SEPARATOR_LINES {
+            table = Some(start(&mut head)?);
+        }
+        Ok(())
+    })?;
+    match table {
+        Some(t) => t.finish(),
+        None => start(&mut head)?.finish(),
+    }
+}
+
+/// A time column, or a sample rate in range.
+fn check_time_base(spec: &ColumnSpec, rate_hz: Option<f64>) -> Result<(), IoError> {
     let time_col = spec
         .columns
         .iter()
         .position(|c| matches!(c, Column::Time(_)));
     let index_col = spec.columns.iter().position(|c| *c == Column::Index);
     match (time_col, rate_hz) {
-        (None, None) if index_col.is_some() => {
-            return Err(IoError::NoTimeBase { index_column: true });
-        }
-        (None, None) => {
-            return Err(IoError::NoTimeBase {
-                index_column: false,
-            });
-        }
-        (_, Some(r)) if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&r) => {
-            return Err(IoError::Spec(format!(
-                "sample rate {r} Hz: give a rate from {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz"
-            )));
-        }
-        _ => {}
+        (None, None) if index_col.is_some() => Err(IoError::NoTimeBase { index_column: true }),
+        (None, None) => Err(IoError::NoTimeBase {
+            index_column: false,
+        }),
+        (_, Some(r)) if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&r) => Err(IoError::Spec(format!(
+            "sample rate {r} Hz: give a rate from {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz"
+        ))),
+        _ => Ok(()),
     }
-    let kinds: Vec<StreamKind> = [
-        StreamKind::Accelerometer,
-        StreamKind::Gyroscope,
-        StreamKind::Magnetometer,
-    ]
-    .into_iter()
-    .filter(|k| {
-        spec.columns
-            .iter()
-            .any(|c| matches!(c, Column::Axis(kk, _) if kk == k))
-    })
-    .collect();
-    let sep = Separator::of(text);
-    let mut ts: Vec<i64> = Vec::new();
-    let mut data: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); kinds.len()];
-    let mut seen_data = false;
-    let mut values: Vec<f64> = Vec::with_capacity(spec.columns.len());
-    for (i, line) in text.lines().enumerate() {
-        let line_no = i + 1;
+}
+
+/// A line that holds data or a header (not blank, not a comment).
+fn is_content(line: &str) -> bool {
+    let body = line.trim();
+    !body.is_empty() && !body.starts_with('#')
+}
+
+/// How many of the first content lines decide the separator.
+const SEPARATOR_LINES: usize = 5;
+
+/// A text table being read, one line at a time: the time stamps and each stream's samples,
+/// each column parsed straight into them.
+struct TextTable<'a> {
+    path: &'a Path,
+    spec: &'a ColumnSpec,
+    rate_hz: Option<f64>,
+    sep: Separator,
+    time_col: Option<usize>,
+    index_col: Option<usize>,
+    kinds: Vec<StreamKind>,
+    ts: Vec<i64>,
+    data: Vec<Vec<Vector3<f64>>>,
+    /// For each stream, the columns of its x, y and z.
+    axes: Vec<[usize; 3]>,
+    seen_data: bool,
+    values: Vec<f64>,
+    /// A field with its decimal comma made a point (semicolon tables).
+    decimal: String,
+}
+
+impl<'a> TextTable<'a> {
+    fn new(path: &'a Path, spec: &'a ColumnSpec, rate_hz: Option<f64>, sep: Separator) -> Self {
+        let kinds: Vec<StreamKind> = [
+            StreamKind::Accelerometer,
+            StreamKind::Gyroscope,
+            StreamKind::Magnetometer,
+        ]
+        .into_iter()
+        .filter(|k| {
+            spec.columns
+                .iter()
+                .any(|c| matches!(c, Column::Axis(kk, _) if kk == k))
+        })
+        .collect();
+        Self {
+            path,
+            spec,
+            rate_hz,
+            sep,
+            time_col: spec
+                .columns
+                .iter()
+                .position(|c| matches!(c, Column::Time(_))),
+            index_col: spec.columns.iter().position(|c| *c == Column::Index),
+            data: vec![Vec::new(); kinds.len()],
+            axes: kinds
+                .iter()
+                .map(|kind| {
+                    let mut axes = [0; 3];
+                    for (c, col) in spec.columns.iter().enumerate() {
+                        if let Column::Axis(k, axis) = col
+                            && k == kind
+                        {
+                            axes[*axis] = c;
+                        }
+                    }
+                    axes
+                })
+                .collect(),
+            kinds,
+            ts: Vec::new(),
+            seen_data: false,
+            values: Vec::with_capacity(spec.columns.len()),
+            decimal: String::new(),
+        }
+    }
+
+    /// Takes line `line_no`.
+    fn push(&mut self, line_no: usize, line: &str) -> Result<(), IoError> {
         let body = line.trim();
         if body.is_empty() || body.starts_with('#') {
-            continue;
+            return Ok(());
         }
-        let fields = sep.fields(body);
-        values.clear();
-        let mut bad: Option<(usize, &str)> = None;
-        for (k, f) in fields.iter().enumerate().take(spec.columns.len()) {
-            if spec.columns[k] == Column::Skip {
-                values.push(0.0); // never parsed: `_` skips whatever the column holds
-                continue;
-            }
-            match f.parse::<f64>() {
-                Ok(v) => values.push(v),
-                Err(_) => {
-                    bad = Some((k + 1, f));
-                    break;
-                }
-            }
-        }
+        let (spec, sep) = (self.spec, self.sep);
+        let ncols = spec.columns.len();
+        // One loop per separator, each over its own split (no dispatch per field).
+        let (nfields, bad) = match sep {
+            Separator::Comma => self.parse_fields(body.split(',').map(str::trim)),
+            Separator::Semicolon => self.parse_fields(body.split(';').map(str::trim)),
+            Separator::Whitespace => self.parse_fields(body.split_whitespace()),
+        };
         if let Some((col, text)) = bad {
             // A first line with a word in it is the header (an empty field makes none).
-            if !seen_data
-                && fields
-                    .iter()
-                    .any(|f| !f.is_empty() && f.parse::<f64>().is_err())
+            if !self.seen_data
+                && sep
+                    .split(body)
+                    .any(|f| !f.is_empty() && parse_field(sep, f, &mut self.decimal).is_none())
             {
-                seen_data = true;
-                continue;
+                self.seen_data = true;
+                return Ok(());
             }
             return Err(IoError::Parse {
-                path: path.to_path_buf(),
+                path: self.path.to_path_buf(),
                 line: line_no,
                 column: col.to_string(),
                 detail: if text.is_empty() {
@@ -215,25 +308,24 @@ pub(crate) fn read_text_columns(
                         spec.columns[col - 1]
                     )
                 } else {
-                    format!("`{text}` is not a number")
+                    format!("`{}` is not a number", sep.as_read(&text))
                 },
             });
         }
-        seen_data = true;
-        if fields.len() != spec.columns.len() {
+        self.seen_data = true;
+        if nfields != ncols {
             return Err(IoError::Parse {
-                path: path.to_path_buf(),
+                path: self.path.to_path_buf(),
                 line: line_no,
-                column: (fields.len().min(spec.columns.len()) + 1).to_string(),
+                column: (nfields.min(ncols) + 1).to_string(),
                 detail: format!(
-                    "{} fields {}, the columns name {} ({spec}): name every field, `_` for one to skip",
-                    fields.len(),
+                    "{nfields} fields {}, the columns name {ncols} ({spec}): name every field, `_` for one to skip",
                     sep.describe(),
-                    spec.columns.len()
                 ),
             });
         }
-        let t = match time_col {
+        let values = &self.values;
+        let t = match self.time_col {
             Some(c) => {
                 let Column::Time(scale) = spec.columns[c] else {
                     unreachable!()
@@ -241,7 +333,7 @@ pub(crate) fn read_text_columns(
                 let v = values[c] * scale as f64;
                 if !(v.is_finite() && v.abs() < 9.2e18) {
                     return Err(IoError::Parse {
-                        path: path.to_path_buf(),
+                        path: self.path.to_path_buf(),
                         line: line_no,
                         column: (c + 1).to_string(),
                         detail: "time is not finite or beyond 292 years in ns".into(),
@@ -250,50 +342,101 @@ pub(crate) fn read_text_columns(
                 v.round() as i64
             }
             None => {
-                let k = match index_col {
+                let k = match self.index_col {
                     Some(c) => values[c],
-                    None => ts.len() as f64,
+                    None => self.ts.len() as f64,
                 };
-                let t = k * 1e9 / rate_hz.unwrap_or(1.0);
+                let t = k * 1e9 / self.rate_hz.unwrap_or(1.0);
                 if !(t.is_finite() && t.abs() < 9.2e18) {
                     return Err(IoError::Parse {
-                        path: path.to_path_buf(),
+                        path: self.path.to_path_buf(),
                         line: line_no,
-                        column: index_col.map_or("(row)".into(), |c| (c + 1).to_string()),
+                        column: self
+                            .index_col
+                            .map_or("(row)".into(), |c| (c + 1).to_string()),
                         detail: "the sample index gives no time in range".into(),
                     });
                 }
                 t.round() as i64
             }
         };
-        ts.push(t);
-        for (slot, kind) in kinds.iter().enumerate() {
-            let mut v = Vector3::zeros();
-            for (c, col) in spec.columns.iter().enumerate() {
-                if let Column::Axis(k, axis) = col
-                    && k == kind
-                {
-                    v[*axis] = values[c];
-                }
+        self.ts.push(t);
+        for (samples, axes) in self.data.iter_mut().zip(&self.axes) {
+            samples.push(Vector3::new(
+                values[axes[0]],
+                values[axes[1]],
+                values[axes[2]],
+            ));
+        }
+        Ok(())
+    }
+
+    /// Parses the fields the spec names into `values`, up to the first that is not a
+    /// number: the number of fields, and that field (its column from 1, its text).
+    fn parse_fields<'l>(
+        &mut self,
+        fields: impl Iterator<Item = &'l str>,
+    ) -> (usize, Option<(usize, String)>) {
+        let columns = &self.spec.columns;
+        self.values.clear();
+        let mut bad = None;
+        let mut nfields = 0;
+        for f in fields {
+            let k = nfields;
+            nfields += 1;
+            if k >= columns.len() || bad.is_some() {
+                continue;
             }
-            data[slot].push(v);
+            if columns[k] == Column::Skip {
+                self.values.push(0.0); // never parsed: `_` skips whatever the column holds
+                continue;
+            }
+            match parse_field(self.sep, f, &mut self.decimal) {
+                Some(v) => self.values.push(v),
+                None => bad = Some((k + 1, f.to_string())),
+            }
         }
+        (nfields, bad)
     }
-    let mut log = Log::default();
-    for (kind, samples) in kinds.into_iter().zip(data) {
-        let (s, f) = sanitize(kind, ts.clone(), samples, Vec::new());
-        log.findings.extend(f);
-        if !s.is_empty() {
-            log.streams.insert(kind, s);
+
+    /// The log of the lines taken: each stream cleaned (the time stamps moved into the
+    /// last, copied for the others).
+    fn finish(self) -> Result<Log, IoError> {
+        let mut log = Log::default();
+        let n = self.kinds.len();
+        let mut ts = Some(self.ts);
+        for (i, (kind, samples)) in self.kinds.into_iter().zip(self.data).enumerate() {
+            let stamps = if i + 1 == n {
+                ts.take().unwrap_or_default()
+            } else {
+                ts.clone().unwrap_or_default()
+            };
+            let (s, f) = sanitize(kind, stamps, samples, Vec::new());
+            log.findings.extend(f);
+            if !s.is_empty() {
+                log.streams.insert(kind, s);
+            }
         }
+        if log.streams.is_empty() {
+            return Err(IoError::EmptyTable {
+                path: self.path.to_path_buf(),
+                table: "(text)".into(),
+            });
+        }
+        Ok(log)
     }
-    if log.streams.is_empty() {
-        return Err(IoError::EmptyTable {
-            path: path.to_path_buf(),
-            table: "(text)".into(),
-        });
+}
+
+/// A field as a number; with semicolons a decimal comma is a point (`scratch` holds the
+/// field so changed).
+fn parse_field(sep: Separator, field: &str, scratch: &mut String) -> Option<f64> {
+    if sep == Separator::Semicolon && field.contains(',') {
+        scratch.clear();
+        scratch.extend(field.chars().map(|c| if c == ',' { '.' } else { c }));
+        scratch.parse().ok()
+    } else {
+        field.parse().ok()
     }
-    Ok(log)
 }
 
 impl std::fmt::Display for Column {
@@ -535,6 +678,29 @@ pub(crate) fn read_header_table(
     spec: ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
+    let (spec, note) = header_time_unit(text, spec);
+    let mut log = read_text_columns(path, text, &spec, rate_hz)?;
+    log.format = format!("text, columns {spec} from its header{note}");
+    Ok(log)
+}
+
+/// [`read_header_table`] read line by line from `input`; `head` is the text's beginning
+/// (its first lines, for the time unit).
+pub(crate) fn read_header_table_lines(
+    path: &Path,
+    head: &str,
+    input: impl std::io::BufRead,
+    spec: ColumnSpec,
+    rate_hz: Option<f64>,
+) -> Result<Log, IoError> {
+    let (spec, note) = header_time_unit(head, spec);
+    let mut log = read_text_lines(path, input, &spec, rate_hz)?;
+    log.format = format!("text, columns {spec} from its header{note}");
+    Ok(log)
+}
+
+/// The spec with the time unit its first rows' rate suggests, and a note saying so.
+fn header_time_unit(text: &str, spec: ColumnSpec) -> (ColumnSpec, &'static str) {
     let mut spec = spec;
     let mut note = "";
     if let Some(tc) = spec
@@ -571,9 +737,7 @@ pub(crate) fn read_header_table(
             note = " (time unit from the sample rate)";
         }
     }
-    let mut log = read_text_columns(path, text, &spec, rate_hz)?;
-    log.format = format!("text, columns {spec} from its header{note}");
-    Ok(log)
+    (spec, note)
 }
 
 /// How a text table separates its fields, decided from its first lines: semicolons (a
@@ -588,11 +752,15 @@ pub(crate) enum Separator {
 
 impl Separator {
     pub(crate) fn of(text: &str) -> Self {
-        let first: Vec<&str> = text
-            .lines()
+        Self::of_lines(text.lines())
+    }
+
+    /// The separator of the first [`SEPARATOR_LINES`] content lines of `lines`.
+    fn of_lines<'l>(lines: impl Iterator<Item = &'l str>) -> Self {
+        let first: Vec<&str> = lines
             .map(str::trim)
             .filter(|l| !l.is_empty() && !l.starts_with('#'))
-            .take(5)
+            .take(SEPARATOR_LINES)
             .collect();
         if first.iter().any(|l| l.contains(';')) {
             Self::Semicolon
@@ -603,24 +771,34 @@ impl Separator {
         }
     }
 
+    /// The fields of a trimmed line, each trimmed, as written (see [`parse_field`] for a
+    /// decimal comma).
+    fn split(self, line: &str) -> impl Iterator<Item = &str> {
+        let (by, white) = match self {
+            Self::Semicolon => (';', false),
+            Self::Comma => (',', false),
+            Self::Whitespace => (' ', true),
+        };
+        let separated = (!white).then(|| line.split(by).map(str::trim));
+        let spaced = white.then(|| line.split_whitespace());
+        separated
+            .into_iter()
+            .flatten()
+            .chain(spaced.into_iter().flatten())
+    }
+
+    /// A field as the reader saw it (a decimal comma as a point with semicolons).
+    fn as_read(self, field: &str) -> std::borrow::Cow<'_, str> {
+        if self == Self::Semicolon && field.contains(',') {
+            std::borrow::Cow::Owned(field.replace(',', "."))
+        } else {
+            std::borrow::Cow::Borrowed(field)
+        }
+    }
+
     /// The fields of a trimmed line, each trimmed.
     pub(crate) fn fields(self, line: &str) -> Vec<std::borrow::Cow<'_, str>> {
-        use std::borrow::Cow;
-        match self {
-            Self::Semicolon => line
-                .split(';')
-                .map(|f| {
-                    let f = f.trim();
-                    if f.contains(',') {
-                        Cow::Owned(f.replace(',', "."))
-                    } else {
-                        Cow::Borrowed(f)
-                    }
-                })
-                .collect(),
-            Self::Comma => line.split(',').map(|f| Cow::Borrowed(f.trim())).collect(),
-            Self::Whitespace => line.split_whitespace().map(Cow::Borrowed).collect(),
-        }
+        self.split(line).map(|f| self.as_read(f)).collect()
     }
 
     fn describe(self) -> &'static str {

@@ -435,3 +435,79 @@ fn a_header_without_time_takes_the_rate_given() {
     assert_eq!(a.len(), 50);
     assert_eq!(a.timestamps_ns[1], (1e9 / 102.4_f64).round() as i64);
 }
+
+/// A text log of `rows` lines, `t,ax,ay,az` with a header, a comment and blank lines, with
+/// the line ends `eol` (after a byte-order mark when `bom`).
+fn long_table(rows: usize, eol: &str, bom: bool) -> String {
+    let mut t = String::new();
+    if bom {
+        t.push('\u{feff}');
+    }
+    t.push_str(&format!(
+        "# made by a test{eol}time,accX,accY,accZ{eol}{eol}"
+    ));
+    for i in 0..rows {
+        let n = ((i * 7919) % 23) as f64 / 1000.0;
+        t.push_str(&format!("{:.3},{n},{},9.81{eol}", i as f64 * 0.01, -n));
+        if i % 5000 == 4999 {
+            t.push_str(&format!("# {i}{eol}"));
+        }
+    }
+    t
+}
+
+/// A file read line by line (a header table past the first 256 kB, a column spec) gives
+/// what the same text read whole gives, for `\n`, `\r\n` and lone `\r` line ends and a
+/// byte-order mark; and an error in a line far into the file names its line and offset.
+#[test]
+fn text_read_line_by_line_equals_text_read_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    for (eol, bom) in [("\n", false), ("\r\n", true), ("\r", false)] {
+        let text = long_table(30_000, eol, bom);
+        assert!(text.len() > 600_000);
+        let path = dir.path().join("long.csv");
+        std::fs::write(&path, &text).unwrap();
+        // The whole text as a file's is read: line ends made `\n`, the mark dropped.
+        let plain = text
+            .trim_start_matches('\u{feff}')
+            .replace("\r\n", "\n")
+            .replace('\r', "\n");
+        let whole = read_log_text("long.csv", &plain, Format::Auto).unwrap();
+        let lines = read_log(&path, Format::Auto, &ReadOptions::default()).unwrap();
+        assert_eq!(lines.streams, whole.streams, "{eol:?}");
+        assert_eq!(lines.findings, whole.findings, "{eol:?}");
+        assert_eq!(lines.format, whole.format, "{eol:?}");
+        assert_eq!(lines.streams[&StreamKind::Accelerometer].len(), 30_000);
+        let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
+        let format = Format::Text {
+            spec,
+            rate_hz: None,
+        };
+        let by_spec = read_log(&path, format.clone(), &ReadOptions::default()).unwrap();
+        let whole_by_spec = read_log_text("long.csv", &plain, format).unwrap();
+        assert_eq!(by_spec.streams, whole_by_spec.streams, "{eol:?}");
+    }
+    // A bad field and a byte that is not UTF-8, both on line 20,004 (of 20,000 rows after
+    // the comment, header and blank line, and the comment every 5,000 rows).
+    let text = long_table(30_000, "\n", false);
+    let line_start =
+        |no: usize| -> usize { text.split_inclusive('\n').take(no - 1).map(str::len).sum() };
+    let at = line_start(20_004);
+    let mut bad = text.clone();
+    bad.replace_range(at..at + 1, "x");
+    let path = dir.path().join("bad.csv");
+    std::fs::write(&path, &bad).unwrap();
+    let e = read_log(&path, Format::Auto, &ReadOptions::default()).unwrap_err();
+    assert!(
+        matches!(&e, IoError::Parse { line: 20_004, column, .. } if column == "1"),
+        "{e}"
+    );
+    let mut bytes = text.into_bytes();
+    bytes[at + 2] = 0xff;
+    std::fs::write(&path, &bytes).unwrap();
+    let e = read_log(&path, Format::Auto, &ReadOptions::default()).unwrap_err();
+    assert!(
+        matches!(&e, IoError::NotText { offset, value: 0xff, .. } if *offset == at + 2),
+        "{e}"
+    );
+}
