@@ -79,6 +79,7 @@ pub(crate) fn venv(root: &Path) -> Result<PathBuf> {
             "rosbags",
             "mcap",
             "mcap-ros2-support",
+            "pandas",
         ])
         .status()
         .context("pip install")?;
@@ -610,6 +611,101 @@ fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resu
     Ok(())
 }
 
+/// A text log of `rows` lines `t,ax,ay,az` (a still accelerometer at 100 Hz), written in
+/// blocks.
+fn write_text_log(path: &Path, rows: usize) -> Result<()> {
+    use std::io::Write as _;
+    let mut rng = ChaCha12Rng::seed_from_u64(7);
+    let e = Normal::new(0.0, NOISE).unwrap_or_else(|_| unreachable!());
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+    writeln!(w, "t,ax,ay,az")?;
+    for i in 0..rows {
+        let (x, y, z) = (e.sample(&mut rng), e.sample(&mut rng), e.sample(&mut rng));
+        writeln!(
+            w,
+            "{:.2},{:.6},{:.6},{:.6}",
+            i as f64 * 0.01,
+            0.05 + x,
+            -0.02 + y,
+            9.81 + z
+        )?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<()> {
+    let st = Command::new("cargo")
+        .args(["build", "--release", "-q", "-p", "imu-cli"])
+        .current_dir(root)
+        .status()?;
+    if !st.success() {
+        bail!("cargo build --release -p imu-cli failed");
+    }
+    let bin = root.join("target/release/imu-calib");
+    writeln!(
+        out,
+        "### Reading a text log vs pandas.read_csv\n\nA still accelerometer at 100 Hz as `t,ax,ay,az` lines (written to `target/peers/`). Ours: `imu_io_oars::read_log` in-process (median of three: the file read line by line, every row checked, the stream cleaned), and the release `imu-calib inspect` (reading, then the statistics and the still segments) for its peak resident memory (`/usr/bin/time`, the largest of three); pandas: `read_csv` with the C engine into a frame (`xtask/peers/read_pandas.py`, median of three; its peak from one run of the script). The samples as ours holds them are 32 bytes a row (t, x, y, z).\n\n| lines | file (MB) | ours, read (s) | pandas (s) | ratio | ours, `inspect` (s) | its peak (MB) | pandas peak (MB) | samples (MB) | inspect peak / samples |\n|---|---|---|---|---|---|---|---|---|---|"
+    )?;
+    for rows in [5_000_000usize, 50_000_000] {
+        let path = dir.join(format!("text_{rows}.csv"));
+        write_text_log(&path, rows)?;
+        let file_mb = std::fs::metadata(&path)?.len() as f64 / 1e6;
+        let (t, log) = timed(3, || {
+            Ok(imu_io_oars::read_log(
+                &path,
+                imu_io_oars::Format::Auto,
+                &imu_io_oars::ReadOptions::default(),
+            )?)
+        })?;
+        let read = log
+            .streams
+            .get(&imu_io_oars::StreamKind::Accelerometer)
+            .map_or(0, |s| s.len());
+        if read != rows {
+            bail!("{read} of {rows} rows read");
+        }
+        drop(log);
+        let p = path.display().to_string();
+        let (t_inspect, peak) =
+            crate::peers_ros::median_run(&bin, &["inspect", &p, "--units", "si"])?;
+        let line = peer(
+            py,
+            root,
+            "xtask/peers/read_pandas.py",
+            &[p.clone(), "3".into()],
+        )?;
+        let theirs = median_ms(&line)? / 1e3;
+        let o = Command::new("/usr/bin/time")
+            .args(["-f", "%M"])
+            .arg(py)
+            .arg(root.join("xtask/peers/read_pandas.py"))
+            .args([p.as_str(), "1"])
+            .output()
+            .context("/usr/bin/time")?;
+        let their_peak: f64 = String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .last()
+            .context("no /usr/bin/time line")?
+            .trim()
+            .parse::<f64>()?
+            / 1024.0;
+        let samples_mb = rows as f64 * 32.0 / 1e6;
+        writeln!(
+            out,
+            "| {rows} | {file_mb:.0} | {t:.2} | {theirs:.2} | {} | {t_inspect:.2} | {peak:.0} | {their_peak:.0} | {samples_mb:.0} | {:.2} |",
+            ratio(t, theirs),
+            peak / samples_mb
+        )?;
+        std::fs::remove_file(&path)?;
+    }
+    writeln!(
+        out,
+        "\nOurs reads the text a line at a time into one reused buffer, each field parsed straight into the columns (no copy of the whole text, no allocation per line), so its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). Parsing the numbers (the standard library's `f64` parser) is most of the reading time.\n"
+    )?;
+    Ok(())
+}
+
 fn allan_vs_allantools(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<()> {
     let n = 3_600_000;
     let y = lcg_signal(n, false);
@@ -674,6 +770,7 @@ pub fn run(root: &Path) -> Result<()> {
     sps_vs_ferraris(&py, root, &dir, &mut out)?;
     denoise_vs_pywt(&py, root, &dir, &mut out)?;
     allan_vs_allantools(&py, root, &dir, &mut out)?;
+    text_vs_pandas(&py, root, &dir, &mut out)?;
     let path = root.join("docs/benchmarks.md");
     let doc = std::fs::read_to_string(&path)?;
     let (Some(a), Some(b)) = (doc.find(BEGIN), doc.find(END)) else {

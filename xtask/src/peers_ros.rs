@@ -37,7 +37,7 @@ fn time_run(bin: &Path, args: &[&str]) -> Result<(f64, f64)> {
 }
 
 /// The median seconds and the largest peak (MB) of three runs.
-fn median_run(bin: &Path, args: &[&str]) -> Result<(f64, f64)> {
+pub(crate) fn median_run(bin: &Path, args: &[&str]) -> Result<(f64, f64)> {
     let mut secs = Vec::new();
     let mut peak = 0.0f64;
     for _ in 0..3 {
