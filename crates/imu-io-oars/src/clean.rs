@@ -144,16 +144,29 @@ pub fn stream_stats(s: &Stream) -> Option<StreamStats> {
         return None;
     }
     let mut dt: Vec<i64> = s.timestamps_ns.windows(2).map(|w| w[1] - w[0]).collect();
-    dt.sort_unstable();
-    let q = |p: f64| dt[((dt.len() - 1) as f64 * p).round() as usize] as f64;
-    let median = q(0.5);
+    // The three quartiles as order statistics, in place: the median first, then each
+    // quartile within its half (what a full sort would put at those places).
+    let at = |p: f64| ((dt.len() - 1) as f64 * p).round() as usize;
+    let (k25, k50, k75) = (at(0.25), at(0.5), at(0.75));
+    let (lower, median, upper) = dt.select_nth_unstable(k50);
+    let median = *median as f64;
+    let q25 = if k25 < k50 {
+        *lower.select_nth_unstable(k25).1 as f64
+    } else {
+        median
+    };
+    let q75 = if k75 > k50 {
+        *upper.select_nth_unstable(k75 - k50 - 1).1 as f64
+    } else {
+        median
+    };
     Some(StreamStats {
         samples: s.len(),
         start_ns: s.timestamps_ns[0],
         end_ns: s.timestamps_ns[s.len() - 1],
         rate_hz: if median > 0.0 { 1e9 / median } else { f64::NAN },
         median_period_ns: median,
-        period_iqr_ns: q(0.75) - q(0.25),
+        period_iqr_ns: q75 - q25,
     })
 }
 
@@ -415,6 +428,40 @@ pub fn merged_spans(ex: &[Excluded]) -> Vec<(i64, i64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The quartiles of the sample periods are those of the sorted periods, for every
+    /// length (odd, even, two samples) and with many equal periods.
+    #[test]
+    fn stream_stats_quartiles_are_those_of_the_sorted_periods() {
+        let mut state = 3u64;
+        for n in 2..60 {
+            let mut t = vec![0i64];
+            for _ in 1..n {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let step = [10_000_000, 10_000_000, 9_990_000, 10_020_000, 35_000_000]
+                    [(state >> 33) as usize % 5]
+                    + (state >> 60) as i64;
+                t.push(t.last().unwrap() + step);
+            }
+            let s = Stream::new(
+                StreamKind::Accelerometer,
+                t.clone(),
+                vec![Vector3::zeros(); n],
+            );
+            let st = stream_stats(&s).unwrap();
+            let mut dt: Vec<i64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            dt.sort_unstable();
+            let q = |p: f64| dt[((dt.len() - 1) as f64 * p).round() as usize] as f64;
+            assert_eq!(st.median_period_ns.to_bits(), q(0.5).to_bits(), "{n}");
+            assert_eq!(
+                st.period_iqr_ns.to_bits(),
+                (q(0.75) - q(0.25)).to_bits(),
+                "{n}"
+            );
+        }
+    }
 
     fn stream(n: usize, period: i64) -> Stream {
         Stream::new(

@@ -203,13 +203,18 @@ fn still_spans(s: &Stream, opts: &SegmentOptions, rate: bool) -> (Vec<(i64, i64)
                 .filter(|(_, t)| **t <= end)
                 .map(|(v, _)| *v)
                 .collect();
-            first.sort_by(f64::total_cmp);
-            first.get(first.len() / 2).copied().unwrap_or(f64::NAN)
+            // The order statistic in place (a full sort costs n log n and a buffer).
+            let k = first.len() / 2;
+            if first.is_empty() {
+                f64::NAN
+            } else {
+                *first.select_nth_unstable_by(k, f64::total_cmp).1
+            }
         }
         None => {
             let mut all = v.clone();
-            all.sort_by(f64::total_cmp);
-            all[((all.len() - 1) as f64 * opts.level_quantile.clamp(0.0, 1.0)) as usize]
+            let k = ((all.len() - 1) as f64 * opts.level_quantile.clamp(0.0, 1.0)) as usize;
+            *all.select_nth_unstable_by(k, f64::total_cmp).1
         }
     };
     // A perfectly quiet (quantised, synthetic) stream has level 0: then any change moves.

@@ -276,16 +276,22 @@ impl<'a> TextTable<'a> {
 
     /// Takes line `line_no`.
     fn push(&mut self, line_no: usize, line: &str) -> Result<(), IoError> {
-        let body = line.trim();
+        let body = trim(line);
         if body.is_empty() || body.starts_with('#') {
             return Ok(());
         }
         let (spec, sep) = (self.spec, self.sep);
         let ncols = spec.columns.len();
         // One loop per separator, each over its own split (no dispatch per field).
+        // Fields are short: a character test splits them faster than a `char` pattern, whose
+        // search calls memchr once per field (measured: 8 % of reading a CSV log).
+        #[allow(
+            clippy::manual_pattern_char_comparison,
+            reason = "the closure is the faster split for short fields"
+        )]
         let (nfields, bad) = match sep {
-            Separator::Comma => self.parse_fields(body.split(',').map(str::trim)),
-            Separator::Semicolon => self.parse_fields(body.split(';').map(str::trim)),
+            Separator::Comma => self.parse_fields(body.split(|c| c == ',').map(trim)),
+            Separator::Semicolon => self.parse_fields(body.split(|c| c == ';').map(trim)),
             Separator::Whitespace => self.parse_fields(body.split_whitespace()),
         };
         if let Some((col, text)) = bad {
@@ -424,6 +430,18 @@ impl<'a> TextTable<'a> {
             });
         }
         Ok(log)
+    }
+}
+
+/// `str::trim`, with the common case (no white space at either end, told by the end bytes)
+/// taken without decoding characters.
+fn trim(field: &str) -> &str {
+    let may_be_space = |b: &u8| b.is_ascii_whitespace() || *b >= 0x80;
+    let b = field.as_bytes();
+    if b.first().is_some_and(may_be_space) || b.last().is_some_and(may_be_space) {
+        field.trim()
+    } else {
+        field
     }
 }
 
