@@ -154,13 +154,14 @@ pub fn convert_and_check(
     Ok(out)
 }
 
-/// The median of a slice (sorted in place); NaN when empty.
+/// The median of a slice (the element a sort would put at `len / 2`, found in place
+/// without sorting); NaN when empty.
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// Checks a sensor's declared (or assumed) unit against what its readings (already
@@ -264,4 +265,37 @@ pub fn check_unit(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// The median is the element a full sort puts at `len / 2`, for odd and even lengths,
+    /// repeated values and NaN (ordered last by `total_cmp`).
+    #[test]
+    fn median_is_the_sorted_middle() {
+        let mut state = 11u64;
+        for n in 1..40 {
+            let v: Vec<f64> = (0..n)
+                .map(|i| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    if i % 13 == 12 {
+                        f64::NAN
+                    } else {
+                        ((state >> 59) as f64) * 0.5
+                    }
+                })
+                .collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let mut work = v.clone();
+            assert_eq!(
+                super::median(&mut work).to_bits(),
+                sorted[n / 2].to_bits(),
+                "{n}"
+            );
+        }
+        assert!(super::median(&mut []).is_nan());
+    }
 }
