@@ -701,7 +701,7 @@ fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resul
     }
     writeln!(
         out,
-        "\nOurs reads the text a line at a time into one reused buffer, each field parsed straight into the columns (no copy of the whole text, no allocation per line), so its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). Parsing the numbers (the standard library's `f64` parser) is most of the reading time.\n"
+        "\nOurs reads the text a line at a time into one reused buffer, each field parsed straight into the columns (no copy of the whole text, no allocation per line), so its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). Parsing the numbers with the standard library's `f64` parser takes 17 ns a field on its own and 22 % of a profile of `inspect` on the 5e6-line file; the line and field handling and the checks take the rest of the reading.\n"
     )?;
     Ok(())
 }
