@@ -635,14 +635,7 @@ fn write_text_log(path: &Path, rows: usize) -> Result<()> {
 }
 
 fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Result<()> {
-    let st = Command::new("cargo")
-        .args(["build", "--release", "-q", "-p", "imu-cli"])
-        .current_dir(root)
-        .status()?;
-    if !st.success() {
-        bail!("cargo build --release -p imu-cli failed");
-    }
-    let bin = root.join("target/release/imu-calib");
+    let bin = crate::peers_ros::release_cli(root)?;
     writeln!(
         out,
         "### Reading a text log vs pandas.read_csv\n\nA still accelerometer at 100 Hz as `t,ax,ay,az` lines (written to `target/peers/`). Ours: `imu_io_oars::read_log` in-process (median of three: the file read line by line, every row checked, the stream cleaned), and the release `imu-calib inspect` (reading, then the statistics and the still segments) for its peak resident memory (`/usr/bin/time`, the largest of three); pandas: `read_csv` with the C engine into a frame (`xtask/peers/read_pandas.py`, median of three; its peak from one run of the script). The samples as ours holds them are 32 bytes a row (t, x, y, z).\n\n| lines | file (MB) | ours, read (s) | pandas (s) | ratio | ours, `inspect` (s) | its peak (MB) | pandas peak (MB) | samples (MB) | inspect peak / samples |\n|---|---|---|---|---|---|---|---|---|---|"
@@ -676,20 +669,11 @@ fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resul
             &[p.clone(), "3".into()],
         )?;
         let theirs = median_ms(&line)? / 1e3;
-        let o = Command::new("/usr/bin/time")
-            .args(["-f", "%M"])
-            .arg(py)
-            .arg(root.join("xtask/peers/read_pandas.py"))
-            .args([p.as_str(), "1"])
-            .output()
-            .context("/usr/bin/time")?;
-        let their_peak: f64 = String::from_utf8_lossy(&o.stderr)
-            .lines()
-            .last()
-            .context("no /usr/bin/time line")?
-            .trim()
-            .parse::<f64>()?
-            / 1024.0;
+        let script = root
+            .join("xtask/peers/read_pandas.py")
+            .display()
+            .to_string();
+        let (_, their_peak) = crate::peers_ros::time_run(py, &[script.as_str(), p.as_str(), "1"])?;
         let samples_mb = rows as f64 * 32.0 / 1e6;
         writeln!(
             out,

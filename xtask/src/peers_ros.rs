@@ -18,7 +18,7 @@ const BEGIN: &str =
 const END: &str = "<!-- peers-ros:end -->";
 
 /// Seconds and peak resident memory (MB) of one run of the binary.
-fn time_run(bin: &Path, args: &[&str]) -> Result<(f64, f64)> {
+pub(crate) fn time_run(bin: &Path, args: &[&str]) -> Result<(f64, f64)> {
     let o = Command::new("/usr/bin/time")
         .args(["-f", "%e %M"])
         .arg(bin)
@@ -49,6 +49,18 @@ pub(crate) fn median_run(bin: &Path, args: &[&str]) -> Result<(f64, f64)> {
     Ok((secs[1], peak))
 }
 
+/// Builds the release `imu-calib` and returns its path.
+pub(crate) fn release_cli(root: &Path) -> Result<std::path::PathBuf> {
+    let st = Command::new("cargo")
+        .args(["build", "--release", "-q", "-p", "imu-cli"])
+        .current_dir(root)
+        .status()?;
+    if !st.success() {
+        bail!("cargo build --release -p imu-cli failed");
+    }
+    Ok(root.join("target/release/imu-calib"))
+}
+
 /// Runs the comparison and rewrites its section of docs/benchmarks.md.
 pub fn run(root: &Path) -> Result<()> {
     let n: usize = std::env::var("IMU_PEERS_ROS_MESSAGES")
@@ -56,14 +68,7 @@ pub fn run(root: &Path) -> Result<()> {
         .map(|v| v.parse())
         .transpose()?
         .unwrap_or(3 * 3600 * 200);
-    let st = Command::new("cargo")
-        .args(["build", "--release", "-q", "-p", "imu-cli"])
-        .current_dir(root)
-        .status()?;
-    if !st.success() {
-        bail!("the release build failed");
-    }
-    let bin = root.join("target/release/imu-calib");
+    let bin = release_cli(root)?;
     let py = crate::peers::venv(root)?;
     let dir = root.join(format!("target/peers-ros/{n}"));
     if !dir.join("imu_mcap").exists() {

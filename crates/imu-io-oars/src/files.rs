@@ -33,43 +33,14 @@ pub(crate) fn probe(path: &Path) -> Result<bool, IoError> {
 /// is dropped), with `\r\n` and lone `\r` line ends turned into `\n`. An SQLite file is
 /// refused with the format to use.
 pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
-    let too_long = || IoError::TextTooLong {
-        path: path.to_path_buf(),
-        limit_bytes: MAX_TEXT_BYTES,
-    };
-    let bytes = if is_stdin(path) {
-        // An endless stream (`yes ... |`) ends here, not when memory runs out.
-        let mut b = Vec::new();
-        std::io::stdin()
-            .lock()
-            .take(MAX_TEXT_BYTES + 1)
-            .read_to_end(&mut b)
-            .map_err(|e| unreadable(path, e))?;
-        if b.len() as u64 > MAX_TEXT_BYTES {
-            return Err(too_long());
-        }
-        b
-    } else {
-        let f = std::fs::File::open(path).map_err(|e| unreadable(path, e))?;
-        let regular = f.metadata().is_ok_and(|m| m.is_file());
-        if regular && f.metadata().is_ok_and(|m| m.len() > MAX_TEXT_BYTES) {
-            return Err(too_long());
-        }
-        let mut b = Vec::new();
-        f.take(MAX_TEXT_BYTES + 1)
-            .read_to_end(&mut b)
-            .map_err(|e| unreadable(path, e))?;
-        if b.len() as u64 > MAX_TEXT_BYTES {
-            return Err(too_long());
-        }
-        b
-    };
-    if bytes.starts_with(SQLITE_MAGIC) {
-        let piped = is_stdin(path) || std::fs::metadata(path).is_ok_and(|m| !m.is_file());
-        return Err(if piped {
-            IoError::SqliteOnPipe(path.to_path_buf())
-        } else {
-            IoError::SqliteAsText(path.to_path_buf())
+    let mut bytes = Vec::new();
+    open_text(path)?
+        .read_to_end(&mut bytes)
+        .map_err(|e| unreadable(path, e))?;
+    if bytes.len() as u64 > MAX_TEXT_BYTES {
+        return Err(IoError::TextTooLong {
+            path: path.to_path_buf(),
+            limit_bytes: MAX_TEXT_BYTES,
         });
     }
     text_of(path, bytes)

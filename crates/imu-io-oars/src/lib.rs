@@ -322,7 +322,7 @@ fn auto_text_lines(path: &Path, rate_hz: Option<f64>) -> Result<Log, IoError> {
         return auto_text(path, &whole, rate_hz);
     }
     match header_spec(path, &text) {
-        Some(spec) => text::read_header_table_lines(
+        Some(spec) => text::read_header_table(
             path,
             &text,
             std::io::Cursor::new(head).chain(input),
@@ -354,7 +354,7 @@ fn auto_text(path: &Path, text: &str, rate_hz: Option<f64>) -> Result<Log, IoErr
         }
         Ok(log)
     } else if let Some(spec) = header_spec(path, text) {
-        text::read_header_table(path, text, spec, rate_hz)
+        text::read_header_table(path, text, text.as_bytes(), spec, rate_hz)
     } else if path.extension().is_some_and(|e| {
         ["sqlite", "sqlite3", "db"]
             .iter()

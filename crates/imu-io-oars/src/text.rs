@@ -129,19 +129,14 @@ pub(crate) fn read_text(
     read_text_lines(path, crate::files::open_text(path)?, spec, rate_hz)
 }
 
-/// [`read_text`] on text already read from `path`.
+/// [`read_text`] on text already read from `path` (its lines as a file's are taken).
 pub(crate) fn read_text_columns(
     path: &Path,
     text: &str,
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
-    check_time_base(spec, rate_hz)?;
-    let mut table = TextTable::new(path, spec, rate_hz, Separator::of(text));
-    for (i, line) in text.lines().enumerate() {
-        table.push(i + 1, line)?;
-    }
-    table.finish()
+    read_text_lines(path, text.as_bytes(), spec, rate_hz)
 }
 
 /// [`read_text`] on lines read from `input` (see [`crate::files::for_each_line`]); the
@@ -154,6 +149,7 @@ pub(crate) fn read_text_lines(
 ) -> Result<Log, IoError> {
     check_time_base(spec, rate_hz)?;
     let mut head: Vec<(usize, String)> = Vec::new();
+    let mut content_lines = 0;
     let mut table: Option<TextTable<'_>> = None;
     let start = |head: &mut Vec<(usize, String)>| -> Result<TextTable<'_>, IoError> {
         let sep = Separator::of_lines(head.iter().map(|(_, l)| l.as_str()));
@@ -168,7 +164,8 @@ pub(crate) fn read_text_lines(
             return t.push(no, line);
         }
         head.push((no, line.to_string()));
-        if head.iter().filter(|(_, l)| is_content(l)).count() >= SEPARATOR_LINES {
+        content_lines += usize::from(is_content(line));
+        if content_lines >= SEPARATOR_LINES {
             table = Some(start(&mut head)?);
         }
         Ok(())
@@ -690,21 +687,9 @@ impl ColumnSpec {
 /// header says seconds, milli- or nanoseconds only sometimes (`time` is seconds in one
 /// logger and Unix nanoseconds in another), so the time unit is the one that gives a rate
 /// of 1 Hz to 100 kHz.
+///
+/// `head` is the text's beginning (its first lines, for the time unit); `input` all of it.
 pub(crate) fn read_header_table(
-    path: &Path,
-    text: &str,
-    spec: ColumnSpec,
-    rate_hz: Option<f64>,
-) -> Result<Log, IoError> {
-    let (spec, note) = header_time_unit(text, spec);
-    let mut log = read_text_columns(path, text, &spec, rate_hz)?;
-    log.format = format!("text, columns {spec} from its header{note}");
-    Ok(log)
-}
-
-/// [`read_header_table`] read line by line from `input`; `head` is the text's beginning
-/// (its first lines, for the time unit).
-pub(crate) fn read_header_table_lines(
     path: &Path,
     head: &str,
     input: impl std::io::BufRead,
