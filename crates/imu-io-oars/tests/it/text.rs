@@ -457,8 +457,9 @@ fn long_table(rows: usize, eol: &str, bom: bool) -> String {
 }
 
 /// A file read line by line (a header table past the first 256 kB, a column spec) gives
-/// what the same text read whole gives, for `\n`, `\r\n` and lone `\r` line ends and a
-/// byte-order mark; and an error in a line far into the file names its line and offset.
+/// every row as written, and what the same text in memory (line ends made `\n`) gives, for
+/// `\n`, `\r\n` and lone `\r` line ends and a byte-order mark; and an error in a line far
+/// into the file names its line and offset.
 #[test]
 fn text_read_line_by_line_equals_text_read_whole() {
     let dir = tempfile::tempdir().unwrap();
@@ -477,7 +478,15 @@ fn text_read_line_by_line_equals_text_read_whole() {
         assert_eq!(lines.streams, whole.streams, "{eol:?}");
         assert_eq!(lines.findings, whole.findings, "{eol:?}");
         assert_eq!(lines.format, whole.format, "{eol:?}");
-        assert_eq!(lines.streams[&StreamKind::Accelerometer].len(), 30_000);
+        // Every row as written: the time and the three values of the generator.
+        let s = &lines.streams[&StreamKind::Accelerometer];
+        assert_eq!(s.len(), 30_000);
+        for (i, (t, v)) in s.timestamps_ns.iter().zip(&s.samples).enumerate() {
+            let n = ((i * 7919) % 23) as f64 / 1000.0;
+            let t_written: f64 = format!("{:.3}", i as f64 * 0.01).parse().unwrap();
+            assert_eq!(*t, (t_written * 1e9).round() as i64, "{eol:?} row {i}");
+            assert_eq!(*v, Vector3::new(n, -n, 9.81), "{eol:?} row {i}");
+        }
         let spec: ColumnSpec = "t,ax,ay,az".parse().unwrap();
         let format = Format::Text {
             spec,
