@@ -198,10 +198,20 @@ impl Default for CleanOptions {
 
 /// Gaps of a stream, as findings and as exclusions.
 pub fn find_gaps(s: &Stream, opts: &CleanOptions) -> (Vec<Finding>, Vec<Excluded>) {
-    let Some(st) = stream_stats(s) else {
-        return (Vec::new(), Vec::new());
-    };
-    let limit = opts.gap_factor * st.median_period_ns;
+    match stream_stats(s) {
+        Some(st) => gaps_with(s, opts, st.median_period_ns),
+        None => (Vec::new(), Vec::new()),
+    }
+}
+
+/// [`find_gaps`] against a given median sample period (a whole recording's, for a part of
+/// it).
+pub(crate) fn gaps_with(
+    s: &Stream,
+    opts: &CleanOptions,
+    median_period_ns: f64,
+) -> (Vec<Finding>, Vec<Excluded>) {
+    let limit = opts.gap_factor * median_period_ns;
     let mut f = Vec::new();
     let mut e = Vec::new();
     for w in s.timestamps_ns.windows(2) {
@@ -288,19 +298,52 @@ pub fn event_exclusions(events: &[Event], end_ns: i64) -> Vec<Excluded> {
 /// differently is the bump of setting the device down (or a jerky turn), not a burst.
 /// Static segmentation keeps motion out of the poses anyway.
 pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
-    let Some(st) = stream_stats(s) else {
-        return Vec::new();
-    };
+    trouble(s, opts, None).0
+}
+
+/// The levels [`detect_trouble`] compares a stream's windows with: what it takes from the
+/// whole stream, so that a part of the stream can be checked as the whole is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct TroubleLevels {
+    /// The stream's first time stamp, ns: the windows are counted from it.
+    pub start_ns: i64,
+    /// The stream's median sample period, ns (a rate drop is against it).
+    pub median_period_ns: f64,
+    /// The median over the windows of the RMS of second differences (a burst is far above
+    /// it).
+    pub typical_rms: f64,
+}
+
+/// [`detect_trouble`], with the levels of the stream (`levels: None`, and they are
+/// returned) or given ones (a whole stream's, for a part of it).
+pub(crate) fn trouble(
+    s: &Stream,
+    opts: &CleanOptions,
+    levels: Option<&TroubleLevels>,
+) -> (Vec<Excluded>, Option<TroubleLevels>) {
     let win_ns = (opts.window_s * 1e9) as i64;
+    let compute_typical = levels.is_none();
+    let levels = match levels {
+        Some(l) => Some(*l),
+        None => stream_stats(s).map(|st| TroubleLevels {
+            start_ns: st.start_ns,
+            median_period_ns: st.median_period_ns,
+            typical_rms: f64::NAN,
+        }),
+    };
+    let Some(mut lv) = levels else {
+        return (Vec::new(), None);
+    };
     if win_ns <= 0 || s.len() < 8 {
-        return Vec::new();
+        return (Vec::new(), Some(lv));
     }
-    let expected = opts.window_s * 1e9 / st.median_period_ns;
+    let expected = opts.window_s * 1e9 / lv.median_period_ns;
     // One pass over the samples; only windows that hold samples are kept, so memory follows
     // the number of samples, not the time span (a corrupt timestamp far in the future must
     // not allocate a window for every half second up to it). Empty stretches are gaps,
     // which `find_gaps` reports.
-    let t0 = st.start_ns;
+    let t0 = lv.start_ns;
     struct Win {
         k: i64,
         count: usize,
@@ -311,7 +354,7 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
     }
     let mut wins: Vec<Win> = Vec::new();
     for i in 0..s.len() {
-        let k = (s.timestamps_ns[i] - t0) / win_ns;
+        let k = (s.timestamps_ns[i] - t0).div_euclid(win_ns);
         if wins.last().is_none_or(|w| w.k != k) {
             wins.push(Win {
                 k,
@@ -342,9 +385,16 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
             }
         })
         .collect();
-    let mut sorted: Vec<f64> = rms.iter().copied().filter(|v| v.is_finite()).collect();
-    sorted.sort_by(f64::total_cmp);
-    let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    if compute_typical {
+        let mut finite: Vec<f64> = rms.iter().copied().filter(|v| v.is_finite()).collect();
+        lv.typical_rms = if finite.is_empty() {
+            0.0
+        } else {
+            let mid = finite.len() / 2;
+            *finite.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
+    }
+    let typical = lv.typical_rms;
     let mut out: Vec<Excluded> = Vec::new();
     let mut push = |k: i64, reason: ExclusionReason| {
         let (a, b) = (t0 + k * win_ns, t0 + (k + 1) * win_ns);
@@ -374,7 +424,6 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
     // windows read differently is such a motion. (The means of two still windows differ by
     // far less than one sample's noise, and `typical`, the RMS of second differences, is
     // about 2.4 of it.)
-    const MOTION_BUMP_NS: i64 = 1_000_000_000;
     let mean = |w: &Win| w.sum / w.count as f64;
     let mut is_burst = vec![false; n_win];
     let mut j = 0;
@@ -408,8 +457,12 @@ pub fn detect_trouble(s: &Stream, opts: &CleanOptions) -> Vec<Excluded> {
             push(w.k, ExclusionReason::RateDrop);
         }
     }
-    out
+    (out, Some(lv))
 }
+
+/// The longest run of burst-like windows that can be the motion between two poses rather
+/// than a burst, ns.
+pub(crate) const MOTION_BUMP_NS: i64 = 1_000_000_000;
 
 /// Merges overlapping exclusions of any reason into disjoint sorted time spans.
 pub fn merged_spans(ex: &[Excluded]) -> Vec<(i64, i64)> {

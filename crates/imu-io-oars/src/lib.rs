@@ -66,8 +66,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 pub use clean::{
-    CleanOptions, StreamStats, detect_trouble, event_exclusions, find_gaps, merged_spans, sanitize,
-    stream_stats,
+    CleanOptions, StreamStats, TroubleLevels, detect_trouble, event_exclusions, find_gaps,
+    merged_spans, sanitize, stream_stats,
 };
 pub use csvlike::{CsvLines, MAX_ZIP_ENTRY_BYTES, MAX_ZIP_RATIO};
 pub use error::IoError;
@@ -85,9 +85,9 @@ pub use oars::read_snapshot;
 #[cfg(feature = "sqlite")]
 pub use oars_write::{Correction, map_rows, update_rows, write_corrected_copy, write_oars};
 pub use segment::{
-    GivenPose, SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment, distinct_attitudes,
-    find_gyro_static_segments, find_static_segments, moving_variance_norm, poses_for,
-    segments_from_spans,
+    GivenPose, SegmentLevels, SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment,
+    StillLevels, distinct_attitudes, find_gyro_static_segments, find_static_segments,
+    moving_variance_norm, poses_for, segments_from_spans,
 };
 pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};
 
@@ -476,6 +476,17 @@ pub struct AnalysisOptions {
     pub segment: SegmentOptions,
 }
 
+impl AnalysisOptions {
+    /// How far past a part's first sample its analysis with a whole recording's levels
+    /// ([`analyse_with_levels`]) may differ from the whole's, s: the moving-variance window
+    /// (its windows are cut short at the part's start), and the burst check's windows with
+    /// the longest motion run (a run at the part's start has no window before it to tell a
+    /// motion from a burst).
+    pub fn part_margin_s(&self) -> f64 {
+        self.segment.window_s + 3.0 * self.clean.window_s + clean::MOTION_BUMP_NS as f64 * 1e-9
+    }
+}
+
 /// Everything `inspect` shows and `calibrate` needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Analysis {
@@ -487,11 +498,63 @@ pub struct Analysis {
     pub excluded: Vec<Excluded>,
     /// The still segments.
     pub segmentation: Segmentation,
+    /// The levels the checks compared the data with (see [`analyse_with_levels`]).
+    pub levels: DetectorLevels,
+}
+
+/// What the checks of [`analyse`] take from a whole recording: each stream's median sample
+/// period and burst level, and the still levels. A part of the recording analysed with
+/// them ([`analyse_with_levels`]) is judged as the whole is.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct DetectorLevels {
+    /// Each sensor stream's median sample period, ns (gaps are against it).
+    pub median_period_ns: BTreeMap<StreamKind, f64>,
+    /// Each sensor stream's burst and rate-drop levels.
+    pub trouble: BTreeMap<StreamKind, TroubleLevels>,
+    /// The still levels.
+    pub still: SegmentLevels,
 }
 
 /// Times, gaps, exclusions and static segments of a log.
 pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
+    analysis(log, opts, None)
+}
+
+/// [`analyse`] against given levels, in one pass over the log's samples: for a part of a
+/// recording (its last minute, say: [`Log::tail_from`]) judged by the levels of the whole
+/// recording, so that away from the part's start (a few of the checks' windows) it finds
+/// what [`analyse`] finds there in the whole. A recording being made is followed so in time
+/// that grows with the part, not with the recording.
+///
+/// ```
+/// use imu_io_oars::{analyse, analyse_with_levels, AnalysisOptions, Log, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// // 100 Hz: still 10 s, turning 3 s, still 10 s at another attitude.
+/// let (mut t, mut v) = (Vec::new(), Vec::new());
+/// for i in 0..2300i64 {
+///     let s = i as f64 / 100.0;
+///     let angle = if s < 10.0 { 0.0 } else if s < 13.0 { (s - 10.0) / 3.0 * 1.5 } else { 1.5 };
+///     let noise = 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
+///     t.push(i * 10_000_000);
+///     v.push(Vector3::new(noise, 9.81 * angle.sin(), 9.81 * angle.cos() - noise));
+/// }
+/// let mut log = Log::default();
+/// log.streams.insert(StreamKind::Accelerometer, Stream::new(StreamKind::Accelerometer, t, v));
+/// let opts = AnalysisOptions::default();
+/// let whole = analyse(&log, &opts);
+/// // The last 12 s, judged by the whole recording's levels: the same second pose.
+/// let part = analyse_with_levels(&log.tail_from(11_000_000_000), &opts, &whole.levels);
+/// let last = |a: &imu_io_oars::Analysis| a.segmentation.accel_segments.last().cloned();
+/// assert_eq!(last(&part), last(&whole));
+/// ```
+pub fn analyse_with_levels(log: &Log, opts: &AnalysisOptions, levels: &DetectorLevels) -> Analysis {
+    analysis(log, opts, Some(levels))
+}
+
+fn analysis(log: &Log, opts: &AnalysisOptions, given: Option<&DetectorLevels>) -> Analysis {
     let mut stats = BTreeMap::new();
+    let mut levels = DetectorLevels::default();
     let mut findings = log.findings.clone();
     let end = log
         .streams
@@ -502,40 +565,67 @@ pub fn analyse(log: &Log, opts: &AnalysisOptions) -> Analysis {
         .unwrap_or(0);
     let mut excluded = event_exclusions(&log.events, end);
     for (k, s) in &log.streams {
-        if let Some(st) = stream_stats(s) {
+        let st = stream_stats(s);
+        if let Some(st) = st {
             stats.insert(*k, st);
         }
         if k.sensor().is_some() {
-            let (f, e) = find_gaps(s, &opts.clean);
-            findings.extend(f);
-            excluded.extend(e);
-            excluded.extend(detect_trouble(s, &opts.clean));
+            let period = match given {
+                Some(g) => g.median_period_ns.get(k).copied(),
+                None => st.map(|st| st.median_period_ns),
+            };
+            if let Some(p) = period {
+                levels.median_period_ns.insert(*k, p);
+                let (f, e) = clean::gaps_with(s, &opts.clean, p);
+                findings.extend(f);
+                excluded.extend(e);
+            }
+            let trouble = match given {
+                Some(g) => g
+                    .trouble
+                    .get(k)
+                    .map(|l| clean::trouble(s, &opts.clean, Some(l))),
+                None => Some(clean::trouble(s, &opts.clean, None)),
+            };
+            if let Some((e, l)) = trouble {
+                excluded.extend(e);
+                if let Some(l) = l {
+                    levels.trouble.insert(*k, l);
+                }
+            }
         }
     }
     excluded.sort_by_key(|e| (e.start_ns, e.end_ns));
     let spans = merged_spans(&excluded);
-    let segmentation = match log.stream_for(imu_model::SensorKind::Accelerometer) {
-        Some(a) => find_static_segments(
+    let still = given.map(|g| &g.still);
+    let (segmentation, still) = match log.stream_for(imu_model::SensorKind::Accelerometer) {
+        Some(a) => segment::static_segments(
             a,
             log.stream_for(imu_model::SensorKind::Gyroscope),
             &spans,
             &opts.segment,
+            still,
         ),
         // Without an accelerometer the gyroscope judges stillness alone.
         None => match log.stream_for(imu_model::SensorKind::Gyroscope) {
-            Some(g) if g.len() > 3 => find_gyro_static_segments(g, &spans, &opts.segment),
-            _ => Segmentation {
-                accel_level: f64::NAN,
-                accel_threshold: f64::NAN,
-                ..Segmentation::default()
-            },
+            Some(g) if g.len() > 3 => segment::gyro_segments(g, &spans, &opts.segment, still),
+            _ => (
+                Segmentation {
+                    accel_level: f64::NAN,
+                    accel_threshold: f64::NAN,
+                    ..Segmentation::default()
+                },
+                SegmentLevels::default(),
+            ),
         },
     };
+    levels.still = still;
     Analysis {
         stats,
         findings,
         excluded,
         segmentation,
+        levels: given.cloned().unwrap_or(levels),
     }
 }
 

@@ -436,6 +436,34 @@ impl Log {
         Ok(())
     }
 
+    /// The log from `start_ns` on: each stream's samples at or after it (copied), the events
+    /// and the metadata; no findings, fixes or topics. What [`crate::analyse_with_levels`]
+    /// analyses of a recording being made.
+    pub fn tail_from(&self, start_ns: i64) -> Log {
+        let streams = self
+            .streams
+            .iter()
+            .map(|(k, s)| {
+                let from = s.timestamps_ns.partition_point(|&t| t < start_ns);
+                let tail = Stream {
+                    kind: s.kind,
+                    timestamps_ns: s.timestamps_ns[from..].to_vec(),
+                    samples: s.samples[from..].to_vec(),
+                    row_ids: s.row_ids.get(from..).map_or_else(Vec::new, <[i64]>::to_vec),
+                };
+                (*k, tail)
+            })
+            .collect();
+        Log {
+            streams,
+            events: self.events.clone(),
+            meta: self.meta.clone(),
+            prefer_uncalibrated: self.prefer_uncalibrated,
+            format: self.format.clone(),
+            ..Log::default()
+        }
+    }
+
     /// The stream to calibrate a sensor from: the calibrated stream if there is one, else
     /// the uncalibrated one (the other way round with `prefer_uncalibrated`).
     pub fn stream_for(&self, sensor: SensorKind) -> Option<&Stream> {

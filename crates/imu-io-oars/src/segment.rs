@@ -118,19 +118,27 @@ impl Segmentation {
 /// Moving-variance norms of a stream, one per sample (a centred window of `w` samples,
 /// shortened at the ends).
 pub fn moving_variance_norm(s: &Stream, w: usize) -> Vec<f64> {
-    moving_moments(&s.samples, w, None)
+    match s.samples.first() {
+        Some(&origin) => moving_moments(&s.samples, w, None, origin),
+        None => Vec::new(),
+    }
 }
 
 /// As [`moving_variance_norm`]; with `reference`, each window's norm is the larger of its
 /// variance's and the squared distance of its mean from `reference` (a rate sensor turning
-/// at a steady rate has a small variance, but its mean is far from its still value).
-fn moving_moments(samples: &[Vector3<f64>], w: usize, reference: Option<Vector3<f64>>) -> Vec<f64> {
+/// at a steady rate has a small variance, but its mean is far from its still value). The
+/// sums are of the differences from `origin` (the stream's first sample).
+fn moving_moments(
+    samples: &[Vector3<f64>],
+    w: usize,
+    reference: Option<Vector3<f64>>,
+    origin: Vector3<f64>,
+) -> Vec<f64> {
     let n = samples.len();
     if n == 0 {
         return Vec::new();
     }
     let half = (w.max(3) / 2).min(n.saturating_sub(1) / 2);
-    let origin = samples[0];
     // The sums of d = v - origin and of d * d over the window [lo, hi), moved one sample at
     // a time (memory: the output only; prefix sums of every sample would double a long
     // recording's), and summed afresh every RESUM windows so that rounding cannot drift.
@@ -184,16 +192,39 @@ fn median(s: &Stream) -> Vector3<f64> {
     })
 }
 
-/// A stream's still spans, its still level and threshold. For a rate sensor (`rate`: the
-/// gyroscope) a window is still only when also its mean is near the stream's median (the
-/// still value, where the sensor is still most of the time): a steady turn has a small
+/// What a stream's still test compares its moving windows with: the levels taken from the
+/// whole stream, so that a part of it can be tested as the whole is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct StillLevels {
+    /// The moving window, samples (from the stream's median rate).
+    pub window: usize,
+    /// The stream's first sample: the window sums are of the differences from it.
+    pub origin: Vector3<f64>,
+    /// For a rate sensor, the stream's per-axis median (its still value).
+    pub reference: Option<Vector3<f64>>,
+    /// The still-noise level (a variance norm).
+    pub level: f64,
+    /// A window is still at or below this.
+    pub threshold: f64,
+}
+
+/// A stream's still spans and the levels they were found with. For a rate sensor (`rate`:
+/// the gyroscope) a window is still only when also its mean is near the stream's median
+/// (the still value, where the sensor is still most of the time): a steady turn has a small
 /// variance too.
-fn still_spans(s: &Stream, opts: &SegmentOptions, rate: bool) -> (Vec<(i64, i64)>, f64, f64) {
+fn still_spans(
+    s: &Stream,
+    opts: &SegmentOptions,
+    rate: bool,
+) -> (Vec<(i64, i64)>, Option<StillLevels>) {
     let Some(st) = stream_stats(s) else {
-        return (Vec::new(), f64::NAN, f64::NAN);
+        return (Vec::new(), None);
     };
-    let w = ((opts.window_s * st.rate_hz).round() as usize).max(3);
-    let v = moving_moments(&s.samples, w, rate.then(|| median(s)));
+    let window = ((opts.window_s * st.rate_hz).round() as usize).max(3);
+    let origin = s.samples[0];
+    let reference = rate.then(|| median(s));
+    let v = moving_moments(&s.samples, window, reference, origin);
     let level = match opts.initial_still_s {
         Some(init) => {
             let end = st.start_ns + (init * 1e9) as i64;
@@ -219,11 +250,44 @@ fn still_spans(s: &Stream, opts: &SegmentOptions, rate: bool) -> (Vec<(i64, i64)
     };
     // A perfectly quiet (quantised, synthetic) stream has level 0: then any change moves.
     let threshold = opts.threshold_factor * level.max(f64::MIN_POSITIVE);
-    (
-        runs_below(&s.timestamps_ns, &v, threshold),
+    let levels = StillLevels {
+        window,
+        origin,
+        reference,
         level,
         threshold,
-    )
+    };
+    (runs_below(&s.timestamps_ns, &v, threshold), Some(levels))
+}
+
+/// A stream's still spans against given levels (a whole stream's, for a part of it).
+fn still_spans_with(s: &Stream, levels: &StillLevels) -> Vec<(i64, i64)> {
+    let v = moving_moments(&s.samples, levels.window, levels.reference, levels.origin);
+    runs_below(&s.timestamps_ns, &v, levels.threshold)
+}
+
+/// The still levels of a recording's accelerometer and gyroscope.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SegmentLevels {
+    /// The accelerometer's (none without one).
+    pub accel: Option<StillLevels>,
+    /// The gyroscope's (none without one, or with too few samples to judge).
+    pub gyro: Option<StillLevels>,
+}
+
+/// A stream's spans from its levels when given, else from the stream itself.
+fn spans_by(
+    s: &Stream,
+    opts: &SegmentOptions,
+    rate: bool,
+    given: Option<Option<StillLevels>>,
+) -> (Vec<(i64, i64)>, Option<StillLevels>) {
+    match given {
+        Some(Some(l)) => (still_spans_with(s, &l), Some(l)),
+        Some(None) => (Vec::new(), None),
+        None => still_spans(s, opts, rate),
+    }
 }
 
 /// The runs `(first_ns, last_ns)` of samples whose variance norm `v` is at most `threshold`.
@@ -342,18 +406,34 @@ pub fn find_gyro_static_segments(
     excluded: &[(i64, i64)],
     opts: &SegmentOptions,
 ) -> Segmentation {
-    let (spans, _, _) = still_spans(gyro, opts, true);
+    gyro_segments(gyro, excluded, opts, None).0
+}
+
+/// [`find_gyro_static_segments`], with the gyroscope's levels found (`levels: None`) or
+/// given.
+pub(crate) fn gyro_segments(
+    gyro: &Stream,
+    excluded: &[(i64, i64)],
+    opts: &SegmentOptions,
+    levels: Option<&SegmentLevels>,
+) -> (Segmentation, SegmentLevels) {
+    let (spans, gyro_levels) = spans_by(gyro, opts, true, levels.map(|l| l.gyro));
     let trim = (opts.trim_s * 1e9) as i64;
     let min = (opts.min_duration_s * 1e9) as i64;
     let segments = to_segments(&subtract(&spans, excluded), gyro, trim, min, |_, _, n| {
         (0, n)
     });
-    Segmentation {
+    let seg = Segmentation {
         segments,
         accel_level: f64::NAN,
         accel_threshold: f64::NAN,
         ..Segmentation::default()
-    }
+    };
+    let levels = SegmentLevels {
+        accel: None,
+        gyro: gyro_levels,
+    };
+    (seg, levels)
 }
 
 /// Finds the still segments of a log's accelerometer (and gyroscope, when present), leaving
@@ -364,13 +444,34 @@ pub fn find_static_segments(
     excluded: &[(i64, i64)],
     opts: &SegmentOptions,
 ) -> Segmentation {
-    let (accel_spans, level, threshold) = still_spans(accel, opts, false);
+    static_segments(accel, gyro, excluded, opts, None).0
+}
+
+/// [`find_static_segments`], with the streams' levels found (`levels: None`) or given.
+pub(crate) fn static_segments(
+    accel: &Stream,
+    gyro: Option<&Stream>,
+    excluded: &[(i64, i64)],
+    opts: &SegmentOptions,
+    levels: Option<&SegmentLevels>,
+) -> (Segmentation, SegmentLevels) {
+    let (accel_spans, accel_levels) = spans_by(accel, opts, false, levels.map(|l| l.accel));
+    let (level, threshold) = accel_levels.map_or((f64::NAN, f64::NAN), |l| (l.level, l.threshold));
     let trim = (opts.trim_s * 1e9) as i64;
     let min = (opts.min_duration_s * 1e9) as i64;
     let counts = |a: i64, b: i64, n: usize| (n, gyro.map_or(0, |g| g.range(a, b).len()));
     let to_segments = |spans: Vec<(i64, i64)>| to_segments(&spans, accel, trim, min, counts);
+    let mut gyro_levels = None;
     let both_spans = match gyro.filter(|g| g.len() > 3) {
-        Some(g) => intersect(&accel_spans, &still_spans(g, opts, true).0),
+        Some(g) => {
+            let (spans, l) = spans_by(g, opts, true, levels.map(|l| l.gyro));
+            gyro_levels = l;
+            match (levels, l) {
+                // Given levels without the gyroscope's: it was too short to judge then.
+                (Some(_), None) => accel_spans.clone(),
+                _ => intersect(&accel_spans, &spans),
+            }
+        }
         None => accel_spans.clone(),
     };
     let kept = subtract(&accel_spans, excluded);
@@ -398,14 +499,19 @@ pub fn find_static_segments(
             })
             .count(),
     };
-    Segmentation {
+    let seg = Segmentation {
         segments,
         accel_segments,
         removed,
         accel_level: level,
         accel_threshold: threshold,
         accel_still_spans,
-    }
+    };
+    let levels = SegmentLevels {
+        accel: accel_levels,
+        gyro: gyro_levels,
+    };
+    (seg, levels)
 }
 
 /// The samples of one sensor inside each segment, as poses for the estimators (matched by
@@ -598,7 +704,7 @@ fn span_still_runs(s: &Stream, a: i64, b: i64, window: usize, threshold: f64) ->
     if r.is_empty() || !threshold.is_finite() {
         return Vec::new();
     }
-    let v = moving_moments(&s.samples[r.clone()], window, None);
+    let v = moving_moments(&s.samples[r.clone()], window, None, s.samples[r.start]);
     runs_below(&s.timestamps_ns[r], &v, threshold)
 }
 
@@ -658,7 +764,7 @@ mod tests {
         let reference = Vector3::new(0.1, -0.2, 9.8);
         for w in [3, 50, 401] {
             for r in [None, Some(reference)] {
-                let got = moving_moments(&samples, w, r);
+                let got = moving_moments(&samples, w, r, samples[0]);
                 let half = (w / 2).min((n - 1) / 2);
                 for i in (0..n).step_by(7).chain([n - 1]) {
                     let win = &samples[i.saturating_sub(half)..(i + half + 1).min(n)];

@@ -126,3 +126,120 @@ fn accelerometer_poses_need_only_the_accelerometer_still() {
     assert_eq!(acc.len(), truth.len());
     assert_eq!(gyr.len(), seg.segments.len());
 }
+
+/// A part of a recording analysed with the whole recording's levels finds what the whole's
+/// analysis finds there, past the part's margin: still spans, both sets of segments (their
+/// means and sample counts too) and the excluded stretches, on a log with a screen-off
+/// stretch, an unmarked burst, a tap and a gap in the samples, for parts starting anywhere.
+#[test]
+fn a_part_analysed_with_the_whole_levels_agrees_past_its_margin() {
+    let (mut log, truth) = synthetic(&faces(), 8.0);
+    let (a2, _) = truth[1];
+    log.events.push(Event {
+        timestamp_ns: a2 + 2_000_000_000,
+        kind: EventKind::ScreenOff,
+    });
+    log.events.push(Event {
+        timestamp_ns: a2 + 3_000_000_000,
+        kind: EventKind::ScreenOn,
+    });
+    let acc = log.streams.get_mut(&StreamKind::Accelerometer).unwrap();
+    let (a4, _) = truth[3];
+    let (a5, _) = truth[4];
+    for (t, v) in acc.timestamps_ns.iter().zip(acc.samples.iter_mut()) {
+        if (a4 + 3_000_000_000..a4 + 4_000_000_000).contains(t) {
+            *v += Vector3::new(0.0, if (t / 10_000_000) % 2 == 0 { 0.8 } else { -0.8 }, 0.0);
+        }
+        if (a5 + 4_000_000_000..a5 + 4_100_000_000).contains(t) {
+            *v += Vector3::new(3.0, -3.0, 3.0);
+        }
+    }
+    // A 1.5 s gap in both streams during the sixth pose.
+    let (a6, _) = truth[5];
+    for s in log.streams.values_mut() {
+        let keep: Vec<bool> = s
+            .timestamps_ns
+            .iter()
+            .map(|t| !(a6 + 3_000_000_000..a6 + 4_500_000_000).contains(t))
+            .collect();
+        let mut k = keep.iter();
+        s.samples.retain(|_| *k.next().unwrap());
+        let mut k = keep.iter();
+        s.timestamps_ns.retain(|_| *k.next().unwrap());
+    }
+    let opts = AnalysisOptions::default();
+    let whole = analyse(&log, &opts);
+    assert!(
+        whole
+            .excluded
+            .iter()
+            .any(|e| e.reason == ExclusionReason::Gap)
+            && whole
+                .excluded
+                .iter()
+                .any(|e| e.reason == ExclusionReason::NoiseBurst),
+        "the log has the troubles the test is about: {:?}",
+        whole.excluded
+    );
+    let margin = (opts.part_margin_s() * 1e9) as i64;
+    let clip = |spans: &mut dyn Iterator<Item = (i64, i64)>, cut: i64| -> Vec<(i64, i64)> {
+        spans
+            .filter(|s| s.1 >= cut)
+            .map(|(a, b)| (a.max(cut), b))
+            .collect()
+    };
+    let end = log
+        .streams
+        .values()
+        .map(|s| *s.timestamps_ns.last().unwrap())
+        .max()
+        .unwrap();
+    let mut parts = 0;
+    let mut start = 0;
+    while start < end - 5_000_000_000 {
+        let tail = log.tail_from(start);
+        let part = analyse_with_levels(&tail, &opts, &whole.levels);
+        let first = tail
+            .streams
+            .values()
+            .map(|s| s.timestamps_ns[0])
+            .max()
+            .unwrap();
+        let cut = first + margin;
+        let (w, p) = (&whole.segmentation, &part.segmentation);
+        assert_eq!(
+            clip(&mut w.accel_still_spans.iter().copied(), cut),
+            clip(&mut p.accel_still_spans.iter().copied(), cut),
+            "still spans, part from {start}"
+        );
+        for (ws, ps) in [
+            (&w.accel_segments, &p.accel_segments),
+            (&w.segments, &p.segments),
+        ] {
+            let spans = |s: &[StaticSegment]| -> Vec<(i64, i64)> {
+                clip(&mut s.iter().map(|s| (s.start_ns, s.end_ns)), cut)
+            };
+            assert_eq!(spans(ws), spans(ps), "segments, part from {start}");
+            let after = |s: &[StaticSegment]| -> Vec<StaticSegment> {
+                s.iter().filter(|s| s.start_ns >= cut).cloned().collect()
+            };
+            assert_eq!(
+                after(ws),
+                after(ps),
+                "segments past the margin, part from {start}"
+            );
+        }
+        let excluded = |a: &Analysis| -> Vec<(i64, i64)> {
+            clip(&mut merged_spans(&a.excluded).into_iter(), cut)
+        };
+        assert_eq!(
+            excluded(&whole),
+            excluded(&part),
+            "excluded, part from {start}"
+        );
+        assert_eq!(part.levels, whole.levels);
+        parts += 1;
+        start += 1_700_000_000;
+    }
+    assert!(parts > 30);
+}
