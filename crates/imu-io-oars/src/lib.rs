@@ -49,6 +49,7 @@ mod csvlike;
 mod error;
 mod files;
 mod gravity;
+mod grow;
 mod labels;
 mod log;
 #[cfg(feature = "sqlite")]
@@ -73,6 +74,7 @@ pub use csvlike::{CsvLines, MAX_ZIP_ENTRY_BYTES, MAX_ZIP_RATIO};
 pub use error::IoError;
 pub use files::MAX_TEXT_BYTES;
 pub use gravity::{LocalGravity, local_gravity};
+pub use grow::{Growth, TextFollower};
 pub use labels::{LabelColumn, LabelRun, label_column};
 pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,
@@ -81,7 +83,7 @@ pub use log::{
 #[cfg(feature = "sqlite")]
 pub use mapping::{MappedLocation, MappedStream, Mapping};
 #[cfg(feature = "sqlite")]
-pub use oars::read_snapshot;
+pub use oars::{read_oars_after, read_snapshot};
 #[cfg(feature = "sqlite")]
 pub use oars_write::{Correction, map_rows, update_rows, write_corrected_copy, write_oars};
 pub use segment::{

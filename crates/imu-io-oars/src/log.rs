@@ -436,6 +436,83 @@ impl Log {
         Ok(())
     }
 
+    /// Appends a later piece of the same log, read from where this one ended (the rows a
+    /// logger wrote since): each stream's samples after its last time stamp (a row that
+    /// repeats it or steps back is dropped and counted, as [`crate::sanitize`] drops it in a
+    /// log read whole), the events, fixes and findings (a row finding of a kind the log has
+    /// already adds to its count), metadata keys the log does not hold yet.
+    ///
+    /// ```
+    /// use imu_io_oars::{Finding, Log, Stream, StreamKind};
+    /// use imu_model::nalgebra::Vector3;
+    /// let piece = |t: Vec<i64>| {
+    ///     let mut log = Log::default();
+    ///     let n = t.len();
+    ///     log.streams.insert(StreamKind::Gyroscope,
+    ///         Stream::new(StreamKind::Gyroscope, t, vec![Vector3::zeros(); n]));
+    ///     log
+    /// };
+    /// let mut log = piece(vec![0, 10, 20]);
+    /// log.append(piece(vec![20, 30, 40]));
+    /// assert_eq!(log.streams[&StreamKind::Gyroscope].timestamps_ns, vec![0, 10, 20, 30, 40]);
+    /// assert!(matches!(log.findings[..], [Finding::DuplicateTimestamps { count: 1, first_ns: 20, .. }]));
+    /// ```
+    pub fn append(&mut self, more: Log) {
+        for (kind, s) in more.streams {
+            let Some(have) = self.streams.get_mut(&kind) else {
+                self.streams.insert(kind, s);
+                continue;
+            };
+            let last = have.timestamps_ns.last().copied().unwrap_or(i64::MIN);
+            // A piece is in time order already: what does not follow on is at its start.
+            let skip = s.timestamps_ns.partition_point(|&t| t <= last);
+            let dup = s.timestamps_ns[..skip]
+                .iter()
+                .filter(|&&t| t == last)
+                .count();
+            if dup > 0 {
+                add_finding(
+                    &mut self.findings,
+                    Finding::DuplicateTimestamps {
+                        stream: kind,
+                        count: dup,
+                        first_ns: last,
+                    },
+                );
+            }
+            if skip > dup {
+                let first_ns = s.timestamps_ns[..skip]
+                    .iter()
+                    .copied()
+                    .find(|&t| t < last)
+                    .unwrap_or(last);
+                add_finding(
+                    &mut self.findings,
+                    Finding::BackwardTimestamps {
+                        stream: kind,
+                        count: skip - dup,
+                        first_ns,
+                    },
+                );
+            }
+            have.timestamps_ns
+                .extend_from_slice(&s.timestamps_ns[skip..]);
+            have.samples.extend_from_slice(&s.samples[skip..]);
+            if !have.row_ids.is_empty() {
+                have.row_ids
+                    .extend_from_slice(s.row_ids.get(skip..).unwrap_or_default());
+            }
+        }
+        self.location.extend(more.location);
+        self.events.extend(more.events);
+        for (k, v) in more.meta {
+            self.meta.entry(k).or_insert(v);
+        }
+        for f in more.findings {
+            add_finding(&mut self.findings, f);
+        }
+    }
+
     /// The log from `start_ns` on: each stream's samples at or after it (copied), the events
     /// and the metadata; no findings, fixes or topics. What [`crate::analyse_with_levels`]
     /// analyses of a recording being made.
@@ -486,4 +563,61 @@ impl Log {
         };
         [a, b].into_iter().find(|k| self.streams.contains_key(k))
     }
+}
+
+/// Adds a finding to a log's: a row finding of a stream and kind already there adds its
+/// count to that one's (the first row stays the earlier one's); any other is pushed.
+fn add_finding(findings: &mut Vec<Finding>, f: Finding) {
+    use Finding::{BackwardTimestamps, DuplicateTimestamps, NonFiniteRows, OutOfRangeRows};
+    for have in findings.iter_mut() {
+        match (have, &f) {
+            (
+                NonFiniteRows { stream, count, .. },
+                NonFiniteRows {
+                    stream: s,
+                    count: c,
+                    ..
+                },
+            )
+            | (
+                DuplicateTimestamps { stream, count, .. },
+                DuplicateTimestamps {
+                    stream: s,
+                    count: c,
+                    ..
+                },
+            )
+            | (
+                BackwardTimestamps { stream, count, .. },
+                BackwardTimestamps {
+                    stream: s,
+                    count: c,
+                    ..
+                },
+            ) if stream == s => {
+                *count += c;
+                return;
+            }
+            (
+                OutOfRangeRows {
+                    stream,
+                    count,
+                    largest,
+                    ..
+                },
+                OutOfRangeRows {
+                    stream: s,
+                    count: c,
+                    largest: l,
+                    ..
+                },
+            ) if stream == s => {
+                *count += c;
+                *largest = largest.max(*l);
+                return;
+            }
+            _ => {}
+        }
+    }
+    findings.push(f);
 }

@@ -1,6 +1,7 @@
 //! Reading the OARS SQLite layout (`docs/log-format.md`): read-only, columns found by
 //! name, unknown tables and columns ignored, from one snapshot (`oars_write.rs` writes it).
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use imu_model::nalgebra::Vector3;
@@ -106,6 +107,18 @@ pub(crate) fn read_table(
     spec: &TableSpec<'_>,
     opts: &ReadOptions<'_>,
 ) -> Result<RawTable, IoError> {
+    read_table_after(conn, path, spec, opts, None)
+}
+
+/// [`read_table`]; with `after`, only the rows past that rowid, in rowid order (their
+/// rowids kept).
+pub(crate) fn read_table_after(
+    conn: &Connection,
+    path: &Path,
+    spec: &TableSpec<'_>,
+    opts: &ReadOptions<'_>,
+    after: Option<i64>,
+) -> Result<RawTable, IoError> {
     let table = spec.table;
     let cols = columns(conn, path, table)?;
     require(
@@ -114,15 +127,24 @@ pub(crate) fn read_table(
         &cols,
         &[spec.time, spec.xyz[0], spec.xyz[1], spec.xyz[2]],
     )?;
+    let has_rowid = conn
+        .prepare(&format!("SELECT rowid FROM {} LIMIT 1", quote(table)))
+        .is_ok();
+    if after.is_some() && !has_rowid {
+        return Err(IoError::Spec(format!(
+            "{}: table `{table}` has no rowid, so its new rows cannot be told from those read: read it whole",
+            path.display()
+        )));
+    }
+    let filter = after.map_or(String::new(), |r| format!(" WHERE rowid > {r}"));
     let total: i64 = conn
-        .query_row(&format!("SELECT count(*) FROM {}", quote(table)), [], |r| {
-            r.get(0)
-        })
+        .query_row(
+            &format!("SELECT count(*) FROM {}{filter}", quote(table)),
+            [],
+            |r| r.get(0),
+        )
         .map_err(|e| IoError::sqlite(path, e))?;
-    let with_rowid = opts.row_ids
-        && conn
-            .prepare(&format!("SELECT rowid FROM {} LIMIT 1", quote(table)))
-            .is_ok();
+    let with_rowid = (opts.row_ids || after.is_some()) && has_rowid;
     let names = format!(
         "{}, {}, {}, {}",
         quote(spec.time),
@@ -130,10 +152,13 @@ pub(crate) fn read_table(
         quote(spec.xyz[1]),
         quote(spec.xyz[2])
     );
-    let sql = if with_rowid {
-        format!("SELECT {names}, rowid FROM {}", quote(table))
-    } else {
-        format!("SELECT {names} FROM {}", quote(table))
+    let sql = match (with_rowid, after) {
+        (true, Some(_)) => format!(
+            "SELECT {names}, rowid FROM {}{filter} ORDER BY rowid",
+            quote(table)
+        ),
+        (true, None) => format!("SELECT {names}, rowid FROM {}", quote(table)),
+        _ => format!("SELECT {names} FROM {}", quote(table)),
     };
     let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
     let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
@@ -286,7 +311,89 @@ fn copy_snapshot(conn: &Connection, src: &Path, dst: &Path) -> Result<(), IoErro
     out.close().map_err(|(_, e)| IoError::sqlite(dst, e))
 }
 
+/// Reads the rows of an OARS log past those read before: for each table, the rows past the
+/// rowid `after` holds for it (all rows of a table it does not name), and `after` then holds
+/// the last rowid read of each table. All tables are read from one snapshot; the metadata is
+/// read whole. Appended ([`Log::append`]) to the log read before, the pieces make the log a
+/// read of the whole gives (with [`ReadOptions::row_ids`], its rowids too). The way to
+/// follow a log a logger is writing in time that grows with the rows written, not with the
+/// log. A table without rowids cannot be read so.
+///
+/// ```
+/// use std::collections::BTreeMap;
+/// use imu_io_oars::{read_oars_after, write_oars, Log, ReadOptions, Stream, StreamKind};
+/// use imu_model::nalgebra::Vector3;
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("log.sqlite");
+/// let mut log = Log::default();
+/// log.streams.insert(StreamKind::Accelerometer, Stream::new(StreamKind::Accelerometer,
+///     vec![0, 10_000_000], vec![Vector3::new(0.0, 0.0, 9.8); 2]));
+/// write_oars(&path, &log)?;
+/// let mut after = BTreeMap::new();
+/// let first = read_oars_after(&path, &ReadOptions::default(), &mut after)?;
+/// assert_eq!(first.streams[&StreamKind::Accelerometer].len(), 2);
+/// let again = read_oars_after(&path, &ReadOptions::default(), &mut after)?;
+/// assert!(again.streams.is_empty()); // nothing new
+/// # Ok::<(), imu_io_oars::IoError>(())
+/// ```
+pub fn read_oars_after(
+    path: impl AsRef<Path>,
+    opts: &ReadOptions<'_>,
+    after: &mut BTreeMap<String, i64>,
+) -> Result<Log, IoError> {
+    let path = path.as_ref();
+    let conn = open_read_only(path)?;
+    let tx = conn
+        .unchecked_transaction()
+        .map_err(|e| IoError::sqlite(path, e))?;
+    let log = read_oars_from(&tx, path, opts, Some(after))?;
+    tx.finish().map_err(|e| IoError::sqlite(path, e))?;
+    Ok(log)
+}
+
 fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
+    read_oars_from(conn, path, opts, None)
+}
+
+/// The rowid filter of a table's query past `after`'s rowid for it (none without `after`).
+fn past(after: &Option<&mut BTreeMap<String, i64>>, table: &str) -> String {
+    match after {
+        Some(a) => format!(
+            " WHERE rowid > {} ORDER BY rowid",
+            a.get(table).copied().unwrap_or(i64::MIN)
+        ),
+        None => String::new(),
+    }
+}
+
+/// The largest rowid of a table, for `after` (none without it).
+fn note_last(
+    conn: &Connection,
+    path: &Path,
+    after: &mut Option<&mut BTreeMap<String, i64>>,
+    table: &str,
+) -> Result<(), IoError> {
+    if let Some(a) = after {
+        let last: Option<i64> = conn
+            .query_row(
+                &format!("SELECT max(rowid) FROM {}", quote(table)),
+                [],
+                |r| r.get(0),
+            )
+            .map_err(|e| IoError::sqlite(path, e))?;
+        if let Some(last) = last {
+            a.insert(table.to_string(), last);
+        }
+    }
+    Ok(())
+}
+
+fn read_oars_from(
+    conn: &Connection,
+    path: &Path,
+    opts: &ReadOptions<'_>,
+    mut after: Option<&mut BTreeMap<String, i64>>,
+) -> Result<Log, IoError> {
     let tables: Vec<String> = {
         let mut st = conn
             .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
@@ -297,6 +404,15 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
             .map_err(|e| IoError::sqlite(path, e))?
     };
     let has = |t: &str| tables.iter().any(|x| x == t);
+    // Rows past an accelerometer read before: none new is no missing table.
+    let continuing = after.as_ref().is_some_and(|a| {
+        [
+            StreamKind::Accelerometer,
+            StreamKind::AccelerometerUncalibrated,
+        ]
+        .iter()
+        .any(|k| a.contains_key(k.table()))
+    });
     let mut log = Log::default();
     for kind in opts.streams.iter().copied() {
         let table = kind.table();
@@ -310,12 +426,21 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
             time_scale_ns: None,
             value_scale: 1.0,
         };
-        let raw = read_table(conn, path, &spec, opts)?;
+        let from = after
+            .as_ref()
+            .map(|a| a.get(table).copied().unwrap_or(i64::MIN));
+        let mut raw = read_table_after(conn, path, &spec, opts, from)?;
+        if let (Some(a), Some(&last)) = (&mut after, raw.row_ids.last()) {
+            a.insert(table.to_string(), last);
+        }
+        if !opts.row_ids {
+            raw.row_ids = Vec::new();
+        }
         let (stream, findings) = sanitize(kind, raw.timestamps_ns, raw.samples, raw.row_ids);
         log.findings.extend(findings);
         if !stream.is_empty() {
             log.streams.insert(kind, stream);
-        } else if kind == StreamKind::Accelerometer {
+        } else if kind == StreamKind::Accelerometer && !continuing {
             return Err(IoError::EmptyTable {
                 path: path.to_path_buf(),
                 table: table.to_string(),
@@ -323,6 +448,7 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
         }
     }
     if opts.require_accelerometer
+        && !continuing
         && !log.streams.contains_key(&StreamKind::Accelerometer)
         && !log
             .streams
@@ -354,9 +480,10 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
             }
         };
         let sql = format!(
-            "SELECT timestamp_ns, latitude_deg, longitude_deg, {}, {} FROM location",
+            "SELECT timestamp_ns, latitude_deg, longitude_deg, {}, {} FROM location{}",
             opt("altitude_m"),
-            opt("horizontal_accuracy_m")
+            opt("horizontal_accuracy_m"),
+            past(&after, "location")
         );
         let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
         let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
@@ -375,12 +502,17 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
             });
         }
     }
+    if has("location") {
+        note_last(conn, path, &mut after, "location")?;
+    }
     if has("events") {
         let cols = columns(conn, path, "events")?;
         require(path, "events", &cols, &["timestamp_ns", "kind"])?;
-        let mut st = conn
-            .prepare("SELECT timestamp_ns, kind FROM events")
-            .map_err(|e| IoError::sqlite(path, e))?;
+        let sql = format!(
+            "SELECT timestamp_ns, kind FROM events{}",
+            past(&after, "events")
+        );
+        let mut st = conn.prepare(&sql).map_err(|e| IoError::sqlite(path, e))?;
         let mut rows = st.query([]).map_err(|e| IoError::sqlite(path, e))?;
         while let Some(r) = rows.next().map_err(|e| IoError::sqlite(path, e))? {
             let t = integer(r.get_ref(0).map_err(|e| IoError::sqlite(path, e))?);
@@ -392,6 +524,9 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
                 });
             }
         }
+    }
+    if has("events") {
+        note_last(conn, path, &mut after, "events")?;
     }
     if has("meta") {
         let cols = columns(conn, path, "meta")?;

@@ -1,6 +1,6 @@
 //! Plain text columns: whitespace- or comma-separated numbers, named by a column spec.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use imu_model::nalgebra::Vector3;
 
@@ -150,8 +150,8 @@ pub(crate) fn read_text_lines(
     check_time_base(spec, rate_hz)?;
     let mut head: Vec<(usize, String)> = Vec::new();
     let mut content_lines = 0;
-    let mut table: Option<TextTable<'_>> = None;
-    let start = |head: &mut Vec<(usize, String)>| -> Result<TextTable<'_>, IoError> {
+    let mut table: Option<TextTable> = None;
+    let start = |head: &mut Vec<(usize, String)>| -> Result<TextTable, IoError> {
         let sep = Separator::of_lines(head.iter().map(|(_, l)| l.as_str()));
         let mut t = TextTable::new(path, spec, rate_hz, sep);
         for (no, line) in head.drain(..) {
@@ -177,7 +177,7 @@ pub(crate) fn read_text_lines(
 }
 
 /// A time column, or a sample rate in range.
-fn check_time_base(spec: &ColumnSpec, rate_hz: Option<f64>) -> Result<(), IoError> {
+pub(crate) fn check_time_base(spec: &ColumnSpec, rate_hz: Option<f64>) -> Result<(), IoError> {
     let time_col = spec
         .columns
         .iter()
@@ -196,24 +196,27 @@ fn check_time_base(spec: &ColumnSpec, rate_hz: Option<f64>) -> Result<(), IoErro
 }
 
 /// A line that holds data or a header (not blank, not a comment).
-fn is_content(line: &str) -> bool {
+pub(crate) fn is_content(line: &str) -> bool {
     let body = line.trim();
     !body.is_empty() && !body.starts_with('#')
 }
 
 /// How many of the first content lines decide the separator.
-const SEPARATOR_LINES: usize = 5;
+pub(crate) const SEPARATOR_LINES: usize = 5;
 
 /// A text table being read, one line at a time: the time stamps and each stream's samples,
 /// each column parsed straight into them.
-struct TextTable<'a> {
-    path: &'a Path,
-    spec: &'a ColumnSpec,
+pub(crate) struct TextTable {
+    path: PathBuf,
+    spec: ColumnSpec,
     rate_hz: Option<f64>,
     sep: Separator,
     time_col: Option<usize>,
     index_col: Option<usize>,
     kinds: Vec<StreamKind>,
+    /// Rows taken out by [`TextTable::take`] before `ts`'s (the row count is the time base
+    /// without a time column).
+    rows_taken: usize,
     ts: Vec<i64>,
     data: Vec<Vec<Vector3<f64>>>,
     /// For each stream, the columns of its x, y and z.
@@ -224,8 +227,13 @@ struct TextTable<'a> {
     decimal: String,
 }
 
-impl<'a> TextTable<'a> {
-    fn new(path: &'a Path, spec: &'a ColumnSpec, rate_hz: Option<f64>, sep: Separator) -> Self {
+impl TextTable {
+    pub(crate) fn new(
+        path: &Path,
+        spec: &ColumnSpec,
+        rate_hz: Option<f64>,
+        sep: Separator,
+    ) -> Self {
         let kinds: Vec<StreamKind> = [
             StreamKind::Accelerometer,
             StreamKind::Gyroscope,
@@ -239,8 +247,8 @@ impl<'a> TextTable<'a> {
         })
         .collect();
         Self {
-            path,
-            spec,
+            path: path.to_path_buf(),
+            spec: spec.clone(),
             rate_hz,
             sep,
             time_col: spec
@@ -264,6 +272,7 @@ impl<'a> TextTable<'a> {
                 })
                 .collect(),
             kinds,
+            rows_taken: 0,
             ts: Vec::new(),
             seen_data: false,
             values: Vec::with_capacity(spec.columns.len()),
@@ -272,13 +281,13 @@ impl<'a> TextTable<'a> {
     }
 
     /// Takes line `line_no`.
-    fn push(&mut self, line_no: usize, line: &str) -> Result<(), IoError> {
+    pub(crate) fn push(&mut self, line_no: usize, line: &str) -> Result<(), IoError> {
         let body = trim(line);
         if body.is_empty() || body.starts_with('#') {
             return Ok(());
         }
-        let (spec, sep) = (self.spec, self.sep);
-        let ncols = spec.columns.len();
+        let sep = self.sep;
+        let ncols = self.spec.columns.len();
         // One loop per separator, each over its own split (no dispatch per field).
         // Fields are short: a character test splits them faster than a `char` pattern, whose
         // search calls memchr once per field (measured: 8 % of reading a CSV log).
@@ -291,6 +300,7 @@ impl<'a> TextTable<'a> {
             Separator::Semicolon => self.parse_fields(body.split(|c| c == ';').map(trim)),
             Separator::Whitespace => self.parse_fields(body.split_whitespace()),
         };
+        let spec = &self.spec;
         if let Some((col, text)) = bad {
             // A first line with a word in it is the header (an empty field makes none).
             if !self.seen_data
@@ -347,7 +357,7 @@ impl<'a> TextTable<'a> {
             None => {
                 let k = match self.index_col {
                     Some(c) => values[c],
-                    None => self.ts.len() as f64,
+                    None => (self.rows_taken + self.ts.len()) as f64,
                 };
                 let t = k * 1e9 / self.rate_hz.unwrap_or(1.0);
                 if !(t.is_finite() && t.abs() < 9.2e18) {
@@ -402,6 +412,33 @@ impl<'a> TextTable<'a> {
         (nfields, bad)
     }
 
+    /// The rows pushed since the last call, as a log (each stream cleaned: [`sanitize`]);
+    /// the table goes on with the next line.
+    pub(crate) fn take(&mut self) -> Log {
+        let mut log = Log::default();
+        self.rows_taken += self.ts.len();
+        let n = self.kinds.len();
+        let mut ts = Some(std::mem::take(&mut self.ts));
+        for (i, (kind, samples)) in self.kinds.iter().zip(&mut self.data).enumerate() {
+            let stamps = if i + 1 == n {
+                ts.take().unwrap_or_default()
+            } else {
+                ts.clone().unwrap_or_default()
+            };
+            let (s, f) = sanitize(*kind, stamps, std::mem::take(samples), Vec::new());
+            log.findings.extend(f);
+            if !s.is_empty() {
+                log.streams.insert(*kind, s);
+            }
+        }
+        log
+    }
+
+    /// The spec the table reads by.
+    pub(crate) fn spec(&self) -> &ColumnSpec {
+        &self.spec
+    }
+
     /// The log of the lines taken: each stream cleaned (the time stamps moved into the
     /// last, copied for the others).
     fn finish(self) -> Result<Log, IoError> {
@@ -422,7 +459,7 @@ impl<'a> TextTable<'a> {
         }
         if log.streams.is_empty() {
             return Err(IoError::EmptyTable {
-                path: self.path.to_path_buf(),
+                path: self.path,
                 table: "(text)".into(),
             });
         }
@@ -703,7 +740,7 @@ pub(crate) fn read_header_table(
 }
 
 /// The spec with the time unit its first rows' rate suggests, and a note saying so.
-fn header_time_unit(text: &str, spec: ColumnSpec) -> (ColumnSpec, &'static str) {
+pub(crate) fn header_time_unit(text: &str, spec: ColumnSpec) -> (ColumnSpec, &'static str) {
     let mut spec = spec;
     let mut note = "";
     if let Some(tc) = spec
@@ -759,7 +796,7 @@ impl Separator {
     }
 
     /// The separator of the first [`SEPARATOR_LINES`] content lines of `lines`.
-    fn of_lines<'l>(lines: impl Iterator<Item = &'l str>) -> Self {
+    pub(crate) fn of_lines<'l>(lines: impl Iterator<Item = &'l str>) -> Self {
         let first: Vec<&str> = lines
             .map(str::trim)
             .filter(|l| !l.is_empty() && !l.starts_with('#'))

@@ -12,6 +12,7 @@ use imu_io_oars::*;
 use imu_model::nalgebra::Vector3;
 
 mod cleaning;
+mod grow;
 mod loggers;
 mod ros;
 mod segmentation;
