@@ -1,16 +1,21 @@
-//! A recording that is still being made: read again as it grows, from a file a logger is
-//! writing or from lines of text arriving on a stream (a pipe, a socket).
+//! A recording that is still being made: read as it grows, from a file a logger is writing
+//! or from lines of text arriving on a stream (a pipe, a socket).
 //!
-//! [`RecordingFeed::grown`] waits until the recording has grown, then returns it whole, read
-//! and analysed as [`Recording::read`] reads a finished one (so the poses a guided session
-//! announces are those the calibration will use). A feed ends when the stream closes or
-//! the file has not changed for the idle time.
+//! [`RecordingFeed::grown`] waits until the recording has grown and returns it as a
+//! [`LiveRecording`]. Only what was added is read: the new lines of a text log or of a
+//! stream ([`imu_io_oars::TextFollower`]), the new rows of an OARS log
+//! ([`imu_io_oars::read_oars_after`]); each piece is what a read of the whole would give for
+//! those rows, so an update costs time that follows the new samples, not the recording. A
+//! log of another kind (a ROS bag or MCAP file, an export folder, a mapped SQLite layout, a
+//! log read with a second file or with given poses, a GnssLogger text) is read whole again
+//! each time it changes. A feed ends when the stream closes or the file has not changed for
+//! the idle time.
 //!
 //! What can go wrong while a recording is made is said as a [`Warning`] and the feed goes
-//! on: a malformed line of a stream is left out ([`WarningCode::LineLeftOut`]; it cannot be
-//! read again), a file that stays unreadable is waited for
-//! ([`WarningCode::LogUnreadable`]), and a file replaced, rotated or truncated while
-//! followed ends the feed with what was read before ([`WarningCode::LogReplaced`]).
+//! on: a malformed line is left out ([`WarningCode::LineLeftOut`]), a file that stays
+//! unreadable is waited for ([`WarningCode::LogUnreadable`]), and a file replaced, rotated
+//! or truncated while followed ends the feed with what was read before
+//! ([`WarningCode::LogReplaced`]).
 //!
 //! ```
 //! use imu_calibrate::feed::RecordingFeed;
@@ -22,31 +27,33 @@
 //!     text.push_str(&format!("{},0,{noise},9.81\n", i as f64 / 100.0));
 //! }
 //! let mut feed = RecordingFeed::lines("stdin", std::io::Cursor::new(text), ReadSettings::with_format(Format::Auto));
-//! let rec = feed.grown()?.expect("the lines so far");
-//! assert_eq!(rec.log.stream_for(imu_calibrate::SensorKind::Accelerometer).unwrap().len(), 1000);
+//! let live = feed.grown()?.expect("the lines so far");
+//! assert_eq!(live.log().stream_for(imu_calibrate::SensorKind::Accelerometer).unwrap().len(), 1000);
 //! assert!(feed.grown()?.is_none()); // the stream closed
 //! assert!(feed.take_warnings().is_empty());
+//! let rec = feed.recording()?.expect("what was read"); // analysed whole
+//! assert_eq!(rec.segments(imu_calibrate::SensorKind::Accelerometer).len(), 1);
 //! # Ok::<(), imu_calibrate::CalibrateError>(())
 //! ```
 
-use std::io::BufRead;
+use std::collections::BTreeMap;
+use std::io::{BufRead, Read, Seek};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant, SystemTime};
 
-use imu_io_oars::{Format, IoError};
+use imu_io_oars::{Format, GrowingKind, Growth, IoError, Log, ReadOptions, TextFollower};
 use imu_model::SensorKind;
 
 use crate::diagnostics::{Warning, WarningCode};
+use crate::live::LiveRecording;
 use crate::{CalibrateError, ReadSettings, Recording};
 
 /// Seconds of accelerometer data before a recording is returned (the detector's level
 /// needs some still samples).
 pub const FIRST_ANALYSIS_S: f64 = 3.0;
 
-/// How long lines of a stream are gathered before the recording is read again: per batch,
-/// not per line (a 100 Hz feed read 100 times a second grew the CPU time tenfold within
-/// 100 s).
+/// How long lines of a stream are gathered before they are read: per batch, not per line.
 pub const LINE_BATCH: Duration = Duration::from_millis(250);
 
 /// How a file is followed.
@@ -72,27 +79,69 @@ type Signature = [(u64, Option<SystemTime>); 2];
 enum Source {
     Lines {
         lines: Receiver<std::io::Result<String>>,
-        text: String,
+        follower: TextFollower,
         ended: bool,
     },
     File {
         path: PathBuf,
-        follow: FileFollow,
-        seen: Option<Signature>,
-        changed_at: Instant,
-        last_error: Option<Box<CalibrateError>>,
-        said_error: bool,
-        /// The file's identity and the accelerometer's seconds at the last good read.
-        last_good: Option<(Option<u64>, f64)>,
+        watch: Watch,
+        reader: FileReader,
     },
 }
 
-/// A recording read again as it grows (see the module's account).
+/// How a followed file is read.
+enum FileReader {
+    /// Not known yet: the file is too short to tell.
+    Undecided,
+    /// Its new lines, from `offset` on (`partial`: the bytes of a line not ended yet).
+    Text {
+        follower: Box<TextFollower>,
+        offset: u64,
+        partial: Vec<u8>,
+    },
+    /// Its rows past the rowids read.
+    Oars { after: BTreeMap<String, i64> },
+    /// Whole again, with the accelerometer's seconds at the last read.
+    Whole { last_secs: Option<f64> },
+}
+
+/// What a look at a followed file found.
+struct Watch {
+    follow: FileFollow,
+    seen: Option<Signature>,
+    changed_at: Instant,
+    last_error: Option<Box<CalibrateError>>,
+    said_error: bool,
+    /// The file's identity (inode) and length at the last good read.
+    last_good: Option<(Option<u64>, u64)>,
+}
+
+/// What one read gave.
+enum Step {
+    /// Rows to add, or the whole log again.
+    Piece(Growth),
+    /// A recording read whole.
+    Recording(Box<Recording>),
+    /// Nothing new.
+    Nothing,
+    /// The file cannot be read by its reader, however it grows (its first lines name no
+    /// columns, say).
+    Failed(CalibrateError),
+    /// The end: the stream closed, or the file was replaced or idle.
+    Ended,
+}
+
+/// A recording read as it grows (see the module's account).
 pub struct RecordingFeed {
     name: String,
     settings: ReadSettings,
     source: Source,
+    /// What was read before there was enough to analyse.
+    pending: Option<Log>,
+    live: Option<LiveRecording>,
     warnings: Vec<Warning>,
+    /// The first line left out, as the error that left it out.
+    first_left_out: Option<IoError>,
 }
 
 impl std::fmt::Debug for RecordingFeed {
@@ -104,21 +153,22 @@ impl std::fmt::Debug for RecordingFeed {
 }
 
 /// The accelerometer's span in seconds (0 without one).
-pub fn accel_seconds(rec: &Recording) -> f64 {
-    rec.log
-        .stream_for(SensorKind::Accelerometer)
+pub fn accel_seconds(log: &Log) -> f64 {
+    log.stream_for(SensorKind::Accelerometer)
         .and_then(|s| s.span_ns())
         .map_or(0.0, |(a, b)| (b - a) as f64 * 1e-9)
 }
 
 impl RecordingFeed {
     /// Lines of text from `reader` (a header line first where the format needs one), read on
-    /// a thread of their own; `name` names the stream in messages.
+    /// a thread of their own; `name` names the stream in messages. The format is
+    /// `settings.format`: a column spec, or the automatic reader.
     pub fn lines(
         name: impl Into<String>,
         reader: impl BufRead + Send + 'static,
         settings: ReadSettings,
     ) -> Self {
+        let name = name.into();
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             for line in reader.lines() {
@@ -128,15 +178,24 @@ impl RecordingFeed {
                 }
             }
         });
+        let format = match &settings.format {
+            f @ (Format::Text { .. } | Format::GnssLogger) => f.clone(),
+            _ => Format::Auto,
+        };
+        let follower = TextFollower::new(&name, format, settings.text_rate_hz)
+            .unwrap_or_else(|_| unreachable!("a text format"));
         Self {
-            name: name.into(),
+            name,
             settings,
             source: Source::Lines {
                 lines: rx,
-                text: String::new(),
+                follower,
                 ended: false,
             },
+            pending: None,
+            live: None,
             warnings: Vec::new(),
+            first_left_out: None,
         }
     }
 
@@ -158,14 +217,20 @@ impl RecordingFeed {
             settings,
             source: Source::File {
                 path: path.to_path_buf(),
-                follow,
-                seen: None,
-                changed_at: Instant::now(),
-                last_error: None,
-                said_error: false,
-                last_good: None,
+                watch: Watch {
+                    follow,
+                    seen: None,
+                    changed_at: Instant::now(),
+                    last_error: None,
+                    said_error: false,
+                    last_good: None,
+                },
+                reader: FileReader::Undecided,
             },
+            pending: None,
+            live: None,
             warnings: Vec::new(),
+            first_left_out: None,
         })
     }
 
@@ -180,134 +245,171 @@ impl RecordingFeed {
     }
 
     /// Waits until the recording has grown and holds at least [`FIRST_ANALYSIS_S`] of
-    /// accelerometer data, and returns it whole; `None` once it has ended.
-    pub fn grown(&mut self) -> Result<Option<Recording>, CalibrateError> {
+    /// accelerometer data, and returns it; `None` once it has ended.
+    pub fn grown(&mut self) -> Result<Option<&mut LiveRecording>, CalibrateError> {
         loop {
-            let rec = match &mut self.source {
+            let step = match &self.source {
                 Source::Lines { .. } => self.next_lines()?,
                 Source::File { .. } => self.next_file()?,
             };
-            match rec {
-                Some(r) if accel_seconds(&r) < FIRST_ANALYSIS_S => continue,
-                other => return Ok(other),
+            match step {
+                Step::Ended => return Ok(None),
+                Step::Nothing => continue,
+                Step::Failed(e) => return Err(e),
+                Step::Recording(rec) => {
+                    if accel_seconds(&rec.log) < FIRST_ANALYSIS_S {
+                        continue;
+                    }
+                    self.live = Some(LiveRecording::from_recording(*rec));
+                }
+                Step::Piece(Growth::Whole(log)) => {
+                    self.live = None;
+                    self.pending = Some(log);
+                    self.start_when_long_enough()?;
+                }
+                Step::Piece(Growth::More(log)) => match &mut self.live {
+                    Some(live) => live.append(log),
+                    None => {
+                        match &mut self.pending {
+                            Some(p) => p.append(log),
+                            None => self.pending = Some(log),
+                        }
+                        self.start_when_long_enough()?;
+                    }
+                },
+                Step::Piece(_) => unreachable!("no other growth"),
+            }
+            if self.live.is_some() {
+                return Ok(self.live.as_mut());
             }
         }
     }
 
-    fn next_lines(&mut self) -> Result<Option<Recording>, CalibrateError> {
-        let Source::Lines { lines, text, ended } = &mut self.source else {
-            unreachable!("called for a stream")
-        };
-        loop {
-            if *ended {
-                return Ok(None);
-            }
-            let mut got = false;
-            let take = |r: std::io::Result<String>, text: &mut String| match r {
-                Ok(line) => {
-                    text.push_str(&line);
-                    text.push('\n');
-                    Ok(())
-                }
-                Err(e) => Err(CalibrateError::Io(IoError::Unreadable {
-                    path: PathBuf::from(&self.name),
-                    source: e,
-                })),
-            };
-            // Wait for a line, then take every line that comes within LINE_BATCH of it.
-            match lines.recv() {
-                Ok(r) => {
-                    take(r, text)?;
-                    got = true;
-                }
-                Err(_) => *ended = true,
-            }
-            let batch_end = Instant::now() + LINE_BATCH;
-            while !*ended {
-                let wait = batch_end.saturating_duration_since(Instant::now());
-                match lines.recv_timeout(wait) {
-                    Ok(r) => {
-                        take(r, text)?;
-                        got = true;
-                    }
-                    Err(RecvTimeoutError::Timeout) => break,
-                    Err(RecvTimeoutError::Disconnected) => *ended = true,
-                }
-            }
-            if !got {
-                return Ok(None);
-            }
-            let format: Format = self.settings.format.clone();
-            let log = loop {
-                match imu_io_oars::read_log_text(&self.name, text, format.clone()) {
-                    Ok(log) => break Some(log),
-                    // A header line and no samples yet.
-                    Err(IoError::EmptyTable { .. }) if !*ended => break None,
-                    // A bad line is left out and said once: a stream cannot be read again.
-                    Err(IoError::Parse { line, detail, .. }) if drop_line(text, line) => {
-                        self.warnings.push(Warning::new(
-                            WarningCode::LineLeftOut,
-                            format!("{}, line {line}: {detail}; the line is left out", self.name),
-                        ));
-                    }
-                    Err(e) => return Err(e.into()),
-                }
-            };
-            let Some(log) = log else { continue };
-            return Recording::from_log(
+    /// The recording so far, as the last [`RecordingFeed::grown`] returned it.
+    pub fn live(&mut self) -> Option<&mut LiveRecording> {
+        self.live.as_mut()
+    }
+
+    /// The recording so far, analysed whole (after the feed ended: all it read); `None`
+    /// before there was enough to analyse.
+    pub fn recording(&mut self) -> Result<Option<&Recording>, CalibrateError> {
+        match &mut self.live {
+            Some(live) => live.whole().map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Analyses what is pending once it holds enough accelerometer data.
+    fn start_when_long_enough(&mut self) -> Result<(), CalibrateError> {
+        if self
+            .pending
+            .as_ref()
+            .is_some_and(|p| accel_seconds(p) >= FIRST_ANALYSIS_S)
+        {
+            let log = self.pending.take().unwrap_or_default();
+            self.live = Some(LiveRecording::new(
                 self.name.clone(),
                 log,
                 &self.settings.units,
                 &self.settings.analysis,
-            )
-            .map(Some);
+            )?);
+        }
+        Ok(())
+    }
+
+    /// Says the lines left out since the last call (and keeps the first).
+    fn say_left_out(
+        name: &str,
+        follower: &mut TextFollower,
+        warnings: &mut Vec<Warning>,
+        first: &mut Option<IoError>,
+    ) {
+        for e in follower.take_left_out() {
+            let message = match &e {
+                IoError::Parse { line, detail, .. } => {
+                    format!("{name}, line {line}: {detail}; the line is left out")
+                }
+                other => format!("{name}: {other}; the line is left out"),
+            };
+            warnings.push(Warning::new(WarningCode::LineLeftOut, message));
+            first.get_or_insert(e);
         }
     }
 
-    fn next_file(&mut self) -> Result<Option<Recording>, CalibrateError> {
-        let Source::File {
-            path,
-            follow,
-            seen,
-            changed_at,
-            last_error,
-            said_error,
-            last_good,
+    fn next_lines(&mut self) -> Result<Step, CalibrateError> {
+        let Source::Lines {
+            lines,
+            follower,
+            ended,
         } = &mut self.source
         else {
-            unreachable!("called for a file")
+            unreachable!("called for a stream")
         };
+        if *ended {
+            return Ok(Step::Ended);
+        }
+        let name = &self.name;
+        let unreadable = |e: std::io::Error| {
+            CalibrateError::Io(IoError::Unreadable {
+                path: PathBuf::from(name),
+                source: e,
+            })
+        };
+        // Wait for a line, then take every line that comes within LINE_BATCH of it.
+        match lines.recv() {
+            Ok(line) => follower.push_line(&line.map_err(unreadable)?)?,
+            Err(_) => *ended = true,
+        }
+        let batch_end = Instant::now() + LINE_BATCH;
+        while !*ended {
+            let wait = batch_end.saturating_duration_since(Instant::now());
+            match lines.recv_timeout(wait) {
+                Ok(line) => follower.push_line(&line.map_err(unreadable)?)?,
+                Err(RecvTimeoutError::Timeout) => break,
+                Err(RecvTimeoutError::Disconnected) => *ended = true,
+            }
+        }
+        let growth = if *ended {
+            follower.finish()?
+        } else {
+            follower.take()?
+        };
+        Self::say_left_out(name, follower, &mut self.warnings, &mut self.first_left_out);
+        Ok(match growth {
+            Some(g) => Step::Piece(g),
+            None if *ended => Step::Ended,
+            None => Step::Nothing,
+        })
+    }
+
+    fn next_file(&mut self) -> Result<Step, CalibrateError> {
         loop {
+            let Source::File {
+                path,
+                watch,
+                reader,
+            } = &mut self.source
+            else {
+                unreachable!("called for a file")
+            };
             let now = signature(path);
-            if seen.as_ref() != Some(&now) {
-                *seen = Some(now);
-                *changed_at = Instant::now();
-                let id = inode(path);
-                match Recording::read(&*path, &self.settings) {
-                    Ok(rec) => {
-                        let secs = accel_seconds(&rec);
-                        if let Some((was_id, was_secs)) = *last_good
-                            && (was_id != id || secs + 1.0 < was_secs)
-                        {
-                            self.warnings.push(Warning::new(
-                                WarningCode::LogReplaced,
-                                format!(
-                                    "{} was replaced or truncated while followed ({was_secs:.1} s of accelerometer data before, {secs:.1} s now): the session ends here, with what was read before",
-                                    path.display()
-                                ),
-                            ));
-                            return Ok(None);
+            if watch.seen.as_ref() != Some(&now) {
+                watch.seen = Some(now);
+                watch.changed_at = Instant::now();
+                let said = (&mut self.warnings, &mut self.first_left_out);
+                match read_file(path, &self.settings, &self.name, watch, reader, said) {
+                    Ok(step) => {
+                        watch.last_error = None;
+                        watch.said_error = false;
+                        if !matches!(step, Step::Nothing) {
+                            return Ok(step);
                         }
-                        *last_good = Some((id, secs));
-                        *last_error = None;
-                        *said_error = false;
-                        return Ok(Some(rec));
                     }
-                    // A logger may not have written the first rows, or a whole last line,
-                    // yet: read again when the file changes; said once while it stays
+                    // A logger may not have written the first rows yet, or be in the middle
+                    // of a write: read again when the file changes; said once while it stays
                     // unreadable.
                     Err(e) => {
-                        if last_error.is_some() && !*said_error {
+                        if watch.last_error.is_some() && !watch.said_error {
                             self.warnings.push(Warning::new(
                                 WarningCode::LogUnreadable,
                                 format!(
@@ -316,25 +418,207 @@ impl RecordingFeed {
                                     e.to_string().replace('\n', " ")
                                 ),
                             ));
-                            *said_error = true;
+                            watch.said_error = true;
                         }
-                        *last_error = Some(Box::new(e));
+                        watch.last_error = Some(Box::new(e));
                     }
                 }
             }
-            if changed_at.elapsed() >= follow.idle {
-                if let Some(e) = last_error.take() {
+            if watch.changed_at.elapsed() >= watch.follow.idle {
+                // The lines held to decide the reader by are read now.
+                if let FileReader::Text { follower, .. } = reader {
+                    let growth = follower.finish();
+                    Self::say_left_out(
+                        &self.name,
+                        follower,
+                        &mut self.warnings,
+                        &mut self.first_left_out,
+                    );
+                    if let Some(g) = growth? {
+                        return Ok(Step::Piece(g));
+                    }
+                }
+                if let Some(e) = watch.last_error.take() {
                     return Err(CalibrateError::NeverReadable {
                         path: path.clone(),
-                        idle_s: follow.idle.as_secs_f64(),
+                        idle_s: watch.follow.idle.as_secs_f64(),
                         source: e,
                     });
                 }
-                return Ok(None);
+                // Not a line read: the file was never readable.
+                if self.live.is_none()
+                    && self.pending.is_none()
+                    && let Some(e) = self.first_left_out.take()
+                {
+                    return Err(CalibrateError::NeverReadable {
+                        path: path.clone(),
+                        idle_s: watch.follow.idle.as_secs_f64(),
+                        source: Box::new(CalibrateError::Io(e)),
+                    });
+                }
+                return Ok(Step::Ended);
             }
-            std::thread::sleep(follow.poll);
+            std::thread::sleep(watch.follow.poll);
         }
     }
+}
+
+/// Reads what a followed file has new; an error is the file's state (read again when it
+/// changes).
+fn read_file(
+    path: &Path,
+    settings: &ReadSettings,
+    name: &str,
+    watch: &mut Watch,
+    reader: &mut FileReader,
+    (warnings, first_left_out): (&mut Vec<Warning>, &mut Option<IoError>),
+) -> Result<Step, CalibrateError> {
+    let id = inode(path);
+    let len = std::fs::metadata(path).map_or(0, |m| m.len());
+    if let Some((was_id, was_len)) = watch.last_good
+        && (was_id != id || len < was_len)
+    {
+        warnings.push(replaced(
+            path,
+            &format!("{was_len} bytes before, {len} now"),
+        ));
+        return Ok(Step::Ended);
+    }
+    if matches!(reader, FileReader::Undecided) {
+        // An SQLite file is told by its first 16 bytes.
+        if !path.is_dir() && len < 16 {
+            return Ok(Step::Nothing);
+        }
+        let whole = settings.with.is_some()
+            || settings.poses.is_some()
+            || settings.poses_from_column.is_some();
+        *reader = match imu_io_oars::growing_kind(path, &settings.format)? {
+            _ if whole => FileReader::Whole { last_secs: None },
+            GrowingKind::Oars => FileReader::Oars {
+                after: BTreeMap::new(),
+            },
+            GrowingKind::Text => {
+                let format = match &settings.format {
+                    f @ Format::Text { .. } => f.clone(),
+                    _ => Format::Auto,
+                };
+                FileReader::Text {
+                    follower: Box::new(TextFollower::new(path, format, settings.text_rate_hz)?),
+                    offset: 0,
+                    partial: Vec::new(),
+                }
+            }
+            _ => FileReader::Whole { last_secs: None },
+        };
+    }
+    let step = match reader {
+        FileReader::Undecided => Step::Nothing,
+        FileReader::Text {
+            follower,
+            offset,
+            partial,
+        } => {
+            let mut f = std::fs::File::open(path).map_err(|e| unreadable(path, e))?;
+            f.seek(std::io::SeekFrom::Start(*offset + partial.len() as u64))
+                .map_err(|e| unreadable(path, e))?;
+            f.read_to_end(partial).map_err(|e| unreadable(path, e))?;
+            // Whole lines only; a `\r` last may be the first half of a `\r\n`.
+            let cut = partial
+                .iter()
+                .rposition(|b| *b == b'\n')
+                .map_or(0, |i| i + 1)
+                .max(
+                    partial
+                        .iter()
+                        .rposition(|b| *b == b'\r')
+                        .filter(|&i| i + 1 < partial.len())
+                        .map_or(0, |i| i + 1),
+                );
+            let text = std::str::from_utf8(&partial[..cut]).map_err(|e| {
+                let at = e.valid_up_to();
+                IoError::NotText {
+                    path: path.to_path_buf(),
+                    offset: (*offset as usize) + at,
+                    value: partial[at],
+                }
+            })?;
+            // What the follower cannot read will not read later either.
+            let pushed = follower.push_text(text);
+            *offset += cut as u64;
+            partial.drain(..cut);
+            let growth = pushed.and_then(|()| follower.take());
+            RecordingFeed::say_left_out(name, follower, warnings, first_left_out);
+            match growth {
+                Ok(g) => g.map_or(Step::Nothing, Step::Piece),
+                Err(e) => Step::Failed(e.into()),
+            }
+        }
+        FileReader::Oars { after } => {
+            let opts = ReadOptions {
+                text_rate_hz: settings.text_rate_hz,
+                ..ReadOptions::default()
+            };
+            let log = oars_rows_after(path, &opts, after)?;
+            if log.streams.is_empty() && log.events.is_empty() && log.location.is_empty() {
+                Step::Nothing
+            } else {
+                Step::Piece(Growth::More(log))
+            }
+        }
+        FileReader::Whole { last_secs } => {
+            let rec = Recording::read(path, settings)?;
+            let secs = accel_seconds(&rec.log);
+            if let Some(was) = *last_secs
+                && secs + 1.0 < was
+            {
+                warnings.push(replaced(
+                    path,
+                    &format!("{was:.1} s of accelerometer data before, {secs:.1} s now"),
+                ));
+                return Ok(Step::Ended);
+            }
+            *last_secs = Some(secs);
+            Step::Recording(Box::new(rec))
+        }
+    };
+    watch.last_good = Some((id, len));
+    Ok(step)
+}
+
+#[cfg(feature = "sqlite")]
+fn oars_rows_after(
+    path: &Path,
+    opts: &ReadOptions<'_>,
+    after: &mut BTreeMap<String, i64>,
+) -> Result<Log, CalibrateError> {
+    Ok(imu_io_oars::read_oars_after(path, opts, after)?)
+}
+
+#[cfg(not(feature = "sqlite"))]
+fn oars_rows_after(
+    path: &Path,
+    _: &ReadOptions<'_>,
+    _: &mut BTreeMap<String, i64>,
+) -> Result<Log, CalibrateError> {
+    Err(IoError::SqliteDisabled(path.to_path_buf()).into())
+}
+
+/// That the file was replaced, rotated or truncated (`how`: what changed).
+fn replaced(path: &Path, how: &str) -> Warning {
+    Warning::new(
+        WarningCode::LogReplaced,
+        format!(
+            "{} was replaced or truncated while followed ({how}): the session ends here, with what was read before",
+            path.display()
+        ),
+    )
+}
+
+fn unreadable(path: &Path, e: std::io::Error) -> CalibrateError {
+    CalibrateError::Io(IoError::Unreadable {
+        path: path.to_path_buf(),
+        source: e,
+    })
 }
 
 /// The file's inode, where the platform has one.
@@ -360,40 +644,4 @@ fn signature(path: &Path) -> Signature {
     let mut wal = path.as_os_str().to_owned();
     wal.push("-wal");
     [one(path), one(Path::new(&wal))]
-}
-
-/// Replaces line `line` (1-based) of `text` by a comment, so that later lines keep their
-/// numbers; false where there is no such line, or it is a comment already.
-fn drop_line(text: &mut String, line: usize) -> bool {
-    if line == 0 {
-        return false;
-    }
-    let start: usize = text
-        .split_inclusive('\n')
-        .take(line - 1)
-        .map(str::len)
-        .sum();
-    let Some(len) = text.get(start..).and_then(|rest| rest.find('\n')) else {
-        return false;
-    };
-    if text[start..start + len].trim_start().starts_with('#') {
-        return false;
-    }
-    text.replace_range(start..start + len, "#");
-    true
-}
-
-#[cfg(test)]
-mod tests {
-    use super::drop_line;
-
-    #[test]
-    fn a_dropped_line_becomes_a_comment_and_the_others_keep_their_numbers() {
-        let mut t = "a\nb\nc\n".to_string();
-        assert!(drop_line(&mut t, 2));
-        assert_eq!(t, "a\n#\nc\n");
-        assert!(!drop_line(&mut t, 2), "a comment already");
-        assert!(!drop_line(&mut t, 9));
-        assert!(!drop_line(&mut t, 0));
-    }
 }

@@ -42,7 +42,8 @@ use imu_io_oars::ExclusionReason;
 use imu_model::SensorKind;
 use imu_model::nalgebra::Vector3;
 
-use crate::Recording;
+use crate::live::LiveRecording;
+use crate::{AnalysisOptions, CalibrateError, Recording};
 
 /// How a [`PoseWatcher`] groups still spans into poses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -118,10 +119,13 @@ pub enum PoseEvent {
 #[derive(Clone, Debug)]
 pub struct PoseWatcher {
     options: FollowOptions,
-    /// Start of the last hold reported finished.
+    /// End of the last hold reported finished: a hold that starts before it is that hold.
     finished_until_ns: i64,
     /// Start of the last disturbance reported.
     disturbed_until_ns: i64,
+    /// Where a hold the next update could report can begin at the earliest: the first
+    /// unfinished hold's start, or the start of a still span too short to be a hold yet.
+    needed_from_ns: i64,
     kept: usize,
 }
 
@@ -137,6 +141,7 @@ impl PoseWatcher {
             options,
             finished_until_ns: i64::MIN,
             disturbed_until_ns: i64::MIN,
+            needed_from_ns: i64::MIN,
             kept: 0,
         }
     }
@@ -152,19 +157,84 @@ impl PoseWatcher {
         let Some(accel) = rec.log.stream_for(SensorKind::Accelerometer) else {
             return Vec::new();
         };
+        self.events(
+            accel,
+            rec.time_origin_ns(),
+            &rec.analysis,
+            &rec.analysis_options,
+            i64::MIN,
+        )
+    }
+
+    /// The events since the last update, from a recording being made, in time that follows
+    /// the pose in progress rather than the recording: the part from shortly before where
+    /// the next pose can begin is analysed with the levels of the last whole analysis
+    /// ([`LiveRecording::part_from`]). When that part shows a pose finished, or the
+    /// recording has doubled since its last whole analysis, the whole recording is
+    /// analysed again ([`LiveRecording::whole`]) and the events are those of
+    /// [`PoseWatcher::update`] on it: the poses reported are those `calibrate` finds.
+    pub fn update_live(
+        &mut self,
+        live: &mut LiveRecording,
+    ) -> Result<Vec<PoseEvent>, CalibrateError> {
+        if live.samples_since_whole() > live.samples_at_whole() {
+            return Ok(self.update(live.whole()?));
+        }
+        let Some(accel) = live.log().stream_for(SensorKind::Accelerometer) else {
+            return Ok(Vec::new());
+        };
+        let opts = *live.analysis_options();
+        // A second before where the next pose can begin, for the span starts to settle,
+        // and the part's margin before that.
+        let margin_ns = (opts.part_margin_s() * 1e9) as i64;
+        let from = self
+            .needed_from_ns
+            .saturating_sub(1_000_000_000)
+            .saturating_sub(margin_ns);
+        let part = live.part_from(from);
+        let mut trial = self.clone();
+        let events = trial.events(
+            accel,
+            live.time_origin_ns(),
+            &part,
+            &opts,
+            from.saturating_add(margin_ns),
+        );
+        let finished = events
+            .iter()
+            .any(|e| matches!(e, PoseEvent::Kept { .. } | PoseEvent::TooShort { .. }));
+        if finished {
+            return Ok(self.update(live.whole()?));
+        }
+        *self = trial;
+        Ok(events)
+    }
+
+    /// The events of an analysis (of the whole recording, or of its part from `from_ns`
+    /// on: holds that begin before are not looked at); `accel` is the whole stream.
+    fn events(
+        &mut self,
+        accel: &imu_io_oars::Stream,
+        origin: i64,
+        analysis: &imu_io_oars::Analysis,
+        opts: &AnalysisOptions,
+        from_ns: i64,
+    ) -> Vec<PoseEvent> {
         let Some((_, t_end)) = accel.span_ns() else {
             return Vec::new();
         };
         let o = &self.options;
         let s_ns = |s: f64| (s * 1e9) as i64;
-        let origin = rec.time_origin_ns();
         let secs = |t: i64| (t - origin) as f64 * 1e-9;
-        let seg = &rec.analysis.segmentation;
-        let excluded = &rec.analysis.excluded;
+        let seg = &analysis.segmentation;
+        let excluded = &analysis.excluded;
         let cos_tol = o.same_attitude_deg.to_radians().cos();
         let mut holds: Vec<HoldSpans> = Vec::new();
+        // A still span at the end shorter than a hold's least may grow into one: as it may
+        // begin up to a moving window before where it seems to now.
+        self.needed_from_ns = t_end - s_ns(o.min_span_s + opts.segment.window_s);
         for &(a, b) in &seg.accel_still_spans {
-            if b - a < s_ns(o.min_span_s) {
+            if b - a < s_ns(o.min_span_s) || a < from_ns {
                 continue;
             }
             let r = accel.range(a, b);
@@ -188,14 +258,15 @@ impl PoseWatcher {
                 }),
             }
         }
-        let trim = rec.analysis_options.segment.trim_s;
+        let trim = opts.segment.trim_s;
         // Kept and too short in one measure: the still seconds left after trimming.
-        let needed_s = rec.analysis_options.segment.min_duration_s;
+        let needed_s = opts.segment.min_duration_s;
         let mut events = Vec::new();
         let count = holds.len();
         for (i, h) in holds.iter().enumerate() {
             let start = h.spans[0].0;
             let end = h.spans[h.spans.len() - 1].1;
+            // The last hold reported finished, or a piece of it.
             if start <= self.finished_until_ns {
                 continue;
             }
@@ -232,9 +303,10 @@ impl PoseWatcher {
             }
             let finished = i + 1 < count || t_end - end > s_ns(o.settle_s);
             if !finished {
+                self.needed_from_ns = self.needed_from_ns.min(start);
                 break;
             }
-            self.finished_until_ns = start;
+            self.finished_until_ns = end;
             let segments: Vec<_> = seg
                 .accel_segments
                 .iter()
@@ -358,6 +430,56 @@ mod tests {
             if n >= 300 {
                 let rec = recording(&t[..n], &v[..n]);
                 for e in w.update(&rec) {
+                    out.push((n as f64 / 100.0, e));
+                }
+            }
+            if n == t.len() {
+                break;
+            }
+            n = (n + piece).min(t.len());
+        }
+        out
+    }
+
+    /// [`follow`], the recording grown in place and followed by
+    /// [`PoseWatcher::update_live`].
+    fn follow_live(steps: &[Step], piece_s: f64) -> Vec<(f64, PoseEvent)> {
+        let (t, v) = session(steps);
+        let log_of = |a: usize, b: usize| {
+            let mut log = imu_io_oars::Log::default();
+            let stream = imu_io_oars::Stream::new(
+                imu_io_oars::StreamKind::Accelerometer,
+                t[a..b].to_vec(),
+                v[a..b].iter().map(|x| Vector3::from(*x)).collect(),
+            );
+            log.streams.insert(stream.kind, stream);
+            log
+        };
+        let mut w = PoseWatcher::new(FollowOptions::default());
+        let mut out = Vec::new();
+        let piece = (piece_s * 100.0) as usize;
+        let mut n = piece.min(t.len());
+        let mut live: Option<LiveRecording> = None;
+        let mut had = 0;
+        loop {
+            if n >= 300 {
+                match &mut live {
+                    None => {
+                        live = Some(
+                            LiveRecording::new(
+                                "samples",
+                                log_of(0, n),
+                                &DeclaredUnits::si(),
+                                &AnalysisOptions::default(),
+                            )
+                            .unwrap(),
+                        );
+                    }
+                    Some(l) => l.append(log_of(had, n)),
+                }
+                had = n;
+                let l = live.as_mut().unwrap();
+                for e in w.update_live(l).unwrap() {
                     out.push((n as f64 / 100.0, e));
                 }
             }
@@ -496,5 +618,58 @@ mod tests {
         assert!(cause.contains("noise burst"), "{cause}");
         assert!(matches!(ev[3], PoseEvent::Kept { pose: 2, .. }), "{ev:?}");
         assert_eq!(ev.len(), 4);
+    }
+
+    /// Followed in place, in time that follows the pose in progress, a recording gives the
+    /// events of the whole recording analysed again at every update, at the same updates:
+    /// poses kept, too short, disturbed by a tap and by a burst, in pieces of every size,
+    /// and over a long session whose levels settle as it grows.
+    #[test]
+    fn a_recording_followed_in_place_gives_the_events_of_the_whole() {
+        let mut long = vec![Step::Still(Z, 8.0)];
+        for k in 0..24 {
+            let to = [Y, XZ, Z, [1.0, -1.0, 0.3]][k % 4];
+            long.push(Step::Turn(to, 3.0));
+            long.push(Step::Still(to, 6.0 + (k % 3) as f64));
+            if k % 5 == 2 {
+                long.push(Step::Tap(3.0));
+                long.push(Step::Still(to, 4.0));
+            }
+            if k == 9 {
+                long.push(Step::Burst(3.0, 0.5));
+                long.push(Step::Still(to, 4.0));
+            }
+            if k == 13 {
+                long.push(Step::Turn(Y, 3.0));
+                long.push(Step::Still(Y, 2.8)); // too short
+            }
+        }
+        long.push(Step::Turn(Z, 4.0));
+        let scenarios: [&[Step]; 2] = [
+            &[
+                Step::Still(Z, 5.0),
+                Step::Turn(Y, 3.0),
+                Step::Still(Y, 4.0),
+                Step::Tap(3.0),
+                Step::Still(Y, 5.0),
+                Step::Turn(XZ, 3.0),
+                Step::Still(XZ, 4.0),
+                Step::Burst(3.0, 0.5),
+                Step::Still(XZ, 4.0),
+                Step::Turn(Z, 4.0),
+            ],
+            &long,
+        ];
+        for (k, steps) in scenarios.iter().enumerate() {
+            for piece in [0.25, 1.3, 4.0] {
+                let whole = follow(steps, piece);
+                let live = follow_live(steps, piece);
+                let has = |f: fn(&PoseEvent) -> bool| whole.iter().any(|(_, e)| f(e));
+                assert!(has(|e| matches!(e, PoseEvent::Kept { .. })));
+                assert!(has(|e| matches!(e, PoseEvent::Disturbed { .. })));
+                assert!(k == 0 || has(|e| matches!(e, PoseEvent::TooShort { .. })));
+                assert_eq!(live, whole, "scenario {k}, pieces of {piece} s");
+            }
+        }
     }
 }

@@ -62,6 +62,7 @@ pub mod imucal;
 pub mod inspect;
 mod jobs;
 pub mod kalibr;
+pub mod live;
 mod noise;
 pub mod options;
 pub mod output;

@@ -228,6 +228,19 @@ impl Recording {
         })
     }
 
+    /// Analyses the log again (after it grew, [`crate::live::LiveRecording`]), its units
+    /// checked again against all its readings.
+    pub(crate) fn reanalyse(&mut self) -> Result<(), CalibrateError> {
+        crate::units::check_units(&self.name, &self.log, &self.input_units)?;
+        self.analysis = analyse(&self.log, &self.analysis_options);
+        crate::turn_units::check_gyro_turns(
+            &self.name,
+            &self.log,
+            &self.analysis,
+            self.input_units[1],
+        )
+    }
+
     /// Reads a log file (and its `with` file), converts and checks its units, analyses it
     /// and, with `settings.poses`, takes the user's poses instead of the detector's.
     pub fn read(path: impl AsRef<Path>, settings: &ReadSettings) -> Result<Self, CalibrateError> {

@@ -26,6 +26,7 @@
 use serde::Serialize;
 
 use crate::follow::{FollowOptions, PoseEvent, PoseWatcher};
+use crate::live::LiveRecording;
 use crate::plan::{Attitude, Plan, PlanRequest, plan_after};
 use crate::{
     CalibrateError, CalibrationReport, Gravity, InputKind, Method, Recording, SensorKind, Settings,
@@ -96,11 +97,43 @@ impl GuidedSession {
     /// The events since the last update, from `rec`: the whole recording so far, analysed
     /// (a new [`Recording`] each time, as it grows). Nothing once complete.
     pub fn update(&mut self, rec: &Recording) -> Result<Vec<SessionEvent>, CalibrateError> {
-        let mut out = Vec::new();
         if self.complete {
-            return Ok(out);
+            return Ok(Vec::new());
         }
-        for e in self.watcher.update(rec) {
+        let events = self.watcher.update(rec);
+        self.respond(events, rec)
+    }
+
+    /// The events since the last update, from a recording being made: as
+    /// [`GuidedSession::update`] on the whole recording so far, in time that follows the
+    /// pose in progress rather than the recording ([`PoseWatcher::update_live`]; the whole
+    /// recording is analysed again, and planned on, when a pose ends).
+    pub fn update_live(
+        &mut self,
+        live: &mut LiveRecording,
+    ) -> Result<Vec<SessionEvent>, CalibrateError> {
+        if self.complete {
+            return Ok(Vec::new());
+        }
+        let events = self.watcher.update_live(live)?;
+        let finished = events
+            .iter()
+            .any(|e| matches!(e, PoseEvent::Kept { .. } | PoseEvent::TooShort { .. }));
+        if finished {
+            // Analysed whole already by the watcher: no second analysis.
+            return self.respond(events, live.whole()?);
+        }
+        Ok(events.into_iter().map(SessionEvent::Pose).collect())
+    }
+
+    /// The session's events after the watcher's, planning on `rec` after a kept pose.
+    fn respond(
+        &mut self,
+        events: Vec<PoseEvent>,
+        rec: &Recording,
+    ) -> Result<Vec<SessionEvent>, CalibrateError> {
+        let mut out = Vec::new();
+        for e in events {
             let next = match &e {
                 PoseEvent::Kept { pose, end_ns, .. } => {
                     let after = plan_after(Some(rec), Some(*end_ns), &self.request)?;

@@ -154,6 +154,43 @@ pub fn convert_and_check(
     Ok(out)
 }
 
+/// Converts a later piece of a log read in `units` (those [`convert_and_check`] decided
+/// for its start) to SI in place, as the start was converted.
+pub(crate) fn convert_piece(log: &mut Log, units: &[InputUnit; 2]) {
+    for (unit, sensor) in units
+        .iter()
+        .zip([SensorKind::Accelerometer, SensorKind::Gyroscope])
+    {
+        if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
+            for kind in streams_of(sensor) {
+                if let Some(s) = log.streams.get_mut(kind) {
+                    for v in &mut s.samples {
+                        *v *= k;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Checks each sensor's unit against a log's readings (already converted), as
+/// [`convert_and_check`] checks them.
+pub(crate) fn check_units(
+    source_name: &str,
+    log: &Log,
+    units: &[InputUnit; 2],
+) -> Result<(), CalibrateError> {
+    for (unit, sensor) in units
+        .iter()
+        .zip([SensorKind::Accelerometer, SensorKind::Gyroscope])
+    {
+        if let Some(s) = log.stream_for(sensor) {
+            check_unit(source_name, sensor, *unit, &s.samples)?;
+        }
+    }
+    Ok(())
+}
+
 /// The median of a slice (the element a sort would put at `len / 2`, found in place
 /// without sorting); NaN when empty.
 fn median(v: &mut [f64]) -> f64 {

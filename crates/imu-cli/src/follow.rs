@@ -122,21 +122,19 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
         Ok(())
     };
     tell_all(&mut session, &first)?;
-    let mut last: Option<Recording> = None;
     let say_feed = |feed: &mut RecordingFeed| {
         for w in feed.take_warnings() {
             errln!("warning: {}", crate::hint::warning_line(&w));
         }
     };
     while !session.is_complete() {
-        let next = feed.grown();
+        let grown = feed.grown().map(|live| live.is_some());
         say_feed(&mut feed);
-        let Some(rec) = next? else {
+        let Some(live) = grown?.then(|| feed.live()).flatten() else {
             break;
         };
-        let events = session.update(&rec)?;
+        let events = session.update_live(live)?;
         tell_all(&mut session, &events)?;
-        last = Some(rec);
         if crate::output::stdout_closed() {
             // Nobody reads the guidance any more (`| head`): stop, as `cat` would.
             return Ok(());
@@ -158,10 +156,10 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
             serde_json::json!({"event": "ended", "poses": session.kept()}),
         )?;
     }
-    let Some(rec) = last else {
+    let Some(rec) = feed.recording()? else {
         bail!("{name}: no accelerometer data to calibrate from");
     };
-    calibrate(a, &session, &rec, quiet)
+    calibrate(a, &session, rec, quiet)
 }
 
 fn report_event(a: &PlanArgs, e: &PoseEvent, planned_up: Option<[f64; 3]>) -> Result<()> {

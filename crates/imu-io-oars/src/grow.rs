@@ -271,3 +271,39 @@ impl std::fmt::Debug for TextFollower {
             .finish_non_exhaustive()
     }
 }
+
+/// How a log a logger is writing can be read as it grows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum GrowingKind {
+    /// An OARS SQLite log: its new rows ([`crate::read_oars_after`]).
+    Oars,
+    /// A text table: its new lines ([`TextFollower`]).
+    Text,
+    /// Any other (a ROS bag, an export folder, a mapped layout): read whole again.
+    Whole,
+}
+
+/// How the log at `path`, read by `format`, can be read as it grows (the reader
+/// [`crate::read_log`] would choose for it).
+pub fn growing_kind(path: &Path, format: &Format) -> Result<GrowingKind, IoError> {
+    Ok(match format {
+        Format::Oars => GrowingKind::Oars,
+        Format::Text { .. } => GrowingKind::Text,
+        Format::Auto => {
+            if crate::ros_kind(path).is_some() || path.is_dir() {
+                GrowingKind::Whole
+            } else if crate::files::probe(path)? {
+                GrowingKind::Oars
+            } else if path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("zip"))
+            {
+                GrowingKind::Whole
+            } else {
+                GrowingKind::Text
+            }
+        }
+        _ => GrowingKind::Whole,
+    })
+}

@@ -74,7 +74,7 @@ pub use csvlike::{CsvLines, MAX_ZIP_ENTRY_BYTES, MAX_ZIP_RATIO};
 pub use error::IoError;
 pub use files::MAX_TEXT_BYTES;
 pub use gravity::{LocalGravity, local_gravity};
-pub use grow::{Growth, TextFollower};
+pub use grow::{GrowingKind, Growth, TextFollower, growing_kind};
 pub use labels::{LabelColumn, LabelRun, label_column};
 pub use log::{
     Event, EventKind, Excluded, ExclusionReason, Finding, LocationFix, Log, Stream, StreamKind,

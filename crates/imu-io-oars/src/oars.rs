@@ -346,8 +346,11 @@ pub fn read_oars_after(
     let tx = conn
         .unchecked_transaction()
         .map_err(|e| IoError::sqlite(path, e))?;
-    let log = read_oars_from(&tx, path, opts, Some(after))?;
+    // The rowids move on only with a piece read whole.
+    let mut next = after.clone();
+    let log = read_oars_from(&tx, path, opts, Some(&mut next))?;
     tx.finish().map_err(|e| IoError::sqlite(path, e))?;
+    *after = next;
     Ok(log)
 }
 

@@ -16,8 +16,8 @@ fn csv(seconds: usize) -> Vec<String> {
     lines
 }
 
-fn accel_rows(rec: &imu_calibrate::Recording) -> usize {
-    rec.log.stream_for(SensorKind::Accelerometer).unwrap().len()
+fn accel_rows(log: &imu_calibrate::Log) -> usize {
+    log.stream_for(SensorKind::Accelerometer).unwrap().len()
 }
 
 #[test]
@@ -29,8 +29,8 @@ fn a_malformed_line_of_a_stream_is_left_out_and_said_once() {
         std::io::Cursor::new(lines.join("\n") + "\n"),
         ReadSettings::with_format(Format::Auto),
     );
-    let rec = feed.grown().unwrap().expect("the rows so far");
-    assert_eq!(accel_rows(&rec), 499);
+    let live = feed.grown().unwrap().expect("the rows so far");
+    assert_eq!(accel_rows(live.log()), 499);
     let w = feed.take_warnings();
     assert_eq!(w.len(), 1, "{w:?}");
     assert_eq!(w[0].code, WarningCode::LineLeftOut);
@@ -46,7 +46,7 @@ fn a_file_replaced_while_followed_ends_the_feed_with_a_warning() {
     let follow = FileFollow::new(Duration::from_millis(10), Duration::from_secs(5));
     let mut feed =
         RecordingFeed::file(&log, ReadSettings::with_format(Format::Auto), follow).unwrap();
-    assert_eq!(accel_rows(&feed.grown().unwrap().unwrap()), 800);
+    assert_eq!(accel_rows(feed.grown().unwrap().unwrap().log()), 800);
     let fresh = d.path().join("log.csv.new");
     std::fs::write(&fresh, csv(4).join("\n") + "\n").unwrap();
     std::fs::rename(&fresh, &log).unwrap();
@@ -99,10 +99,9 @@ fn an_mcap_file_being_written_is_followed() {
     let mut times = Vec::new();
     for cut in [10_000, 14_000, 19_500, whole.len()] {
         std::fs::write(&file, &whole[..cut]).unwrap();
-        let rec = feed.grown().unwrap().expect("the messages so far");
-        let n = accel_rows(&rec);
+        let rec = feed.grown().unwrap().expect("the messages so far").log();
+        let n = accel_rows(rec);
         let t = &rec
-            .log
             .stream_for(SensorKind::Accelerometer)
             .unwrap()
             .timestamps_ns;
@@ -111,7 +110,6 @@ fn an_mcap_file_being_written_is_followed() {
         assert_eq!(t[..last], times[..], "{cut} bytes");
         (last, times) = (n, t.clone());
         let unfinished = rec
-            .log
             .findings
             .iter()
             .any(|f| matches!(f, imu_calibrate::io::Finding::McapWithoutFooter { bytes, .. } if *bytes == cut as u64));
@@ -119,7 +117,7 @@ fn an_mcap_file_being_written_is_followed() {
             unfinished,
             cut < whole.len(),
             "{cut} bytes: {:?}",
-            rec.log.findings
+            rec.findings
         );
     }
     assert_eq!(last, 200);
