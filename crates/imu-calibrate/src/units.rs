@@ -27,6 +27,7 @@ use imu_model::{InputUnit, SensorKind};
 use serde::{Deserialize, Serialize};
 
 use crate::CalibrateError;
+use crate::diagnostics::{Hint, Setting};
 
 /// The units the user declared for a recording; what is not declared follows the logger's
 /// convention (Sensor Logger on iOS writes the accelerometer in g), else SI.
@@ -136,7 +137,13 @@ pub fn convert_and_check(
     {
         let unit = units.resolve(sensor, log);
         unit.check_sensor(sensor)
-            .map_err(|e| CalibrateError::InvalidInput(format!("--{sensor}-units: {e}")))?;
+            .map_err(|e| CalibrateError::NeedsSetting {
+                detail: format!("{sensor} units: {e}"),
+                hint: Hint::new(match sensor {
+                    SensorKind::Accelerometer => Setting::AccelUnits,
+                    SensorKind::Gyroscope => Setting::GyroUnits,
+                }),
+            })?;
         if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
             for kind in streams_of(sensor) {
                 if let Some(s) = log.streams.get_mut(kind) {
@@ -334,5 +341,45 @@ mod tests {
             );
         }
         assert!(super::median(&mut []).is_nan());
+    }
+
+    /// A sensor declared in another sensor's unit is refused with the setting to change,
+    /// and its readings are left as they were.
+    #[test]
+    fn a_unit_of_the_other_sensor_is_refused_with_its_setting() {
+        use imu_io_oars::{Log, Stream, StreamKind};
+        use imu_model::nalgebra::Vector3;
+        use imu_model::{InputUnit, SensorKind};
+
+        use crate::diagnostics::Setting;
+
+        for (sensor, kind, wrong, setting) in [
+            (
+                SensorKind::Accelerometer,
+                StreamKind::Accelerometer,
+                "deg/s",
+                Setting::AccelUnits,
+            ),
+            (
+                SensorKind::Gyroscope,
+                StreamKind::Gyroscope,
+                "g",
+                Setting::GyroUnits,
+            ),
+        ] {
+            let mut log = Log::default();
+            let samples = vec![Vector3::new(0.1, 0.2, 9.8); 4];
+            log.streams.insert(
+                kind,
+                Stream::new(kind, vec![0, 10, 20, 30], samples.clone()),
+            );
+            let unit: InputUnit = wrong.parse().expect("a unit");
+            let units = super::DeclaredUnits::si().with(sensor, unit);
+            let err = super::convert_and_check("log", &mut log, &units).expect_err("refused");
+            assert_eq!(err.hint().map(|h| h.setting), Some(setting), "{err}");
+            let message = err.to_string();
+            assert!(!message.contains("--"), "{message}");
+            assert_eq!(log.streams[&kind].samples, samples);
+        }
     }
 }

@@ -203,8 +203,8 @@ fn library_code_includes_only_files_of_its_own_package() {
 
 /// No library message names a command-line flag: a library error or warning says which
 /// setting would help ([`imu_calibrate::Hint`]) and each front end words it (a flag, a
-/// Python keyword). Any `--word` outside a comment of a library crate's source is a flag in
-/// a message.
+/// Python keyword). Any `--word` (or `--{name}`, a flag formatted) outside a comment of a
+/// library crate's source is a flag in a message.
 #[test]
 fn library_messages_name_no_flag() {
     let root = workspace_root();
@@ -224,7 +224,7 @@ fn library_messages_name_no_flag() {
                     line[at + 2..]
                         .chars()
                         .next()
-                        .is_some_and(|c| c.is_ascii_lowercase())
+                        .is_some_and(|c| c.is_ascii_lowercase() || c == '{')
                 });
                 if flag {
                     offenders.push(format!(
