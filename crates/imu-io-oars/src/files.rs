@@ -81,25 +81,31 @@ pub(crate) fn open_text(path: &Path) -> Result<Box<dyn BufRead>, IoError> {
     Ok(Box::new(std::io::Cursor::new(head).chain(reader)))
 }
 
-/// Calls `f(line number, line)` for every line of `input`, read into one buffer that each
-/// line reuses (no copy of the whole text): UTF-8 checked line by line (an error names the
-/// offset in the whole text), a byte-order mark dropped, and `\r\n`, `\n` and a lone `\r`
-/// all ending a line, numbered as [`text_of`]'s text would number them. Text longer than
-/// [`MAX_TEXT_BYTES`] is refused.
+/// Calls `f(line number, line)` for every line of `input`, taken from the reader's own
+/// buffer a block at a time (no copy of the whole text, none of a line but one that spans
+/// two blocks): UTF-8 checked a block at a time (an error names the offset in the whole
+/// text), a byte-order mark dropped, and `\r\n`, `\n` and a lone `\r` all ending a line,
+/// numbered as [`text_of`]'s text would number them. Text longer than [`MAX_TEXT_BYTES`]
+/// is refused.
 pub(crate) fn for_each_line(
     path: &Path,
     mut input: impl BufRead,
     mut f: impl FnMut(usize, &str) -> Result<(), IoError>,
 ) -> Result<(), IoError> {
-    let mut buf = Vec::new();
-    let (mut offset, mut line_no) = (0u64, 0usize);
+    let mut lines = Lines {
+        path,
+        line_no: 0,
+        f: &mut f,
+    };
+    // The start of a line that the last block did not end, and its offset in the text.
+    let mut carry: Vec<u8> = Vec::new();
+    let mut carry_at = 0u64;
+    let mut offset = 0u64;
     loop {
-        buf.clear();
-        let n = input
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| unreadable(path, e))?;
+        let block = input.fill_buf().map_err(|e| unreadable(path, e))?;
+        let n = block.len();
         if n == 0 {
-            return Ok(());
+            break;
         }
         if offset + n as u64 > MAX_TEXT_BYTES {
             return Err(IoError::TextTooLong {
@@ -107,32 +113,99 @@ pub(crate) fn for_each_line(
                 limit_bytes: MAX_TEXT_BYTES,
             });
         }
-        let mut bytes = buf.as_slice();
-        let mut skipped = 0;
-        if offset == 0 && bytes.starts_with(b"\xef\xbb\xbf") {
-            bytes = &bytes[3..];
-            skipped = 3;
-        }
-        let text = std::str::from_utf8(bytes).map_err(|e| {
-            let at = e.valid_up_to();
-            IoError::NotText {
-                path: path.to_path_buf(),
-                offset: offset as usize + skipped + at,
-                value: bytes[at],
+        let mut rest = block;
+        let mut rest_at = offset;
+        if !carry.is_empty() {
+            // The line the last block began: completed by this block's first line end.
+            match memchr::memchr(b'\n', rest) {
+                Some(end) => {
+                    carry.extend_from_slice(&rest[..=end]);
+                    lines.text(&carry, carry_at)?;
+                    carry.clear();
+                    rest = &rest[end + 1..];
+                    rest_at += end as u64 + 1;
+                    carry_at = rest_at;
+                }
+                None => {
+                    carry.extend_from_slice(rest);
+                    rest = &[];
+                }
             }
-        })?;
+        }
+        // The whole lines in the block, then the start of its last line kept.
+        if let Some(end) = memchr::memrchr(b'\n', rest) {
+            lines.text(&rest[..=end], rest_at)?;
+            rest_at += end as u64 + 1;
+            rest = &rest[end + 1..];
+        }
+        if !rest.is_empty() {
+            if carry.is_empty() {
+                carry_at = rest_at;
+            }
+            carry.extend_from_slice(rest);
+        }
         offset += n as u64;
-        let text = text.strip_suffix('\n').unwrap_or(text);
-        let text = text.strip_suffix('\r').unwrap_or(text);
-        if text.contains('\r') {
-            for part in text.split('\r') {
-                line_no += 1;
-                f(line_no, part)?;
-            }
-        } else {
-            line_no += 1;
-            f(line_no, text)?;
+        input.consume(n);
+    }
+    if !carry.is_empty() {
+        lines.text(&carry, carry_at)?;
+    }
+    Ok(())
+}
+
+/// The lines of [`for_each_line`] handed on, numbered.
+struct Lines<'a, F> {
+    path: &'a Path,
+    line_no: usize,
+    f: &'a mut F,
+}
+
+impl<F: FnMut(usize, &str) -> Result<(), IoError>> Lines<'_, F> {
+    /// Whole lines (the last may lack its end) that start at `at` in the text.
+    fn text(&mut self, bytes: &[u8], at: u64) -> Result<(), IoError> {
+        let (bytes, at) = match bytes.strip_prefix(b"\xef\xbb\xbf") {
+            Some(b) if at == 0 => (b, 3),
+            _ => (bytes, at),
+        };
+        if bytes.is_empty() {
+            return Ok(()); // a text of only the mark has no line
         }
+        let text = match std::str::from_utf8(bytes) {
+            Ok(text) => text,
+            Err(e) => {
+                // The lines before the one that is not text go first: a problem in them is
+                // the first to say.
+                let bad = e.valid_up_to();
+                if let Some(end) = memchr::memrchr2(b'\n', b'\r', &bytes[..bad]) {
+                    self.text(&bytes[..=end], at)?;
+                }
+                return Err(IoError::NotText {
+                    path: self.path.to_path_buf(),
+                    offset: at as usize + bad,
+                    value: bytes[bad],
+                });
+            }
+        };
+        let text = text.strip_suffix('\n').unwrap_or(text);
+        if memchr::memchr(b'\r', text.as_bytes()).is_none() {
+            // The line ends found by one vectorised scan, not a search per line.
+            let mut start = 0;
+            for end in memchr::memchr_iter(b'\n', text.as_bytes()) {
+                self.line_no += 1;
+                (self.f)(self.line_no, &text[start..end])?;
+                start = end + 1;
+            }
+            self.line_no += 1;
+            return (self.f)(self.line_no, &text[start..]);
+        }
+        for line in text.split('\n') {
+            let line = line.strip_suffix('\r').unwrap_or(line);
+            for part in line.split('\r') {
+                self.line_no += 1;
+                (self.f)(self.line_no, part)?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -159,4 +232,79 @@ pub(crate) fn text_of(path: &Path, bytes: Vec<u8>) -> Result<String, IoError> {
 /// Whether a path is `-`: standard input, read by the text readers.
 pub(crate) fn is_stdin(path: &Path) -> bool {
     path.as_os_str() == "-"
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use proptest::prelude::*;
+
+    use super::{for_each_line, text_of};
+    use crate::IoError;
+
+    /// The lines of `bytes` as [`text_of`] makes its text (line ends made `\n`, the mark
+    /// dropped), numbered from 1, or the offset of its first byte that is not UTF-8.
+    fn lines_of_whole(bytes: &[u8]) -> Result<Vec<String>, usize> {
+        match text_of(Path::new("t"), bytes.to_vec()) {
+            Err(IoError::NotText { offset, .. }) => Err(offset),
+            Err(e) => panic!("{e}"),
+            Ok(text) if text.is_empty() => Ok(Vec::new()),
+            Ok(text) => Ok(text
+                .strip_suffix('\n')
+                .unwrap_or(&text)
+                .split('\n')
+                .map(str::to_string)
+                .collect()),
+        }
+    }
+
+    /// [`for_each_line`] through a reader whose blocks are `block` bytes long.
+    fn lines_by_block(bytes: &[u8], block: usize) -> Result<Vec<String>, usize> {
+        let mut lines = Vec::new();
+        let reader = std::io::BufReader::with_capacity(block, bytes);
+        let r = for_each_line(Path::new("t"), reader, |no, line| {
+            assert_eq!(no, lines.len() + 1, "numbered in order");
+            lines.push(line.to_string());
+            Ok(())
+        });
+        match r {
+            Ok(()) => Ok(lines),
+            Err(IoError::NotText { offset, .. }) => {
+                // Every line before the one not text was handed on first.
+                let whole = String::from_utf8_lossy(&bytes[..offset]).replace("\r\n", "\n");
+                let before = whole.replace('\r', "\n").matches('\n').count();
+                assert_eq!(lines.len(), before, "the lines before the bad byte");
+                Err(offset)
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    proptest! {
+        /// Whatever the block size, a line split between blocks, `\r\n` split between
+        /// them, a byte-order mark and bytes that are not UTF-8: the lines (or the bad
+        /// byte's offset) of the whole text.
+        #[test]
+        fn lines_read_by_block_are_the_lines_of_the_whole_text(
+            parts in proptest::collection::vec(
+                prop_oneof![
+                    Just(&b"a"[..]), Just(&b"1.5,"[..]), Just(&b"\n"[..]), Just(&b"\r"[..]),
+                    Just(&b"\r\n"[..]), Just(&b"\xc3\xa9"[..]), Just(&b"\xff"[..]),
+                    Just(&b"\xef\xbb\xbf"[..]), Just(&b"\xc3"[..]),
+                ],
+                0..40,
+            ),
+            bom in any::<bool>(),
+            block in 1usize..12,
+        ) {
+            let mut bytes = if bom { b"\xef\xbb\xbf".to_vec() } else { Vec::new() };
+            for p in parts {
+                bytes.extend_from_slice(p);
+            }
+            let whole = lines_of_whole(&bytes);
+            prop_assert_eq!(lines_by_block(&bytes, block), whole.clone());
+            prop_assert_eq!(lines_by_block(&bytes, 1 << 16), whole);
+        }
+    }
 }

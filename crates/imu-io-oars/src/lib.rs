@@ -47,6 +47,7 @@
 mod clean;
 mod csvlike;
 mod error;
+mod fields;
 mod files;
 mod gravity;
 mod grow;

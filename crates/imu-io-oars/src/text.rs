@@ -6,6 +6,7 @@ use imu_model::nalgebra::Vector3;
 
 use crate::IoError;
 use crate::clean::sanitize;
+use crate::fields::{parse_field, parse_plain, trim};
 use crate::log::{Log, StreamKind};
 
 /// What each column of a text file holds.
@@ -288,17 +289,11 @@ impl TextTable {
         }
         let sep = self.sep;
         let ncols = self.spec.columns.len();
-        // One loop per separator, each over its own split (no dispatch per field).
-        // Fields are short: a character test splits them faster than a `char` pattern, whose
-        // search calls memchr once per field (measured: 8 % of reading a CSV log).
-        #[allow(
-            clippy::manual_pattern_char_comparison,
-            reason = "the closure is the faster split for short fields"
-        )]
-        let (nfields, bad) = match sep {
-            Separator::Comma => self.parse_fields(body.split(|c| c == ',').map(trim)),
-            Separator::Semicolon => self.parse_fields(body.split(|c| c == ';').map(trim)),
-            Separator::Whitespace => self.parse_fields(body.split_whitespace()),
+        let plain = parse_plain(body.as_bytes(), &self.spec.columns, sep, &mut self.values);
+        let (nfields, bad) = if plain {
+            (ncols, None)
+        } else {
+            self.parse_split(body)
         };
         let spec = &self.spec;
         if let Some((col, text)) = bad {
@@ -384,6 +379,23 @@ impl TextTable {
         Ok(())
     }
 
+    /// The fields of `body` split by the separator, each trimmed, parsed into `values` (see
+    /// [`TextTable::parse_fields`]): the general way, for any line.
+    pub(crate) fn parse_split(&mut self, body: &str) -> (usize, Option<(usize, String)>) {
+        // One loop per separator, each over its own split (no dispatch per field).
+        // Fields are short: a character test splits them faster than a `char` pattern, whose
+        // search calls memchr once per field (measured: 8 % of reading a CSV log).
+        #[allow(
+            clippy::manual_pattern_char_comparison,
+            reason = "the closure is the faster split for short fields"
+        )]
+        match self.sep {
+            Separator::Comma => self.parse_fields(body.split(|c| c == ',').map(trim)),
+            Separator::Semicolon => self.parse_fields(body.split(|c| c == ';').map(trim)),
+            Separator::Whitespace => self.parse_fields(body.split_whitespace()),
+        }
+    }
+
     /// Parses the fields the spec names into `values`, up to the first that is not a
     /// number: the number of fields, and that field (its column from 1, its text).
     fn parse_fields<'l>(
@@ -434,6 +446,12 @@ impl TextTable {
         log
     }
 
+    /// The values of the last line's fields parsed.
+    #[cfg(test)]
+    pub(crate) fn values(&self) -> &[f64] {
+        &self.values
+    }
+
     /// The spec the table reads by.
     pub(crate) fn spec(&self) -> &ColumnSpec {
         &self.spec
@@ -464,30 +482,6 @@ impl TextTable {
             });
         }
         Ok(log)
-    }
-}
-
-/// `str::trim`, with the common case (no white space at either end, told by the end bytes)
-/// taken without decoding characters.
-fn trim(field: &str) -> &str {
-    let may_be_space = |b: &u8| b.is_ascii_whitespace() || *b >= 0x80;
-    let b = field.as_bytes();
-    if b.first().is_some_and(may_be_space) || b.last().is_some_and(may_be_space) {
-        field.trim()
-    } else {
-        field
-    }
-}
-
-/// A field as a number; with semicolons a decimal comma is a point (`scratch` holds the
-/// field so changed).
-fn parse_field(sep: Separator, field: &str, scratch: &mut String) -> Option<f64> {
-    if sep == Separator::Semicolon && field.contains(',') {
-        scratch.clear();
-        scratch.extend(field.chars().map(|c| if c == ',' { '.' } else { c }));
-        scratch.parse().ok()
-    } else {
-        field.parse().ok()
     }
 }
 
