@@ -113,13 +113,13 @@ pub use imu_model::{
 /// Reading and writing logs beyond [`Recording`]: a front end's file operations
 /// (re-exported from `imu-io-oars`).
 pub mod io {
+    pub use imu_io_oars::{
+        Analysis, DetectorLevels, Excluded, Finding, Growth, IoError, MAX_RATE_HZ, MIN_RATE_HZ,
+        Stream, StreamKind, TextFollower, is_sqlite, merged_spans, read_log, read_log_text,
+    };
     /// Writing SQLite logs (feature `sqlite`).
     #[cfg(feature = "sqlite")]
     pub use imu_io_oars::{Correction, map_rows, read_snapshot, update_rows, write_oars};
-    pub use imu_io_oars::{
-        Excluded, Finding, IoError, MAX_RATE_HZ, MIN_RATE_HZ, Stream, StreamKind, is_sqlite,
-        merged_spans, read_log, read_log_text,
-    };
 }
 
 /// Wavelet denoising of samples and columns (re-exported from `imu-wavelet`).
