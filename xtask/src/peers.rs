@@ -685,7 +685,7 @@ fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resul
     }
     writeln!(
         out,
-        "\nOurs reads the text a line at a time into one reused buffer, each field parsed straight into the columns (no copy of the whole text, no allocation per line), so its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). Parsing the numbers with the standard library's `f64` parser takes 17 ns a field on its own and 22 % of a profile of `inspect` on the 5e6-line file; the line and field handling and the checks take the rest of the reading.\n"
+        "\nOurs takes the lines straight from the reader's blocks (one UTF-8 check and one search for `\\r` a block, the line ends found by a vectorised scan, no copy of the whole text, no allocation per line) and reads a line of the common shape in one pass, each number by fast-float2 (correctly rounded) straight into the columns; its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). pandas' C engine is still faster on one thread: in a profile of ours the exact division that ends each number's fast path (one per field) is a third of the parsing, and the kernel's page faults and copies a fifth of the time.\n"
     )?;
     Ok(())
 }
