@@ -1,9 +1,13 @@
 //! Following a recording while it is made: each still pose reported as it finishes, a
 //! disturbed pose (a tap, a burst) as soon as the device is still again.
 //!
-//! The poses are those `calibrate` finds: every update analyses the whole recording so far
-//! with the same detector ([`Recording::from_log`], [`imu_io_oars::analyse`]), so the
-//! segments a guided session announces are the ones the calibration will use.
+//! The poses are those `calibrate` finds: [`PoseWatcher::update`] analyses the whole
+//! recording so far with the same detector ([`Recording::from_log`],
+//! [`imu_io_oars::analyse`]), so the segments a guided session announces are the ones the
+//! calibration will use. [`PoseWatcher::update_live`] gives the same events in time that
+//! follows the pose in progress, not the recording: it analyses only the part after the last
+//! finished hold, with the whole recording's detector levels, and the whole again when a
+//! pose ends.
 //!
 //! On top of the detector's still spans (excluded stretches cut out, before trimming), a
 //! *hold* is what the user did for one pose: still spans at the same attitude (within

@@ -17,12 +17,12 @@ pub struct PlanArgs {
     /// A log recorded so far (its still poses count); without it, a session from scratch.
     #[arg(conflicts_with = "follow")]
     pub log: Option<PathBuf>,
-    /// Guide a recording: follow this log while a logger writes it (a file, re-read every
-    /// --poll seconds, or `-`: a text stream on standard input, e.g. `t,ax,ay,az` lines
-    /// after a header line or with --columns), report each still pose as it finishes, and
-    /// a disturbed one at once, ask for the next attitude until the targets (or --count)
-    /// are met, then calibrate. Standard input is not stored: pipe it through `tee` to keep
-    /// the recording.
+    /// Guide a recording: follow this log while a logger writes it (a file, checked every
+    /// --poll seconds for what it has new, or `-`: a text stream on standard input, e.g.
+    /// `t,ax,ay,az` lines after a header line or with --columns), report each still pose as
+    /// it finishes, and a disturbed one at once, ask for the next attitude until the targets
+    /// (or --count) are met, then calibrate. Standard input is not stored: pipe it through
+    /// `tee` to keep the recording.
     #[arg(long, help_heading = "Guided recording")]
     pub follow: Option<PathBuf>,
     /// With --follow FILE: seconds between reads of the file.
