@@ -143,23 +143,13 @@ pub fn stream_stats(s: &Stream) -> Option<StreamStats> {
     if s.len() < 2 {
         return None;
     }
-    let mut dt: Vec<i64> = s.timestamps_ns.windows(2).map(|w| w[1] - w[0]).collect();
-    // The three quartiles as order statistics, in place: the median first, then each
-    // quartile within its half (what a full sort would put at those places).
-    let at = |p: f64| ((dt.len() - 1) as f64 * p).round() as usize;
-    let (k25, k50, k75) = (at(0.25), at(0.5), at(0.75));
-    let (lower, median, upper) = dt.select_nth_unstable(k50);
-    let median = *median as f64;
-    let q25 = if k25 < k50 {
-        *lower.select_nth_unstable(k25).1 as f64
-    } else {
-        median
-    };
-    let q75 = if k75 > k50 {
-        *upper.select_nth_unstable(k75 - k50 - 1).1 as f64
-    } else {
-        median
-    };
+    // The three quartiles as order statistics (what a full sort of the periods would put
+    // at those places), without a copy of the periods.
+    let n = s.len() - 1;
+    let at = |p: f64| ((n - 1) as f64 * p).round() as usize;
+    let [q25, median, q75] =
+        crate::order::period_ranks(&s.timestamps_ns, [at(0.25), at(0.5), at(0.75)])
+            .map(|v| v as f64);
     Some(StreamStats {
         samples: s.len(),
         start_ns: s.timestamps_ns[0],

@@ -59,6 +59,7 @@ mod mapping;
 mod oars;
 #[cfg(feature = "sqlite")]
 mod oars_write;
+mod order;
 #[cfg(feature = "ros")]
 pub mod ros;
 mod segment;

@@ -183,12 +183,10 @@ fn moving_moments(
 
 /// The per-axis median of a stream's samples.
 fn median(s: &Stream) -> Vector3<f64> {
-    let mut axis: Vec<f64> = Vec::with_capacity(s.len());
+    let n = s.samples.len();
     Vector3::from_fn(|k, _| {
-        axis.clear();
-        axis.extend(s.samples.iter().map(|v| v[k]));
-        let mid = axis.len() / 2;
-        *axis.select_nth_unstable_by(mid, f64::total_cmp).1
+        let [m] = crate::order::f64_ranks(|| s.samples.iter().map(|v| v[k]), n, [n / 2]);
+        m
     })
 }
 
@@ -243,9 +241,9 @@ fn still_spans(
             }
         }
         None => {
-            let mut all = v.clone();
-            let k = ((all.len() - 1) as f64 * opts.level_quantile.clamp(0.0, 1.0)) as usize;
-            *all.select_nth_unstable_by(k, f64::total_cmp).1
+            let k = ((v.len() - 1) as f64 * opts.level_quantile.clamp(0.0, 1.0)) as usize;
+            let [level] = crate::order::f64_ranks(|| v.iter().copied(), v.len(), [k]);
+            level
         }
     };
     // A perfectly quiet (quantised, synthetic) stream has level 0: then any change moves.
