@@ -131,10 +131,7 @@ pub fn convert_and_check(
         InputUnit::si(SensorKind::Accelerometer),
         InputUnit::si(SensorKind::Gyroscope),
     ];
-    for (slot, sensor) in [SensorKind::Accelerometer, SensorKind::Gyroscope]
-        .into_iter()
-        .enumerate()
-    {
+    for (slot, sensor) in SENSORS.into_iter().enumerate() {
         let unit = units.resolve(sensor, log);
         unit.check_sensor(sensor)
             .map_err(|e| CalibrateError::NeedsSetting {
@@ -144,39 +141,45 @@ pub fn convert_and_check(
                     SensorKind::Gyroscope => Setting::GyroUnits,
                 }),
             })?;
-        if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
-            for kind in streams_of(sensor) {
-                if let Some(s) = log.streams.get_mut(kind) {
-                    for v in &mut s.samples {
-                        *v *= k;
-                    }
-                }
-            }
-        }
-        if let Some(s) = log.stream_for(sensor) {
-            check_unit(source_name, sensor, unit, &s.samples)?;
-        }
+        to_si(log, sensor, unit);
+        check_sensor_unit(source_name, log, sensor, unit)?;
         out[slot] = unit;
     }
     Ok(out)
 }
 
-/// Converts a later piece of a log read in `units` (those [`convert_and_check`] decided
-/// for its start) to SI in place, as the start was converted.
-pub(crate) fn convert_piece(log: &mut Log, units: &[InputUnit; 2]) {
-    for (unit, sensor) in units
-        .iter()
-        .zip([SensorKind::Accelerometer, SensorKind::Gyroscope])
-    {
-        if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
-            for kind in streams_of(sensor) {
-                if let Some(s) = log.streams.get_mut(kind) {
-                    for v in &mut s.samples {
-                        *v *= k;
-                    }
+/// A sensor's streams read in `unit` converted to SI in place (g, deg/s; nothing for SI or
+/// counts).
+fn to_si(log: &mut Log, sensor: SensorKind, unit: InputUnit) {
+    if let Some(k) = unit.to_si_factor().filter(|k| (k - 1.0).abs() > 0.0) {
+        for kind in streams_of(sensor) {
+            if let Some(s) = log.streams.get_mut(kind) {
+                for v in &mut s.samples {
+                    *v *= k;
                 }
             }
         }
+    }
+}
+
+/// A sensor's unit checked against its readings (already converted), where it has a stream.
+fn check_sensor_unit(
+    source_name: &str,
+    log: &Log,
+    sensor: SensorKind,
+    unit: InputUnit,
+) -> Result<(), CalibrateError> {
+    match log.stream_for(sensor) {
+        Some(s) => check_unit(source_name, sensor, unit, &s.samples),
+        None => Ok(()),
+    }
+}
+
+/// Converts a later piece of a log read in `units` (those [`convert_and_check`] decided
+/// for its start) to SI in place, as the start was converted.
+pub(crate) fn convert_piece(log: &mut Log, units: &[InputUnit; 2]) {
+    for (unit, sensor) in units.iter().zip(SENSORS) {
+        to_si(log, sensor, *unit);
     }
 }
 
@@ -187,16 +190,14 @@ pub(crate) fn check_units(
     log: &Log,
     units: &[InputUnit; 2],
 ) -> Result<(), CalibrateError> {
-    for (unit, sensor) in units
-        .iter()
-        .zip([SensorKind::Accelerometer, SensorKind::Gyroscope])
-    {
-        if let Some(s) = log.stream_for(sensor) {
-            check_unit(source_name, sensor, *unit, &s.samples)?;
-        }
+    for (unit, sensor) in units.iter().zip(SENSORS) {
+        check_sensor_unit(source_name, log, sensor, *unit)?;
     }
     Ok(())
 }
+
+/// The sensors in the order of [`convert_and_check`]'s units.
+const SENSORS: [SensorKind; 2] = [SensorKind::Accelerometer, SensorKind::Gyroscope];
 
 /// The median of a slice (the element a sort would put at `len / 2`, found in place
 /// without sorting); NaN when empty.
