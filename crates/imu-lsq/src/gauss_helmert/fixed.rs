@@ -2,10 +2,12 @@
 //! held in memory and a number of unknowns `U` known at compile time (the pose means of a
 //! multi-position fit: a few dozen conditions, 3, 9 or 12 unknowns).
 //!
-//! The same iteration, the same formulas in the same order: the normal matrix and its factor
-//! live on the stack, the conditions are called directly (no dynamic dispatch), each
-//! condition is linearised once per iteration (the corrections reuse it) and nothing is
-//! allocated per iteration. Where the Cholesky factor cannot prove full rank, the step goes
+//! The same iteration and formulas: the normal matrix and its factor live on the stack, the
+//! conditions are called directly (no dynamic dispatch), each condition is linearised once
+//! per iteration (the corrections reuse it and its `Q b`) and nothing is allocated per
+//! iteration. The step is solved by the factor's inverse `L^-1`, whose column norms give the
+//! diagonal of `N^-1` that the convergence test needs; `N^-1` itself is formed once, at the
+//! solution. Where the Cholesky factor cannot prove full rank, the step goes
 //! to the rank analysis of the general path ([`solve_normal_with`]), which finds the
 //! unobservable directions and applies the rank policy.
 
@@ -16,19 +18,56 @@ use crate::LsqError;
 use crate::gauss_markov::{Adjustment, variance_factor};
 use crate::normal::{RANK_TOLERANCE, solve_normal_with};
 
-/// One condition linearised: `df/dx`, the misclosure `w`, `m = b^T Q b` and `df/dl = b`.
+/// One condition linearised: `df/dx`, the misclosure `w`, `m = b^T Q b` and `Q b`
+/// (`b = df/dl`), which the correction `v = Q b k` reuses.
 struct Linearised<const D: usize, const U: usize> {
     a: SVector<f64, U>,
     w: f64,
     m: f64,
-    b: SVector<f64, D>,
+    qb: SVector<f64, D>,
+}
+
+/// `N^-1`: from the Cholesky factor `S = L L^T` of the scaled matrix `S = D N D` when it
+/// proved full rank (`N^-1 = D L^-T L^-1 D`, formed only for the solution), or as the rank
+/// analysis gave it.
+enum Cofactor<const U: usize> {
+    Factor {
+        l_inv: SMatrix<f64, U, U>,
+        d: SVector<f64, U>,
+    },
+    Matrix(SMatrix<f64, U, U>),
+}
+
+impl<const U: usize> Cofactor<U> {
+    /// The diagonal of `N^-1` (for `D L^-T L^-1 D`: `d_j^2` times the squared norm of
+    /// column `j` of `L^-1`).
+    fn diagonal(&self) -> SVector<f64, U> {
+        match self {
+            Cofactor::Factor { l_inv, d } => {
+                SVector::from_fn(|j, _| d[j] * d[j] * l_inv.column(j).norm_squared())
+            }
+            Cofactor::Matrix(m) => m.diagonal(),
+        }
+    }
+
+    fn matrix(&self) -> SMatrix<f64, U, U> {
+        match self {
+            Cofactor::Factor { l_inv, d } => {
+                // S^-1 = L^-T L^-1, entry (i, j) the dot product of columns i and j: the
+                // same sum for (j, i), so the matrix is exactly symmetric.
+                let s_inv = l_inv.tr_mul(l_inv);
+                SMatrix::from_fn(|i, j| d[i] * s_inv[(i, j)] * d[j])
+            }
+            Cofactor::Matrix(m) => *m,
+        }
+    }
 }
 
 /// The step of one iteration: `N^-1 n`, `N^-1`, and the unobservable directions (empty when
 /// the factor proved full rank).
 struct Step<const U: usize> {
     dx: SVector<f64, U>,
-    cofactor: SMatrix<f64, U, U>,
+    cofactor: Cofactor<U>,
     condition_number: f64,
     unobservable: Vec<DVector<f64>>,
 }
@@ -66,38 +105,29 @@ pub(crate) fn solve_fixed<const D: usize, const U: usize, L>(
         for ((l, q), vi) in observations.iter().zip(&v) {
             let (f, a, b) = evaluate(&lin, &(l + vi));
             let w = f - b.dot(vi);
-            let m = (b.transpose() * q * b)[(0, 0)];
+            let qb = q * b;
+            let m = b.dot(&qb);
             if !(m > 0.0 && m.is_finite() && w.is_finite()) {
                 return Err(LsqError::NonFinite(
                     "condition weight b^T Q b (zero or non-finite)",
                 ));
             }
-            let p = 1.0 / m;
-            for i in 0..U {
-                let pa = p * a[i];
-                if pa == 0.0 {
-                    continue;
-                }
-                rhs[i] += pa * -w;
-                for j in i..U {
-                    n[(i, j)] += pa * a[j];
-                }
-            }
-            lins.push(Linearised { a, w, m, b });
+            // N += p a a^T (the whole product, which vectorises; its upper triangle is
+            // what is kept), n -= p a w.
+            let pa = a * (1.0 / m);
+            rhs -= pa * w;
+            n += pa * a.transpose();
+            lins.push(Linearised { a, w, m, qb });
         }
-        for i in 0..U {
-            for j in 0..i {
-                n[(i, j)] = n[(j, i)];
-            }
-        }
+        n.fill_lower_triangle_with_upper_triangle();
         let step = step(&n, &rhs, options, names)?;
         let dx = step.dx;
         // Pass 2: corrections to the observations, and v^T P v.
         let mut vtpv = 0.0;
-        for ((lz, (_, q)), vi) in lins.iter().zip(observations).zip(v.iter_mut()) {
+        for (lz, vi) in lins.iter().zip(v.iter_mut()) {
             let adx: f64 = lz.a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
             let k = -(adx + lz.w) / lz.m;
-            *vi = q * lz.b * k;
+            *vi = lz.qb * k;
             vtpv += k * k * lz.m;
         }
         if !vtpv.is_finite() || dx.iter().any(|d| !d.is_finite()) {
@@ -106,8 +136,8 @@ pub(crate) fn solve_fixed<const D: usize, const U: usize, L>(
         let rank = U - step.unobservable.len();
         let redundancy = n_obs.saturating_sub(rank);
         let s0sq = variance_factor(vtpv, redundancy);
-        let scaled =
-            largest_scaled_correction(dx.as_slice(), x.as_slice(), |j| step.cofactor[(j, j)], s0sq);
+        let diagonal = step.cofactor.diagonal();
+        let scaled = largest_scaled_correction(dx.as_slice(), x.as_slice(), |j| diagonal[j], s0sq);
         x += dx;
         corrections.push(scaled);
         if scaled <= options.tolerance {
@@ -117,10 +147,11 @@ pub(crate) fn solve_fixed<const D: usize, const U: usize, L>(
             } else {
                 step.condition_number
             };
+            let cofactor = step.cofactor.matrix();
             return Ok(GaussHelmertSolution {
                 adjustment: Adjustment {
                     x: DVector::from_column_slice(x.as_slice()),
-                    cofactor: DMatrix::from_column_slice(U, U, step.cofactor.as_slice()),
+                    cofactor: DMatrix::from_column_slice(U, U, cofactor.as_slice()),
                     sigma0_squared: s0sq,
                     vtpv,
                     redundancy,
@@ -147,10 +178,10 @@ fn step<const U: usize>(
     options: &GaussHelmertOptions,
     names: &[&str],
 ) -> Result<Step<U>, LsqError> {
-    if let Some((dx, cofactor)) = full_rank_step(n, rhs) {
+    if let Some((dx, l_inv, d)) = full_rank_step(n, rhs) {
         return Ok(Step {
             dx,
-            cofactor,
+            cofactor: Cofactor::Factor { l_inv, d },
             condition_number: f64::NAN,
             unobservable: Vec::new(),
         });
@@ -164,16 +195,19 @@ fn step<const U: usize>(
     )?;
     Ok(Step {
         dx: SVector::from_column_slice(general.x.as_slice()),
-        cofactor: SMatrix::from_column_slice(general.cofactor.as_slice()),
+        cofactor: Cofactor::Matrix(SMatrix::from_column_slice(general.cofactor.as_slice())),
         condition_number: general.condition_number,
         unobservable: general.unobservable,
     })
 }
 
+/// `N^-1 n` by the Cholesky factor of `S = D N D`, `D = diag(N)^-1/2`, with `L^-1` and `D`
+/// for `N^-1`; `None` where the factor cannot prove full rank (the test of
+/// [`crate::normal::solve_normal_with`] on `tr S^-1 = |L^-1|_F^2`).
 fn full_rank_step<const U: usize>(
     n: &SMatrix<f64, U, U>,
     rhs: &SVector<f64, U>,
-) -> Option<(SVector<f64, U>, SMatrix<f64, U, U>)> {
+) -> Option<(SVector<f64, U>, SMatrix<f64, U, U>, SVector<f64, U>)> {
     if n.iter().chain(rhs.iter()).any(|v| !v.is_finite())
         || (0..U).any(|i| n[(i, i)].is_nan() || n[(i, i)] <= 0.0)
     {
@@ -181,18 +215,19 @@ fn full_rank_step<const U: usize>(
     }
     let d = SVector::<f64, U>::from_fn(|i, _| 1.0 / n[(i, i)].sqrt());
     let s = SMatrix::<f64, U, U>::from_fn(|i, j| d[i] * n[(i, j)] * d[j]);
-    let inv = s.cholesky()?.inverse();
-    let s_inv = SMatrix::<f64, U, U>::from_fn(|i, j| 0.5 * (inv[(i, j)] + inv[(j, i)]));
-    let trace = s_inv.trace();
+    let l_inv = s
+        .cholesky()?
+        .l()
+        .solve_lower_triangular(&SMatrix::<f64, U, U>::identity())?;
+    let trace = l_inv.norm_squared();
     if !(trace.is_finite() && U as f64 * trace * RANK_TOLERANCE < 1.0) {
         return None;
     }
-    // N^-1 = D S^-1 D.
-    let cofactor =
-        SMatrix::<f64, U, U>::from_fn(|i, j| 0.5 * d[i] * (s_inv[(i, j)] + s_inv[(j, i)]) * d[j]);
-    let x = cofactor * rhs;
-    if x.iter().chain(cofactor.iter()).any(|v| !v.is_finite()) {
+    // N^-1 n = D L^-T L^-1 D n.
+    let y = l_inv * d.component_mul(rhs);
+    let x = d.component_mul(&l_inv.tr_mul(&y));
+    if x.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    Some((x, cofactor))
+    Some((x, l_inv, d))
 }
