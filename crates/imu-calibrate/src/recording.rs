@@ -37,6 +37,10 @@ pub struct ReadSettings {
     pub text_rate_hz: Option<f64>,
     /// A ROS bag's topics to read (default: its one `sensor_msgs/Imu` topic).
     pub ros_topics: RosTopicNames,
+    /// Threads a long text log's lines are parsed on (default: the available cores; a
+    /// [`crate::CalibrationRequest`] gives its fits' number). The log read is the same
+    /// whatever their number.
+    pub threads: Option<usize>,
 }
 
 /// The topics of a ROS bag to read, by name (all `None`: the bag's one `sensor_msgs/Imu`
@@ -97,6 +101,7 @@ impl ReadSettings {
             progress,
             text_rate_hz: self.text_rate_hz,
             ros_topics: self.ros_topics.as_topics(),
+            threads: self.threads,
             ..Default::default()
         };
         let mut log = imu_io_oars::read_log(path, self.format.clone(), &opts)?;

@@ -108,7 +108,10 @@ impl CalibrationRequest {
             .as_deref()
             .map(|p| DeviceCalibration::read(p).map(|d| (p, d)))
             .transpose()?;
-        let recording = Recording::read_with_progress(log, &self.read, progress)?;
+        // The threads the fits may take, the reading may too (unless told otherwise).
+        let mut read = self.read.clone();
+        read.threads = read.threads.or(self.settings.threads);
+        let recording = Recording::read_with_progress(log, &read, progress)?;
         if recording.log.stream_for(sensor).is_none() {
             return Err(CalibrateError::NoStream {
                 source_name: recording.name.clone(),
@@ -119,7 +122,7 @@ impl CalibrationRequest {
             .check
             .as_deref()
             .map(|p| {
-                let mut s = self.read.clone();
+                let mut s = read.clone();
                 s.poses = None;
                 s.poses_from_column = None;
                 Recording::read_with_progress(p, &s, progress)
@@ -130,7 +133,7 @@ impl CalibrationRequest {
             .as_deref()
             .map(|p| {
                 // Read as the log is (format, units), with its own segments.
-                let mut still = self.read.clone();
+                let mut still = read.clone();
                 still.with = None;
                 still.poses = None;
                 still.poses_from_column = None;

@@ -234,7 +234,8 @@ pub struct Settings {
     /// more poses allow it.
     #[serde(default)]
     pub gyro_model: GyroModel,
-    /// Threads for the fits and within one MP fit (default: the available cores). The
+    /// Threads for the fits and within one MP fit, and for reading a long text log where
+    /// [`crate::ReadSettings::threads`] does not say (default: the available cores). The
     /// results do not depend on it; not written into the report.
     #[serde(skip)]
     pub threads: Option<usize>,

@@ -208,8 +208,8 @@ pub struct CalibrateArgs {
         default_missing_value = "tukey"
     )]
     pub robust: Option<RobustKind>,
-    /// Threads: fits to run at once, and threads within one MP fit (default: the available
-    /// cores). The results do not depend on it.
+    /// Threads: fits to run at once, threads within one MP fit, and threads parsing a long
+    /// text log (default: the available cores). The results do not depend on it.
     #[arg(help_heading = "Fit", long, short = 'j', value_parser = count_in(1, 1024))]
     pub jobs: Option<usize>,
     /// For --method rotations: the accelerometer calibration that defines the frame

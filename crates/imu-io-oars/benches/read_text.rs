@@ -1,6 +1,7 @@
 //! Criterion benchmark: reading a text log of 1,000,000 `t,ax,ay,az` lines (a still
 //! accelerometer at 100 Hz, the file of the pandas row of docs/benchmarks.md at a fifth of
-//! its length): the header told, every line parsed and checked, the stream cleaned.
+//! its length): the header told, every line parsed and checked, the stream cleaned; on the
+//! machine's cores and on one thread.
 //!
 //! `cargo bench -p imu-io-oars --bench read_text`. The file is written once to
 //! `target/bench-text-1e6.csv`.
@@ -49,13 +50,20 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("text_1e6");
     g.sample_size(10);
     g.throughput(Throughput::Elements(LINES as u64));
-    g.bench_function("read_log", |b| {
-        b.iter(|| {
-            let log = read_log(black_box(&p), Format::Auto, &ReadOptions::default()).expect("read");
-            assert_eq!(log.streams[&StreamKind::Accelerometer].len(), LINES);
-            log
-        })
-    });
+    // On the machine's cores (the default), and on one thread: its peer.
+    for (name, threads) in [("read_log", None), ("read_log/1-thread", Some(1))] {
+        let opts = ReadOptions {
+            threads,
+            ..ReadOptions::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let log = read_log(black_box(&p), Format::Auto, &opts).expect("read");
+                assert_eq!(log.streams[&StreamKind::Accelerometer].len(), LINES);
+                log
+            })
+        });
+    }
     g.finish();
 }
 

@@ -83,7 +83,8 @@ mod tests {
     use proptest::prelude::*;
 
     use super::parse_plain;
-    use crate::text::{ColumnSpec, Separator, TextTable};
+    use crate::table::TextTable;
+    use crate::text::{ColumnSpec, Separator};
 
     const SPECS: [&str; 3] = ["t,ax,ay,az", "t,_,ax,ay,az,gx,gy,gz", "ax,ay,az"];
 

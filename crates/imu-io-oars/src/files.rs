@@ -46,7 +46,7 @@ pub(crate) fn read_text_file(path: &Path) -> Result<String, IoError> {
     text_of(path, bytes)
 }
 
-/// A text file or standard input opened for reading line by line ([`for_each_line`]), at
+/// A text file or standard input opened for reading line by line ([`for_each_batch`]), at
 /// most [`MAX_TEXT_BYTES`] (a regular file longer than that is refused at once). An SQLite
 /// file is refused with the format to use, as [`read_text_file`] does.
 pub(crate) fn open_text(path: &Path) -> Result<Box<dyn BufRead>, IoError> {
@@ -63,7 +63,8 @@ pub(crate) fn open_text(path: &Path) -> Result<Box<dyn BufRead>, IoError> {
         }
         Box::new(f)
     };
-    let mut reader = BufReader::with_capacity(1 << 16, reader.take(MAX_TEXT_BYTES + 1));
+    // Blocks of 1 MiB: a block's lines are one batch, parsed on several threads when long.
+    let mut reader = BufReader::with_capacity(1 << 20, reader.take(MAX_TEXT_BYTES + 1));
     // The first bytes tell an SQLite file (a pipe may give them in pieces).
     let mut head = Vec::with_capacity(SQLITE_MAGIC.len());
     (&mut reader)
@@ -81,20 +82,66 @@ pub(crate) fn open_text(path: &Path) -> Result<Box<dyn BufRead>, IoError> {
     Ok(Box::new(std::io::Cursor::new(head).chain(reader)))
 }
 
-/// Calls `f(line number, line)` for every line of `input`, taken from the reader's own
+/// Lines of a text in order: line `first_no + i` is `text[ranges[i]]` (its end not
+/// included).
+pub(crate) struct LineBatch<'a> {
+    /// The text the lines are in.
+    pub text: &'a str,
+    /// The number of the first line (from 1).
+    pub first_no: usize,
+    /// Each line's bytes in `text`.
+    pub ranges: &'a [std::ops::Range<usize>],
+}
+
+impl<'a> LineBatch<'a> {
+    /// The lines with their numbers.
+    pub fn lines(&self) -> impl Iterator<Item = (usize, &'a str)> + '_ {
+        let text = self.text;
+        self.ranges
+            .iter()
+            .enumerate()
+            .map(move |(i, r)| (self.first_no + i, &text[r.clone()]))
+    }
+
+    /// The lines after the first `i`.
+    pub fn skip(&self, i: usize) -> LineBatch<'a> {
+        LineBatch {
+            text: self.text,
+            first_no: self.first_no + i,
+            ranges: &self.ranges[i.min(self.ranges.len())..],
+        }
+    }
+
+    /// The lines in `range` of this batch's.
+    pub fn part(&self, range: std::ops::Range<usize>) -> LineBatch<'a> {
+        LineBatch {
+            text: self.text,
+            first_no: self.first_no + range.start,
+            ranges: &self.ranges[range],
+        }
+    }
+
+    /// The number of lines.
+    pub fn len(&self) -> usize {
+        self.ranges.len()
+    }
+}
+
+/// Calls `f` with every line of `input` in batches, in order, taken from the reader's own
 /// buffer a block at a time (no copy of the whole text, none of a line but one that spans
-/// two blocks): UTF-8 checked a block at a time (an error names the offset in the whole
-/// text), a byte-order mark dropped, and `\r\n`, `\n` and a lone `\r` all ending a line,
-/// numbered as [`text_of`]'s text would number them. Text longer than [`MAX_TEXT_BYTES`]
-/// is refused.
-pub(crate) fn for_each_line(
+/// two blocks; a batch holds the whole lines of a block, at most [`BATCH_LINES`]): UTF-8 checked a block at a time
+/// (an error names the offset in the whole text), a byte-order mark dropped, and `\r\n`,
+/// `\n` and a lone `\r` all ending a line, numbered as [`text_of`]'s text would number
+/// them. Text longer than [`MAX_TEXT_BYTES`] is refused.
+pub(crate) fn for_each_batch(
     path: &Path,
     mut input: impl BufRead,
-    mut f: impl FnMut(usize, &str) -> Result<(), IoError>,
+    mut f: impl FnMut(LineBatch<'_>) -> Result<(), IoError>,
 ) -> Result<(), IoError> {
     let mut lines = Lines {
         path,
         line_no: 0,
+        ranges: Vec::new(),
         f: &mut f,
     };
     // The start of a line that the last block did not end, and its offset in the text.
@@ -153,14 +200,16 @@ pub(crate) fn for_each_line(
     Ok(())
 }
 
-/// The lines of [`for_each_line`] handed on, numbered.
+/// The lines of [`for_each_batch`] handed on, numbered.
 struct Lines<'a, F> {
     path: &'a Path,
     line_no: usize,
+    /// The ranges of the batch being made (kept for the next).
+    ranges: Vec<std::ops::Range<usize>>,
     f: &'a mut F,
 }
 
-impl<F: FnMut(usize, &str) -> Result<(), IoError>> Lines<'_, F> {
+impl<F: FnMut(LineBatch<'_>) -> Result<(), IoError>> Lines<'_, F> {
     /// Whole lines (the last may lack its end) that start at `at` in the text.
     fn text(&mut self, bytes: &[u8], at: u64) -> Result<(), IoError> {
         let (bytes, at) = match bytes.strip_prefix(b"\xef\xbb\xbf") {
@@ -187,27 +236,60 @@ impl<F: FnMut(usize, &str) -> Result<(), IoError>> Lines<'_, F> {
             }
         };
         let text = text.strip_suffix('\n').unwrap_or(text);
+        self.ranges.clear();
+        let mut start = 0;
         if memchr::memchr(b'\r', text.as_bytes()).is_none() {
             // The line ends found by one vectorised scan, not a search per line.
-            let mut start = 0;
             for end in memchr::memchr_iter(b'\n', text.as_bytes()) {
-                self.line_no += 1;
-                (self.f)(self.line_no, &text[start..end])?;
+                self.line(text, start..end)?;
                 start = end + 1;
             }
-            self.line_no += 1;
-            return (self.f)(self.line_no, &text[start..]);
-        }
-        for line in text.split('\n') {
-            let line = line.strip_suffix('\r').unwrap_or(line);
-            for part in line.split('\r') {
-                self.line_no += 1;
-                (self.f)(self.line_no, part)?;
+            self.line(text, start..text.len())?;
+        } else {
+            // `\r\n` ends one line, a lone `\r` one too.
+            let b = text.as_bytes();
+            for end in memchr::memchr2_iter(b'\n', b'\r', b) {
+                if !(b[end] == b'\n' && end > 0 && b[end - 1] == b'\r') {
+                    self.line(text, start..end)?;
+                }
+                start = end + 1;
             }
+            // A text ending in `\r\n` had its `\n` taken off above: the `\r` ended it.
+            if start < text.len() || !text.ends_with('\r') {
+                self.line(text, start..text.len())?;
+            }
+        }
+        self.flush(text)
+    }
+
+    /// Adds a line to the batch, handed on when it is full.
+    fn line(&mut self, text: &str, range: std::ops::Range<usize>) -> Result<(), IoError> {
+        self.ranges.push(range);
+        if self.ranges.len() == BATCH_LINES {
+            self.flush(text)?;
         }
         Ok(())
     }
+
+    /// Hands on the batch's lines, if any.
+    fn flush(&mut self, text: &str) -> Result<(), IoError> {
+        if self.ranges.is_empty() {
+            return Ok(());
+        }
+        let first_no = self.line_no + 1;
+        self.line_no += self.ranges.len();
+        let r = (self.f)(LineBatch {
+            text,
+            first_no,
+            ranges: &self.ranges,
+        });
+        self.ranges.clear();
+        r
+    }
 }
+
+/// The most lines in a batch of [`for_each_batch`] (their ranges take 16 bytes a line).
+const BATCH_LINES: usize = 1 << 16;
 
 /// A file's bytes as text: UTF-8 (a byte-order mark dropped), `\r\n` and lone `\r` line
 /// ends turned into `\n`; `path` names the file in the error.
@@ -240,7 +322,7 @@ mod tests {
 
     use proptest::prelude::*;
 
-    use super::{for_each_line, text_of};
+    use super::{for_each_batch, text_of};
     use crate::IoError;
 
     /// The lines of `bytes` as [`text_of`] makes its text (line ends made `\n`, the mark
@@ -259,13 +341,15 @@ mod tests {
         }
     }
 
-    /// [`for_each_line`] through a reader whose blocks are `block` bytes long.
+    /// [`for_each_batch`] through a reader whose blocks are `block` bytes long.
     fn lines_by_block(bytes: &[u8], block: usize) -> Result<Vec<String>, usize> {
         let mut lines = Vec::new();
         let reader = std::io::BufReader::with_capacity(block, bytes);
-        let r = for_each_line(Path::new("t"), reader, |no, line| {
-            assert_eq!(no, lines.len() + 1, "numbered in order");
-            lines.push(line.to_string());
+        let r = for_each_batch(Path::new("t"), reader, |batch| {
+            for (no, line) in batch.lines() {
+                assert_eq!(no, lines.len() + 1, "numbered in order");
+                lines.push(line.to_string());
+            }
             Ok(())
         });
         match r {

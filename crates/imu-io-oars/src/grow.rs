@@ -6,7 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::text::{self, ColumnSpec, Separator, TextTable};
+use crate::table::TextTable;
+use crate::text::{self, ColumnSpec, Separator};
 use crate::{Format, IoError, Log};
 
 /// A text log read as its lines arrive (from a pipe, or a file a logger appends to).

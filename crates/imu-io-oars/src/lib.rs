@@ -63,6 +63,7 @@ mod order;
 #[cfg(feature = "ros")]
 pub mod ros;
 mod segment;
+mod table;
 mod text;
 
 use std::collections::BTreeMap;
@@ -168,6 +169,9 @@ pub struct ReadOptions<'a> {
     /// rows ([`update_rows`]); off by default, as the ids take a quarter more memory.
     /// [`read_snapshot`] always keeps them.
     pub row_ids: bool,
+    /// Threads a long text log's lines are parsed on (`None`: the machine's cores); the
+    /// log read is the same whatever their number.
+    pub threads: Option<usize>,
 }
 
 /// Which topics of a ROS bag to read (all `None`: the bag's one `sensor_msgs/Imu` topic).
@@ -195,6 +199,7 @@ impl Default for ReadOptions<'_> {
             text_rate_hz: None,
             ros_topics: RosTopics::default(),
             row_ids: false,
+            threads: None,
         }
     }
 }
@@ -246,7 +251,7 @@ pub fn read_log(
 fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Log, IoError> {
     match format {
         Format::Oars => sqlite_reader(path, opts),
-        Format::Text { spec, rate_hz } => text::read_text(path, &spec, rate_hz),
+        Format::Text { spec, rate_hz } => text::read_text(path, &spec, rate_hz, opts.threads),
         Format::SensorLogger => {
             files::probe(path)?;
             csvlike::read_sensor_logger(path)
@@ -288,7 +293,7 @@ fn read_log_as(path: &Path, format: Format, opts: &ReadOptions<'_>) -> Result<Lo
                 Err(IoError::FolderWithoutLog(path.to_path_buf()))
             } else {
                 // Read once: the file may be a pipe.
-                auto_text_lines(path, opts.text_rate_hz)
+                auto_text_lines(path, opts.text_rate_hz, opts.threads)
             }
         }
     }
@@ -300,7 +305,11 @@ const TEXT_HEAD_BYTES: u64 = 256 << 10;
 /// [`auto_text`] of a file or standard input, read line by line: the reader is chosen from
 /// the text's first lines, and a table whose header names its columns is then read a line
 /// at a time (its text never whole in memory). GnssLogger files are read whole.
-fn auto_text_lines(path: &Path, rate_hz: Option<f64>) -> Result<Log, IoError> {
+fn auto_text_lines(
+    path: &Path,
+    rate_hz: Option<f64>,
+    threads: Option<usize>,
+) -> Result<Log, IoError> {
     use std::io::Read;
     let mut input = files::open_text(path)?;
     let mut head = Vec::new();
@@ -332,6 +341,7 @@ fn auto_text_lines(path: &Path, rate_hz: Option<f64>) -> Result<Log, IoError> {
             std::io::Cursor::new(head).chain(input),
             spec,
             rate_hz,
+            threads,
         ),
         None => auto_text(path, &text, rate_hz),
     }
@@ -358,7 +368,7 @@ fn auto_text(path: &Path, text: &str, rate_hz: Option<f64>) -> Result<Log, IoErr
         }
         Ok(log)
     } else if let Some(spec) = header_spec(path, text) {
-        text::read_header_table(path, text, text.as_bytes(), spec, rate_hz)
+        text::read_header_table(path, text, text.as_bytes(), spec, rate_hz, None)
     } else if path.extension().is_some_and(|e| {
         ["sqlite", "sqlite3", "db"]
             .iter()

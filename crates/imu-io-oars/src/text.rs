@@ -1,13 +1,10 @@
 //! Plain text columns: whitespace- or comma-separated numbers, named by a column spec.
 
-use std::path::{Path, PathBuf};
-
-use imu_model::nalgebra::Vector3;
+use std::path::Path;
 
 use crate::IoError;
-use crate::clean::sanitize;
-use crate::fields::{parse_field, parse_plain, trim};
 use crate::log::{Log, StreamKind};
+use crate::table::TextTable;
 
 /// What each column of a text file holds.
 ///
@@ -126,8 +123,9 @@ pub(crate) fn read_text(
     path: &Path,
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
+    threads: Option<usize>,
 ) -> Result<Log, IoError> {
-    read_text_lines(path, crate::files::open_text(path)?, spec, rate_hz)
+    read_text_lines(path, crate::files::open_text(path)?, spec, rate_hz, threads)
 }
 
 /// [`read_text`] on text already read from `path` (its lines as a file's are taken).
@@ -137,39 +135,51 @@ pub(crate) fn read_text_columns(
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
 ) -> Result<Log, IoError> {
-    read_text_lines(path, text.as_bytes(), spec, rate_hz)
+    read_text_lines(path, text.as_bytes(), spec, rate_hz, None)
 }
 
-/// [`read_text`] on lines read from `input` (see [`crate::files::for_each_line`]); the
-/// separator is decided from the first lines, held until there are enough of them.
+/// [`read_text`] on lines read from `input` (see [`crate::files::for_each_batch`]); the
+/// separator is decided from the first lines, held until there are enough of them. A long
+/// batch of lines is parsed on up to `threads` threads ([`TextTable::push_batch`]; `None`:
+/// the machine's cores).
 pub(crate) fn read_text_lines(
     path: &Path,
     input: impl std::io::BufRead,
     spec: &ColumnSpec,
     rate_hz: Option<f64>,
+    threads: Option<usize>,
 ) -> Result<Log, IoError> {
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     check_time_base(spec, rate_hz)?;
     let mut head: Vec<(usize, String)> = Vec::new();
     let mut content_lines = 0;
     let mut table: Option<TextTable> = None;
     let start = |head: &mut Vec<(usize, String)>| -> Result<TextTable, IoError> {
         let sep = Separator::of_lines(head.iter().map(|(_, l)| l.as_str()));
-        let mut t = TextTable::new(path, spec, rate_hz, sep);
+        let mut t = TextTable::new(path, spec, rate_hz, sep).with_threads(threads);
         for (no, line) in head.drain(..) {
             t.push(no, &line)?;
         }
         Ok(t)
     };
-    crate::files::for_each_line(path, input, |no, line| {
-        if let Some(t) = &mut table {
-            return t.push(no, line);
+    crate::files::for_each_batch(path, input, |batch| {
+        let mut taken = 0;
+        for (no, line) in batch.lines() {
+            if table.is_some() {
+                break;
+            }
+            taken += 1;
+            head.push((no, line.to_string()));
+            content_lines += usize::from(is_content(line));
+            if content_lines >= SEPARATOR_LINES {
+                table = Some(start(&mut head)?);
+            }
         }
-        head.push((no, line.to_string()));
-        content_lines += usize::from(is_content(line));
-        if content_lines >= SEPARATOR_LINES {
-            table = Some(start(&mut head)?);
+        match &mut table {
+            Some(t) => t.push_batch(&batch.skip(taken)),
+            None => Ok(()),
         }
-        Ok(())
     })?;
     match table {
         Some(t) => t.finish(),
@@ -204,286 +214,6 @@ pub(crate) fn is_content(line: &str) -> bool {
 
 /// How many of the first content lines decide the separator.
 pub(crate) const SEPARATOR_LINES: usize = 5;
-
-/// A text table being read, one line at a time: the time stamps and each stream's samples,
-/// each column parsed straight into them.
-pub(crate) struct TextTable {
-    path: PathBuf,
-    spec: ColumnSpec,
-    rate_hz: Option<f64>,
-    sep: Separator,
-    time_col: Option<usize>,
-    index_col: Option<usize>,
-    kinds: Vec<StreamKind>,
-    /// Rows taken out by [`TextTable::take`] before `ts`'s (the row count is the time base
-    /// without a time column).
-    rows_taken: usize,
-    ts: Vec<i64>,
-    data: Vec<Vec<Vector3<f64>>>,
-    /// For each stream, the columns of its x, y and z.
-    axes: Vec<[usize; 3]>,
-    seen_data: bool,
-    values: Vec<f64>,
-    /// A field with its decimal comma made a point (semicolon tables).
-    decimal: String,
-}
-
-impl TextTable {
-    pub(crate) fn new(
-        path: &Path,
-        spec: &ColumnSpec,
-        rate_hz: Option<f64>,
-        sep: Separator,
-    ) -> Self {
-        let kinds: Vec<StreamKind> = [
-            StreamKind::Accelerometer,
-            StreamKind::Gyroscope,
-            StreamKind::Magnetometer,
-        ]
-        .into_iter()
-        .filter(|k| {
-            spec.columns
-                .iter()
-                .any(|c| matches!(c, Column::Axis(kk, _) if kk == k))
-        })
-        .collect();
-        Self {
-            path: path.to_path_buf(),
-            spec: spec.clone(),
-            rate_hz,
-            sep,
-            time_col: spec
-                .columns
-                .iter()
-                .position(|c| matches!(c, Column::Time(_))),
-            index_col: spec.columns.iter().position(|c| *c == Column::Index),
-            data: vec![Vec::new(); kinds.len()],
-            axes: kinds
-                .iter()
-                .map(|kind| {
-                    let mut axes = [0; 3];
-                    for (c, col) in spec.columns.iter().enumerate() {
-                        if let Column::Axis(k, axis) = col
-                            && k == kind
-                        {
-                            axes[*axis] = c;
-                        }
-                    }
-                    axes
-                })
-                .collect(),
-            kinds,
-            rows_taken: 0,
-            ts: Vec::new(),
-            seen_data: false,
-            values: Vec::with_capacity(spec.columns.len()),
-            decimal: String::new(),
-        }
-    }
-
-    /// Takes line `line_no`.
-    pub(crate) fn push(&mut self, line_no: usize, line: &str) -> Result<(), IoError> {
-        let body = trim(line);
-        if body.is_empty() || body.starts_with('#') {
-            return Ok(());
-        }
-        let sep = self.sep;
-        let ncols = self.spec.columns.len();
-        let plain = parse_plain(body.as_bytes(), &self.spec.columns, sep, &mut self.values);
-        let (nfields, bad) = if plain {
-            (ncols, None)
-        } else {
-            self.parse_split(body)
-        };
-        let spec = &self.spec;
-        if let Some((col, text)) = bad {
-            // A first line with a word in it is the header (an empty field makes none).
-            if !self.seen_data
-                && sep
-                    .split(body)
-                    .any(|f| !f.is_empty() && parse_field(sep, f, &mut self.decimal).is_none())
-            {
-                self.seen_data = true;
-                return Ok(());
-            }
-            return Err(IoError::Parse {
-                path: self.path.to_path_buf(),
-                line: line_no,
-                column: col.to_string(),
-                detail: if text.is_empty() {
-                    format!(
-                        "an empty field where the columns name `{}`",
-                        spec.columns[col - 1]
-                    )
-                } else {
-                    format!("`{}` is not a number", sep.as_read(&text))
-                },
-            });
-        }
-        self.seen_data = true;
-        if nfields != ncols {
-            return Err(IoError::Parse {
-                path: self.path.to_path_buf(),
-                line: line_no,
-                column: (nfields.min(ncols) + 1).to_string(),
-                detail: format!(
-                    "{nfields} fields {}, the columns name {ncols} ({spec}): name every field, `_` for one to skip",
-                    sep.describe(),
-                ),
-            });
-        }
-        let values = &self.values;
-        let t = match self.time_col {
-            Some(c) => {
-                let Column::Time(scale) = spec.columns[c] else {
-                    unreachable!()
-                };
-                let v = values[c] * scale as f64;
-                if !(v.is_finite() && v.abs() < 9.2e18) {
-                    return Err(IoError::Parse {
-                        path: self.path.to_path_buf(),
-                        line: line_no,
-                        column: (c + 1).to_string(),
-                        detail: "time is not finite or beyond 292 years in ns".into(),
-                    });
-                }
-                v.round() as i64
-            }
-            None => {
-                let k = match self.index_col {
-                    Some(c) => values[c],
-                    None => (self.rows_taken + self.ts.len()) as f64,
-                };
-                let t = k * 1e9 / self.rate_hz.unwrap_or(1.0);
-                if !(t.is_finite() && t.abs() < 9.2e18) {
-                    return Err(IoError::Parse {
-                        path: self.path.to_path_buf(),
-                        line: line_no,
-                        column: self
-                            .index_col
-                            .map_or("(row)".into(), |c| (c + 1).to_string()),
-                        detail: "the sample index gives no time in range".into(),
-                    });
-                }
-                t.round() as i64
-            }
-        };
-        self.ts.push(t);
-        for (samples, axes) in self.data.iter_mut().zip(&self.axes) {
-            samples.push(Vector3::new(
-                values[axes[0]],
-                values[axes[1]],
-                values[axes[2]],
-            ));
-        }
-        Ok(())
-    }
-
-    /// The fields of `body` split by the separator, each trimmed, parsed into `values` (see
-    /// [`TextTable::parse_fields`]): the general way, for any line.
-    pub(crate) fn parse_split(&mut self, body: &str) -> (usize, Option<(usize, String)>) {
-        // One loop per separator, each over its own split (no dispatch per field).
-        // Fields are short: a character test splits them faster than a `char` pattern, whose
-        // search calls memchr once per field (measured: 8 % of reading a CSV log).
-        #[allow(
-            clippy::manual_pattern_char_comparison,
-            reason = "the closure is the faster split for short fields"
-        )]
-        match self.sep {
-            Separator::Comma => self.parse_fields(body.split(|c| c == ',').map(trim)),
-            Separator::Semicolon => self.parse_fields(body.split(|c| c == ';').map(trim)),
-            Separator::Whitespace => self.parse_fields(body.split_whitespace()),
-        }
-    }
-
-    /// Parses the fields the spec names into `values`, up to the first that is not a
-    /// number: the number of fields, and that field (its column from 1, its text).
-    fn parse_fields<'l>(
-        &mut self,
-        fields: impl Iterator<Item = &'l str>,
-    ) -> (usize, Option<(usize, String)>) {
-        let columns = &self.spec.columns;
-        self.values.clear();
-        let mut bad = None;
-        let mut nfields = 0;
-        for f in fields {
-            let k = nfields;
-            nfields += 1;
-            if k >= columns.len() || bad.is_some() {
-                continue;
-            }
-            if columns[k] == Column::Skip {
-                self.values.push(0.0); // never parsed: `_` skips whatever the column holds
-                continue;
-            }
-            match parse_field(self.sep, f, &mut self.decimal) {
-                Some(v) => self.values.push(v),
-                None => bad = Some((k + 1, f.to_string())),
-            }
-        }
-        (nfields, bad)
-    }
-
-    /// The rows pushed since the last call, as a log (each stream cleaned: [`sanitize`]);
-    /// the table goes on with the next line.
-    pub(crate) fn take(&mut self) -> Log {
-        let mut log = Log::default();
-        self.rows_taken += self.ts.len();
-        let n = self.kinds.len();
-        let mut ts = Some(std::mem::take(&mut self.ts));
-        for (i, (kind, samples)) in self.kinds.iter().zip(&mut self.data).enumerate() {
-            let stamps = if i + 1 == n {
-                ts.take().unwrap_or_default()
-            } else {
-                ts.clone().unwrap_or_default()
-            };
-            let (s, f) = sanitize(*kind, stamps, std::mem::take(samples), Vec::new());
-            log.findings.extend(f);
-            if !s.is_empty() {
-                log.streams.insert(*kind, s);
-            }
-        }
-        log
-    }
-
-    /// The values of the last line's fields parsed.
-    #[cfg(test)]
-    pub(crate) fn values(&self) -> &[f64] {
-        &self.values
-    }
-
-    /// The spec the table reads by.
-    pub(crate) fn spec(&self) -> &ColumnSpec {
-        &self.spec
-    }
-
-    /// The log of the lines taken: each stream cleaned (the time stamps moved into the
-    /// last, copied for the others).
-    fn finish(self) -> Result<Log, IoError> {
-        let mut log = Log::default();
-        let n = self.kinds.len();
-        let mut ts = Some(self.ts);
-        for (i, (kind, samples)) in self.kinds.into_iter().zip(self.data).enumerate() {
-            let stamps = if i + 1 == n {
-                ts.take().unwrap_or_default()
-            } else {
-                ts.clone().unwrap_or_default()
-            };
-            let (s, f) = sanitize(kind, stamps, samples, Vec::new());
-            log.findings.extend(f);
-            if !s.is_empty() {
-                log.streams.insert(kind, s);
-            }
-        }
-        if log.streams.is_empty() {
-            return Err(IoError::EmptyTable {
-                path: self.path,
-                table: "(text)".into(),
-            });
-        }
-        Ok(log)
-    }
-}
 
 impl std::fmt::Display for Column {
     /// The column's name in a column spec (`t_ns`, `ax`, `_`).
@@ -726,9 +456,10 @@ pub(crate) fn read_header_table(
     input: impl std::io::BufRead,
     spec: ColumnSpec,
     rate_hz: Option<f64>,
+    threads: Option<usize>,
 ) -> Result<Log, IoError> {
     let (spec, note) = header_time_unit(head, spec);
-    let mut log = read_text_lines(path, input, &spec, rate_hz)?;
+    let mut log = read_text_lines(path, input, &spec, rate_hz, threads)?;
     log.format = format!("text, columns {spec} from its header{note}");
     Ok(log)
 }
@@ -807,7 +538,7 @@ impl Separator {
 
     /// The fields of a trimmed line, each trimmed, as written (see [`parse_field`] for a
     /// decimal comma).
-    fn split(self, line: &str) -> impl Iterator<Item = &str> {
+    pub(crate) fn split(self, line: &str) -> impl Iterator<Item = &str> {
         let (by, white) = match self {
             Self::Semicolon => (';', false),
             Self::Comma => (',', false),
@@ -822,7 +553,7 @@ impl Separator {
     }
 
     /// A field as the reader saw it (a decimal comma as a point with semicolons).
-    fn as_read(self, field: &str) -> std::borrow::Cow<'_, str> {
+    pub(crate) fn as_read(self, field: &str) -> std::borrow::Cow<'_, str> {
         if self == Self::Semicolon && field.contains(',') {
             std::borrow::Cow::Owned(field.replace(',', "."))
         } else {
@@ -835,7 +566,7 @@ impl Separator {
         self.split(line).map(|f| self.as_read(f)).collect()
     }
 
-    fn describe(self) -> &'static str {
+    pub(crate) fn describe(self) -> &'static str {
         match self {
             Self::Semicolon => "separated by `;`",
             Self::Comma => "separated by `,`",
