@@ -81,6 +81,21 @@ impl Scratch {
     }
 }
 
+/// `v.round() as i64` (half away from zero) for `|v| < 2^63`, without the library call
+/// `f64::round` is on a processor without SSE4.1 (the baseline x86-64 build): one per row.
+/// The integer part by truncation is exact, and so is the fraction left.
+fn round_to_i64(v: f64) -> i64 {
+    let i = v as i64;
+    let fraction = v - i as f64;
+    if fraction >= 0.5 {
+        i + 1
+    } else if fraction <= -0.5 {
+        i - 1
+    } else {
+        i
+    }
+}
+
 /// Lines a thread takes at least in [`TextTable::push_batch`]: below that a thread costs
 /// more than it saves.
 const LINES_PER_THREAD: usize = 4096;
@@ -237,7 +252,7 @@ impl TextTable {
         self.rows.ts.extend_from_slice(&rows.ts);
         if self.layout.time_col.is_none() && self.layout.index_col.is_none() {
             for (i, t) in self.rows.ts[start..].iter_mut().enumerate() {
-                *t = self.layout.row_time(self.rows_taken + start + i).round() as i64;
+                *t = round_to_i64(self.layout.row_time(self.rows_taken + start + i));
             }
         }
         for (mine, theirs) in self.rows.data.iter_mut().zip(&rows.data) {
@@ -405,7 +420,7 @@ impl Layout {
                         detail: "time is not finite or beyond 292 years in ns".into(),
                     });
                 }
-                v.round() as i64
+                round_to_i64(v)
             }
             None => {
                 let k = match self.index_col {
@@ -423,7 +438,7 @@ impl Layout {
                         detail: "the sample index gives no time in range".into(),
                     });
                 }
-                t.round() as i64
+                round_to_i64(t)
             }
         };
         rows.ts.push(t);
@@ -564,6 +579,48 @@ mod tests {
         ("ax,ay,az,gx,gy,gz", Some(100.0)),
         ("i,ax,ay,az", Some(50.0)),
     ];
+
+    /// The rounding of times is `f64::round`'s: halves, the neighbours of halves, integers
+    /// beyond 2^52, signs.
+    #[test]
+    fn times_round_as_f64_round_does() {
+        let mut v = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+        ];
+        for x in [
+            0.5f64,
+            1.5,
+            2.5,
+            1e6 + 0.5,
+            4503599627370495.5,
+            2f64.powi(52),
+            2f64.powi(53) + 2.0,
+            9.2e18,
+        ] {
+            for y in [x, x.next_up(), x.next_down()] {
+                v.extend([y, -y]);
+            }
+        }
+        let mut state = 3u64;
+        for _ in 0..10_000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            v.push(u * 10f64.powi((state % 19) as i32));
+        }
+        for x in v {
+            assert_eq!(super::round_to_i64(x), x.round() as i64, "{x:e}");
+        }
+    }
 
     /// Parts parsed on threads make the rows one thread makes, times of the row count
     /// included (no time column: each part's rows learn their place when they join).
