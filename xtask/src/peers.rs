@@ -362,7 +362,7 @@ fn mp_vs_crate(root: &Path, dir: &Path, out: &mut String) -> Result<()> {
     }
     writeln!(
         out,
-        "\nIn SI units both recover the truth; the answers differ by a fraction of a std because the crate weighs every pose alike while our MD weights each mean by its covariance (nearly equal here: every pose has the same noise and length). The raw-counts row is the same data in ADC counts (414 counts per m/s^2, offsets near 33,000, as the Xsens set in docs/report.md): the crate's Levenberg-Marquardt starts at the identity and ends far from the truth without an error; ours starts from the closed-form ellipsoid fit and converges. Ours also computes what the crate does not: the full covariance of each mean, standard deviations, correlations, sigma0 and its chi-square test, the condition number, each pose's redundancy, w-test and MDB, and the fit RMS over every sample. That costs two passes over the samples (one for each pose's mean and covariance, with the readings' check; one for the fit RMS at the solution), both vectorised with an AVX2 clone chosen at run time, and a fixed part: the Gauss-Helmert iterations on a fixed-size path for pose means (the normal matrix and its Cholesky factor on the stack, the conditions called directly and linearised once per iteration, nothing allocated per iteration; the rank analysis only where the factor cannot prove full rank), the condition number from the eigenvalues of the scaled normal matrix, the reliability figures from the cofactor matrix, and a QR ellipsoid start. The crate does one pass with per-axis variances. The last columns put our time against one plain pass over the same samples, the floor for anything that reads them. Note the name: our binary is also `imu-calib`, which collides with this crate's name on crates.io; we do not publish under it.\n"
+        "\nIn SI units both recover the truth; the answers differ by a fraction of a std because the crate weighs every pose alike while our MD weights each mean by its covariance (nearly equal here: every pose has the same noise and length). The raw-counts row is the same data in ADC counts (414 counts per m/s^2, offsets near 33,000, as the Xsens set in docs/report.md): the crate's Levenberg-Marquardt starts at the identity and ends far from the truth without an error; ours starts from the closed-form ellipsoid fit and converges. Ours also computes what the crate does not: the full covariance of each mean, standard deviations, correlations, sigma0 and its chi-square test, the condition number, each pose's redundancy, w-test and MDB, and the fit RMS over every sample. That costs two passes over the samples (one for each pose's mean and covariance, with the readings' check; one for the fit RMS at the solution), both vectorised with an AVX2 clone chosen at run time, and a fixed part: the Gauss-Helmert iterations on a fixed-size path for pose means (the normal matrix and its Cholesky factor on the stack, the conditions called directly and linearised once per iteration, the step solved by the factor's inverse, whose column norms give the convergence test its diagonal of N^-1, N^-1 itself formed once at the solution, nothing allocated per iteration; the rank analysis only where the factor cannot prove full rank), the condition number from the eigenvalues of the scaled normal matrix, the reliability figures from the cofactor matrix, and a QR ellipsoid start. The crate does one pass with per-axis variances. The last columns put our time against one plain pass over the same samples, the floor for anything that reads them. Note the name: our binary is also `imu-calib`, which collides with this crate's name on crates.io; we do not publish under it.\n"
     )?;
     Ok(())
 }
@@ -638,27 +638,35 @@ fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resul
     let bin = crate::peers_ros::release_cli(root)?;
     writeln!(
         out,
-        "### Reading a text log vs pandas.read_csv\n\nA still accelerometer at 100 Hz as `t,ax,ay,az` lines (written to `target/peers/`). Ours: `imu_io_oars::read_log` in-process (median of three: the file read line by line, every row checked, the stream cleaned), and the release `imu-calib inspect` (reading, then the statistics and the still segments) for its peak resident memory (`/usr/bin/time`, the largest of three); pandas: `read_csv` with the C engine into a frame (`xtask/peers/read_pandas.py`, median of three; its peak from one run of the script). The samples as ours holds them are 32 bytes a row (t, x, y, z).\n\n| lines | file (MB) | ours, read (s) | pandas (s) | ratio | ours, `inspect` (s) | its peak (MB) | pandas peak (MB) | samples (MB) | inspect peak / samples |\n|---|---|---|---|---|---|---|---|---|---|"
+        "### Reading a text log vs pandas.read_csv\n\nA still accelerometer at 100 Hz as `t,ax,ay,az` lines (written to `target/peers/`). Ours: `imu_io_oars::read_log` in-process (median of three: the file read line by line, every row checked, the stream cleaned) on the machine's cores (the default) and on one thread (`ReadOptions::threads`), and the release `imu-calib inspect` (reading, then the statistics and the still segments) for its peak resident memory (`/usr/bin/time`, the largest of three); pandas: `read_csv` with the C engine into a frame (`xtask/peers/read_pandas.py`, median of three; its peak from one run of the script). The samples as ours holds them are 32 bytes a row (t, x, y, z).\n\n| lines | file (MB) | ours, read, cores (s) | ours, read, one thread (s) | pandas (s) | ratio, cores | ratio, one thread | ours, `inspect` (s) | its peak (MB) | pandas peak (MB) | samples (MB) | inspect peak / samples |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     )?;
     for rows in [5_000_000usize, 50_000_000] {
         let path = dir.join(format!("text_{rows}.csv"));
         write_text_log(&path, rows)?;
         let file_mb = std::fs::metadata(&path)?.len() as f64 / 1e6;
-        let (t, log) = timed(3, || {
-            Ok(imu_io_oars::read_log(
-                &path,
-                imu_io_oars::Format::Auto,
-                &imu_io_oars::ReadOptions::default(),
-            )?)
-        })?;
-        let read = log
-            .streams
-            .get(&imu_io_oars::StreamKind::Accelerometer)
-            .map_or(0, |s| s.len());
-        if read != rows {
-            bail!("{read} of {rows} rows read");
+        let mut times = Vec::new();
+        for threads in [None, Some(1)] {
+            let opts = imu_io_oars::ReadOptions {
+                threads,
+                ..Default::default()
+            };
+            let (t, log) = timed(3, || {
+                Ok(imu_io_oars::read_log(
+                    &path,
+                    imu_io_oars::Format::Auto,
+                    &opts,
+                )?)
+            })?;
+            let read = log
+                .streams
+                .get(&imu_io_oars::StreamKind::Accelerometer)
+                .map_or(0, |s| s.len());
+            if read != rows {
+                bail!("{read} of {rows} rows read");
+            }
+            times.push(t);
         }
-        drop(log);
+        let (t, t1) = (times[0], times[1]);
         let p = path.display().to_string();
         let (t_inspect, peak) =
             crate::peers_ros::median_run(&bin, &["inspect", &p, "--units", "si"])?;
@@ -677,15 +685,16 @@ fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resul
         let samples_mb = rows as f64 * 32.0 / 1e6;
         writeln!(
             out,
-            "| {rows} | {file_mb:.0} | {t:.2} | {theirs:.2} | {} | {t_inspect:.2} | {peak:.0} | {their_peak:.0} | {samples_mb:.0} | {:.2} |",
+            "| {rows} | {file_mb:.0} | {t:.2} | {t1:.2} | {theirs:.2} | {} | {} | {t_inspect:.2} | {peak:.0} | {their_peak:.0} | {samples_mb:.0} | {:.2} |",
             ratio(t, theirs),
+            ratio(t1, theirs),
             peak / samples_mb
         )?;
         std::fs::remove_file(&path)?;
     }
     writeln!(
         out,
-        "\nOurs takes the lines straight from the reader's blocks (one UTF-8 check and one search for `\\r` a block, the line ends found by a vectorised scan, no copy of the whole text, no allocation per line) and reads a line of the common shape in one pass, each number by fast-float2 (correctly rounded) straight into the columns; its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). pandas' C engine is still faster on one thread: in a profile of ours the exact division that ends each number's fast path (one per field) is a third of the parsing, and the kernel's page faults and copies a fifth of the time.\n"
+        "\nOurs takes the lines straight from the reader's blocks (one UTF-8 check and one search for `\\r` a block, the line ends found by a vectorised scan, no copy of the whole text, no allocation per line) and reads a line of the common shape in one pass, each number by fast-float2 (correctly rounded) straight into the columns; a block's lines (1 MiB of text) are cut into parts parsed on the cores, their rows put together in order, the same rows as on one thread. Its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). pandas' C engine (one thread) is still faster: in a profile of ours the exact division that ends each number's fast path (one per field) is a third of the parsing, and the kernel's page faults and copies a fifth of the time; on two cores the parts' parsing takes half the time, but the rest (reading the file, finding the line ends, appending the second part's rows into memory the kernel must map and zero, then the cleaning) stays on one.\n"
     )?;
     Ok(())
 }
