@@ -235,30 +235,8 @@ impl<F: FnMut(LineBatch<'_>) -> Result<(), IoError>> Lines<'_, F> {
                 });
             }
         };
-        let text = text.strip_suffix('\n').unwrap_or(text);
         self.ranges.clear();
-        let mut start = 0;
-        if memchr::memchr(b'\r', text.as_bytes()).is_none() {
-            // The line ends found by one vectorised scan, not a search per line.
-            for end in memchr::memchr_iter(b'\n', text.as_bytes()) {
-                self.line(text, start..end)?;
-                start = end + 1;
-            }
-            self.line(text, start..text.len())?;
-        } else {
-            // `\r\n` ends one line, a lone `\r` one too.
-            let b = text.as_bytes();
-            for end in memchr::memchr2_iter(b'\n', b'\r', b) {
-                if !(b[end] == b'\n' && end > 0 && b[end - 1] == b'\r') {
-                    self.line(text, start..end)?;
-                }
-                start = end + 1;
-            }
-            // A text ending in `\r\n` had its `\n` taken off above: the `\r` ended it.
-            if start < text.len() || !text.ends_with('\r') {
-                self.line(text, start..text.len())?;
-            }
-        }
+        for_each_line_range(text, |range| self.line(text, range))?;
         self.flush(text)
     }
 
@@ -286,6 +264,41 @@ impl<F: FnMut(LineBatch<'_>) -> Result<(), IoError>> Lines<'_, F> {
         self.ranges.clear();
         r
     }
+}
+
+/// Calls `f` with the range of each line of `text` (whole lines, the last one's end
+/// optional), its end left out: `\r\n`, `\n` and a lone `\r` each end a line. An empty
+/// text has no line; `"\n"` has one, empty.
+pub(crate) fn for_each_line_range(
+    text: &str,
+    mut f: impl FnMut(std::ops::Range<usize>) -> Result<(), IoError>,
+) -> Result<(), IoError> {
+    if text.is_empty() {
+        return Ok(());
+    }
+    let text = text.strip_suffix('\n').unwrap_or(text);
+    let mut start = 0;
+    if memchr::memchr(b'\r', text.as_bytes()).is_none() {
+        // The line ends found by one vectorised scan, not a search per line.
+        for end in memchr::memchr_iter(b'\n', text.as_bytes()) {
+            f(start..end)?;
+            start = end + 1;
+        }
+        return f(start..text.len());
+    }
+    // `\r\n` ends one line, a lone `\r` one too.
+    let b = text.as_bytes();
+    for end in memchr::memchr2_iter(b'\n', b'\r', b) {
+        if !(b[end] == b'\n' && end > 0 && b[end - 1] == b'\r') {
+            f(start..end)?;
+        }
+        start = end + 1;
+    }
+    // A text ending in `\r\n` had its `\n` taken off above: the `\r` ended it.
+    if start < text.len() || !text.ends_with('\r') {
+        f(start..text.len())?;
+    }
+    Ok(())
 }
 
 /// The most lines in a batch of [`for_each_batch`] (their ranges take 16 bytes a line).

@@ -149,22 +149,12 @@ impl TextFollower {
     /// Takes whole lines of text: `text` ends where a line ends (a `\n`, `\r\n` or lone
     /// `\r`; a `\r` last and a `\n` first in the next text are one line end).
     pub fn push_text(&mut self, text: &str) -> Result<(), IoError> {
-        let mut rest = text;
-        if self.after_cr {
-            rest = rest.strip_prefix('\n').unwrap_or(rest);
-        }
+        let rest = match self.after_cr {
+            true => text.strip_prefix('\n').unwrap_or(text),
+            false => text,
+        };
         self.after_cr = text.ends_with('\r');
-        while !rest.is_empty() {
-            let end = rest.find(['\n', '\r']).unwrap_or(rest.len());
-            self.push_line(&rest[..end])?;
-            let tail = &rest[end..];
-            rest = tail
-                .strip_prefix("\r\n")
-                .or_else(|| tail.strip_prefix('\n'))
-                .or_else(|| tail.strip_prefix('\r'))
-                .unwrap_or(tail);
-        }
-        Ok(())
+        crate::files::for_each_line_range(rest, |range| self.push_line(&rest[range]))
     }
 
     /// The lines taken so far.
