@@ -136,7 +136,7 @@ pub(crate) fn read_table_after(
             path.display()
         )));
     }
-    let filter = after.map_or(String::new(), |r| format!(" WHERE rowid > {r}"));
+    let filter = rows_past(after);
     let total: i64 = conn
         .query_row(
             &format!("SELECT count(*) FROM {}{filter}", quote(table)),
@@ -153,10 +153,7 @@ pub(crate) fn read_table_after(
         quote(spec.xyz[2])
     );
     let sql = match (with_rowid, after) {
-        (true, Some(_)) => format!(
-            "SELECT {names}, rowid FROM {}{filter} ORDER BY rowid",
-            quote(table)
-        ),
+        (true, Some(_)) => format!("SELECT {names}, rowid FROM {}{filter}", quote(table)),
         (true, None) => format!("SELECT {names}, rowid FROM {}", quote(table)),
         _ => format!("SELECT {names} FROM {}", quote(table)),
     };
@@ -360,13 +357,18 @@ fn read_oars_in(conn: &Connection, path: &Path, opts: &ReadOptions<'_>) -> Resul
 
 /// The rowid filter of a table's query past `after`'s rowid for it (none without `after`).
 fn past(after: &Option<&mut BTreeMap<String, i64>>, table: &str) -> String {
-    match after {
-        Some(a) => format!(
-            " WHERE rowid > {} ORDER BY rowid",
-            a.get(table).copied().unwrap_or(i64::MIN)
-        ),
-        None => String::new(),
-    }
+    rows_past(
+        after
+            .as_ref()
+            .map(|a| a.get(table).copied().unwrap_or(i64::MIN)),
+    )
+}
+
+/// The end of a query taking the rows past rowid `after`, in rowid order (nothing without).
+fn rows_past(after: Option<i64>) -> String {
+    after.map_or(String::new(), |r| {
+        format!(" WHERE rowid > {r} ORDER BY rowid")
+    })
 }
 
 /// The largest rowid of a table, for `after` (none without it).
