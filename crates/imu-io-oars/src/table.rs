@@ -524,6 +524,11 @@ mod tests {
     /// the data line of each index in `bad` is not a number in its second field. With the
     /// line number of each bad line.
     fn text(spec: &str, rows: usize, bad: &[usize]) -> (String, Vec<usize>) {
+        text_with(spec, ",", rows, bad)
+    }
+
+    /// [`text`] with fields separated by `sep` (with `;`, decimal commas).
+    fn text_with(spec: &str, sep: &str, rows: usize, bad: &[usize]) -> (String, Vec<usize>) {
         let columns = spec.split(',').count();
         let mut state = 11u64;
         let mut next = move || {
@@ -532,7 +537,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let mut out = format!("{spec}\n");
+        let mut out = format!("{}\n", spec.replace(',', sep));
         let (mut line_no, mut bad_lines) = (1, Vec::new());
         for r in 0..rows {
             if r % 997 == 5 {
@@ -551,15 +556,16 @@ mod tests {
                     (_, _, 3) => format!(" {:e} ", 9.8 * next()),
                     _ => format!("{:.6}", 9.8 * next()),
                 })
+                .map(|f: String| if sep == ";" { f.replace('.', ",") } else { f })
                 .collect();
             line_no += 1;
             if bad.contains(&r) {
                 let mut f = fields.clone();
                 f[1] = "x1".into();
-                out.push_str(&f.join(","));
+                out.push_str(&f.join(sep));
                 bad_lines.push(line_no);
             } else {
-                out.push_str(&fields.join(","));
+                out.push_str(&fields.join(sep));
             }
             out.push('\n');
         }
