@@ -38,7 +38,7 @@ pub struct ReadSettings {
     /// A ROS bag's topics to read (default: its one `sensor_msgs/Imu` topic).
     pub ros_topics: RosTopicNames,
     /// Threads a long text log's lines are parsed on (default: the available cores; a
-    /// [`crate::CalibrationRequest`] gives its fits' number). The log read is the same
+    /// [`crate::request::CalibrationRequest`] gives its fits' number). The log read is the same
     /// whatever their number.
     pub threads: Option<usize>,
 }
