@@ -476,13 +476,11 @@ mod tests {
     /// length (odd, even, two samples) and with many equal periods.
     #[test]
     fn stream_stats_quartiles_are_those_of_the_sorted_periods() {
-        let mut state = 3u64;
+        let mut lcg = crate::testing::Lcg(3);
         for n in 2..60 {
             let mut t = vec![0i64];
             for _ in 1..n {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                let state = lcg.next_u64();
                 let step = [10_000_000, 10_000_000, 9_990_000, 10_020_000, 35_000_000]
                     [(state >> 33) as usize % 5]
                     + (state >> 60) as i64;

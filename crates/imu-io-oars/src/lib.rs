@@ -64,6 +64,8 @@ mod order;
 pub mod ros;
 mod segment;
 mod table;
+#[cfg(test)]
+mod testing;
 mod text;
 
 use std::collections::BTreeMap;

@@ -147,11 +147,11 @@ mod tests {
             outliers in proptest::collection::vec((0usize..3, -3_600_000_000_000i64..3_600_000_000_000_000), 0..4),
             extreme in any::<bool>(),
         ) {
-            let mut s = seed | 1;
+            let mut lcg = crate::testing::Lcg(seed | 1);
             let mut t = Vec::with_capacity(n);
             let mut now = 0i64;
             for _ in 0..n {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let s = lcg.next_u64();
                 now += period + ((s >> 33) as i64 % (jitter + 1));
                 t.push(now);
             }
@@ -189,11 +189,11 @@ mod tests {
             seed in any::<u64>(),
             scale in prop::sample::select(vec![1e-9, 1.0, 1e300]),
         ) {
-            let mut s = seed | 1;
+            let mut lcg = crate::testing::Lcg(seed | 1);
             let special = [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0, 1.0 + f64::EPSILON];
             let v: Vec<f64> = (0..n)
                 .map(|i| {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    let s = lcg.next_u64();
                     if i % 97 == 0 {
                         special[(s >> 40) as usize % special.len()]
                     } else {

@@ -530,13 +530,8 @@ mod tests {
     /// [`text`] with fields separated by `sep` (with `;`, decimal commas).
     fn text_with(spec: &str, sep: &str, rows: usize, bad: &[usize]) -> (String, Vec<usize>) {
         let columns = spec.split(',').count();
-        let mut state = 11u64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut lcg = crate::testing::Lcg(11);
+        let mut next = move || lcg.uniform();
         let mut out = format!("{}\n", spec.replace(',', sep));
         let (mut line_no, mut bad_lines) = (1, Vec::new());
         for r in 0..rows {
@@ -615,13 +610,10 @@ mod tests {
                 v.extend([y, -y]);
             }
         }
-        let mut state = 3u64;
+        let mut lcg = crate::testing::Lcg(3);
         for _ in 0..10_000 {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            v.push(u * 10f64.powi((state % 19) as i32));
+            let u = lcg.uniform();
+            v.push(u * 10f64.powi((lcg.0 % 19) as i32));
         }
         for x in v {
             assert_eq!(super::round_to_i64(x), x.round() as i64, "{x:e}");
