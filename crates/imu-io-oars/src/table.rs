@@ -638,6 +638,41 @@ mod tests {
         }
     }
 
+    /// Lines drawn from what loggers write and what they should not (bad numbers, missing
+    /// and extra fields, blank lines, comments, `\r\n`): read on threads, the same log or the
+    /// same error as on one.
+    #[test]
+    fn any_lines_read_on_threads_as_on_one() {
+        let pieces = [
+            "1.5", "-0.25", "9.81", "1e-3", " 2 ", "x", "", "nan", "+inf", "0x10", "1,5", "-",
+        ];
+        for seed in 1..=8u64 {
+            let mut lcg = crate::testing::Lcg(seed);
+            let mut text = String::from("t,ax,ay,az\n");
+            for row in 0..20_000u64 {
+                let r = lcg.next_u64();
+                match (r >> 32) % 1000 {
+                    0 => text.push_str("# note\n"),
+                    1 => text.push('\n'),
+                    2 if seed % 2 == 0 => text.push_str("1,2,3\n"),
+                    3 if seed % 3 == 0 => {
+                        text.push_str(pieces[(r % 12) as usize]);
+                        text.push_str(",1,2,3\n");
+                    }
+                    _ => {
+                        let end = if r % 7 == 0 { "\r\n" } else { "\n" };
+                        text.push_str(&format!("{:.2},0.1,-0.2,9.8{end}", row as f64 * 0.01));
+                    }
+                }
+            }
+            let one = read(&text, "t,ax,ay,az", None, 1).map_err(|e| e.to_string());
+            for threads in [2, 3] {
+                let many = read(&text, "t,ax,ay,az", None, threads).map_err(|e| e.to_string());
+                assert!(many == one, "seed {seed}, {threads} threads");
+            }
+        }
+    }
+
     /// Whichever part a bad line falls in, and whatever the other parts hold, the error is
     /// that of the first bad line, as on one thread.
     #[test]
