@@ -649,18 +649,22 @@ mod tests {
         for seed in 1..=8u64 {
             let mut lcg = crate::testing::Lcg(seed);
             let mut text = String::from("t,ax,ay,az\n");
+            // Lines that do not read only from a row on that moves with the seed, so that the
+            // first falls in one thread's part or another's.
+            let from = seed * 2_400;
             for row in 0..20_000u64 {
                 let r = lcg.next_u64();
-                match (r >> 32) % 1000 {
+                let kind = if row < from { 999 } else { (r >> 32) % 1000 };
+                match kind {
                     0 => text.push_str("# note\n"),
                     1 => text.push('\n'),
-                    2 if seed % 2 == 0 => text.push_str("1,2,3\n"),
-                    3 if seed % 3 == 0 => {
+                    2 if seed.is_multiple_of(2) => text.push_str("1,2,3\n"),
+                    3 if seed.is_multiple_of(3) => {
                         text.push_str(pieces[(r % 12) as usize]);
                         text.push_str(",1,2,3\n");
                     }
                     _ => {
-                        let end = if r % 7 == 0 { "\r\n" } else { "\n" };
+                        let end = if r.is_multiple_of(7) { "\r\n" } else { "\n" };
                         text.push_str(&format!("{:.2},0.1,-0.2,9.8{end}", row as f64 * 0.01));
                     }
                 }
