@@ -1,4 +1,5 @@
-//! What the unit tests share: deterministic pseudo-random numbers.
+//! What the tests share (the unit tests, and the integration tests by `#[path]`):
+//! deterministic pseudo-random numbers.
 
 /// Knuth's 64-bit linear congruential generator (MMIX): the same numbers on every machine,
 /// without an RNG crate.

@@ -18,6 +18,10 @@ mod ros;
 mod segmentation;
 mod sqlite;
 mod text;
+// The unit tests' generator, the same file.
+#[path = "../../src/testing.rs"]
+mod testing;
+mod threads;
 
 pub(crate) fn fixture(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
