@@ -574,6 +574,10 @@ mod tests {
                 };
                 assert_eq!(fixed.iterations, general.iterations, "{model} {weighted}");
                 assert!(f.x.iter().zip(&g.x).all(|(a, b)| close(*a, *b)), "{model}");
+                assert!(
+                    f.cofactor == f.cofactor.transpose(),
+                    "{model}: N^-1 symmetric"
+                );
                 let scale = g.cofactor.amax();
                 assert!(
                     (&f.cofactor - &g.cofactor).amax() <= 1e-12 * scale,

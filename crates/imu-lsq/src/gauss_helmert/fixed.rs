@@ -53,10 +53,14 @@ impl<const U: usize> Cofactor<U> {
     fn matrix(&self) -> SMatrix<f64, U, U> {
         match self {
             Cofactor::Factor { l_inv, d } => {
-                // S^-1 = L^-T L^-1, entry (i, j) the dot product of columns i and j: the
-                // same sum for (j, i), so the matrix is exactly symmetric.
+                // S^-1 = L^-T L^-1; each entry below the diagonal is the one above it, so
+                // that N^-1 is exactly symmetric ((d_i s) d_j and (d_j s) d_i may differ in
+                // their last bit).
                 let s_inv = l_inv.tr_mul(l_inv);
-                SMatrix::from_fn(|i, j| d[i] * s_inv[(i, j)] * d[j])
+                SMatrix::from_fn(|i, j| {
+                    let (r, c) = (i.min(j), i.max(j));
+                    d[r] * s_inv[(r, c)] * d[c]
+                })
             }
             Cofactor::Matrix(m) => *m,
         }
@@ -97,8 +101,8 @@ pub(crate) fn solve_fixed<const D: usize, const U: usize, L>(
     let mut corrections = Vec::new();
     for iteration in 1..=options.max_iterations {
         let lin = prepare(&x)?;
-        // Pass 1: the normal equations at the current point (upper triangle, as
-        // `NormalEquations::add` sums them).
+        // Pass 1: the normal equations at the current point (the upper triangle kept and
+        // mirrored, as `NormalEquations::add` keeps it).
         lins.clear();
         let mut n = SMatrix::<f64, U, U>::zeros();
         let mut rhs = SVector::<f64, U>::zeros();
