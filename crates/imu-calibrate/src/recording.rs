@@ -37,7 +37,7 @@ pub struct ReadSettings {
     pub text_rate_hz: Option<f64>,
     /// A ROS bag's topics to read (default: its one `sensor_msgs/Imu` topic).
     pub ros_topics: RosTopicNames,
-    /// Threads a long text log's lines are parsed on (default: the available cores; a
+    /// Threads a long text log's lines are parsed on (default or 0: the available cores; a
     /// [`crate::request::CalibrationRequest`] gives its fits' number). The log read is the same
     /// whatever their number.
     pub threads: Option<usize>,

@@ -129,10 +129,10 @@ impl<'a> LineBatch<'a> {
 
 /// Calls `f` with every line of `input` in batches, in order, taken from the reader's own
 /// buffer a block at a time (no copy of the whole text, none of a line but one that spans
-/// two blocks; a batch holds the whole lines of a block, at most [`BATCH_LINES`]): UTF-8 checked a block at a time
-/// (an error names the offset in the whole text), a byte-order mark dropped, and `\r\n`,
-/// `\n` and a lone `\r` all ending a line, numbered as [`text_of`]'s text would number
-/// them. Text longer than [`MAX_TEXT_BYTES`] is refused.
+/// two blocks; a batch holds the whole lines of a block, at most [`BATCH_LINES`]): UTF-8
+/// checked a block at a time (an error names the offset in the whole text), a byte-order
+/// mark dropped, and `\r\n`, `\n` and a lone `\r` all ending a line, numbered as
+/// [`text_of`]'s text would number them. Text longer than [`MAX_TEXT_BYTES`] is refused.
 pub(crate) fn for_each_batch(
     path: &Path,
     mut input: impl BufRead,

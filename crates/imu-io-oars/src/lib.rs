@@ -171,8 +171,8 @@ pub struct ReadOptions<'a> {
     /// rows ([`update_rows`]); off by default, as the ids take a quarter more memory.
     /// [`read_snapshot`] always keeps them.
     pub row_ids: bool,
-    /// Threads a long text log's lines are parsed on (`None`: the machine's cores); the
-    /// log read is the same whatever their number.
+    /// Threads a long text log's lines are parsed on (`None` or 0: the machine's cores);
+    /// the log read is the same whatever their number.
     pub threads: Option<usize>,
 }
 

@@ -138,10 +138,18 @@ pub(crate) fn read_text_columns(
     read_text_lines(path, text.as_bytes(), spec, rate_hz, None)
 }
 
+/// A number of threads: `None` or 0 is the machine's cores, as elsewhere in the project.
+fn threads_or_cores(threads: Option<usize>) -> usize {
+    match threads {
+        Some(n) if n > 0 => n,
+        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    }
+}
+
 /// [`read_text`] on lines read from `input` (see [`crate::files::for_each_batch`]); the
 /// separator is decided from the first lines, held until there are enough of them. A long
-/// batch of lines is parsed on up to `threads` threads ([`TextTable::push_batch`]; `None`:
-/// the machine's cores).
+/// batch of lines is parsed on up to `threads` threads ([`TextTable::push_batch`]; `None` or
+/// 0: the machine's cores).
 pub(crate) fn read_text_lines(
     path: &Path,
     input: impl std::io::BufRead,
@@ -149,8 +157,7 @@ pub(crate) fn read_text_lines(
     rate_hz: Option<f64>,
     threads: Option<usize>,
 ) -> Result<Log, IoError> {
-    let threads =
-        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = threads_or_cores(threads);
     check_time_base(spec, rate_hz)?;
     let mut head: Vec<(usize, String)> = Vec::new();
     let mut content_lines = 0;
@@ -644,5 +651,19 @@ pub(crate) fn no_column_names(path: &Path, text: &str, rate_hz: Option<f64>) -> 
         index_column: index,
         needs_rate: proposal.is_some() && (!time_column || index) && rate_hz.is_none(),
         proposal,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// `None` and 0 are the machine's cores, as `threads: 0` is for the fits and the
+    /// wavelets; any other number is itself.
+    #[test]
+    fn no_threads_named_is_the_cores() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        assert_eq!(super::threads_or_cores(None), cores);
+        assert_eq!(super::threads_or_cores(Some(0)), cores);
+        assert_eq!(super::threads_or_cores(Some(1)), 1);
+        assert_eq!(super::threads_or_cores(Some(3)), 3);
     }
 }
