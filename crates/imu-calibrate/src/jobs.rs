@@ -19,9 +19,7 @@ pub(crate) fn run<J: Sync, T: Send>(
     order.sort_by_key(|&i| std::cmp::Reverse(cost(&jobs[i])));
     let (one_at_a_time, others): (Vec<usize>, Vec<usize>) =
         order.iter().partition(|&&i| large(&jobs[i]));
-    let threads = threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, jobs.len().max(1));
+    let threads = threads_for(threads, jobs.len());
     let compute = || -> Vec<(usize, T)> {
         let (mut a, b) = rayon::join(
             || {
@@ -46,11 +44,66 @@ pub(crate) fn run<J: Sync, T: Send>(
         // No threads to be had: the calling thread does it all.
         Err(_) => order.iter().map(|&i| (i, work(&jobs[i]))).collect(),
     };
-    let mut slots: Vec<Option<T>> = (0..jobs.len()).map(|_| None).collect();
+    in_order(jobs.len(), done)
+}
+
+/// Runs `work` on every item, which it may change, the costliest first (by `cost`), on up
+/// to `threads` threads (default: the available cores); the results come back in the
+/// items' order.
+#[cfg(feature = "parallel")]
+pub(crate) fn run_mut<J: Send, T: Send>(
+    items: &mut [J],
+    threads: Option<usize>,
+    cost: impl Fn(&J) -> usize,
+    work: impl Fn(&mut J) -> T + Sync + Send,
+) -> Vec<T> {
+    use rayon::prelude::*;
+    let n = items.len();
+    let mut order: Vec<(usize, &mut J)> = items.iter_mut().enumerate().collect();
+    order.sort_by_key(|(_, j)| std::cmp::Reverse(cost(j)));
+    let threads = threads_for(threads, n);
+    let done: Vec<(usize, T)> = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(|| {
+            order
+                .into_par_iter()
+                .with_max_len(1)
+                .map(|(i, j)| (i, work(j)))
+                .collect()
+        }),
+        // No threads to be had: the calling thread does it all.
+        Err(_) => order.into_iter().map(|(i, j)| (i, work(j))).collect(),
+    };
+    in_order(n, done)
+}
+
+/// The threads for `jobs` jobs: those asked for (default: the available cores), at least
+/// one, at most one a job.
+#[cfg(feature = "parallel")]
+fn threads_for(threads: Option<usize>, jobs: usize) -> usize {
+    threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, jobs.max(1))
+}
+
+/// The results of `n` jobs, each given with its job's index, in the jobs' order.
+#[cfg(feature = "parallel")]
+fn in_order<T>(n: usize, done: Vec<(usize, T)>) -> Vec<T> {
+    let mut slots: Vec<Option<T>> = (0..n).map(|_| None).collect();
     for (i, t) in done {
         slots[i] = Some(t);
     }
     slots.into_iter().flatten().collect()
+}
+
+/// Runs `work` on every item in order (built without the `parallel` feature).
+#[cfg(not(feature = "parallel"))]
+pub(crate) fn run_mut<J: Send, T: Send>(
+    items: &mut [J],
+    _threads: Option<usize>,
+    _cost: impl Fn(&J) -> usize,
+    work: impl Fn(&mut J) -> T + Sync + Send,
+) -> Vec<T> {
+    items.iter_mut().map(work).collect()
 }
 
 /// Runs `work` on every job in order (built without the `parallel` feature).
@@ -79,6 +132,24 @@ mod tests {
                 |j| j * j,
             );
             assert_eq!(out, jobs.iter().map(|j| j * j).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn changed_items_and_results_come_back_in_the_items_order() {
+        for threads in [1, 2, 7] {
+            let mut items: Vec<u64> = (0..50).collect();
+            let out = super::run_mut(
+                &mut items,
+                Some(threads),
+                |j| (*j % 7) as usize,
+                |j| {
+                    *j *= 3;
+                    *j + 1
+                },
+            );
+            assert_eq!(items, (0..50).map(|j| j * 3).collect::<Vec<_>>());
+            assert_eq!(out, (0..50).map(|j| j * 3 + 1).collect::<Vec<_>>());
         }
     }
 

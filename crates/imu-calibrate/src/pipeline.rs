@@ -115,12 +115,12 @@ impl<'a> Calibrator<'a> {
         s.validate()?;
         let sensor = s.sensor;
         let model = s.model();
-        if rec.log.stream_for(sensor).is_none() {
+        let Some(stream) = rec.log.stream_for(sensor) else {
             return Err(CalibrateError::NoStream {
                 source_name: rec.name.clone(),
                 sensor,
             });
-        }
+        };
         let mut warnings = rec.warnings.clone();
         let input_unit = rec.input_unit(sensor);
         let mut poses = rec.poses(sensor);
@@ -190,16 +190,8 @@ impl<'a> Calibrator<'a> {
             }
             (None, None) => None,
         };
-        // With the sensor's noise, each pose mean's variance is its Allan variance at the
-        // pose's length, which holds the serial correlation (bias instability): MD weighs
-        // by it. Set on the poses themselves, no copy.
         if let Some(n) = self.noise {
-            let mut beyond = false;
-            for p in &mut poses {
-                let (var, clamped) = n.mean_variance(p.len() as f64 / rate);
-                beyond |= clamped;
-                p.mean_covariance = Some(Matrix3::from_diagonal(&var));
-            }
+            let beyond = weigh_means(&mut poses, n, rate);
             if s.inputs.contains(&InputKind::Mean) {
                 warnings.push(Warning::new(
                     WarningCode::MeanWeightsFromAllan,
@@ -220,25 +212,6 @@ impl<'a> Calibrator<'a> {
         let mut dd_opts = s.denoise.options()?;
         // The poses are denoised in parallel already (one job each).
         dd_opts.threads = 1;
-        let denoised: Option<Result<Vec<StaticPose>, ErrorRecord>> =
-            s.inputs.contains(&InputKind::Denoised).then(|| {
-                crate::jobs::run(
-                    &poses,
-                    s.threads,
-                    |p| p.len(),
-                    |_| false,
-                    |p| {
-                        imu_wavelet::denoise_xyz(&p.samples, &dd_opts)
-                            .map(|(d, _)| StaticPose::new(p.label.clone(), d))
-                            .map_err(|e| {
-                                ErrorRecord::of(e)
-                                    .prefixed(&format!("denoising pose `{}`", p.label))
-                            })
-                    },
-                )
-                .into_iter()
-                .collect()
-            });
         let earth = (sensor == SensorKind::Gyroscope && model == ErrorModel::BiasOnly)
             .then(|| earth_knowledge(s, rec, &poses))
             .transpose()?;
@@ -247,48 +220,44 @@ impl<'a> Calibrator<'a> {
             .iter()
             .flat_map(|m| s.inputs.iter().map(move |i| (*m, *i)))
             .collect();
-        let fit_one =
-            |&(method, input): &(Method, InputKind)| -> Result<CalibrationResult, ErrorRecord> {
-                if sensor == SensorKind::Gyroscope && method != Method::Mp {
-                    return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
-                        detail: format!(
-                            "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
-                        ),
-                        hint: Hint::with_value(Setting::Method, "mp"),
-                    }));
-                }
-                // Check data are always judged on their raw samples.
-                let fit: &[StaticPose] = match (input, &denoised) {
-                    (InputKind::Denoised, Some(Ok(d))) => d,
-                    (InputKind::Denoised, Some(Err(e))) => return Err(e.clone()),
-                    _ => &poses,
-                };
-                let mut setup = Setup::new(sensor, r);
-                setup.model = model;
-                setup.input = input;
-                setup.check_poses = &check_poses;
-                setup.sample_noise = sample_noise;
-                setup.robust = robust;
-                match method {
-                    Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
-                    Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
-                    _ => {
-                        let mut o = MpOptions::default();
-                        o.iteration.threads = s.threads.unwrap_or(0);
-                        match &earth {
-                            // The gyroscope bias: the estimate the data support.
-                            Some(k) => {
-                                let mut g = imu_lsq::GyroBiasOptions::default();
-                                g.mp = o;
-                                g.model = s.gyro_model;
-                                imu_lsq::gyro_bias(fit, &setup, k, &g)
-                            }
-                            None => imu_lsq::mp(fit, &setup, &o),
+        let fit_one = |&(method, input): &(Method, InputKind),
+                       fit: Result<&[StaticPose], &ErrorRecord>|
+         -> Result<CalibrationResult, ErrorRecord> {
+            if sensor == SensorKind::Gyroscope && method != Method::Mp {
+                return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
+                    detail: format!(
+                        "{method} for the gyroscope needs known rates (a rate table); a static log has only Earth rate: use mp"
+                    ),
+                    hint: Hint::with_value(Setting::Method, "mp"),
+                }));
+            }
+            let fit = fit.map_err(ErrorRecord::clone)?;
+            let mut setup = Setup::new(sensor, r);
+            setup.model = model;
+            setup.input = input;
+            setup.check_poses = &check_poses;
+            setup.sample_noise = sample_noise;
+            setup.robust = robust;
+            match method {
+                Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
+                Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
+                _ => {
+                    let mut o = MpOptions::default();
+                    o.iteration.threads = s.threads.unwrap_or(0);
+                    match &earth {
+                        // The gyroscope bias: the estimate the data support.
+                        Some(k) => {
+                            let mut g = imu_lsq::GyroBiasOptions::default();
+                            g.mp = o;
+                            g.model = s.gyro_model;
+                            imu_lsq::gyro_bias(fit, &setup, k, &g)
                         }
+                        None => imu_lsq::mp(fit, &setup, &o),
                     }
                 }
-                .map_err(ErrorRecord::of)
-            };
+            }
+            .map_err(ErrorRecord::of)
+        };
         // Rough relative costs, so that the long fits start first: MP > RLS > SPS, samples
         // > means.
         let cost = |&(m, i): &(Method, InputKind)| {
@@ -302,7 +271,67 @@ impl<'a> Calibrator<'a> {
         // MP on samples holds a correction per sample (24 bytes each) while it iterates:
         // two at once would add up on a long recording.
         let large = |&(m, i): &(Method, InputKind)| m == Method::Mp && i != InputKind::Mean;
-        let results = crate::jobs::run(&jobs, s.threads, cost, large, fit_one);
+        // The fits on raw samples and on pose means first, then those on the denoised
+        // samples: the poses' samples are denoised in place and set back after, so that a
+        // long recording's pose samples are held once, not twice, while MP on samples holds
+        // its corrections.
+        let (dd_jobs, raw_jobs): (Vec<usize>, Vec<usize>) =
+            (0..jobs.len()).partition(|&i| jobs[i].1 == InputKind::Denoised);
+        let mut results: Vec<Option<Result<CalibrationResult, ErrorRecord>>> =
+            (0..jobs.len()).map(|_| None).collect();
+        let done = crate::jobs::run(
+            &raw_jobs,
+            s.threads,
+            |&i| cost(&jobs[i]),
+            |&i| large(&jobs[i]),
+            |&i| fit_one(&jobs[i], Ok(&poses)),
+        );
+        for (i, r) in raw_jobs.into_iter().zip(done) {
+            results[i] = Some(r);
+        }
+        if !dd_jobs.is_empty() {
+            // Each pose's samples are denoised in place (the DD poses carry no mean
+            // covariance), fitted, then set back from the recording.
+            let covariances: Vec<Option<Matrix3<f64>>> =
+                poses.iter_mut().map(|p| p.mean_covariance.take()).collect();
+            let denoised: Result<(), ErrorRecord> = crate::jobs::run_mut(
+                &mut poses,
+                s.threads,
+                |p| p.len(),
+                |p| {
+                    imu_wavelet::denoise_xyz_in_place(&mut p.samples, &dd_opts)
+                        .map(|_| ())
+                        .map_err(|e| {
+                            ErrorRecord::of(e).prefixed(&format!("denoising pose `{}`", p.label))
+                        })
+                },
+            )
+            .into_iter()
+            .collect();
+            let dd: Result<&[StaticPose], &ErrorRecord> = match &denoised {
+                Ok(()) => Ok(&poses),
+                Err(e) => Err(e),
+            };
+            let done = crate::jobs::run(
+                &dd_jobs,
+                s.threads,
+                |&i| cost(&jobs[i]),
+                |&i| large(&jobs[i]),
+                |&i| fit_one(&jobs[i], dd),
+            );
+            for (i, r) in dd_jobs.into_iter().zip(done) {
+                results[i] = Some(r);
+            }
+            for ((p, (_, r)), c) in poses
+                .iter_mut()
+                .zip(imu_io_oars::pose_ranges(stream, rec.segments(sensor)))
+                .zip(covariances)
+            {
+                p.samples.copy_from_slice(&stream.samples[r]);
+                p.mean_covariance = c;
+            }
+        }
+        let results = results.into_iter().flatten();
         let ctx = ReportContext {
             recording: rec,
             settings: s,
@@ -320,6 +349,20 @@ impl<'a> Calibrator<'a> {
             .collect();
         Ok(finish(&ctx, outcomes, poses))
     }
+}
+
+/// With the sensor's noise, each pose mean's variance is its Allan variance at the pose's
+/// length, which holds the serial correlation (bias instability): MD weighs by it. Set on
+/// the poses themselves, no copy. Returns whether a pose is longer than the noise's
+/// longest cluster time (its variance is then the last point's).
+fn weigh_means(poses: &mut [StaticPose], noise: &NoiseSource, rate_hz: f64) -> bool {
+    let mut beyond = false;
+    for p in poses {
+        let (var, clamped) = noise.mean_variance(p.len() as f64 / rate_hz);
+        beyond |= clamped;
+        p.mean_covariance = Some(Matrix3::from_diagonal(&var));
+    }
+    beyond
 }
 
 fn finish(
@@ -451,5 +494,90 @@ fn reference(
                 Ok((STANDARD_GRAVITY_MPS2, ReferenceSource::StandardGravity))
             }
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn recording() -> Recording {
+        let (t, v) = crate::doc_support::attitudes();
+        Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default()).unwrap()
+    }
+
+    fn settings(inputs: &[InputKind]) -> Settings {
+        let mut s = Settings::new(SensorKind::Accelerometer);
+        s.methods = vec![Method::Sps, Method::Mp];
+        s.inputs = inputs.to_vec();
+        s.gravity = Gravity::Given(STANDARD_GRAVITY_MPS2);
+        s
+    }
+
+    /// The fits on denoised samples are those of imu-lsq on each pose's raw samples
+    /// denoised apart (`denoise_xyz`), bit for bit, with the other inputs fitted beside
+    /// them or not.
+    #[test]
+    fn denoised_fits_are_those_on_the_poses_denoised_apart() {
+        let rec = recording();
+        let s = settings(&InputKind::ALL);
+        let mut opts = s.denoise.options().unwrap();
+        opts.threads = 1;
+        let dd: Vec<StaticPose> = rec
+            .poses(SensorKind::Accelerometer)
+            .iter()
+            .map(|p| {
+                let (d, _) = imu_wavelet::denoise_xyz(&p.samples, &opts).unwrap();
+                StaticPose::new(p.label.clone(), d)
+            })
+            .collect();
+        let mut setup = Setup::new(SensorKind::Accelerometer, STANDARD_GRAVITY_MPS2);
+        setup.model = s.model();
+        setup.input = InputKind::Denoised;
+        setup.robust = s.robust.robust();
+        let mp = imu_lsq::mp(&dd, &setup, &MpOptions::default()).unwrap();
+        let sps = imu_lsq::sps(&dd, &setup, &SpsOptions::default()).unwrap();
+        for inputs in [&InputKind::ALL[..], &[InputKind::Denoised]] {
+            let s = settings(inputs);
+            let run = Calibrator::new(&s).run(&rec).unwrap();
+            for want in [&mp, &sps] {
+                let got = run
+                    .results
+                    .iter()
+                    .flatten()
+                    .find(|r| r.method == want.method && r.input == InputKind::Denoised)
+                    .unwrap();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got.params), bits(&want.params), "{:?}", want.method);
+                assert_eq!(bits(&got.std), bits(&want.std), "{:?}", want.method);
+            }
+        }
+    }
+
+    /// After a run with denoised fits, the poses it gives back are the recording's raw
+    /// samples with the weights the sensor's noise set, as after a run without them.
+    #[test]
+    fn a_run_gives_back_the_raw_poses_whatever_it_fitted() {
+        let rec = recording();
+        let noise = NoiseSource::from_figures("figures", [2e-3; 3], [3e-4; 3]);
+        let raw = rec.poses(SensorKind::Accelerometer);
+        let mean_only = Calibrator::new(&settings(&[InputKind::Mean]))
+            .noise(&noise)
+            .run(&rec)
+            .unwrap();
+        assert!(mean_only.poses.iter().all(|p| p.mean_covariance.is_some()));
+        for inputs in [&InputKind::ALL[..], &[InputKind::Denoised]] {
+            let run = Calibrator::new(&settings(inputs))
+                .noise(&noise)
+                .run(&rec)
+                .unwrap();
+            assert_eq!(run.poses, mean_only.poses);
+            assert!(
+                run.poses
+                    .iter()
+                    .zip(&raw)
+                    .all(|(p, r)| p.samples == r.samples)
+            );
+        }
     }
 }

@@ -94,7 +94,7 @@ pub use oars_write::{Correction, map_rows, update_rows, write_corrected_copy, wr
 pub use segment::{
     GivenPose, SegmentLevels, SegmentOptions, Segmentation, SegmentsRemoved, StaticSegment,
     StillLevels, distinct_attitudes, find_gyro_static_segments, find_static_segments,
-    moving_variance_norm, poses_for, segments_from_spans,
+    moving_variance_norm, pose_ranges, poses_for, segments_from_spans,
 };
 pub use text::{Column, ColumnSpec, MAX_RATE_HZ, MIN_RATE_HZ};
 

@@ -518,11 +518,9 @@ pub fn poses_for(log: &Log, segments: &[StaticSegment], sensor: SensorKind) -> V
     let Some(s) = log.stream_for(sensor) else {
         return Vec::new();
     };
-    segments
-        .iter()
-        .enumerate()
-        .map(|(i, seg)| {
-            let r = s.range(seg.start_ns, seg.end_ns);
+    pose_ranges(s, segments)
+        .map(|(i, r)| {
+            let seg = &segments[i];
             StaticPose::new(
                 seg.label.clone().unwrap_or_else(|| {
                     format!(
@@ -535,8 +533,32 @@ pub fn poses_for(log: &Log, segments: &[StaticSegment], sensor: SensorKind) -> V
                 s.samples[r].to_vec(),
             )
         })
-        .filter(|p| !p.is_empty())
         .collect()
+}
+
+/// Where the poses of [`poses_for`] lie in a stream: for each segment with samples of the
+/// stream, the segment's index and the range of its samples, in the segments' order.
+///
+/// ```
+/// use imu_io_oars::{pose_ranges, Stream, StreamKind, StaticSegment};
+/// use imu_model::nalgebra::Vector3;
+/// let t: Vec<i64> = (0..10).map(|i| i * 10).collect();
+/// let s = Stream::new(StreamKind::Accelerometer, t, vec![Vector3::zeros(); 10]);
+/// let seg = |a, b| StaticSegment {
+///     start_ns: a, end_ns: b, samples: 0, gyro_samples: 0, mean: [0.0; 3], label: None,
+/// };
+/// let r: Vec<_> = pose_ranges(&s, &[seg(20, 50), seg(51, 55), seg(60, 200)]).collect();
+/// assert_eq!(r, [(0, 2..6), (2, 6..10)]);
+/// ```
+pub fn pose_ranges<'a>(
+    stream: &'a Stream,
+    segments: &'a [StaticSegment],
+) -> impl Iterator<Item = (usize, std::ops::Range<usize>)> + 'a {
+    segments
+        .iter()
+        .enumerate()
+        .map(|(i, seg)| (i, stream.range(seg.start_ns, seg.end_ns)))
+        .filter(|(_, r)| !r.is_empty())
 }
 
 /// Groups segments into distinct attitudes: mean directions within `tol_deg` of a group's

@@ -373,9 +373,30 @@ pub fn denoise_xyz(
     samples: &[Vector3<f64>],
     opts: &DenoiseOptions,
 ) -> Result<(Vec<Vector3<f64>>, [DenoiseReport; 3]), WaveletError> {
-    let mut out = vec![Vector3::zeros(); samples.len()];
+    let mut out = samples.to_vec();
+    let reports = denoise_xyz_in_place(&mut out, opts)?;
+    Ok((out, reports))
+}
+
+/// Denoises each axis of a 3-axis stream on its own, writing the result over the samples
+/// (the same values as [`denoise_xyz`], without a second copy of the stream). On an error
+/// the samples are left as they were.
+///
+/// ```
+/// use imu_wavelet::{denoise_xyz_in_place, DenoiseOptions};
+/// use imu_model::nalgebra::Vector3;
+/// let mut s: Vec<Vector3<f64>> = (0..256).map(|i| Vector3::new(0.0, 1.0, 9.8 + if i % 2 == 0 { 0.01 } else { -0.01 })).collect();
+/// let reports = denoise_xyz_in_place(&mut s, &DenoiseOptions::default()).unwrap();
+/// assert!((s[100].z - 9.8).abs() < 1e-3);
+/// assert_eq!(reports.len(), 3);
+/// ```
+pub fn denoise_xyz_in_place(
+    samples: &mut [Vector3<f64>],
+    opts: &DenoiseOptions,
+) -> Result<[DenoiseReport; 3], WaveletError> {
+    let input: &[Vector3<f64>] = samples;
     let axis = |k: usize, opts: &DenoiseOptions, denoiser: &mut Denoiser| {
-        let x: Vec<f64> = samples.iter().map(|s| s[k]).collect();
+        let x: Vec<f64> = input.iter().map(|s| s[k]).collect();
         let mut y = Vec::new();
         denoiser.denoise_into(&x, opts, &mut y).map(|r| (y, r))
     };
@@ -383,7 +404,7 @@ pub fn denoise_xyz(
     // one (the output is the same either way); one after the other they share a denoiser's
     // memory.
     let results: Vec<Result<(Vec<f64>, DenoiseReport), WaveletError>> =
-        if opts.threads != 1 && samples.len() >= crate::PARALLEL_MIN_LEN {
+        if opts.threads != 1 && input.len() >= crate::PARALLEL_MIN_LEN {
             let one = DenoiseOptions {
                 threads: 1,
                 ..*opts
@@ -401,10 +422,10 @@ pub fn denoise_xyz(
             let mut denoiser = Denoiser::new();
             (0..3).map(|k| axis(k, opts, &mut denoiser)).collect()
         };
+    let results = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     let mut reports = Vec::with_capacity(3);
-    for (k, r) in results.into_iter().enumerate() {
-        let (y, r) = r?;
-        for (o, v) in out.iter_mut().zip(y) {
+    for (k, (y, r)) in results.into_iter().enumerate() {
+        for (o, v) in samples.iter_mut().zip(y) {
             o[k] = v;
         }
         reports.push(r);
@@ -412,7 +433,7 @@ pub fn denoise_xyz(
     let reports: [DenoiseReport; 3] = reports
         .try_into()
         .unwrap_or_else(|_| unreachable!("three axes"));
-    Ok((out, reports))
+    Ok(reports)
 }
 
 #[cfg(test)]
@@ -476,6 +497,41 @@ mod tests {
             assert!(
                 matches!(denoise(&[], &opts), Err(WaveletError::Empty)),
                 "{level:?}"
+            );
+        }
+    }
+
+    /// A stream one axis of which cannot be denoised (a non-finite value): the error that
+    /// axis gives, and the samples as they were, the other axes too, on one thread or
+    /// three.
+    #[test]
+    fn in_place_leaves_the_samples_as_they_were_on_an_error() {
+        use imu_model::nalgebra::Vector3;
+        let n = crate::PARALLEL_MIN_LEN + 10;
+        let mut s: Vec<Vector3<f64>> = (0..n)
+            .map(|i| {
+                let v = (i as f64 * 0.37).sin();
+                Vector3::new(v, 9.8 - v, 0.5 * v)
+            })
+            .collect();
+        s[n / 2].y = f64::NAN;
+        for threads in [1, 0] {
+            let opts = DenoiseOptions {
+                threads,
+                ..DenoiseOptions::default()
+            };
+            let mut t = s.clone();
+            let e = denoise_xyz_in_place(&mut t, &opts).unwrap_err();
+            assert!(
+                matches!(e, WaveletError::NonFinite { index, .. } if index == n / 2),
+                "{e:?}"
+            );
+            let same = |a: &Vector3<f64>, b: &Vector3<f64>| {
+                (0..3).all(|k| a[k].to_bits() == b[k].to_bits())
+            };
+            assert!(
+                t.iter().zip(&s).all(|(a, b)| same(a, b)),
+                "threads {threads}"
             );
         }
     }
