@@ -50,10 +50,10 @@ impl Calibrated {
         let mut out = Vec::new();
         for (o, r) in &runs {
             let tag = format!("{}_{}", o.method, o.input);
-            let (res, what) = if r.check_residuals.is_empty() {
-                (plot::fit_residuals(r, &self.poses), "fit samples")
+            let (res, what): (std::borrow::Cow<'_, [f64]>, _) = if r.check_residuals.is_empty() {
+                (plot::fit_residuals(r, &self.poses).into(), "fit samples")
             } else {
-                (r.check_residuals.clone(), "check samples")
+                (r.check_residuals.as_slice().into(), "check samples")
             };
             let title = format!(
                 "{}/{}: |corrected| - reference over the {what}",

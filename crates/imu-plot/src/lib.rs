@@ -59,14 +59,15 @@ pub fn fit_residuals(r: &CalibrationResult, poses: &[StaticPose]) -> Vec<f64> {
     let Ok(c) = r.calibration.corrector() else {
         return Vec::new();
     };
-    poses
-        .iter()
-        .flat_map(|p| {
+    let mut out = Vec::with_capacity(poses.iter().map(StaticPose::len).sum());
+    for p in poses {
+        out.extend(
             p.samples
                 .iter()
-                .map(|s| c.correct(s).norm() - r.reference_magnitude)
-        })
-        .collect()
+                .map(|s| c.correct(s).norm() - r.reference_magnitude),
+        );
+    }
+    out
 }
 
 /// A histogram of `values` (40 bins; non-finite values left out), as the study's fig. 9 and
@@ -81,12 +82,11 @@ pub fn histogram(title: &str, xlabel: &str, v: &[f64]) -> Result<String, PlotErr
     {
         let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-        let (lo, hi) = finite
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                (a.min(*x), b.max(*x))
-            });
+        // Two passes over the values, no copy of them (a fit's residuals are one a sample).
+        let finite = || v.iter().filter(|x| x.is_finite());
+        let (lo, hi) = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
         let (lo, hi) = if lo < hi {
             (lo, hi)
         } else {
@@ -95,7 +95,7 @@ pub fn histogram(title: &str, xlabel: &str, v: &[f64]) -> Result<String, PlotErr
         let bins = 40usize;
         let w = (hi - lo) / bins as f64;
         let mut counts = vec![0usize; bins];
-        for x in &finite {
+        for x in finite() {
             counts[(((x - lo) / w) as usize).min(bins - 1)] += 1;
         }
         let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
