@@ -255,6 +255,22 @@ impl GaussHelmert {
         x0: &[f64],
         names: &[&str],
     ) -> Result<GaussHelmertSolution, LsqError> {
+        self.solve_named_reusing(conditions, x0, names, &mut Vec::new())
+    }
+
+    /// As [`GaussHelmert::solve_named`], holding the observations' corrections (one per
+    /// observation, `D` values each) in `corrections`, whose memory is reused: a loop of
+    /// adjustments over the same observations (reweighting rounds) then holds one set of
+    /// corrections, not a fresh one a round. Each call starts from zero corrections, so the
+    /// result is that of [`GaussHelmert::solve_named`]; on success `corrections` holds the
+    /// last iteration's.
+    pub fn solve_named_reusing<const D: usize, C: Conditions<D>>(
+        &self,
+        conditions: &C,
+        x0: &[f64],
+        names: &[&str],
+        corrections: &mut Vec<SVector<f64, D>>,
+    ) -> Result<GaussHelmertSolution, LsqError> {
         let u = conditions.unknowns();
         if x0.len() != u {
             return Err(LsqError::InvalidOption(format!(
@@ -285,12 +301,14 @@ impl GaussHelmert {
             1
         };
         let ranges = partition(&counts, threads);
-        let mut v: Vec<SVector<f64, D>> = vec![SVector::zeros(); n_obs];
-        let mut corrections = Vec::new();
+        corrections.clear();
+        corrections.resize(n_obs, SVector::zeros());
+        let v = corrections;
+        let mut scaled_corrections = Vec::new();
         for iteration in 1..=opts.max_iterations {
             let lin = conditions.prepare(x.as_slice())?;
             let mut v_blocks: Vec<&mut [SVector<f64, D>]> = Vec::with_capacity(nb);
-            let mut rest: &mut [SVector<f64, D>] = &mut v;
+            let mut rest: &mut [SVector<f64, D>] = v;
             for c in &counts {
                 let (head, tail) = rest.split_at_mut(*c);
                 v_blocks.push(head);
@@ -358,7 +376,7 @@ impl GaussHelmert {
                 s0sq,
             );
             x += &dx;
-            corrections.push(scaled);
+            scaled_corrections.push(scaled);
             if scaled <= opts.tolerance {
                 // The condition number is reported once, of the last normal matrix.
                 let condition_number = if sol.condition_number.is_nan() {
@@ -378,13 +396,13 @@ impl GaussHelmert {
                         unobservable: sol.unobservable,
                     },
                     iterations: iteration,
-                    corrections,
+                    corrections: scaled_corrections,
                 });
             }
         }
         Err(LsqError::NotConverged {
             iterations: opts.max_iterations,
-            last_correction: corrections.last().copied().unwrap_or(f64::NAN),
+            last_correction: scaled_corrections.last().copied().unwrap_or(f64::NAN),
         })
     }
 }
@@ -392,6 +410,62 @@ impl GaussHelmert {
 #[cfg(test)]
 mod tests {
     use super::partition;
+    use super::*;
+    use nalgebra::SMatrix;
+
+    /// Points that should lie on a circle about the origin: `|p| - r = 0`.
+    struct Circle(Vec<SVector<f64, 2>>);
+
+    impl Conditions<2> for Circle {
+        type Linearization = f64;
+        fn unknowns(&self) -> usize {
+            1
+        }
+        fn prepare(&self, x: &[f64]) -> Result<f64, LsqError> {
+            Ok(x[0])
+        }
+        fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 2>, &SMatrix<f64, 2, 2>)) {
+            for p in &self.0 {
+                f(p, &SMatrix::identity());
+            }
+        }
+        fn evaluate(
+            &self,
+            r: &f64,
+            l: &SVector<f64, 2>,
+            dfdx: &mut [f64],
+        ) -> (f64, SVector<f64, 2>) {
+            dfdx[0] = -1.0;
+            (l.norm() - r, l / l.norm())
+        }
+    }
+
+    /// A corrections buffer with another adjustment's values in it, longer than this one
+    /// needs: the same solution, bit for bit, as with none, and the buffer then holds the
+    /// corrections that put every point on the fitted circle.
+    #[test]
+    fn a_reused_corrections_buffer_gives_the_fresh_solution() {
+        let pts: Vec<SVector<f64, 2>> = (0..40)
+            .map(|i| {
+                let t = i as f64 * 0.3;
+                let r = 2.0 + 0.05 * (i as f64 * 1.7).sin();
+                SVector::from([r * t.cos() + 0.3, r * t.sin()])
+            })
+            .collect();
+        let c = Circle(pts.clone());
+        let gh = GaussHelmert::new(GaussHelmertOptions::default());
+        let fresh = gh.solve_named(&c, &[1.0], &["r"]).unwrap();
+        let mut buffer = vec![SVector::from([7.0, -3.0]); 100];
+        let reused = gh
+            .solve_named_reusing(&c, &[1.0], &["r"], &mut buffer)
+            .unwrap();
+        assert_eq!(reused, fresh);
+        assert_eq!(buffer.len(), pts.len());
+        let r = fresh.adjustment.x[0];
+        for (p, v) in pts.iter().zip(&buffer) {
+            assert!(((p + v).norm() - r).abs() < 1e-9, "{}", (p + v).norm() - r);
+        }
+    }
 
     #[test]
     fn partition_balances_contiguous_blocks() {

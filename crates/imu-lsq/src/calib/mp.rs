@@ -179,14 +179,18 @@ impl Magnitude<'_> {
         &self,
         options: &GaussHelmertOptions,
         x0: &[f64],
+        corrections: &mut Vec<Vector3<f64>>,
     ) -> Result<GaussHelmertSolution, LsqError> {
         match (&self.source, self.model) {
             (Source::Means(m), ErrorModel::BiasOnly) => self.solve_means::<3>(m, options, x0),
             (Source::Means(m), ErrorModel::NineParam) => self.solve_means::<9>(m, options, x0),
             (Source::Means(m), ErrorModel::TwelveParam) => self.solve_means::<12>(m, options, x0),
-            (Source::Samples(..), _) => {
-                GaussHelmert::new(*options).solve_named(self, x0, self.model.param_names())
-            }
+            (Source::Samples(..), _) => GaussHelmert::new(*options).solve_named_reusing(
+                self,
+                x0,
+                self.model.param_names(),
+                corrections,
+            ),
         }
     }
 
@@ -324,7 +328,9 @@ pub fn mp(
         sample_cofactor: setup.sample_cofactor(),
     };
     let x0 = start.params(model)?;
-    let mut sol = conditions.solve(&options.iteration, &x0)?;
+    // On samples, one set of per-sample corrections for every round of the reweighting.
+    let mut corrections = Vec::new();
+    let mut sol = conditions.solve(&options.iteration, &x0, &mut corrections)?;
     // Pose-level IRLS, always with Huber's weights (Tukey's `c` applies within poses): with
     // a few dozen poses a redescending weight loses too much (measured: Tukey at pose level
     // moved a clean 23-pose MD fit by 1.3 std).
@@ -361,12 +367,17 @@ pub fn mp(
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             conditions.pose_weights = weights;
-            sol = conditions.solve(&options.iteration, sol.adjustment.x.as_slice())?;
+            sol = conditions.solve(
+                &options.iteration,
+                sol.adjustment.x.as_slice(),
+                &mut corrections,
+            )?;
             if change < 1e-3 {
                 break;
             }
         }
     }
+    drop(corrections);
     if setup.robust != Robust::None {
         // Named when down-weighted below one half (beyond 2k robust sigma with Huber's
         // weights): a weight just under 1 is the ordinary tail of clean poses (measured: one
@@ -564,7 +575,7 @@ mod tests {
                         .collect(),
                 };
                 let options = MpOptions::default().iteration;
-                let fixed = c.solve(&options, &x0).unwrap();
+                let fixed = c.solve(&options, &x0, &mut Vec::new()).unwrap();
                 let general = GaussHelmert::new(options)
                     .solve_named(&c, &x0, model.param_names())
                     .unwrap();
