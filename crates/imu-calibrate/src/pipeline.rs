@@ -393,18 +393,30 @@ pub(crate) fn earth_knowledge(
             _ => None,
         }),
     };
-    let accel = imu_io_oars::poses_for(
-        &rec.log,
-        &rec.analysis.segmentation.segments,
-        SensorKind::Accelerometer,
-    );
+    // The accelerometer's pose means, from the stream itself (no copy of its samples).
+    let segments = &rec.analysis.segmentation.segments;
+    let accel: Vec<(String, Vector3<f64>)> = rec
+        .log
+        .stream_for(SensorKind::Accelerometer)
+        .map(|a| {
+            imu_io_oars::pose_ranges(a, segments)
+                .map(|(i, r)| {
+                    let n = r.len() as f64;
+                    (
+                        segments[i].pose_label(i),
+                        a.samples[r].iter().sum::<Vector3<f64>>() / n,
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     let means: Vec<Option<Vector3<f64>>> = gyro_poses
         .iter()
         .map(|g| {
             accel
                 .iter()
-                .find(|a| a.label == g.label)
-                .map(|a| a.samples.iter().sum::<Vector3<f64>>() / a.len() as f64)
+                .find(|(label, _)| *label == g.label)
+                .map(|(_, mean)| *mean)
         })
         .collect();
     let mut k = EarthRateKnowledge::from_accelerometer(latitude, &means);

@@ -70,6 +70,30 @@ pub struct StaticSegment {
     pub label: Option<String>,
 }
 
+impl StaticSegment {
+    /// The name the pose of this segment, the `index`th (from 0), is reported by: the
+    /// user's label, else its number and time span.
+    ///
+    /// ```
+    /// use imu_io_oars::StaticSegment;
+    /// let seg = StaticSegment {
+    ///     start_ns: 2_000_000_000, end_ns: 7_000_000_000, samples: 500, gyro_samples: 0,
+    ///     mean: [0.0, 0.0, 9.81], label: None,
+    /// };
+    /// assert_eq!(seg.pose_label(2), "segment 3 (2.0-7.0 s)");
+    /// ```
+    pub fn pose_label(&self, index: usize) -> String {
+        self.label.clone().unwrap_or_else(|| {
+            format!(
+                "segment {} ({:.1}-{:.1} s)",
+                index + 1,
+                self.start_ns as f64 * 1e-9,
+                self.end_ns as f64 * 1e-9
+            )
+        })
+    }
+}
+
 /// What the segmentation found and how.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Segmentation {
@@ -519,20 +543,7 @@ pub fn poses_for(log: &Log, segments: &[StaticSegment], sensor: SensorKind) -> V
         return Vec::new();
     };
     pose_ranges(s, segments)
-        .map(|(i, r)| {
-            let seg = &segments[i];
-            StaticPose::new(
-                seg.label.clone().unwrap_or_else(|| {
-                    format!(
-                        "segment {} ({:.1}-{:.1} s)",
-                        i + 1,
-                        seg.start_ns as f64 * 1e-9,
-                        seg.end_ns as f64 * 1e-9
-                    )
-                }),
-                s.samples[r].to_vec(),
-            )
-        })
+        .map(|(i, r)| StaticPose::new(segments[i].pose_label(i), s.samples[r].to_vec()))
         .collect()
 }
 
