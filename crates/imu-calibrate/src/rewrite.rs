@@ -126,12 +126,13 @@ pub fn rewrite_log(
     }
     let (log, units) = settings.read_log(src, progress)?;
     let updates = update(&log, units)?;
-    write_new(&log, updates, dest, kind)
+    write_new(log, updates, dest, kind)
 }
 
-/// Writes `log` with `updates` as a new file.
+/// Writes `log` with `updates` (put in its streams' place: no copy of the log) as a new
+/// file.
 fn write_new(
-    log: &Log,
+    mut log: Log,
     updates: Vec<StreamUpdate>,
     dest: &Path,
     kind: OutputKind,
@@ -157,15 +158,14 @@ fn write_new(
         }
         #[cfg(feature = "sqlite")]
         OutputKind::Oars => {
-            let mut copy = log.clone();
             let mut values = 0;
             for u in updates {
-                if let Some(s) = copy.streams.get_mut(&u.kind) {
+                if let Some(s) = log.streams.get_mut(&u.kind) {
                     values += u.values.len();
                     s.samples = u.values;
                 }
             }
-            imu_io_oars::write_oars(dest, &copy)?;
+            imu_io_oars::write_oars(dest, &log)?;
             Ok(Rewritten {
                 values,
                 left_out: Vec::new(),
@@ -395,7 +395,7 @@ impl DeviceCalibration {
                 values,
             });
         }
-        applied.left_out = write_new(&log, updates, dest, kind)?.left_out;
+        applied.left_out = write_new(log, updates, dest, kind)?.left_out;
         Ok(applied)
     }
 

@@ -1,6 +1,7 @@
 //! Criterion benchmarks of wavelet denoising (db4, 6 levels, soft) at 1e5, 1e6 and 1e7
 //! samples, on the default threads and on one, each with fresh memory per call and with a
-//! [`Denoiser`] that keeps its memory.
+//! [`Denoiser`] that keeps its memory; and a 3-axis stream of 1e6 samples
+//! (`denoise_xyz`).
 //!
 //! `cargo bench -p imu-wavelet --bench denoise`
 
@@ -50,5 +51,27 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// A 3-axis stream of 1e6 samples, as `denoise` and the DD fits denoise a log's streams:
+/// on the cores and on one thread.
+fn bench_xyz(c: &mut Criterion) {
+    use imu_model::nalgebra::Vector3;
+    let mut group = c.benchmark_group("denoise_xyz_db4");
+    group.sample_size(10);
+    let n = 1_000_000usize;
+    let x = signal(3 * n);
+    let xyz: Vec<Vector3<f64>> = x.chunks_exact(3).map(Vector3::from_column_slice).collect();
+    group.throughput(Throughput::Elements(n as u64));
+    for (name, threads) in [("cores", 0), ("1-thread", 1)] {
+        let opts = DenoiseOptions {
+            threads,
+            ..Default::default()
+        };
+        group.bench_with_input(BenchmarkId::new(name, n), &xyz, |b, xyz| {
+            b.iter(|| imu_wavelet::denoise_xyz(black_box(xyz), &opts).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_xyz);
 criterion_main!(benches);
