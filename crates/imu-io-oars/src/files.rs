@@ -164,7 +164,7 @@ pub(crate) fn for_each_batch(
         let mut rest_at = offset;
         if !carry.is_empty() {
             // The line the last block began: completed by this block's first line end.
-            match memchr::memchr(b'\n', rest) {
+            match first_line_end(rest) {
                 Some(end) => {
                     carry.extend_from_slice(&rest[..=end]);
                     lines.text(&carry, carry_at)?;
@@ -198,6 +198,20 @@ pub(crate) fn for_each_batch(
         lines.text(&carry, carry_at)?;
     }
     Ok(())
+}
+
+/// The index of the first byte of `bytes` that ends a line whatever follows `bytes`: a
+/// `\n`, or a lone `\r` with a byte after it (a `\r` that is the last byte may begin a
+/// `\r\n`). A line carried from one block to the next ends there, so that a text of lone
+/// `\r` line ends is not carried whole.
+fn first_line_end(bytes: &[u8]) -> Option<usize> {
+    let i = memchr::memchr2(b'\n', b'\r', bytes)?;
+    match (bytes[i], bytes.get(i + 1)) {
+        (b'\n', _) => Some(i),
+        (_, Some(b'\n')) => Some(i + 1),
+        (_, Some(_)) => Some(i),
+        (_, None) => None,
+    }
 }
 
 /// The lines of [`for_each_batch`] handed on, numbered.
@@ -375,6 +389,30 @@ mod tests {
                 Err(offset)
             }
             Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// A text whose lines end in lone `\r` (old Mac files) is handed on a block at a time,
+    /// as one with `\n` ends: no batch holds more than a block and a line.
+    #[test]
+    fn lone_cr_text_is_handed_on_by_block() {
+        let line = "0.125,9.8,-0.5";
+        for end in ["\r", "\n", "\r\n"] {
+            let text = format!("{line}{end}").repeat(3000);
+            let (mut most, mut lines) = (0, 0);
+            let reader = std::io::BufReader::with_capacity(256, text.as_bytes());
+            for_each_batch(Path::new("t"), reader, |batch| {
+                most = most.max(batch.text.len());
+                lines += batch.ranges.len();
+                assert!(batch.lines().all(|(_, l)| l == line));
+                Ok(())
+            })
+            .unwrap();
+            assert_eq!(lines, 3000, "{end:?}");
+            assert!(
+                most <= 256 + line.len() + 2,
+                "{end:?}: a batch of {most} bytes"
+            );
         }
     }
 
