@@ -15,7 +15,6 @@
 
 use imu_io_oars::{Log, StreamKind};
 use imu_model::SensorKind;
-use imu_model::nalgebra::Vector3;
 use imu_wavelet::{DenoiseOptions, DenoiseReport};
 
 use crate::CalibrateError;
@@ -74,40 +73,52 @@ pub fn denoise_table(
     })
 }
 
-/// A stream denoised.
+/// A stream denoised in place by [`denoise_log`].
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct DenoisedStream {
     /// The stream.
     pub kind: StreamKind,
-    /// Its samples, denoised, in the unit they were read in.
-    pub samples: Vec<Vector3<f64>>,
     /// What denoising did to each axis, x, y, z.
     pub reports: [DenoiseReport; 3],
 }
 
-/// A log's accelerometer and gyroscope streams denoised, each axis, in the unit each was
-/// read in (`to_si` of a sensor: the factor its readings were converted by; denoising
-/// commutes with a scale), with each axis's report.
+/// Denoises a log's accelerometer and gyroscope streams in place, each axis, and leaves
+/// them in the unit each was read in (`to_si` of a sensor: the factor its readings were
+/// converted by; denoising commutes with a scale); each stream's reports. The samples are
+/// denoised where they are (no second copy of a stream); on an error the log's streams are
+/// left as they were but for those denoised before.
+///
+/// ```
+/// use imu_calibrate::denoise::denoise_log;
+/// use imu_calibrate::wavelet::DenoiseOptions;
+/// use imu_calibrate::{Recording, SensorKind};
+/// # let (t, v) = imu_calibrate::doc_support::attitudes();
+/// let mut log = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?.log;
+/// let done = denoise_log(&mut log, |_| None, &DenoiseOptions::default())?;
+/// assert_eq!(done.len(), 1);
+/// assert_eq!(log.stream_for(SensorKind::Accelerometer).unwrap().samples.len(), t.len());
+/// # Ok::<(), imu_calibrate::CalibrateError>(())
+/// ```
 pub fn denoise_log(
-    log: &Log,
+    log: &mut Log,
     to_si: impl Fn(SensorKind) -> Option<f64>,
     opts: &DenoiseOptions,
 ) -> Result<Vec<DenoisedStream>, CalibrateError> {
     let mut out = Vec::new();
     for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
-        if let Some(s) = log.stream_for(sensor) {
-            let (mut y, reports) = imu_wavelet::denoise_xyz(&s.samples, opts).map_err(|e| {
+        let kind = log.stream_kind_for(sensor);
+        if let Some(s) = kind.and_then(|k| log.streams.get_mut(&k)) {
+            let reports = imu_wavelet::denoise_xyz_in_place(&mut s.samples, opts).map_err(|e| {
                 CalibrateError::InvalidInput(format!("denoising the {} stream: {e}", s.kind))
             })?;
             if let Some(k) = to_si(sensor) {
-                for v in &mut y {
+                for v in &mut s.samples {
                     *v /= k;
                 }
             }
             out.push(DenoisedStream {
                 kind: s.kind,
-                samples: y,
                 reports,
             });
         }
@@ -254,4 +265,46 @@ fn read_table(name: &str, text: &str) -> Result<Table, CalibrateError> {
         separator: sep.unwrap_or(Separator::Comma),
         columns: cols,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each stream in place: `denoise_xyz` of its samples (the reference), over its
+    /// factor where it has one, to the last bit; the other streams untouched.
+    #[test]
+    fn a_log_is_denoised_in_place_as_denoise_xyz_over_the_factor() {
+        let (t, a, w) = crate::doc_support::imu(
+            &imu_model::nalgebra::Matrix3::zeros(),
+            &imu_model::nalgebra::Vector3::new(0.01, -0.02, 0.005),
+        );
+        let mut log = crate::Recording::from_imu((&t, &a), (&t, &w), Default::default())
+            .unwrap()
+            .log;
+        let before = log.clone();
+        let opts = DenoiseOptions::default();
+        let factor = |s| (s == SensorKind::Accelerometer).then_some(9.80665);
+        let done = denoise_log(&mut log, factor, &opts).unwrap();
+        assert_eq!(done.len(), 2);
+        for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
+            let raw = before.stream_for(sensor).unwrap();
+            let (mut want, reports) = imu_wavelet::denoise_xyz(&raw.samples, &opts).unwrap();
+            if let Some(k) = factor(sensor) {
+                want.iter_mut().for_each(|v| *v /= k);
+            }
+            let got = log.stream_for(sensor).unwrap();
+            let bits = |v: &[imu_model::nalgebra::Vector3<f64>]| {
+                v.iter()
+                    .flat_map(|x| x.iter().map(|c| c.to_bits()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&got.samples), bits(&want), "{sensor:?}");
+            assert_eq!(got.timestamps_ns, raw.timestamps_ns);
+            assert!(
+                done.iter()
+                    .any(|d| d.kind == got.kind && d.reports == reports)
+            );
+        }
+    }
 }

@@ -72,15 +72,6 @@ impl OutputKind {
     }
 }
 
-/// New values for one stream of a log, one per reading, in the log's order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StreamUpdate {
-    /// The stream.
-    pub kind: StreamKind,
-    /// Its new values.
-    pub values: Vec<Vector3<f64>>,
-}
-
 /// What [`rewrite_log`] wrote.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[non_exhaustive]
@@ -95,77 +86,98 @@ pub struct Rewritten {
 /// which a g-sensitivity correction interpolates the specific force, ns.
 pub const MAX_SPECIFIC_FORCE_GAP_NS: i64 = 1_000_000_000;
 
-/// Reads the log at `src` (its readings in g or deg/s converted to SI, units checked), takes
-/// new values for some of its streams from `update`, and writes the log with them to `dest`
-/// (which must not exist): one stream as CSV, or an OARS log.
+/// Reads the log at `src` (its readings in g or deg/s converted to SI, units checked), lets
+/// `update` give some of its streams new values in place (one per reading: a stream keeps
+/// its length) and name them, and writes the log with them to `dest` (which must not
+/// exist): one stream as CSV, or an OARS log.
 pub fn rewrite_log(
     src: &Path,
     settings: &ReadSettings,
     dest: &Path,
     kind: OutputKind,
     progress: Option<imu_io_oars::Progress<'_>>,
-    update: impl FnOnce(&Log, [InputUnit; 2]) -> Result<Vec<StreamUpdate>, CalibrateError>,
+    update: impl FnOnce(&mut Log, [InputUnit; 2]) -> Result<Vec<StreamKind>, CalibrateError>,
 ) -> Result<Rewritten, CalibrateError> {
     #[cfg(feature = "sqlite")]
     if copies_snapshot(src, settings, kind)? {
-        let (log, units) = read_snapshot(src, settings, dest, progress)?;
-        let updates = update(&log, units)?;
-        let corr: Vec<_> = updates
+        let (mut log, units) = read_snapshot(src, settings, dest, progress)?;
+        let updated = updated_streams(&mut log, units, update)?;
+        let corr: Vec<_> = updated
             .iter()
-            .map(|u| imu_io_oars::Correction {
-                stream: u.kind,
-                row_ids: &log.streams[&u.kind].row_ids,
-                values: &u.values,
+            .map(|k| imu_io_oars::Correction {
+                stream: *k,
+                row_ids: &log.streams[k].row_ids,
+                values: &log.streams[k].samples,
             })
             .collect();
         imu_io_oars::update_rows(dest, &corr)?;
         return Ok(Rewritten {
-            values: updates.iter().map(|u| u.values.len()).sum(),
+            values: updated.iter().map(|k| log.streams[k].len()).sum(),
             left_out: Vec::new(),
         });
     }
-    let (log, units) = settings.read_log(src, progress)?;
-    let updates = update(&log, units)?;
-    write_new(log, updates, dest, kind)
+    let (mut log, units) = settings.read_log(src, progress)?;
+    let updated = updated_streams(&mut log, units, update)?;
+    write_new(&log, &updated, dest, kind)
 }
 
-/// Writes `log` with `updates` (put in its streams' place: no copy of the log) as a new
-/// file.
+/// Runs `update` on the log; the streams it names, each once, every one in the log with as
+/// many values as before.
+fn updated_streams(
+    log: &mut Log,
+    units: [InputUnit; 2],
+    update: impl FnOnce(&mut Log, [InputUnit; 2]) -> Result<Vec<StreamKind>, CalibrateError>,
+) -> Result<Vec<StreamKind>, CalibrateError> {
+    let lengths: Vec<(StreamKind, usize, usize)> = log
+        .streams
+        .iter()
+        .map(|(k, s)| (*k, s.timestamps_ns.len(), s.samples.len()))
+        .collect();
+    let mut updated = update(log, units)?;
+    updated.sort();
+    updated.dedup();
+    for (k, t, n) in lengths {
+        let s = log.streams.get(&k);
+        if s.map(|s| (s.timestamps_ns.len(), s.samples.len())) != Some((t, n)) {
+            return Err(CalibrateError::InvalidInput(format!(
+                "the {k} stream changed its length or went away while its values were replaced"
+            )));
+        }
+    }
+    if let Some(k) = updated.iter().find(|k| !log.streams.contains_key(k)) {
+        return Err(CalibrateError::InvalidInput(format!(
+            "new values for a {k} stream the log does not hold"
+        )));
+    }
+    Ok(updated)
+}
+
+/// Writes `log`, whose `updated` streams hold new values, as a new file.
 fn write_new(
-    mut log: Log,
-    updates: Vec<StreamUpdate>,
+    log: &Log,
+    updated: &[StreamKind],
     dest: &Path,
     kind: OutputKind,
 ) -> Result<Rewritten, CalibrateError> {
     match kind {
         OutputKind::Csv => {
-            let [u] = updates.as_slice() else {
+            let [u] = updated else {
                 return Err(CalibrateError::InvalidInput(format!(
                     "a CSV output holds one stream and {} are written: write an SQLite log instead",
-                    updates.len()
+                    updated.len()
                 )));
             };
-            write_csv(dest, &log.streams[&u.kind].timestamps_ns, &u.values)?;
+            let s = &log.streams[u];
+            write_csv(dest, &s.timestamps_ns, &s.samples)?;
             Ok(Rewritten {
-                values: u.values.len(),
-                left_out: log
-                    .streams
-                    .keys()
-                    .filter(|k| **k != u.kind)
-                    .copied()
-                    .collect(),
+                values: s.len(),
+                left_out: log.streams.keys().filter(|k| *k != u).copied().collect(),
             })
         }
         #[cfg(feature = "sqlite")]
         OutputKind::Oars => {
-            let mut values = 0;
-            for u in updates {
-                if let Some(s) = log.streams.get_mut(&u.kind) {
-                    values += u.values.len();
-                    s.samples = u.values;
-                }
-            }
-            imu_io_oars::write_oars(dest, &log)?;
+            let values = updated.iter().map(|k| log.streams[k].len()).sum();
+            imu_io_oars::write_oars(dest, log)?;
             Ok(Rewritten {
                 values,
                 left_out: Vec::new(),
@@ -390,12 +402,17 @@ impl DeviceCalibration {
                 corrector: c,
                 values: values.len(),
             });
-            updates.push(StreamUpdate {
-                kind: t.kind,
-                values,
-            });
+            updates.push((t.kind, values));
         }
-        applied.left_out = write_new(log, updates, dest, kind)?.left_out;
+        let mut log = log;
+        let mut kinds = Vec::with_capacity(updates.len());
+        for (k, values) in updates {
+            if let Some(s) = log.streams.get_mut(&k) {
+                s.samples = values;
+                kinds.push(k);
+            }
+        }
+        applied.left_out = write_new(&log, &kinds, dest, kind)?.left_out;
         Ok(applied)
     }
 
@@ -448,5 +465,83 @@ impl DeviceCalibration {
             });
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A text log and a settings to read it with.
+    fn text_log(dir: &Path) -> (std::path::PathBuf, ReadSettings) {
+        let (t, v) = crate::doc_support::attitudes();
+        let mut text = String::from("t,ax,ay,az\n");
+        for (t, v) in t.iter().zip(&v) {
+            text += &format!("{},{},{},{}\n", *t as f64 * 1e-9, v[0], v[1], v[2]);
+        }
+        let path = dir.join("log.csv");
+        std::fs::write(&path, text).unwrap();
+        let settings = ReadSettings::with_format(imu_io_oars::Format::Text {
+            spec: "t,ax,ay,az".parse().unwrap(),
+            rate_hz: None,
+        });
+        (path, settings)
+    }
+
+    /// New values in place are what is written; a stream whose length changes, or one the
+    /// log does not hold, is an error and nothing is written.
+    #[test]
+    fn new_values_are_written_and_a_changed_length_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let (src, settings) = text_log(dir.path());
+        let out = dir.path().join("out.csv");
+        let written = rewrite_log(&src, &settings, &out, OutputKind::Csv, None, |log, _| {
+            let s = log.streams.get_mut(&StreamKind::Accelerometer).unwrap();
+            s.samples.iter_mut().for_each(|v| *v *= 2.0);
+            Ok(vec![StreamKind::Accelerometer])
+        })
+        .unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(text.lines().count(), written.values + 1);
+        let (_, v) = crate::doc_support::attitudes();
+        let row: Vec<f64> = text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|f| f.parse().unwrap())
+            .collect();
+        assert_eq!(row[1].to_bits(), (2.0 * v[0][0]).to_bits(), "written exactly");
+        type Change = fn(&mut Log) -> Vec<StreamKind>;
+        let changes: [(&str, Change); 3] = [
+            ("shorter", |log| {
+                log.streams
+                    .get_mut(&StreamKind::Accelerometer)
+                    .unwrap()
+                    .samples
+                    .pop();
+                vec![StreamKind::Accelerometer]
+            }),
+            ("longer times", |log| {
+                log.streams
+                    .get_mut(&StreamKind::Accelerometer)
+                    .unwrap()
+                    .timestamps_ns
+                    .push(0);
+                vec![StreamKind::Accelerometer]
+            }),
+            ("absent", |_| vec![StreamKind::Gyroscope]),
+        ];
+        for (what, change) in changes {
+            let out = dir.path().join(format!("{what}.csv"));
+            let r = rewrite_log(&src, &settings, &out, OutputKind::Csv, None, |log, _| {
+                Ok(change(log))
+            });
+            assert!(
+                matches!(r, Err(CalibrateError::InvalidInput(_))),
+                "{what}: {r:?}"
+            );
+            assert!(!out.exists(), "{what}: written");
+        }
     }
 }

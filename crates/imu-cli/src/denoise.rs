@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use clap::Args;
 use imu_calibrate::denoise::{denoise_log, denoise_table};
-use imu_calibrate::rewrite::{StreamUpdate, rewrite_log};
+use imu_calibrate::rewrite::rewrite_log;
 use imu_calibrate::wavelet::DenoiseOptions;
 
 use crate::calibrate::WaveletArgs;
@@ -84,7 +84,7 @@ pub fn run(args: &DenoiseArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     crate::output::write(guard, &args.out, |tmp| {
         let kind = crate::apply::output_kind(&args.out);
         let written = rewrite_log(path, &settings, tmp, kind, Some(&cb), |log, units| {
-            let mut updates = Vec::new();
+            let mut updated = Vec::new();
             let to_si = |sensor| imu_calibrate::units::of_sensor(units, sensor).to_si_factor();
             for d in denoise_log(log, to_si, &opts)? {
                 for (axis, r) in ["x", "y", "z"].iter().zip(d.reports.iter()) {
@@ -93,12 +93,9 @@ pub fn run(args: &DenoiseArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
                         d.kind, r.level, r.sigma[0], r.thresholds[0], opts.wavelet, opts.rule
                     ));
                 }
-                updates.push(StreamUpdate {
-                    kind: d.kind,
-                    values: d.samples,
-                });
+                updated.push(d.kind);
             }
-            Ok(updates)
+            Ok(updated)
         })?;
         left_out = written.left_out;
         Ok(())

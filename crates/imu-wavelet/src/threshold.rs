@@ -245,19 +245,43 @@ impl Denoiser {
         y: &mut Vec<f64>,
     ) -> Result<DenoiseReport, WaveletError> {
         let Self { details, a, spare } = self;
-        denoise_in(x, opts, details, a, spare, y)
+        let level = decompose(x, opts, details, a, spare)?;
+        reconstruct(x.len(), level, opts, details, a, spare, y)
+    }
+
+    /// Denoises `x` as [`denoise`] does, the output in `x`'s own memory (the signal is
+    /// not needed once decomposed): one buffer of the signal's length fewer than
+    /// [`Denoiser::denoise_into`] with a buffer of its own. On an error `x` is as it was.
+    ///
+    /// ```
+    /// use imu_wavelet::{denoise, DenoiseOptions, Denoiser};
+    /// let x: Vec<f64> = (0..512).map(|i| (i as f64 * 0.05).sin() + if i % 2 == 0 { 0.02 } else { -0.02 }).collect();
+    /// let (y, _) = denoise(&x, &DenoiseOptions::default())?;
+    /// let mut z = x.clone();
+    /// Denoiser::new().denoise_in_place(&mut z, &DenoiseOptions::default())?;
+    /// assert_eq!(z, y);
+    /// # Ok::<(), imu_wavelet::WaveletError>(())
+    /// ```
+    pub fn denoise_in_place(
+        &mut self,
+        x: &mut Vec<f64>,
+        opts: &DenoiseOptions,
+    ) -> Result<DenoiseReport, WaveletError> {
+        let Self { details, a, spare } = self;
+        let level = decompose(x, opts, details, a, spare)?;
+        reconstruct(x.len(), level, opts, details, a, spare, x)
     }
 }
 
-/// The body of [`Denoiser::denoise_into`], on its buffers.
-fn denoise_in(
+/// The decomposition of [`Denoiser::denoise_into`] on its buffers: the checks, then the
+/// details finest first in `details` and the last approximation in `a`. Returns the level.
+fn decompose(
     x: &[f64],
     opts: &DenoiseOptions,
     details: &mut Vec<Vec<f64>>,
     a: &mut Vec<f64>,
     spare: &mut Vec<f64>,
-    y: &mut Vec<f64>,
-) -> Result<DenoiseReport, WaveletError> {
+) -> Result<usize, WaveletError> {
     if x.is_empty() {
         return Err(WaveletError::Empty);
     }
@@ -295,6 +319,21 @@ fn denoise_in(
         crate::transform::dwt_into(src, w, mode, spare, d, threads);
         std::mem::swap(a, spare);
     }
+    Ok(level)
+}
+
+/// The thresholding and the reconstruction of [`Denoiser::denoise_into`], from what
+/// [`decompose`] left in the buffers, for a signal of `len` samples; the output in `y`.
+fn reconstruct(
+    len: usize,
+    level: usize,
+    opts: &DenoiseOptions,
+    details: &mut [Vec<f64>],
+    a: &mut Vec<f64>,
+    spare: &mut Vec<f64>,
+    y: &mut Vec<f64>,
+) -> Result<DenoiseReport, WaveletError> {
+    let (w, mode, threads) = (&opts.wavelet, opts.mode, opts.threads);
     // The larger buffer (the first level's approximation, as long as the finest details)
     // serves as the median's scratch and holds the last approximation of the
     // reconstruction; the approximation itself (x.len() / 2^level) moves where needed.
@@ -306,7 +345,7 @@ fn denoise_in(
     if spare.capacity() < a.capacity() {
         move_approximation(a, spare);
     }
-    let n = x.len() as f64;
+    let n = len as f64;
     let factor = (2.0 * n.ln()).sqrt();
     let finest = details
         .first()
@@ -330,7 +369,7 @@ fn denoise_in(
     // Reconstruction (as `waverec`), deepest first; the last step writes the output. The
     // intermediate steps alternate between the two buffers starting with `spare`; the last
     // of them (level - 1 steps) must land in the larger one.
-    if (level % 2 == 0) != (spare.capacity() >= a.capacity()) {
+    if level.is_multiple_of(2) != (spare.capacity() >= a.capacity()) {
         move_approximation(a, spare);
     }
     for (i, d) in details.iter().enumerate().rev() {
@@ -351,7 +390,7 @@ fn denoise_in(
             std::mem::swap(a, spare);
         }
     }
-    y.truncate(x.len());
+    y.truncate(len);
     Ok(DenoiseReport {
         level,
         sigma,
@@ -396,9 +435,8 @@ pub fn denoise_xyz_in_place(
 ) -> Result<[DenoiseReport; 3], WaveletError> {
     let input: &[Vector3<f64>] = samples;
     let axis = |k: usize, opts: &DenoiseOptions, denoiser: &mut Denoiser| {
-        let x: Vec<f64> = input.iter().map(|s| s[k]).collect();
-        let mut y = Vec::new();
-        denoiser.denoise_into(&x, opts, &mut y).map(|r| (y, r))
+        let mut x: Vec<f64> = input.iter().map(|s| s[k]).collect();
+        denoiser.denoise_in_place(&mut x, opts).map(|r| (x, r))
     };
     // The axes are independent: on three threads when the stream is long, each axis then on
     // one (the output is the same either way); one after the other they share a denoiser's
@@ -498,6 +536,46 @@ mod tests {
                 matches!(denoise(&[], &opts), Err(WaveletError::Empty)),
                 "{level:?}"
             );
+        }
+    }
+
+    /// In place, the output of `denoise_into` to the last bit, for every mode, even and
+    /// odd lengths, any level, a denoiser reused across them; and on an error the signal
+    /// as it was.
+    #[test]
+    fn in_place_is_denoise_into() {
+        let mut denoiser = Denoiser::new();
+        let mut reused = Denoiser::new();
+        for mode in Mode::ALL {
+            for len in [2usize, 3, 7, 16, 17, 100, 101, 1023] {
+                for level in [None, Some(1), Some(3)] {
+                    let opts = DenoiseOptions {
+                        mode,
+                        level,
+                        ..DenoiseOptions::default()
+                    };
+                    let x: Vec<f64> = (0..len)
+                        .map(|i| (i as f64 * 0.37).sin() + ((i * 7919) % 13) as f64 * 0.01)
+                        .collect();
+                    let mut y = Vec::new();
+                    let want = denoiser.denoise_into(&x, &opts, &mut y);
+                    let mut z = x.clone();
+                    let got = reused.denoise_in_place(&mut z, &opts);
+                    match (want, got) {
+                        (Ok(a), Ok(b)) => {
+                            assert_eq!(a, b);
+                            let bits =
+                                |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(&z), bits(&y), "{mode:?} {len} {level:?}");
+                        }
+                        (Err(a), Err(b)) => {
+                            assert_eq!(a.to_string(), b.to_string());
+                            assert_eq!(z, x, "{mode:?} {len} {level:?}: changed on an error");
+                        }
+                        (a, b) => panic!("{mode:?} {len} {level:?}: {a:?} against {b:?}"),
+                    }
+                }
+            }
         }
     }
 
