@@ -109,9 +109,12 @@ pub fn denoise_log(
     for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
         let kind = log.stream_kind_for(sensor);
         if let Some(s) = kind.and_then(|k| log.streams.get_mut(&k)) {
-            let reports = imu_wavelet::denoise_xyz_in_place(&mut s.samples, opts).map_err(|e| {
-                CalibrateError::InvalidInput(format!("denoising the {} stream: {e}", s.kind))
-            })?;
+            // Axis by axis: one axis's working memory beside the log, not three (the
+            // rewriting, not the denoising, takes most of a whole log's time).
+            let reports =
+                imu_wavelet::denoise_xyz_in_place_by_axis(&mut s.samples, opts).map_err(|e| {
+                    CalibrateError::InvalidInput(format!("denoising the {} stream: {e}", s.kind))
+                })?;
             if let Some(k) = to_si(sensor) {
                 for v in &mut s.samples {
                     *v /= k;

@@ -511,7 +511,11 @@ mod tests {
             .split(',')
             .map(|f| f.parse().unwrap())
             .collect();
-        assert_eq!(row[1].to_bits(), (2.0 * v[0][0]).to_bits(), "written exactly");
+        assert_eq!(
+            row[1].to_bits(),
+            (2.0 * v[0][0]).to_bits(),
+            "written exactly"
+        );
         type Change = fn(&mut Log) -> Vec<StreamKind>;
         let changes: [(&str, Change); 3] = [
             ("shorter", |log| {

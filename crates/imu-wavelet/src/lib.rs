@@ -35,7 +35,7 @@ mod wavelet;
 pub use error::WaveletError;
 pub use threshold::{
     DEFAULT_MAX_LEVEL, DenoiseOptions, DenoiseReport, Denoiser, MAD_NORMAL, ThresholdRule, denoise,
-    denoise_xyz, denoise_xyz_in_place,
+    denoise_xyz, denoise_xyz_in_place, denoise_xyz_in_place_by_axis,
 };
 pub use transform::{
     Decomposition, PARALLEL_MIN_LEN, dwt, dwt_coeff_len, dwt_max_level, idwt, wavedec, waverec,

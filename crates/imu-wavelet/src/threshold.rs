@@ -468,16 +468,56 @@ pub fn denoise_xyz_in_place(
         }
         reports.push(r);
     }
-    let reports: [DenoiseReport; 3] = reports
+    Ok(three(reports))
+}
+
+/// As [`denoise_xyz_in_place`], the axes one after the other, each written back as it is
+/// done and each on `opts.threads` for its own long steps: one axis's working memory
+/// (about 24 bytes a sample) where [`denoise_xyz_in_place`] holds three at once on a long
+/// stream, for streams whose memory counts more than the last factor of speed (a whole
+/// log). The same values, to the last bit. On an error the axes before the failing one are
+/// denoised, the others as they were.
+///
+/// ```
+/// use imu_wavelet::{denoise_xyz, denoise_xyz_in_place_by_axis, DenoiseOptions};
+/// use imu_model::nalgebra::Vector3;
+/// let s: Vec<Vector3<f64>> = (0..256).map(|i| Vector3::new(0.0, 1.0, 9.8 + if i % 2 == 0 { 0.01 } else { -0.01 })).collect();
+/// let (want, _) = denoise_xyz(&s, &DenoiseOptions::default())?;
+/// let mut got = s.clone();
+/// denoise_xyz_in_place_by_axis(&mut got, &DenoiseOptions::default())?;
+/// assert_eq!(got, want);
+/// # Ok::<(), imu_wavelet::WaveletError>(())
+/// ```
+pub fn denoise_xyz_in_place_by_axis(
+    samples: &mut [Vector3<f64>],
+    opts: &DenoiseOptions,
+) -> Result<[DenoiseReport; 3], WaveletError> {
+    let mut denoiser = Denoiser::new();
+    let mut x = Vec::with_capacity(samples.len());
+    let mut reports = Vec::with_capacity(3);
+    for k in 0..3 {
+        x.clear();
+        x.extend(samples.iter().map(|s| s[k]));
+        reports.push(denoiser.denoise_in_place(&mut x, opts)?);
+        for (o, v) in samples.iter_mut().zip(&x) {
+            o[k] = *v;
+        }
+    }
+    Ok(three(reports))
+}
+
+/// The reports of the three axes.
+fn three(reports: Vec<DenoiseReport>) -> [DenoiseReport; 3] {
+    reports
         .try_into()
-        .unwrap_or_else(|_| unreachable!("three axes"));
-    Ok(reports)
+        .unwrap_or_else(|_| unreachable!("three axes"))
 }
 
 #[cfg(test)]
 #[allow(clippy::float_cmp, reason = "exact medians of small integers")]
 mod tests {
     use super::*;
+    use imu_model::nalgebra::Vector3;
 
     #[test]
     fn median_like_numpy() {
@@ -579,27 +619,54 @@ mod tests {
         }
     }
 
+    /// Axis by axis, on one thread or on the cores: `denoise_xyz`'s values to the last bit
+    /// and its reports, on a stream long enough for its axes to run on threads.
+    #[test]
+    fn by_axis_is_denoise_xyz() {
+        let s = long_stream(1001, |i| {
+            (i as f64 * 0.013).sin() + ((i * 7919) % 17) as f64 * 0.003
+        });
+        let (want, want_reports) = denoise_xyz(&s, &DenoiseOptions::default()).unwrap();
+        for threads in [0, 1] {
+            let mut got = s.clone();
+            let reports = denoise_xyz_in_place_by_axis(&mut got, &on_threads(threads)).unwrap();
+            assert_eq!(reports, want_reports);
+            let bits = |v: &[Vector3<f64>]| {
+                v.iter()
+                    .flat_map(|x| x.iter().map(|c| c.to_bits()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&got), bits(&want), "threads {threads}");
+        }
+    }
+
+    /// A stream `extra` samples longer than the axes need to run on threads: `v(i)`,
+    /// `9.8 - v(i) / 2`, `-v(i)`.
+    fn long_stream(extra: usize, v: impl Fn(usize) -> f64) -> Vec<Vector3<f64>> {
+        (0..crate::PARALLEL_MIN_LEN + extra)
+            .map(|i| Vector3::new(v(i), 9.8 - 0.5 * v(i), -v(i)))
+            .collect()
+    }
+
+    /// The default options on `threads` threads.
+    fn on_threads(threads: usize) -> DenoiseOptions {
+        DenoiseOptions {
+            threads,
+            ..DenoiseOptions::default()
+        }
+    }
+
     /// A stream one axis of which cannot be denoised (a non-finite value): the error that
     /// axis gives, and the samples as they were, the other axes too, on one thread or
     /// three.
     #[test]
     fn in_place_leaves_the_samples_as_they_were_on_an_error() {
-        use imu_model::nalgebra::Vector3;
-        let n = crate::PARALLEL_MIN_LEN + 10;
-        let mut s: Vec<Vector3<f64>> = (0..n)
-            .map(|i| {
-                let v = (i as f64 * 0.37).sin();
-                Vector3::new(v, 9.8 - v, 0.5 * v)
-            })
-            .collect();
+        let mut s = long_stream(10, |i| (i as f64 * 0.37).sin());
+        let n = s.len();
         s[n / 2].y = f64::NAN;
         for threads in [1, 0] {
-            let opts = DenoiseOptions {
-                threads,
-                ..DenoiseOptions::default()
-            };
             let mut t = s.clone();
-            let e = denoise_xyz_in_place(&mut t, &opts).unwrap_err();
+            let e = denoise_xyz_in_place(&mut t, &on_threads(threads)).unwrap_err();
             assert!(
                 matches!(e, WaveletError::NonFinite { index, .. } if index == n / 2),
                 "{e:?}"
