@@ -86,8 +86,8 @@ pub struct DenoisedStream {
 /// Denoises a log's accelerometer and gyroscope streams in place, each axis, and leaves
 /// them in the unit each was read in (`to_si` of a sensor: the factor its readings were
 /// converted by; denoising commutes with a scale); each stream's reports. The samples are
-/// denoised where they are (no second copy of a stream); on an error the log's streams are
-/// left as they were but for those denoised before.
+/// denoised where they are, an axis at a time (no second copy of a stream); on an error
+/// what was denoised before it stays so (the caller drops the log).
 ///
 /// ```
 /// use imu_calibrate::denoise::denoise_log;
