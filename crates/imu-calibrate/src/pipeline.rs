@@ -308,10 +308,7 @@ impl<'a> Calibrator<'a> {
             )
             .into_iter()
             .collect();
-            let dd: Result<&[StaticPose], &ErrorRecord> = match &denoised {
-                Ok(()) => Ok(&poses),
-                Err(e) => Err(e),
-            };
+            let dd = denoised.as_ref().map(|()| poses.as_slice());
             let done = crate::jobs::run(
                 &dd_jobs,
                 s.threads,
