@@ -205,36 +205,32 @@ impl TextTable {
             self.rows_taken,
         );
         let spare = &mut self.spare;
-        let (first, others) = std::thread::scope(|s| {
-            let workers: Vec<_> = bounds[1..]
-                .iter()
-                .zip(spare.drain(..))
-                .map(|(range, mut part_rows)| {
-                    let part = batch.part(range.clone());
-                    s.spawn(move || {
-                        part_rows.clear();
-                        let mut scratch = Scratch::new(layout.spec.columns.len());
-                        let mut seen_data = true;
-                        // Row-count times are put right as the rows join the table.
-                        let r = part.lines().try_for_each(|(no, line)| {
-                            layout.parse(&mut scratch, &mut part_rows, &mut seen_data, 0, no, line)
-                        });
-                        (r, part_rows)
-                    })
-                })
-                .collect();
-            let first = batch
-                .part(bounds[0].clone())
-                .lines()
-                .try_for_each(|(no, line)| {
-                    layout.parse(scratch, rows, seen_data, rows_taken, no, line)
+        let parts: Vec<_> = bounds[1..]
+            .iter()
+            .map(|range| batch.part(range.clone()))
+            .zip(spare.drain(..))
+            .collect();
+        let (first, others) = imu_threads::map_beside(
+            parts,
+            |(part, mut part_rows)| {
+                part_rows.clear();
+                let mut scratch = Scratch::new(layout.spec.columns.len());
+                let mut seen_data = true;
+                // Row-count times are put right as the rows join the table.
+                let r = part.lines().try_for_each(|(no, line)| {
+                    layout.parse(&mut scratch, &mut part_rows, &mut seen_data, 0, no, line)
                 });
-            let others: Vec<_> = workers
-                .into_iter()
-                .map(|w| w.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect();
-            (first, others)
-        });
+                (r, part_rows)
+            },
+            || {
+                batch
+                    .part(bounds[0].clone())
+                    .lines()
+                    .try_for_each(|(no, line)| {
+                        layout.parse(scratch, rows, seen_data, rows_taken, no, line)
+                    })
+            },
+        );
         let mut result = first;
         for (r, part_rows) in others {
             if result.is_ok() {

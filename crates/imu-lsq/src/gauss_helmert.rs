@@ -130,23 +130,15 @@ fn per_block<const D: usize, T: Send>(
         groups.push((r.start, g));
         rest = tail;
     }
-    std::thread::scope(|s| {
-        let handles: Vec<_> = groups
-            .into_iter()
-            .map(|(start, g)| {
-                s.spawn(move || {
-                    g.iter_mut()
-                        .enumerate()
-                        .map(|(j, vb)| work(start + j, vb))
-                        .collect::<Vec<T>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
+    imu_threads::map(groups, |(start, g)| {
+        g.iter_mut()
+            .enumerate()
+            .map(|(j, vb)| work(start + j, vb))
+            .collect::<Vec<T>>()
     })
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// The convergence measure: the largest correction over its standard error

@@ -447,15 +447,7 @@ pub fn denoise_xyz_in_place(
                 threads: 1,
                 ..*opts
             };
-            std::thread::scope(|s| {
-                let handles: Vec<_> = (0..3)
-                    .map(|k| s.spawn(move || axis(k, &one, &mut Denoiser::new())))
-                    .collect();
-                handles
-                    .into_iter()
-                    .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                    .collect()
-            })
+            imu_threads::map(vec![0, 1, 2], |k| axis(k, &one, &mut Denoiser::new()))
         } else {
             let mut denoiser = Denoiser::new();
             (0..3).map(|k| axis(k, opts, &mut denoiser)).collect()

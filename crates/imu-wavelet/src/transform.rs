@@ -192,11 +192,8 @@ fn in_chunks(a: &mut [f64], b: &mut [f64], threads: usize, work: &ChunkWork<'_>)
         return;
     }
     let size = a.len().div_ceil(threads);
-    std::thread::scope(|s| {
-        for (k, (ca, cb)) in a.chunks_mut(size).zip(b.chunks_mut(size)).enumerate() {
-            s.spawn(move || work(k * size, ca, cb));
-        }
-    });
+    let chunks = a.chunks_mut(size).zip(b.chunks_mut(size)).enumerate();
+    imu_threads::map(chunks.collect(), |(k, (ca, cb))| work(k * size, ca, cb));
 }
 
 /// One analysis step into reused buffers (cleared and filled), on up to `threads` threads.
@@ -333,10 +330,8 @@ pub(crate) fn idwt_into(
         return Ok(());
     }
     let size = len.div_ceil(threads);
-    std::thread::scope(|s| {
-        for (k, chunk) in y.chunks_mut(size).enumerate() {
-            s.spawn(move || idwt_range(ca, cd, w, mode, len, k * size, chunk));
-        }
+    imu_threads::map(y.chunks_mut(size).enumerate().collect(), |(k, chunk)| {
+        idwt_range(ca, cd, w, mode, len, k * size, chunk)
     });
     Ok(())
 }

@@ -127,7 +127,10 @@ fn dependencies_are_those_of_the_architecture_table() {
             .and_then(|d| d.as_table())
             .cloned()
             .unwrap_or_default();
-        assert!(!deps.is_empty(), "{krate}: no dependencies read");
+        assert!(
+            !deps.is_empty() || allowed.starts_with("nothing"),
+            "{krate}: no dependencies read"
+        );
         for name in deps.keys() {
             assert!(
                 words.contains(&name.as_str()),
@@ -144,7 +147,7 @@ fn dependencies_are_those_of_the_architecture_table() {
         }
         rows += 1;
     }
-    assert_eq!(rows, 10, "a row for every crate of the workspace");
+    assert_eq!(rows, 11, "a row for every crate of the workspace");
 }
 
 /// A library crate's code includes no file from outside its own folder, except in a
@@ -246,8 +249,9 @@ fn library_messages_name_no_flag() {
 }
 
 /// The crates whose code is a library (every front end's, not the command line's).
-const LIBRARY_CRATES: [&str; 7] = [
+const LIBRARY_CRATES: [&str; 8] = [
     "imu-model",
+    "imu-threads",
     "imu-wavelet",
     "imu-lsq",
     "imu-io-oars",

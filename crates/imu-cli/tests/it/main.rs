@@ -12,5 +12,6 @@ mod outputs;
 mod poses;
 mod ros;
 mod still_units;
+mod threads;
 mod turns;
 mod units;
