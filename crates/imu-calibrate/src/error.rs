@@ -106,6 +106,15 @@ pub enum CalibrateError {
         /// Why it could not be read, the last time.
         source: Box<CalibrateError>,
     },
+    /// The system refused a thread the work needs a thread of its own for (a limit on
+    /// processes or threads, or on memory).
+    #[error("{what}: no thread could be started for it: {source}")]
+    Thread {
+        /// What the thread was for.
+        what: String,
+        /// The system's refusal.
+        source: std::io::Error,
+    },
     /// A figure could not be drawn.
     #[cfg(feature = "plot")]
     #[error(transparent)]
@@ -166,7 +175,8 @@ impl CalibrateError {
             Self::InvalidInput(_) | Self::NeedsSetting { .. } => ErrorCode::InvalidInput,
             Self::NoStream { .. } => ErrorCode::BadLog,
             Self::NoPoses { .. } => ErrorCode::NotEnoughPoses,
-            Self::File { .. } | Self::Format(_) => ErrorCode::File,
+            // The input could not be read as asked.
+            Self::File { .. } | Self::Format(_) | Self::Thread { .. } => ErrorCode::File,
             Self::NoFit(reasons) => no_fit_code(reasons),
             Self::NeverReadable { source, .. } => source.code(),
         }

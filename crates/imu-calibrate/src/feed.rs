@@ -26,7 +26,7 @@
 //!     let noise = 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
 //!     text.push_str(&format!("{},0,{noise},9.81\n", i as f64 / 100.0));
 //! }
-//! let mut feed = RecordingFeed::lines("stdin", std::io::Cursor::new(text), ReadSettings::with_format(Format::Auto));
+//! let mut feed = RecordingFeed::lines("stdin", std::io::Cursor::new(text), ReadSettings::with_format(Format::Auto))?;
 //! let live = feed.grown()?.expect("the lines so far");
 //! assert_eq!(live.log().stream_for(imu_calibrate::SensorKind::Accelerometer).unwrap().len(), 1000);
 //! assert!(feed.grown()?.is_none()); // the stream closed
@@ -163,28 +163,38 @@ impl RecordingFeed {
     /// Lines of text from `reader` (a header line first where the format needs one), read on
     /// a thread of their own; `name` names the stream in messages. The format is
     /// `settings.format`: a column spec, or the automatic reader.
+    ///
+    /// # Errors
+    ///
+    /// [`CalibrateError::Thread`] when the system refuses the reading thread.
     pub fn lines(
         name: impl Into<String>,
         reader: impl BufRead + Send + 'static,
         settings: ReadSettings,
-    ) -> Self {
+    ) -> Result<Self, CalibrateError> {
         let name = name.into();
         let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            for line in reader.lines() {
-                let stop = line.is_err();
-                if tx.send(line).is_err() || stop {
-                    break;
+        std::thread::Builder::new()
+            .name("stream reader".into())
+            .spawn(move || {
+                for line in reader.lines() {
+                    let stop = line.is_err();
+                    if tx.send(line).is_err() || stop {
+                        break;
+                    }
                 }
-            }
-        });
+            })
+            .map_err(|source| CalibrateError::Thread {
+                what: format!("{name}: reading the lines as they come"),
+                source,
+            })?;
         let format = match &settings.format {
             f @ (Format::Text { .. } | Format::GnssLogger) => f.clone(),
             _ => Format::Auto,
         };
         let follower = TextFollower::new(&name, format, settings.text_rate_hz)
             .unwrap_or_else(|_| unreachable!("a text format"));
-        Self {
+        Ok(Self {
             name,
             settings,
             source: Source::Lines {
@@ -196,7 +206,7 @@ impl RecordingFeed {
             live: None,
             warnings: Vec::new(),
             first_left_out: None,
-        }
+        })
     }
 
     /// A file a logger is writing (it must exist: the logger starts first).

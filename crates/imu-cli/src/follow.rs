@@ -85,7 +85,7 @@ pub fn run(a: &PlanArgs, model: ErrorModel, src: &Path, quiet: bool) -> Result<(
             "standard input",
             std::io::BufReader::new(std::io::stdin()),
             settings.clone(),
-        )
+        )?
     } else {
         RecordingFeed::file(
             src,

@@ -33,6 +33,21 @@ pub fn spinner(quiet: bool, msg: &str) -> Option<ProgressBar> {
     }
     let b = ProgressBar::new_spinner();
     b.set_message(msg.to_string());
-    b.enable_steady_tick(std::time::Duration::from_millis(120));
+    // Ticked from a thread of our own rather than by `enable_steady_tick`, whose thread
+    // panics where the system refuses it; here a refused thread leaves the spinner still. The
+    // thread ends with the spinner (finished or dropped).
+    let weak = b.downgrade();
+    let _ = std::thread::Builder::new()
+        .name("spinner".into())
+        .spawn(move || {
+            while let Some(b) = weak.upgrade() {
+                if b.is_finished() {
+                    break;
+                }
+                b.tick();
+                drop(b);
+                std::thread::sleep(std::time::Duration::from_millis(120));
+            }
+        });
     Some(b)
 }

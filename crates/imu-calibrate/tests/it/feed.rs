@@ -28,7 +28,8 @@ fn a_malformed_line_of_a_stream_is_left_out_and_said_once() {
         "stream",
         std::io::Cursor::new(lines.join("\n") + "\n"),
         ReadSettings::with_format(Format::Auto),
-    );
+    )
+    .unwrap();
     let live = feed.grown().unwrap().expect("the rows so far");
     assert_eq!(accel_rows(live.log()), 499);
     let w = feed.take_warnings();
