@@ -7,7 +7,7 @@
 //! Nothing here is the size of the number of samples squared.
 
 use faer::Mat;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
@@ -130,6 +130,47 @@ pub(crate) fn lstsq(a: &DMatrix<f64>, b: &DVector<f64>, rcond: f64) -> Option<Ls
     })
 }
 
+/// The least-squares solution of `A x = b` for `N` columns given row by row, by the normal
+/// equations scaled to unit diagonal (`S = D A^T A D`, `D = diag(A^T A)^-1/2`) and solved by
+/// Cholesky, when the factor `S = L L^T` shows `kappa_2(S) < max_condition` (by
+/// `kappa_2(S) <= ||S||_F tr(S^-1)`, `tr(S^-1) = ||L^-1||_F^2`); `None` when it cannot, or
+/// for fewer rows than columns. For start values: the solution's relative error is of the
+/// order of `kappa_2(S)` times the rounding unit, and the normal matrix costs a fraction of
+/// a QR factorisation of the rows.
+pub(crate) fn normal_lstsq<const N: usize>(
+    rows: impl Iterator<Item = ([f64; N], f64)>,
+    max_condition: f64,
+) -> Option<SVector<f64, N>> {
+    let mut n = SMatrix::<f64, N, N>::zeros();
+    let mut rhs = SVector::<f64, N>::zeros();
+    let mut count = 0usize;
+    for (a, b) in rows {
+        let a = SVector::<f64, N>::from(a);
+        n += a * a.transpose();
+        rhs += a * b;
+        count += 1;
+    }
+    if count < N
+        || n.iter().chain(rhs.iter()).any(|v| !v.is_finite())
+        || (0..N).any(|i| n[(i, i)].is_nan() || n[(i, i)] <= 0.0)
+    {
+        return None;
+    }
+    let d = SVector::<f64, N>::from_fn(|i, _| 1.0 / n[(i, i)].sqrt());
+    let scaled = SMatrix::<f64, N, N>::from_fn(|i, j| d[i] * n[(i, j)] * d[j]);
+    let l_inv = scaled
+        .cholesky()?
+        .l()
+        .solve_lower_triangular(&SMatrix::<f64, N, N>::identity())?;
+    let bound = scaled.norm() * l_inv.norm_squared();
+    if bound.is_nan() || bound >= max_condition {
+        return None;
+    }
+    // x = D S^-1 D A^T b.
+    let x = d.component_mul(&(l_inv.tr_mul(&(l_inv * d.component_mul(&rhs)))));
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
 /// The least-squares solution of `A x = b` by Householder QR, when its factor `R` shows
 /// `kappa_2(A) < max_condition` (by `kappa_2 <= ||R||_F ||R^-1||_F`); `None` when it cannot
 /// (then the SVD, [`lstsq`], must decide the rank) or for fewer rows than columns.
@@ -194,6 +235,39 @@ mod tests {
             well_conditioned_lstsq(&a.rows(0, 2).into_owned(), &b.rows(0, 2).into_owned(), 1e9)
                 .is_none()
         );
+    }
+
+    #[test]
+    fn normal_equations_match_the_svd_and_refuse_near_singular_designs() {
+        // The design of the QR test above: the same solution as the SVD's.
+        let rows = [
+            [1.0, 0.0, 2.0],
+            [0.0, 1.0, 1.0],
+            [1.0, 1.0, 0.0],
+            [2.0, -1.0, 1.0],
+            [0.5, 0.5, 0.5],
+        ];
+        let b = [1.0, 2.0, 0.5, -1.0, 3.0];
+        let x = normal_lstsq(rows.iter().copied().zip(b), 1e8).unwrap();
+        let svd = lstsq(
+            &DMatrix::from_fn(5, 3, |i, j| rows[i][j]),
+            &DVector::from_row_slice(&b),
+            1e-12,
+        )
+        .unwrap()
+        .x;
+        assert!((x - &svd).norm() < 1e-13, "{x} {svd}");
+        // A third column within 1e-6 of the sum of the others: kappa(S) ~ 1e12, refused.
+        let near: Vec<[f64; 3]> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| [r[0], r[1], r[0] + r[1] + 1e-6 * i as f64])
+            .collect();
+        assert!(normal_lstsq(near.iter().copied().zip(b), 1e8).is_none());
+        // Fewer rows than columns, and a zero column.
+        assert!(normal_lstsq(rows[..2].iter().copied().zip(b), 1e8).is_none());
+        let zero: Vec<[f64; 3]> = rows.iter().map(|r| [r[0], r[1], 0.0]).collect();
+        assert!(normal_lstsq(zero.iter().copied().zip(b), 1e8).is_none());
     }
 
     #[test]

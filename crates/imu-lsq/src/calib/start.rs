@@ -9,7 +9,7 @@
 //! the symmetric square root for twelve.
 
 use imu_model::{Calibration, ErrorModel};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, SVector, Vector3};
 
 use crate::LsqError;
 
@@ -66,24 +66,32 @@ pub fn ellipsoid_start(
     if !(s > 0.0 && s.is_finite()) {
         return Err(LsqError::NoStartValues("all pose means coincide".into()));
     }
-    let a = DMatrix::from_fn(n, 9, |i, j| {
-        let p = (means[i] - c) / s;
-        match j {
-            0 => p.x * p.x,
-            1 => p.y * p.y,
-            2 => p.z * p.z,
-            3 => 2.0 * p.x * p.y,
-            4 => 2.0 * p.x * p.z,
-            5 => 2.0 * p.y * p.z,
-            6 => 2.0 * p.x,
-            7 => 2.0 * p.y,
-            _ => 2.0 * p.z,
-        }
-    });
+    let row = |m: &Vector3<f64>| {
+        let p = (m - c) / s;
+        [
+            p.x * p.x,
+            p.y * p.y,
+            p.z * p.z,
+            2.0 * p.x * p.y,
+            2.0 * p.x * p.z,
+            2.0 * p.y * p.z,
+            2.0 * p.x,
+            2.0 * p.y,
+            2.0 * p.z,
+        ]
+    };
+    // The normal equations where their factor shows a condition below 1e8 (a well-spread
+    // design: the start's error is then far below the noise); otherwise QR, then the SVD.
+    let normal = crate::dense::normal_lstsq(means.iter().map(|m| (row(m), 1.0)), 1e8);
+    let a = || DMatrix::from_fn(n, 9, |i, j| row(&means[i])[j]);
     let ones = DVector::repeat(n, 1.0);
-    let t = match crate::dense::well_conditioned_lstsq(&a, &ones, 1e9) {
+    let t = match normal.or_else(|| {
+        crate::dense::well_conditioned_lstsq(&a(), &ones, 1e9)
+            .map(|x| SVector::from_column_slice(x.as_slice()))
+    }) {
         Some(x) => x,
         None => {
+            let a = a();
             // The QR factor could not show `s_max / s_min < 1e9`: the SVD decides.
             let fit = crate::dense::lstsq(&a, &ones, 1e-12)
                 .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?;
@@ -95,7 +103,7 @@ pub fn ellipsoid_start(
                     distinct: true,
                 });
             }
-            fit.x
+            SVector::from_column_slice(fit.x.as_slice())
         }
     };
     let aq = Matrix3::new(t[0], t[3], t[4], t[3], t[1], t[5], t[4], t[5], t[2]);
@@ -130,20 +138,24 @@ pub(crate) fn rough_center(means: &[Vector3<f64>]) -> Vector3<f64> {
 /// Sphere fit `|l|^2 = 2 B . l + (rho^2 - |B|^2)`, linear in `(B, k)`.
 fn sphere_fit(means: &[Vector3<f64>], c: Vector3<f64>) -> Result<(Vector3<f64>, f64), LsqError> {
     let n = means.len();
-    let a = DMatrix::from_fn(n, 4, |i, j| {
-        if j < 3 {
-            2.0 * (means[i][j] - c[j])
-        } else {
-            1.0
-        }
-    });
-    let y = DVector::from_fn(n, |i, _| (means[i] - c).norm_squared());
-    let sol = match crate::dense::well_conditioned_lstsq(&a, &y, 1e9) {
+    let row = |m: &Vector3<f64>| {
+        let d = m - c;
+        ([2.0 * d.x, 2.0 * d.y, 2.0 * d.z, 1.0], d.norm_squared())
+    };
+    let sol = match crate::dense::normal_lstsq(means.iter().map(row), 1e8) {
         Some(x) => x,
         None => {
-            crate::dense::lstsq(&a, &y, 1e-12)
-                .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?
-                .x
+            let a = DMatrix::from_fn(n, 4, |i, j| row(&means[i]).0[j]);
+            let y = DVector::from_fn(n, |i, _| row(&means[i]).1);
+            let x = match crate::dense::well_conditioned_lstsq(&a, &y, 1e9) {
+                Some(x) => x,
+                None => {
+                    crate::dense::lstsq(&a, &y, 1e-12)
+                        .ok_or_else(|| LsqError::NoStartValues("non-finite pose means".into()))?
+                        .x
+                }
+            };
+            SVector::from_column_slice(x.as_slice())
         }
     };
     let b = Vector3::new(sol[0], sol[1], sol[2]);
