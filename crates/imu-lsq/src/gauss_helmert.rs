@@ -141,6 +141,67 @@ fn per_block<const D: usize, T: Send>(
     .collect()
 }
 
+/// Pass 1 of [`GaussHelmert::solve_named_reusing`] over block `k` for `U` unknowns known at
+/// compile time: the normal equations accumulate on the stack by the whole rank-one update
+/// `p a a^T`, which vectorises, where [`NormalEquations::add`] updates the upper triangle
+/// in a loop. Each upper element is the same sum of the same products in the same order, so
+/// the result is that of `add`, bit for bit (but for the sign of an exact zero: `add` skips
+/// a row whose `p a_i` is zero). `None` where a condition's weight is zero or not finite.
+fn normal_block<const D: usize, const U: usize, C: Conditions<D>>(
+    conditions: &C,
+    lin: &C::Linearization,
+    k: usize,
+    vb: &[SVector<f64, D>],
+) -> Option<NormalEquations> {
+    let mut n = SMatrix::<f64, U, U>::zeros();
+    let mut rhs = SVector::<f64, U>::zeros();
+    let mut a = SVector::<f64, U>::zeros();
+    let (mut i, mut bad) = (0, false);
+    conditions.for_each_observation_in(k, &mut |l, q| {
+        let vi = vb[i];
+        let (f, b) = conditions.evaluate(lin, &(l + vi), a.as_mut_slice());
+        let w = f - b.dot(&vi);
+        let m = (b.transpose() * q * b)[(0, 0)];
+        if m > 0.0 && m.is_finite() && w.is_finite() {
+            let pa = a * (1.0 / m);
+            rhs += pa * -w;
+            n += pa * a.transpose();
+        } else {
+            bad = true;
+        }
+        i += 1;
+    });
+    (!bad).then(|| NormalEquations::from_upper(&n, &rhs, i))
+}
+
+/// Pass 2 of [`GaussHelmert::solve_named_reusing`] over block `k` for `U` unknowns known at
+/// compile time: each observation's correction `v = Q b k`, `k = -(a . dx + w) / m`, written
+/// into `vb`, and the block's `v^T P v`; the same operations in the same order as the
+/// general pass.
+fn correction_block<const D: usize, const U: usize, C: Conditions<D>>(
+    conditions: &C,
+    lin: &C::Linearization,
+    k: usize,
+    vb: &mut [SVector<f64, D>],
+    dx: &DVector<f64>,
+) -> f64 {
+    let dx = SVector::<f64, U>::from_iterator(dx.iter().copied());
+    let mut a = SVector::<f64, U>::zeros();
+    let (mut i, mut vtpv) = (0, 0.0);
+    conditions.for_each_observation_in(k, &mut |l, q| {
+        let vi = vb[i];
+        let (f, b) = conditions.evaluate(lin, &(l + vi), a.as_mut_slice());
+        let w = f - b.dot(&vi);
+        let m = (b.transpose() * q * b)[(0, 0)];
+        let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
+        let k = -(adx + w) / m;
+        vb[i] = q * b * k;
+        vtpv += k * k * m;
+        i += 1;
+    });
+    vtpv
+}
+
 /// The convergence measure: the largest correction over its standard error
 /// `sqrt(q_jj sigma0^2)`, a correction below `1e-12 (1 + |x_j|)` counting as none and one
 /// without a finite standard error as infinite.
@@ -306,8 +367,15 @@ impl GaussHelmert {
                 v_blocks.push(head);
                 rest = tail;
             }
-            // Pass 1: normal equations at the current point, per block.
+            // Pass 1: normal equations at the current point, per block; on the stack for the
+            // calibration models' sizes.
             let pass1 = |k: usize, vb: &mut [SVector<f64, D>]| -> Option<NormalEquations> {
+                match u {
+                    3 => return normal_block::<D, 3, C>(conditions, &lin, k, vb),
+                    9 => return normal_block::<D, 9, C>(conditions, &lin, k, vb),
+                    12 => return normal_block::<D, 12, C>(conditions, &lin, k, vb),
+                    _ => {}
+                }
                 let mut ne = NormalEquations::new(u);
                 let mut a = vec![0.0; u];
                 let (mut i, mut bad) = (0, false);
@@ -339,6 +407,12 @@ impl GaussHelmert {
             let dx = sol.x;
             // Pass 2: corrections to the observations, and v^T P v, per block.
             let pass2 = |k: usize, vb: &mut [SVector<f64, D>]| -> f64 {
+                match u {
+                    3 => return correction_block::<D, 3, C>(conditions, &lin, k, vb, &dx),
+                    9 => return correction_block::<D, 9, C>(conditions, &lin, k, vb, &dx),
+                    12 => return correction_block::<D, 12, C>(conditions, &lin, k, vb, &dx),
+                    _ => {}
+                }
                 let mut a = vec![0.0; u];
                 let (mut i, mut vtpv) = (0, 0.0);
                 conditions.for_each_observation_in(k, &mut |l, q| {
@@ -403,7 +477,7 @@ impl GaussHelmert {
 mod tests {
     use super::partition;
     use super::*;
-    use nalgebra::SMatrix;
+    use nalgebra::{DMatrix, SMatrix};
 
     /// Points that should lie on a circle about the origin: `|p| - r = 0`.
     struct Circle(Vec<SVector<f64, 2>>);
@@ -429,6 +503,133 @@ mod tests {
         ) -> (f64, SVector<f64, 2>) {
             dfdx[0] = -1.0;
             (l.norm() - r, l / l.norm())
+        }
+    }
+
+    /// Quadric-like conditions `f = sum_j x_j phi_j(l) - 1` with the first `u` of twelve
+    /// features of `l` (squares, products, components, cubes), and correlated cofactors.
+    struct Features {
+        u: usize,
+        points: Vec<SVector<f64, 3>>,
+    }
+
+    fn features(l: &SVector<f64, 3>) -> [(f64, SVector<f64, 3>); 12] {
+        let (x, y, z) = (l[0], l[1], l[2]);
+        let v = SVector::<f64, 3>::new;
+        [
+            (x * x, v(2.0 * x, 0.0, 0.0)),
+            (y * y, v(0.0, 2.0 * y, 0.0)),
+            (z * z, v(0.0, 0.0, 2.0 * z)),
+            (x * y, v(y, x, 0.0)),
+            (x * z, v(z, 0.0, x)),
+            (y * z, v(0.0, z, y)),
+            (x, v(1.0, 0.0, 0.0)),
+            (y, v(0.0, 1.0, 0.0)),
+            (z, v(0.0, 0.0, 1.0)),
+            (x * x * x, v(3.0 * x * x, 0.0, 0.0)),
+            (y * y * y, v(0.0, 3.0 * y * y, 0.0)),
+            (z * z * z, v(0.0, 0.0, 3.0 * z * z)),
+        ]
+    }
+
+    impl Conditions<3> for Features {
+        type Linearization = Vec<f64>;
+        fn unknowns(&self) -> usize {
+            self.u
+        }
+        fn prepare(&self, x: &[f64]) -> Result<Vec<f64>, LsqError> {
+            Ok(x.to_vec())
+        }
+        fn for_each_observation(&self, f: &mut dyn FnMut(&SVector<f64, 3>, &SMatrix<f64, 3, 3>)) {
+            let q = SMatrix::<f64, 3, 3>::new(4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0) * 1e-4;
+            for p in &self.points {
+                f(p, &q);
+            }
+        }
+        fn evaluate(
+            &self,
+            x: &Vec<f64>,
+            l: &SVector<f64, 3>,
+            dfdx: &mut [f64],
+        ) -> (f64, SVector<f64, 3>) {
+            let (mut f, mut b) = (-1.0, SVector::zeros());
+            for ((d, (phi, grad)), xj) in dfdx.iter_mut().zip(features(l)).zip(x) {
+                *d = phi;
+                f += xj * phi;
+                b += grad * *xj;
+            }
+            (f, b)
+        }
+    }
+
+    /// The passes on the stack for 3, 9 and 12 unknowns against the general ones (the
+    /// triangular `NormalEquations::add`, the corrections by slices), bit for bit: the
+    /// normal matrix's upper triangle, its right-hand side, every correction and `v^T P v`.
+    #[test]
+    fn fixed_size_passes_are_the_general_ones() {
+        let mut state = 17u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let points: Vec<SVector<f64, 3>> = (0..57)
+            .map(|_| SVector::<f64, 3>::new(next(), next(), next()) * 2.0)
+            .collect();
+        let v0: Vec<SVector<f64, 3>> = points
+            .iter()
+            .map(|_| SVector::<f64, 3>::new(next(), next(), next()) * 1e-3)
+            .collect();
+        for u in [3, 9, 12] {
+            let c = Features {
+                u,
+                points: points.clone(),
+            };
+            let x: Vec<f64> = (0..u).map(|j| 0.3 + 0.1 * j as f64).collect();
+            let dx = DVector::from_fn(u, |j, _| 1e-3 * (j as f64 - 4.0));
+            // The general passes, as `solve_named_reusing` runs them for other sizes.
+            let mut ne = NormalEquations::new(u);
+            let (mut v_general, mut vtpv_general) = (v0.clone(), 0.0);
+            let mut a = vec![0.0; u];
+            let mut i = 0;
+            c.for_each_observation(&mut |l, q| {
+                let vi = v0[i];
+                let (f, b) = c.evaluate(&x, &(l + vi), &mut a);
+                let w = f - b.dot(&vi);
+                let m = (b.transpose() * q * b)[(0, 0)];
+                ne.add(&a, -w, 1.0 / m);
+                let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
+                let k = -(adx + w) / m;
+                v_general[i] = q * b * k;
+                vtpv_general += k * k * m;
+                i += 1;
+            });
+            let mut v_fixed = v0.clone();
+            let (fixed, vtpv_fixed) = match u {
+                3 => (
+                    normal_block::<3, 3, _>(&c, &x, 0, &v0),
+                    correction_block::<3, 3, _>(&c, &x, 0, &mut v_fixed, &dx),
+                ),
+                9 => (
+                    normal_block::<3, 9, _>(&c, &x, 0, &v0),
+                    correction_block::<3, 9, _>(&c, &x, 0, &mut v_fixed, &dx),
+                ),
+                _ => (
+                    normal_block::<3, 12, _>(&c, &x, 0, &v0),
+                    correction_block::<3, 12, _>(&c, &x, 0, &mut v_fixed, &dx),
+                ),
+            };
+            let fixed = fixed.expect("finite weights");
+            let bits = |m: &DMatrix<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fixed.matrix()), bits(&ne.matrix()), "{u}: N");
+            assert_eq!(
+                bits(&DMatrix::from_column_slice(u, 1, fixed.rhs().as_slice())),
+                bits(&DMatrix::from_column_slice(u, 1, ne.rhs().as_slice())),
+                "{u}: n"
+            );
+            assert_eq!(vtpv_fixed.to_bits(), vtpv_general.to_bits(), "{u}");
+            assert_eq!(v_fixed, v_general, "{u}: corrections");
         }
     }
 

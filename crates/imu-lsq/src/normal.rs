@@ -4,7 +4,7 @@
 //! observation at a time, so no matrix ever has a dimension of the number of samples.
 
 use faer::{Mat, Side};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 use crate::LsqError;
 
@@ -85,6 +85,26 @@ impl NormalEquations {
     /// Number of scalar observations added.
     pub fn observations(&self) -> usize {
         self.count
+    }
+
+    /// Normal equations from `count` observations' sums held in fixed-size matrices (the
+    /// upper triangle of `n` is taken).
+    pub(crate) fn from_upper<const U: usize>(
+        n: &SMatrix<f64, U, U>,
+        rhs: &SVector<f64, U>,
+        count: usize,
+    ) -> Self {
+        Self {
+            u: U,
+            n: (0..U * U)
+                .map(|k| {
+                    let (i, j) = (k / U, k % U);
+                    if i <= j { n[(i, j)] } else { 0.0 }
+                })
+                .collect(),
+            rhs: rhs.iter().copied().collect(),
+            count,
+        }
     }
 
     /// Adds one scalar observation `l = a . x` with weight `p`.

@@ -62,8 +62,9 @@ struct Magnitude<'a> {
     pose_weights: Vec<f64>,
     /// Cofactor of one raw sample.
     sample_cofactor: Matrix3<f64>,
-    /// `ErrorModel::m_position` of every parameter, looked up once.
-    positions: Vec<Option<(usize, usize)>>,
+    /// The places in `M` of the parameters after the three biases
+    /// (`ErrorModel::m_position`), looked up once.
+    m_positions: Vec<(usize, usize)>,
 }
 
 impl Conditions<3> for Magnitude<'_> {
@@ -145,28 +146,30 @@ impl Conditions<3> for Magnitude<'_> {
         l: &Vector3<f64>,
         dfdx: &mut [f64],
     ) -> (f64, Vector3<f64>) {
-        let (f, g) = magnitude_condition(lin, l, &self.positions, dfdx);
+        let (f, g) = magnitude_condition(lin, l, &self.m_positions, dfdx);
         (f - self.r, g)
     }
 }
 
 /// `(|a|, df/dl)` of `a = Q (l - B)`, with `df/dx` written into `dfdx` (see the module's
-/// formulas); `positions` are the parameters' places in `M` ([`ErrorModel::m_position`]).
+/// formulas): the three biases first, then the parameters at `m_positions` in `M`
+/// ([`ErrorModel::m_position`]).
 #[inline]
 fn magnitude_condition(
     (q, b): &(Matrix3<f64>, Vector3<f64>),
     l: &Vector3<f64>,
-    positions: &[Option<(usize, usize)>],
+    m_positions: &[(usize, usize)],
     dfdx: &mut [f64],
 ) -> (f64, Vector3<f64>) {
     let a = q * (l - b);
     let s = a.norm();
     let g = q.transpose() * a / s;
-    for (i, (d, pos)) in dfdx.iter_mut().zip(positions).enumerate() {
-        *d = match pos {
-            None => -g[i],
-            Some((r, c)) => -g[*r] * a[*c],
-        };
+    let (bias, m) = dfdx.split_at_mut(dfdx.len().min(3));
+    for (d, gi) in bias.iter_mut().zip(g.iter()) {
+        *d = -gi;
+    }
+    for (d, &(r, c)) in m.iter_mut().zip(m_positions) {
+        *d = -g[r] * a[c];
     }
     (s, g)
 }
@@ -200,7 +203,7 @@ impl Magnitude<'_> {
         options: &GaussHelmertOptions,
         x0: &[f64],
     ) -> Result<GaussHelmertSolution, LsqError> {
-        if x0.len() != U || self.positions.len() != U {
+        if x0.len() != U || 3 + self.m_positions.len() != U {
             return Err(LsqError::InvalidOption(format!(
                 "{} start values for {U} unknowns",
                 x0.len()
@@ -221,7 +224,7 @@ impl Magnitude<'_> {
             |x| self.prepare(x.as_slice()),
             |lin, l| {
                 let mut a = SVector::<f64, U>::zeros();
-                let (f, g) = magnitude_condition(lin, l, &self.positions, a.as_mut_slice());
+                let (f, g) = magnitude_condition(lin, l, &self.m_positions, a.as_mut_slice());
                 (f - self.r, a, g)
             },
         )
@@ -318,12 +321,12 @@ pub fn mp(
         ),
         InputKind::Raw | InputKind::Denoised => Source::Samples(&used, sample_weights),
     };
-    let positions = (0..u).map(ErrorModel::m_position).collect();
+    let m_positions = (3..u).filter_map(ErrorModel::m_position).collect();
     let mut conditions = Magnitude {
         model,
         r,
         source,
-        positions,
+        m_positions,
         pose_weights: vec![1.0; used.len()],
         sample_cofactor: setup.sample_cofactor(),
     };
@@ -570,8 +573,8 @@ mod tests {
                     source: Source::Means(m),
                     pose_weights,
                     sample_cofactor: Matrix3::identity(),
-                    positions: (0..model.param_count())
-                        .map(ErrorModel::m_position)
+                    m_positions: (3..model.param_count())
+                        .filter_map(ErrorModel::m_position)
                         .collect(),
                 };
                 let options = MpOptions::default().iteration;
