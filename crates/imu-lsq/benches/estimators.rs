@@ -66,8 +66,9 @@ fn bench_mp(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| {
             b.iter(|| mp(black_box(p), &setup, &MpOptions::default()).unwrap())
         });
-        if n == 1_000_000 {
-            // The same on one thread: the peer for the threaded figure above.
+        if n != 100_000 {
+            // The same on one thread: the peer for the threaded figure above, and (at 1e4,
+            // in cache) the passes' own speed.
             let mut one = MpOptions::default();
             one.iteration.threads = 1;
             group.bench_with_input(BenchmarkId::new("1-thread", n), &p, |b, p| {
