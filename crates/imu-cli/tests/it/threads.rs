@@ -148,3 +148,34 @@ fn a_run_whose_threads_are_refused_gives_the_outputs_of_one_with_threads() {
         );
     }
 }
+
+/// Following standard input needs a thread of its own to read it: refused, the session ends
+/// at once with the reason, and nothing panics.
+#[test]
+fn a_refused_reader_thread_ends_a_followed_session_with_the_reason() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_imu-calib"))
+        .args(["plan", "--follow", "-", "--units", "si"])
+        .current_dir(dir.path())
+        .env("RUST_MIN_STACK", REFUSED_STACK)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The session may end before it reads anything: a closed pipe is no failure here.
+    let _ = child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"t,ax,ay,az\n0.00,0,0,9.81\n");
+    let o = child.wait_with_output().unwrap();
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("standard input: reading the lines as they come: no thread could be started"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
