@@ -438,9 +438,9 @@ pub fn denoise_xyz_in_place(
         let mut x: Vec<f64> = input.iter().map(|s| s[k]).collect();
         denoiser.denoise_in_place(&mut x, opts).map(|r| (x, r))
     };
-    // The axes are independent: on three threads when the stream is long, each axis then on
-    // one (the output is the same either way); one after the other they share a denoiser's
-    // memory.
+    // The axes are independent: each on a thread of its own when the stream is long (the
+    // first on the calling thread), each axis then on one (the output is the same either
+    // way); one after the other they share a denoiser's memory.
     let results: Vec<Result<(Vec<f64>, DenoiseReport), WaveletError>> =
         if opts.threads != 1 && input.len() >= crate::PARALLEL_MIN_LEN {
             let one = DenoiseOptions {
