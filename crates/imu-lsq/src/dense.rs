@@ -150,25 +150,49 @@ pub(crate) fn normal_lstsq<const N: usize>(
         rhs += a * b;
         count += 1;
     }
-    if count < N
-        || n.iter().chain(rhs.iter()).any(|v| !v.is_finite())
-        || (0..N).any(|i| n[(i, i)].is_nan() || n[(i, i)] <= 0.0)
-    {
+    if count < N {
         return None;
     }
-    let d = SVector::<f64, N>::from_fn(|i, _| 1.0 / n[(i, i)].sqrt());
-    let scaled = SMatrix::<f64, N, N>::from_fn(|i, j| d[i] * n[(i, j)] * d[j]);
-    let l_inv = scaled
-        .cholesky()?
-        .l()
-        .solve_lower_triangular(&SMatrix::<f64, N, N>::identity())?;
-    let bound = scaled.norm() * l_inv.norm_squared();
+    let f = scaled_cholesky_solve(&n, &rhs)?;
+    let bound = f.s.norm() * f.l_inv.norm_squared();
     if bound.is_nan() || bound >= max_condition {
         return None;
     }
-    // x = D S^-1 D A^T b.
-    let x = d.component_mul(&(l_inv.tr_mul(&(l_inv * d.component_mul(&rhs)))));
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    f.x.iter().all(|v| v.is_finite()).then_some(f.x)
+}
+
+/// `N x = n` solved by the Cholesky factor of the unit-diagonal scaling of `N`, on the stack
+/// ([`scaled_cholesky_solve`]), with what the caller's test of the factor needs.
+pub(crate) struct ScaledSolve<const N: usize> {
+    /// `x = D L^-T L^-1 D n` (not checked for finiteness).
+    pub x: SVector<f64, N>,
+    /// `L^-1`, the inverse of the factor of `S`.
+    pub l_inv: SMatrix<f64, N, N>,
+    /// `D = diag(N)^-1/2`.
+    pub d: SVector<f64, N>,
+    /// `S = D N D`.
+    pub s: SMatrix<f64, N, N>,
+}
+
+/// `N x = n` by the Cholesky factor `S = L L^T` of `S = D N D`, `D = diag(N)^-1/2`:
+/// `x = D L^-T L^-1 D n`. `None` where `N` or `n` is not finite, a diagonal entry of `N` is
+/// not positive, or `S` has no Cholesky factor; whether the factor proves what the caller
+/// needs (full rank, a condition) is the caller's test on [`ScaledSolve`].
+pub(crate) fn scaled_cholesky_solve<const N: usize>(
+    n: &SMatrix<f64, N, N>,
+    rhs: &SVector<f64, N>,
+) -> Option<ScaledSolve<N>> {
+    if n.iter().chain(rhs.iter()).any(|v| !v.is_finite()) || (0..N).any(|i| n[(i, i)] <= 0.0) {
+        return None;
+    }
+    let d = SVector::<f64, N>::from_fn(|i, _| 1.0 / n[(i, i)].sqrt());
+    let s = SMatrix::<f64, N, N>::from_fn(|i, j| d[i] * n[(i, j)] * d[j]);
+    let l_inv = s
+        .cholesky()?
+        .l()
+        .solve_lower_triangular(&SMatrix::<f64, N, N>::identity())?;
+    let x = d.component_mul(&l_inv.tr_mul(&(l_inv * d.component_mul(rhs))));
+    Some(ScaledSolve { x, l_inv, d, s })
 }
 
 /// The least-squares solution of `A x = b` by Householder QR, when its factor `R` shows

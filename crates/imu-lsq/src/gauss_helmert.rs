@@ -141,6 +141,39 @@ fn per_block<const D: usize, T: Send>(
     .collect()
 }
 
+/// Observation `l` linearised at its corrected value `l + v`: `(w, m, b)`, the misclosure
+/// `w = f(x, l + v) - b . v`, `m = b^T Q b` and `b = df/dl`, with `df/dx` written into `a`.
+#[inline]
+fn linearise<const D: usize, C: Conditions<D>>(
+    conditions: &C,
+    lin: &C::Linearization,
+    l: &SVector<f64, D>,
+    q: &SMatrix<f64, D, D>,
+    v: &SVector<f64, D>,
+    a: &mut [f64],
+) -> (f64, f64, SVector<f64, D>) {
+    let (f, b) = conditions.evaluate(lin, &(l + v), a);
+    let w = f - b.dot(v);
+    let m = (b.transpose() * q * b)[(0, 0)];
+    (w, m, b)
+}
+
+/// A linearised observation's new correction `v = Q b k`, `k = -(a . dx + w) / m`, and its
+/// share of `v^T P v`, `k^2 m`.
+#[inline]
+fn correction<const D: usize>(
+    a: &[f64],
+    dx: &[f64],
+    w: f64,
+    m: f64,
+    q: &SMatrix<f64, D, D>,
+    b: &SVector<f64, D>,
+) -> (SVector<f64, D>, f64) {
+    let adx: f64 = a.iter().zip(dx).map(|(a, d)| a * d).sum();
+    let k = -(adx + w) / m;
+    (q * b * k, k * k * m)
+}
+
 /// Pass 1 of [`GaussHelmert::solve_named_reusing`] over block `k` for `U` unknowns known at
 /// compile time: the normal equations accumulate on the stack by the whole rank-one update
 /// `p a a^T`, which vectorises, where [`NormalEquations::add`] updates the upper triangle
@@ -158,10 +191,7 @@ fn normal_block<const D: usize, const U: usize, C: Conditions<D>>(
     let mut a = SVector::<f64, U>::zeros();
     let (mut i, mut bad) = (0, false);
     conditions.for_each_observation_in(k, &mut |l, q| {
-        let vi = vb[i];
-        let (f, b) = conditions.evaluate(lin, &(l + vi), a.as_mut_slice());
-        let w = f - b.dot(&vi);
-        let m = (b.transpose() * q * b)[(0, 0)];
+        let (w, m, _) = linearise(conditions, lin, l, q, &vb[i], a.as_mut_slice());
         if m > 0.0 && m.is_finite() && w.is_finite() {
             let pa = a * (1.0 / m);
             rhs += pa * -w;
@@ -189,14 +219,10 @@ fn correction_block<const D: usize, const U: usize, C: Conditions<D>>(
     let mut a = SVector::<f64, U>::zeros();
     let (mut i, mut vtpv) = (0, 0.0);
     conditions.for_each_observation_in(k, &mut |l, q| {
-        let vi = vb[i];
-        let (f, b) = conditions.evaluate(lin, &(l + vi), a.as_mut_slice());
-        let w = f - b.dot(&vi);
-        let m = (b.transpose() * q * b)[(0, 0)];
-        let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
-        let k = -(adx + w) / m;
-        vb[i] = q * b * k;
-        vtpv += k * k * m;
+        let (w, m, b) = linearise(conditions, lin, l, q, &vb[i], a.as_mut_slice());
+        let (v, p) = correction(a.as_slice(), dx.as_slice(), w, m, q, &b);
+        vb[i] = v;
+        vtpv += p;
         i += 1;
     });
     vtpv
@@ -380,10 +406,7 @@ impl GaussHelmert {
                 let mut a = vec![0.0; u];
                 let (mut i, mut bad) = (0, false);
                 conditions.for_each_observation_in(k, &mut |l, q| {
-                    let vi = vb[i];
-                    let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
-                    let w = f - b.dot(&vi);
-                    let m = (b.transpose() * q * b)[(0, 0)];
+                    let (w, m, _) = linearise(conditions, &lin, l, q, &vb[i], &mut a);
                     if m > 0.0 && m.is_finite() && w.is_finite() {
                         ne.add(&a, -w, 1.0 / m);
                     } else {
@@ -416,14 +439,10 @@ impl GaussHelmert {
                 let mut a = vec![0.0; u];
                 let (mut i, mut vtpv) = (0, 0.0);
                 conditions.for_each_observation_in(k, &mut |l, q| {
-                    let vi = vb[i];
-                    let (f, b) = conditions.evaluate(&lin, &(l + vi), &mut a);
-                    let w = f - b.dot(&vi);
-                    let m = (b.transpose() * q * b)[(0, 0)];
-                    let adx: f64 = a.iter().zip(dx.iter()).map(|(a, d)| a * d).sum();
-                    let k = -(adx + w) / m;
-                    vb[i] = q * b * k;
-                    vtpv += k * k * m;
+                    let (w, m, b) = linearise(conditions, &lin, l, q, &vb[i], &mut a);
+                    let (v, p) = correction(&a, dx.as_slice(), w, m, q, &b);
+                    vb[i] = v;
+                    vtpv += p;
                     i += 1;
                 });
                 vtpv

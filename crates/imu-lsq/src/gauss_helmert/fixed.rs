@@ -212,26 +212,13 @@ fn full_rank_step<const U: usize>(
     n: &SMatrix<f64, U, U>,
     rhs: &SVector<f64, U>,
 ) -> Option<(SVector<f64, U>, SMatrix<f64, U, U>, SVector<f64, U>)> {
-    if n.iter().chain(rhs.iter()).any(|v| !v.is_finite())
-        || (0..U).any(|i| n[(i, i)].is_nan() || n[(i, i)] <= 0.0)
-    {
-        return None;
-    }
-    let d = SVector::<f64, U>::from_fn(|i, _| 1.0 / n[(i, i)].sqrt());
-    let s = SMatrix::<f64, U, U>::from_fn(|i, j| d[i] * n[(i, j)] * d[j]);
-    let l_inv = s
-        .cholesky()?
-        .l()
-        .solve_lower_triangular(&SMatrix::<f64, U, U>::identity())?;
-    let trace = l_inv.norm_squared();
+    let f = crate::dense::scaled_cholesky_solve(n, rhs)?;
+    let trace = f.l_inv.norm_squared();
     if !(trace.is_finite() && U as f64 * trace * RANK_TOLERANCE < 1.0) {
         return None;
     }
-    // N^-1 n = D L^-T L^-1 D n.
-    let y = l_inv * d.component_mul(rhs);
-    let x = d.component_mul(&l_inv.tr_mul(&y));
-    if x.iter().any(|v| !v.is_finite()) {
+    if f.x.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    Some((x, l_inv, d))
+    Some((f.x, f.l_inv, f.d))
 }
