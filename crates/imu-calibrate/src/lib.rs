@@ -45,6 +45,13 @@
 //! SQLite (text, GnssLogger and Sensor Logger files need nothing); `parallel` runs the fits
 //! of one calibration on several threads with rayon (the results are the same, bit for
 //! bit, whatever the thread count). Both are off by default; the CLI turns both on.
+//!
+//! A program that holds long recordings may choose [`alloc::HugePageAlloc`] as its global
+//! allocator (the CLI and the Python package do): the system allocator, with blocks of 4 MiB
+//! or more advised to the kernel as transparent huge pages, which makes memory touched for
+//! the first time several times cheaper to map (see `imu-alloc`).
+
+pub use imu_alloc as alloc;
 
 mod apply;
 pub mod denoise;

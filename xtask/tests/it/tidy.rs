@@ -122,11 +122,23 @@ fn dependencies_are_those_of_the_architecture_table() {
         };
         let manifest: toml::Value =
             toml::from_str(&fs::read_to_string(dir.join("Cargo.toml")).unwrap()).unwrap();
-        let deps = manifest
+        // The dependencies of every platform: `[dependencies]` and each
+        // `[target.'cfg(..)'.dependencies]`.
+        let mut deps = manifest
             .get("dependencies")
             .and_then(|d| d.as_table())
             .cloned()
             .unwrap_or_default();
+        for platform in manifest
+            .get("target")
+            .and_then(|t| t.as_table())
+            .into_iter()
+            .flat_map(|t| t.values())
+        {
+            if let Some(more) = platform.get("dependencies").and_then(|d| d.as_table()) {
+                deps.extend(more.clone());
+            }
+        }
         assert!(
             !deps.is_empty() || allowed.starts_with("nothing"),
             "{krate}: no dependencies read"
@@ -147,7 +159,7 @@ fn dependencies_are_those_of_the_architecture_table() {
         }
         rows += 1;
     }
-    assert_eq!(rows, 11, "a row for every crate of the workspace");
+    assert_eq!(rows, 12, "a row for every crate of the workspace");
 }
 
 /// A library crate's code includes no file from outside its own folder, except in a
@@ -259,3 +271,38 @@ const LIBRARY_CRATES: [&str; 8] = [
     "imu-plot",
     "imu-calibrate",
 ];
+
+/// Unsafe code lives in `imu-alloc` alone: every other crate takes the workspace's lints,
+/// which forbid it, and `imu-alloc`'s own lints deny it outside the items that allow it.
+#[test]
+fn unsafe_code_is_forbidden_outside_the_allocator() {
+    let root = workspace_root();
+    let workspace: toml::Value =
+        toml::from_str(&fs::read_to_string(root.join("Cargo.toml")).unwrap()).unwrap();
+    assert_eq!(
+        workspace["workspace"]["lints"]["rust"]["unsafe_code"].as_str(),
+        Some("forbid")
+    );
+    let members = workspace["workspace"]["members"].as_array().unwrap();
+    assert_eq!(members.len(), 12);
+    for member in members {
+        let member = member.as_str().unwrap();
+        let manifest: toml::Value =
+            toml::from_str(&fs::read_to_string(root.join(member).join("Cargo.toml")).unwrap())
+                .unwrap();
+        let lints = &manifest["lints"];
+        if member == "crates/imu-alloc" {
+            assert_eq!(lints["rust"]["unsafe_code"].as_str(), Some("deny"));
+            assert_eq!(
+                lints["clippy"]["undocumented_unsafe_blocks"].as_str(),
+                Some("deny")
+            );
+        } else {
+            assert_eq!(
+                lints.get("workspace").and_then(|w| w.as_bool()),
+                Some(true),
+                "{member}: [lints] workspace = true (which forbids unsafe code)"
+            );
+        }
+    }
+}
