@@ -20,6 +20,11 @@ use rand_chacha::ChaCha12Rng;
 use serde_json::json;
 use synth::{Faults, Scenario, SensorSim, Site};
 
+/// The allocator of the `imu-calib` binary, so that the peers' in-process timings are those
+/// of the binary users run.
+#[global_allocator]
+static ALLOCATOR: imu_calibrate::alloc::HugePageAlloc = imu_calibrate::alloc::HugePageAlloc;
+
 /// Maintainers' tasks for imu-calib.
 #[derive(Parser, Debug)]
 #[command(name = "cargo xtask", bin_name = "cargo xtask", about, long_about = None)]

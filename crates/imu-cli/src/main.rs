@@ -101,6 +101,11 @@ enum Command {
     Manpage,
 }
 
+/// Long recordings' blocks on transparent huge pages: their first touch mapped 2 MiB at a
+/// time (`imu_calibrate::alloc`).
+#[global_allocator]
+static ALLOCATOR: imu_calibrate::alloc::HugePageAlloc = imu_calibrate::alloc::HugePageAlloc;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     output::install_signal_cleanup();

@@ -4,13 +4,17 @@
 //! machine's cores and on one thread.
 //!
 //! `cargo bench -p imu-io-oars --bench read_text`. The file is written once to
-//! `target/bench-text-1e6.csv`.
+//! `target/bench-text-1e6.csv`. The allocator is the `imu-calib` binary's (`imu_alloc`: large
+//! blocks on transparent huge pages), `IMU_CALIB_HUGE_PAGES=0` the system's alone.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use imu_io_oars::{Format, ReadOptions, StreamKind, read_log};
 use std::hint::black_box;
 use std::io::Write as _;
 use std::path::PathBuf;
+
+#[global_allocator]
+static ALLOCATOR: imu_alloc::HugePageAlloc = imu_alloc::HugePageAlloc;
 
 const LINES: usize = 1_000_000;
 

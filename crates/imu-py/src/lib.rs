@@ -34,6 +34,12 @@ mod wavelet;
 
 pub use calibrate::calibrate_json;
 
+/// The module's blocks on transparent huge pages, as numpy's own large arrays are: their
+/// first touch mapped 2 MiB at a time (`imu_calibrate::alloc`). The arrays it returns are
+/// among them (`into_pyarray` hands numpy the vector, freed here when numpy is done).
+#[global_allocator]
+static ALLOCATOR: imu_calibrate::alloc::HugePageAlloc = imu_calibrate::alloc::HugePageAlloc;
+
 use pyo3::prelude::*;
 
 /// The native module `imu_calib._native`.

@@ -3,6 +3,7 @@ numbers to 1e-12), a simulated truth, PyWavelets, allantools and imucal."""
 
 import json
 import math
+import pathlib
 import sqlite3
 import subprocess
 import tracemalloc
@@ -862,7 +863,6 @@ def test_the_typed_report_has_the_reports_keys_and_a_dataframe_holds_its_numbers
 
 def test_the_readmes_session_runs_as_it_stands(monkeypatch):
     """The README's notebook session, run from the repository's root as written."""
-    import pathlib
     import re
 
     root = pathlib.Path(__file__).resolve().parents[3]
@@ -874,3 +874,31 @@ def test_the_readmes_session_runs_as_it_stands(monkeypatch):
     assert namespace["low"].shape == namespace["dev"][0].shape
     assert np.all(namespace["low"] < namespace["dev"][0]) and np.all(namespace["dev"][0] < namespace["high"])
     assert abs(namespace["np"].linalg.norm(namespace["acc"], axis=1).mean() - 9.79) < 0.05
+
+
+def _vm_flags(address: int) -> list:
+    """The ``VmFlags`` of the mapping of this process that holds ``address``."""
+    inside = False
+    with open("/proc/self/smaps") as smaps:
+        for line in smaps:
+            first = line.split(maxsplit=1)[0] if line.strip() else ""
+            if "-" in first and not first.endswith(":"):
+                start, end = (int(h, 16) for h in first.split("-"))
+                inside = start <= address < end
+            elif inside and line.startswith("VmFlags:"):
+                return line.split()[1:]
+    raise AssertionError(f"no mapping holds {address:#x}")
+
+
+@pytest.mark.skipif(
+    not pathlib.Path("/sys/kernel/mm/transparent_hugepage").exists(),
+    reason="no transparent huge pages on this system",
+)
+def test_the_arrays_the_module_returns_are_advised_as_huge_pages():
+    """The native module's allocator (imu-alloc): a denoised 8 MiB signal is a block of the
+    module's own, handed to numpy without a copy, and advised to the kernel as transparent
+    huge pages, as numpy's own arrays of that size are."""
+    x = np.sin(np.linspace(0.0, 50.0, 1 << 20))
+    y = imu_calib.denoise(x, level=3)
+    address = y.__array_interface__["data"][0]
+    assert "hg" in _vm_flags(address + y.nbytes // 2)

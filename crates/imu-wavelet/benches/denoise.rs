@@ -3,11 +3,16 @@
 //! [`Denoiser`] that keeps its memory; and a 3-axis stream of 1e6 samples
 //! (`denoise_xyz`).
 //!
-//! `cargo bench -p imu-wavelet --bench denoise`
+//! `cargo bench -p imu-wavelet --bench denoise`; the allocator is the `imu-calib` binary's
+//! (`imu_alloc`: large blocks on transparent huge pages), `IMU_CALIB_HUGE_PAGES=0` the
+//! system's alone.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use imu_wavelet::{DenoiseOptions, Denoiser, denoise};
 use std::hint::black_box;
+
+#[global_allocator]
+static ALLOCATOR: imu_alloc::HugePageAlloc = imu_alloc::HugePageAlloc;
 
 fn signal(n: usize) -> Vec<f64> {
     let mut s = 1u64;
