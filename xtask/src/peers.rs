@@ -606,13 +606,15 @@ fn denoise_vs_pywt(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resu
     }
     writeln!(
         out,
-        "\nThe transform steps take four outputs at a time, each value broadcast against a row of shifted taps so that the sums vectorise (an AVX2 clone chosen at run time); every output is the same sum in the same order whichever way it is computed, so the result is the same to the last bit on any number of threads. On the cores, the long steps (from 2^18 outputs on) are split into chunks of outputs. The fresh columns include the kernel's mapping and zeroing of the memory each call touches (about 2.75 samples' worth: details, two approximation buffers, output); on this virtual machine that costs more than the transform. PyWavelets runs in a Python process whose allocator keeps freed memory, which is what the kept-memory columns give ours. PyWavelets is single-threaded. Only the long steps are split, so the second thread buys less than twice (compare the kept-memory columns).\n"
+        "\nThe transform steps take four outputs at a time, each value broadcast against a row of shifted taps so that the sums vectorise (an AVX2 clone chosen at run time); every output is the same sum in the same order whichever way it is computed, so the result is the same to the last bit on any number of threads. On the cores, the long steps (from 2^18 outputs on) are split into chunks of outputs. The fresh columns include the kernel's mapping and zeroing of the memory each call touches (about 2.75 samples' worth: details, two approximation buffers, output); ours runs with the `imu-calib` binary's allocator (`imu-alloc`), which advises blocks of 4 MiB or more to the kernel as transparent huge pages, as numpy does for PyWavelets' arrays, so that the kernel maps them 2 MiB at a time (with 4 KiB pages, `IMU_CALIB_HUGE_PAGES=0`, the mapping cost more than the transform on this virtual machine: see \"Large blocks on transparent huge pages\" below). PyWavelets is single-threaded. Only the long steps are split, so the second thread buys less than twice (compare the kept-memory columns).\n"
     )?;
     Ok(())
 }
 
 /// A text log of `rows` lines `t,ax,ay,az` (a still accelerometer at 100 Hz), written in
-/// blocks.
+/// blocks and synced: the kernel writing the file back while the first reads are timed
+/// would slow those alone (measured: ours on the cores, timed first, 1.5x slower than on one
+/// thread at 5e7 lines).
 fn write_text_log(path: &Path, rows: usize) -> Result<()> {
     use std::io::Write as _;
     let mut rng = ChaCha12Rng::seed_from_u64(7);
@@ -630,7 +632,7 @@ fn write_text_log(path: &Path, rows: usize) -> Result<()> {
             9.81 + z
         )?;
     }
-    w.flush()?;
+    w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     Ok(())
 }
 
@@ -694,7 +696,7 @@ fn text_vs_pandas(py: &Path, root: &Path, dir: &Path, out: &mut String) -> Resul
     }
     writeln!(
         out,
-        "\nOurs takes the lines straight from the reader's blocks (one UTF-8 check and one search for `\\r` a block, the line ends found by a vectorised scan, no copy of the whole text, no allocation per line) and reads a line of the common shape in one pass, each number by fast-float2 (correctly rounded) straight into the columns; a block's lines (1 MiB of text) are cut into parts parsed on the cores, their rows put together in order, the same rows as on one thread. Its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). pandas' C engine (one thread) is still faster: in a profile of ours the exact division that ends each number's fast path (one per field) is a third of the parsing, and the kernel's page faults and copies a fifth of the time; on two cores the parts' parsing takes half the time, but the rest (reading the file, finding the line ends, appending the second part's rows into memory the kernel must map and zero, then the cleaning) stays on one.\n"
+        "\nOurs takes the lines straight from the reader's blocks (one UTF-8 check and one search for `\\r` a block, the line ends found by a vectorised scan, no copy of the whole text, no allocation per line) and reads a line of the common shape in one pass, each number by fast-float2 (correctly rounded) straight into the columns; a block's lines (1 MiB of text) are cut into parts parsed on the cores, their rows put together in order, the same rows as on one thread. Its memory is the samples' plus what `inspect` adds (the cleaning keeps the rows in place; the still detector's moving window is constant). The columns are large blocks on transparent huge pages (`imu-alloc`), as pandas' numpy arrays are. In a profile of ours on one thread (2e7 lines) the parsing is two thirds of the time (the exact division that ends each number's fast path, one per field, a third of that), the kernel's zeroing of fresh memory an eighth, finding the line ends a sixteenth; on two cores the parts' parsing takes half the time, but the rest (reading the file, finding the line ends, appending the second part's rows, then the cleaning) stays on one.\n"
     )?;
     Ok(())
 }
