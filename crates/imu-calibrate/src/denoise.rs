@@ -14,7 +14,7 @@
 //! ```
 
 use imu_io_oars::{Log, StreamKind};
-use imu_model::SensorKind;
+use imu_model::{InputUnit, SensorKind};
 use imu_wavelet::{DenoiseOptions, DenoiseReport};
 
 use crate::CalibrateError;
@@ -84,25 +84,28 @@ pub struct DenoisedStream {
 }
 
 /// Denoises a log's accelerometer and gyroscope streams in place, each axis, and leaves
-/// them in the unit each was read in (`to_si` of a sensor: the factor its readings were
-/// converted by; denoising commutes with a scale); each stream's reports. The samples are
+/// them in the unit each was read in (`units`: the accelerometer's and the gyroscope's, as
+/// [`crate::rewrite::rewrite_log`] hands them over; readings in g or deg/s were converted to
+/// SI when read, and are divided by the same factor again: denoising commutes with a scale);
+/// each stream's reports. The samples are
 /// denoised where they are, an axis at a time (no second copy of a stream); on an error
 /// what was denoised before it stays so (the caller drops the log).
 ///
 /// ```
 /// use imu_calibrate::denoise::denoise_log;
 /// use imu_calibrate::wavelet::DenoiseOptions;
-/// use imu_calibrate::{Recording, SensorKind};
+/// use imu_calibrate::{InputUnit, Recording, SensorKind};
 /// # let (t, v) = imu_calibrate::doc_support::attitudes();
 /// let mut log = Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default())?.log;
-/// let done = denoise_log(&mut log, |_| None, &DenoiseOptions::default())?;
+/// let si = [SensorKind::Accelerometer, SensorKind::Gyroscope].map(InputUnit::si);
+/// let done = denoise_log(&mut log, si, &DenoiseOptions::default())?;
 /// assert_eq!(done.len(), 1);
 /// assert_eq!(log.stream_for(SensorKind::Accelerometer).unwrap().samples.len(), t.len());
 /// # Ok::<(), imu_calibrate::CalibrateError>(())
 /// ```
 pub fn denoise_log(
     log: &mut Log,
-    to_si: impl Fn(SensorKind) -> Option<f64>,
+    units: [InputUnit; 2],
     opts: &DenoiseOptions,
 ) -> Result<Vec<DenoisedStream>, CalibrateError> {
     let mut out = Vec::new();
@@ -115,7 +118,7 @@ pub fn denoise_log(
                 imu_wavelet::denoise_xyz_in_place_by_axis(&mut s.samples, opts).map_err(|e| {
                     CalibrateError::InvalidInput(format!("denoising the {} stream: {e}", s.kind))
                 })?;
-            if let Some(k) = to_si(sensor) {
+            if let Some(k) = crate::units::of_sensor(units, sensor).to_si_factor() {
                 for v in &mut s.samples {
                     *v /= k;
                 }
@@ -274,8 +277,8 @@ fn read_table(name: &str, text: &str) -> Result<Table, CalibrateError> {
 mod tests {
     use super::*;
 
-    /// Each stream in place: `denoise_xyz` of its samples (the reference), over its
-    /// factor where it has one, to the last bit; the other streams untouched.
+    /// Each stream in place: `denoise_xyz` of its samples (the reference), over the factor
+    /// of the unit it was read in, to the last bit.
     #[test]
     fn a_log_is_denoised_in_place_as_denoise_xyz_over_the_factor() {
         let (t, a, w) = crate::doc_support::imu(
@@ -287,15 +290,17 @@ mod tests {
             .log;
         let before = log.clone();
         let opts = DenoiseOptions::default();
-        let factor = |s| (s == SensorKind::Accelerometer).then_some(9.80665);
-        let done = denoise_log(&mut log, factor, &opts).unwrap();
+        let units = [InputUnit::StandardGravity, InputUnit::DegreesPerSecond];
+        let factor = |s| match s {
+            SensorKind::Accelerometer => 9.80665,
+            SensorKind::Gyroscope => std::f64::consts::PI / 180.0,
+        };
+        let done = denoise_log(&mut log, units, &opts).unwrap();
         assert_eq!(done.len(), 2);
         for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
             let raw = before.stream_for(sensor).unwrap();
             let (mut want, reports) = imu_wavelet::denoise_xyz(&raw.samples, &opts).unwrap();
-            if let Some(k) = factor(sensor) {
-                want.iter_mut().for_each(|v| *v /= k);
-            }
+            want.iter_mut().for_each(|v| *v /= factor(sensor));
             let got = log.stream_for(sensor).unwrap();
             let bits = |v: &[imu_model::nalgebra::Vector3<f64>]| {
                 v.iter()

@@ -85,8 +85,7 @@ pub fn run(args: &DenoiseArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         let kind = crate::apply::output_kind(&args.out);
         let written = rewrite_log(path, &settings, tmp, kind, Some(&cb), |log, units| {
             let mut updated = Vec::new();
-            let to_si = |sensor| imu_calibrate::units::of_sensor(units, sensor).to_si_factor();
-            for d in denoise_log(log, to_si, &opts)? {
+            for d in denoise_log(log, units, &opts)? {
                 for (axis, r) in ["x", "y", "z"].iter().zip(d.reports.iter()) {
                     lines.push(format!(
                         "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",
