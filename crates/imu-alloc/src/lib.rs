@@ -10,7 +10,7 @@
 //! way, so a program holding its samples in numpy gets this already.
 //!
 //! Allocation, reallocation and freeing are the system allocator's own ([`std::alloc::System`]);
-//! after a large block is allocated or grown, the whole pages inside it are advised with
+//! after a large block is allocated or grown, every page it touches is advised with
 //! `madvise(MADV_HUGEPAGE)`. The advice is a hint: where the kernel has no transparent huge
 //! pages, or has none free, the call fails or does nothing, and the block is used as it
 //! was. Small blocks are not touched (their pages are shared with other blocks, and a
@@ -47,7 +47,7 @@ pub struct HugePageAlloc;
 
 // SAFETY: every method forwards its arguments unchanged to `System`, which upholds
 // `GlobalAlloc`'s contract, and returns what `System` returned; `advise` only hints the
-// kernel about pages inside the block `System` just returned, never reading, writing or
+// kernel about the pages of the block `System` just returned, never reading, writing or
 // unmapping them.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for HugePageAlloc {

@@ -48,8 +48,8 @@
 //!
 //! A program that holds long recordings may choose [`alloc::HugePageAlloc`] as its global
 //! allocator (the CLI and the Python package do): the system allocator, with blocks of 4 MiB
-//! or more advised to the kernel as transparent huge pages, which makes memory touched for
-//! the first time several times cheaper to map (see `imu-alloc`).
+//! or more advised to the kernel as transparent huge pages, so that memory touched for the
+//! first time costs several times fewer page faults (see `imu-alloc`).
 
 pub use imu_alloc as alloc;
 

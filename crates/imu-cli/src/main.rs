@@ -30,7 +30,7 @@ use clap::{CommandFactory, Parser, Subcommand};
     about,
     long_about = None,
     propagate_version = true,
-    after_help = "Outputs: an existing output file is an error unless --force; an output that is one of the command's inputs (or an input's SQLite -journal, -wal or -shm name), a device, a FIFO or a socket is always refused; a command's outputs are written beside their targets and moved into place together only when the whole command succeeded (none appears after an error or Ctrl-C)."
+    after_help = "Outputs: an existing output file is an error unless --force; an output that is one of the command's inputs (or an input's SQLite -journal, -wal or -shm name), a device, a FIFO or a socket is always refused; a command's outputs are written beside their targets and moved into place together only when the whole command succeeded (none appears after an error or Ctrl-C).\n\nEnvironment: IMU_CALIB_HUGE_PAGES=0 keeps large blocks of memory (a long recording's columns, coefficients, corrections) off the kernel's transparent huge pages, which are otherwise asked for them (fewer page faults; the results are the same)."
 )]
 struct Cli {
     /// Print only the results (no warnings, no progress).
