@@ -5,53 +5,13 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use imu_lsq::{InputKind, MpOptions, RlsOptions, Setup, SpsOptions, mp, rls, sps};
-use imu_model::{Calibration, ErrorModel, SensorKind, SpsFace, StaticPose};
+use imu_model::{SensorKind, SpsFace};
 use nalgebra::Vector3;
 use std::hint::black_box;
 
-const G: f64 = 9.794263;
+mod poses;
 
-/// Deterministic pseudo-noise (a 64-bit LCG), so the benchmark needs no RNG crate.
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    }
-}
-
-fn truth() -> Calibration {
-    Calibration::from_params(
-        ErrorModel::NineParam,
-        &[
-            0.0957, -0.0638, 0.1122, 0.9816, 0.9722, 1.0074, 0.0114, 0.0298, -0.0239,
-        ],
-    )
-    .unwrap()
-}
-
-fn poses(dirs: &[Vector3<f64>], per_pose: usize, rng: &mut Lcg) -> Vec<StaticPose> {
-    let t = truth();
-    dirs.iter()
-        .enumerate()
-        .map(|(i, d)| {
-            let l = t.forward(&(d.normalize() * G));
-            let s = (0..per_pose)
-                .map(|_| l + Vector3::new(rng.next(), rng.next(), rng.next()) * 0.035)
-                .collect();
-            StaticPose::new(format!("pose {i}"), s)
-        })
-        .collect()
-}
-
-fn mp_directions(rng: &mut Lcg) -> Vec<Vector3<f64>> {
-    (0..23)
-        .map(|_| Vector3::new(rng.next(), rng.next(), rng.next()))
-        .collect()
-}
+use poses::{G, Lcg, mp_directions, poses};
 
 fn bench_mp(c: &mut Criterion) {
     let mut group = c.benchmark_group("mp_rd");

@@ -7,23 +7,13 @@
 //! divided by the repeats.
 
 use imu_lsq::{InputKind, MpOptions, Setup, mp};
-use imu_model::{Calibration, ErrorModel, SensorKind, StaticPose};
-use nalgebra::Vector3;
+use imu_model::SensorKind;
 
-const G: f64 = 9.794263;
+// The poses of the `mp_md_23_poses` bench.
+#[path = "../benches/poses/mod.rs"]
+mod poses;
 
-/// Deterministic pseudo-noise (a 64-bit LCG) in [-0.5, 0.5).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    }
-}
+use poses::{G, Lcg, mp_directions};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -35,27 +25,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some("rd") => true,
         _ => return Err(usage.into()),
     };
-    let truth = Calibration::from_params(
-        ErrorModel::NineParam,
-        &[
-            0.0957, -0.0638, 0.1122, 0.9816, 0.9722, 1.0074, 0.0114, 0.0298, -0.0239,
-        ],
-    )?;
     let mut rng = Lcg(2);
-    let dirs: Vec<Vector3<f64>> = (0..23)
-        .map(|_| Vector3::new(rng.next(), rng.next(), rng.next()))
-        .collect();
-    let poses: Vec<StaticPose> = dirs
-        .iter()
-        .enumerate()
-        .map(|(i, d)| {
-            let l = truth.forward(&(d.normalize() * G));
-            let samples = (0..per_pose)
-                .map(|_| l + Vector3::new(rng.next(), rng.next(), rng.next()) * 0.035)
-                .collect();
-            StaticPose::new(format!("pose {i}"), samples)
-        })
-        .collect();
+    let poses = poses::poses(&mp_directions(&mut rng), per_pose, &mut rng);
     let mut setup = Setup::new(SensorKind::Accelerometer, G);
     let mut options = MpOptions::default();
     if raw {
