@@ -81,6 +81,9 @@ pub struct DenoisedStream {
     pub kind: StreamKind,
     /// What denoising did to each axis, x, y, z.
     pub reports: [DenoiseReport; 3],
+    /// The unit of the reports' noise levels and thresholds: the sensor's SI unit, in which
+    /// a stream read in g or deg/s is denoised, or counts for a stream read in counts.
+    pub unit: InputUnit,
 }
 
 /// Denoises a log's accelerometer and gyroscope streams in place, each axis, and leaves
@@ -118,14 +121,20 @@ pub fn denoise_log(
                 imu_wavelet::denoise_xyz_in_place_by_axis(&mut s.samples, opts).map_err(|e| {
                     CalibrateError::InvalidInput(format!("denoising the {} stream: {e}", s.kind))
                 })?;
-            if let Some(k) = crate::units::of_sensor(units, sensor).to_si_factor() {
-                for v in &mut s.samples {
-                    *v /= k;
+            let read = crate::units::of_sensor(units, sensor);
+            let unit = match read.to_si_factor() {
+                Some(k) => {
+                    for v in &mut s.samples {
+                        *v /= k;
+                    }
+                    InputUnit::si(sensor)
                 }
-            }
+                None => read,
+            };
             out.push(DenoisedStream {
                 kind: s.kind,
                 reports,
+                unit,
             });
         }
     }
@@ -285,34 +294,52 @@ mod tests {
             &imu_model::nalgebra::Matrix3::zeros(),
             &imu_model::nalgebra::Vector3::new(0.01, -0.02, 0.005),
         );
-        let mut log = crate::Recording::from_imu((&t, &a), (&t, &w), Default::default())
+        let log = crate::Recording::from_imu((&t, &a), (&t, &w), Default::default())
             .unwrap()
             .log;
-        let before = log.clone();
         let opts = DenoiseOptions::default();
-        let units = [InputUnit::StandardGravity, InputUnit::DegreesPerSecond];
-        let factor = |s| match s {
-            SensorKind::Accelerometer => 9.80665,
-            SensorKind::Gyroscope => std::f64::consts::PI / 180.0,
-        };
-        let done = denoise_log(&mut log, units, &opts).unwrap();
-        assert_eq!(done.len(), 2);
-        for sensor in [SensorKind::Accelerometer, SensorKind::Gyroscope] {
-            let raw = before.stream_for(sensor).unwrap();
-            let (mut want, reports) = imu_wavelet::denoise_xyz(&raw.samples, &opts).unwrap();
-            want.iter_mut().for_each(|v| *v /= factor(sensor));
-            let got = log.stream_for(sensor).unwrap();
-            let bits = |v: &[imu_model::nalgebra::Vector3<f64>]| {
-                v.iter()
-                    .flat_map(|x| x.iter().map(|c| c.to_bits()))
-                    .collect::<Vec<_>>()
-            };
-            assert_eq!(bits(&got.samples), bits(&want), "{sensor:?}");
-            assert_eq!(got.timestamps_ns, raw.timestamps_ns);
-            assert!(
-                done.iter()
-                    .any(|d| d.kind == got.kind && d.reports == reports)
-            );
+        use InputUnit::*;
+        // Read in g and deg/s: converted to SI on reading, denoised there, and set back by
+        // the literal factors; the reports in SI. Read in counts: never converted, the
+        // reports in counts.
+        let cases = [
+            (
+                [StandardGravity, DegreesPerSecond],
+                [9.80665, std::f64::consts::PI / 180.0],
+                [MetersPerSecondSquared, RadiansPerSecond],
+            ),
+            ([Counts, Counts], [1.0, 1.0], [Counts, Counts]),
+        ];
+        for (units, factors, report_units) in cases {
+            let mut denoised = log.clone();
+            let done = denoise_log(&mut denoised, units, &opts).unwrap();
+            assert_eq!(done.len(), 2);
+            for (k, sensor) in [SensorKind::Accelerometer, SensorKind::Gyroscope]
+                .into_iter()
+                .enumerate()
+            {
+                let raw = log.stream_for(sensor).unwrap();
+                let (mut want, reports) = imu_wavelet::denoise_xyz(&raw.samples, &opts).unwrap();
+                want.iter_mut().for_each(|v| *v /= factors[k]);
+                let got = denoised.stream_for(sensor).unwrap();
+                let bits = |v: &[imu_model::nalgebra::Vector3<f64>]| {
+                    v.iter()
+                        .flat_map(|x| x.iter().map(|c| c.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(
+                    bits(&got.samples),
+                    bits(&want),
+                    "{sensor:?} read in {units:?}"
+                );
+                assert_eq!(got.timestamps_ns, raw.timestamps_ns);
+                assert!(
+                    done.iter().any(|d| d.kind == got.kind
+                        && d.reports == reports
+                        && d.unit == report_units[k]),
+                    "{sensor:?} read in {units:?}: {done:?}"
+                );
+            }
         }
     }
 }

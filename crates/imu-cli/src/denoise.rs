@@ -88,8 +88,14 @@ pub fn run(args: &DenoiseArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
             for d in denoise_log(log, units, &opts)? {
                 for (axis, r) in ["x", "y", "z"].iter().zip(d.reports.iter()) {
                     lines.push(format!(
-                        "{} {axis}: {} levels, sigma {:.6e}, threshold {:.6e} ({} {})",
-                        d.kind, r.level, r.sigma[0], r.thresholds[0], opts.wavelet, opts.rule
+                        "{} {axis}: {} levels, sigma {:.6e} {unit}, threshold {:.6e} {unit} ({} {})",
+                        d.kind,
+                        r.level,
+                        r.sigma[0],
+                        r.thresholds[0],
+                        opts.wavelet,
+                        opts.rule,
+                        unit = d.unit,
                     ));
                 }
                 updated.push(d.kind);
