@@ -76,11 +76,19 @@ pub enum CalibrateError {
     },
     /// No still pose was found.
     #[error(
-        "{source_name}: no static segments found; the device must lie still for at least {min_duration_s} s in each pose (inspect the recording to see what the detector found)"
+        "{source_name}: no static segments found in the {}'s {samples} sample{} over {duration_s:.3} s; the device must lie still for at least {min_duration_s} s in each pose (inspect the recording to see what the detector found)",
+        sensor.name(),
+        if *samples == 1 { "" } else { "s" }
     )]
     NoPoses {
         /// The recording.
         source_name: String,
+        /// The sensor whose poses were asked for.
+        sensor: SensorKind,
+        /// Its samples in the recording.
+        samples: usize,
+        /// From its first sample to its last, s.
+        duration_s: f64,
         /// The shortest segment kept, s.
         min_duration_s: f64,
     },

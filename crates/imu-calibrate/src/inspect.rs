@@ -29,14 +29,14 @@ pub struct StreamRecord {
     pub name: String,
     /// Samples kept.
     pub samples: usize,
-    /// Median rate, Hz.
-    pub rate_hz: f64,
+    /// Median rate, Hz (`None` for a stream of one sample: no period to take it from).
+    pub rate_hz: Option<f64>,
     /// First timestamp, ns.
     pub start_ns: i64,
     /// Last timestamp, ns.
     pub end_ns: i64,
-    /// Interquartile range of the sample periods, ns.
-    pub period_iqr_ns: f64,
+    /// Interquartile range of the sample periods, ns (`None` as for [`StreamRecord::rate_hz`]).
+    pub period_iqr_ns: Option<f64>,
 }
 
 /// A still segment of the accelerometer.
@@ -191,16 +191,22 @@ impl Inspection {
             },
         };
         Ok(Self {
-            streams: a
-                .stats
+            // Every stream read, those too short for timing statistics too.
+            streams: rec
+                .log
+                .streams
                 .iter()
-                .map(|(k, s): (_, &StreamStats)| StreamRecord {
-                    name: k.table().to_string(),
-                    samples: s.samples,
-                    rate_hz: s.rate_hz,
-                    start_ns: s.start_ns,
-                    end_ns: s.end_ns,
-                    period_iqr_ns: s.period_iqr_ns,
+                .filter_map(|(k, s)| {
+                    let (start_ns, end_ns) = s.span_ns()?;
+                    let st: Option<&StreamStats> = a.stats.get(k);
+                    Some(StreamRecord {
+                        name: k.table().to_string(),
+                        samples: s.len(),
+                        rate_hz: st.map(|st| st.rate_hz).filter(|r| r.is_finite()),
+                        start_ns,
+                        end_ns,
+                        period_iqr_ns: st.map(|st| st.period_iqr_ns),
+                    })
                 })
                 .collect(),
             static_segments: segs

@@ -127,6 +127,9 @@ impl<'a> Calibrator<'a> {
         if poses.is_empty() {
             return Err(CalibrateError::NoPoses {
                 source_name: rec.name.clone(),
+                sensor,
+                samples: stream.len(),
+                duration_s: stream.span_ns().map_or(0.0, |(a, b)| (b - a) as f64 * 1e-9),
                 min_duration_s: rec.analysis_options.segment.min_duration_s,
             });
         }

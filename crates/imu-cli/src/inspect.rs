@@ -84,12 +84,14 @@ pub fn run(args: &InspectArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
     }
     outln!("\nstreams:")?;
     for s in &i.streams {
+        let timing = match (s.rate_hz, s.period_iqr_ns) {
+            (Some(r), Some(iqr)) => format!("{r:>8.3} Hz (period spread {:.3} ms)", iqr * 1e-6),
+            _ => "no rate (one sample: no period)".to_string(),
+        };
         outln!(
-            "  {:<28} {:>9} samples  {:>8.3} Hz (period spread {:.3} ms)  {:.3}-{:.3} s",
+            "  {:<28} {:>9} samples  {timing}  {:.3}-{:.3} s",
             s.name,
             s.samples,
-            s.rate_hz,
-            s.period_iqr_ns * 1e-6,
             t(s.start_ns),
             t(s.end_ns)
         )?;
@@ -126,11 +128,17 @@ pub fn run(args: &InspectArgs, quiet: bool, guard: &mut Guard) -> Result<()> {
         )?;
     } else {
         outln!(
-            "\nstatic segments: {} ({} distinct attitudes; threshold {:.3e}, still level {:.3e}); of {} still spans of the accelerometer, {} fell in excluded stretches and {} were too short; the gyroscope moved in {} (marked *, not gyroscope poses)",
+            "\nstatic segments: {} ({} distinct attitudes; {}); of {} still spans of the accelerometer, {} fell in excluded stretches and {} were too short; the gyroscope moved in {} (marked *, not gyroscope poses)",
             i.static_segments.len(),
             i.distinct_attitudes,
-            seg.accel_threshold,
-            seg.accel_level,
+            if seg.accel_threshold.is_finite() && seg.accel_level.is_finite() {
+                format!(
+                    "threshold {:.3e}, still level {:.3e}",
+                    seg.accel_threshold, seg.accel_level
+                )
+            } else {
+                "no still level: too few accelerometer samples to find one".to_string()
+            },
             rm.still_spans,
             rm.by_exclusions,
             rm.too_short,

@@ -83,8 +83,8 @@ impl Inspection {
                 div.scroll { table {
                     thead { tr { th { "stream" } th { "samples" } th { "rate (Hz)" } th { "duration (s)" } th { "period IQR (ms)" } } }
                     tbody { @for st in &self.streams { tr {
-                        td { (st.name) } td { (st.samples) } td { (format!("{:.3}", st.rate_hz)) }
-                        td { (format!("{:.1}", s(st.end_ns) - s(st.start_ns))) } td { (format!("{:.3}", st.period_iqr_ns * 1e-6)) }
+                        td { (st.name) } td { (st.samples) } td { (st.rate_hz.map(|r| format!("{r:.3}")).unwrap_or_else(|| "one sample".into())) }
+                        td { (format!("{:.1}", s(st.end_ns) - s(st.start_ns))) } td { (st.period_iqr_ns.map(|p| format!("{:.3}", p * 1e-6)).unwrap_or_default()) }
                     } } }
                 } }
                 @if !self.topics.is_empty() {

@@ -63,3 +63,56 @@ fn a_log_without_an_accelerometer_lists_the_gyroscopes_own_segments() {
     assert!(i.static_segments.iter().all(|s| s.attitude.is_some()));
     assert!(i.distinct_attitudes > 20, "{}", i.distinct_attitudes);
 }
+
+/// A GnssLogger file of one record per sensor (the shape of the app's header-only export,
+/// `../shared/data/gnsslogger/all_sensors_pixel7.txt`): `inspect` lists every stream with
+/// its one sample and no rate (none can be taken from one sample), and a calibration says
+/// how many samples the sensor has rather than only that no pose was found.
+#[test]
+fn streams_of_one_sample_are_listed_and_named_when_no_pose_is_found() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("gnss_log.txt");
+    std::fs::write(
+        &path,
+        "# UncalAccel,utcTimeMillis,elapsedRealtimeNanos,UncalAccelXMps2,UncalAccelYMps2,UncalAccelZMps2,BiasXMps2,BiasYMps2,BiasZMps2\n\
+         # Gyro,utcTimeMillis,elapsedRealtimeNanos,GyroXRadPerSec,GyroYRadPerSec,GyroZRadPerSec\n\
+         UncalAccel,1699400576750,16118836475732,0.17,0.45,9.89,0.07,0.0,-0.03\n\
+         Gyro,1699400576750,16118836475732,-0.06,-0.09,0.04\n",
+    )
+    .unwrap();
+    let rec = Recording::read(
+        &path,
+        &imu_calibrate::ReadSettings::with_format(imu_calibrate::Format::Auto),
+    )
+    .unwrap();
+    let i = Inspection::of(&rec).unwrap();
+    let names: Vec<&str> = i.streams.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["gyroscope", "accelerometer_uncalibrated"],
+        "{:?}",
+        i.streams
+    );
+    for s in &i.streams {
+        assert_eq!(
+            (s.samples, s.start_ns, s.end_ns),
+            (1, 16118836475732, 16118836475732)
+        );
+        assert_eq!((s.rate_hz, s.period_iqr_ns), (None, None), "{s:?}");
+    }
+    let err =
+        imu_calibrate::Calibrator::new(&imu_calibrate::Settings::new(SensorKind::Accelerometer))
+            .run(&rec)
+            .unwrap_err();
+    match &err {
+        imu_calibrate::CalibrateError::NoPoses {
+            sensor, samples, ..
+        } => assert_eq!((*sensor, *samples), (SensorKind::Accelerometer, 1)),
+        e => panic!("{e:?}"),
+    }
+    assert!(
+        err.to_string()
+            .contains("in the accelerometer's 1 sample over 0.000 s"),
+        "{err}"
+    );
+}
