@@ -41,6 +41,23 @@ pub enum WaveletError {
         /// Filter length.
         filter_len: usize,
     },
+    /// A signal shorter than one level of the wavelet needs: nothing to denoise by.
+    #[error(
+        "{len} samples are too few to denoise with the {wavelet} wavelet: one level needs at least {min_len} with its filter of length {filter_len}, 2 (L - 1); record longer or use a shorter wavelet"
+    )]
+    TooShortToDenoise {
+        /// Signal length.
+        len: usize,
+        /// Wavelet name.
+        wavelet: &'static str,
+        /// Filter length.
+        filter_len: usize,
+        /// The fewest samples one level takes, `2 (L - 1)` for filter length `L`.
+        min_len: usize,
+    },
+    /// Denoising asked at level 0, which leaves the signal as it is.
+    #[error("level 0 leaves the signal as it is: denoising needs a level of at least 1")]
+    ZeroLevel,
     /// A NaN or infinite sample.
     #[error("sample {index} is {value}, not a finite number; clean the signal first")]
     NonFinite {

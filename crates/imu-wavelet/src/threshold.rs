@@ -285,21 +285,21 @@ fn decompose(
     if x.is_empty() {
         return Err(WaveletError::Empty);
     }
+    let max = dwt_max_level(x.len(), opts.wavelet.filter_len());
     let level = match opts.level {
+        Some(0) => return Err(WaveletError::ZeroLevel),
         Some(l) => l,
-        None => dwt_max_level(x.len(), opts.wavelet.filter_len()).min(DEFAULT_MAX_LEVEL),
+        None => max.min(DEFAULT_MAX_LEVEL),
     };
-    if level == 0 {
-        return Err(WaveletError::LevelTooHigh {
-            level: 1,
-            max: 0,
+    if max == 0 {
+        return Err(WaveletError::TooShortToDenoise {
             len: x.len(),
             wavelet: opts.wavelet.name(),
             filter_len: opts.wavelet.filter_len(),
+            min_len: 2 * opts.wavelet.filter_len().saturating_sub(1).max(1),
         });
     }
     crate::transform::check_signal(x, opts.mode)?;
-    let max = dwt_max_level(x.len(), opts.wavelet.filter_len());
     if level > max {
         return Err(WaveletError::LevelTooHigh {
             level,

@@ -71,6 +71,38 @@ fn bad_input_gives_typed_errors() {
     assert!("wrap".parse::<Mode>().is_err());
     let err = wavedec(&[1.0], &w, Mode::Reflect, None).unwrap_err();
     assert!(matches!(err, WaveletError::TooShortForMode { .. }));
-    let err = denoise(&[1.0; 5], &DenoiseOptions::default()).unwrap_err();
-    assert!(matches!(err, WaveletError::LevelTooHigh { .. }), "{err}");
+    // One level of a filter of length L takes 2 (L - 1) samples (PyWavelets'
+    // `dwt_max_level`, floor(log2(n / (L - 1)))): one fewer is too short to denoise at all.
+    for name in ["haar", "db4", "sym8", "coif5"] {
+        let opts = DenoiseOptions {
+            wavelet: Wavelet::from_name(name).unwrap(),
+            ..DenoiseOptions::default()
+        };
+        let min = 2 * (opts.wavelet.filter_len() - 1);
+        let x: Vec<f64> = (0..min).map(|i| (i % 3) as f64).collect();
+        let err = denoise(&x[..min - 1], &opts).unwrap_err();
+        assert_eq!(
+            err,
+            WaveletError::TooShortToDenoise {
+                len: min - 1,
+                wavelet: opts.wavelet.name(),
+                filter_len: opts.wavelet.filter_len(),
+                min_len: min,
+            },
+            "{name}"
+        );
+        assert!(
+            err.to_string().contains(&format!("at least {min}")),
+            "{err}"
+        );
+        assert_eq!(denoise(&x, &opts).unwrap().0.len(), min, "{name}");
+    }
+    let level_zero = DenoiseOptions {
+        level: Some(0),
+        ..DenoiseOptions::default()
+    };
+    assert_eq!(
+        denoise(&[1.0; 64], &level_zero).unwrap_err(),
+        WaveletError::ZeroLevel
+    );
 }
