@@ -264,7 +264,7 @@ pub enum WarningCode {
     GyroScaleUnobservable,
     /// A pose's mean covariance was singular and regularised.
     CovarianceRegularised,
-    /// Denoised samples are correlated: the stds are too small.
+    /// DD stds from the denoised samples' own scatter (robust weights): too small.
     CorrelatedSamples,
     /// The chi-square test rejects sigma0 = 1.
     ModelMisfit,

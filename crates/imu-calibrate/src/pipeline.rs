@@ -7,8 +7,8 @@ use imu_lsq::{
 };
 use imu_model::nalgebra::{Matrix3, Vector3};
 use imu_model::{
-    Calibration, EARTH_RATE_RADPS, ErrorModel, InputUnit, ReferenceSource, STANDARD_GRAVITY_MPS2,
-    SensorKind, StaticPose,
+    Calibration, EARTH_RATE_RADPS, ErrorModel, InputUnit, Moments, ReferenceSource,
+    STANDARD_GRAVITY_MPS2, SensorKind, StaticPose, moments,
 };
 
 use crate::report::{CalibrationReport, ReportContext};
@@ -224,7 +224,8 @@ impl<'a> Calibrator<'a> {
             .flat_map(|m| s.inputs.iter().map(move |i| (*m, *i)))
             .collect();
         let fit_one = |&(method, input): &(Method, InputKind),
-                       fit: Result<&[StaticPose], &ErrorRecord>|
+                       fit: Result<&[StaticPose], &ErrorRecord>,
+                       undenoised: Option<&[Moments]>|
          -> Result<CalibrationResult, ErrorRecord> {
             if sensor == SensorKind::Gyroscope && method != Method::Mp {
                 return Err(ErrorRecord::of(CalibrateError::NeedsSetting {
@@ -241,6 +242,7 @@ impl<'a> Calibrator<'a> {
             setup.check_poses = &check_poses;
             setup.sample_noise = sample_noise;
             setup.robust = robust;
+            setup.undenoised = undenoised;
             match method {
                 Method::Sps => imu_lsq::sps(fit, &setup, &SpsOptions::default()),
                 Method::Rls => imu_lsq::rls(fit, &setup, &RlsOptions::default()),
@@ -287,7 +289,7 @@ impl<'a> Calibrator<'a> {
             s.threads,
             |&i| cost(&jobs[i]),
             |&i| large(&jobs[i]),
-            |&i| fit_one(&jobs[i], Ok(&poses)),
+            |&i| fit_one(&jobs[i], Ok(&poses), None),
         );
         for (i, r) in raw_jobs.into_iter().zip(done) {
             results[i] = Some(r);
@@ -297,6 +299,9 @@ impl<'a> Calibrator<'a> {
             // covariance), fitted, then set back from the recording.
             let covariances: Vec<Option<Matrix3<f64>>> =
                 poses.iter_mut().map(|p| p.mean_covariance.take()).collect();
+            // The noise the denoising takes out of the samples stays in the estimate: the
+            // fits' variance factors take each pose's scatter from before (Setup::undenoised).
+            let undenoised: Vec<Moments> = poses.iter().map(|p| moments(&p.samples)).collect();
             let denoised: Result<(), ErrorRecord> = crate::jobs::run_mut(
                 &mut poses,
                 s.threads,
@@ -317,7 +322,7 @@ impl<'a> Calibrator<'a> {
                 s.threads,
                 |&i| cost(&jobs[i]),
                 |&i| large(&jobs[i]),
-                |&i| fit_one(&jobs[i], dd),
+                |&i| fit_one(&jobs[i], dd, Some(&undenoised)),
             );
             for (i, r) in dd_jobs.into_iter().zip(done) {
                 results[i] = Some(r);
@@ -535,8 +540,10 @@ mod tests {
         let s = settings(&InputKind::ALL);
         let mut opts = s.denoise.options().unwrap();
         opts.threads = 1;
-        let dd: Vec<StaticPose> = rec
-            .poses(SensorKind::Accelerometer)
+        let raw = rec.poses(SensorKind::Accelerometer);
+        let undenoised: Vec<imu_model::Moments> =
+            raw.iter().map(|p| imu_model::moments(&p.samples)).collect();
+        let dd: Vec<StaticPose> = raw
             .iter()
             .map(|p| {
                 let (d, _) = imu_wavelet::denoise_xyz(&p.samples, &opts).unwrap();
@@ -547,6 +554,7 @@ mod tests {
         setup.model = s.model();
         setup.input = InputKind::Denoised;
         setup.robust = s.robust.robust();
+        setup.undenoised = Some(&undenoised);
         let mp = imu_lsq::mp(&dd, &setup, &MpOptions::default()).unwrap();
         let sps = imu_lsq::sps(&dd, &setup, &SpsOptions::default()).unwrap();
         for inputs in [&InputKind::ALL[..], &[InputKind::Denoised]] {

@@ -122,7 +122,7 @@ pub(super) fn tables(out: &mut String, st: &Settings, figures: Option<&Path>) ->
     }
     writeln!(
         out,
-        "\nAs in the study, MP beats SPS and RLS on check data: the levelling error biases the methods that assume known references. Unlike the study (which found MD's stds 5-10 times smaller than RD's and DD's), here RD and MD carry the same information and report matching stds; DD's are smaller only because denoised samples are treated as independent, which they are not (the result says so in its warnings).\n"
+        "\nAs in the study, MP beats SPS and RLS on check data: the levelling error biases the methods that assume known references. Unlike the study (which found MD's stds 5-10 times smaller than RD's and DD's), here RD and MD carry the same information and report matching stds, and so does DD: denoising takes the noise out of the samples (DD's fit RMS is a seventh of RD's) but hardly any out of the estimate, so DD's variance factor takes each pose's scatter from its samples before denoising (`Setup::undenoised`), and its sigma0 is RD's.\n"
     )?;
     // The 12-parameter model's correlations.
     let r12 = run(&s, Method::Mp, InputKind::Mean, ErrorModel::TwelveParam)?;
@@ -243,7 +243,7 @@ pub(super) fn monte_carlo(out: &mut String, st: &Settings) -> Result<()> {
     }
     writeln!(
         out,
-        "\nMP's ratios near 1 say its stds are honest on RD and MD. With RD and DD, SPS and RLS take their stds from the sample noise, which the levelling error (a systematic error, new in every session) does not show, so their bias and misalignment errors are many times their stds. With MD the misclosure of the six means inflates sigma0 (to about 90 at 0.3 deg) and with it the stds, which then roughly cover the bias and misalignment errors but overstate the scale factors' (ratio far below 1). DD's stds are too small for every method, as its warning says.\n"
+        "\nMP's ratios near 1 say its stds are honest on RD, MD and DD. With RD and DD, SPS and RLS take their stds from the sample noise, which the levelling error (a systematic error, new in every session) does not show, so their bias and misalignment errors are many times their stds. With MD the misclosure of the six means inflates sigma0 (to about 90 at 0.3 deg) and with it the stds, which then roughly cover the bias and misalignment errors but overstate the scale factors' (ratio far below 1). DD's ratios are RD's: its variance factor takes each pose's scatter from the samples before denoising; taken from the denoised samples' own scatter, its stds would be 5-8 times too small.\n"
     )?;
     Ok(())
 }

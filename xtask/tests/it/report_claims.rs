@@ -68,18 +68,15 @@ fn monte_carlo_stds_of_mp_are_honest() {
     let rows = table(&report(), "## 3. Monte Carlo");
     for r in &rows {
         let name = &r[0];
-        if name == "mp/rd" || name == "mp/md" {
+        // DD's variance factor takes the poses' scatter from before the denoising.
+        if name == "mp/rd" || name == "mp/md" || name == "mp/dd" {
             for (c, cell) in r.iter().enumerate().take(7).skip(4) {
                 let ratio = num(cell);
                 assert!((0.75..1.3).contains(&ratio), "{name} column {c}: {ratio}");
             }
         }
-        if name == "mp/dd" {
-            // DD's stds are too small, as its warning says.
-            assert!(num(&r[4]) > 2.0, "{name}");
-        }
     }
-    assert!(rows.iter().any(|r| r[0] == "mp/md"));
+    assert!(rows.iter().any(|r| r[0] == "mp/md") && rows.iter().any(|r| r[0] == "mp/dd"));
 }
 
 #[test]

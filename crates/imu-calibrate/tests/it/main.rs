@@ -1,6 +1,7 @@
 //! The library's behaviour as a caller sees it, one test binary (one link) with a module a
 //! subject.
 
+mod denoised_stds;
 mod diagnostics;
 mod feed;
 mod formats;

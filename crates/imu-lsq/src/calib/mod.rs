@@ -23,7 +23,7 @@ mod warning;
 use std::fmt;
 use std::str::FromStr;
 
-use imu_model::{ErrorModel, SensorKind, StaticPose};
+use imu_model::{ErrorModel, Moments, SensorKind, StaticPose};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::LsqError;
@@ -196,6 +196,16 @@ pub struct Setup<'a> {
     /// Robust weights: Huber's or Tukey's for outlying samples within a pose (every method),
     /// Huber's for outlying poses (MP); see [`Robust`].
     pub robust: Robust,
+    /// DD: the [`Moments`] of each pose's samples before they were denoised, in the order of
+    /// the poses given. Denoising takes most of the noise out of the samples but hardly any
+    /// out of the estimate (it keeps each pose's mean, which the estimate rests on), so a
+    /// variance factor from the denoised samples' scatter makes the stds several times too
+    /// small. Given, the within-pose scatter of each method's `v^T P v` is taken from these
+    /// instead of from the denoised samples (the scatter about each pose's mean along the
+    /// method's residual: `v^T P v = n e_mean^T W e_mean + tr(W S)` for the scatter `S`), and
+    /// the stds are those of the same design with the raw samples' noise. `None`: the
+    /// denoised samples' own scatter, with [`Warning::CorrelatedSamples`].
+    pub undenoised: Option<&'a [Moments]>,
 }
 
 impl<'a> Setup<'a> {
@@ -216,6 +226,61 @@ impl<'a> Setup<'a> {
             check_poses: &[],
             sample_noise: None,
             robust: Robust::None,
+            undenoised: None,
+        }
+    }
+
+    /// Whether the variance factor of a DD fit takes the scatter of the samples before
+    /// denoising ([`Setup::undenoised`]): given, and no robust weights (which reweigh the
+    /// denoised samples).
+    pub(crate) fn corrects_denoised(&self) -> bool {
+        self.input == InputKind::Denoised
+            && self.undenoised.is_some()
+            && self.robust == Robust::None
+    }
+
+    /// [`Setup::undenoised`] of each of the `used` poses (borrowed from `poses`), where
+    /// [`Setup::corrects_denoised`].
+    pub(crate) fn undenoised_of(
+        &self,
+        poses: &[StaticPose],
+        used: &[&StaticPose],
+    ) -> Result<Option<Vec<&'a Moments>>, LsqError> {
+        let Some(raw) = self.undenoised_for(poses)? else {
+            return Ok(None);
+        };
+        used.iter()
+            .map(|u| {
+                poses
+                    .iter()
+                    .position(|p| std::ptr::eq(p, *u))
+                    .map(|i| &raw[i])
+                    .ok_or(LsqError::InvalidOption(
+                        "a pose fitted is not one of the poses given".into(),
+                    ))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
+
+    /// [`Setup::undenoised`] where [`Setup::corrects_denoised`], checked against the poses
+    /// (one for each).
+    pub(crate) fn undenoised_for(
+        &self,
+        poses: &[StaticPose],
+    ) -> Result<Option<&'a [Moments]>, LsqError> {
+        match self.undenoised {
+            Some(m) if self.corrects_denoised() => {
+                if m.len() != poses.len() {
+                    return Err(LsqError::InvalidOption(format!(
+                        "{} poses but the moments of {} before denoising",
+                        poses.len(),
+                        m.len()
+                    )));
+                }
+                Ok(Some(m))
+            }
+            _ => Ok(None),
         }
     }
 

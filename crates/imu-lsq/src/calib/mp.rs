@@ -406,6 +406,24 @@ pub fn mp(
             combination: describe_combination(c, model.param_names()),
         });
     }
+    // DD: the within-pose scatter of v^T P v from the samples before denoising (Setup::
+    // undenoised). Each sample's misclosure is, to first order, its pose mean's plus
+    // b^T (l - mean) with b = df/dl at the mean, so the samples' share of v^T P v is
+    // b^T S b / (b^T Q b) for the pose's scatter S.
+    let mut sigma0_squared = adj.sigma0_squared;
+    if let Some(raw) = setup.undenoised_for(poses)? {
+        let lin = conditions.prepare(adj.x.as_slice())?;
+        let q = setup.sample_cofactor();
+        let mut a = vec![0.0; u];
+        let mut vtpv = adj.vtpv;
+        for (st, raw) in stats.iter().zip(raw) {
+            let (_, b) = conditions.evaluate(&lin, &st.mean, &mut a);
+            let m = (b.transpose() * q * b)[(0, 0)];
+            let denoised = st.covariance * st.count.saturating_sub(1) as f64;
+            vtpv += (b.transpose() * (raw.scatter - denoised) * b)[(0, 0)] / m;
+        }
+        sigma0_squared = vtpv / adj.redundancy as f64;
+    }
     let calibration = Calibration::from_params(model, adj.x.as_slice())?;
     let reliability = match &conditions.source {
         Source::Means(m) => pose_reliability(&conditions, adj, m, &used)?,
@@ -420,8 +438,8 @@ pub fn mp(
     .result(
         calibration,
         adj.cofactor.clone(),
-        adj.sigma0_squared,
-        adj.sigma0_squared.sqrt(),
+        sigma0_squared,
+        sigma0_squared.sqrt(),
         adj.redundancy,
         sol.iterations,
         adj.condition_number,

@@ -265,7 +265,7 @@ impl Finish<'_> {
             .map(|i| covariance[(i, i)].max(0.0).sqrt())
             .collect();
         let mut warnings = warnings;
-        if setup.input == InputKind::Denoised {
+        if setup.input == InputKind::Denoised && !setup.corrects_denoised() {
             warnings.push(Warning::CorrelatedSamples);
         }
         let variance_test = if setup.absolute_weights() {

@@ -191,6 +191,14 @@ fn run<const U: usize>(
     // propagated weights.
     let (mut vtpv_l, mut vtpv) = (0.0, 0.0);
     let mut n_obs = 0usize;
+    // The weights of an observation of cofactor `r`: `C_l^-1` and `(Q C_l Q^T)^-1`.
+    let weights = |r: &Matrix3<f64>| -> Result<(Matrix3<f64>, Matrix3<f64>), LsqError> {
+        let inverse = |m: Matrix3<f64>| {
+            m.try_inverse()
+                .ok_or(LsqError::NonFinite("RLS observation covariance"))
+        };
+        Ok((inverse(*r)?, inverse(q * r * q.transpose())?))
+    };
     // The weights of the last cofactor seen: a pose's samples share one (up to a robust
     // weight, which only scales it).
     let mut cached: Option<(Matrix3<f64>, Matrix3<f64>, Matrix3<f64>)> = None;
@@ -199,12 +207,7 @@ fn run<const U: usize>(
         let (w_l, w) = match &cached {
             Some((rc, w_l, w)) if rc == r => (*w_l, *w),
             _ => {
-                let w_l = r
-                    .try_inverse()
-                    .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
-                let w = (q * r * q.transpose())
-                    .try_inverse()
-                    .ok_or(LsqError::NonFinite("RLS observation covariance"))?;
+                let (w_l, w) = weights(r)?;
                 cached = Some((*r, w_l, w));
                 (w_l, w)
             }
@@ -214,6 +217,24 @@ fn run<const U: usize>(
         n_obs += 3;
         Ok(())
     })?;
+    // DD: the within-pose scatter of the samples before denoising (Setup::undenoised).
+    // The residual is affine in the observation, e = e0 + J l, so a pose's samples add
+    // tr(J^T W J S) for their scatter S about its mean.
+    if let Some(raw) = setup.undenoised_of(poses, &used)? {
+        let e_at = |l: &Vector3<f64>| -fixed_q * l - inverse_design::<U>(model, l) * phi;
+        let e0 = e_at(&Vector3::zeros());
+        let j = Matrix3::from_columns(&[
+            e_at(&Vector3::x()) - e0,
+            e_at(&Vector3::y()) - e0,
+            e_at(&Vector3::z()) - e0,
+        ]);
+        let (w_l, w) = weights(&sample_r)?;
+        for (raw, st) in raw.iter().zip(&weighting.stats) {
+            let ds = raw.scatter - st.covariance * st.count.saturating_sub(1) as f64;
+            vtpv_l += (j.transpose() * w_l * j * ds).trace();
+            vtpv += (j.transpose() * w * j * ds).trace();
+        }
+    }
     let redundancy = n_obs.saturating_sub(U);
     let (s0sq_l, s0sq) = if redundancy > 0 {
         (vtpv_l / redundancy as f64, vtpv / redundancy as f64)

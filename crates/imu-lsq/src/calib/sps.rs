@@ -170,12 +170,19 @@ pub fn sps(
         InputKind::Raw | InputKind::Denoised => {
             let c = setup.sample_cofactor();
             let sample_weight = [1.0 / c[(0, 0)], 1.0 / c[(1, 1)], 1.0 / c[(2, 2)]];
+            // DD: the within-face scatter of the samples before denoising (Setup::undenoised).
+            let undenoised = setup.undenoised_of(poses, &used)?;
             used.iter()
                 .zip(&refs)
                 .enumerate()
                 .map(|(k, (pose, a))| {
                     let (mean, w, v, n) = face_statistics(pose, k, &weighting, &sample_weight);
-                    within += v;
+                    within += match &undenoised {
+                        Some(raw) => (0..3)
+                            .map(|i| sample_weight[i] * raw[k].scatter[(i, i)])
+                            .sum(),
+                        None => v,
+                    };
                     samples += n;
                     (*a, mean, FaceWeight::Diagonal(w))
                 })

@@ -43,8 +43,9 @@ pub enum Warning {
         /// The pose's label.
         label: String,
     },
-    /// Denoised (DD) samples are correlated; the standard deviations assume independent
-    /// samples and are too small.
+    /// DD input whose variance factor comes from the denoised samples' own scatter (no
+    /// [`crate::Setup::undenoised`], or robust weights): the standard deviations are several
+    /// times too small.
     CorrelatedSamples,
     /// The chi-square test rejects sigma0 = 1: the model does not fit the data to the
     /// precision their weights claim.
@@ -271,7 +272,7 @@ impl fmt::Display for Warning {
                 "pose `{label}`: {downweighted} samples down-weighted (a tap or burst inside the pose?); the plain mean would be {shift_sigma:.1} standard errors away"
             ),
             Self::CorrelatedSamples => f.write_str(
-                "DD input: denoising correlates neighbouring samples, so these standard deviations (computed as for independent samples) are too small; judge DD by its RMSE on check data"
+                "DD input: these standard deviations take the noise from the denoised samples' own scatter, which the denoising took out but the estimate keeps (no scatter from before the denoising was given, or robust weights reweigh the denoised samples), so they are several times too small; judge DD by its RMSE on check data"
             ),
         }
     }
