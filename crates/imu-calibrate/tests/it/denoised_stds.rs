@@ -55,6 +55,22 @@ fn poses(noise: &mut Noise, dirs: &[Vector3<f64>], samples: usize, sigma: f64) -
         .collect()
 }
 
+/// The poses' moments, then the poses denoised as the calibration pipeline denoises them.
+fn denoised(
+    raw: &[StaticPose],
+    opts: &imu_wavelet::DenoiseOptions,
+) -> (Vec<Moments>, Vec<StaticPose>) {
+    let before = raw.iter().map(|p| moments(&p.samples)).collect();
+    let dd = raw
+        .iter()
+        .map(|p| {
+            let (d, _) = imu_wavelet::denoise_xyz(&p.samples, opts).unwrap();
+            StaticPose::new(p.label.clone(), d)
+        })
+        .collect();
+    (before, dd)
+}
+
 /// Over `sessions` sessions: for every parameter, the observed scatter of the DD estimate
 /// over its RMS reported std, within four sampling standard errors of 1
 /// (`1 / sqrt(2 (n - 1))`). `undenoised`: whether the fits are given the poses' moments
@@ -75,14 +91,7 @@ fn dd_scatter_over_std(method: Method, sessions: u64, undenoised: bool) -> Vec<f
             _ => SpsFace::ALL.iter().map(|f| f.direction()).collect(),
         };
         let raw = poses(&mut noise, &dirs, 300, 0.01);
-        let before: Vec<Moments> = raw.iter().map(|p| moments(&p.samples)).collect();
-        let dd: Vec<StaticPose> = raw
-            .iter()
-            .map(|p| {
-                let (d, _) = imu_wavelet::denoise_xyz(&p.samples, &opts).unwrap();
-                StaticPose::new(p.label.clone(), d)
-            })
-            .collect();
+        let (before, dd) = denoised(&raw, &opts);
         let mut setup = Setup::new(SensorKind::Accelerometer, G);
         setup.input = InputKind::Denoised;
         if undenoised {
@@ -131,6 +140,43 @@ fn mp_on_denoised_samples_states_stds_its_estimates_scatter_by() {
 fn sps_and_rls_on_denoised_samples_state_stds_their_estimates_scatter_by() {
     assert_honest(Method::Sps, 120);
     assert_honest(Method::Rls, 120);
+}
+
+/// Given the samples' noise, DD's weights are absolute as RD's are: its sigma0 is near 1
+/// and the chi-square test applies (its variance factor is RD's, to first order).
+#[test]
+fn with_the_sample_noise_dd_has_rds_sigma0_and_its_test() {
+    let opts = Settings::new(SensorKind::Accelerometer)
+        .denoise
+        .options()
+        .unwrap();
+    for seed in 0..10u64 {
+        let mut noise = Noise(0x51_7cc1_b727_220a ^ (seed + 1).wrapping_mul(0x2545_f491));
+        let dirs: Vec<Vector3<f64>> = (0..23)
+            .map(|_| Vector3::new(noise.normal(), noise.normal(), noise.normal()).normalize())
+            .collect();
+        let raw = poses(&mut noise, &dirs, 300, 0.01);
+        let (before, dd) = denoised(&raw, &opts);
+        let mut setup = Setup::new(SensorKind::Accelerometer, G);
+        setup.sample_noise = Some(Vector3::repeat(0.01));
+        setup.input = InputKind::Raw;
+        let rd = imu_lsq::mp(&raw, &setup, &MpOptions::default()).unwrap();
+        setup.input = InputKind::Denoised;
+        setup.undenoised = Some(&before);
+        let dd = imu_lsq::mp(&dd, &setup, &MpOptions::default()).unwrap();
+        assert!(
+            (0.95..1.05).contains(&dd.sigma0),
+            "seed {seed}: {}",
+            dd.sigma0
+        );
+        assert!(
+            (dd.sigma0 / rd.sigma0 - 1.0).abs() < 0.01,
+            "{} vs {}",
+            dd.sigma0,
+            rd.sigma0
+        );
+        assert!(dd.variance_test.is_some(), "seed {seed}");
+    }
 }
 
 /// Without the moments before denoising the stds stay as small as the denoised samples'

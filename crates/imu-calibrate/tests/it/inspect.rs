@@ -1,6 +1,7 @@
 //! `Inspection`: what a recording holds, as `inspect` shows it.
 
 use imu_calibrate::inspect::Inspection;
+#[cfg(feature = "sqlite")]
 use imu_calibrate::units::DeclaredUnits;
 use imu_calibrate::{Recording, SensorKind};
 

@@ -285,10 +285,12 @@ impl<'a> Setup<'a> {
     }
 
     /// Whether the weights are absolute (MD: inverse covariances of the means; RD with a
-    /// sample noise), so that `sigma0` should be near 1 and the chi-square test applies.
+    /// sample noise, and DD with one whose variance factor takes the scatter from before
+    /// the denoising), so that `sigma0` should be near 1 and the chi-square test applies.
     pub(crate) fn absolute_weights(&self) -> bool {
         self.input == InputKind::Mean
-            || (self.input == InputKind::Raw && self.sample_noise.is_some())
+            || (self.sample_noise.is_some()
+                && (self.input == InputKind::Raw || self.corrects_denoised()))
     }
 
     /// The cofactor of one raw sample: `diag(sample_noise^2)`, or the identity.
