@@ -320,6 +320,9 @@ pub enum WarningCode {
     RotationSectionLeftOut,
     /// A still log's samples have gaps, across which the Allan curves are wrong.
     StillLogGaps,
+    /// A still log's sensor is still for less than nine tenths of it: the Allan curves take
+    /// the motion as noise.
+    StillLogMoving,
     /// A malformed line of a followed stream was left out.
     LineLeftOut,
     /// A followed file was replaced or truncated: the session ends with what was read.

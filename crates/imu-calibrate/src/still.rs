@@ -229,6 +229,7 @@ impl StillNoise {
         unit: InputUnit,
         taus: Taus,
     ) -> Result<Self, CalibrateError> {
+        let moving = stillness(log, name, sensor)?;
         let (curves, samples, rate_hz) = curves(log, name, sensor, taus)?;
         let axis = |(a, f): &(AllanDeviation, NoiseFit)| AxisNoise::of(a, f);
         let (kalibr, kalibr_error) = match SensorNoise::from_curves(&curves) {
@@ -254,7 +255,7 @@ impl StillNoise {
             kalibr,
             kalibr_error,
             curves,
-            warnings: gap_warning(log, sensor).into_iter().collect(),
+            warnings: gap_warning(log, sensor).into_iter().chain(moving).collect(),
         })
     }
 
@@ -468,6 +469,58 @@ impl StillRecording {
             known,
         )
     }
+}
+
+/// The share of a still log its still detector must find still (both sensors, where both
+/// are in it): below it, the log moved for a tenth of its length or more.
+const STILL_SHARE: f64 = 0.9;
+
+/// Whether a still log is still: an error where its accelerometer rests in more than one
+/// attitude (a calibration session, not a still log: the Allan deviation of its turns and
+/// poses is no noise figure), a warning where the still detector finds the sensor still for
+/// less than [`STILL_SHARE`] of its span (motion, or bursts, that the curves take as noise).
+fn stillness(
+    log: &Log,
+    name: &str,
+    sensor: SensorKind,
+) -> Result<Option<crate::Warning>, CalibrateError> {
+    let Some((start, end)) = log.stream_for(sensor).and_then(|s| s.span_ns()) else {
+        return Ok(None);
+    };
+    let seg = imu_io_oars::analyse(log, &imu_io_oars::AnalysisOptions::default()).segmentation;
+    let attitudes = imu_io_oars::distinct_attitudes(&seg.accel_segments, 5.0)
+        .into_iter()
+        .max()
+        .map_or(0, |m| m + 1);
+    let secs = |ns: i64| ns as f64 * 1e-9;
+    if attitudes > 1 {
+        let first = &seg.accel_segments[0];
+        return Err(CalibrateError::InvalidInput(format!(
+            "{name}: the device rests in {attitudes} attitudes in this log ({} still stretches, the first {:.3}-{:.3} s): the Allan deviation of a log that turns is not the sensor's noise; record the device lying still in one attitude throughout",
+            seg.accel_segments.len(),
+            secs(first.start_ns - start),
+            secs(first.end_ns - start),
+        )));
+    }
+    let still: i64 = seg
+        .for_sensor(sensor)
+        .iter()
+        .map(|s| s.end_ns.min(end) - s.start_ns.max(start))
+        .filter(|d| *d > 0)
+        .sum();
+    let share = still as f64 / (end - start).max(1) as f64;
+    Ok((share < STILL_SHARE).then(|| {
+        crate::Warning::new(
+            crate::WarningCode::StillLogMoving,
+            format!(
+                "the still detector finds the {} still for {:.0} % of the log ({:.1} of {:.1} s): the Allan deviation takes the rest, motion or bursts, as noise, so its figures are too large; record the device lying still throughout, or use a still stretch",
+                sensor.name(),
+                100.0 * share,
+                secs(still),
+                secs(end - start)
+            ),
+        )
+    }))
 }
 
 /// A warning where the sensor's samples have gaps: the Allan deviation takes the samples

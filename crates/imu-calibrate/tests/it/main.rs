@@ -12,3 +12,4 @@ mod inputs;
 mod inspect;
 mod output;
 mod plan;
+mod still_logs;

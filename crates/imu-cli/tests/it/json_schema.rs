@@ -264,7 +264,9 @@ fn allan_json_matches_docs_json_md() {
         .map(str::to_string)
         .collect();
     assert_eq!(axis_keys.len(), 8, "{axis_keys:?}");
-    let log = root().join("fixtures/example.sqlite");
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("still.csv");
+    crate::common::write_still_log(&log);
     for sensor in ["accel", "gyro"] {
         let v = output(&[
             "allan",

@@ -44,6 +44,26 @@ pub fn normal_source(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// A still log as `allan` takes it: 60 s at 100 Hz of `t,ax,ay,az,gx,gy,gz` in SI, the
+/// device flat (gravity on z), white noise of 0.01 m/s^2 and 1e-3 rad/s per sample.
+pub fn write_still_log(path: &std::path::Path) {
+    let mut normal = normal_source(5);
+    let mut text = String::from("t,ax,ay,az,gx,gy,gz\n");
+    for i in 0..6_000 {
+        text += &format!(
+            "{:.2},{:.5},{:.5},{:.5},{:.6},{:.6},{:.6}\n",
+            i as f64 * 0.01,
+            0.05 + 0.01 * normal(),
+            -0.02 + 0.01 * normal(),
+            9.81 + 0.01 * normal(),
+            1e-3 * normal(),
+            1e-3 * normal(),
+            1e-3 * normal(),
+        );
+    }
+    std::fs::write(path, text).unwrap();
+}
+
 /// Runs the binary with `args` in `dir`.
 pub fn run_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_imu-calib"))

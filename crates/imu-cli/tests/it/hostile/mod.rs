@@ -35,6 +35,7 @@ impl Scratch {
             dir.path().join("check.sqlite"),
         )
         .unwrap();
+        crate::common::write_still_log(&dir.path().join("still.csv"));
         let s = Self { dir };
         let o = s.run(&[
             "calibrate",

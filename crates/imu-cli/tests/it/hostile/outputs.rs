@@ -138,11 +138,11 @@ fn one_overwrite_rule_for_every_output() {
             "x.json",
         ),
         (
-            vec!["allan", "log.sqlite", "--sensor", "accel", "--plot"],
+            vec!["allan", "still.csv", "--sensor", "accel", "--plot"],
             "x.svg",
         ),
         (
-            vec!["allan", "log.sqlite", "--sensor", "accel", "--kalibr"],
+            vec!["allan", "still.csv", "--sensor", "accel", "--kalibr"],
             "x.yaml",
         ),
         (vec!["apply", "cal.json", "log.sqlite", "--out"], "x.sqlite"),
@@ -286,7 +286,7 @@ fn closed_and_full_standard_output() {
             "--json",
             "-q",
         ],
-        vec!["allan", "log.sqlite", "--sensor", "gyro"],
+        vec!["allan", "still.csv", "--sensor", "gyro"],
     ] {
         // A reader that closes the pipe at once: quiet, exit 0, no panic.
         let mut child = Command::new(BIN)
