@@ -320,8 +320,8 @@ pub enum WarningCode {
     RotationSectionLeftOut,
     /// A still log's samples have gaps, across which the Allan curves are wrong.
     StillLogGaps,
-    /// A still log's sensor is still for less than nine tenths of it: the Allan curves take
-    /// the motion as noise.
+    /// A still log's sensor is still for less than nine tenths of it (the Allan curves take
+    /// the motion as noise), or the log is too short for the still detector to tell.
     StillLogMoving,
     /// A malformed line of a followed stream was left out.
     LineLeftOut,

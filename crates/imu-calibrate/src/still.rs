@@ -478,7 +478,9 @@ const STILL_SHARE: f64 = 0.9;
 /// Whether a still log is still: an error where its accelerometer rests in more than one
 /// attitude (a calibration session, not a still log: the Allan deviation of its turns and
 /// poses is no noise figure), a warning where the still detector finds the sensor still for
-/// less than [`STILL_SHARE`] of its span (motion, or bursts, that the curves take as noise).
+/// less than [`STILL_SHARE`] of its span (motion, or bursts, that the curves take as noise;
+/// each still stretch counted with the detector's trim at its ends), or where the log is
+/// too short for the detector to tell.
 fn stillness(
     log: &Log,
     name: &str,
@@ -487,12 +489,27 @@ fn stillness(
     let Some((start, end)) = log.stream_for(sensor).and_then(|s| s.span_ns()) else {
         return Ok(None);
     };
-    let seg = imu_io_oars::analyse(log, &imu_io_oars::AnalysisOptions::default()).segmentation;
+    let opts = imu_io_oars::AnalysisOptions::default();
+    let secs = |ns: i64| ns as f64 * 1e-9;
+    // A still stretch is cut by the detector's trim at each end; it takes the shortest pose
+    // with both trims to find one at all.
+    let (trim, shortest) = (opts.segment.trim_s, opts.segment.min_duration_s);
+    if secs(end - start) < shortest + 2.0 * trim {
+        return Ok(Some(crate::Warning::new(
+            crate::WarningCode::StillLogMoving,
+            format!(
+                "the log is {:.2} s long, too short for the still detector ({:.1} s at least) to tell whether the {} lay still; an Allan deviation wants minutes to hours of a still recording",
+                secs(end - start),
+                shortest + 2.0 * trim,
+                sensor.name()
+            ),
+        )));
+    }
+    let seg = imu_io_oars::analyse(log, &opts).segmentation;
     let attitudes = imu_io_oars::distinct_attitudes(&seg.accel_segments, 5.0)
         .into_iter()
         .max()
         .map_or(0, |m| m + 1);
-    let secs = |ns: i64| ns as f64 * 1e-9;
     if attitudes > 1 {
         let first = &seg.accel_segments[0];
         return Err(CalibrateError::InvalidInput(format!(
@@ -502,10 +519,11 @@ fn stillness(
             secs(first.end_ns - start),
         )));
     }
+    let trim_ns = (trim * 1e9) as i64;
     let still: i64 = seg
         .for_sensor(sensor)
         .iter()
-        .map(|s| s.end_ns.min(end) - s.start_ns.max(start))
+        .map(|s| (s.end_ns + trim_ns).min(end) - (s.start_ns - trim_ns).max(start))
         .filter(|d| *d > 0)
         .sum();
     let share = still as f64 / (end - start).max(1) as f64;

@@ -71,8 +71,23 @@ fn a_still_log_that_moves_for_a_third_of_its_length_is_said_to() {
     assert!((60.0..=67.0).contains(&share), "{}", moving[0].message);
 }
 
+/// Long or short: the detector's trim at the ends of a still stretch is not motion.
 #[test]
 fn a_still_log_is_taken_without_a_word() {
-    let n = noise(&flat(120, (0.0, 0.0))).unwrap();
-    assert!(n.warnings.is_empty(), "{:?}", n.warnings);
+    for secs in [120, 5] {
+        let n = noise(&flat(secs, (0.0, 0.0))).unwrap();
+        assert!(n.warnings.is_empty(), "{secs} s: {:?}", n.warnings);
+    }
+}
+
+#[test]
+fn a_log_too_short_for_the_still_detector_is_said_to_be() {
+    let w = noise(&flat(2, (0.0, 0.0))).unwrap().warnings;
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(w[0].code, WarningCode::StillLogMoving);
+    assert!(
+        w[0].message.contains("too short for the still detector"),
+        "{}",
+        w[0].message
+    );
 }
