@@ -77,6 +77,8 @@ enum ScenarioArg {
     Mp,
     /// --poses random attitudes, for check data.
     Check,
+    /// One attitude, flat (z up), for --still seconds: a still log, for `allan`.
+    Still,
 }
 
 #[derive(Args, Debug)]
@@ -330,6 +332,7 @@ fn attitudes(
         })
         .collect();
     Ok(match scenario {
+        "still" => vec![faces[4]],
         "sps" => faces
             .iter()
             .map(|r| synth::perturb(r, level_deg, rng))
@@ -423,6 +426,7 @@ fn synth_cmd(args: &SynthArgs) -> Result<()> {
         ScenarioArg::Sps => "sps",
         ScenarioArg::Mp => "mp",
         ScenarioArg::Check => "check",
+        ScenarioArg::Still => "still",
     };
     let poses = args
         .poses
