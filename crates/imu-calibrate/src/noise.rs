@@ -80,12 +80,16 @@ impl NoiseSource {
     }
 
     /// The Allan curves of a sensor of a still log (read, units converted), named `name`.
+    /// A log whose accelerometer rests in more than one attitude is refused, as
+    /// [`crate::still::StillNoise::of`] refuses it; its warning of a log that moves in part
+    /// is not kept here.
     pub fn from_still_log(
         name: &str,
         log: &Log,
         sensor: SensorKind,
     ) -> Result<Self, CalibrateError> {
-        let (fits, _, rate_hz) = crate::still::curves(log, name, sensor, imu_allan::Taus::Octave)?;
+        let (fits, _, rate_hz, _) =
+            crate::still::curves(log, name, sensor, imu_allan::Taus::Octave)?;
         let curves = fits.into_iter().map(|(a, _)| a).collect();
         Ok(Self::Allan {
             name: name.to_string(),

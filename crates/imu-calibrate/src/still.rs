@@ -229,8 +229,7 @@ impl StillNoise {
         unit: InputUnit,
         taus: Taus,
     ) -> Result<Self, CalibrateError> {
-        let moving = stillness(log, name, sensor)?;
-        let (curves, samples, rate_hz) = curves(log, name, sensor, taus)?;
+        let (curves, samples, rate_hz, moving) = curves(log, name, sensor, taus)?;
         let axis = |(a, f): &(AllanDeviation, NoiseFit)| AxisNoise::of(a, f);
         let (kalibr, kalibr_error) = match SensorNoise::from_curves(&curves) {
             Ok(_) if unit == InputUnit::Counts => (None, Some(counts_refused(sensor).to_string())),
@@ -311,7 +310,8 @@ pub fn kalibr_file(
         let (k, samples, rate_hz) = match known.filter(|n| n.sensor == sensor) {
             Some(n) => (SensorNoise::from_curves(&n.curves)?, n.samples, n.rate_hz),
             None => {
-                let (c, samples, rate_hz) = curves(log, name, sensor, taus.clone())?;
+                let (c, samples, rate_hz, moving) = curves(log, name, sensor, taus.clone())?;
+                notes.extend(moving.map(|w| w.message));
                 (SensorNoise::from_curves(&c)?, samples, rate_hz)
             }
         };
@@ -573,19 +573,21 @@ fn gap_warning(log: &Log, sensor: SensorKind) -> Option<crate::Warning> {
 /// Each axis's Allan curve and its fit, x, y, z.
 type Curves = Vec<(AllanDeviation, NoiseFit)>;
 
-/// The Allan curves of a sensor's three axes, its samples and rate.
+/// The Allan curves of a sensor's three axes, its samples and rate, after the log's
+/// [`stillness`] check (its warning, where it gives one).
 pub(crate) fn curves(
     log: &Log,
     name: &str,
     sensor: SensorKind,
     taus: Taus,
-) -> Result<(Curves, usize, f64), CalibrateError> {
+) -> Result<(Curves, usize, f64, Option<crate::Warning>), CalibrateError> {
     let s = log
         .stream_for(sensor)
         .ok_or_else(|| CalibrateError::NoStream {
             source_name: name.to_string(),
             sensor,
         })?;
+    let moving = stillness(log, name, sensor)?;
     let st = imu_io_oars::stream_stats(s).ok_or_else(|| {
         CalibrateError::InvalidInput(format!(
             "{name}: the {sensor} stream has fewer than two samples"
@@ -598,5 +600,5 @@ pub(crate) fn curves(
         let f = imu_allan::fit_noise(&a);
         out.push((a, f));
     }
-    Ok((out, s.len(), st.rate_hz))
+    Ok((out, s.len(), st.rate_hz, moving))
 }

@@ -91,3 +91,18 @@ fn a_log_too_short_for_the_still_detector_is_said_to_be() {
         w[0].message
     );
 }
+
+/// MD's weights from a still log's Allan curves (`--noise-from STILL_LOG`) refuse a log in
+/// several attitudes as `allan` does.
+#[test]
+fn mean_weights_from_a_log_in_several_attitudes_are_refused() {
+    let (t, v) = imu_calibrate::doc_support::attitudes();
+    let rec =
+        Recording::from_samples(SensorKind::Accelerometer, &t, &v, Default::default()).unwrap();
+    let err = imu_calibrate::NoiseSource::from_still(&rec, SensorKind::Accelerometer).unwrap_err();
+    assert!(err.to_string().contains("rests in 14 attitudes"), "{err}");
+    assert!(
+        imu_calibrate::NoiseSource::from_still(&flat(120, (0.0, 0.0)), SensorKind::Accelerometer)
+            .is_ok()
+    );
+}

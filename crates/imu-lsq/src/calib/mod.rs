@@ -239,16 +239,24 @@ impl<'a> Setup<'a> {
             && self.robust == Robust::None
     }
 
-    /// [`Setup::undenoised`] of each of the `used` poses (borrowed from `poses`), where
-    /// [`Setup::corrects_denoised`].
+    /// [`Setup::undenoised`] of each of the `used` poses (borrowed from `poses`, one moments
+    /// for each of which must be given), where [`Setup::corrects_denoised`].
     pub(crate) fn undenoised_of(
         &self,
         poses: &[StaticPose],
         used: &[&StaticPose],
     ) -> Result<Option<Vec<&'a Moments>>, LsqError> {
-        let Some(raw) = self.undenoised_for(poses)? else {
-            return Ok(None);
+        let raw = match self.undenoised {
+            Some(m) if self.corrects_denoised() => m,
+            _ => return Ok(None),
         };
+        if raw.len() != poses.len() {
+            return Err(LsqError::InvalidOption(format!(
+                "{} poses but the moments of {} before denoising",
+                poses.len(),
+                raw.len()
+            )));
+        }
         used.iter()
             .map(|u| {
                 poses
@@ -261,27 +269,6 @@ impl<'a> Setup<'a> {
             })
             .collect::<Result<Vec<_>, _>>()
             .map(Some)
-    }
-
-    /// [`Setup::undenoised`] where [`Setup::corrects_denoised`], checked against the poses
-    /// (one for each).
-    pub(crate) fn undenoised_for(
-        &self,
-        poses: &[StaticPose],
-    ) -> Result<Option<&'a [Moments]>, LsqError> {
-        match self.undenoised {
-            Some(m) if self.corrects_denoised() => {
-                if m.len() != poses.len() {
-                    return Err(LsqError::InvalidOption(format!(
-                        "{} poses but the moments of {} before denoising",
-                        poses.len(),
-                        m.len()
-                    )));
-                }
-                Ok(Some(m))
-            }
-            _ => Ok(None),
-        }
     }
 
     /// Whether the weights are absolute (MD: inverse covariances of the means; RD with a

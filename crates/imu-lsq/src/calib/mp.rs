@@ -411,7 +411,7 @@ pub fn mp(
     // b^T (l - mean) with b = df/dl at the mean, so the samples' share of v^T P v is
     // b^T S b / (b^T Q b) for the pose's scatter S.
     let mut sigma0_squared = adj.sigma0_squared;
-    if let Some(raw) = setup.undenoised_for(poses)? {
+    if let Some(raw) = setup.undenoised_of(poses, &used)? {
         let lin = conditions.prepare(adj.x.as_slice())?;
         let q = setup.sample_cofactor();
         let mut a = vec![0.0; u];
